@@ -1,0 +1,422 @@
+//! The JSON API (documented in `API.md`).
+
+use crate::error::ApiError;
+use crate::limits::Limits;
+use axum::body::Bytes;
+use axum::extract::rejection::BytesRejection;
+use axum::extract::{Path, RawQuery, State};
+use axum::http::{StatusCode, header};
+use axum::response::{IntoResponse, Response};
+use base64::Engine as _;
+use scaena::illuminance::{Method, SurfaceRender};
+use scaena::scene::{NoFiles, Scene, SceneFile, Surface, parse_json, parse_toml, resolve_scene};
+use serde::Serialize;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::Instant;
+use tokio::sync::Semaphore;
+
+/// Shared state of the server.
+pub struct AppState {
+    pub initial: SceneFile,
+    pub limits: Limits,
+    pub renders: Arc<Semaphore>,
+    pub waiting: AtomicUsize,
+}
+
+impl AppState {
+    #[must_use]
+    pub fn new(initial: SceneFile, limits: Limits) -> Self {
+        let renders = Arc::new(Semaphore::new(limits.max_concurrent_renders.max(1)));
+        AppState { initial, limits, renders, waiting: AtomicUsize::new(0) }
+    }
+}
+
+pub type Shared = Arc<AppState>;
+
+fn json_response<T: Serialize>(value: &T) -> Response {
+    match serde_json::to_vec(value) {
+        Ok(v) => ([(header::CONTENT_TYPE, "application/json")], v).into_response(),
+        Err(e) => ApiError::internal(format!("could not encode the answer: {e}")).into_response(),
+    }
+}
+
+/// The body as UTF-8 text, or the right error (413 over the size limit).
+fn body_text(body: Result<Bytes, BytesRejection>) -> Result<String, ApiError> {
+    let bytes = body.map_err(|r| {
+        let status = r.status();
+        if status == StatusCode::PAYLOAD_TOO_LARGE {
+            ApiError::too_large(None, "the request body is larger than this server accepts (2 MiB)")
+        } else {
+            ApiError::new(status, format!("could not read the request body: {}", r.body_text()))
+        }
+    })?;
+    String::from_utf8(bytes.to_vec()).map_err(|e| {
+        ApiError::bad_request(format!("the request body is not UTF-8 text (byte {})", e.utf8_error().valid_up_to()))
+    })
+}
+
+fn parse_scene_json(text: &str) -> Result<SceneFile, ApiError> {
+    if text.trim().is_empty() {
+        return Err(ApiError::bad_request("the request body is empty; send a scene as JSON"));
+    }
+    parse_json(text).map_err(|e| ApiError::scene(&e))
+}
+
+fn resolve(file: &SceneFile) -> Result<Scene, ApiError> {
+    resolve_scene(file, &NoFiles).map_err(|e| ApiError::scene(&e))
+}
+
+/// Options of a render request, from the query string.
+#[derive(Debug, Clone, Copy)]
+struct RenderOptions {
+    floats: bool,
+    png: bool,
+    surface: Option<usize>,
+}
+
+fn flag(v: &str) -> Result<bool, ()> {
+    match v {
+        "1" | "true" | "yes" | "on" | "" => Ok(true),
+        "0" | "false" | "no" | "off" => Ok(false),
+        _ => Err(()),
+    }
+}
+
+fn options(query: Option<&str>) -> Result<RenderOptions, ApiError> {
+    let mut o = RenderOptions { floats: false, png: true, surface: None };
+    for pair in query.unwrap_or("").split('&').filter(|p| !p.is_empty()) {
+        let (k, v) = pair.split_once('=').unwrap_or((pair, ""));
+        let bad = || ApiError::bad_request(format!("query parameter {k}: \"{v}\" is not understood"));
+        match k {
+            "floats" => o.floats = flag(v).map_err(|()| bad())?,
+            "png" => o.png = flag(v).map_err(|()| bad())?,
+            "surface" => o.surface = Some(v.parse().map_err(|_| bad())?),
+            _ => return Err(ApiError::bad_request(format!("unknown query parameter \"{k}\"; allowed: floats, png, surface"))),
+        }
+    }
+    Ok(o)
+}
+
+/// A render slot: waits (bounded) for the semaphore.
+async fn acquire(state: &AppState) -> Result<tokio::sync::OwnedSemaphorePermit, ApiError> {
+    let busy = || ApiError::new(StatusCode::SERVICE_UNAVAILABLE, "the server is busy rendering for other requests; try again");
+    if let Ok(p) = state.renders.clone().try_acquire_owned() {
+        return Ok(p);
+    }
+    if state.waiting.fetch_add(1, Ordering::SeqCst) >= state.limits.max_waiting_renders {
+        state.waiting.fetch_sub(1, Ordering::SeqCst);
+        return Err(busy());
+    }
+    let r = tokio::time::timeout(state.limits.queue_timeout(), state.renders.clone().acquire_owned()).await;
+    state.waiting.fetch_sub(1, Ordering::SeqCst);
+    match r {
+        Ok(Ok(p)) => Ok(p),
+        _ => Err(busy()),
+    }
+}
+
+/// Run `f` on the blocking pool while holding a render slot; the slot is
+/// released when `f` ends, even if the client has gone away.
+async fn run_render<T: Send + 'static>(
+    state: &AppState,
+    f: impl FnOnce() -> Result<T, ApiError> + Send + 'static,
+) -> Result<T, ApiError> {
+    let permit = acquire(state).await?;
+    let job = tokio::task::spawn_blocking(move || {
+        let _slot = permit;
+        f()
+    });
+    match job.await {
+        Ok(r) => r,
+        Err(_) => Err(ApiError::internal("the render failed unexpectedly; the server is still running")),
+    }
+}
+
+#[derive(Serialize)]
+struct LayerOut<'a> {
+    source: usize,
+    label: &'a str,
+    colour_linear_rgb: [f64; 3],
+    /// base64 of little-endian float32, row-major, row 0 at the top.
+    unoccluded_f32: String,
+    visibility_f32: String,
+}
+
+#[derive(Serialize)]
+struct SurfaceOut<'a> {
+    index: usize,
+    label: &'a str,
+    nx: usize,
+    ny: usize,
+    width_m: f64,
+    height_m: f64,
+    centre_m: [f64; 3],
+    normal: [f64; 3],
+    u: [f64; 3],
+    v: [f64; 3],
+    #[serde(skip_serializing_if = "Option::is_none")]
+    png_base64: Option<String>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    rgb_f32: Option<String>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    layers: Option<Vec<LayerOut<'a>>>,
+}
+
+#[derive(Serialize)]
+struct Timing {
+    render_ms: f64,
+    analysis_ms: f64,
+    total_ms: f64,
+}
+
+#[derive(Serialize)]
+struct RenderOut<'a> {
+    scene: &'a str,
+    units: &'static str,
+    intensity_unit: &'static str,
+    exposure: f64,
+    timing: Timing,
+    surfaces: Vec<SurfaceOut<'a>>,
+    results: scaena::report::results::Results,
+}
+
+fn f32_base64(v: &[f32]) -> String {
+    let mut bytes = Vec::with_capacity(v.len() * 4);
+    for x in v {
+        bytes.extend_from_slice(&x.to_le_bytes());
+    }
+    base64::engine::general_purpose::STANDARD.encode(bytes)
+}
+
+fn surface_out<'a>(scene: &'a Scene, s: &'a Surface, sr: &SurfaceRender, o: RenderOptions) -> Result<SurfaceOut<'a>, ApiError> {
+    let png_base64 = if o.png {
+        let png = scaena::encode::surface_png(sr, scene.settings.exposure).map_err(ApiError::internal)?;
+        Some(base64::engine::general_purpose::STANDARD.encode(png))
+    } else {
+        None
+    };
+    let layers = o.floats.then(|| {
+        sr.layers
+            .iter()
+            .map(|l| {
+                let src = &scene.sources[l.source];
+                LayerOut {
+                    source: l.source,
+                    label: &src.label,
+                    colour_linear_rgb: src.colour,
+                    unoccluded_f32: f32_base64(&l.unoccluded),
+                    visibility_f32: f32_base64(&l.visibility),
+                }
+            })
+            .collect()
+    });
+    Ok(SurfaceOut {
+        index: sr.surface,
+        label: &s.label,
+        nx: sr.nx,
+        ny: sr.ny,
+        width_m: s.width_m,
+        height_m: s.height_m,
+        centre_m: s.centre_m.to_array(),
+        normal: s.normal.to_array(),
+        u: s.u.to_array(),
+        v: s.v.to_array(),
+        png_base64,
+        rgb_f32: o.floats.then(|| f32_base64(&sr.rgb)),
+        layers,
+    })
+}
+
+fn render_json(scene: &Scene, o: RenderOptions) -> Result<Vec<u8>, ApiError> {
+    let t0 = Instant::now();
+    let render = scaena::illuminance::render(scene, Method::Fast, &|_| {});
+    let t1 = Instant::now();
+    let analysis = scaena::analysis::analyse(scene, &render);
+    let results = scaena::report::results::results(scene, analysis);
+    let t2 = Instant::now();
+    let surfaces = render
+        .surfaces
+        .iter()
+        .map(|sr| surface_out(scene, &scene.surfaces[sr.surface], sr, o))
+        .collect::<Result<Vec<_>, _>>()?;
+    let ms = |a: Instant, b: Instant| (b - a).as_secs_f64() * 1e3;
+    let out = RenderOut {
+        scene: &scene.name,
+        units: scene.settings.units.illuminance_label(),
+        intensity_unit: scene.settings.units.intensity_label(),
+        exposure: scene.settings.exposure,
+        timing: Timing { render_ms: ms(t0, t1), analysis_ms: ms(t1, t2), total_ms: ms(t0, Instant::now()) },
+        surfaces,
+        results,
+    };
+    serde_json::to_vec(&out).map_err(|e| ApiError::internal(format!("could not encode the answer: {e}")))
+}
+
+/// Parse, validate and cap-check the scene of a request.
+fn checked_scene(state: &AppState, body: Result<Bytes, BytesRejection>) -> Result<Scene, ApiError> {
+    let text = body_text(body)?;
+    let file = parse_scene_json(&text)?;
+    let scene = resolve(&file)?;
+    state.limits.check(&scene)?;
+    Ok(scene)
+}
+
+/// `POST /api/render`.
+pub async fn render(State(state): State<Shared>, RawQuery(q): RawQuery, body: Result<Bytes, BytesRejection>) -> Response {
+    let result = async {
+        let o = options(q.as_deref())?;
+        let scene = checked_scene(&state, body)?;
+        if let Some(s) = o.surface {
+            return Err(ApiError::bad_request(format!("surface={s}: /api/render returns every surface; surface is for /api/png")));
+        }
+        if o.floats {
+            let pixels: usize = scene.surfaces.iter().map(Surface::pixel_count).sum();
+            let layers = scene.enabled_sources().count();
+            let bytes = pixels * (3 + 2 * layers) * 4;
+            if bytes > 64 << 20 {
+                return Err(ApiError::too_large(None, format!("the float layers would be {} MiB; ask without floats=1 or lower the resolution", bytes >> 20)));
+            }
+        }
+        run_render(&state, move || render_json(&scene, o)).await
+    }
+    .await;
+    match result {
+        Ok(bytes) => ([(header::CONTENT_TYPE, "application/json")], bytes).into_response(),
+        Err(e) => e.into_response(),
+    }
+}
+
+/// `POST /api/png?surface=N`: the display PNG of one surface.
+pub async fn png(State(state): State<Shared>, RawQuery(q): RawQuery, body: Result<Bytes, BytesRejection>) -> Response {
+    let result = async {
+        let o = options(q.as_deref())?;
+        let scene = checked_scene(&state, body)?;
+        let k = o.surface.unwrap_or(0);
+        if k >= scene.surfaces.len() {
+            return Err(ApiError::bad_request(format!("surface={k}: the scene has {} surface(s)", scene.surfaces.len())));
+        }
+        run_render(&state, move || {
+            let render = scaena::illuminance::render(&scene, Method::Fast, &|_| {});
+            let sr = render.surfaces.get(k).ok_or_else(|| ApiError::internal("surface missing from the render"))?;
+            scaena::encode::surface_png(sr, scene.settings.exposure).map_err(ApiError::internal)
+        })
+        .await
+    }
+    .await;
+    match result {
+        Ok(bytes) => ([(header::CONTENT_TYPE, "image/png")], bytes).into_response(),
+        Err(e) => e.into_response(),
+    }
+}
+
+/// `POST /api/export/toml`: the scene (JSON) as a TOML scene file.
+pub async fn export_toml(body: Result<Bytes, BytesRejection>) -> Response {
+    let result = (|| {
+        let file = parse_scene_json(&body_text(body)?)?;
+        scene_toml(&file)
+    })();
+    match result {
+        Ok(t) => ([(header::CONTENT_TYPE, "application/toml; charset=utf-8")], t).into_response(),
+        Err(e) => e.into_response(),
+    }
+}
+
+/// A scene file as TOML text, with a header comment.
+///
+/// # Errors
+/// If the TOML encoder refuses the scene (it should not).
+pub fn scene_toml(file: &SceneFile) -> Result<String, ApiError> {
+    let body = toml::to_string_pretty(file).map_err(|e| ApiError::internal(format!("could not write TOML: {e}")))?;
+    Ok(format!("# SCAENA scene, exported from SCAENA Lab {}\n{body}", scaena::VERSION))
+}
+
+#[derive(Serialize)]
+struct Imported {
+    format: &'static str,
+    scene: SceneFile,
+}
+
+/// `POST /api/import`: a scene file (TOML or JSON text) → the scene as JSON,
+/// validated.
+pub async fn import(RawQuery(q): RawQuery, body: Result<Bytes, BytesRejection>) -> Response {
+    let result = (|| {
+        let text = body_text(body)?;
+        let format = match q.as_deref().and_then(|q| q.strip_prefix("format=")) {
+            Some("json") => "json",
+            Some("toml") => "toml",
+            Some(other) => return Err(ApiError::bad_request(format!("format={other}: allowed json or toml"))),
+            None if text.trim_start().starts_with('{') => "json",
+            None => "toml",
+        };
+        if text.trim().is_empty() {
+            return Err(ApiError::bad_request("the file is empty"));
+        }
+        let file = if format == "json" { parse_json(&text) } else { parse_toml(&text) }.map_err(|e| ApiError::scene(&e))?;
+        resolve(&file)?;
+        Ok(Imported { format, scene: file })
+    })();
+    match result {
+        Ok(i) => json_response(&i),
+        Err(e) => e.into_response(),
+    }
+}
+
+/// `GET /api/initial`: the scene the server was started with.
+pub async fn initial(State(state): State<Shared>) -> Response {
+    json_response(&state.initial)
+}
+
+#[derive(Serialize)]
+struct PresetOut {
+    name: &'static str,
+    summary: &'static str,
+    scene: SceneFile,
+}
+
+fn preset_out(p: &'static scaena::presets::Preset) -> Result<PresetOut, ApiError> {
+    let scene = parse_toml(p.toml).map_err(|e| ApiError::internal(format!("preset {}: {e}", p.name)))?;
+    Ok(PresetOut { name: p.name, summary: p.summary, scene })
+}
+
+/// `GET /api/presets`: every built-in scene.
+pub async fn presets() -> Response {
+    match scaena::presets::PRESETS.iter().map(preset_out).collect::<Result<Vec<_>, _>>() {
+        Ok(v) => json_response(&v),
+        Err(e) => e.into_response(),
+    }
+}
+
+/// `GET /api/presets/{name}`: one built-in scene (the scene file as JSON).
+pub async fn preset(Path(name): Path<String>) -> Response {
+    match scaena::presets::find(&name) {
+        Some(p) => match preset_out(p) {
+            Ok(o) => json_response(&o.scene),
+            Err(e) => e.into_response(),
+        },
+        None => ApiError::not_found(format!("no preset \"{name}\"; presets: {}", scaena::presets::names())).into_response(),
+    }
+}
+
+#[derive(Serialize)]
+struct Info<'a> {
+    name: &'static str,
+    version: &'static str,
+    limits: &'a Limits,
+    presets: Vec<&'static str>,
+}
+
+/// `GET /api/info`: version, limits and preset names.
+pub async fn info(State(state): State<Shared>) -> Response {
+    json_response(&Info {
+        name: "SCAENA Lab",
+        version: scaena::VERSION,
+        limits: &state.limits,
+        presets: scaena::presets::PRESETS.iter().map(|p| p.name).collect(),
+    })
+}
+
+/// Any other `/api/...` path.
+pub async fn not_found_api() -> Response {
+    ApiError::not_found("no such API endpoint; see API.md").into_response()
+}

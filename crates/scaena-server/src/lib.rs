@@ -1,0 +1,267 @@
+//! # SCAENA Lab server
+//!
+//! A small local HTTP server for the interactive SCAENA Lab page. The page
+//! (HTML, CSS and JavaScript in `web/`) is embedded in the binary and works
+//! offline; the physics runs here, through the `scaena` library, behind a
+//! JSON API documented in `API.md`:
+//!
+//! - `POST /api/render` — a scene (JSON) → images, float layers, results;
+//! - `POST /api/png`, `POST /api/export/toml`, `POST /api/import`;
+//! - `GET /api/presets`, `GET /api/presets/{name}`, `GET /api/initial`,
+//!   `GET /api/info`.
+//!
+//! The server writes no files. Renders run on the blocking pool, a bounded
+//! number at a time, with caps on size and work, so one client cannot stop
+//! the others from being served.
+
+mod api;
+mod assets;
+pub mod error;
+pub mod limits;
+
+pub use api::scene_toml;
+pub use limits::Limits;
+
+use axum::Router;
+use axum::extract::{DefaultBodyLimit, Request};
+use axum::http::{StatusCode, header};
+use axum::middleware::{self, Next};
+use axum::response::{IntoResponse, Response};
+use axum::routing::{get, post};
+use scaena::scene::SceneFile;
+use std::net::{IpAddr, SocketAddr};
+use std::sync::Arc;
+use std::time::Duration;
+
+/// How the command line starts the Lab.
+pub struct ServerConfig {
+    pub addr: IpAddr,
+    pub port: u16,
+    /// The scene the page opens with (and returns to on "reset").
+    pub initial_scene: SceneFile,
+}
+
+/// Which `Host` headers the server answers.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum HostPolicy {
+    /// Only `localhost`, `127.x.x.x` and `[::1]` (with any port): a web page
+    /// elsewhere cannot reach the Lab through DNS rebinding.
+    LoopbackOnly,
+    /// Any host (the Lab was bound to a non-loopback address on purpose).
+    Any,
+}
+
+/// The Lab's router with the default limits and a loopback-only host policy.
+#[must_use]
+pub fn router(initial_scene: SceneFile) -> Router {
+    router_with(initial_scene, Limits::default(), HostPolicy::LoopbackOnly)
+}
+
+/// The Lab's router with the given limits and host policy.
+#[must_use]
+pub fn router_with(initial_scene: SceneFile, limits: Limits, hosts: HostPolicy) -> Router {
+    let body_limit = limits.max_body_bytes;
+    let state = Arc::new(api::AppState::new(initial_scene, limits));
+    let app = Router::new()
+        .route("/", get(assets::index))
+        .route("/index.html", get(assets::index))
+        .route("/{file}", get(assets::file))
+        .route("/api/info", get(api::info))
+        .route("/api/initial", get(api::initial))
+        .route("/api/presets", get(api::presets))
+        .route("/api/presets/{name}", get(api::preset))
+        .route("/api/render", post(api::render))
+        .route("/api/png", post(api::png))
+        .route("/api/export/toml", post(api::export_toml))
+        .route("/api/import", post(api::import))
+        .route("/api/{*rest}", get(api::not_found_api).post(api::not_found_api))
+        .with_state(state)
+        .layer(DefaultBodyLimit::max(body_limit))
+        .layer(tower_http::timeout::RequestBodyTimeoutLayer::new(Duration::from_secs(20)));
+    match hosts {
+        HostPolicy::LoopbackOnly => app.layer(middleware::from_fn(loopback_host)),
+        HostPolicy::Any => app,
+    }
+}
+
+fn is_loopback_host(host: &str) -> bool {
+    let name = if let Some(rest) = host.strip_prefix('[') {
+        rest.split(']').next().unwrap_or("")
+    } else {
+        host.rsplit_once(':').map_or(host, |(h, _)| h)
+    };
+    name.eq_ignore_ascii_case("localhost") || name.parse::<IpAddr>().is_ok_and(|ip| ip.is_loopback())
+}
+
+async fn loopback_host(req: Request, next: Next) -> Response {
+    let ok = req.headers().get(header::HOST).and_then(|h| h.to_str().ok()).is_some_and(is_loopback_host);
+    if ok {
+        next.run(req).await
+    } else {
+        error::ApiError::new(
+            StatusCode::FORBIDDEN,
+            "this Lab answers only requests addressed to localhost, 127.0.0.1 or [::1]",
+        )
+        .into_response()
+    }
+}
+
+/// A Lab server running on a thread of its own (for tests and embedding).
+/// Dropping it stops the server.
+pub struct RunningServer {
+    pub addr: SocketAddr,
+    shutdown: Option<tokio::sync::oneshot::Sender<()>>,
+    thread: Option<std::thread::JoinHandle<()>>,
+}
+
+impl RunningServer {
+    /// `http://ADDR:PORT/`.
+    #[must_use]
+    pub fn url(&self) -> String {
+        url_of(self.addr)
+    }
+
+    /// Stop the server and wait for it.
+    pub fn stop(mut self) {
+        self.stop_inner();
+    }
+
+    fn stop_inner(&mut self) {
+        if let Some(tx) = self.shutdown.take() {
+            let _ = tx.send(());
+        }
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+    }
+}
+
+impl Drop for RunningServer {
+    fn drop(&mut self) {
+        self.stop_inner();
+    }
+}
+
+fn url_of(addr: SocketAddr) -> String {
+    match addr.ip() {
+        IpAddr::V6(ip) => format!("http://[{ip}]:{}/", addr.port()),
+        IpAddr::V4(ip) => format!("http://{ip}:{}/", addr.port()),
+    }
+}
+
+fn bind(config: &ServerConfig) -> Result<std::net::TcpListener, String> {
+    let addr = SocketAddr::new(config.addr, config.port);
+    let l = std::net::TcpListener::bind(addr).map_err(|e| format!("cannot listen on {addr}: {e}"))?;
+    l.set_nonblocking(true).map_err(|e| format!("cannot listen on {addr}: {e}"))?;
+    Ok(l)
+}
+
+fn policy_for(addr: IpAddr) -> HostPolicy {
+    if addr.is_loopback() { HostPolicy::LoopbackOnly } else { HostPolicy::Any }
+}
+
+fn runtime() -> Result<tokio::runtime::Runtime, String> {
+    tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+        .map_err(|e| format!("cannot start the server runtime: {e}"))
+}
+
+/// Start the Lab on a background thread; port 0 picks a free port (see
+/// [`RunningServer::addr`]).
+///
+/// # Errors
+/// If the address cannot be bound or the runtime cannot start.
+pub fn start(config: ServerConfig) -> Result<RunningServer, String> {
+    start_with(config, Limits::default())
+}
+
+/// [`start`] with other limits.
+///
+/// # Errors
+/// See [`start`].
+pub fn start_with(config: ServerConfig, limits: Limits) -> Result<RunningServer, String> {
+    let std_listener = bind(&config)?;
+    let addr = std_listener.local_addr().map_err(|e| e.to_string())?;
+    let rt = runtime()?;
+    let (tx, rx) = tokio::sync::oneshot::channel::<()>();
+    let app = router_with(config.initial_scene, limits, policy_for(config.addr));
+    let (ready_tx, ready_rx) = std::sync::mpsc::channel::<Result<(), String>>();
+    let thread = std::thread::Builder::new()
+        .name("scaena-lab".into())
+        .spawn(move || {
+            rt.block_on(async move {
+                let listener = match tokio::net::TcpListener::from_std(std_listener) {
+                    Ok(l) => l,
+                    Err(e) => {
+                        let _ = ready_tx.send(Err(e.to_string()));
+                        return;
+                    }
+                };
+                let _ = ready_tx.send(Ok(()));
+                let _ = axum::serve(listener, app)
+                    .with_graceful_shutdown(async {
+                        let _ = rx.await;
+                    })
+                    .await;
+            });
+        })
+        .map_err(|e| format!("cannot start the server thread: {e}"))?;
+    ready_rx.recv().map_err(|e| e.to_string())??;
+    Ok(RunningServer { addr, shutdown: Some(tx), thread: Some(thread) })
+}
+
+/// Run the Lab until Ctrl-C. Prints `SCAENA Lab: http://ADDR:PORT/` on
+/// stdout once it is listening.
+///
+/// # Errors
+/// If the address cannot be bound or the runtime cannot start.
+pub fn run_blocking(config: ServerConfig) -> Result<(), String> {
+    let std_listener = bind(&config)?;
+    let addr = std_listener.local_addr().map_err(|e| e.to_string())?;
+    let app = router_with(config.initial_scene, Limits::default(), policy_for(config.addr));
+    let rt = runtime()?;
+    rt.block_on(async move {
+        let listener = tokio::net::TcpListener::from_std(std_listener).map_err(|e| e.to_string())?;
+        println!("SCAENA Lab: {}", url_of(addr));
+        println!("(Ctrl-C stops the server)");
+        axum::serve(listener, app)
+            .with_graceful_shutdown(async {
+                let _ = tokio::signal::ctrl_c().await;
+            })
+            .await
+            .map_err(|e| format!("server error: {e}"))
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn loopback_hosts() {
+        for h in ["localhost", "localhost:8135", "127.0.0.1:9", "127.1.2.3", "[::1]:80", "[::1]", "LOCALHOST:1"] {
+            assert!(is_loopback_host(h), "{h}");
+        }
+        for h in ["evil.example", "evil.example:8135", "10.0.0.1:80", "[::2]:1", "", "localhost.evil:1"] {
+            assert!(!is_loopback_host(h), "{h}");
+        }
+    }
+
+    #[test]
+    fn urls() {
+        assert_eq!(url_of("127.0.0.1:8135".parse().unwrap_or(SocketAddr::from(([0, 0, 0, 0], 0)))), "http://127.0.0.1:8135/");
+        assert_eq!(url_of(SocketAddr::new(IpAddr::V6(std::net::Ipv6Addr::LOCALHOST), 80)), "http://[::1]:80/");
+    }
+
+    #[test]
+    fn presets_export_to_toml_and_back() {
+        for p in scaena::presets::PRESETS {
+            let file = scaena::scene::parse_toml(p.toml).unwrap_or_default();
+            let text = scene_toml(&file).map_err(|e| e.message).unwrap_or_default();
+            let back = scaena::scene::parse_toml(&text);
+            assert_eq!(back.as_ref().ok(), Some(&file), "{}: {text}\n{back:?}", p.name);
+        }
+    }
+}

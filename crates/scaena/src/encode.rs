@@ -1,0 +1,121 @@
+//! Encoders to bytes and text (the callers write them to files or sockets).
+
+use crate::illuminance::SurfaceRender;
+use crate::scene::Surface;
+
+/// PNG (8-bit sRGB, RGB) of an sRGB-encoded image, `nx` × `ny`.
+///
+/// # Errors
+/// If the encoder fails (it does not for valid sizes).
+pub fn png_rgb8(pixels: &[u8], nx: usize, ny: usize) -> Result<Vec<u8>, String> {
+    if pixels.len() != nx * ny * 3 || nx == 0 || ny == 0 {
+        return Err(format!("PNG of {nx} × {ny} needs {} bytes, got {}", nx * ny * 3, pixels.len()));
+    }
+    let mut out = Vec::new();
+    {
+        let w = u32::try_from(nx).map_err(|e| e.to_string())?;
+        let h = u32::try_from(ny).map_err(|e| e.to_string())?;
+        let mut enc = png::Encoder::new(&mut out, w, h);
+        enc.set_color(png::ColorType::Rgb);
+        enc.set_depth(png::BitDepth::Eight);
+        enc.set_source_srgb(png::SrgbRenderingIntent::Perceptual);
+        let mut wr = enc.write_header().map_err(|e| e.to_string())?;
+        wr.write_image_data(pixels).map_err(|e| e.to_string())?;
+        wr.finish().map_err(|e| e.to_string())?;
+    }
+    Ok(out)
+}
+
+/// The display PNG of a rendered surface: per-channel Reinhard, sRGB.
+///
+/// # Errors
+/// See [`png_rgb8`].
+pub fn surface_png(sr: &SurfaceRender, exposure: f64) -> Result<Vec<u8>, String> {
+    let tone = crate::tonemap::tonemap_rgb(&sr.rgb, exposure);
+    png_rgb8(&crate::tonemap::to_srgb8(&tone), sr.nx, sr.ny)
+}
+
+/// NumPy `.npy` (format 1.0) of float32 data with the given C-order shape.
+#[must_use]
+pub fn npy_f32(data: &[f32], shape: &[usize]) -> Vec<u8> {
+    let dims = shape.iter().map(|d| d.to_string()).collect::<Vec<_>>();
+    let shape_txt = if dims.len() == 1 { format!("({},)", dims[0]) } else { format!("({})", dims.join(", ")) };
+    let mut header = format!("{{'descr': '<f4', 'fortran_order': False, 'shape': {shape_txt}, }}");
+    // Magic (6) + version (2) + header length (2) + header + '\n' ≡ 0 mod 64.
+    let used = 10 + header.len() + 1;
+    header.push_str(&" ".repeat((64 - used % 64) % 64));
+    header.push('\n');
+    let mut out = Vec::with_capacity(10 + header.len() + data.len() * 4);
+    out.extend_from_slice(b"\x93NUMPY\x01\x00");
+    out.extend_from_slice(&(header.len() as u16).to_le_bytes());
+    out.extend_from_slice(header.as_bytes());
+    for v in data {
+        out.extend_from_slice(&v.to_le_bytes());
+    }
+    out
+}
+
+/// The linear irradiance of a surface as `.npy`: float32, shape (H, W, 3),
+/// row 0 = top of the window (largest v), column 0 = smallest u.
+#[must_use]
+pub fn surface_npy(sr: &SurfaceRender) -> Vec<u8> {
+    npy_f32(&sr.rgb, &[sr.ny, sr.nx, 3])
+}
+
+/// CSV of the linear irradiance: one line per pixel centre, in the order of
+/// the .npy (row-major from the top), columns x_m, y_m, z_m, r, g, b.
+#[must_use]
+pub fn surface_csv(surface: &Surface, sr: &SurfaceRender) -> String {
+    use std::fmt::Write;
+    let mut s = String::with_capacity(sr.nx * sr.ny * 48);
+    s.push_str("x_m,y_m,z_m,r,g,b\n");
+    for r in 0..sr.ny {
+        for c in 0..sr.nx {
+            let p = surface.pixel_centre(r, c);
+            let i = 3 * (r * sr.nx + c);
+            let _ = writeln!(s, "{:.5},{:.5},{:.5},{:e},{:e},{:e}", p.x, p.y, p.z, sr.rgb[i], sr.rgb[i + 1], sr.rgb[i + 2]);
+        }
+    }
+    s
+}
+
+/// Standard base64 (for data URIs in self-contained SVG and HTML).
+#[must_use]
+pub fn base64(bytes: &[u8]) -> String {
+    const T: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    let mut out = String::with_capacity(bytes.len().div_ceil(3) * 4);
+    for ch in bytes.chunks(3) {
+        let b = [ch[0], *ch.get(1).unwrap_or(&0), *ch.get(2).unwrap_or(&0)];
+        let n = (u32::from(b[0]) << 16) | (u32::from(b[1]) << 8) | u32::from(b[2]);
+        out.push(T[(n >> 18) as usize & 63] as char);
+        out.push(T[(n >> 12) as usize & 63] as char);
+        out.push(if ch.len() > 1 { T[(n >> 6) as usize & 63] as char } else { '=' });
+        out.push(if ch.len() > 2 { T[n as usize & 63] as char } else { '=' });
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn npy_header_is_aligned_and_parsable() {
+        let b = npy_f32(&[1.0, 2.0, 3.0, 4.0, 5.0, 6.0], &[1, 2, 3]);
+        assert_eq!(&b[..6], b"\x93NUMPY");
+        let hl = u16::from_le_bytes([b[8], b[9]]) as usize;
+        assert_eq!((10 + hl) % 64, 0);
+        let h = std::str::from_utf8(&b[10..10 + hl]).unwrap_or("");
+        assert!(h.contains("'shape': (1, 2, 3)") && h.ends_with('\n'));
+        assert_eq!(b.len(), 10 + hl + 24);
+        assert_eq!(f32::from_le_bytes([b[10 + hl], b[11 + hl], b[12 + hl], b[13 + hl]]), 1.0);
+    }
+
+    #[test]
+    fn base64_known() {
+        assert_eq!(base64(b""), "");
+        assert_eq!(base64(b"f"), "Zg==");
+        assert_eq!(base64(b"fo"), "Zm8=");
+        assert_eq!(base64(b"foobar"), "Zm9vYmFy");
+    }
+}

@@ -1,0 +1,368 @@
+//! `scaena reproduce`: the note's three scenarios, its Result table next to
+//! SCAENA's, and for every cell that differs, the reason — derived from the
+//! geometry and the physics of each run, not written by hand.
+
+use super::doc::{Block, to_html, to_markdown};
+use super::results::{Results, results};
+use crate::analysis::{SurfaceAnalysis, analyse, geometry::Relation};
+use crate::illuminance::{Method, render};
+use crate::scene::Scene;
+use serde::Serialize;
+
+/// Name of the results file, as in the note.
+pub const RESULTS_FILE: &str = "buehnenlicht_results.json";
+
+/// One row of the note's Result table (§10), as printed.
+#[derive(Debug, Clone, Serialize)]
+pub struct NoteRow {
+    pub scenario: &'static str,
+    pub preset: &'static str,
+    pub figure: &'static str,
+    pub sources: usize,
+    /// The "Shadows" cell as printed.
+    pub shadows: &'static str,
+    pub shadow_count: usize,
+    pub penumbra: bool,
+    pub colour_mixing: bool,
+    /// The "M1" cell as printed.
+    pub m1: &'static str,
+    /// The contrast ratio of the note's text (no definition given).
+    pub contrast: f64,
+}
+
+/// The note's Result table.
+pub const NOTE_TABLE: [NoteRow; 3] = [
+    NoteRow { scenario: "A", preset: "note-a", figure: "buehnenlicht_A_single.svg", sources: 1, shadows: "1", shadow_count: 1, penumbra: false, colour_mixing: false, m1: "supported", contrast: 14.2 },
+    NoteRow { scenario: "B", preset: "note-b", figure: "buehnenlicht_B_3point.svg", sources: 3, shadows: "3", shadow_count: 3, penumbra: true, colour_mixing: false, m1: "refuted (penumbra + source count)", contrast: 8.7 },
+    NoteRow { scenario: "C", preset: "note-c", figure: "buehnenlicht_C_RGB.svg", sources: 3, shadows: "0 (overlap)", shadow_count: 0, penumbra: false, colour_mixing: true, m1: "refuted (colour mixing)", contrast: 2.03 },
+];
+
+/// SCAENA's row for one scenario under one criteria set.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct ScaenaRow {
+    pub sources: usize,
+    pub shadow_count: usize,
+    pub penumbra: bool,
+    pub colour_mixing: bool,
+    pub m1: String,
+    pub paths: Vec<String>,
+}
+
+/// One cell of the comparison.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct Difference {
+    pub scenario: String,
+    pub quantity: String,
+    pub note: String,
+    pub physical: String,
+    #[serde(rename = "note-v0.1")]
+    pub note_v0_1: String,
+    /// Whether SCAENA's physical value differs from the note's.
+    pub differs: bool,
+    pub why: String,
+}
+
+/// The reproduction of one scenario.
+#[derive(Debug, Clone, Serialize)]
+pub struct Scenario {
+    pub note: NoteRow,
+    pub physical: ScaenaRow,
+    #[serde(rename = "note-v0.1")]
+    pub note_v0_1: ScaenaRow,
+    pub results: Results,
+}
+
+/// The whole results file.
+#[derive(Debug, Clone, Serialize)]
+pub struct ReproductionResults {
+    pub schema: &'static str,
+    pub scaena_version: &'static str,
+    pub scenarios: Vec<Scenario>,
+    pub comparison: Vec<Difference>,
+}
+
+/// Everything `scaena reproduce` writes.
+#[derive(Debug, Clone)]
+pub struct Reproduction {
+    pub results_json: String,
+    /// (file name, SVG).
+    pub figures: Vec<(String, String)>,
+    pub report_md: String,
+    pub report_html: String,
+    /// A few lines for the terminal.
+    pub summary: Vec<String>,
+    pub data: ReproductionResults,
+}
+
+fn yes(b: bool) -> &'static str {
+    if b { "yes" } else { "no" }
+}
+
+fn row_of(scene: &Scene, v: &crate::analysis::verdict::Verdict) -> ScaenaRow {
+    ScaenaRow {
+        sources: scene.enabled_sources().count(),
+        shadow_count: v.shadow_count,
+        penumbra: v.penumbra,
+        colour_mixing: v.colour_mixing,
+        m1: v.m1.clone(),
+        paths: v.paths.clone(),
+    }
+}
+
+fn m1_text(r: &ScaenaRow) -> String {
+    if r.paths.is_empty() { r.m1.clone() } else { format!("{} ({})", r.m1, r.paths.join(" + ").replace('_', " ")) }
+}
+
+fn fmt_opt(x: Option<f64>) -> String {
+    x.map_or("unbounded".into(), |v| format!("{v:.2}"))
+}
+
+/// Per-source statement of where its shadow falls and why.
+fn shadow_reasons(scene: &Scene, sa: &SurfaceAnalysis) -> Vec<String> {
+    let mut out = Vec::new();
+    for s in &sa.sources {
+        let geo: Vec<&crate::analysis::geometry::ShadowGeometry> = sa.geometry.iter().filter(|g| g.source == s.label).collect();
+        let n = s.shadow_regions.len();
+        let mut line = if n > 0 {
+            format!("**{}** casts {n} shadow region(s) on the window, {:.2} m² in all.", s.label, s.shadow_area_m2)
+        } else if s.shadow_area_m2 > 0.0 {
+            format!("**{}** casts only {:.3} m² of shadow on the window, below the {:.3} m² a region needs.", s.label, s.shadow_area_m2, scene.criteria.min_region_area_m2)
+        } else {
+            format!("**{}** casts no shadow on the window.", s.label)
+        };
+        for g in geo {
+            line.push(' ');
+            line.push_str(&g.explanation);
+            let surface = scene.surfaces.iter().find(|x| x.label == sa.surface);
+            if let (Some(fp), Some(surface)) = (g.footprint_uv_m, surface) {
+                let bottom_world = surface.from_uv(0.0, fp[2]).y;
+                if g.relation != Relation::NotBetween && surface.v.y > 0.9 && bottom_world < 0.0 {
+                    line.push_str(" Below y = 0 that shadow is cut off by the stage floor, which the note does not model (the preset `note-a-floor` shows it on the floor).");
+                }
+            }
+        }
+        out.push(line);
+    }
+    out
+}
+
+fn penumbra_reason(sa: &SurfaceAnalysis, scene: &Scene) -> String {
+    let mut parts = Vec::new();
+    for s in &sa.sources {
+        match &s.penumbra_width {
+            Some(p) => parts.push(format!(
+                "{}: soft source s = {:.2} m, d_occluder = {:.2} m, d_wall = {:.2} m; similar triangles w = s (d_wall − d_occluder)/d_occluder = {:.2} m across the ray, up to {:.2} m on the oblique wall; measured mean width {:.2} m ({:.2} m² of penumbra).",
+                s.label, p.source_size_m, p.d_occluder_m, p.d_surface_m, p.predicted_perpendicular_m, p.predicted_on_surface_max_m, p.measured_mean_m, s.penumbra_area_m2
+            )),
+            None if s.kind == "point" => parts.push(format!("{}: a point source, so v is 0 or 1 and there is no penumbra.", s.label)),
+            None => parts.push(format!("{}: extended, but casts no shadow region on the window, so no penumbra there.", s.label)),
+        }
+    }
+    let nm = &sa.note_v0_1;
+    let (pitch, _) = (sa.pixel_pitch_m[0], sa.pixel_pitch_m[1]);
+    parts.push(format!(
+        "The note's rule looks at the per-pixel gradient of the tonemapped luminance: {:.2} % of the pixels lie in the band [{}, {}] (largest gradient {:.3} per pixel), against the {:.0} % it requires.",
+        nm.gradient_band_fraction * 100.0,
+        scene.criteria.note_gradient_low,
+        scene.criteria.note_gradient_high,
+        nm.max_gradient,
+        scene.criteria.note_penumbra_fraction * 100.0
+    ));
+    let widest = sa.sources.iter().filter_map(|s| s.penumbra_width.as_ref()).map(|p| p.measured_mean_m).fold(0.0, f64::max);
+    if widest > 0.0 && !nm.penumbra_detected {
+        parts.push(format!(
+            "A penumbra {widest:.2} m wide spreads the brightness step over about {:.0} pixels of {pitch:.3} m, so the gradient per pixel stays small: the rule misses exactly the soft edges it is meant to find, while a hard edge (a step over one pixel) lands in its band.",
+            widest / pitch
+        ));
+    }
+    parts.join(" ")
+}
+
+fn mixing_reason(sa: &SurfaceAnalysis, scene: &Scene) -> String {
+    let mx = &sa.colour_mixing;
+    let colours: Vec<String> = sa.sources.iter().map(|s| format!("{} = {}", s.label, scene.sources[s.source_index].colour_description)).collect();
+    let mut s = format!("Source colours: {}.", colours.join(", "));
+    if mx.detected {
+        let zones: Vec<String> = mx.zones.iter().take(6).map(|z| format!("{} → {} {} on {:.2} m²", z.sources.join(" + "), z.hue_name, z.mean_colour, z.area_m2)).collect();
+        s.push_str(&format!(" Light of different chromaticity from two or more sources meets on {:.2} m² of the window (zones: {}).", mx.mixing_area_m2, zones.join("; ")));
+        if mx.zones.len() == 1 && mx.zones[0].sources.len() == sa.sources.len() {
+            s.push_str(" Every pixel gets all sources: the complementary colours the note expects where one source is missing (yellow, magenta, cyan) would be in the shadows, and no shadow reaches the window.");
+        }
+    } else {
+        s.push_str(" No two sources of different chromaticity meet, so there is no additive colour mixing.");
+    }
+    let nm = &sa.note_v0_1;
+    if nm.mixing_detected && !mx.detected {
+        s.push_str(&format!(
+            " The note's rule (all three tonemapped channels ≥ {} on more than {} pixels) counts {} pixels: warm-white light has all three channels, so the rule detects white light, not mixing.",
+            scene.criteria.note_mixing_channel_min, scene.criteria.note_mixing_min_pixels, nm.mixing_pixels
+        ));
+    }
+    s
+}
+
+fn contrast_reason(note: f64, sa: &SurfaceAnalysis) -> (String, bool) {
+    let c = &sa.contrast;
+    let named = [
+        ("tonemapped max/min", c.tonemapped_max_over_min),
+        ("Emax/Emin", c.max_over_min),
+        ("lit/shadow", c.lit_over_shadow),
+        ("lit Emax/Emin", c.lit_max_over_min),
+        ("Michelson (tonemapped)", c.michelson_tonemapped),
+    ];
+    let close: Vec<&str> = named.iter().filter(|(_, v)| v.is_some_and(|v| (v - note).abs() <= 0.05 * note)).map(|(n, _)| *n).collect();
+    let list: Vec<String> = named.iter().map(|(n, v)| format!("{n} {}", fmt_opt(*v))).collect();
+    let mut s = format!("The note gives no definition of its contrast ratio. SCAENA reports named ratios: {}; U0 = Emin/Eavg {}.", list.join(", "), fmt_opt(c.uniformity_u0));
+    if close.is_empty() {
+        s.push_str(&format!(" None is within the note's ε = 5 % of {note}."));
+    } else {
+        s.push_str(&format!(" Within ε = 5 % of the note's {note}: {}.", close.join(", ")));
+    }
+    if c.max_over_min.is_none() {
+        s.push_str(" The umbra here is black (no ambient light and no inter-reflection, which the note leaves to K5 radiosity), so every ratio with the umbra in its denominator is unbounded.");
+    }
+    (s, close.is_empty())
+}
+
+fn m1_reason(note: &NoteRow, phys: &ScaenaRow, nv: &ScaenaRow, sa: &SurfaceAnalysis) -> String {
+    let mut s = format!("Physical rules: M1 {}.", m1_text(phys));
+    if nv.paths.iter().any(|p| p == "multiple_shadows") && nv.shadow_count == 1 {
+        s.push_str(" The note's §6 criterion read literally (shadow count ≥ 1) refutes M1 with a single shadow — which M1 itself predicts; the note means more than one shadow, i.e. shadows from several sources.");
+    }
+    if nv.colour_mixing && !phys.colour_mixing {
+        s.push_str(" The note's colour rule fires on white light (see colour mixing).");
+    }
+    if note.m1.contains("source count") && !phys.paths.iter().any(|p| p == "multiple_shadows") {
+        s.push_str(" The note's \"source count\" path is not an observation of the image; SCAENA counts shadows from distinct sources instead.");
+    } else if note.m1.contains("source count") {
+        s.push_str(&format!(" The note's \"source count\" path corresponds to SCAENA's multiple-shadows path: shadows from {} distinct sources ({}).", sa.shadows.sources_casting_shadows.len(), sa.shadows.sources_casting_shadows.join(", ")));
+    }
+    s
+}
+
+fn compare(note: &NoteRow, phys: &ScaenaRow, nv: &ScaenaRow, scene: &Scene, sa: &SurfaceAnalysis) -> Vec<Difference> {
+    let mut d = Vec::new();
+    let sc = note.scenario.to_string();
+    let mut push = |q: &str, n: String, p: String, v: String, differs: bool, why: String| {
+        d.push(Difference { scenario: sc.clone(), quantity: q.into(), note: n, physical: p, note_v0_1: v, differs, why });
+    };
+    push("sources", note.sources.to_string(), phys.sources.to_string(), nv.sources.to_string(), note.sources != phys.sources, "The same sources as the note's §4 table.".into());
+    let mut why = shadow_reasons(scene, sa).join(" ");
+    if note.shadows.contains("overlap") && phys.shadow_count == 0 {
+        why.push_str(" The count agrees with the note's, but not its reason: the shadows do not overlap on the wall — none reaches the window at all.");
+    }
+    why.push_str(&format!(" (note-v0.1 counts connected regions of ≥ {} pixels of the union of all shadows.)", scene.criteria.note_min_region_pixels));
+    push("shadows", note.shadows.into(), phys.shadow_count.to_string(), nv.shadow_count.to_string(), note.shadow_count != phys.shadow_count, why);
+    push("penumbra", yes(note.penumbra).into(), yes(phys.penumbra).into(), yes(nv.penumbra).into(), note.penumbra != phys.penumbra, penumbra_reason(sa, scene));
+    push("colour mixing", yes(note.colour_mixing).into(), yes(phys.colour_mixing).into(), yes(nv.colour_mixing).into(), note.colour_mixing != phys.colour_mixing, mixing_reason(sa, scene));
+    let note_m1 = if note.m1.starts_with("supported") { "supported" } else { "refuted" };
+    push("M1", note.m1.into(), m1_text(phys), m1_text(nv), note_m1 != phys.m1, m1_reason(note, phys, nv, sa));
+    let (why, differs) = contrast_reason(note.contrast, sa);
+    push(
+        "contrast",
+        format!("{}", note.contrast),
+        format!("tonemapped max/min {}", fmt_opt(sa.contrast.tonemapped_max_over_min)),
+        "—".into(),
+        differs,
+        why,
+    );
+    d
+}
+
+fn decisions() -> Vec<String> {
+    vec![
+        "Wall: plane z = 5 m facing −z; window x ∈ (−3, 3), y ∈ (0, 3) m at 100 × 50 pixel centres (0.06 m square pixels); row 0 is the top (largest y), column 0 the smallest x.".into(),
+        "Person: closed cylinder r = 0.25 m from the floor to 1.80 m, plus a head sphere r = 0.12 m centred at y = 1.70 m, at (0, 0, 2.5); the occluder is their union; segment tests are exact.".into(),
+        "\"Soft 0.3 m\" is the soft box's **diameter** (`diameter_m`).".into(),
+        "The soft box is a disc perpendicular to the line from its centre to each receiving point (it looks like a uniformly bright sphere); shading uses the centre, visibility the mean over sub-sources (note M2). A fixed-orientation panel is a separate source type.".into(),
+        "Sub-sources: a sunflower (Fibonacci) pattern of N points, N = 16 as in the note, configurable; convergence is tested.".into(),
+        "M4 is implemented with Lambert's cos θ in the numerator: E = v I cos θ / (r² + ε) per channel. The printed division by cos θ is a typo.".into(),
+        "ε = 1e-4 m² (1 cm²) in r² + ε, a scene setting (`settings.epsilon_m2`).".into(),
+        "Warm white = a black body at 3200 K (tungsten), Planck's law × the CIE 1931 observer → linear sRGB, luminance 1. Scenario B's lamps are warm white too (the note gives no colours and predicts no mixing); C uses the linear-sRGB primaries.".into(),
+        "Reinhard x/(1+x) per channel after the exposure factor, for display and for the note-v0.1 rules; the physical rules use linear visibility and illuminance.".into(),
+        "Shadow of source k: pixels it lights (≥ 1 % of its maximum there) with visibility v_k < 0.5; umbra v_k ≤ 0.02; penumbra 0.02 < v_k < 0.98; regions 4-connected (as scipy.ndimage.label) of ≥ 0.108 m² (the note's 30 pixels at its pitch).".into(),
+        "Penumbra detected when a source's mean penumbra width (area / edge length) is ≥ 0.01 m; compared with similar triangles w = s (d_wall − d_occluder)/d_occluder.".into(),
+        "Colour mixing: pixels where ≥ 2 sources of different chromaticity each bring ≥ 10 % of the light, on ≥ 0.108 m².".into(),
+        "M1 falls by multiple shadows when shadows come from ≥ 2 different sources (the note's \"shadow count ≥ 1\" read as intended); `note-v0.1` applies the literal rule.".into(),
+        "Contrast: named ratios (tonemapped max/min, Emax/Emin, lit/shadow, U0 = Emin/Eavg, Michelson); unbounded ratios are null.".into(),
+    ]
+}
+
+/// Run the three scenarios and build every output.
+///
+/// # Errors
+/// Only if a shipped preset failed to load.
+pub fn reproduce() -> Result<Reproduction, crate::SceneError> {
+    let mut scenarios = Vec::new();
+    let mut figures = Vec::new();
+    let mut comparison = Vec::new();
+    let mut per_scenario_blocks = Vec::new();
+    for note in NOTE_TABLE {
+        let preset = crate::presets::find(note.preset).ok_or_else(|| crate::SceneError::field("preset", format!("{} missing", note.preset)))?;
+        let scene = crate::presets::load(preset)?;
+        let r = render(&scene, Method::Fast, &|_| {});
+        let analysis = analyse(&scene, &r);
+        let title = format!("scenario {} ({})", note.scenario, scene.name);
+        let svg = crate::figures::scene_figure(&scene, &r, &analysis, &title);
+        let res = results(&scene, analysis);
+        let sa = &res.analysis.surfaces[0];
+        let phys = row_of(&scene, &res.analysis.verdict.physical);
+        let nv = row_of(&scene, &res.analysis.verdict.note_v0_1);
+        let diffs = compare(&note, &phys, &nv, &scene, sa);
+        per_scenario_blocks.push(Block::Heading(2, format!("Scenario {} — {}", note.scenario, scene.description)));
+        per_scenario_blocks.push(Block::Figure { file: note.figure.into(), caption: format!("Scenario {}: the wall with shadow outlines, plan and elevation with rays to the shadow edges, a profile across the shadow edge, and the verdicts. Regenerate with `scaena reproduce`.", note.scenario), svg: svg.clone() });
+        per_scenario_blocks.push(Block::Heading(3, "Which source casts which shadow, and why".into()));
+        per_scenario_blocks.push(Block::List(shadow_reasons(&scene, sa)));
+        per_scenario_blocks.push(Block::Table {
+            head: vec!["quantity".into(), "note".into(), "SCAENA physical".into(), "SCAENA note-v0.1".into(), "why".into()],
+            rows: diffs.iter().map(|d| vec![d.quantity.clone(), d.note.clone(), if d.differs { format!("≠ {}", d.physical) } else { d.physical.clone() }, d.note_v0_1.clone(), d.why.clone()]).collect(),
+        });
+        figures.push((note.figure.to_string(), svg));
+        comparison.extend(diffs);
+        scenarios.push(Scenario { note, physical: phys, note_v0_1: nv, results: res });
+    }
+    let data = ReproductionResults { schema: "scaena-reproduction/1", scaena_version: crate::VERSION, scenarios, comparison };
+    let results_json = serde_json::to_string_pretty(&data).map_err(|e| crate::SceneError::field("results", e.to_string()))?;
+
+    let mut blocks = vec![
+        Block::Heading(1, "SCAENA reproduction of the stage-lighting note (v0.1)".into()),
+        Block::Para(format!("Generated by SCAENA {} with `scaena reproduce`. The results are in `{RESULTS_FILE}`; the figures are `buehnenlicht_A_single.svg`, `buehnenlicht_B_3point.svg` and `buehnenlicht_C_RGB.svg`. Two criteria sets are computed on every run: **physical** (the default: rules that mean what the note means) and **note-v0.1** (the note's rules exactly as written). Cells where SCAENA's physical result differs from the note are marked ≠.", crate::VERSION)),
+        Block::Heading(2, "The Result table: the note's and SCAENA's".into()),
+    ];
+    let mut rows = Vec::new();
+    for s in &data.scenarios {
+        let sa = &s.results.analysis.surfaces[0];
+        let n = &s.note;
+        rows.push(vec![format!("{} (note)", n.scenario), n.sources.to_string(), n.shadows.into(), yes(n.penumbra).into(), yes(n.colour_mixing).into(), n.m1.into(), format!("{}", n.contrast)]);
+        let mark = |differs: bool, t: String| if differs { format!("≠ {t}") } else { t };
+        let p = &s.physical;
+        let note_m1 = if n.m1.starts_with("supported") { "supported" } else { "refuted" };
+        rows.push(vec![
+            format!("{} (SCAENA physical)", n.scenario),
+            p.sources.to_string(),
+            mark(p.shadow_count != n.shadow_count, p.shadow_count.to_string()),
+            mark(p.penumbra != n.penumbra, yes(p.penumbra).into()),
+            mark(p.colour_mixing != n.colour_mixing, yes(p.colour_mixing).into()),
+            mark(p.m1 != note_m1, m1_text(p)),
+            format!("tonemapped max/min {}; lit/shadow {}", fmt_opt(sa.contrast.tonemapped_max_over_min), fmt_opt(sa.contrast.lit_over_shadow)),
+        ]);
+        let v = &s.note_v0_1;
+        rows.push(vec![format!("{} (SCAENA note-v0.1)", n.scenario), v.sources.to_string(), v.shadow_count.to_string(), yes(v.penumbra).into(), yes(v.colour_mixing).into(), m1_text(v), "—".into()]);
+    }
+    blocks.push(Block::Table { head: ["scenario", "sources", "shadows", "penumbra", "colour mixing", "M1", "contrast"].map(String::from).to_vec(), rows });
+    let differing: Vec<String> = data.comparison.iter().filter(|d| d.differs).map(|d| format!("**{} / {}**: note {}, SCAENA {}. {}", d.scenario, d.quantity, d.note, d.physical, d.why)).collect();
+    blocks.push(Block::Heading(2, "Where SCAENA differs from the note, and why".into()));
+    blocks.push(if differing.is_empty() { Block::Para("Nowhere.".into()) } else { Block::List(differing) });
+    blocks.push(Block::Heading(2, "How the note was read".into()));
+    blocks.push(Block::Para("Every ambiguity listed in the project's reading of the note was decided as follows (all are settable in a scene file):".into()));
+    blocks.push(Block::List(decisions()));
+    blocks.extend(per_scenario_blocks);
+    let report_md = to_markdown(&blocks);
+    let report_html = to_html("SCAENA reproduction of the stage-lighting note", &blocks);
+    let summary = data
+        .scenarios
+        .iter()
+        .map(|s| format!("scenario {}: M1 physical {}, note-v0.1 {} (the note: {})", s.note.scenario, m1_text(&s.physical), m1_text(&s.note_v0_1), s.note.m1))
+        .collect();
+    Ok(Reproduction { results_json, figures, report_md, report_html, summary, data })
+}

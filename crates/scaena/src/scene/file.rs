@@ -1,0 +1,347 @@
+//! The scene-file schema (TOML for people, JSON for programs; one schema).
+//!
+//! These are the *unresolved* wire types: what a person wrote, with optional
+//! fields and names. [`super::resolve_scene`] turns them into a
+//! [`super::Scene`] or says exactly what is wrong. Unknown fields are errors.
+//!
+//! ```toml
+//! schema = 1
+//! name = "note-a"
+//!
+//! [settings]
+//! epsilon_m2 = 1e-4
+//!
+//! [[surface]]
+//! label = "wall"
+//! centre_m = [0.0, 1.5, 5.0]
+//! normal = [0.0, 0.0, -1.0]
+//! u_axis = [1.0, 0.0, 0.0]
+//! size_m = [6.0, 3.0]
+//! resolution = [100, 50]
+//!
+//! [[occluder]]
+//! kind = "person"
+//! position_m = [0.0, 0.0, 2.5]
+//!
+//! [[source]]
+//! label = "key"
+//! type = "soft"
+//! position_m = [-1.5, 2.8, 0.5]
+//! intensity = 8.0
+//! diameter_m = 0.3
+//! subsources = 16
+//! colour = "warm-white"
+//! ```
+
+use serde::de::{self, Deserializer, MapAccess, SeqAccess, Visitor};
+use serde::{Deserialize, Serialize, Serializer};
+use std::fmt;
+
+/// Current schema version of scene files.
+pub const SCHEMA_VERSION: u32 = 1;
+
+/// A whole scene file.
+#[derive(Debug, Clone, Default, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct SceneFile {
+    /// Schema version; must be 1.
+    pub schema: u32,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub name: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub description: Option<String>,
+    #[serde(default)]
+    pub settings: SettingsFile,
+    /// Receiving surfaces. When absent, the note's wall is used.
+    #[serde(default, rename = "surface", skip_serializing_if = "Vec::is_empty")]
+    pub surfaces: Vec<SurfaceFile>,
+    #[serde(default, rename = "occluder", skip_serializing_if = "Vec::is_empty")]
+    pub occluders: Vec<OccluderFile>,
+    #[serde(default, rename = "source")]
+    pub sources: Vec<SourceFile>,
+    /// Overrides of analysis thresholds (see `analysis::Criteria`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub analysis: Option<crate::analysis::Criteria>,
+}
+
+/// `[settings]`.
+#[derive(Debug, Clone, Default, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct SettingsFile {
+    /// ε of r² + ε, m². Default 1e-4 m² (1 cm²).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub epsilon_m2: Option<f64>,
+    /// "relative" (default) or "photometric".
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub units: Option<String>,
+    /// Exposure before tonemapping. Default 1.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub exposure: Option<f64>,
+}
+
+/// `[[surface]]`: a receiving rectangle.
+#[derive(Debug, Clone, Default, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct SurfaceFile {
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub label: Option<String>,
+    pub centre_m: [f64; 3],
+    /// Normal towards the stage (need not be unit length).
+    pub normal: [f64; 3],
+    /// Direction of increasing column. Default: +x, or +z when the normal
+    /// is along x.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub u_axis: Option<[f64; 3]>,
+    /// Width (along u) and height (along v), metres.
+    pub size_m: [f64; 2],
+    /// Pixels along u and along v.
+    pub resolution: [u64; 2],
+    /// Diffuse reflectance 0..1. Default 1 (the note's ideal white wall).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reflectance: Option<f64>,
+}
+
+/// `[[occluder]]`, tagged by `kind`.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
+pub enum OccluderFile {
+    /// The note's person: a closed cylinder (r 0.25 m, h 1.80 m) standing on
+    /// the floor plus a head sphere (r 0.12 m, centre 0.10 m below the top).
+    Person {
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        label: Option<String>,
+        /// Where the person stands (feet, centre of the body cylinder).
+        position_m: [f64; 3],
+        /// Height of the body cylinder, m. Default 1.80.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        height_m: Option<f64>,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        body_radius_m: Option<f64>,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        head_radius_m: Option<f64>,
+    },
+    /// Vertical closed cylinder.
+    Cylinder {
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        label: Option<String>,
+        base_m: [f64; 3],
+        radius_m: f64,
+        height_m: f64,
+    },
+    Sphere {
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        label: Option<String>,
+        centre_m: [f64; 3],
+        radius_m: f64,
+    },
+    /// Axis-aligned box (a prop, a flat, a riser).
+    Box {
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        label: Option<String>,
+        min_m: [f64; 3],
+        max_m: [f64; 3],
+    },
+}
+
+/// `[[source]]`.
+#[derive(Debug, Clone, Default, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct SourceFile {
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub label: Option<String>,
+    /// "point" (default), "soft" (the note's disc facing each point),
+    /// "panel" (soft box of fixed orientation) or "spot" (a point with a
+    /// beam).
+    #[serde(default, rename = "type", skip_serializing_if = "Option::is_none")]
+    pub kind: Option<String>,
+    pub position_m: [f64; 3],
+    /// I₀, "rel." or cd (per `settings.units`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub intensity: Option<f64>,
+    /// Luminous flux of a spot, lm; sets I₀ so that the flux is conserved
+    /// when the beam angle changes (photometric units only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub flux_lm: Option<f64>,
+    #[serde(default, alias = "color", skip_serializing_if = "Option::is_none")]
+    pub colour: Option<ColourSpec>,
+    /// A gel: a name (see `scaena gels`) or a linear RGB transmission.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gel: Option<GelSpec>,
+    /// Diameter of a soft source (type "soft"), metres.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub diameter_m: Option<f64>,
+    /// Width and height of a panel, metres (type "panel").
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub panel_size_m: Option<[f64; 2]>,
+    /// "rect" (default) or "disc" (diameter = first size).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub panel_shape: Option<String>,
+    /// Number of sub-sources of a soft source or panel. Default 16.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub subsources: Option<u64>,
+    /// Point the source (or the panel) at this target.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub aim_at_m: Option<[f64; 3]>,
+    /// Pan in degrees: 0 = towards +z (upstage), positive towards +x.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pan_deg: Option<f64>,
+    /// Tilt in degrees below the horizontal.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tilt_deg: Option<f64>,
+    /// Full angle where the intensity is 50 % of the peak (GDTF).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub beam_angle_deg: Option<f64>,
+    /// Full angle where the intensity is 10 % of the peak (GDTF).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub field_angle_deg: Option<f64>,
+    /// Path of an IES LM-63 file (relative to the scene file).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ies: Option<String>,
+    /// An IES LM-63 file's text, inline (for programs and the Lab page).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ies_data: Option<String>,
+    /// Factor on an IES file's candela values. Default 1.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ies_multiplier: Option<f64>,
+    /// Default true.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub enabled: Option<bool>,
+}
+
+/// A colour as written in a scene file.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ColourSpec {
+    /// A name ("warm-white", "red", ...) or "#rrggbb" (sRGB-encoded).
+    Name(String),
+    /// Linear RGB weights.
+    Rgb([f64; 3]),
+    /// A black body at this temperature, kelvin.
+    Temperature(f64),
+}
+
+/// A gel as written in a scene file.
+#[derive(Debug, Clone, PartialEq)]
+pub enum GelSpec {
+    Name(String),
+    Transmission([f64; 3]),
+}
+
+impl Serialize for ColourSpec {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeMap;
+        match self {
+            ColourSpec::Name(n) => s.serialize_str(n),
+            ColourSpec::Rgb(c) => c.serialize(s),
+            ColourSpec::Temperature(k) => {
+                let mut m = s.serialize_map(Some(1))?;
+                m.serialize_entry("cct_k", k)?;
+                m.end()
+            }
+        }
+    }
+}
+
+impl Serialize for GelSpec {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        match self {
+            GelSpec::Name(n) => s.serialize_str(n),
+            GelSpec::Transmission(c) => c.serialize(s),
+        }
+    }
+}
+
+fn read_triple<'de, A: SeqAccess<'de>>(mut seq: A, what: &str) -> Result<[f64; 3], A::Error> {
+    let mut out = [0.0; 3];
+    for (i, slot) in out.iter_mut().enumerate() {
+        *slot = seq
+            .next_element::<f64>()?
+            .ok_or_else(|| de::Error::custom(format!("{what} needs 3 numbers, found {i}")))?;
+    }
+    if seq.next_element::<de::IgnoredAny>()?.is_some() {
+        return Err(de::Error::custom(format!("{what} needs exactly 3 numbers")));
+    }
+    Ok(out)
+}
+
+impl<'de> Deserialize<'de> for ColourSpec {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> Visitor<'de> for V {
+            type Value = ColourSpec;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str(
+                    "a colour: a name such as \"warm-white\", \"#rrggbb\", \
+                     linear [r, g, b], or { cct_k = 3200 }",
+                )
+            }
+            fn visit_str<E: de::Error>(self, v: &str) -> Result<ColourSpec, E> {
+                Ok(ColourSpec::Name(v.to_string()))
+            }
+            fn visit_seq<A: SeqAccess<'de>>(self, seq: A) -> Result<ColourSpec, A::Error> {
+                read_triple(seq, "colour").map(ColourSpec::Rgb)
+            }
+            fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<ColourSpec, A::Error> {
+                let mut k = None;
+                while let Some(key) = map.next_key::<String>()? {
+                    if key == "cct_k" {
+                        k = Some(map.next_value::<f64>()?);
+                    } else {
+                        return Err(de::Error::unknown_field(&key, &["cct_k"]));
+                    }
+                }
+                k.map(ColourSpec::Temperature).ok_or_else(|| de::Error::missing_field("cct_k"))
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+impl<'de> Deserialize<'de> for GelSpec {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> Visitor<'de> for V {
+            type Value = GelSpec;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("a gel: a name such as \"CTB\" or a linear [r, g, b] transmission")
+            }
+            fn visit_str<E: de::Error>(self, v: &str) -> Result<GelSpec, E> {
+                Ok(GelSpec::Name(v.to_string()))
+            }
+            fn visit_seq<A: SeqAccess<'de>>(self, seq: A) -> Result<GelSpec, A::Error> {
+                read_triple(seq, "gel transmission").map(GelSpec::Transmission)
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+impl SceneFile {
+    /// Apply the command line's `--size WxH` (to the first surface; the
+    /// others scale by the same factors, at least 1 pixel) and
+    /// `--subsources N` (to every soft source and panel). Values are
+    /// validated afterwards like any other.
+    pub fn apply_overrides(&mut self, size: Option<(u64, u64)>, subsources: Option<u64>) {
+        if let Some((w, h)) = size {
+            if self.surfaces.is_empty() {
+                self.surfaces.push(super::resolve::note_wall_file());
+            }
+            let [w0, h0] = self.surfaces[0].resolution;
+            let (fx, fy) = (w as f64 / w0.max(1) as f64, h as f64 / h0.max(1) as f64);
+            for (i, s) in self.surfaces.iter_mut().enumerate() {
+                s.resolution = if i == 0 {
+                    [w, h]
+                } else {
+                    let [a, b] = s.resolution;
+                    [((a as f64 * fx).round() as u64).max(1), ((b as f64 * fy).round() as u64).max(1)]
+                };
+            }
+        }
+        if let Some(n) = subsources {
+            for s in &mut self.sources {
+                if matches!(s.kind.as_deref(), Some("soft") | Some("panel")) {
+                    s.subsources = Some(n);
+                }
+            }
+        }
+    }
+}

@@ -1,0 +1,299 @@
+//! The resolved scene: everything the physics needs, in SI units, validated.
+//!
+//! A [`Scene`] can only be built by [`crate::scene::parse`] (from TOML or JSON)
+//! or by a preset. Every value in it is finite and within its documented
+//! range, so the physics never has to check its input again.
+//!
+//! # Conventions
+//! - Metres, right-handed, **y up**, the floor at y = 0; the audience looks
+//!   towards +z, the note's projection wall is the plane z = 5 m.
+//! - A receiving surface is a rectangle with a centre, a unit normal pointing
+//!   towards the stage, and a unit `u` axis in its plane; `v = u × normal`.
+//!   For the note's wall (normal −z, u = +x) this gives v = +y.
+//! - Pixel (row, col) has its centre at
+//!   `centre + (−w/2 + (col + ½)·w/nx)·u + (h/2 − (row + ½)·h/ny)·v`:
+//!   row 0 is the top of the window (largest v), column 0 its smallest u.
+
+pub mod file;
+mod resolve;
+
+pub use file::SceneFile;
+pub use resolve::{FileLoader, NoFiles, parse_json, parse_toml, resolve_scene};
+
+use crate::colour::Rgb;
+use crate::photometry::beam::BeamProfile;
+use crate::photometry::ies::IesProfile;
+use glam::DVec3;
+use std::sync::Arc;
+
+/// Largest number of pixels on one receiving surface (4096 × 4096).
+pub const MAX_PIXELS_PER_SURFACE: usize = 4096 * 4096;
+/// Largest number of pixels over all surfaces of a scene.
+pub const MAX_PIXELS_TOTAL: usize = 4096 * 4096;
+/// Largest number of sub-sources of one extended source.
+pub const MAX_SUBSOURCES: usize = 4096;
+/// Largest number of sources, occluders or surfaces in a scene.
+pub const MAX_ITEMS: usize = 256;
+/// Largest coordinate magnitude accepted, in metres.
+pub const MAX_COORDINATE_M: f64 = 1.0e4;
+
+/// What the numbers mean.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Units {
+    /// The note's relative units: intensity "rel.", illuminance "rel.".
+    Relative,
+    /// Intensity in candela, illuminance in lux, luminance in cd/m².
+    Photometric,
+}
+
+impl Units {
+    /// Unit label of illuminance.
+    #[must_use]
+    pub fn illuminance_label(self) -> &'static str {
+        match self {
+            Units::Relative => "rel.",
+            Units::Photometric => "lx",
+        }
+    }
+    /// Unit label of intensity.
+    #[must_use]
+    pub fn intensity_label(self) -> &'static str {
+        match self {
+            Units::Relative => "rel.",
+            Units::Photometric => "cd",
+        }
+    }
+}
+
+/// Scene-wide settings.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Settings {
+    /// ε in E = I cos θ / (r² + ε), in m². Stabilises the inverse-square law
+    /// when a receiving point comes very close to a source (note §8).
+    pub epsilon_m2: f64,
+    /// Relative or photometric units.
+    pub units: Units,
+    /// Exposure factor applied before Reinhard tonemapping (display only).
+    pub exposure: f64,
+}
+
+/// A rectangular receiving surface (the projection wall, the floor, ...).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Surface {
+    pub label: String,
+    pub centre_m: DVec3,
+    /// Unit normal, facing the stage (the side that receives light).
+    pub normal: DVec3,
+    /// Unit axis along which the column index grows.
+    pub u: DVec3,
+    /// Unit axis along which the row index *falls* (row 0 is at +v).
+    pub v: DVec3,
+    pub width_m: f64,
+    pub height_m: f64,
+    pub nx: usize,
+    pub ny: usize,
+    /// Diffuse reflectance ρ in [0, 1]: luminance L = ρ E / π.
+    pub reflectance: f64,
+}
+
+impl Surface {
+    /// Centre of pixel (row, col), in metres. See the module docs.
+    #[must_use]
+    pub fn pixel_centre(&self, row: usize, col: usize) -> DVec3 {
+        let (a, b) = self.pixel_uv(row, col);
+        self.centre_m + a * self.u + b * self.v
+    }
+
+    /// In-plane coordinates (along u, along v) of pixel (row, col), metres,
+    /// relative to the surface centre.
+    #[must_use]
+    pub fn pixel_uv(&self, row: usize, col: usize) -> (f64, f64) {
+        let a = -self.width_m / 2.0 + (col as f64 + 0.5) * self.width_m / self.nx as f64;
+        let b = self.height_m / 2.0 - (row as f64 + 0.5) * self.height_m / self.ny as f64;
+        (a, b)
+    }
+
+    /// Pixel pitch along u and v, metres.
+    #[must_use]
+    pub fn pitch_m(&self) -> (f64, f64) {
+        (self.width_m / self.nx as f64, self.height_m / self.ny as f64)
+    }
+
+    /// Area of one pixel, m².
+    #[must_use]
+    pub fn pixel_area_m2(&self) -> f64 {
+        let (a, b) = self.pitch_m();
+        a * b
+    }
+
+    /// Number of pixels.
+    #[must_use]
+    pub fn pixel_count(&self) -> usize {
+        self.nx * self.ny
+    }
+
+    /// Signed distance of a point from the surface plane (positive on the
+    /// lit side).
+    #[must_use]
+    pub fn signed_distance_m(&self, p: DVec3) -> f64 {
+        (p - self.centre_m).dot(self.normal)
+    }
+
+    /// Express a world point in this surface's (u, v) coordinates relative to
+    /// its centre (the point is projected onto the plane).
+    #[must_use]
+    pub fn to_uv(&self, p: DVec3) -> (f64, f64) {
+        let d = p - self.centre_m;
+        (d.dot(self.u), d.dot(self.v))
+    }
+
+    /// World coordinates of the point (a, b) in the plane.
+    #[must_use]
+    pub fn from_uv(&self, a: f64, b: f64) -> DVec3 {
+        self.centre_m + a * self.u + b * self.v
+    }
+}
+
+/// A solid that blocks light.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Shape {
+    /// Vertical cylinder (axis along +y) closed at both ends.
+    Cylinder { base_m: DVec3, radius_m: f64, height_m: f64 },
+    /// Sphere.
+    Sphere { centre_m: DVec3, radius_m: f64 },
+    /// Axis-aligned box.
+    Box { min_m: DVec3, max_m: DVec3 },
+}
+
+/// An occluder: one or more solids under one label (a person is a cylinder
+/// and a head sphere).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Occluder {
+    pub label: String,
+    /// What the scene file called it ("person", "cylinder", ...).
+    pub kind: String,
+    pub shapes: Vec<Shape>,
+}
+
+/// How the light leaves a source: its size and shape.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Emitter {
+    /// Ideal point source (the note's M1).
+    Point,
+    /// The note's soft box (M2): a disc of the given diameter, turned for
+    /// each receiving point to face it, sampled by `subsources` points.
+    /// Shading uses the centre; visibility is the mean over sub-sources.
+    SoftDisc { diameter_m: f64, subsources: usize },
+    /// A soft box with a fixed orientation: a Lambertian rectangle of
+    /// `width_m` × `height_m` (or a disc when `disc` is set, diameter =
+    /// width) facing `normal`. Each sub-source emits (I/N)·cos α where α is
+    /// the angle from the panel normal; nothing behind the panel.
+    Panel { normal: DVec3, up: DVec3, width_m: f64, height_m: f64, disc: bool, subsources: usize },
+}
+
+impl Emitter {
+    /// Number of sample points used for visibility.
+    #[must_use]
+    pub fn subsources(&self) -> usize {
+        match self {
+            Emitter::Point => 1,
+            Emitter::SoftDisc { subsources, .. } | Emitter::Panel { subsources, .. } => *subsources,
+        }
+    }
+    /// Radius of a sphere around the source centre that holds every
+    /// sub-source, metres.
+    #[must_use]
+    pub fn bounding_radius_m(&self) -> f64 {
+        match self {
+            Emitter::Point => 0.0,
+            Emitter::SoftDisc { diameter_m, .. } => diameter_m / 2.0,
+            Emitter::Panel { width_m, height_m, disc, .. } => {
+                if *disc {
+                    width_m / 2.0
+                } else {
+                    0.5 * (width_m * width_m + height_m * height_m).sqrt()
+                }
+            }
+        }
+    }
+    /// Short name of the type, as in scene files.
+    #[must_use]
+    pub fn type_name(&self) -> &'static str {
+        match self {
+            Emitter::Point => "point",
+            Emitter::SoftDisc { .. } => "soft",
+            Emitter::Panel { .. } => "panel",
+        }
+    }
+}
+
+/// How intensity varies with direction.
+#[derive(Debug, Clone)]
+pub enum Distribution {
+    /// Same intensity in every direction (the note's sources).
+    Isotropic,
+    /// A spotlight aimed along `aim` with a GDTF beam/field profile.
+    Spot { aim: DVec3, beam: BeamProfile },
+    /// An IES LM-63 photometric profile; its photometric axis (γ = 0) is
+    /// aligned with `aim`, its C = 0 half-plane contains `up`.
+    Ies { aim: DVec3, up: DVec3, profile: Arc<IesProfile>, peak_cd: f64 },
+}
+
+impl PartialEq for Distribution {
+    fn eq(&self, other: &Self) -> bool {
+        match (self, other) {
+            (Distribution::Isotropic, Distribution::Isotropic) => true,
+            (Distribution::Spot { aim: a, beam: b }, Distribution::Spot { aim: c, beam: d }) => {
+                a == c && b == d
+            }
+            (
+                Distribution::Ies { aim: a, up: b, profile: p, .. },
+                Distribution::Ies { aim: c, up: d, profile: q, .. },
+            ) => a == c && b == d && Arc::ptr_eq(p, q),
+            _ => false,
+        }
+    }
+}
+
+/// A light source.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Source {
+    pub label: String,
+    pub position_m: DVec3,
+    /// Peak (on-axis) intensity I₀: "rel." or cd, see [`Settings::units`].
+    /// For a spot or IES source this is the on-axis value.
+    pub intensity: f64,
+    /// Linear sRGB weights applied per channel, gel included. In
+    /// photometric units it is normalised to luminance Y = 1 before the
+    /// gel, so that the luminance of the result is in lux.
+    pub colour: Rgb,
+    /// How the colour was specified (for reports).
+    pub colour_description: String,
+    pub emitter: Emitter,
+    pub distribution: Distribution,
+    pub enabled: bool,
+}
+
+/// Thresholds of the analysis; see [`crate::analysis`]. Part of the scene so
+/// that a scene file can change them.
+pub use crate::analysis::Criteria;
+
+/// A validated scene.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scene {
+    pub name: String,
+    pub description: String,
+    pub settings: Settings,
+    pub surfaces: Vec<Surface>,
+    pub occluders: Vec<Occluder>,
+    pub sources: Vec<Source>,
+    pub criteria: Criteria,
+}
+
+impl Scene {
+    /// The enabled sources, with their index in [`Scene::sources`].
+    pub fn enabled_sources(&self) -> impl Iterator<Item = (usize, &Source)> {
+        self.sources.iter().enumerate().filter(|(_, s)| s.enabled)
+    }
+}
