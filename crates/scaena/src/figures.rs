@@ -31,6 +31,43 @@ pub fn source_swatch(c: [f64; 3]) -> String {
     format!("#{:02x}{:02x}{:02x}", e[0], e[1], e[2])
 }
 
+/// A number for people: 3 significant digits, no exponent below 1e6.
+#[must_use]
+pub fn fmt_num(x: f64) -> String {
+    if !x.is_finite() {
+        return "unbounded".into();
+    }
+    let a = x.abs();
+    if a == 0.0 {
+        "0".into()
+    } else if a >= 1e6 {
+        format!("{x:.2e}")
+    } else if a >= 100.0 {
+        format!("{x:.0}")
+    } else if a >= 10.0 {
+        format!("{x:.1}")
+    } else if a >= 1.0 {
+        format!("{x:.2}")
+    } else if a >= 0.001 {
+        format!("{x:.3}")
+    } else {
+        format!("{x:.2e}")
+    }
+}
+
+/// A short description of a source for legends.
+fn source_legend(scene: &Scene, src: &crate::scene::Source) -> String {
+    use crate::scene::{Distribution, Emitter};
+    let kind = match (&src.emitter, &src.distribution) {
+        (_, Distribution::Spot { beam, .. }) => format!("spot {}°/{}°", fmt_num(beam.beam_angle_deg()), fmt_num(beam.field_angle_deg())),
+        (_, Distribution::Ies { .. }) => "IES profile".to_string(),
+        (Emitter::Point, _) => "point".to_string(),
+        (Emitter::SoftDisc { diameter_m, subsources }, _) => format!("soft ⌀ {} m, N = {subsources}", fmt_num(*diameter_m)),
+        (Emitter::Panel { width_m, height_m, .. }, _) => format!("panel {} × {} m", fmt_num(*width_m), fmt_num(*height_m)),
+    };
+    format!("{} ({kind}, I = {} {})", src.label, fmt_num(src.intensity), scene.settings.units.intensity_label())
+}
+
 /// A tick label without "-0".
 fn tick(t: f64) -> String {
     let r = t.round();
@@ -218,12 +255,29 @@ fn stage_view(svg: &mut String, scene: &Scene, v: &View, pr: Projection, title: 
             shape_outline(svg, v, pr, sh);
         }
     }
+    let mut placed: Vec<(f64, f64)> = Vec::new();
     for (k, (_, src)) in scene.enabled_sources().enumerate() {
         let col = OKABE_ITO[k % OKABE_ITO.len()];
         let (a, b) = pr.map(src.position_m);
+        let inside = a >= v.a.0 && a <= v.a.1 && b >= v.b.0 && b <= v.b.1;
+        let (x, y) = (v.x(a.clamp(v.a.0, v.a.1)), v.y(b.clamp(v.b.0, v.b.1)));
         let r = (src.emitter.bounding_radius_m() * v.scale()).max(7.0);
-        let _ = write!(svg, r#"<circle cx="{:.1}" cy="{:.1}" r="{r:.1}" fill="{}" stroke="{col}" stroke-width="3"/>"#, v.x(a), v.y(b), source_swatch(src.colour));
-        let _ = write!(svg, r##"<text x="{:.1}" y="{:.1}" font-size="12" fill="#111" stroke="#fff" stroke-width="3" paint-order="stroke">{}</text>"##, v.x(a) + r + 3.0, v.y(b) - 4.0, esc(&src.label));
+        let mut label = src.label.clone();
+        if inside {
+            let _ = write!(svg, r#"<circle cx="{x:.1}" cy="{y:.1}" r="{r:.1}" fill="{}" stroke="{col}" stroke-width="3"/>"#, source_swatch(src.colour));
+        } else {
+            let _ = write!(svg, r#"<rect x="{:.1}" y="{:.1}" width="14" height="14" fill="{}" stroke="{col}" stroke-width="3" transform="rotate(45 {x:.1} {y:.1})"/>"#, x - 7.0, y - 7.0, source_swatch(src.colour));
+            label = format!("{label} (off view at {}, {})", fmt_num(a), fmt_num(b));
+        }
+        // Stagger labels of sources that land on the same spot.
+        let mut ly = y - 4.0;
+        while placed.iter().any(|&(px, py)| (px - x).abs() < 60.0 && (py - ly).abs() < 13.0) {
+            ly += 14.0;
+        }
+        placed.push((x, ly));
+        let lx = if x > v.x0 + v.w - 90.0 { x - r - 3.0 } else { x + r + 3.0 };
+        let anchor = if x > v.x0 + v.w - 90.0 { "end" } else { "start" };
+        let _ = write!(svg, r##"<text x="{lx:.1}" y="{ly:.1}" font-size="12" text-anchor="{anchor}" fill="#111" stroke="#fff" stroke-width="3" paint-order="stroke">{}</text>"##, esc(&label));
     }
     let _ = write!(svg, "</g>");
 }
@@ -235,9 +289,6 @@ fn bounds_of(scene: &Scene, pr: Projection) -> ((f64, f64), (f64, f64)) {
             pts.push(pr.map(s.from_uv(a * s.width_m / 2.0, b * s.height_m / 2.0)));
         }
     }
-    for (_, s) in scene.enabled_sources() {
-        pts.push(pr.map(s.position_m));
-    }
     for o in &scene.occluders {
         for sh in &o.shapes {
             let (c, r) = crate::occluder::bounding_sphere(sh);
@@ -248,11 +299,25 @@ fn bounds_of(scene: &Scene, pr: Projection) -> ((f64, f64), (f64, f64)) {
     if matches!(pr, Projection::Side) {
         pts.push((pts.first().map_or(0.0, |p| p.0), 0.0));
     }
-    let a0 = pts.iter().map(|p| p.0).fold(f64::INFINITY, f64::min) - 0.5;
-    let a1 = pts.iter().map(|p| p.0).fold(f64::NEG_INFINITY, f64::max) + 0.5;
-    let b0 = pts.iter().map(|p| p.1).fold(f64::INFINITY, f64::min) - 0.5;
-    let b1 = pts.iter().map(|p| p.1).fold(f64::NEG_INFINITY, f64::max) + 0.5;
-    ((a0, a1), (b0, b1))
+    let bb = |pts: &[(f64, f64)]| {
+        (
+            pts.iter().map(|p| p.0).fold(f64::INFINITY, f64::min),
+            pts.iter().map(|p| p.0).fold(f64::NEG_INFINITY, f64::max),
+            pts.iter().map(|p| p.1).fold(f64::INFINITY, f64::min),
+            pts.iter().map(|p| p.1).fold(f64::NEG_INFINITY, f64::max),
+        )
+    };
+    // Sources within 4 m of the stage widen the view; farther ones (a
+    // follow-spot at the back of the hall) are drawn at its edge.
+    let (a0, a1, b0, b1) = bb(&pts);
+    for (_, s) in scene.enabled_sources() {
+        let (a, b) = pr.map(s.position_m);
+        if a > a0 - 4.0 && a < a1 + 4.0 && b > b0 - 4.0 && b < b1 + 4.0 {
+            pts.push((a, b));
+        }
+    }
+    let (a0, a1, b0, b1) = bb(&pts);
+    ((a0 - 0.5, a1 + 0.5), (b0 - 0.5, b1 + 0.5))
 }
 
 /// The wall image with per-source shadow outlines (v = 0.5) and a metre
@@ -280,6 +345,18 @@ fn surface_panel(svg: &mut String, scene: &Scene, sr: &SurfaceRender, x0: f64, y
             let _ = write!(d, "M{:.1} {:.1}L{:.1} {:.1}", x0 + (a + 0.5) * px, y0 + (b + 0.5) * py, x0 + (c + 0.5) * px, y0 + (e + 0.5) * py);
         }
         let _ = write!(svg, r#"<path d="{d}" fill="none" stroke="{col}" stroke-width="2.5"/>"#);
+    }
+    // Where the display saturates (some channel ≥ 0.98 after tonemapping),
+    // brightness differences are hidden: outline those pixels in red.
+    let tone = crate::tonemap::tonemap_rgb(&sr.rgb, scene.settings.exposure);
+    let sat: Vec<f32> = tone.chunks_exact(3).map(|t| t.iter().copied().fold(0.0f32, f32::max)).collect();
+    let segs = crate::analysis::contour::contour_segments(&sat, sr.nx, sr.ny, 0.98, &|_| true);
+    if !segs.is_empty() {
+        let mut d = String::new();
+        for [a, b, c, e] in segs {
+            let _ = write!(d, "M{:.1} {:.1}L{:.1} {:.1}", x0 + (a + 0.5) * px, y0 + (b + 0.5) * py, x0 + (c + 0.5) * px, y0 + (e + 0.5) * py);
+        }
+        let _ = write!(svg, r##"<path d="{d}" fill="none" stroke="#d00" stroke-width="1.5" stroke-dasharray="3 2"/><text x="{:.1}" y="{:.1}" font-size="11" fill="#d00" text-anchor="end">red dashes: display saturated</text>"##, x0 + iw - 4.0, y0 + 14.0);
     }
     // Metre ticks along u and v (world coordinates when axis-aligned).
     let (u_name, u_off, u_sign) = axis_of(surface.u, surface.centre_m);
@@ -310,7 +387,7 @@ fn surface_panel(svg: &mut String, scene: &Scene, sr: &SurfaceRender, x0: f64, y
     for (k, l) in sr.layers.iter().enumerate() {
         let src = &scene.sources[l.source];
         let col = OKABE_ITO[k % OKABE_ITO.len()];
-        let text = format!("{} ({}, I = {} {})", src.label, src.emitter.type_name(), src.intensity, scene.settings.units.intensity_label());
+        let text = source_legend(scene, src);
         if lx + 8.0 * text.len() as f64 > x0 + iw + 60.0 {
             lx = x0;
             ly += 16.0;
@@ -387,7 +464,7 @@ fn verdict_panel(svg: &mut String, analysis: &Analysis, sa: &SurfaceAnalysis, x0
         y += 54.0;
     }
     let sh = &sa.shadows;
-    let fmt = |x: Option<f64>| x.map_or("unbounded".to_string(), |v| format!("{v:.2}"));
+    let fmt = |x: Option<f64>| x.map_or("unbounded".to_string(), fmt_num);
     let lines = [
         format!("shadows: {} region(s) from {}", sh.shadow_count, if sh.sources_casting_shadows.is_empty() { "no source".to_string() } else { sh.sources_casting_shadows.join(", ") }),
         {
@@ -396,7 +473,7 @@ fn verdict_panel(svg: &mut String, analysis: &Analysis, sa: &SurfaceAnalysis, x0
         },
         format!("colour mixing: {} ({:.2} m²)", if sa.colour_mixing.detected { "yes" } else { "no" }, sa.colour_mixing.mixing_area_m2),
         format!("contrast: tonemapped max/min {}, lit/shadow {}, U0 = Emin/Eavg {}", fmt(sa.contrast.tonemapped_max_over_min), fmt(sa.contrast.lit_over_shadow), fmt(sa.contrast.uniformity_u0)),
-        format!("illuminance: min {:.3}, avg {:.3}, max {:.3}", sa.illuminance.min, sa.illuminance.avg, sa.illuminance.max),
+        format!("illuminance on \"{}\": Emin {}, Eavg {}, Emax {} {}", sa.surface, fmt_num(sa.illuminance.min), fmt_num(sa.illuminance.avg), fmt_num(sa.illuminance.max), sa.illuminance_unit),
     ];
     for l in lines {
         let _ = write!(svg, r##"<text x="{x0:.1}" y="{:.1}" font-size="12">{}</text>"##, y + 12.0, esc(&l));
@@ -413,7 +490,7 @@ fn verdict_panel(svg: &mut String, analysis: &Analysis, sa: &SurfaceAnalysis, x0
 pub fn scene_figure(scene: &Scene, render: &Render, analysis: &Analysis, title: &str) -> String {
     let width = 1280.0;
     let extra = render.surfaces.len().saturating_sub(1);
-    let height = 940.0 + 330.0 * extra as f64;
+    let height = 970.0 + 360.0 * extra as f64;
     let mut svg = String::new();
     let _ = write!(svg, r##"<svg xmlns="http://www.w3.org/2000/svg" width="{width}" height="{height}" viewBox="0 0 {width} {height}" font-family="sans-serif"><rect width="100%" height="100%" fill="#ffffff"/>"##);
     let _ = write!(svg, r##"<text x="20" y="30" font-size="20" font-weight="bold">SCAENA — {}</text><text x="20" y="50" font-size="13" fill="#444">{}</text>"##, esc(title), esc(&scene.description));
@@ -423,14 +500,14 @@ pub fn scene_figure(scene: &Scene, render: &Render, analysis: &Analysis, title: 
         let vp = View::fit(800.0, 90.0, 450.0, 330.0, (a0, a1), (b0, b1));
         stage_view(&mut svg, scene, &vp, Projection::Plan, "Plan (top view)", "x (m)", "z (m) → towards the wall");
         let ((a0, a1), (b0, b1)) = bounds_of(scene, Projection::Side);
-        let vs = View::fit(800.0, 500.0, 450.0, 300.0, (a0, a1), (b0, b1));
+        let vs = View::fit(800.0, 545.0, 450.0, 300.0, (a0, a1), (b0, b1));
         stage_view(&mut svg, scene, &vs, Projection::Side, "Side elevation (from stage left)", "z (m) → towards the wall", "y (m)");
-        profile_panel(&mut svg, scene, sr, sa, 60.0, 500.0, 640.0, 150.0);
-        verdict_panel(&mut svg, analysis, sa, 60.0, 720.0, 640.0);
+        profile_panel(&mut svg, scene, sr, sa, 60.0, 545.0, 640.0, 140.0);
+        verdict_panel(&mut svg, analysis, sa, 60.0, 752.0, 640.0);
     }
     for (i, (sr, _sa)) in render.surfaces.iter().zip(&analysis.surfaces).enumerate().skip(1) {
-        let y0 = 940.0 + 330.0 * (i - 1) as f64 + 20.0;
-        surface_panel(&mut svg, scene, sr, 60.0, y0, 640.0, 240.0);
+        let y0 = 970.0 + 360.0 * (i - 1) as f64 + 20.0;
+        surface_panel(&mut svg, scene, sr, 60.0, y0, 640.0, 250.0);
     }
     svg.push_str("</svg>");
     svg

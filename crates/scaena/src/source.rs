@@ -59,14 +59,13 @@ pub fn directional_factor(d: &Distribution, w: DVec3) -> f64 {
             let c = aim.dot(w).clamp(-1.0, 1.0);
             beam.relative(c.acos())
         }
-        Distribution::Ies { aim, up, profile, .. } => {
+        Distribution::Ies { aim, up, profile, peak_cd } => {
             let c = aim.dot(w).clamp(-1.0, 1.0);
             let gamma = c.acos();
             let side = aim.cross(*up);
             let (x, y) = (w.dot(*up), w.dot(side));
             let azimuth = if x == 0.0 && y == 0.0 { 0.0 } else { y.atan2(x).rem_euclid(std::f64::consts::TAU) };
-            let peak = profile.peak_cd();
-            if peak > 0.0 { profile.intensity_cd(gamma, azimuth) / peak } else { 0.0 }
+            if *peak_cd > 0.0 { profile.intensity_cd(gamma, azimuth) / peak_cd } else { 0.0 }
         }
     }
 }

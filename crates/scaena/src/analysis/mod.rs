@@ -162,7 +162,16 @@ pub struct SurfaceAnalysis {
     pub surface: String,
     pub resolution: [usize; 2],
     pub pixel_pitch_m: [f64; 2],
+    /// Emin, Eavg, Emax, U0 of the illuminance (luminance-weighted Y).
     pub illuminance: contrast::Statistics,
+    /// "lx" in photometric units, "rel." in the note's relative units.
+    pub illuminance_unit: String,
+    /// Diffuse reflectance ρ of the surface.
+    pub reflectance: f64,
+    /// Luminance of the (Lambertian) surface, L = ρ E / π.
+    pub luminance: contrast::Statistics,
+    /// "cd/m²" in photometric units, "rel." otherwise.
+    pub luminance_unit: String,
     pub sources: Vec<shadows::SourceShadows>,
     pub shadows: shadows::ShadowSummary,
     pub colour_mixing: mixing::Mixing,
@@ -196,11 +205,24 @@ pub fn analyse_surface(scene: &Scene, surface: &Surface, sr: &SurfaceRender) -> 
     let geometry = geometry::explain(scene, surface, &sources);
     let criteria = verdict::judge(c, &sources, &colour_mixing, &note_v0_1);
     let (px, py) = surface.pitch_m();
+    let stats = contrast::statistics(&y);
+    let k = surface.reflectance / std::f64::consts::PI;
+    let luminance = contrast::Statistics {
+        min: stats.min * k,
+        avg: stats.avg * k,
+        max: stats.max * k,
+        uniformity_u0: stats.uniformity_u0,
+    };
+    let photometric = scene.settings.units == crate::scene::Units::Photometric;
     SurfaceAnalysis {
         surface: surface.label.clone(),
         resolution: [surface.nx, surface.ny],
         pixel_pitch_m: [px, py],
-        illuminance: contrast::statistics(&y),
+        illuminance: stats,
+        illuminance_unit: scene.settings.units.illuminance_label().to_string(),
+        reflectance: surface.reflectance,
+        luminance,
+        luminance_unit: if photometric { "cd/m²" } else { "rel." }.to_string(),
         sources,
         shadows: summary,
         colour_mixing,

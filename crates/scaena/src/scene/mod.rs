@@ -236,7 +236,9 @@ pub enum Distribution {
     /// A spotlight aimed along `aim` with a GDTF beam/field profile.
     Spot { aim: DVec3, beam: BeamProfile },
     /// An IES LM-63 photometric profile; its photometric axis (γ = 0) is
-    /// aligned with `aim`, its C = 0 half-plane contains `up`.
+    /// aligned with `aim`, its C = 0 half-plane contains `up`. `peak_cd` is
+    /// the profile's own peak; the source's intensity is that peak times
+    /// its `ies_multiplier`.
     Ies { aim: DVec3, up: DVec3, profile: Arc<IesProfile>, peak_cd: f64 },
 }
 

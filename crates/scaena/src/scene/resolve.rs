@@ -385,8 +385,11 @@ fn resolve_source(i: usize, s: &SourceFile, units: Units, ctx: &Ctx) -> Result<S
         if s.intensity.is_some() || s.flux_lm.is_some() {
             return Err(SceneError::field(f("intensity"), "an IES source takes its intensity from the profile; scale it with ies_multiplier"));
         }
-        let peak = profile.peak_cd() * mult;
-        (Distribution::Ies { aim, up, profile: Arc::new(profile), peak_cd: peak }, mult)
+        let peak = profile.peak_cd();
+        if !(peak > 0.0) {
+            return Err(SceneError::field(f("ies"), "the IES profile has no light (all candela values are 0)"));
+        }
+        (Distribution::Ies { aim, up, profile: Arc::new(profile), peak_cd: peak }, peak * mult)
     } else {
         if s.flux_lm.is_some() {
             return Err(SceneError::field(f("flux_lm"), "is only valid for spots (with beam angles)"));

@@ -1,0 +1,382 @@
+// Plan (x–z, from above) and side (z–y) views of the stage, as SVG. Lights
+// and occluders are focusable groups: drag them with the mouse, or move them
+// with the arrow keys.
+
+const SVG_NS = "http://www.w3.org/2000/svg";
+const PX_PER_M = 62; // SVG units per metre (the SVG scales to its box)
+const MARGIN = { left: 44, right: 14, top: 12, bottom: 38 };
+
+/** The point of an occluder that a drag moves (all its points move with it). */
+export function occluderAnchor(o) {
+  switch (o.kind) {
+    case "person": return o.position_m;
+    case "cylinder": return o.base_m;
+    case "sphere": return o.centre_m;
+    case "box": return o.min_m.map((a, i) => (a + o.max_m[i]) / 2);
+    default: return [0, 0, 0];
+  }
+}
+
+/** Move an occluder so that its anchor is at `p` (in place). */
+export function moveOccluder(o, p) {
+  const a = occluderAnchor(o);
+  const d = p.map((v, i) => v - a[i]);
+  const add = (q) => q.map((v, i) => round(v + d[i]));
+  switch (o.kind) {
+    case "person": o.position_m = add(o.position_m); break;
+    case "cylinder": o.base_m = add(o.base_m); break;
+    case "sphere": o.centre_m = add(o.centre_m); break;
+    case "box": o.min_m = add(o.min_m); o.max_m = add(o.max_m); break;
+    default: break;
+  }
+}
+
+/** `v` rounded to a multiple of `step` (never -0). */
+export function round(v, step = 0.001) {
+  return Number((Math.round(v / step) * step).toFixed(3)) || 0;
+}
+
+/** Occluder solids for drawing: { type: 'cyl'|'sphere'|'box', ... }. */
+function solids(o) {
+  const label = o.label || o.kind;
+  switch (o.kind) {
+    case "person": {
+      const h = o.height_m ?? 1.8, r = o.body_radius_m ?? 0.25, hr = o.head_radius_m ?? 0.12;
+      const [x, y, z] = o.position_m;
+      return { label, parts: [
+        { type: "cyl", base: [x, y, z], r, h, cls: "body" },
+        { type: "sphere", c: [x, y + h - 0.1, z], r: hr, cls: "head" },
+      ] };
+    }
+    case "cylinder": return { label, parts: [{ type: "cyl", base: o.base_m, r: o.radius_m, h: o.height_m, cls: "body" }] };
+    case "sphere": return { label, parts: [{ type: "sphere", c: o.centre_m, r: o.radius_m, cls: "body" }] };
+    case "box": return { label, parts: [{ type: "box", min: o.min_m, max: o.max_m, cls: "body" }] };
+    default: return { label, parts: [] };
+  }
+}
+
+/** Corners of a surface (world), from its scene-file description. */
+export function surfaceCorners(s) {
+  const norm = (v) => { const l = Math.hypot(...v) || 1; return v.map((x) => x / l); };
+  const n = norm(s.normal);
+  let u = s.u_axis ? norm(s.u_axis) : (Math.abs(n[0]) > 0.9 ? [0, 0, 1] : [1, 0, 0]);
+  const d = u[0] * n[0] + u[1] * n[1] + u[2] * n[2];
+  u = norm(u.map((x, i) => x - d * n[i]));
+  const v = [u[1] * n[2] - u[2] * n[1], u[2] * n[0] - u[0] * n[2], u[0] * n[1] - u[1] * n[0]];
+  const [w, h] = s.size_m;
+  const c = s.centre_m;
+  const at = (a, b) => c.map((x, i) => x + a * u[i] + b * v[i]);
+  return { corners: [at(-w / 2, -h / 2), at(w / 2, -h / 2), at(w / 2, h / 2), at(-w / 2, h / 2)], n, u, v, c };
+}
+
+/** Where the ray from `s` through `p` meets the plane of surface `sf` (or null). */
+function hitPlane(s, p, sf) {
+  const dir = p.map((x, i) => x - s[i]);
+  const denom = dir[0] * sf.n[0] + dir[1] * sf.n[1] + dir[2] * sf.n[2];
+  if (Math.abs(denom) < 1e-9) return null;
+  const t = ((sf.c[0] - s[0]) * sf.n[0] + (sf.c[1] - s[1]) * sf.n[1] + (sf.c[2] - s[2]) * sf.n[2]) / denom;
+  if (t <= 1) return null;
+  return s.map((x, i) => x + t * dir[i]);
+}
+
+function el(tag, attrs = {}, parent = null) {
+  const e = document.createElementNS(SVG_NS, tag);
+  for (const [k, v] of Object.entries(attrs)) e.setAttribute(k, String(v));
+  if (parent) parent.appendChild(e);
+  return e;
+}
+
+export function esc(s) {
+  return String(s).replace(/[&<>"']/g, (c) => ({ "&": "&amp;", "<": "&lt;", ">": "&gt;", '"': "&quot;", "'": "&#39;" }[c]));
+}
+
+function niceStep(range) {
+  const raw = range / 8;
+  const p = 10 ** Math.floor(Math.log10(raw));
+  for (const m of [1, 2, 5, 10]) if (m * p >= raw) return m * p;
+  return 10 * p;
+}
+
+/**
+ * One view of the stage. `kind` is "plan" (horizontal x, vertical z) or
+ * "side" (horizontal z, vertical y). `hooks`: { scene(), colourOf(i),
+ * move(item, worldPoint, done), select(item), selected() }.
+ */
+export class StageView {
+  constructor(svg, kind, hooks) {
+    this.svg = svg;
+    this.kind = kind;
+    this.hooks = hooks;
+    this.bounds = null;
+    this.back = el("g", { class: "back" }, svg);
+    this.front = el("g", { class: "front" }, svg);
+    this.groups = new Map();
+    this.drag = null;
+  }
+
+  /** Horizontal and vertical world coordinates of a point. */
+  hv(p) { return this.kind === "plan" ? [p[0], p[2]] : [p[2], p[1]]; }
+
+  /** A world point with the view's two coordinates replaced. */
+  withHv(p, h, v) {
+    return this.kind === "plan" ? [h, p[1], v] : [p[0], v, h];
+  }
+
+  axisNames() { return this.kind === "plan" ? ["x", "z"] : ["z", "y"]; }
+
+  /** Choose the visible area from the scene (kept during a drag). */
+  fit(scene, force = false) {
+    const pts = [];
+    for (const s of scene.source || []) pts.push(this.hv(s.position_m));
+    for (const o of scene.occluder || []) pts.push(this.hv(occluderAnchor(o)));
+    for (const s of scene.surface || []) for (const c of surfaceCorners(s).corners) pts.push(this.hv(c));
+    let [h0, h1, v0, v1] = this.kind === "plan" ? [-3.5, 3.5, -0.5, 5.5] : [-0.5, 5.5, 0, 3.6];
+    for (const [h, v] of pts) {
+      h0 = Math.min(h0, h - 0.5); h1 = Math.max(h1, h + 0.5);
+      v0 = Math.min(v0, v - 0.4); v1 = Math.max(v1, v + 0.4);
+    }
+    if (this.kind === "side") v0 = Math.min(v0, 0);
+    const b = { h0: Math.floor(h0 * 2) / 2, h1: Math.ceil(h1 * 2) / 2, v0: Math.floor(v0 * 2) / 2, v1: Math.ceil(v1 * 2) / 2 };
+    const old = this.bounds;
+    const inside = old && pts.every(([h, v]) => h > old.h0 && h < old.h1 && v > old.v0 && v < old.v1);
+    if (!force && inside) return;
+    this.bounds = b;
+    const w = (b.h1 - b.h0) * PX_PER_M + MARGIN.left + MARGIN.right;
+    const hgt = (b.v1 - b.v0) * PX_PER_M + MARGIN.top + MARGIN.bottom;
+    this.svg.setAttribute("viewBox", `0 0 ${w.toFixed(1)} ${hgt.toFixed(1)}`);
+    this.size = [w, hgt];
+  }
+
+  toSvg([h, v]) {
+    const b = this.bounds;
+    return [MARGIN.left + (h - b.h0) * PX_PER_M, MARGIN.top + (b.v1 - v) * PX_PER_M];
+  }
+
+  fromSvg([x, y]) {
+    const b = this.bounds;
+    return [b.h0 + (x - MARGIN.left) / PX_PER_M, b.v1 - (y - MARGIN.top) / PX_PER_M];
+  }
+
+  eventPoint(ev) {
+    const m = this.svg.getScreenCTM();
+    if (!m) return [0, 0];
+    const p = new DOMPoint(ev.clientX, ev.clientY).matrixTransform(m.inverse());
+    return [p.x, p.y];
+  }
+
+  drawBack(scene, surfaceIndex) {
+    const b = this.bounds;
+    const g = this.back;
+    g.textContent = "";
+    const grid = el("g", { class: "grid" }, g);
+    const step = niceStep(Math.max(b.h1 - b.h0, b.v1 - b.v0)) >= 1 ? 1 : 0.5;
+    const [hn, vn] = this.axisNames();
+    for (let h = Math.ceil(b.h0 / step) * step; h <= b.h1 + 1e-9; h += step) {
+      const [x] = this.toSvg([h, 0]);
+      el("line", { x1: x, x2: x, y1: MARGIN.top, y2: this.size[1] - MARGIN.bottom, class: Math.abs(h) < 1e-9 ? "axis" : "" }, grid);
+      if (Math.abs(h / 1 - Math.round(h)) < 1e-9) {
+        const t = el("text", { x, y: this.size[1] - MARGIN.bottom + 15, "text-anchor": "middle" }, grid);
+        t.textContent = String(Math.round(h));
+      }
+    }
+    for (let v = Math.ceil(b.v0 / step) * step; v <= b.v1 + 1e-9; v += step) {
+      const [, y] = this.toSvg([0, v]);
+      el("line", { x1: MARGIN.left, x2: this.size[0] - MARGIN.right, y1: y, y2: y, class: Math.abs(v) < 1e-9 ? "axis" : "" }, grid);
+      if (Math.abs(v - Math.round(v)) < 1e-9) {
+        const t = el("text", { x: MARGIN.left - 6, y: y + 4, "text-anchor": "end" }, grid);
+        t.textContent = String(Math.round(v));
+      }
+    }
+    const xl = el("text", { x: this.size[0] - MARGIN.right, y: this.size[1] - 6, "text-anchor": "end", class: "axis-label" }, g);
+    xl.textContent = `${hn} (m) →`;
+    const yl = el("text", { x: 4, y: MARGIN.top + 10, class: "axis-label" }, g);
+    yl.textContent = `${vn} ↑`;
+    if (this.kind === "side") {
+      const [, y0] = this.toSvg([0, 0]);
+      el("line", { x1: MARGIN.left, x2: this.size[0] - MARGIN.right, y1: y0, y2: y0, stroke: "#8a7a5a", "stroke-width": 3 }, g);
+    }
+    // receiving surfaces
+    const surfs = (scene.surface || []).map(surfaceCorners);
+    surfs.forEach((sf, i) => {
+      const pts = sf.corners.map((c) => this.toSvg(this.hv(c)));
+      el("polygon", { points: pts.map((p) => p.join(",")).join(" "), class: "surface-shape" + (i === surfaceIndex ? " current" : "") }, g);
+      const cx = pts.reduce((a, p) => a + p[0], 0) / 4;
+      const cy = Math.min(...pts.map((p) => p[1]));
+      const t = el("text", { x: cx, y: Math.max(12, cy - 6), "text-anchor": "middle", class: "surface-label" }, g);
+      t.textContent = scene.surface[i].label || `surface ${i + 1}`;
+    });
+    // rays from each light through each occluder's middle to the current surface
+    const sf = surfs[surfaceIndex];
+    if (sf) {
+      for (const s of scene.source || []) {
+        if (s.enabled === false) continue;
+        for (const o of scene.occluder || []) {
+          const a = occluderAnchor(o);
+          const mid = o.kind === "person" ? [a[0], a[1] + (o.height_m ?? 1.8) / 2, a[2]] : a;
+          const hit = hitPlane(s.position_m, mid, sf);
+          if (!hit) continue;
+          const [x1, y1] = this.toSvg(this.hv(s.position_m));
+          const [x2, y2] = this.toSvg(this.hv(hit));
+          el("line", { x1, y1, x2, y2, class: "ray" }, g);
+        }
+      }
+    }
+  }
+
+  /** Draw everything (keeps the item groups, so drag and focus survive). */
+  draw(scene, surfaceIndex = 0) {
+    if (!this.bounds) this.fit(scene, true);
+    this.drawBack(scene, surfaceIndex);
+    const want = [];
+    (scene.source || []).forEach((s, i) => want.push({ key: `s${i}`, type: "source", index: i }));
+    (scene.occluder || []).forEach((o, i) => want.push({ key: `o${i}`, type: "occluder", index: i }));
+    const keys = new Set(want.map((w) => w.key));
+    for (const [k, g] of this.groups) if (!keys.has(k)) { g.remove(); this.groups.delete(k); }
+    // occluders below lights
+    for (const w of want.filter((x) => x.type === "occluder").concat(want.filter((x) => x.type === "source"))) {
+      let g = this.groups.get(w.key);
+      if (!g) {
+        g = this.makeGroup(w);
+        this.groups.set(w.key, g);
+      }
+      this.front.appendChild(g); // keeps the order
+      this.fill(g, w, scene);
+    }
+  }
+
+  makeGroup(w) {
+    const g = el("g", { tabindex: 0, role: "button", "data-key": w.key, "data-kind": this.kind });
+    g.addEventListener("pointerdown", (ev) => this.onDown(ev, g));
+    g.addEventListener("pointermove", (ev) => this.onMove(ev, g));
+    g.addEventListener("pointerup", (ev) => this.onUp(ev, g));
+    g.addEventListener("pointercancel", (ev) => this.onUp(ev, g));
+    g.addEventListener("keydown", (ev) => this.onKey(ev, g));
+    g.addEventListener("focus", () => this.hooks.select(this.itemOf(g), false));
+    return g;
+  }
+
+  itemOf(g) {
+    const key = g.getAttribute("data-key");
+    return { type: key[0] === "s" ? "source" : "occluder", index: Number(key.slice(1)) };
+  }
+
+  pointOf(item, scene) {
+    return item.type === "source" ? scene.source[item.index].position_m : occluderAnchor(scene.occluder[item.index]);
+  }
+
+  fill(g, w, scene) {
+    const sel = this.hooks.selected();
+    const selected = !!sel && sel.type === w.type && sel.index === w.index;
+    const off = w.type === "source" && scene.source[w.index].enabled === false;
+    g.setAttribute("class", `item ${w.type === "source" ? "source" : "person"}${selected ? " selected" : ""}${off ? " off" : ""}`);
+    const [hn, vn] = this.axisNames();
+    if (w.type === "source") {
+      const s = scene.source[w.index];
+      const [x, y] = this.toSvg(this.hv(s.position_m));
+      const col = this.hooks.colourOf(w.index);
+      const d = s.type === "soft" && s.diameter_m ? s.diameter_m * PX_PER_M : 0;
+      const label = s.label || `source ${w.index + 1}`;
+      g.innerHTML =
+        `<circle class="hit" cx="${x}" cy="${y}" r="16"/>` +
+        (d > 4 ? `<circle class="size" cx="${x}" cy="${y}" r="${d / 2}"/>` : "") +
+        `<circle class="lamp" cx="${x}" cy="${y}" r="8" fill="${col}"/>` +
+        `<circle class="ring" cx="${x}" cy="${y}" r="14"/>` +
+        `<text class="label" x="${x + 12}" y="${y - 10}">${esc(label)}${off ? " (off)" : ""}</text>`;
+      const p = s.position_m;
+      g.setAttribute("aria-label", `Light ${label}${off ? ", off" : ""}: x ${p[0].toFixed(2)} m, y ${p[1].toFixed(2)} m, z ${p[2].toFixed(2)} m. Arrow keys move it in ${hn} and ${vn}.`);
+    } else {
+      const o = scene.occluder[w.index];
+      const sol = solids(o);
+      let html = "";
+      let box = [Infinity, Infinity, -Infinity, -Infinity];
+      const grow = (x0, y0, x1, y1) => { box = [Math.min(box[0], x0), Math.min(box[1], y0), Math.max(box[2], x1), Math.max(box[3], y1)]; };
+      for (const part of sol.parts) {
+        if (part.type === "sphere" || (part.type === "cyl" && this.kind === "plan")) {
+          const c = part.type === "sphere" ? part.c : part.base;
+          const [x, y] = this.toSvg(this.hv(c));
+          const r = part.r * PX_PER_M;
+          if (part.type === "sphere" && this.kind === "plan" && o.kind === "person") continue; // head hides in the body from above
+          html += `<circle class="${part.cls}" cx="${x}" cy="${y}" r="${r}"/>`;
+          grow(x - r, y - r, x + r, y + r);
+        } else if (part.type === "cyl") {
+          const [x0, y0] = this.toSvg(this.hv([part.base[0], part.base[1] + part.h, part.base[2] - part.r]));
+          const [x1, y1] = this.toSvg(this.hv([part.base[0], part.base[1], part.base[2] + part.r]));
+          html += `<rect class="${part.cls}" x="${Math.min(x0, x1)}" y="${Math.min(y0, y1)}" width="${Math.abs(x1 - x0)}" height="${Math.abs(y1 - y0)}" rx="3"/>`;
+          grow(Math.min(x0, x1), Math.min(y0, y1), Math.max(x0, x1), Math.max(y0, y1));
+        } else if (part.type === "box") {
+          const a = this.toSvg(this.hv(part.min)), b = this.toSvg(this.hv(part.max));
+          html += `<rect class="${part.cls}" x="${Math.min(a[0], b[0])}" y="${Math.min(a[1], b[1])}" width="${Math.abs(b[0] - a[0])}" height="${Math.abs(b[1] - a[1])}"/>`;
+          grow(Math.min(a[0], b[0]), Math.min(a[1], b[1]), Math.max(a[0], b[0]), Math.max(a[1], b[1]));
+        }
+      }
+      const pad = 5;
+      html = `<rect class="hit" x="${box[0] - pad}" y="${box[1] - pad}" width="${box[2] - box[0] + 2 * pad}" height="${box[3] - box[1] + 2 * pad}"/>` + html +
+        `<rect class="ring" x="${box[0] - pad}" y="${box[1] - pad}" width="${box[2] - box[0] + 2 * pad}" height="${box[3] - box[1] + 2 * pad}" rx="4"/>` +
+        `<text class="label" x="${box[2] + 6}" y="${box[1] + 12}">${esc(sol.label)}</text>`;
+      g.innerHTML = html;
+      const p = occluderAnchor(o);
+      g.setAttribute("aria-label", `${o.kind} ${sol.label}: x ${p[0].toFixed(2)} m, y ${p[1].toFixed(2)} m, z ${p[2].toFixed(2)} m. Arrow keys move it in ${hn}${this.movesVertically(o) ? ` and ${vn}` : ""}.`);
+    }
+  }
+
+  /** People stay on the floor: in the side view they move along z only. */
+  movesVertically(o) { return !(this.kind === "side" && o && o.kind === "person"); }
+
+  onDown(ev, g) {
+    if (ev.button !== 0) return;
+    ev.preventDefault();
+    g.focus({ preventScroll: true });
+    g.setPointerCapture(ev.pointerId);
+    const item = this.itemOf(g);
+    const scene = this.hooks.scene();
+    const start = this.hv(this.pointOf(item, scene));
+    const at = this.fromSvg(this.eventPoint(ev));
+    this.drag = { id: ev.pointerId, item, offset: [start[0] - at[0], start[1] - at[1]], moved: false };
+  }
+
+  onMove(ev, g) {
+    const d = this.drag;
+    if (!d || d.id !== ev.pointerId) return;
+    ev.preventDefault();
+    const scene = this.hooks.scene();
+    const at = this.fromSvg(this.eventPoint(ev));
+    const p = this.pointOf(d.item, scene);
+    let [h, v] = [at[0] + d.offset[0], at[1] + d.offset[1]];
+    const o = d.item.type === "occluder" ? scene.occluder[d.item.index] : null;
+    if (!this.movesVertically(o)) v = this.hv(p)[1];
+    const np = this.withHv(p, round(h, 0.01), round(v, 0.01));
+    if (np.every((x, i) => x === p[i])) return;
+    d.moved = true;
+    this.hooks.move(d.item, np, false);
+    void g;
+  }
+
+  onUp(ev, g) {
+    const d = this.drag;
+    if (!d || d.id !== ev.pointerId) return;
+    this.drag = null;
+    if (g.hasPointerCapture(ev.pointerId)) g.releasePointerCapture(ev.pointerId);
+    const scene = this.hooks.scene();
+    this.hooks.move(d.item, this.pointOf(d.item, scene), true);
+  }
+
+  onKey(ev, g) {
+    const dirs = { ArrowLeft: [-1, 0], ArrowRight: [1, 0], ArrowUp: [0, 1], ArrowDown: [0, -1] };
+    const k = dirs[ev.key];
+    if (!k) return;
+    ev.preventDefault();
+    const step = ev.shiftKey ? 0.01 : ev.altKey ? 0.5 : 0.1;
+    const item = this.itemOf(g);
+    const scene = this.hooks.scene();
+    const p = this.pointOf(item, scene);
+    const o = item.type === "occluder" ? scene.occluder[item.index] : null;
+    const [h, v] = this.hv(p);
+    const nv = this.movesVertically(o) ? v + k[1] * step : v;
+    this.hooks.move(item, this.withHv(p, round(h + k[0] * step, 0.001), round(nv, 0.001)), true);
+  }
+
+  focusItem(item) {
+    const g = this.groups.get(`${item.type === "source" ? "s" : "o"}${item.index}`);
+    if (g) g.focus();
+  }
+}

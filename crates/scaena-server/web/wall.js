@@ -1,0 +1,377 @@
+// The image of a receiving surface, drawn on a canvas from the float layers
+// the server returns: tonemapped colour, false-colour illuminance with
+// isolux contours, one light alone, or one light's visibility (penumbra map).
+
+import { PALETTES, paletteCss } from "./palettes.js";
+
+const M = { left: 52, right: 12, top: 8, bottom: 36 };
+
+export const lum = (r, g, b) => 0.2126 * r + 0.7152 * g + 0.0722 * b;
+export const reinhard = (x) => (x > 0 ? x / (1 + x) : 0);
+export function srgbEncode(l) {
+  const x = Math.min(1, Math.max(0, l));
+  return x <= 0.0031308 ? 12.92 * x : 1.055 * x ** (1 / 2.4) - 0.055;
+}
+export function srgbDecode(e) {
+  const x = Math.min(1, Math.max(0, e));
+  return x <= 0.04045 ? x / 12.92 : ((x + 0.055) / 1.055) ** 2.4;
+}
+
+/** "Nice" step for about `n` divisions of `range`. */
+export function niceStep(range, n = 6) {
+  if (!(range > 0)) return 1;
+  const raw = range / n;
+  const p = 10 ** Math.floor(Math.log10(raw));
+  for (const m of [1, 2, 2.5, 5, 10]) if (m * p >= raw * 0.999) return m * p;
+  return 10 * p;
+}
+/** A round number ≥ v (for the top of a scale). */
+export function niceCeil(v) {
+  if (!(v > 0)) return 1;
+  const s = niceStep(v, 5);
+  return Math.ceil(v / s - 1e-9) * s;
+}
+export function fmt(v, digits = 3) {
+  if (!Number.isFinite(v)) return "–";
+  if (v === 0) return "0";
+  const a = Math.abs(v);
+  if (a >= 1000 || a < 0.001) return v.toExponential(2);
+  return Number(v.toPrecision(digits)).toString();
+}
+
+/** Line segments [x1, y1, x2, y2] (pixel-grid units) where field f crosses L. */
+export function contourSegments(f, nx, ny, L) {
+  const out = [];
+  for (let r = 0; r + 1 < ny; r++) {
+    for (let c = 0; c + 1 < nx; c++) {
+      const a = f[r * nx + c], b = f[r * nx + c + 1], d = f[(r + 1) * nx + c], e = f[(r + 1) * nx + c + 1];
+      if (Number.isNaN(a + b + d + e)) continue;
+      const idx = (a >= L ? 8 : 0) | (b >= L ? 4 : 0) | (e >= L ? 2 : 0) | (d >= L ? 1 : 0);
+      if (idx === 0 || idx === 15) continue;
+      const x0 = c + 0.5, y0 = r + 0.5;
+      const t = (p, q) => (q === p ? 0.5 : (L - p) / (q - p));
+      const top = () => [x0 + t(a, b), y0];
+      const right = () => [x0 + 1, y0 + t(b, e)];
+      const bottom = () => [x0 + t(d, e), y0 + 1];
+      const left = () => [x0, y0 + t(a, d)];
+      const seg = (p, q) => out.push(p[0], p[1], q[0], q[1]);
+      const high = (a + b + d + e) / 4 >= L;
+      switch (idx) {
+        case 1: case 14: seg(left(), bottom()); break;
+        case 2: case 13: seg(bottom(), right()); break;
+        case 3: case 12: seg(left(), right()); break;
+        case 4: case 11: seg(top(), right()); break;
+        case 6: case 9: seg(top(), bottom()); break;
+        case 7: case 8: seg(left(), top()); break;
+        case 5: if (high) { seg(left(), top()); seg(bottom(), right()); } else { seg(top(), right()); seg(left(), bottom()); } break;
+        case 10: if (high) { seg(top(), right()); seg(left(), bottom()); } else { seg(left(), top()); seg(bottom(), right()); } break;
+        default: break;
+      }
+    }
+  }
+  return out;
+}
+
+function axisName(vec) {
+  const names = ["x", "y", "z"];
+  for (let i = 0; i < 3; i++) if (Math.abs(Math.abs(vec[i]) - 1) < 1e-6) return { name: names[i], i, sign: Math.sign(vec[i]) };
+  return null;
+}
+
+export class WallView {
+  constructor(canvas, legend) {
+    this.canvas = canvas;
+    this.legend = legend;
+    this.surf = null;
+    this.opts = null;
+    this.cursor = null;
+    this.image = document.createElement("canvas");
+    this.lockedMax = null;
+    this.info = null;
+    new ResizeObserver(() => this.draw()).observe(canvas);
+  }
+
+  /** New data (decoded surface of a render) or new view options. */
+  set(surf, opts) {
+    this.surf = surf;
+    this.opts = opts;
+    this.compute();
+    this.draw();
+    this.drawLegend();
+  }
+
+  layer() {
+    const s = this.surf, o = this.opts;
+    if (!s || !s.layers) return null;
+    return s.layers.find((l) => l.source === o.source) || null;
+  }
+
+  /** Fill the offscreen image and the scalar field for contours. */
+  compute() {
+    const s = this.surf, o = this.opts;
+    if (!s) return;
+    const n = s.nx * s.ny;
+    const img = new ImageData(s.nx, s.ny);
+    const px = img.data;
+    const exp = o.exposure;
+    let field = null, levels = [], max = 0, palette = "viridis", note = "";
+    const mode = o.mode;
+    const layer = this.layer();
+    const needsLayer = mode !== "colour" && mode !== "illuminance";
+    if (needsLayer && !layer) {
+      // the chosen light is off: nothing of it reaches the surface
+      for (let i = 0; i < n; i++) { px[4 * i] = 40; px[4 * i + 1] = 40; px[4 * i + 2] = 40; px[4 * i + 3] = 255; }
+      this.info = { mode, field: null, levels: [], max: 0, palette, note: "This light is off: it sends nothing." };
+      this.image.width = s.nx; this.image.height = s.ny;
+      this.image.getContext("2d").putImageData(img, 0, 0);
+      return;
+    }
+    if (mode === "colour" || mode === "source-colour") {
+      const c = layer ? layer.colour : null;
+      for (let i = 0; i < n; i++) {
+        let r, g, b;
+        if (mode === "colour") { r = s.rgb[3 * i]; g = s.rgb[3 * i + 1]; b = s.rgb[3 * i + 2]; }
+        else { const e = layer.unoccluded[i] * layer.visibility[i]; r = e * c[0]; g = e * c[1]; b = e * c[2]; }
+        px[4 * i] = Math.round(srgbEncode(reinhard(r * exp)) * 255);
+        px[4 * i + 1] = Math.round(srgbEncode(reinhard(g * exp)) * 255);
+        px[4 * i + 2] = Math.round(srgbEncode(reinhard(b * exp)) * 255);
+        px[4 * i + 3] = 255;
+      }
+    } else if (mode === "illuminance" || mode === "source-illuminance") {
+      field = new Float32Array(n);
+      if (mode === "illuminance") for (let i = 0; i < n; i++) field[i] = lum(s.rgb[3 * i], s.rgb[3 * i + 1], s.rgb[3 * i + 2]);
+      else {
+        const y = lum(...layer.colour);
+        for (let i = 0; i < n; i++) field[i] = layer.unoccluded[i] * layer.visibility[i] * y;
+      }
+      let m = 0;
+      for (let i = 0; i < n; i++) if (field[i] > m) m = field[i];
+      if (o.lockScale && this.lockedMax) max = this.lockedMax;
+      else max = niceCeil(m);
+      if (o.lockScale && !this.lockedMax) this.lockedMax = max;
+      if (!o.lockScale) this.lockedMax = null;
+      const lut = PALETTES.viridis;
+      for (let i = 0; i < n; i++) {
+        const k = Math.max(0, Math.min(255, Math.round((field[i] / max) * 255)));
+        px[4 * i] = lut[3 * k]; px[4 * i + 1] = lut[3 * k + 1]; px[4 * i + 2] = lut[3 * k + 2]; px[4 * i + 3] = 255;
+      }
+      const step = niceStep(max, 6);
+      for (let v = step; v < max - 1e-9 * max; v += step) levels.push(Number(v.toPrecision(6)));
+      if (m > max) note = "Values above the locked scale are shown in the top colour.";
+    } else if (mode === "visibility") {
+      palette = "cividis";
+      field = new Float32Array(n);
+      const lut = PALETTES.cividis;
+      for (let i = 0; i < n; i++) {
+        const u = layer.unoccluded[i];
+        if (u > 0) {
+          const v = layer.visibility[i];
+          field[i] = v;
+          const k = Math.max(0, Math.min(255, Math.round(v * 255)));
+          px[4 * i] = lut[3 * k]; px[4 * i + 1] = lut[3 * k + 1]; px[4 * i + 2] = lut[3 * k + 2];
+        } else {
+          field[i] = NaN;
+          const r = Math.floor(i / s.nx), c = i % s.nx;
+          const hatch = (r + c) % 6 < 2 ? 90 : 55;
+          px[4 * i] = hatch; px[4 * i + 1] = hatch; px[4 * i + 2] = hatch;
+        }
+        px[4 * i + 3] = 255;
+      }
+      max = 1;
+      const cr = o.criteria || {};
+      levels = [cr.umbra_visibility ?? 0.02, cr.shadow_visibility ?? 0.5, cr.penumbra_visibility ?? 0.98];
+    }
+    this.image.width = s.nx;
+    this.image.height = s.ny;
+    this.image.getContext("2d").putImageData(img, 0, 0);
+    const segs = o.contours && field ? levels.map((L) => ({ L, segs: contourSegments(field, s.nx, s.ny, L) })) : [];
+    this.info = { mode, field, levels, max, palette, segs, note };
+  }
+
+  /** Image area in CSS pixels: {x, y, w, h}. */
+  area() {
+    const w = Math.max(50, this.canvas.clientWidth - M.left - M.right);
+    const s = this.surf;
+    const aspect = s ? s.height_m / s.width_m : 0.5;
+    return { x: M.left, y: M.top, w, h: w * aspect };
+  }
+
+  pixelAt(clientX, clientY) {
+    if (!this.surf) return null;
+    const rect = this.canvas.getBoundingClientRect();
+    const a = this.area();
+    const x = clientX - rect.left - a.x, y = clientY - rect.top - a.y;
+    if (x < 0 || y < 0 || x >= a.w || y >= a.h) return null;
+    return { row: Math.floor((y / a.h) * this.surf.ny), col: Math.floor((x / a.w) * this.surf.nx) };
+  }
+
+  setCursor(p) {
+    this.cursor = p;
+    this.draw();
+  }
+
+  draw() {
+    const cv = this.canvas;
+    const a = this.area();
+    const cssH = a.h + M.top + M.bottom;
+    const dpr = window.devicePixelRatio || 1;
+    const W = Math.round(cv.clientWidth * dpr), H = Math.round(cssH * dpr);
+    cv.style.height = `${cssH}px`;
+    if (cv.width !== W || cv.height !== H) { cv.width = W; cv.height = H; }
+    const ctx = cv.getContext("2d");
+    ctx.setTransform(dpr, 0, 0, dpr, 0, 0);
+    ctx.clearRect(0, 0, cv.clientWidth, cssH);
+    const s = this.surf;
+    if (!s) return;
+    ctx.imageSmoothingEnabled = false;
+    ctx.drawImage(this.image, a.x, a.y, a.w, a.h);
+    const sx = a.w / s.nx, sy = a.h / s.ny;
+    // contours
+    if (this.info && this.info.segs && this.info.segs.length) {
+      ctx.save();
+      ctx.lineJoin = "round";
+      for (const pass of [0, 1]) {
+        ctx.beginPath();
+        for (const { segs } of this.info.segs) {
+          for (let k = 0; k < segs.length; k += 4) {
+            ctx.moveTo(a.x + segs[k] * sx, a.y + segs[k + 1] * sy);
+            ctx.lineTo(a.x + segs[k + 2] * sx, a.y + segs[k + 3] * sy);
+          }
+        }
+        ctx.strokeStyle = pass === 0 ? "rgba(0,0,0,0.85)" : "rgba(255,255,255,0.95)";
+        ctx.lineWidth = pass === 0 ? 3 : 1.3;
+        ctx.stroke();
+      }
+      // one label per level, spread along the width
+      ctx.font = "12px system-ui, sans-serif";
+      ctx.textBaseline = "middle";
+      this.info.segs.forEach(({ L, segs }, k) => {
+        if (!segs.length) return;
+        const tx = s.nx * (0.15 + (0.7 * (k + 0.5)) / this.info.segs.length), ty = s.ny * 0.5;
+        let best = -1, bd = Infinity;
+        for (let j = 0; j < segs.length; j += 4) {
+          const mx = (segs[j] + segs[j + 2]) / 2, my = (segs[j + 1] + segs[j + 3]) / 2;
+          const d = (mx - tx) ** 2 + ((my - ty) * 2) ** 2;
+          if (d < bd) { bd = d; best = j; }
+        }
+        const x = a.x + ((segs[best] + segs[best + 2]) / 2) * sx, y = a.y + ((segs[best + 1] + segs[best + 3]) / 2) * sy;
+        const text = fmt(L);
+        const w = ctx.measureText(text).width + 6;
+        ctx.fillStyle = "rgba(0,0,0,0.75)";
+        ctx.fillRect(x - w / 2, y - 8, w, 16);
+        ctx.fillStyle = "#fff";
+        ctx.textAlign = "center";
+        ctx.fillText(text, x, y);
+      });
+      ctx.restore();
+    }
+    this.drawAxes(ctx, a);
+    if (this.cursor) {
+      const { row, col } = this.cursor;
+      const x = a.x + (col + 0.5) * sx, y = a.y + (row + 0.5) * sy;
+      ctx.save();
+      for (const [col2, lw] of [["#000", 3], ["#ffd23f", 1.5]]) {
+        ctx.strokeStyle = col2; ctx.lineWidth = lw;
+        ctx.beginPath();
+        ctx.moveTo(x - 12, y); ctx.lineTo(x - 4, y); ctx.moveTo(x + 4, y); ctx.lineTo(x + 12, y);
+        ctx.moveTo(x, y - 12); ctx.lineTo(x, y - 4); ctx.moveTo(x, y + 4); ctx.lineTo(x, y + 12);
+        ctx.stroke();
+      }
+      ctx.restore();
+    }
+  }
+
+  drawAxes(ctx, a) {
+    const s = this.surf;
+    ctx.save();
+    ctx.fillStyle = "#c8ccd4";
+    ctx.strokeStyle = "#8a909a";
+    ctx.font = "12px system-ui, sans-serif";
+    const au = axisName(s.u), av = axisName(s.v);
+    // along u (columns): world coordinate when u is along an axis
+    const uStep = niceStep(s.width_m, Math.max(3, Math.round(a.w / 70)));
+    const u0 = au ? s.centre_m[au.i] * au.sign - s.width_m / 2 : -s.width_m / 2;
+    ctx.textAlign = "center";
+    ctx.textBaseline = "top";
+    for (let t = Math.ceil(u0 / uStep - 1e-9) * uStep; t <= u0 + s.width_m + 1e-9; t += uStep) {
+      const x = a.x + ((t - u0) / s.width_m) * a.w;
+      ctx.beginPath(); ctx.moveTo(x, a.y + a.h); ctx.lineTo(x, a.y + a.h + 5); ctx.stroke();
+      ctx.fillText(fmt(au ? t * au.sign : t), x, a.y + a.h + 7);
+    }
+    ctx.textAlign = "right";
+    ctx.fillText(au ? `${au.name} (m)` : "u from centre (m)", a.x + a.w, a.y + a.h + 21);
+    const vStep = niceStep(s.height_m, Math.max(2, Math.round(a.h / 50)));
+    const v0 = av ? s.centre_m[av.i] * av.sign - s.height_m / 2 : -s.height_m / 2;
+    ctx.textBaseline = "middle";
+    for (let t = Math.ceil(v0 / vStep - 1e-9) * vStep; t <= v0 + s.height_m + 1e-9; t += vStep) {
+      const y = a.y + a.h - ((t - v0) / s.height_m) * a.h;
+      ctx.beginPath(); ctx.moveTo(a.x - 5, y); ctx.lineTo(a.x, y); ctx.stroke();
+      ctx.fillText(fmt(av ? t * av.sign : t), a.x - 7, y);
+    }
+    ctx.save();
+    ctx.translate(12, a.y + a.h / 2);
+    ctx.rotate(-Math.PI / 2);
+    ctx.textAlign = "center";
+    ctx.fillText(av ? `${av.name} (m)` : "v from centre (m)", 0, 0);
+    ctx.restore();
+    ctx.restore();
+  }
+
+  drawLegend() {
+    const el = this.legend;
+    const info = this.info, o = this.opts;
+    if (!info) { el.textContent = ""; return; }
+    el.textContent = "";
+    const p = document.createElement("p");
+    p.className = "small";
+    if (info.mode === "colour" || info.mode === "source-colour") {
+      p.textContent = `Tonemapped colour: Reinhard x/(1+x) per channel after exposure ×${fmt(o.exposure)}, sRGB — as in the PNG. ` +
+        "Switch to a false-colour view to read values.";
+      el.appendChild(p);
+      if (o.clipping && o.clipping.flagged) {
+        const w = document.createElement("p");
+        w.className = "small warn";
+        w.textContent = `⚠ ${(o.clipping.saturated_fraction * 100).toFixed(1)} % of the surface is displayed as (nearly) flat white: lower the exposure or use false colour.`;
+        el.appendChild(w);
+      }
+      return;
+    }
+    if (!info.field) { p.textContent = info.note; el.appendChild(p); return; }
+    const cv = document.createElement("canvas");
+    const cssW = Math.max(200, el.clientWidth || 400), cssH = 40;
+    const dpr = window.devicePixelRatio || 1;
+    cv.width = cssW * dpr; cv.height = cssH * dpr;
+    cv.style.height = `${cssH}px`;
+    cv.setAttribute("role", "img");
+    el.appendChild(cv);
+    const ctx = cv.getContext("2d");
+    ctx.setTransform(dpr, 0, 0, dpr, 0, 0);
+    const x0 = 10, x1 = cssW - 14, barH = 14;
+    for (let x = x0; x < x1; x++) {
+      ctx.fillStyle = paletteCss(info.palette, (x - x0) / (x1 - x0));
+      ctx.fillRect(x, 2, 1.5, barH);
+    }
+    ctx.strokeStyle = "#000"; ctx.strokeRect(x0, 2, x1 - x0, barH);
+    ctx.fillStyle = "#e8e8e8"; ctx.strokeStyle = "#e8e8e8";
+    ctx.font = "12px system-ui, sans-serif"; ctx.textAlign = "center"; ctx.textBaseline = "top";
+    const ticks = info.mode === "visibility" ? [0, ...info.levels, 1] : [0, ...info.levels, info.max];
+    for (const t of ticks) {
+      const x = x0 + (t / info.max) * (x1 - x0);
+      ctx.beginPath(); ctx.moveTo(x, 2); ctx.lineTo(x, barH + 6); ctx.stroke();
+      ctx.fillText(fmt(t), Math.min(x1 - 8, Math.max(x0 + 8, x)), barH + 8);
+    }
+    const unit = o.units || "rel.";
+    if (info.mode === "visibility") {
+      p.textContent = `Visibility v of “${o.sourceLabel}”: the fraction of the light that arrives (cividis: dark = hidden, light = fully seen). ` +
+        `Lines at v = ${info.levels.map(fmt).join(", ")}: umbra ≤ ${fmt(info.levels[0])}, shadow < ${fmt(info.levels[1])}, penumbra < ${fmt(info.levels[2])}. ` +
+        "Hatched grey: the light sends nothing there.";
+      cv.setAttribute("aria-label", "Colour scale from 0 (dark blue) to 1 (yellow)");
+    } else {
+      const what = info.mode === "illuminance" ? "Illuminance E" : `Illuminance E of “${o.sourceLabel}” alone`;
+      p.textContent = `${what}, ${unit} (viridis, 0 to ${fmt(info.max)} ${unit}${o.lockScale ? ", locked" : ""}). ` +
+        (o.contours ? `Isolux lines every ${fmt(info.levels.length ? info.levels[0] : info.max)} ${unit}. ` : "") + info.note;
+      cv.setAttribute("aria-label", `Colour scale from 0 to ${fmt(info.max)} ${unit}`);
+    }
+    el.appendChild(p);
+  }
+}
