@@ -408,7 +408,17 @@ fn axis_of(a: DVec3, c: DVec3) -> (&'static str, f64, f64) {
 
 /// The brightness profile along the row through the largest shadow region
 /// (or the middle row), with each source's visibility.
-fn profile_panel(svg: &mut String, scene: &Scene, sr: &SurfaceRender, sa: &SurfaceAnalysis, x0: f64, y0: f64, w: f64, h: f64) {
+/// A panel's box on the page, SVG pixels.
+#[derive(Clone, Copy)]
+struct Rect {
+    x: f64,
+    y: f64,
+    w: f64,
+    h: f64,
+}
+
+fn profile_panel(svg: &mut String, scene: &Scene, sr: &SurfaceRender, sa: &SurfaceAnalysis, rect: Rect) {
+    let Rect { x: x0, y: y0, w, h } = rect;
     let surface = &scene.surfaces[sr.surface];
     let best = sa.sources.iter().flat_map(|s| s.shadow_regions.iter()).max_by_key(|r| r.pixels);
     let row = match best {
@@ -502,7 +512,7 @@ pub fn scene_figure(scene: &Scene, render: &Render, analysis: &Analysis, title: 
         let ((a0, a1), (b0, b1)) = bounds_of(scene, Projection::Side);
         let vs = View::fit(800.0, 545.0, 450.0, 300.0, (a0, a1), (b0, b1));
         stage_view(&mut svg, scene, &vs, Projection::Side, "Side elevation (from stage left)", "z (m) → towards the wall", "y (m)");
-        profile_panel(&mut svg, scene, sr, sa, 60.0, 545.0, 640.0, 140.0);
+        profile_panel(&mut svg, scene, sr, sa, Rect { x: 60.0, y: 545.0, w: 640.0, h: 140.0 });
         verdict_panel(&mut svg, analysis, sa, 60.0, 752.0, 640.0);
     }
     for (i, (sr, _sa)) in render.surfaces.iter().zip(&analysis.surfaces).enumerate().skip(1) {

@@ -283,22 +283,16 @@ pub fn summarise(scene: &Scene, surface: &Surface, sr: &SurfaceRender, per: &[So
     let n = sr.nx * sr.ny;
     let area = surface.pixel_area_m2();
     let mut union = vec![false; n];
-    let mut unlit = 0;
     for l in &sr.layers {
         let umax = l.unoccluded.iter().copied().fold(0.0f32, f32::max);
         let thresh = (f64::from(umax) * c.lit_fraction) as f32;
-        for i in 0..n {
-            let u = l.unoccluded[i];
-            if u > 0.0 && u >= thresh && f64::from(l.visibility[i]) < c.shadow_visibility {
-                union[i] = true;
+        for ((m, &u), &v) in union.iter_mut().zip(&l.unoccluded).zip(&l.visibility) {
+            if u > 0.0 && u >= thresh && f64::from(v) < c.shadow_visibility {
+                *m = true;
             }
         }
     }
-    for i in 0..n {
-        if sr.layers.iter().all(|l| l.arriving(i) <= 0.0) {
-            unlit += 1;
-        }
-    }
+    let unlit = (0..n).filter(|&i| sr.layers.iter().all(|l| l.arriving(i) <= 0.0)).count();
     let union_regions = label(&union, sr.nx, sr.ny, c.eight())
         .iter()
         .filter(|r| r.pixels.len() as f64 * area + 1e-12 >= c.min_region_area_m2)

@@ -59,6 +59,9 @@ pub struct Difference {
     pub note_v0_1: String,
     /// Whether SCAENA's physical value differs from the note's.
     pub differs: bool,
+    /// Whether the note's own rules, applied as written (note-v0.1),
+    /// differ from the note's table.
+    pub note_rules_differ: bool,
     pub why: String,
 }
 
@@ -244,7 +247,13 @@ fn compare(note: &NoteRow, phys: &ScaenaRow, nv: &ScaenaRow, scene: &Scene, sa: 
     let mut d = Vec::new();
     let sc = note.scenario.to_string();
     let mut push = |q: &str, n: String, p: String, v: String, differs: bool, why: String| {
-        d.push(Difference { scenario: sc.clone(), quantity: q.into(), note: n, physical: p, note_v0_1: v, differs, why });
+        let note_rules_differ = match q {
+            "contrast" => false,
+            "M1" => !v.starts_with(n.split(' ').next().unwrap_or("")),
+            "shadows" => n.split(' ').next() != Some(v.as_str()),
+            _ => n != v,
+        };
+        d.push(Difference { scenario: sc.clone(), quantity: q.into(), note: n, physical: p, note_v0_1: v, differs, note_rules_differ, why });
     };
     push("sources", note.sources.to_string(), phys.sources.to_string(), nv.sources.to_string(), note.sources != phys.sources, "The same sources as the note's §4 table.".into());
     let mut why = shadow_reasons(scene, sa).join(" ");
@@ -353,6 +362,15 @@ pub fn reproduce() -> Result<Reproduction, crate::SceneError> {
     let differing: Vec<String> = data.comparison.iter().filter(|d| d.differs).map(|d| format!("**{} / {}**: note {}, SCAENA {}. {}", d.scenario, d.quantity, d.note, d.physical, d.why)).collect();
     blocks.push(Block::Heading(2, "Where SCAENA differs from the note, and why".into()));
     blocks.push(if differing.is_empty() { Block::Para("Nowhere.".into()) } else { Block::List(differing) });
+    let literal: Vec<String> = data
+        .comparison
+        .iter()
+        .filter(|d| d.note_rules_differ)
+        .map(|d| format!("**{} / {}**: the note's table says {}, its rules applied as written give {}. {}", d.scenario, d.quantity, d.note, d.note_v0_1, d.why))
+        .collect();
+    blocks.push(Block::Heading(2, "Where the note's own rules contradict its table".into()));
+    blocks.push(Block::Para("The `note-v0.1` criteria set applies §6 and §9 exactly as written. Where that disagrees with the note's Result table, the rule — not the physics — is at fault:".into()));
+    blocks.push(if literal.is_empty() { Block::Para("Nowhere.".into()) } else { Block::List(literal) });
     blocks.push(Block::Heading(2, "How the note was read".into()));
     blocks.push(Block::Para("Every ambiguity listed in the project's reading of the note was decided as follows (all are settable in a scene file):".into()));
     blocks.push(Block::List(decisions()));

@@ -386,7 +386,7 @@ fn resolve_source(i: usize, s: &SourceFile, units: Units, ctx: &Ctx) -> Result<S
             return Err(SceneError::field(f("intensity"), "an IES source takes its intensity from the profile; scale it with ies_multiplier"));
         }
         let peak = profile.peak_cd();
-        if !(peak > 0.0) {
+        if peak.is_nan() || peak <= 0.0 {
             return Err(SceneError::field(f("ies"), "the IES profile has no light (all candela values are 0)"));
         }
         (Distribution::Ies { aim, up, profile: Arc::new(profile), peak_cd: peak }, peak * mult)
