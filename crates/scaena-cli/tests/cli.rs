@@ -136,3 +136,18 @@ fn serve_refuses_a_public_address_without_the_flag() {
     assert!(!o.status.success());
     assert!(text(&o.stderr).contains("--allow-remote"));
 }
+
+#[test]
+fn ies_files_are_read_relative_to_the_scene_and_missing_ones_named() {
+    let t = tempfile::tempdir().unwrap();
+    let scenes = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes");
+    let o = scaena(t.path(), &["check", scenes.join("ies_wash.toml").to_str().unwrap()]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let scene = std::fs::read_to_string(scenes.join("ies_wash.toml")).unwrap().replace("ies/asymmetric_wash.ies", "ies/missing.ies");
+    std::fs::write(t.path().join("s.toml"), scene).unwrap();
+    let o = scaena(t.path(), &["render", "s.toml", "--out", "o"]);
+    assert!(!o.status.success());
+    let e = text(&o.stderr);
+    assert!(e.contains("source[0].ies") && e.contains("missing.ies"), "{e}");
+    assert!(!t.path().join("o").exists());
+}

@@ -143,3 +143,16 @@ proptest! {
         let _ = resolve(&text);
     }
 }
+
+#[test]
+fn renders_that_would_exhaust_memory_or_time_are_refused() {
+    let mut text = String::from("schema = 1\n[[surface]]\ncentre_m = [0.0, 1.5, 5.0]\nnormal = [0.0, 0.0, -1.0]\nsize_m = [6.0, 3.0]\nresolution = [4096, 4096]\n");
+    for i in 0..8 {
+        text.push_str(&format!("[[source]]\nlabel = \"s{i}\"\nposition_m = [{}, 1.0, 1.0]\nintensity = 1.0\n", i as f64 * 0.1));
+    }
+    let e = err(&text);
+    assert!(e.message.contains("per-source pixels"), "{e}");
+    let text = "schema = 1\n[[surface]]\ncentre_m = [0.0, 1.5, 5.0]\nnormal = [0.0, 0.0, -1.0]\nsize_m = [6.0, 3.0]\nresolution = [4096, 4096]\n[[occluder]]\nkind = \"person\"\nposition_m = [0.0, 0.0, 2.5]\n[[occluder]]\nkind = \"person\"\nposition_m = [1.0, 0.0, 2.5]\n[[source]]\ntype = \"soft\"\ndiameter_m = 0.3\nsubsources = 4096\nposition_m = [0.0, 1.0, 1.0]\nintensity = 1.0\n";
+    let e = err(text);
+    assert!(e.message.contains("occlusion tests"), "{e}");
+}

@@ -34,6 +34,13 @@ pub const MAX_PIXELS_TOTAL: usize = 4096 * 4096;
 pub const MAX_SUBSOURCES: usize = 4096;
 /// Largest number of sources, occluders or surfaces in a scene.
 pub const MAX_ITEMS: usize = 256;
+/// Largest number of stored per-source values (pixels × enabled sources over
+/// all surfaces): each costs 8 bytes, so this bounds the render at 512 MiB.
+pub const MAX_LAYER_PIXELS: usize = 64 << 20;
+/// Largest estimated number of segment-versus-solid tests of a render
+/// (pixels × sub-sources × solids, summed over sources): about ten minutes
+/// on two cores.
+pub const MAX_WORK: f64 = 2.0e11;
 /// Largest coordinate magnitude accepted, in metres.
 pub const MAX_COORDINATE_M: f64 = 1.0e4;
 

@@ -481,6 +481,25 @@ pub fn resolve_scene(file: &SceneFile, loader: &dyn FileLoader) -> Result<Scene,
             }
         }
     }
+    let enabled = sources.iter().filter(|s| s.enabled).count();
+    if total.saturating_mul(enabled) > MAX_LAYER_PIXELS {
+        return Err(SceneError::field(
+            "source",
+            format!("{total} pixels × {enabled} sources is more than the limit of {MAX_LAYER_PIXELS} per-source pixels; use fewer pixels or sources"),
+        ));
+    }
+    let solids: usize = occluders.iter().map(|o| o.shapes.len()).sum();
+    let work: f64 = sources
+        .iter()
+        .filter(|s| s.enabled)
+        .map(|s| total as f64 * s.emitter.subsources() as f64 * solids.max(1) as f64)
+        .sum();
+    if work > MAX_WORK {
+        return Err(SceneError::field(
+            "source",
+            format!("this scene needs about {work:.1e} occlusion tests, more than the limit of {MAX_WORK:.0e}; use fewer pixels, sub-sources or occluders"),
+        ));
+    }
     let mut criteria = file.analysis.clone().unwrap_or_default();
     criteria.validate().map_err(|(field, msg)| SceneError::field(format!("analysis.{field}"), msg))?;
     criteria.normalise();
