@@ -7,14 +7,25 @@ use scaena::illuminance::{Method, render};
 use std::path::Path;
 
 fn file_stem(s: &str) -> String {
-    s.chars().map(|c| if c.is_ascii_alphanumeric() || c == '-' || c == '_' { c } else { '_' }).collect()
+    s.chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect()
 }
 
 /// `scaena reproduce`.
 pub fn reproduce(out: &Path, json: bool) -> Result<()> {
     let repro = scaena::report::reproduce::reproduce().map_err(|e| anyhow!("{e}"))?;
     let mut files = Outputs::default();
-    files.add(scaena::report::reproduce::RESULTS_FILE, repro.results_json.clone());
+    files.add(
+        scaena::report::reproduce::RESULTS_FILE,
+        repro.results_json.clone(),
+    );
     for (name, svg) in &repro.figures {
         files.add(name.clone(), svg.clone());
     }
@@ -32,7 +43,13 @@ pub fn reproduce(out: &Path, json: bool) -> Result<()> {
 }
 
 /// `scaena render`.
-pub fn render_cmd(scene_arg: &str, out: &Path, size: Option<(u64, u64)>, subsources: Option<u64>, json: bool) -> Result<()> {
+pub fn render_cmd(
+    scene_arg: &str,
+    out: &Path,
+    size: Option<(u64, u64)>,
+    subsources: Option<u64>,
+    json: bool,
+) -> Result<()> {
     let mut loaded = io::load_scene_file(scene_arg)?;
     loaded.file.apply_overrides(size, subsources);
     let scene = io::resolve(&loaded)?;
@@ -48,23 +65,33 @@ pub fn render_cmd(scene_arg: &str, out: &Path, size: Option<(u64, u64)>, subsour
     for sr in &r.surfaces {
         let surface = &scene.surfaces[sr.surface];
         let base = format!("{stem}_{}", file_stem(&surface.label));
-        files.add(format!("{base}.png"), scaena::encode::surface_png(sr, scene.settings.exposure).map_err(|e| anyhow!(e))?);
+        files.add(
+            format!("{base}.png"),
+            scaena::encode::surface_png(sr, scene.settings.exposure).map_err(|e| anyhow!(e))?,
+        );
         files.add(format!("{base}.npy"), scaena::encode::surface_npy(sr));
-        files.add(format!("{base}.csv"), scaena::encode::surface_csv(surface, sr));
+        files.add(
+            format!("{base}.csv"),
+            scaena::encode::surface_csv(surface, sr),
+        );
     }
     files.add(format!("{stem}_results.json"), results_json.clone());
-    files.add(format!("{stem}.svg"), scaena::figures::scene_figure(&scene, &r, &results.analysis, &scene.name));
+    files.add(
+        format!("{stem}.svg"),
+        scaena::figures::scene_figure(&scene, &r, &results.analysis, &scene.name),
+    );
     let written = files.commit(out)?;
     if json {
         println!("{results_json}");
     }
     let v = &results.analysis.verdict;
-    eprintln!("M1 (one ideal point source): physical: {} {:?}; note-v0.1: {} {:?}", v.physical.m1, v.physical.paths, v.note_v0_1.m1, v.note_v0_1.paths);
+    eprintln!(
+        "M1 (one ideal point source): physical: {} {:?}; note-v0.1: {} {:?}",
+        v.physical.m1, v.physical.paths, v.note_v0_1.m1, v.note_v0_1.paths
+    );
     eprintln!("wrote {} files to {}", written.len(), out.display());
     Ok(())
 }
-
-
 
 /// `scaena check`.
 pub fn check(scene_arg: &str) -> Result<()> {
@@ -87,7 +114,10 @@ pub fn check(scene_arg: &str) -> Result<()> {
 pub fn gels() -> Result<()> {
     for g in scaena::colour::gel::all_gels() {
         let t = g.transmission;
-        println!("{:<20} [{:.3}, {:.3}, {:.3}]  {}", g.name, t[0], t[1], t[2], g.description);
+        println!(
+            "{:<20} [{:.3}, {:.3}, {:.3}]  {}",
+            g.name, t[0], t[1], t[2], g.description
+        );
     }
     Ok(())
 }
@@ -96,5 +126,10 @@ pub fn gels() -> Result<()> {
 pub fn serve(loaded: io::Loaded, addr: std::net::IpAddr, port: u16) -> Result<()> {
     // Validate first so that a bad scene is reported here, not in the page.
     io::resolve(&loaded)?;
-    scaena_server::run_blocking(scaena_server::ServerConfig { addr, port, initial_scene: loaded.file }).map_err(|e| anyhow!(e))
+    scaena_server::run_blocking(scaena_server::ServerConfig {
+        addr,
+        port,
+        initial_scene: loaded.file,
+    })
+    .map_err(|e| anyhow!(e))
 }

@@ -13,7 +13,8 @@ pub struct DirLoader(pub PathBuf);
 impl FileLoader for DirLoader {
     fn load(&self, path: &str) -> Result<String, String> {
         let p = self.0.join(path);
-        let meta = std::fs::metadata(&p).map_err(|e| format!("cannot read {}: {e}", p.display()))?;
+        let meta =
+            std::fs::metadata(&p).map_err(|e| format!("cannot read {}: {e}", p.display()))?;
         if meta.len() > 4 << 20 {
             return Err(format!("{} is larger than 4 MiB", p.display()));
         }
@@ -32,30 +33,56 @@ pub struct Loaded {
 pub fn load_scene_file(arg: &str) -> Result<Loaded> {
     if let Some(p) = scaena::presets::find(arg) {
         let file = parse_toml(p.toml).map_err(|e| anyhow!("preset {arg}: {e}"))?;
-        return Ok(Loaded { origin: format!("preset {arg}"), file, base: PathBuf::from(".") });
+        return Ok(Loaded {
+            origin: format!("preset {arg}"),
+            file,
+            base: PathBuf::from("."),
+        });
     }
     let path = Path::new(arg);
     if !path.exists() {
-        bail!("\"{arg}\" is neither a scene file nor a preset (presets: {})", scaena::presets::names());
+        bail!(
+            "\"{arg}\" is neither a scene file nor a preset (presets: {})",
+            scaena::presets::names()
+        );
     }
     let meta = std::fs::metadata(path).with_context(|| format!("cannot read {arg}"))?;
     if !meta.is_file() {
         bail!("{arg} is not a file");
     }
     if meta.len() > MAX_SCENE_BYTES {
-        bail!("{arg}: a scene file may be at most {} MiB", MAX_SCENE_BYTES >> 20);
+        bail!(
+            "{arg}: a scene file may be at most {} MiB",
+            MAX_SCENE_BYTES >> 20
+        );
     }
     let bytes = std::fs::read(path).with_context(|| format!("cannot read {arg}"))?;
-    let text = String::from_utf8(bytes).map_err(|e| anyhow!("{arg}: not UTF-8 text (byte {})", e.utf8_error().valid_up_to()))?;
-    let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
+    let text = String::from_utf8(bytes).map_err(|e| {
+        anyhow!(
+            "{arg}: not UTF-8 text (byte {})",
+            e.utf8_error().valid_up_to()
+        )
+    })?;
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .unwrap_or("")
+        .to_ascii_lowercase();
     let parsed = match ext.as_str() {
         "toml" => parse_toml(&text),
         "json" => parse_json(&text),
         _ => bail!("{arg}: a scene file must end in .toml or .json"),
     };
     let file = parsed.map_err(|e| anyhow!("{arg}:{}", prefix_location(&e)))?;
-    let base = path.parent().map(Path::to_path_buf).unwrap_or_else(|| PathBuf::from("."));
-    Ok(Loaded { origin: arg.to_string(), file, base })
+    let base = path
+        .parent()
+        .map(Path::to_path_buf)
+        .unwrap_or_else(|| PathBuf::from("."));
+    Ok(Loaded {
+        origin: arg.to_string(),
+        file,
+        base,
+    })
 }
 
 fn prefix_location(e: &scaena::SceneError) -> String {
@@ -67,7 +94,8 @@ fn prefix_location(e: &scaena::SceneError) -> String {
 
 /// Validate a loaded file into a scene.
 pub fn resolve(l: &Loaded) -> Result<Scene> {
-    resolve_scene(&l.file, &DirLoader(l.base.clone())).map_err(|e| anyhow!("{}:{}", l.origin, prefix_location(&e)))
+    resolve_scene(&l.file, &DirLoader(l.base.clone()))
+        .map_err(|e| anyhow!("{}:{}", l.origin, prefix_location(&e)))
 }
 
 /// Files to write, all or nothing: every file is written to a temporary
@@ -101,7 +129,8 @@ impl Outputs {
         }
         let mut done = Vec::new();
         for (tmp, fin) in temps {
-            std::fs::rename(&tmp, &fin).with_context(|| format!("cannot move {} into place", fin.display()))?;
+            std::fs::rename(&tmp, &fin)
+                .with_context(|| format!("cannot move {} into place", fin.display()))?;
             done.push(fin);
         }
         Ok(done)

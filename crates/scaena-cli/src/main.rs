@@ -28,7 +28,9 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     /// Reproduce the note's three scenarios: results JSON, figures, report.
-    #[command(after_help = "Example:\n  scaena reproduce --out repro\n\nWrites buehnenlicht_results.json, buehnenlicht_A_single.svg, buehnenlicht_B_3point.svg,\nbuehnenlicht_C_RGB.svg, report.md and report.html into the output folder.")]
+    #[command(
+        after_help = "Example:\n  scaena reproduce --out repro\n\nWrites buehnenlicht_results.json, buehnenlicht_A_single.svg, buehnenlicht_B_3point.svg,\nbuehnenlicht_C_RGB.svg, report.md and report.html into the output folder."
+    )]
     Reproduce {
         /// Output folder (created; files in it are replaced atomically).
         #[arg(long, default_value = "scaena-out")]
@@ -38,7 +40,9 @@ enum Command {
         json: bool,
     },
     /// Render a scene: PNG, .npy, CSV, results JSON and an SVG figure.
-    #[command(after_help = "Examples:\n  scaena render note-a\n  scaena render scenes/note_b.toml --size 200x100 --subsources 64 --out out/b\n  scaena render my.json --json > results.json")]
+    #[command(
+        after_help = "Examples:\n  scaena render note-a\n  scaena render scenes/note_b.toml --size 200x100 --subsources 64 --out out/b\n  scaena render my.json --json > results.json"
+    )]
     Render {
         /// A scene file (.toml or .json) or a preset name (see `scaena presets`).
         scene: String,
@@ -66,7 +70,9 @@ enum Command {
     /// List the named gels.
     Gels,
     /// Start the interactive SCAENA Lab page on a local server.
-    #[command(after_help = "Example:\n  scaena serve note-b --port 8135\n  then open http://127.0.0.1:8135/")]
+    #[command(
+        after_help = "Example:\n  scaena serve note-b --port 8135\n  then open http://127.0.0.1:8135/"
+    )]
     Serve {
         /// Scene to open with (file or preset). Default note-b.
         scene: Option<String>,
@@ -99,15 +105,27 @@ fn parse_size(s: &str) -> Result<(u64, u64)> {
     let (w, h) = s
         .split_once(['x', 'X'])
         .with_context(|| format!("--size must look like 800x400, got \"{s}\""))?;
-    let w: u64 = w.trim().parse().with_context(|| format!("--size: width \"{w}\" is not a whole number"))?;
-    let h: u64 = h.trim().parse().with_context(|| format!("--size: height \"{h}\" is not a whole number"))?;
+    let w: u64 = w
+        .trim()
+        .parse()
+        .with_context(|| format!("--size: width \"{w}\" is not a whole number"))?;
+    let h: u64 = h
+        .trim()
+        .parse()
+        .with_context(|| format!("--size: height \"{h}\" is not a whole number"))?;
     Ok((w, h))
 }
 
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Reproduce { out, json } => commands::reproduce(&out, json),
-        Command::Render { scene, out, size, subsources, json } => {
+        Command::Render {
+            scene,
+            out,
+            size,
+            subsources,
+            json,
+        } => {
             let size = size.as_deref().map(parse_size).transpose()?;
             commands::render_cmd(&scene, &out, size, subsources, json)
         }
@@ -119,10 +137,19 @@ fn run(cli: Cli) -> Result<()> {
             Ok(())
         }
         Command::Gels => commands::gels(),
-        Command::Serve { scene, port, bind, allow_remote } => {
-            let addr: std::net::IpAddr = bind.parse().with_context(|| format!("--bind: \"{bind}\" is not an IP address"))?;
+        Command::Serve {
+            scene,
+            port,
+            bind,
+            allow_remote,
+        } => {
+            let addr: std::net::IpAddr = bind
+                .parse()
+                .with_context(|| format!("--bind: \"{bind}\" is not an IP address"))?;
             if !addr.is_loopback() && !allow_remote {
-                bail!("--bind {addr} would expose the Lab beyond this computer; add --allow-remote if you mean it");
+                bail!(
+                    "--bind {addr} would expose the Lab beyond this computer; add --allow-remote if you mean it"
+                );
             }
             let file = io::load_scene_file(scene.as_deref().unwrap_or("note-b"))?;
             commands::serve(file, addr, port)

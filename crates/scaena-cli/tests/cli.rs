@@ -5,7 +5,11 @@ use std::path::Path;
 use std::process::{Command, Output};
 
 fn scaena(dir: &Path, args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_scaena")).args(args).current_dir(dir).output().expect("run scaena")
+    Command::new(env!("CARGO_BIN_EXE_scaena"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .expect("run scaena")
 }
 
 fn text(b: &[u8]) -> String {
@@ -13,7 +17,13 @@ fn text(b: &[u8]) -> String {
 }
 
 fn files(dir: &Path) -> Vec<String> {
-    let mut v: Vec<String> = std::fs::read_dir(dir).map(|d| d.filter_map(|e| e.ok()).map(|e| e.file_name().to_string_lossy().into_owned()).collect()).unwrap_or_default();
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .map(|d| {
+            d.filter_map(|e| e.ok())
+                .map(|e| e.file_name().to_string_lossy().into_owned())
+                .collect()
+        })
+        .unwrap_or_default();
     v.sort();
     v
 }
@@ -26,14 +36,29 @@ fn reproduce_writes_the_notes_files_and_a_report() {
     let out = t.path().join("repro");
     assert_eq!(
         files(&out),
-        ["buehnenlicht_A_single.svg", "buehnenlicht_B_3point.svg", "buehnenlicht_C_RGB.svg", "buehnenlicht_results.json", "report.html", "report.md"]
+        [
+            "buehnenlicht_A_single.svg",
+            "buehnenlicht_B_3point.svg",
+            "buehnenlicht_C_RGB.svg",
+            "buehnenlicht_results.json",
+            "report.html",
+            "report.md"
+        ]
     );
-    let json: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("buehnenlicht_results.json")).unwrap()).unwrap();
+    let json: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("buehnenlicht_results.json")).unwrap())
+            .unwrap();
     assert_eq!(json["scenarios"].as_array().map(Vec::len), Some(3));
     assert_eq!(json["scenarios"][0]["physical"]["m1"], "supported");
     let html = std::fs::read_to_string(out.join("report.html")).unwrap();
-    assert!(html.contains("<svg") && !html.contains("http://") || html.contains("xmlns=\"http://www.w3.org/2000/svg\""));
-    assert!(!html.contains("<script src") && !html.contains("<link"), "self-contained");
+    assert!(
+        html.contains("<svg") && !html.contains("http://")
+            || html.contains("xmlns=\"http://www.w3.org/2000/svg\"")
+    );
+    assert!(
+        !html.contains("<script src") && !html.contains("<link"),
+        "self-contained"
+    );
     let md = std::fs::read_to_string(out.join("report.md")).unwrap();
     assert!(md.contains("Where SCAENA differs from the note"));
 }
@@ -41,23 +66,52 @@ fn reproduce_writes_the_notes_files_and_a_report() {
 #[test]
 fn render_writes_png_npy_csv_json_svg_with_the_documented_layout() {
     let t = tempfile::tempdir().unwrap();
-    let o = scaena(t.path(), &["render", "note-a", "--out", "o", "--size", "40x20", "--json"]);
+    let o = scaena(
+        t.path(),
+        &[
+            "render", "note-a", "--out", "o", "--size", "40x20", "--json",
+        ],
+    );
     assert!(o.status.success(), "{}", text(&o.stderr));
     let out = t.path().join("o");
-    assert_eq!(files(&out), ["note-a.svg", "note-a_results.json", "note-a_wall.csv", "note-a_wall.npy", "note-a_wall.png"]);
-    let stdout: serde_json::Value = serde_json::from_slice(&o.stdout).expect("--json prints the results");
-    assert_eq!(stdout["surfaces"][0]["resolution"], serde_json::json!([40, 20]));
+    assert_eq!(
+        files(&out),
+        [
+            "note-a.svg",
+            "note-a_results.json",
+            "note-a_wall.csv",
+            "note-a_wall.npy",
+            "note-a_wall.png"
+        ]
+    );
+    let stdout: serde_json::Value =
+        serde_json::from_slice(&o.stdout).expect("--json prints the results");
+    assert_eq!(
+        stdout["surfaces"][0]["resolution"],
+        serde_json::json!([40, 20])
+    );
     let npy = std::fs::read(out.join("note-a_wall.npy")).unwrap();
     let hl = u16::from_le_bytes([npy[8], npy[9]]) as usize;
     let header = String::from_utf8_lossy(&npy[10..10 + hl]).into_owned();
-    assert!(header.contains("'descr': '<f4'") && header.contains("'shape': (20, 40, 3)"), "{header}");
+    assert!(
+        header.contains("'descr': '<f4'") && header.contains("'shape': (20, 40, 3)"),
+        "{header}"
+    );
     assert_eq!(npy.len(), 10 + hl + 20 * 40 * 3 * 4);
     // Row 0 is the top of the window; the first CSV line is its first pixel.
     let csv = std::fs::read_to_string(out.join("note-a_wall.csv")).unwrap();
     let mut lines = csv.lines();
     assert_eq!(lines.next(), Some("x_m,y_m,z_m,r,g,b"));
-    let first: Vec<f64> = lines.next().unwrap().split(',').map(|x| x.parse().unwrap()).collect();
-    assert!((first[0] + 2.925).abs() < 1e-9 && (first[1] - 2.925).abs() < 1e-9, "{first:?}");
+    let first: Vec<f64> = lines
+        .next()
+        .unwrap()
+        .split(',')
+        .map(|x| x.parse().unwrap())
+        .collect();
+    assert!(
+        (first[0] + 2.925).abs() < 1e-9 && (first[1] - 2.925).abs() < 1e-9,
+        "{first:?}"
+    );
     let r0 = f32::from_le_bytes(npy[10 + hl..14 + hl].try_into().unwrap());
     assert!((f64::from(r0) - first[3]).abs() <= 1e-6 * first[3].abs().max(1e-9));
     assert_eq!(csv.lines().count(), 1 + 800);
@@ -68,7 +122,20 @@ fn render_writes_png_npy_csv_json_svg_with_the_documented_layout() {
 #[test]
 fn subsources_override_applies_to_soft_sources() {
     let t = tempfile::tempdir().unwrap();
-    let o = scaena(t.path(), &["render", "note-b", "--out", "o", "--size", "20x10", "--subsources", "4", "--json"]);
+    let o = scaena(
+        t.path(),
+        &[
+            "render",
+            "note-b",
+            "--out",
+            "o",
+            "--size",
+            "20x10",
+            "--subsources",
+            "4",
+            "--json",
+        ],
+    );
     assert!(o.status.success(), "{}", text(&o.stderr));
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(v["sources"][0]["subsources"], 4);
@@ -80,11 +147,18 @@ fn check_accepts_good_and_names_what_is_wrong() {
     let o = scaena(t.path(), &["check", "note-c"]);
     assert!(o.status.success());
     assert!(text(&o.stdout).contains("OK"));
-    std::fs::write(t.path().join("bad.toml"), "schema = 1\n[[source]]\nposition_m = [0, 1, 1]\nintensity = -3\n").unwrap();
+    std::fs::write(
+        t.path().join("bad.toml"),
+        "schema = 1\n[[source]]\nposition_m = [0, 1, 1]\nintensity = -3\n",
+    )
+    .unwrap();
     let o = scaena(t.path(), &["check", "bad.toml"]);
     assert!(!o.status.success());
     let e = text(&o.stderr);
-    assert!(e.contains("bad.toml") && e.contains("source[0].intensity"), "{e}");
+    assert!(
+        e.contains("bad.toml") && e.contains("source[0].intensity"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -92,11 +166,31 @@ fn bad_input_fails_with_location_and_writes_nothing() {
     let t = tempfile::tempdir().unwrap();
     let cases: &[(&str, &str, &str)] = &[
         ("syntax.toml", "schema = 1\n[[source]\n", "syntax.toml:2:"),
-        ("syntax.json", "{\"schema\": 1,\n \"source\": [ }", "syntax.json:2:"),
-        ("nan.toml", "schema = 1\n[[source]]\nposition_m = [0, nan, 1]\nintensity = 1\n", "source[0].position_m"),
-        ("huge.toml", "schema = 1\n[[surface]]\ncentre_m = [0,1.5,5]\nnormal = [0,0,-1]\nsize_m = [6,3]\nresolution = [1000000000, 1000000000]\n[[source]]\nposition_m = [0, 1, 1]\nintensity = 1\n", "resolution"),
-        ("unknown.toml", "schema = 1\nwall = 3\n[[source]]\nposition_m = [0, 1, 1]\nintensity = 1\n", "wall"),
-        ("inside.toml", "schema = 1\n[[occluder]]\nkind = \"person\"\nposition_m = [0, 0, 2.5]\n[[source]]\nposition_m = [0, 1, 2.5]\nintensity = 1\n", "inside occluder"),
+        (
+            "syntax.json",
+            "{\"schema\": 1,\n \"source\": [ }",
+            "syntax.json:2:",
+        ),
+        (
+            "nan.toml",
+            "schema = 1\n[[source]]\nposition_m = [0, nan, 1]\nintensity = 1\n",
+            "source[0].position_m",
+        ),
+        (
+            "huge.toml",
+            "schema = 1\n[[surface]]\ncentre_m = [0,1.5,5]\nnormal = [0,0,-1]\nsize_m = [6,3]\nresolution = [1000000000, 1000000000]\n[[source]]\nposition_m = [0, 1, 1]\nintensity = 1\n",
+            "resolution",
+        ),
+        (
+            "unknown.toml",
+            "schema = 1\nwall = 3\n[[source]]\nposition_m = [0, 1, 1]\nintensity = 1\n",
+            "wall",
+        ),
+        (
+            "inside.toml",
+            "schema = 1\n[[occluder]]\nkind = \"person\"\nposition_m = [0, 0, 2.5]\n[[source]]\nposition_m = [0, 1, 2.5]\nintensity = 1\n",
+            "inside occluder",
+        ),
         ("binary.toml", "\u{0}\u{1}\u{2}", "binary.toml"),
         ("scene.yaml", "schema: 1", ".toml or .json"),
     ];
@@ -114,7 +208,10 @@ fn bad_input_fails_with_location_and_writes_nothing() {
     assert!(text(&o.stderr).contains("note-a"), "lists the presets");
     let o = scaena(t.path(), &["render", "note-a", "--size", "10xA"]);
     assert!(!o.status.success() && text(&o.stderr).contains("--size"));
-    let o = scaena(t.path(), &["render", "note-a", "--size", "0x10", "--out", "out"]);
+    let o = scaena(
+        t.path(),
+        &["render", "note-a", "--size", "0x10", "--out", "out"],
+    );
     assert!(!o.status.success() && text(&o.stderr).contains("resolution"));
     assert!(!t.path().join("out").exists());
 }
@@ -132,7 +229,10 @@ fn help_has_examples_for_every_command() {
 #[test]
 fn serve_refuses_a_public_address_without_the_flag() {
     let t = tempfile::tempdir().unwrap();
-    let o = scaena(t.path(), &["serve", "note-a", "--bind", "0.0.0.0", "--port", "0"]);
+    let o = scaena(
+        t.path(),
+        &["serve", "note-a", "--bind", "0.0.0.0", "--port", "0"],
+    );
     assert!(!o.status.success());
     assert!(text(&o.stderr).contains("--allow-remote"));
 }
@@ -141,13 +241,21 @@ fn serve_refuses_a_public_address_without_the_flag() {
 fn ies_files_are_read_relative_to_the_scene_and_missing_ones_named() {
     let t = tempfile::tempdir().unwrap();
     let scenes = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes");
-    let o = scaena(t.path(), &["check", scenes.join("ies_wash.toml").to_str().unwrap()]);
+    let o = scaena(
+        t.path(),
+        &["check", scenes.join("ies_wash.toml").to_str().unwrap()],
+    );
     assert!(o.status.success(), "{}", text(&o.stderr));
-    let scene = std::fs::read_to_string(scenes.join("ies_wash.toml")).unwrap().replace("ies/asymmetric_wash.ies", "ies/missing.ies");
+    let scene = std::fs::read_to_string(scenes.join("ies_wash.toml"))
+        .unwrap()
+        .replace("ies/asymmetric_wash.ies", "ies/missing.ies");
     std::fs::write(t.path().join("s.toml"), scene).unwrap();
     let o = scaena(t.path(), &["render", "s.toml", "--out", "o"]);
     assert!(!o.status.success());
     let e = text(&o.stderr);
-    assert!(e.contains("source[0].ies") && e.contains("missing.ies"), "{e}");
+    assert!(
+        e.contains("source[0].ies") && e.contains("missing.ies"),
+        "{e}"
+    );
     assert!(!t.path().join("o").exists());
 }

@@ -28,7 +28,12 @@ impl AppState {
     #[must_use]
     pub fn new(initial: SceneFile, limits: Limits) -> Self {
         let renders = Arc::new(Semaphore::new(limits.max_concurrent_renders.max(1)));
-        AppState { initial, limits, renders, waiting: AtomicUsize::new(0) }
+        AppState {
+            initial,
+            limits,
+            renders,
+            waiting: AtomicUsize::new(0),
+        }
     }
 }
 
@@ -46,19 +51,30 @@ fn body_text(body: Result<Bytes, BytesRejection>) -> Result<String, ApiError> {
     let bytes = body.map_err(|r| {
         let status = r.status();
         if status == StatusCode::PAYLOAD_TOO_LARGE {
-            ApiError::too_large(None, "the request body is larger than this server accepts (2 MiB)")
+            ApiError::too_large(
+                None,
+                "the request body is larger than this server accepts (2 MiB)",
+            )
         } else {
-            ApiError::new(status, format!("could not read the request body: {}", r.body_text()))
+            ApiError::new(
+                status,
+                format!("could not read the request body: {}", r.body_text()),
+            )
         }
     })?;
     String::from_utf8(bytes.to_vec()).map_err(|e| {
-        ApiError::bad_request(format!("the request body is not UTF-8 text (byte {})", e.utf8_error().valid_up_to()))
+        ApiError::bad_request(format!(
+            "the request body is not UTF-8 text (byte {})",
+            e.utf8_error().valid_up_to()
+        ))
     })
 }
 
 fn parse_scene_json(text: &str) -> Result<SceneFile, ApiError> {
     if text.trim().is_empty() {
-        return Err(ApiError::bad_request("the request body is empty; send a scene as JSON"));
+        return Err(ApiError::bad_request(
+            "the request body is empty; send a scene as JSON",
+        ));
     }
     parse_json(text).map_err(|e| ApiError::scene(&e))
 }
@@ -73,6 +89,8 @@ struct RenderOptions {
     floats: bool,
     png: bool,
     surface: Option<usize>,
+    /// Float layers as raw float32 after a JSON header instead of base64.
+    binary: bool,
 }
 
 fn flag(v: &str) -> Result<bool, ()> {
@@ -84,15 +102,32 @@ fn flag(v: &str) -> Result<bool, ()> {
 }
 
 fn options(query: Option<&str>) -> Result<RenderOptions, ApiError> {
-    let mut o = RenderOptions { floats: false, png: true, surface: None };
+    let mut o = RenderOptions {
+        floats: false,
+        png: true,
+        surface: None,
+        binary: false,
+    };
     for pair in query.unwrap_or("").split('&').filter(|p| !p.is_empty()) {
         let (k, v) = pair.split_once('=').unwrap_or((pair, ""));
-        let bad = || ApiError::bad_request(format!("query parameter {k}: \"{v}\" is not understood"));
+        let bad =
+            || ApiError::bad_request(format!("query parameter {k}: \"{v}\" is not understood"));
         match k {
             "floats" => o.floats = flag(v).map_err(|()| bad())?,
             "png" => o.png = flag(v).map_err(|()| bad())?,
             "surface" => o.surface = Some(v.parse().map_err(|_| bad())?),
-            _ => return Err(ApiError::bad_request(format!("unknown query parameter \"{k}\"; allowed: floats, png, surface"))),
+            "format" => {
+                o.binary = match v {
+                    "json" => false,
+                    "binary" => true,
+                    _ => return Err(bad()),
+                }
+            }
+            _ => {
+                return Err(ApiError::bad_request(format!(
+                    "unknown query parameter \"{k}\"; allowed: floats, png, format, surface"
+                )));
+            }
         }
     }
     Ok(o)
@@ -100,7 +135,12 @@ fn options(query: Option<&str>) -> Result<RenderOptions, ApiError> {
 
 /// A render slot: waits (bounded) for the semaphore.
 async fn acquire(state: &AppState) -> Result<tokio::sync::OwnedSemaphorePermit, ApiError> {
-    let busy = || ApiError::new(StatusCode::SERVICE_UNAVAILABLE, "the server is busy rendering for other requests; try again");
+    let busy = || {
+        ApiError::new(
+            StatusCode::SERVICE_UNAVAILABLE,
+            "the server is busy rendering for other requests; try again",
+        )
+    };
     if let Ok(p) = state.renders.clone().try_acquire_owned() {
         return Ok(p);
     }
@@ -108,7 +148,11 @@ async fn acquire(state: &AppState) -> Result<tokio::sync::OwnedSemaphorePermit, 
         state.waiting.fetch_sub(1, Ordering::SeqCst);
         return Err(busy());
     }
-    let r = tokio::time::timeout(state.limits.queue_timeout(), state.renders.clone().acquire_owned()).await;
+    let r = tokio::time::timeout(
+        state.limits.queue_timeout(),
+        state.renders.clone().acquire_owned(),
+    )
+    .await;
     state.waiting.fetch_sub(1, Ordering::SeqCst);
     match r {
         Ok(Ok(p)) => Ok(p),
@@ -129,7 +173,36 @@ async fn run_render<T: Send + 'static>(
     });
     match job.await {
         Ok(r) => r,
-        Err(_) => Err(ApiError::internal("the render failed unexpectedly; the server is still running")),
+        Err(_) => Err(ApiError::internal(
+            "the render failed unexpectedly; the server is still running",
+        )),
+    }
+}
+
+/// A float array of the answer: base64 of little-endian float32 (JSON
+/// answers), or where it starts in the float block (binary answers).
+#[derive(Serialize)]
+#[serde(untagged)]
+enum Floats {
+    Base64(String),
+    Offset(usize),
+}
+
+/// Collects float arrays into the answer.
+struct FloatSink {
+    binary: bool,
+    block: Vec<f32>,
+}
+
+impl FloatSink {
+    fn put(&mut self, v: &[f32]) -> Floats {
+        if self.binary {
+            let at = self.block.len();
+            self.block.extend_from_slice(v);
+            Floats::Offset(at)
+        } else {
+            Floats::Base64(f32_base64(v))
+        }
     }
 }
 
@@ -138,9 +211,9 @@ struct LayerOut<'a> {
     source: usize,
     label: &'a str,
     colour_linear_rgb: [f64; 3],
-    /// base64 of little-endian float32, row-major, row 0 at the top.
-    unoccluded_f32: String,
-    visibility_f32: String,
+    /// Row-major, row 0 at the top.
+    unoccluded_f32: Floats,
+    visibility_f32: Floats,
 }
 
 #[derive(Serialize)]
@@ -158,7 +231,7 @@ struct SurfaceOut<'a> {
     #[serde(skip_serializing_if = "Option::is_none")]
     png_base64: Option<String>,
     #[serde(skip_serializing_if = "Option::is_none")]
-    rgb_f32: Option<String>,
+    rgb_f32: Option<Floats>,
     #[serde(skip_serializing_if = "Option::is_none")]
     layers: Option<Vec<LayerOut<'a>>>,
 }
@@ -189,13 +262,21 @@ fn f32_base64(v: &[f32]) -> String {
     base64::engine::general_purpose::STANDARD.encode(bytes)
 }
 
-fn surface_out<'a>(scene: &'a Scene, s: &'a Surface, sr: &SurfaceRender, o: RenderOptions) -> Result<SurfaceOut<'a>, ApiError> {
+fn surface_out<'a>(
+    scene: &'a Scene,
+    s: &'a Surface,
+    sr: &SurfaceRender,
+    o: RenderOptions,
+    sink: &mut FloatSink,
+) -> Result<SurfaceOut<'a>, ApiError> {
     let png_base64 = if o.png {
-        let png = scaena::encode::surface_png(sr, scene.settings.exposure).map_err(ApiError::internal)?;
+        let png =
+            scaena::encode::surface_png(sr, scene.settings.exposure).map_err(ApiError::internal)?;
         Some(base64::engine::general_purpose::STANDARD.encode(png))
     } else {
         None
     };
+    let rgb_f32 = o.floats.then(|| sink.put(&sr.rgb));
     let layers = o.floats.then(|| {
         sr.layers
             .iter()
@@ -205,8 +286,8 @@ fn surface_out<'a>(scene: &'a Scene, s: &'a Surface, sr: &SurfaceRender, o: Rend
                     source: l.source,
                     label: &src.label,
                     colour_linear_rgb: src.colour,
-                    unoccluded_f32: f32_base64(&l.unoccluded),
-                    visibility_f32: f32_base64(&l.visibility),
+                    unoccluded_f32: sink.put(&l.unoccluded),
+                    visibility_f32: sink.put(&l.visibility),
                 }
             })
             .collect()
@@ -223,7 +304,7 @@ fn surface_out<'a>(scene: &'a Scene, s: &'a Surface, sr: &SurfaceRender, o: Rend
         u: s.u.to_array(),
         v: s.v.to_array(),
         png_base64,
-        rgb_f32: o.floats.then(|| f32_base64(&sr.rgb)),
+        rgb_f32,
         layers,
     })
 }
@@ -235,10 +316,14 @@ fn render_json(scene: &Scene, o: RenderOptions) -> Result<Vec<u8>, ApiError> {
     let analysis = scaena::analysis::analyse(scene, &render);
     let results = scaena::report::results::results(scene, analysis);
     let t2 = Instant::now();
+    let mut sink = FloatSink {
+        binary: o.binary,
+        block: Vec::new(),
+    };
     let surfaces = render
         .surfaces
         .iter()
-        .map(|sr| surface_out(scene, &scene.surfaces[sr.surface], sr, o))
+        .map(|sr| surface_out(scene, &scene.surfaces[sr.surface], sr, o, &mut sink))
         .collect::<Result<Vec<_>, _>>()?;
     let ms = |a: Instant, b: Instant| (b - a).as_secs_f64() * 1e3;
     let out = RenderOut {
@@ -246,12 +331,36 @@ fn render_json(scene: &Scene, o: RenderOptions) -> Result<Vec<u8>, ApiError> {
         units: scene.settings.units.illuminance_label(),
         intensity_unit: scene.settings.units.intensity_label(),
         exposure: scene.settings.exposure,
-        timing: Timing { render_ms: ms(t0, t1), analysis_ms: ms(t1, t2), total_ms: ms(t0, Instant::now()) },
+        timing: Timing {
+            render_ms: ms(t0, t1),
+            analysis_ms: ms(t1, t2),
+            total_ms: ms(t0, Instant::now()),
+        },
         surfaces,
         results,
     };
-    serde_json::to_vec(&out).map_err(|e| ApiError::internal(format!("could not encode the answer: {e}")))
+    let header = serde_json::to_vec(&out)
+        .map_err(|e| ApiError::internal(format!("could not encode the answer: {e}")))?;
+    if !o.binary {
+        return Ok(header);
+    }
+    // Binary: u32 LE header length, the JSON header, zero padding to a
+    // multiple of 4 bytes, then the float32 LE block.
+    let len =
+        u32::try_from(header.len()).map_err(|_| ApiError::internal("answer header too large"))?;
+    let start = (4 + header.len()).div_ceil(4) * 4;
+    let mut bytes = Vec::with_capacity(start + 4 * sink.block.len());
+    bytes.extend_from_slice(&len.to_le_bytes());
+    bytes.extend_from_slice(&header);
+    bytes.resize(start, 0);
+    for x in &sink.block {
+        bytes.extend_from_slice(&x.to_le_bytes());
+    }
+    Ok(bytes)
 }
+
+/// MIME type of binary render answers.
+pub const BINARY_RENDER_MIME: &str = "application/vnd.scaena.render";
 
 /// Parse, validate and cap-check the scene of a request.
 fn checked_scene(state: &AppState, body: Result<Bytes, BytesRejection>) -> Result<Scene, ApiError> {
@@ -263,7 +372,11 @@ fn checked_scene(state: &AppState, body: Result<Bytes, BytesRejection>) -> Resul
 }
 
 /// `POST /api/render`.
-pub async fn render(State(state): State<Shared>, RawQuery(q): RawQuery, body: Result<Bytes, BytesRejection>) -> Response {
+pub async fn render(
+    State(state): State<Shared>,
+    RawQuery(q): RawQuery,
+    body: Result<Bytes, BytesRejection>,
+) -> Response {
     let result = async {
         let o = options(q.as_deref())?;
         let scene = checked_scene(&state, body)?;
@@ -278,27 +391,38 @@ pub async fn render(State(state): State<Shared>, RawQuery(q): RawQuery, body: Re
                 return Err(ApiError::too_large(None, format!("the float layers would be {} MiB; ask without floats=1 or lower the resolution", bytes >> 20)));
             }
         }
-        run_render(&state, move || render_json(&scene, o)).await
+        let bytes = run_render(&state, move || render_json(&scene, o)).await?;
+        Ok((bytes, if o.binary { BINARY_RENDER_MIME } else { "application/json" }))
     }
     .await;
     match result {
-        Ok(bytes) => ([(header::CONTENT_TYPE, "application/json")], bytes).into_response(),
+        Ok((bytes, mime)) => ([(header::CONTENT_TYPE, mime)], bytes).into_response(),
         Err(e) => e.into_response(),
     }
 }
 
 /// `POST /api/png?surface=N`: the display PNG of one surface.
-pub async fn png(State(state): State<Shared>, RawQuery(q): RawQuery, body: Result<Bytes, BytesRejection>) -> Response {
+pub async fn png(
+    State(state): State<Shared>,
+    RawQuery(q): RawQuery,
+    body: Result<Bytes, BytesRejection>,
+) -> Response {
     let result = async {
         let o = options(q.as_deref())?;
         let scene = checked_scene(&state, body)?;
         let k = o.surface.unwrap_or(0);
         if k >= scene.surfaces.len() {
-            return Err(ApiError::bad_request(format!("surface={k}: the scene has {} surface(s)", scene.surfaces.len())));
+            return Err(ApiError::bad_request(format!(
+                "surface={k}: the scene has {} surface(s)",
+                scene.surfaces.len()
+            )));
         }
         run_render(&state, move || {
             let render = scaena::illuminance::render(&scene, Method::Fast, &|_| {});
-            let sr = render.surfaces.get(k).ok_or_else(|| ApiError::internal("surface missing from the render"))?;
+            let sr = render
+                .surfaces
+                .get(k)
+                .ok_or_else(|| ApiError::internal("surface missing from the render"))?;
             scaena::encode::surface_png(sr, scene.settings.exposure).map_err(ApiError::internal)
         })
         .await
@@ -317,7 +441,11 @@ pub async fn export_toml(body: Result<Bytes, BytesRejection>) -> Response {
         scene_toml(&file)
     })();
     match result {
-        Ok(t) => ([(header::CONTENT_TYPE, "application/toml; charset=utf-8")], t).into_response(),
+        Ok(t) => (
+            [(header::CONTENT_TYPE, "application/toml; charset=utf-8")],
+            t,
+        )
+            .into_response(),
         Err(e) => e.into_response(),
     }
 }
@@ -327,8 +455,12 @@ pub async fn export_toml(body: Result<Bytes, BytesRejection>) -> Response {
 /// # Errors
 /// If the TOML encoder refuses the scene (it should not).
 pub fn scene_toml(file: &SceneFile) -> Result<String, ApiError> {
-    let body = toml::to_string_pretty(file).map_err(|e| ApiError::internal(format!("could not write TOML: {e}")))?;
-    Ok(format!("# SCAENA scene, exported from SCAENA Lab {}\n{body}", scaena::VERSION))
+    let body = toml::to_string_pretty(file)
+        .map_err(|e| ApiError::internal(format!("could not write TOML: {e}")))?;
+    Ok(format!(
+        "# SCAENA scene, exported from SCAENA Lab {}\n{body}",
+        scaena::VERSION
+    ))
 }
 
 #[derive(Serialize)]
@@ -345,16 +477,28 @@ pub async fn import(RawQuery(q): RawQuery, body: Result<Bytes, BytesRejection>) 
         let format = match q.as_deref().and_then(|q| q.strip_prefix("format=")) {
             Some("json") => "json",
             Some("toml") => "toml",
-            Some(other) => return Err(ApiError::bad_request(format!("format={other}: allowed json or toml"))),
+            Some(other) => {
+                return Err(ApiError::bad_request(format!(
+                    "format={other}: allowed json or toml"
+                )));
+            }
             None if text.trim_start().starts_with('{') => "json",
             None => "toml",
         };
         if text.trim().is_empty() {
             return Err(ApiError::bad_request("the file is empty"));
         }
-        let file = if format == "json" { parse_json(&text) } else { parse_toml(&text) }.map_err(|e| ApiError::scene(&e))?;
+        let file = if format == "json" {
+            parse_json(&text)
+        } else {
+            parse_toml(&text)
+        }
+        .map_err(|e| ApiError::scene(&e))?;
         resolve(&file)?;
-        Ok(Imported { format, scene: file })
+        Ok(Imported {
+            format,
+            scene: file,
+        })
     })();
     match result {
         Ok(i) => json_response(&i),
@@ -375,13 +519,22 @@ struct PresetOut {
 }
 
 fn preset_out(p: &'static scaena::presets::Preset) -> Result<PresetOut, ApiError> {
-    let scene = parse_toml(p.toml).map_err(|e| ApiError::internal(format!("preset {}: {e}", p.name)))?;
-    Ok(PresetOut { name: p.name, summary: p.summary, scene })
+    let scene =
+        parse_toml(p.toml).map_err(|e| ApiError::internal(format!("preset {}: {e}", p.name)))?;
+    Ok(PresetOut {
+        name: p.name,
+        summary: p.summary,
+        scene,
+    })
 }
 
 /// `GET /api/presets`: every built-in scene.
 pub async fn presets() -> Response {
-    match scaena::presets::PRESETS.iter().map(preset_out).collect::<Result<Vec<_>, _>>() {
+    match scaena::presets::PRESETS
+        .iter()
+        .map(preset_out)
+        .collect::<Result<Vec<_>, _>>()
+    {
         Ok(v) => json_response(&v),
         Err(e) => e.into_response(),
     }
@@ -394,7 +547,11 @@ pub async fn preset(Path(name): Path<String>) -> Response {
             Ok(o) => json_response(&o.scene),
             Err(e) => e.into_response(),
         },
-        None => ApiError::not_found(format!("no preset \"{name}\"; presets: {}", scaena::presets::names())).into_response(),
+        None => ApiError::not_found(format!(
+            "no preset \"{name}\"; presets: {}",
+            scaena::presets::names()
+        ))
+        .into_response(),
     }
 }
 

@@ -34,7 +34,11 @@ struct Body<'a> {
 
 impl ApiError {
     pub fn new(status: StatusCode, message: impl Into<String>) -> Self {
-        ApiError { status, message: message.into(), location: None }
+        ApiError {
+            status,
+            message: message.into(),
+            location: None,
+        }
     }
     pub fn bad_request(message: impl Into<String>) -> Self {
         Self::new(StatusCode::BAD_REQUEST, message)
@@ -43,7 +47,9 @@ impl ApiError {
         ApiError {
             status: StatusCode::PAYLOAD_TOO_LARGE,
             message: message.into(),
-            location: field.map(|f| WireLocation::Field { field: f.to_string() }),
+            location: field.map(|f| WireLocation::Field {
+                field: f.to_string(),
+            }),
         }
     }
     pub fn not_found(message: impl Into<String>) -> Self {
@@ -55,17 +61,26 @@ impl ApiError {
     /// A scene that cannot be parsed or validated: 400 with its location.
     pub fn scene(e: &SceneError) -> Self {
         let location = Some(match &e.location {
-            Location::Text { line, column } => WireLocation::Text { line: *line, column: *column },
+            Location::Text { line, column } => WireLocation::Text {
+                line: *line,
+                column: *column,
+            },
             Location::Field(f) => WireLocation::Field { field: f.clone() },
         });
-        ApiError { status: StatusCode::BAD_REQUEST, message: e.message.clone(), location }
+        ApiError {
+            status: StatusCode::BAD_REQUEST,
+            message: e.message.clone(),
+            location,
+        }
     }
 
     /// The sentence of the `error` field.
     #[must_use]
     pub fn sentence(&self) -> String {
         match &self.location {
-            Some(WireLocation::Text { line, column }) => format!("line {line}, column {column}: {}", self.message),
+            Some(WireLocation::Text { line, column }) => {
+                format!("line {line}, column {column}: {}", self.message)
+            }
             Some(WireLocation::Field { field }) => format!("{field}: {}", self.message),
             None => self.message.clone(),
         }
@@ -74,9 +89,20 @@ impl ApiError {
 
 impl IntoResponse for ApiError {
     fn into_response(self) -> Response {
-        let body = Body { error: self.sentence(), message: &self.message, location: &self.location, status: self.status.as_u16() };
-        let text = serde_json::to_string(&body)
-            .unwrap_or_else(|_| r#"{"error":"internal error","message":"internal error","location":null}"#.to_string());
-        (self.status, [(header::CONTENT_TYPE, "application/json")], text).into_response()
+        let body = Body {
+            error: self.sentence(),
+            message: &self.message,
+            location: &self.location,
+            status: self.status.as_u16(),
+        };
+        let text = serde_json::to_string(&body).unwrap_or_else(|_| {
+            r#"{"error":"internal error","message":"internal error","location":null}"#.to_string()
+        });
+        (
+            self.status,
+            [(header::CONTENT_TYPE, "application/json")],
+            text,
+        )
+            .into_response()
     }
 }

@@ -52,13 +52,11 @@ pub enum HostPolicy {
 }
 
 /// The Lab's router with the default limits and a loopback-only host policy.
-#[must_use]
 pub fn router(initial_scene: SceneFile) -> Router {
     router_with(initial_scene, Limits::default(), HostPolicy::LoopbackOnly)
 }
 
 /// The Lab's router with the given limits and host policy.
-#[must_use]
 pub fn router_with(initial_scene: SceneFile, limits: Limits, hosts: HostPolicy) -> Router {
     let body_limit = limits.max_body_bytes;
     let state = Arc::new(api::AppState::new(initial_scene, limits));
@@ -74,10 +72,15 @@ pub fn router_with(initial_scene: SceneFile, limits: Limits, hosts: HostPolicy) 
         .route("/api/png", post(api::png))
         .route("/api/export/toml", post(api::export_toml))
         .route("/api/import", post(api::import))
-        .route("/api/{*rest}", get(api::not_found_api).post(api::not_found_api))
+        .route(
+            "/api/{*rest}",
+            get(api::not_found_api).post(api::not_found_api),
+        )
         .with_state(state)
         .layer(DefaultBodyLimit::max(body_limit))
-        .layer(tower_http::timeout::RequestBodyTimeoutLayer::new(Duration::from_secs(20)));
+        .layer(tower_http::timeout::RequestBodyTimeoutLayer::new(
+            Duration::from_secs(20),
+        ));
     match hosts {
         HostPolicy::LoopbackOnly => app.layer(middleware::from_fn(loopback_host)),
         HostPolicy::Any => app,
@@ -90,11 +93,16 @@ fn is_loopback_host(host: &str) -> bool {
     } else {
         host.rsplit_once(':').map_or(host, |(h, _)| h)
     };
-    name.eq_ignore_ascii_case("localhost") || name.parse::<IpAddr>().is_ok_and(|ip| ip.is_loopback())
+    name.eq_ignore_ascii_case("localhost")
+        || name.parse::<IpAddr>().is_ok_and(|ip| ip.is_loopback())
 }
 
 async fn loopback_host(req: Request, next: Next) -> Response {
-    let ok = req.headers().get(header::HOST).and_then(|h| h.to_str().ok()).is_some_and(is_loopback_host);
+    let ok = req
+        .headers()
+        .get(header::HOST)
+        .and_then(|h| h.to_str().ok())
+        .is_some_and(is_loopback_host);
     if ok {
         next.run(req).await
     } else {
@@ -151,13 +159,19 @@ fn url_of(addr: SocketAddr) -> String {
 
 fn bind(config: &ServerConfig) -> Result<std::net::TcpListener, String> {
     let addr = SocketAddr::new(config.addr, config.port);
-    let l = std::net::TcpListener::bind(addr).map_err(|e| format!("cannot listen on {addr}: {e}"))?;
-    l.set_nonblocking(true).map_err(|e| format!("cannot listen on {addr}: {e}"))?;
+    let l =
+        std::net::TcpListener::bind(addr).map_err(|e| format!("cannot listen on {addr}: {e}"))?;
+    l.set_nonblocking(true)
+        .map_err(|e| format!("cannot listen on {addr}: {e}"))?;
     Ok(l)
 }
 
 fn policy_for(addr: IpAddr) -> HostPolicy {
-    if addr.is_loopback() { HostPolicy::LoopbackOnly } else { HostPolicy::Any }
+    if addr.is_loopback() {
+        HostPolicy::LoopbackOnly
+    } else {
+        HostPolicy::Any
+    }
 }
 
 fn runtime() -> Result<tokio::runtime::Runtime, String> {
@@ -209,7 +223,11 @@ pub fn start_with(config: ServerConfig, limits: Limits) -> Result<RunningServer,
         })
         .map_err(|e| format!("cannot start the server thread: {e}"))?;
     ready_rx.recv().map_err(|e| e.to_string())??;
-    Ok(RunningServer { addr, shutdown: Some(tx), thread: Some(thread) })
+    Ok(RunningServer {
+        addr,
+        shutdown: Some(tx),
+        thread: Some(thread),
+    })
 }
 
 /// Run the Lab until Ctrl-C. Prints `SCAENA Lab: http://ADDR:PORT/` on
@@ -220,10 +238,15 @@ pub fn start_with(config: ServerConfig, limits: Limits) -> Result<RunningServer,
 pub fn run_blocking(config: ServerConfig) -> Result<(), String> {
     let std_listener = bind(&config)?;
     let addr = std_listener.local_addr().map_err(|e| e.to_string())?;
-    let app = router_with(config.initial_scene, Limits::default(), policy_for(config.addr));
+    let app = router_with(
+        config.initial_scene,
+        Limits::default(),
+        policy_for(config.addr),
+    );
     let rt = runtime()?;
     rt.block_on(async move {
-        let listener = tokio::net::TcpListener::from_std(std_listener).map_err(|e| e.to_string())?;
+        let listener =
+            tokio::net::TcpListener::from_std(std_listener).map_err(|e| e.to_string())?;
         println!("SCAENA Lab: {}", url_of(addr));
         println!("(Ctrl-C stops the server)");
         axum::serve(listener, app)
@@ -241,18 +264,46 @@ mod tests {
 
     #[test]
     fn loopback_hosts() {
-        for h in ["localhost", "localhost:8135", "127.0.0.1:9", "127.1.2.3", "[::1]:80", "[::1]", "LOCALHOST:1"] {
+        for h in [
+            "localhost",
+            "localhost:8135",
+            "127.0.0.1:9",
+            "127.1.2.3",
+            "[::1]:80",
+            "[::1]",
+            "LOCALHOST:1",
+        ] {
             assert!(is_loopback_host(h), "{h}");
         }
-        for h in ["evil.example", "evil.example:8135", "10.0.0.1:80", "[::2]:1", "", "localhost.evil:1"] {
+        for h in [
+            "evil.example",
+            "evil.example:8135",
+            "10.0.0.1:80",
+            "[::2]:1",
+            "",
+            "localhost.evil:1",
+        ] {
             assert!(!is_loopback_host(h), "{h}");
         }
     }
 
     #[test]
     fn urls() {
-        assert_eq!(url_of("127.0.0.1:8135".parse().unwrap_or(SocketAddr::from(([0, 0, 0, 0], 0)))), "http://127.0.0.1:8135/");
-        assert_eq!(url_of(SocketAddr::new(IpAddr::V6(std::net::Ipv6Addr::LOCALHOST), 80)), "http://[::1]:80/");
+        assert_eq!(
+            url_of(
+                "127.0.0.1:8135"
+                    .parse()
+                    .unwrap_or(SocketAddr::from(([0, 0, 0, 0], 0)))
+            ),
+            "http://127.0.0.1:8135/"
+        );
+        assert_eq!(
+            url_of(SocketAddr::new(
+                IpAddr::V6(std::net::Ipv6Addr::LOCALHOST),
+                80
+            )),
+            "http://[::1]:80/"
+        );
     }
 
     #[test]
@@ -261,7 +312,12 @@ mod tests {
             let file = scaena::scene::parse_toml(p.toml).unwrap_or_default();
             let text = scene_toml(&file).map_err(|e| e.message).unwrap_or_default();
             let back = scaena::scene::parse_toml(&text);
-            assert_eq!(back.as_ref().ok(), Some(&file), "{}: {text}\n{back:?}", p.name);
+            assert_eq!(
+                back.as_ref().ok(),
+                Some(&file),
+                "{}: {text}\n{back:?}",
+                p.name
+            );
         }
     }
 }

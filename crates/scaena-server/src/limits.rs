@@ -58,10 +58,17 @@ impl Limits {
     pub fn check(&self, scene: &Scene) -> Result<(), ApiError> {
         let pixels: usize = scene.surfaces.iter().map(|s| s.pixel_count()).sum();
         if pixels > self.max_pixels {
-            let field = if scene.surfaces.len() == 1 { "surface[0].resolution" } else { "surface" };
+            let field = if scene.surfaces.len() == 1 {
+                "surface[0].resolution"
+            } else {
+                "surface"
+            };
             return Err(ApiError::too_large(
                 Some(field),
-                format!("{pixels} pixels is more than this server renders per request ({}); lower the resolution", self.max_pixels),
+                format!(
+                    "{pixels} pixels is more than this server renders per request ({}); lower the resolution",
+                    self.max_pixels
+                ),
             ));
         }
         let mut samples = 0usize;
@@ -71,7 +78,11 @@ impl Limits {
             if n > self.max_subsources && !matches!(s.emitter, Emitter::Point) {
                 return Err(ApiError::too_large(
                     Some(&format!("source[{i}].subsources")),
-                    format!("{n} sub-sources is more than this server renders ({}); the command line takes up to {}", self.max_subsources, scaena::scene::MAX_SUBSOURCES),
+                    format!(
+                        "{n} sub-sources is more than this server renders ({}); the command line takes up to {}",
+                        self.max_subsources,
+                        scaena::scene::MAX_SUBSOURCES
+                    ),
                 ));
             }
             if s.enabled {
@@ -82,7 +93,10 @@ impl Limits {
         if pixels.saturating_mul(enabled) > self.max_layer_pixels {
             return Err(ApiError::too_large(
                 Some("source"),
-                format!("{pixels} pixels × {enabled} sources is more than this server holds per request ({}); lower the resolution or turn sources off", self.max_layer_pixels),
+                format!(
+                    "{pixels} pixels × {enabled} sources is more than this server holds per request ({}); lower the resolution or turn sources off",
+                    self.max_layer_pixels
+                ),
             ));
         }
         let solids: usize = scene.occluders.iter().map(|o| o.shapes.len()).sum();

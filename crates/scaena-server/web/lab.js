@@ -27,7 +27,7 @@ const lab = {
   selected: null,
   view: { mode: "colour", source: 0, surface: 0, lockScale: false, contours: true },
   cursor: null,
-  stats: { requests: 0, updates: 0, errors: 0, lastRoundTripMs: 0, lastServerMs: 0 },
+  stats: { requests: 0, updates: 0, errors: 0, lastRoundTripMs: 0, lastServerMs: 0, lastApplyMs: 0, updateTimes: [], timings: [] },
   ready: false,
 };
 window.scaenaLab = lab;
@@ -37,7 +37,7 @@ lab.whenIdle = function whenIdle(timeoutMs = 20000) {
   const t0 = performance.now();
   return new Promise((resolve) => {
     const check = () => {
-      const done = !lab.inFlight && (lab.renderedVersion === lab.version || lab.errorVersion === lab.version);
+      const done = !lab.inFlight && !analysisTimer && (lab.renderedVersion === lab.version || lab.errorVersion === lab.version);
       if (done || performance.now() - t0 > timeoutMs) resolve(done);
       else setTimeout(check, 15);
     };
@@ -116,15 +116,32 @@ function f32(b64) {
   return new Float32Array(bytes.buffer, bytes.byteOffset, bytes.byteLength / 4);
 }
 
-function decode(resp) {
+/**
+ * The answer of `/api/render?floats=1`, with Float32Arrays. `block` is the
+ * float block of a binary answer (then the *_f32 fields are offsets into
+ * it); without it they are base64 strings.
+ */
+function decode(resp, block = null) {
+  const arr = (ref, n) => (block ? block.subarray(ref, ref + n) : f32(ref));
   return {
     ...resp,
-    surfaces: resp.surfaces.map((s) => ({
-      ...s,
-      rgb: f32(s.rgb_f32),
-      layers: (s.layers || []).map((l) => ({ source: l.source, label: l.label, colour: l.colour_linear_rgb, unoccluded: f32(l.unoccluded_f32), visibility: f32(l.visibility_f32) })),
-    })),
+    surfaces: resp.surfaces.map((s) => {
+      const n = s.nx * s.ny;
+      return {
+        ...s,
+        rgb: arr(s.rgb_f32, 3 * n),
+        layers: (s.layers || []).map((l) => ({ source: l.source, label: l.label, colour: l.colour_linear_rgb, unoccluded: arr(l.unoccluded_f32, n), visibility: arr(l.visibility_f32, n) })),
+      };
+    }),
   };
+}
+
+/** Split a binary render answer: u32 LE header length, JSON header, padding, float32 LE block. */
+function splitBinary(buf) {
+  const n = new DataView(buf).getUint32(0, true);
+  const header = JSON.parse(new TextDecoder().decode(new Uint8Array(buf, 4, n)));
+  const start = Math.ceil((4 + n) / 4) * 4;
+  return { header, block: new Float32Array(buf, start, (buf.byteLength - start) / 4) };
 }
 
 // ---------------------------------------------------------------- render loop
@@ -142,16 +159,29 @@ async function sendRender() {
   const t0 = performance.now();
   let retryLater = false;
   try {
-    const r = await fetch("/api/render?floats=1&png=0", { method: "POST", headers: { "Content-Type": "application/json" }, body });
-    const j = await r.json();
+    const r = await fetch("/api/render?floats=1&png=0&format=binary", { method: "POST", headers: { "Content-Type": "application/json" }, body });
+    const th = performance.now();
+    let j, block = null;
+    if (r.ok) ({ header: j, block } = splitBinary(await r.arrayBuffer()));
+    else j = await r.json();
+    lab.stats.lastHeadersMs = th - t0;
+    lab.stats.lastBodyMs = performance.now() - th;
+    // Send the latest scene before drawing this answer, so that the server
+    // renders while the page draws (still one request in flight).
+    lab.inFlight = false;
+    if (lab.version !== v) requestRender();
     if (!r.ok) {
       lab.errorVersion = v;
       lab.lastError = j;
       lab.stats.errors++;
       showSceneError(j, r.status);
-    } else {
-      lab.stats.lastRoundTripMs = performance.now() - t0;
-      applyRender(decode(j), v);
+    } else if (v > lab.renderedVersion) {
+      const t1 = performance.now();
+      lab.stats.lastRoundTripMs = t1 - t0;
+      applyRender(decode(j, block), v);
+      lab.stats.lastApplyMs = performance.now() - t1;
+      lab.stats.timings.push([t1 - t0, j.timing.total_ms, lab.stats.lastApplyMs, lab.stats.lastHeadersMs, lab.stats.lastBodyMs]);
+      if (lab.stats.timings.length > 500) lab.stats.timings.splice(0, 250);
     }
   } catch (e) {
     lab.errorVersion = v;
@@ -159,10 +189,9 @@ async function sendRender() {
     status(`The Lab server does not answer (${e.message}). Is “scaena serve” still running?`, "error");
     retryLater = true;
   } finally {
-    lab.inFlight = false;
-    if (lab.version !== v) {
-      if (retryLater) setTimeout(requestRender, 1000);
-      else requestRender();
+    if (retryLater) {
+      lab.inFlight = false;
+      if (lab.version !== v) setTimeout(requestRender, 1000);
     }
   }
 }
@@ -186,27 +215,42 @@ function applyRender(resp, v) {
   lab.renderedVersion = v;
   lab.lastError = null;
   lab.stats.updates++;
+  lab.stats.updateTimes.push(performance.now());
+  if (lab.stats.updateTimes.length > 2000) lab.stats.updateTimes.splice(0, 1000);
   lab.stats.lastServerMs = resp.timing.total_ms;
   if ($("status").classList.contains("error")) status("");
   document.querySelectorAll(".card.invalid").forEach((c) => c.classList.remove("invalid"));
   $("wall-canvas").style.opacity = "1";
   if (lab.view.surface >= resp.surfaces.length) lab.view.surface = 0;
   drawWall();
-  drawAnalysis();
+  scheduleAnalysis();
   updateReadout();
   syncSwatches();
   $("timing").textContent = `Rendered in ${resp.timing.total_ms.toFixed(0)} ms on the server (render ${resp.timing.render_ms.toFixed(0)} ms, analysis ${resp.timing.analysis_ms.toFixed(0)} ms); round trip ${lab.stats.lastRoundTripMs.toFixed(0)} ms.`;
   document.dispatchEvent(new CustomEvent("scaena:rendered", { detail: { version: v } }));
 }
 
+// What the page draws itself (stage views, card values) is redrawn once per
+// animation frame, however many pointer events a drag produces.
+let frame = 0;
+function scheduleFrame(now = false) {
+  const run = () => {
+    frame = 0;
+    syncCards();
+    plan.fit(lab.scene);
+    side.fit(lab.scene);
+    drawStage();
+  };
+  if (now) { if (frame) cancelAnimationFrame(frame); run(); return; }
+  if (!frame) frame = requestAnimationFrame(run);
+}
+
 /** The scene changed: redraw what the page draws itself, ask for a render. */
 function changed({ structure = false, refit = false } = {}) {
   lab.version++;
   if (structure) buildCards();
-  else syncCards();
   if (refit) { plan.fit(lab.scene, true); side.fit(lab.scene, true); }
-  else { plan.fit(lab.scene); side.fit(lab.scene); }
-  drawStage();
+  scheduleFrame(structure);
   scheduleHash();
   $("scene-name").textContent = lab.scene.name ? `— ${lab.scene.name}` : "";
   requestRender();
@@ -220,7 +264,11 @@ function setScene(scene, { asBase = true } = {}) {
   lab.selected = null;
   lab.view.source = 0;
   lab.view.surface = 0;
-  $("exposure").value = String(Math.log2(lab.scene.settings?.exposure ?? 1));
+  if (lab.presets.some((p) => p.name === lab.scene.name)) $("preset").value = lab.scene.name;
+  const stops = Math.log2(lab.scene.settings?.exposure ?? 1);
+  $("exposure").min = String(Math.min(-4, Math.floor(stops) - 4));
+  $("exposure").max = String(Math.max(4, Math.ceil(stops) + 4));
+  $("exposure").value = String(stops);
   $("exposure-out").textContent = `×${fmt(lab.scene.settings?.exposure ?? 1)}`;
   changed({ structure: true, refit: true });
 }
@@ -256,6 +304,7 @@ const stageHooks = (view) => ({
 });
 const plan = new StageView($("plan"), "plan", stageHooks("plan"));
 const side = new StageView($("side"), "side", stageHooks("side"));
+lab.views = { plan, side };
 
 function drawStage() {
   plan.draw(lab.scene, lab.view.surface);
@@ -518,9 +567,11 @@ function updateReadout() {
   const el = $("readout");
   const surf = currentSurface();
   const p = lab.cursor;
-  if (!surf || !p) return;
+  if (!surf || !p || p.row >= surf.ny || p.col >= surf.nx) {
+    el.innerHTML = '<p class="muted">Point at the image (or focus it and use the arrow keys) to read the light there.</p>';
+    return;
+  }
   const { row, col } = p;
-  if (row >= surf.ny || col >= surf.nx) return;
   const i = row * surf.nx + col;
   const a = -surf.width_m / 2 + ((col + 0.5) * surf.width_m) / surf.nx;
   const b = surf.height_m / 2 - ((row + 0.5) * surf.height_m) / surf.ny;
@@ -567,7 +618,7 @@ function wireWall() {
   cv.addEventListener("focus", () => { if (!lab.cursor && currentSurface()) { const s = currentSurface(); setCursor({ row: Math.floor(s.ny / 2), col: Math.floor(s.nx / 2) }); } });
   $("view-mode").addEventListener("change", (e) => { lab.view.mode = e.target.value; drawWall(); });
   $("view-source").addEventListener("change", (e) => { lab.view.source = Number(e.target.value); drawWall(); });
-  $("surface").addEventListener("change", (e) => { lab.view.surface = Number(e.target.value); lab.cursor = null; drawWall(); drawAnalysis(); drawStage(); });
+  $("surface").addEventListener("change", (e) => { lab.view.surface = Number(e.target.value); setCursor(null); drawWall(); drawAnalysis(); drawStage(); });
   $("lock-scale").addEventListener("change", (e) => { lab.view.lockScale = e.target.checked; drawWall(); });
   $("contours").addEventListener("change", (e) => { lab.view.contours = e.target.checked; drawWall(); });
   $("exposure").addEventListener("input", (e) => {
@@ -596,7 +647,18 @@ const m2 = (x) => (x == null ? "–" : `${fmt(x)} m²`);
 const m = (x) => (x == null ? "–" : `${fmt(x)} m`);
 const ratio = (x) => (x == null ? "unbounded" : fmt(x));
 
+// The analysis panel is a large piece of DOM: while a drag streams renders,
+// rebuild it at most every 150 ms (the last state is always shown).
+let analysisTimer = null;
+let analysisAt = 0;
+function scheduleAnalysis() {
+  const wait = 150 - (performance.now() - analysisAt);
+  if (wait <= 0) { clearTimeout(analysisTimer); analysisTimer = null; drawAnalysis(); return; }
+  if (!analysisTimer) analysisTimer = setTimeout(() => { analysisTimer = null; drawAnalysis(); }, wait);
+}
+
 function drawAnalysis() {
+  analysisAt = performance.now();
   const r = lab.lastResults;
   if (!r) return;
   const unit = r.conventions.units;
@@ -611,7 +673,7 @@ function drawAnalysis() {
     const pw = x.penumbra_width;
     return `<tr><td>${esc(x.label)}</td><td>${esc(x.type)}</td><td>${(x.share_of_light * 100).toFixed(1)} %</td>
       <td>${x.shadow_regions.length}</td><td>${m2(x.shadow_area_m2)}</td><td>${m2(x.umbra_area_m2)}</td><td>${m2(x.penumbra_area_m2)}</td>
-      <td>${pw ? `${m(pw.measured_mean_m)} <span class="muted">(predicted ${fmt(pw.predicted_perpendicular_m)}–${fmt(pw.predicted_on_surface_max_m)} m)</span>` : x.type === "point" ? "none (point)" : "–"}</td>
+      <td>${pw ? `${m(pw.measured_mean_m)} <span class="muted">(pred. ${fmt(pw.predicted_perpendicular_m, 2)}–${fmt(pw.predicted_on_surface_max_m, 2)})</span>` : x.type === "point" ? "none" : "–"}</td>
       <td>${x.shadow_regions.map((g) => `x ${fmt(g.centroid_m[0], 2)}, y ${fmt(g.centroid_m[1], 2)}`).join("; ") || "–"}</td></tr>`;
   });
   const mix = s.colour_mixing;
@@ -625,7 +687,7 @@ function drawAnalysis() {
       <dt>Uniformity U0 = Emin/Eavg</dt><dd>${ratio(st.uniformity_u0)}</dd></dl>
     <h3>Shadows and penumbra (physical)</h3>
     <p class="small">${s.shadows.shadow_count} shadow region(s), cast by ${s.shadows.sources_casting_shadows.map(esc).join(", ") || "no light"}; union ${m2(s.shadows.union_area_m2)}, unlit ${m2(s.shadows.unlit_area_m2)}.</p>
-    <div class="table-wrap"><table id="shadow-table"><thead><tr><th>Light</th><th>Type</th><th>Share</th><th>Regions</th><th>Shadow</th><th>Umbra</th><th>Penumbra</th><th>Penumbra width</th><th>Shadow centre</th></tr></thead>
+    <div class="table-wrap"><table id="shadow-table"><thead><tr><th>Light</th><th>Type</th><th>Share</th><th>Regions</th><th>Shadow</th><th>Umbra</th><th>Penumbra</th><th>Penumbra width</th><th>Shadow centre (m)</th></tr></thead>
     <tbody>${srcRows.join("")}</tbody></table></div>
     ${geo.length ? `<ul class="small">${geo.join("")}</ul>` : ""}
     <h3>Colour mixing</h3>
@@ -719,8 +781,8 @@ function wireHeader() {
   $("reset").addEventListener("click", () => { if (lab.baseScene) { setScene(lab.baseScene); status("Reset to the scene last loaded.", "info"); } });
   $("large-text").addEventListener("change", (e) => {
     document.documentElement.classList.toggle("large", e.target.checked);
-    plan.draw(lab.scene, lab.view.surface);
-    wall.draw();
+    drawStage();
+    drawWall();
   });
   $("add-source").addEventListener("click", () => {
     const taken = lab.scene.source.map((s) => s.label);

@@ -79,6 +79,13 @@ function hitPlane(s, p, sf) {
   return s.map((x, i) => x + t * dir[i]);
 }
 
+/** Replace the content of `g` only when it changes (saves style and paint work during a drag). */
+function setHtml(g, html) {
+  if (g.lastHtml === html) return;
+  g.lastHtml = html;
+  g.innerHTML = html;
+}
+
 function el(tag, attrs = {}, parent = null) {
   const e = document.createElementNS(SVG_NS, tag);
   for (const [k, v] of Object.entries(attrs)) e.setAttribute(k, String(v));
@@ -108,6 +115,7 @@ export class StageView {
     this.kind = kind;
     this.hooks = hooks;
     this.bounds = null;
+    this.gridLayer = el("g", { class: "grid-layer" }, svg);
     this.back = el("g", { class: "back" }, svg);
     this.front = el("g", { class: "front" }, svg);
     this.groups = new Map();
@@ -157,6 +165,14 @@ export class StageView {
     return [b.h0 + (x - MARGIN.left) / PX_PER_M, b.v1 - (y - MARGIN.top) / PX_PER_M];
   }
 
+  /** Viewport (client) coordinates of the world point with view coordinates [h, v]. */
+  clientOf(hv) {
+    const m = this.svg.getScreenCTM();
+    const [x, y] = this.toSvg(hv);
+    const p = new DOMPoint(x, y).matrixTransform(m);
+    return [p.x, p.y];
+  }
+
   eventPoint(ev) {
     const m = this.svg.getScreenCTM();
     if (!m) return [0, 0];
@@ -164,9 +180,12 @@ export class StageView {
     return [p.x, p.y];
   }
 
-  drawBack(scene, surfaceIndex) {
+  /** Grid, ticks and axis names: redrawn only when the bounds change. */
+  drawGrid() {
     const b = this.bounds;
-    const g = this.back;
+    if (this.gridFor === b) return;
+    this.gridFor = b;
+    const g = this.gridLayer;
     g.textContent = "";
     const grid = el("g", { class: "grid" }, g);
     const step = niceStep(Math.max(b.h1 - b.h0, b.v1 - b.v0)) >= 1 ? 1 : 0.5;
@@ -195,18 +214,32 @@ export class StageView {
       const [, y0] = this.toSvg([0, 0]);
       el("line", { x1: MARGIN.left, x2: this.size[0] - MARGIN.right, y1: y0, y2: y0, stroke: "#8a7a5a", "stroke-width": 3 }, g);
     }
+    const clip = el("clipPath", { id: `clip-${this.kind}` }, g);
+    el("rect", { x: MARGIN.left, y: MARGIN.top, width: this.size[0] - MARGIN.left - MARGIN.right, height: this.size[1] - MARGIN.top - MARGIN.bottom }, clip);
+  }
+
+  /** Surfaces and rays: redrawn every time. */
+  drawBack(scene, surfaceIndex) {
+    this.drawGrid();
+    const g = this.back;
+    g.textContent = "";
     // receiving surfaces
     const surfs = (scene.surface || []).map(surfaceCorners);
     surfs.forEach((sf, i) => {
       const pts = sf.corners.map((c) => this.toSvg(this.hv(c)));
       el("polygon", { points: pts.map((p) => p.join(",")).join(" "), class: "surface-shape" + (i === surfaceIndex ? " current" : "") }, g);
+      // seen edge-on: label above the line; seen face-on: label inside, at the top
+      let area = 0;
+      for (let k = 0; k < 4; k++) { const [a, b] = [pts[k], pts[(k + 1) % 4]]; area += a[0] * b[1] - b[0] * a[1]; }
       const cx = pts.reduce((a, p) => a + p[0], 0) / 4;
-      const cy = Math.min(...pts.map((p) => p[1]));
-      const t = el("text", { x: cx, y: Math.max(12, cy - 6), "text-anchor": "middle", class: "surface-label" }, g);
+      const top = Math.min(...pts.map((p) => p[1]));
+      const y = Math.abs(area) / 2 > 400 ? top + 16 : Math.max(12, top - 6);
+      const t = el("text", { x: cx, y, "text-anchor": "middle", class: "surface-label" }, g);
       t.textContent = scene.surface[i].label || `surface ${i + 1}`;
     });
     // rays from each light through each occluder's middle to the current surface
     const sf = surfs[surfaceIndex];
+    const rays = el("g", { "clip-path": `url(#clip-${this.kind})` }, g);
     if (sf) {
       for (const s of scene.source || []) {
         if (s.enabled === false) continue;
@@ -217,7 +250,7 @@ export class StageView {
           if (!hit) continue;
           const [x1, y1] = this.toSvg(this.hv(s.position_m));
           const [x2, y2] = this.toSvg(this.hv(hit));
-          el("line", { x1, y1, x2, y2, class: "ray" }, g);
+          el("line", { x1, y1, x2, y2, class: "ray" }, rays);
         }
       }
     }
@@ -232,22 +265,39 @@ export class StageView {
     (scene.occluder || []).forEach((o, i) => want.push({ key: `o${i}`, type: "occluder", index: i }));
     const keys = new Set(want.map((w) => w.key));
     for (const [k, g] of this.groups) if (!keys.has(k)) { g.remove(); this.groups.delete(k); }
-    // occluders below lights
-    for (const w of want.filter((x) => x.type === "occluder").concat(want.filter((x) => x.type === "source"))) {
+    // occluders below lights; a group is only moved in the DOM when the
+    // order changes (moving a node would take the keyboard focus away)
+    want.filter((x) => x.type === "occluder").concat(want.filter((x) => x.type === "source")).forEach((w, k) => {
       let g = this.groups.get(w.key);
       if (!g) {
         g = this.makeGroup(w);
         this.groups.set(w.key, g);
       }
-      this.front.appendChild(g); // keeps the order
+      if (this.front.children[k] !== g) this.front.insertBefore(g, this.front.children[k] || null);
       this.fill(g, w, scene);
+    });
+    this.separateLabels();
+  }
+
+  /** Move labels down that would sit on an earlier one (lights that line up in this view). */
+  separateLabels() {
+    const placed = [];
+    for (const g of this.front.children) {
+      const t = g.querySelector("text.label");
+      if (!t) continue;
+      const x = Number(t.getAttribute("x"));
+      let y = Number(t.getAttribute("data-y") || t.getAttribute("y"));
+      t.setAttribute("data-y", String(y));
+      while (placed.some(([px, py]) => Math.abs(px - x) < 60 && Math.abs(py - y) < 13)) y += 14;
+      t.setAttribute("y", String(y));
+      placed.push([x, y]);
     }
   }
 
   makeGroup(w) {
     const g = el("g", { tabindex: 0, role: "button", "data-key": w.key, "data-kind": this.kind });
     g.addEventListener("pointerdown", (ev) => this.onDown(ev, g));
-    g.addEventListener("pointermove", (ev) => this.onMove(ev, g));
+    g.addEventListener("pointermove", (ev) => this.onMove(ev));
     g.addEventListener("pointerup", (ev) => this.onUp(ev, g));
     g.addEventListener("pointercancel", (ev) => this.onUp(ev, g));
     g.addEventListener("keydown", (ev) => this.onKey(ev, g));
@@ -276,12 +326,12 @@ export class StageView {
       const col = this.hooks.colourOf(w.index);
       const d = s.type === "soft" && s.diameter_m ? s.diameter_m * PX_PER_M : 0;
       const label = s.label || `source ${w.index + 1}`;
-      g.innerHTML =
+      setHtml(g,
         `<circle class="hit" cx="${x}" cy="${y}" r="16"/>` +
         (d > 4 ? `<circle class="size" cx="${x}" cy="${y}" r="${d / 2}"/>` : "") +
         `<circle class="lamp" cx="${x}" cy="${y}" r="8" fill="${col}"/>` +
         `<circle class="ring" cx="${x}" cy="${y}" r="14"/>` +
-        `<text class="label" x="${x + 12}" y="${y - 10}">${esc(label)}${off ? " (off)" : ""}</text>`;
+        `<text class="label" x="${x + 12}" y="${y - 10}">${esc(label)}${off ? " (off)" : ""}</text>`);
       const p = s.position_m;
       g.setAttribute("aria-label", `Light ${label}${off ? ", off" : ""}: x ${p[0].toFixed(2)} m, y ${p[1].toFixed(2)} m, z ${p[2].toFixed(2)} m. Arrow keys move it in ${hn} and ${vn}.`);
     } else {
@@ -313,7 +363,7 @@ export class StageView {
       html = `<rect class="hit" x="${box[0] - pad}" y="${box[1] - pad}" width="${box[2] - box[0] + 2 * pad}" height="${box[3] - box[1] + 2 * pad}"/>` + html +
         `<rect class="ring" x="${box[0] - pad}" y="${box[1] - pad}" width="${box[2] - box[0] + 2 * pad}" height="${box[3] - box[1] + 2 * pad}" rx="4"/>` +
         `<text class="label" x="${box[2] + 6}" y="${box[1] + 12}">${esc(sol.label)}</text>`;
-      g.innerHTML = html;
+      setHtml(g, html);
       const p = occluderAnchor(o);
       g.setAttribute("aria-label", `${o.kind} ${sol.label}: x ${p[0].toFixed(2)} m, y ${p[1].toFixed(2)} m, z ${p[2].toFixed(2)} m. Arrow keys move it in ${hn}${this.movesVertically(o) ? ` and ${vn}` : ""}.`);
     }
@@ -334,7 +384,7 @@ export class StageView {
     this.drag = { id: ev.pointerId, item, offset: [start[0] - at[0], start[1] - at[1]], moved: false };
   }
 
-  onMove(ev, g) {
+  onMove(ev) {
     const d = this.drag;
     if (!d || d.id !== ev.pointerId) return;
     ev.preventDefault();
@@ -348,7 +398,6 @@ export class StageView {
     if (np.every((x, i) => x === p[i])) return;
     d.moved = true;
     this.hooks.move(d.item, np, false);
-    void g;
   }
 
   onUp(ev, g) {

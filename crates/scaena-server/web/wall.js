@@ -4,7 +4,16 @@
 
 import { PALETTES, paletteCss } from "./palettes.js";
 
-const M = { left: 52, right: 12, top: 8, bottom: 36 };
+const M0 = { left: 52, right: 12, top: 8, bottom: 36 };
+let M = M0;
+/** Canvas text follows the page's font size ("Large text" for projectors). */
+let FONT = "12px system-ui, sans-serif";
+function scaleToPage() {
+  const k = (parseFloat(getComputedStyle(document.documentElement).fontSize) || 16) / 16;
+  M = { left: M0.left * k, right: M0.right, top: M0.top, bottom: M0.bottom * k };
+  FONT = `${Math.round(12 * k)}px system-ui, sans-serif`;
+  return k;
+}
 
 export const lum = (r, g, b) => 0.2126 * r + 0.7152 * g + 0.0722 * b;
 export const reinhard = (x) => (x > 0 ? x / (1 + x) : 0);
@@ -190,9 +199,11 @@ export class WallView {
 
   /** Image area in CSS pixels: {x, y, w, h}. */
   area() {
-    const w = Math.max(50, this.canvas.clientWidth - M.left - M.right);
+    let w = Math.max(50, this.canvas.clientWidth - M.left - M.right);
     const s = this.surf;
     const aspect = s ? s.height_m / s.width_m : 0.5;
+    const maxH = Math.max(200, 0.62 * window.innerHeight);
+    if (w * aspect > maxH) w = maxH / aspect; // a deep floor should not push everything off screen
     return { x: M.left, y: M.top, w, h: w * aspect };
   }
 
@@ -211,6 +222,7 @@ export class WallView {
   }
 
   draw() {
+    this.k = scaleToPage();
     const cv = this.canvas;
     const a = this.area();
     const cssH = a.h + M.top + M.bottom;
@@ -243,7 +255,7 @@ export class WallView {
         ctx.stroke();
       }
       // one label per level, spread along the width
-      ctx.font = "12px system-ui, sans-serif";
+      ctx.font = FONT;
       ctx.textBaseline = "middle";
       this.info.segs.forEach(({ L, segs }, k) => {
         if (!segs.length) return;
@@ -286,7 +298,7 @@ export class WallView {
     ctx.save();
     ctx.fillStyle = "#c8ccd4";
     ctx.strokeStyle = "#8a909a";
-    ctx.font = "12px system-ui, sans-serif";
+    ctx.font = FONT;
     const au = axisName(s.u), av = axisName(s.v);
     // along u (columns): world coordinate when u is along an axis
     const uStep = niceStep(s.width_m, Math.max(3, Math.round(a.w / 70)));
@@ -299,7 +311,7 @@ export class WallView {
       ctx.fillText(fmt(au ? t * au.sign : t), x, a.y + a.h + 7);
     }
     ctx.textAlign = "right";
-    ctx.fillText(au ? `${au.name} (m)` : "u from centre (m)", a.x + a.w, a.y + a.h + 21);
+    ctx.fillText(au ? `${au.name} (m)` : "u from centre (m)", a.x + a.w, a.y + a.h + 7 + 14 * this.k);
     const vStep = niceStep(s.height_m, Math.max(2, Math.round(a.h / 50)));
     const v0 = av ? s.centre_m[av.i] * av.sign - s.height_m / 2 : -s.height_m / 2;
     ctx.textBaseline = "middle";
@@ -309,7 +321,7 @@ export class WallView {
       ctx.fillText(fmt(av ? t * av.sign : t), a.x - 7, y);
     }
     ctx.save();
-    ctx.translate(12, a.y + a.h / 2);
+    ctx.translate(12 * this.k, a.y + a.h / 2);
     ctx.rotate(-Math.PI / 2);
     ctx.textAlign = "center";
     ctx.fillText(av ? `${av.name} (m)` : "v from centre (m)", 0, 0);
@@ -338,7 +350,8 @@ export class WallView {
     }
     if (!info.field) { p.textContent = info.note; el.appendChild(p); return; }
     const cv = document.createElement("canvas");
-    const cssW = Math.max(200, el.clientWidth || 400), cssH = 40;
+    const k = scaleToPage();
+    const cssW = Math.max(200, el.clientWidth || 400), cssH = 26 + 14 * k;
     const dpr = window.devicePixelRatio || 1;
     cv.width = cssW * dpr; cv.height = cssH * dpr;
     cv.style.height = `${cssH}px`;
@@ -353,13 +366,21 @@ export class WallView {
     }
     ctx.strokeStyle = "#000"; ctx.strokeRect(x0, 2, x1 - x0, barH);
     ctx.fillStyle = "#e8e8e8"; ctx.strokeStyle = "#e8e8e8";
-    ctx.font = "12px system-ui, sans-serif"; ctx.textAlign = "center"; ctx.textBaseline = "top";
-    const ticks = info.mode === "visibility" ? [0, ...info.levels, 1] : [0, ...info.levels, info.max];
-    for (const t of ticks) {
+    ctx.font = FONT; ctx.textAlign = "center"; ctx.textBaseline = "top";
+    // marks at the contour levels; labels where they do not collide
+    const ticks = [0, ...info.levels, info.max];
+    let lastX = -Infinity;
+    ticks.forEach((t, k) => {
       const x = x0 + (t / info.max) * (x1 - x0);
       ctx.beginPath(); ctx.moveTo(x, 2); ctx.lineTo(x, barH + 6); ctx.stroke();
-      ctx.fillText(fmt(t), Math.min(x1 - 8, Math.max(x0 + 8, x)), barH + 8);
-    }
+      const label = fmt(t);
+      const w = ctx.measureText(label).width;
+      const last = k === ticks.length - 1;
+      const nextX = last ? Infinity : x0 + (ticks[k + 1] / info.max) * (x1 - x0);
+      if (x - lastX < w + 8 || (!last && k > 0 && nextX - x < w + 8 && k === ticks.length - 2)) return;
+      ctx.fillText(label, Math.min(x1 - w / 2, Math.max(x0 + w / 2, x)), barH + 8);
+      lastX = x;
+    });
     const unit = o.units || "rel.";
     if (info.mode === "visibility") {
       p.textContent = `Visibility v of “${o.sourceLabel}”: the fraction of the light that arrives (cividis: dark = hidden, light = fully seen). ` +
@@ -369,7 +390,7 @@ export class WallView {
     } else {
       const what = info.mode === "illuminance" ? "Illuminance E" : `Illuminance E of “${o.sourceLabel}” alone`;
       p.textContent = `${what}, ${unit} (viridis, 0 to ${fmt(info.max)} ${unit}${o.lockScale ? ", locked" : ""}). ` +
-        (o.contours ? `Isolux lines every ${fmt(info.levels.length ? info.levels[0] : info.max)} ${unit}. ` : "") + info.note;
+        (o.contours ? `Isolux lines every ${fmt(info.levels.length ? info.levels[0] : info.max)} ${unit}.` : "") + (info.note ? ` ${info.note}` : "");
       cv.setAttribute("aria-label", `Colour scale from 0 to ${fmt(info.max)} ${unit}`);
     }
     el.appendChild(p);

@@ -25,7 +25,19 @@ fn main() {
         std::process::exit(1);
     }
     for s in &a.surfaces {
-        println!("{}: E min {:.2} avg {:.2} max {:.2}; shadows {:?}; mixing {}; clipping {:?}", s.surface, s.illuminance.min, s.illuminance.avg, s.illuminance.max, s.shadows.sources_casting_shadows, s.colour_mixing.detected, s.clipping.flagged);
+        println!(
+            "{}: E min {:.2} avg {:.2} max {:.2}; shadows {:?}; mixing {}; clipping {:?}",
+            s.surface,
+            s.illuminance.min,
+            s.illuminance.avg,
+            s.illuminance.max,
+            s.shadows.sources_casting_shadows,
+            s.colour_mixing.detected,
+            s.clipping.flagged
+        );
     }
-    println!("verdict physical {} {:?}", a.verdict.physical.m1, a.verdict.physical.paths);
+    println!(
+        "verdict physical {} {:?}",
+        a.verdict.physical.m1, a.verdict.physical.paths
+    );
 }

@@ -11,12 +11,25 @@ fn main() {
         println!("verdict {}", v["verdict"]);
         println!("shadows {}", s["shadows"]);
         for src in s["sources"].as_array().expect("a") {
-            println!("  {} regions={} shadow={} umbra={} pen={} width={}", src["label"], src["shadow_regions"].as_array().map_or(0, |x| x.len()), src["shadow_area_m2"], src["umbra_area_m2"], src["penumbra_area_m2"], src["penumbra_width"]);
+            println!(
+                "  {} regions={} shadow={} umbra={} pen={} width={}",
+                src["label"],
+                src["shadow_regions"].as_array().map_or(0, |x| x.len()),
+                src["shadow_area_m2"],
+                src["umbra_area_m2"],
+                src["penumbra_area_m2"],
+                src["penumbra_width"]
+            );
         }
         println!("contrast {}", s["contrast"]);
         println!("note {}", s["note_v0_1"]);
-        println!("mixing {} {}", s["colour_mixing"]["detected"], s["colour_mixing"]["zones"]);
-        for g in s["geometry"].as_array().expect("g") { println!("  geo: {}", g["explanation"]); }
+        println!(
+            "mixing {} {}",
+            s["colour_mixing"]["detected"], s["colour_mixing"]["zones"]
+        );
+        for g in s["geometry"].as_array().expect("g") {
+            println!("  geo: {}", g["explanation"]);
+        }
         println!("illum {}", s["illuminance"]);
     }
 }

@@ -9,7 +9,11 @@ use crate::scene::Surface;
 /// If the encoder fails (it does not for valid sizes).
 pub fn png_rgb8(pixels: &[u8], nx: usize, ny: usize) -> Result<Vec<u8>, String> {
     if pixels.len() != nx * ny * 3 || nx == 0 || ny == 0 {
-        return Err(format!("PNG of {nx} × {ny} needs {} bytes, got {}", nx * ny * 3, pixels.len()));
+        return Err(format!(
+            "PNG of {nx} × {ny} needs {} bytes, got {}",
+            nx * ny * 3,
+            pixels.len()
+        ));
     }
     let mut out = Vec::new();
     {
@@ -39,7 +43,11 @@ pub fn surface_png(sr: &SurfaceRender, exposure: f64) -> Result<Vec<u8>, String>
 #[must_use]
 pub fn npy_f32(data: &[f32], shape: &[usize]) -> Vec<u8> {
     let dims = shape.iter().map(|d| d.to_string()).collect::<Vec<_>>();
-    let shape_txt = if dims.len() == 1 { format!("({},)", dims[0]) } else { format!("({})", dims.join(", ")) };
+    let shape_txt = if dims.len() == 1 {
+        format!("({},)", dims[0])
+    } else {
+        format!("({})", dims.join(", "))
+    };
     let mut header = format!("{{'descr': '<f4', 'fortran_order': False, 'shape': {shape_txt}, }}");
     // Magic (6) + version (2) + header length (2) + header + '\n' ≡ 0 mod 64.
     let used = 10 + header.len() + 1;
@@ -73,7 +81,16 @@ pub fn surface_csv(surface: &Surface, sr: &SurfaceRender) -> String {
         for c in 0..sr.nx {
             let p = surface.pixel_centre(r, c);
             let i = 3 * (r * sr.nx + c);
-            let _ = writeln!(s, "{:.5},{:.5},{:.5},{:e},{:e},{:e}", p.x, p.y, p.z, sr.rgb[i], sr.rgb[i + 1], sr.rgb[i + 2]);
+            let _ = writeln!(
+                s,
+                "{:.5},{:.5},{:.5},{:e},{:e},{:e}",
+                p.x,
+                p.y,
+                p.z,
+                sr.rgb[i],
+                sr.rgb[i + 1],
+                sr.rgb[i + 2]
+            );
         }
     }
     s
@@ -89,8 +106,16 @@ pub fn base64(bytes: &[u8]) -> String {
         let n = (u32::from(b[0]) << 16) | (u32::from(b[1]) << 8) | u32::from(b[2]);
         out.push(T[(n >> 18) as usize & 63] as char);
         out.push(T[(n >> 12) as usize & 63] as char);
-        out.push(if ch.len() > 1 { T[(n >> 6) as usize & 63] as char } else { '=' });
-        out.push(if ch.len() > 2 { T[n as usize & 63] as char } else { '=' });
+        out.push(if ch.len() > 1 {
+            T[(n >> 6) as usize & 63] as char
+        } else {
+            '='
+        });
+        out.push(if ch.len() > 2 {
+            T[n as usize & 63] as char
+        } else {
+            '='
+        });
     }
     out
 }
@@ -108,7 +133,10 @@ mod tests {
         let h = std::str::from_utf8(&b[10..10 + hl]).unwrap_or("");
         assert!(h.contains("'shape': (1, 2, 3)") && h.ends_with('\n'));
         assert_eq!(b.len(), 10 + hl + 24);
-        assert_eq!(f32::from_le_bytes([b[10 + hl], b[11 + hl], b[12 + hl], b[13 + hl]]), 1.0);
+        assert_eq!(
+            f32::from_le_bytes([b[10 + hl], b[11 + hl], b[12 + hl], b[13 + hl]]),
+            1.0
+        );
     }
 
     #[test]

@@ -21,11 +21,17 @@ pub struct SceneError {
 impl SceneError {
     /// An error about a field.
     pub fn field(path: impl Into<String>, message: impl Into<String>) -> Self {
-        SceneError { location: Location::Field(path.into()), message: message.into() }
+        SceneError {
+            location: Location::Field(path.into()),
+            message: message.into(),
+        }
     }
     /// An error at a position of the text.
     pub fn text(line: usize, column: usize, message: impl Into<String>) -> Self {
-        SceneError { location: Location::Text { line, column }, message: message.into() }
+        SceneError {
+            location: Location::Text { line, column },
+            message: message.into(),
+        }
     }
 }
 

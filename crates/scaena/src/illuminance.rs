@@ -36,7 +36,7 @@
 //!    the result does not depend on the number of threads.
 
 use crate::occluder::{bounding_sphere, segment_hits_shape};
-use crate::scene::{Emitter, Scene, Shape, Source, Surface};
+use crate::scene::{Distribution, Emitter, Scene, Shape, Source, Surface};
 use crate::source::{Pattern, directional_factor, orthonormal_basis};
 use glam::DVec3;
 use rayon::prelude::*;
@@ -113,6 +113,10 @@ pub struct RenderStats {
     pub segment_tests: u64,
     /// Conservative cone-versus-solid classifications (Fast only).
     pub cone_tests: u64,
+    /// Clearance bounds of one line of sight from one solid (Fast only),
+    /// computed when a sub-source's verdict from an earlier pixel of the
+    /// row has run out.
+    pub clearance_tests: u64,
     /// Pixel × source pairs where some sub-source needed an exact test
     /// (Fast, extended sources only): the penumbra, roughly.
     pub undecided_pixels: u64,
@@ -124,6 +128,7 @@ impl RenderStats {
             pixel_sources: self.pixel_sources + o.pixel_sources,
             segment_tests: self.segment_tests + o.segment_tests,
             cone_tests: self.cone_tests + o.cone_tests,
+            clearance_tests: self.clearance_tests + o.clearance_tests,
             undecided_pixels: self.undecided_pixels + o.undecided_pixels,
         }
     }
@@ -132,8 +137,10 @@ impl RenderStats {
 /// Counting of work, compiled away when not wanted (no shared counters).
 trait Tally: Default + Send {
     fn pixel(&mut self) {}
+    fn pixels(&mut self, _n: u64) {}
     fn segment(&mut self) {}
     fn cone(&mut self) {}
+    fn clearance(&mut self) {}
     fn undecided(&mut self) {}
     fn merge(self, other: Self) -> Self;
     fn stats(&self) -> RenderStats;
@@ -158,11 +165,17 @@ impl Tally for Count {
     fn pixel(&mut self) {
         self.0.pixel_sources += 1;
     }
+    fn pixels(&mut self, n: u64) {
+        self.0.pixel_sources += n;
+    }
     fn segment(&mut self) {
         self.0.segment_tests += 1;
     }
     fn cone(&mut self) {
         self.0.cone_tests += 1;
+    }
+    fn clearance(&mut self) {
+        self.0.clearance_tests += 1;
     }
     fn undecided(&mut self) {
         self.0.undecided_pixels += 1;
@@ -188,8 +201,15 @@ struct Solid {
 
 fn aabb(shape: &Shape) -> (DVec3, DVec3) {
     match *shape {
-        Shape::Sphere { centre_m, radius_m } => (centre_m - DVec3::splat(radius_m), centre_m + DVec3::splat(radius_m)),
-        Shape::Cylinder { base_m, radius_m, height_m } => (
+        Shape::Sphere { centre_m, radius_m } => (
+            centre_m - DVec3::splat(radius_m),
+            centre_m + DVec3::splat(radius_m),
+        ),
+        Shape::Cylinder {
+            base_m,
+            radius_m,
+            height_m,
+        } => (
             base_m - DVec3::new(radius_m, 0.0, radius_m),
             base_m + DVec3::new(radius_m, height_m, radius_m),
         ),
@@ -205,7 +225,13 @@ fn solids_of(scene: &Scene) -> Vec<Solid> {
         .map(|sh| {
             let (centre, radius) = bounding_sphere(sh);
             let (lo, hi) = aabb(sh);
-            Solid { shape: sh.clone(), centre, radius, lo, hi }
+            Solid {
+                shape: sh.clone(),
+                centre,
+                radius,
+                lo,
+                hi,
+            }
         })
         .collect()
 }
@@ -214,7 +240,11 @@ fn solids_of(scene: &Scene) -> Vec<Solid> {
 fn dist2_point_segment(c: DVec3, a: DVec3, b: DVec3) -> f64 {
     let ab = b - a;
     let l2 = ab.length_squared();
-    let t = if l2 > 0.0 { ((c - a).dot(ab) / l2).clamp(0.0, 1.0) } else { 0.0 };
+    let t = if l2 > 0.0 {
+        ((c - a).dot(ab) / l2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
     (a + t * ab - c).length_squared()
 }
 
@@ -281,7 +311,11 @@ fn shade_panel(
             e += c;
         }
     }
-    if u > 0.0 { (u, (e / u).clamp(0.0, 1.0)) } else { (0.0, 1.0) }
+    if u > 0.0 {
+        (u, (e / u).clamp(0.0, 1.0))
+    } else {
+        (0.0, 1.0)
+    }
 }
 
 // ---------------------------------------------------------------------------
@@ -319,12 +353,22 @@ fn shade_naive<T: Tally>(
                 return (u, 1.0);
             }
             let (e1, e2) = orthonormal_basis(seen.w);
-            let clear = offsets.iter().filter(|[a, b]| !blocked(s + *radius_m * (*a * e1 + *b * e2))).count();
+            let clear = offsets
+                .iter()
+                .filter(|[a, b]| !blocked(s + *radius_m * (*a * e1 + *b * e2)))
+                .count();
             (u, clear as f64 / offsets.len() as f64)
         }
-        Pattern::Panel { normal, points } => {
-            shade_panel(source.intensity, seen.f, *normal, points, p, n, epsilon_m2, |_, q| blocked(q))
-        }
+        Pattern::Panel { normal, points } => shade_panel(
+            source.intensity,
+            seen.f,
+            *normal,
+            points,
+            p,
+            n,
+            epsilon_m2,
+            |_, q| blocked(q),
+        ),
     }
 }
 
@@ -347,13 +391,23 @@ enum Cone {
 /// with a ball of radius d).
 fn inflate(shape: &Shape, d: f64) -> Shape {
     match *shape {
-        Shape::Sphere { centre_m, radius_m } => Shape::Sphere { centre_m, radius_m: radius_m + d },
-        Shape::Cylinder { base_m, radius_m, height_m } => Shape::Cylinder {
+        Shape::Sphere { centre_m, radius_m } => Shape::Sphere {
+            centre_m,
+            radius_m: radius_m + d,
+        },
+        Shape::Cylinder {
+            base_m,
+            radius_m,
+            height_m,
+        } => Shape::Cylinder {
             base_m: base_m - DVec3::new(0.0, d, 0.0),
             radius_m: radius_m + d,
             height_m: height_m + 2.0 * d,
         },
-        Shape::Box { min_m, max_m } => Shape::Box { min_m: min_m - DVec3::splat(d), max_m: max_m + DVec3::splat(d) },
+        Shape::Box { min_m, max_m } => Shape::Box {
+            min_m: min_m - DVec3::splat(d),
+            max_m: max_m + DVec3::splat(d),
+        },
     }
 }
 
@@ -362,7 +416,11 @@ fn inflate(shape: &Shape, d: f64) -> Shape {
 fn depth(shape: &Shape, x: DVec3) -> f64 {
     match *shape {
         Shape::Sphere { centre_m, radius_m } => radius_m - (x - centre_m).length(),
-        Shape::Cylinder { base_m, radius_m, height_m } => {
+        Shape::Cylinder {
+            base_m,
+            radius_m,
+            height_m,
+        } => {
             let radial = radius_m - (x.x - base_m.x).hypot(x.z - base_m.z);
             radial.min(x.y - base_m.y).min(base_m.y + height_m - x.y)
         }
@@ -380,9 +438,15 @@ fn deep_param(shape: &Shape, p: DVec3, d: DVec3) -> f64 {
     match *shape {
         Shape::Sphere { centre_m, .. } => {
             let l2 = d.length_squared();
-            if l2 > 0.0 { ((centre_m - p).dot(d) / l2).clamp(0.0, 1.0) } else { 0.0 }
+            if l2 > 0.0 {
+                ((centre_m - p).dot(d) / l2).clamp(0.0, 1.0)
+            } else {
+                0.0
+            }
         }
-        Shape::Cylinder { base_m, height_m, .. } => {
+        Shape::Cylinder {
+            base_m, height_m, ..
+        } => {
             // Where the y slab holds the segment...
             let (mut lo, mut hi) = (0.0f64, 1.0f64);
             if d.y != 0.0 {
@@ -396,11 +460,19 @@ fn deep_param(shape: &Shape, p: DVec3, d: DVec3) -> f64 {
             }
             // ... the closest approach to the axis.
             let a = d.x * d.x + d.z * d.z;
-            let t = if a > 0.0 { -((p.x - base_m.x) * d.x + (p.z - base_m.z) * d.z) / a } else { 0.5 * (lo + hi) };
+            let t = if a > 0.0 {
+                -((p.x - base_m.x) * d.x + (p.z - base_m.z) * d.z) / a
+            } else {
+                0.5 * (lo + hi)
+            };
             let mid = 0.5 * (lo + hi);
             // Pull towards the middle of the slab when the axis is far from it.
             let t = t.clamp(lo, hi);
-            if (t - mid).abs() > 0.25 * (hi - lo) { 0.5 * (t + mid) } else { t }
+            if (t - mid).abs() > 0.25 * (hi - lo) {
+                0.5 * (t + mid)
+            } else {
+                t
+            }
         }
         Shape::Box { min_m, max_m } => {
             let (mut lo, mut hi) = (0.0f64, 1.0f64);
@@ -424,19 +496,23 @@ fn deep_param(shape: &Shape, p: DVec3, d: DVec3) -> f64 {
 /// on every segment of the cone.
 ///
 /// A point of the segment p → q' (|q' − q| ≤ rad) at parameter t lies
-/// within t·rad of the axis point p + t (q − p). Beyond t₁ (the axis
-/// projection of the solid's bounding sphere, plus the margin) no segment
-/// point can be in the solid; before it, the cone is at most ρ = t₁·rad
-/// wide. So: the axis clear of the solid grown by ρ + 2m ⇒ Clear; an axis
-/// point at parameter t that lies deeper than t·rad + m ⇒ Blocked.
+/// within t·rad of the axis point p + t (q − p). Beyond t₁ (where the axis
+/// projection of the solid ends, plus the margin) no segment point can be
+/// in the solid; before it, the cone is at most ρ = t₁·rad wide. So: the
+/// axis clear of the solid grown by ρ + 2m ⇒ Clear; an axis point at
+/// parameter t that lies deeper than t·rad + m ⇒ Blocked.
 fn classify(so: &Solid, p: DVec3, q: DVec3, rad: f64, m: f64) -> Cone {
     let d = q - p;
-    let l2 = d.length_squared();
-    let l = l2.sqrt();
+    let l = d.length();
     if !(l > rad + m) {
         return Cone::Undecided;
     }
-    let proj_max = (so.centre - p).dot(d) / l + so.radius + m;
+    let dir = d / l;
+    // Farthest projection on the axis of a point of the solid (bounding
+    // sphere and bounding box both bound it).
+    let by_sphere = (so.centre - p).dot(dir) + so.radius;
+    let by_box = ((so.lo + so.hi) * 0.5 - p).dot(dir) + ((so.hi - so.lo) * 0.5).dot(dir.abs());
+    let proj_max = by_sphere.min(by_box) + m;
     let t1 = (proj_max / (l - rad)).clamp(0.0, 1.0);
     let rho = t1 * rad;
     let lim = so.radius + rho + 2.0 * m;
@@ -451,6 +527,151 @@ fn classify(so: &Solid, p: DVec3, q: DVec3, rad: f64, m: f64) -> Cone {
         return Cone::Blocked;
     }
     Cone::Undecided
+}
+
+/// Which displacements of a segment can change a clearance bound.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Dep {
+    /// Only horizontal ones (a vertical cylinder's radial margin).
+    Xz,
+    /// Only vertical ones (its axial margin).
+    Y,
+    Both,
+}
+
+/// Bounds on the clearance G of a segment from a solid (see [`clearance`]).
+#[derive(Debug, Clone, Copy)]
+struct Bounds {
+    /// L ≤ G, a bound that moves only with displacements of kind `lo_dep`.
+    lo: f64,
+    lo_dep: Dep,
+    /// The deepest point found, at parameter `t_hi`: its signed margins to
+    /// the solid's constraints (a cylinder: radial `hi_a`, axial `hi_b`; a
+    /// sphere: both its signed distance). When both are negative the point
+    /// is inside, so G ≤ max(hi_a, hi_b).
+    hi_a: f64,
+    hi_b: f64,
+    t_hi: f64,
+}
+
+/// Bounds on the clearance G of the segment p → q from a solid: G is the
+/// least signed distance (negative inside) from a point of the segment to
+/// the solid. None for boxes (tested exactly). G is 1-Lipschitz: moving every point of the
+/// segment by at most D changes it by at most D, which is what lets a
+/// sub-source keep its verdict from one pixel to the next.
+fn clearance(shape: &Shape, p: DVec3, q: DVec3) -> Option<Bounds> {
+    let d = q - p;
+    match *shape {
+        Shape::Sphere { centre_m, radius_m } => {
+            let l2 = d.length_squared();
+            let t = if l2 > 0.0 {
+                ((centre_m - p).dot(d) / l2).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            let g = (p + t * d - centre_m).length() - radius_m;
+            Some(Bounds {
+                lo: g,
+                lo_dep: Dep::Both,
+                hi_a: g,
+                hi_b: g,
+                t_hi: t,
+            })
+        }
+        Shape::Cylinder {
+            base_m,
+            radius_m,
+            height_m,
+        } => {
+            // sd ≥ max(A, B) with A = radial − r, B = |y − y_c| − h/2, equal
+            // inside; both convex along the segment.
+            let (ox, oz) = (p.x - base_m.x, p.z - base_m.z);
+            let hh = 0.5 * height_m;
+            let yc = base_m.y + hh;
+            let fa = |t: f64| {
+                let (x, z) = (ox + t * d.x, oz + t * d.z);
+                (x * x + z * z).sqrt() - radius_m
+            };
+            let fb = |t: f64| (p.y + t * d.y - yc).abs() - hh;
+            let alpha = d.x * d.x + d.z * d.z;
+            let ta = if alpha > 0.0 {
+                (-(ox * d.x + oz * d.z) / alpha).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            let (a_ta, b_ta) = (fa(ta), fb(ta));
+            if a_ta >= b_ta {
+                // L = min A: only the radial (horizontal) position matters.
+                return Some(Bounds {
+                    lo: a_ta,
+                    lo_dep: Dep::Xz,
+                    hi_a: a_ta,
+                    hi_b: b_ta,
+                    t_hi: ta,
+                });
+            }
+            let tb = if d.y != 0.0 {
+                ((yc - p.y) / d.y).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            let (a_tb, b_tb) = (fa(tb), fb(tb));
+            if b_tb >= a_tb {
+                return Some(Bounds {
+                    lo: b_tb,
+                    lo_dep: Dep::Y,
+                    hi_a: a_tb,
+                    hi_b: b_tb,
+                    t_hi: tb,
+                });
+            }
+            // Between ta and tb one of A, B rises while the other falls, so
+            // for any τ there min(A(τ), B(τ)) ≤ G. Take τ at the crossing,
+            // where B = λt + μ' is linear: radial(t) = λt + μ' + r.
+            let (t_lo, t_hi) = if ta < tb { (ta, tb) } else { (tb, ta) };
+            let sigma = if p.y + ta * d.y - yc >= 0.0 {
+                1.0
+            } else {
+                -1.0
+            };
+            let lam = sigma * d.y;
+            let mu = sigma * (p.y - yc) - hh + radius_m;
+            let qa = alpha - lam * lam;
+            let qb = ox * d.x + oz * d.z - lam * mu;
+            let qc = ox * ox + oz * oz - mu * mu;
+            let mid = 0.5 * (t_lo + t_hi);
+            let tau = if qa.abs() > 1.0e-12 * (alpha + lam * lam) {
+                let disc = (qb * qb - qa * qc).max(0.0).sqrt();
+                let r1 = (-qb - disc) / qa;
+                let r2 = (-qb + disc) / qa;
+                if (t_lo..=t_hi).contains(&r1) {
+                    r1
+                } else if (t_lo..=t_hi).contains(&r2) {
+                    r2
+                } else {
+                    mid
+                }
+            } else if qb != 0.0 {
+                -qc / (2.0 * qb)
+            } else {
+                mid
+            };
+            let tau = if tau.is_finite() {
+                tau.clamp(t_lo, t_hi)
+            } else {
+                mid
+            };
+            let (a, b) = (fa(tau), fb(tau));
+            Some(Bounds {
+                lo: a.min(b),
+                lo_dep: Dep::Both,
+                hi_a: a,
+                hi_b: b,
+                t_hi: tau,
+            })
+        }
+        Shape::Box { .. } => None,
+    }
 }
 
 /// A pixel rectangle, rows r0..=r1 and columns c0..=c1.
@@ -479,12 +700,24 @@ fn box_range(lo: DVec3, hi: DVec3, o: DVec3, dir: DVec3) -> (f64, f64) {
 /// plane, p = x + (λ − 1)(x − q) and λ − 1 = (h_x − h_p)/(h_q − h_x), bounded
 /// by interval arithmetic. When the box reaches the height of the source
 /// (or the source reaches the plane) the shadow is unbounded: every pixel.
-fn shadow_rect(surface: &Surface, s: DVec3, rad: f64, lo: DVec3, hi: DVec3, m: f64) -> Option<Rect> {
+fn shadow_rect(
+    surface: &Surface,
+    s: DVec3,
+    rad: f64,
+    lo: DVec3,
+    hi: DVec3,
+    m: f64,
+) -> Option<Rect> {
     let (nx, ny) = (surface.nx, surface.ny);
     if nx == 0 || ny == 0 {
         return None;
     }
-    let all = Some(Rect { r0: 0, r1: ny - 1, c0: 0, c1: (nx - 1) as u32 });
+    let all = Some(Rect {
+        r0: 0,
+        r1: ny - 1,
+        c0: 0,
+        c1: (nx - 1) as u32,
+    });
     let o = surface.centre_m;
     let hs = (s - o).dot(surface.normal);
     let (hq_min, hq_max) = (hs - rad, hs + rad);
@@ -504,7 +737,12 @@ fn shadow_rect(surface: &Surface, s: DVec3, rad: f64, lo: DVec3, hi: DVec3, m: f
         let (x_lo, x_hi) = box_range(lo, hi, o, dir);
         let sa = (s - o).dot(dir);
         let (d_lo, d_hi) = (x_lo - sa - rad, x_hi - sa + rad);
-        let pr = [lam_min * d_lo, lam_min * d_hi, lam_max * d_lo, lam_max * d_hi];
+        let pr = [
+            lam_min * d_lo,
+            lam_min * d_hi,
+            lam_max * d_lo,
+            lam_max * d_hi,
+        ];
         let p_lo = pr.iter().copied().fold(f64::INFINITY, f64::min);
         let p_hi = pr.iter().copied().fold(f64::NEG_INFINITY, f64::max);
         let slack = 4.0 * m * (1.0 + lam_max);
@@ -529,7 +767,12 @@ fn shadow_rect(surface: &Surface, s: DVec3, rad: f64, lo: DVec3, hi: DVec3, m: f
     };
     let (c0, c1) = index(c_lo, c_hi, nx)?;
     let (r0, r1) = index(r_lo, r_hi, ny)?;
-    Some(Rect { r0, r1, c0: c0 as u32, c1: c1 as u32 })
+    Some(Rect {
+        r0,
+        r1,
+        c0: c0 as u32,
+        c1: c1 as u32,
+    })
 }
 
 /// One source on one surface, prepared for the fast method.
@@ -542,6 +785,12 @@ struct Plan<'a> {
     margin_m: f64,
     /// Per solid, the pixels it may shadow.
     rects: Vec<Option<Rect>>,
+    /// Number of sub-sources (1 for a point).
+    subsources: usize,
+    /// Per solid, parameters [t0, t1] outside which no point of a segment
+    /// from the surface to a sub-source comes within 4m of the solid (by
+    /// height above the surface).
+    t_range: Vec<[f64; 2]>,
 }
 
 impl<'a> Plan<'a> {
@@ -551,138 +800,699 @@ impl<'a> Plan<'a> {
         let mut scale = surface.centre_m.abs().max_element() + surface.width_m + surface.height_m;
         scale = scale.max(source.position_m.abs().max_element() + reach_m);
         for so in solids {
-            scale = scale.max(so.lo.abs().max_element()).max(so.hi.abs().max_element());
+            scale = scale
+                .max(so.lo.abs().max_element())
+                .max(so.hi.abs().max_element());
         }
         let margin_m = 1.0e-6 * (1.0 + scale);
         let rects = solids
             .iter()
             .map(|so| shadow_rect(surface, source.position_m, reach_m, so.lo, so.hi, margin_m))
             .collect();
-        Plan { source, pattern: Pattern::of(source), reach_m, margin_m, rects }
+        let pattern = Pattern::of(source);
+        let subsources = match &pattern {
+            Pattern::Point => 1,
+            Pattern::Disc { offsets, .. } => offsets.len(),
+            Pattern::Panel { points, .. } => points.len(),
+        };
+        let o = surface.centre_m;
+        let hs = (source.position_m - o).dot(surface.normal);
+        let t_range = solids
+            .iter()
+            .map(|so| {
+                let (h_lo, h_hi) = box_range(so.lo, so.hi, o, surface.normal);
+                let c = 4.0 * margin_m;
+                let t0 = if hs + reach_m > 0.0 {
+                    ((h_lo - c) / (hs + reach_m)).clamp(0.0, 1.0)
+                } else {
+                    0.0
+                };
+                let t1 = if hs - reach_m > c {
+                    ((h_hi + c) / (hs - reach_m)).clamp(0.0, 1.0)
+                } else {
+                    1.0
+                };
+                if t0 <= t1 { [t0, t1] } else { [0.0, 1.0] }
+            })
+            .collect();
+        Plan {
+            source,
+            pattern,
+            reach_m,
+            margin_m,
+            rects,
+            subsources,
+            t_range,
+        }
     }
 }
 
-/// A solid that may shadow part of the current row.
+thread_local! { pub static DBG: std::cell::RefCell<std::collections::BTreeMap<String, u64>> = Default::default(); }
+pub fn dbg_dump() {
+    DBG.with(|d| {
+        for (k, v) in d.borrow().iter() {
+            eprintln!("{k}: {v}");
+        }
+    });
+}
+/// Largest memo table per strip (sub-sources × solids); beyond it
+/// sub-sources are tested exactly every time.
+const MEMO_CAP: usize = 1 << 20;
+
+/// Columns (or rows) per strip of the visibility pass.
+const STRIP: usize = 16;
+
+/// Never expires.
+const FOREVER: f64 = f64::INFINITY;
+
+/// A verdict that holds while the lines of sight have moved less than its
+/// thresholds: `dx < t[0]`, `dy < t[1]` and `dx + dy < t[2]`, where dx and
+/// dy bound the horizontal (xz) and vertical (y) displacement of the
+/// segment points near the solid (see [`Path`]).
 #[derive(Debug, Clone, Copy)]
-struct Active {
-    solid: u32,
-    c0: u32,
-    c1: u32,
+struct Cert {
+    blocked: bool,
+    t: [f64; 3],
 }
 
-/// Per-thread scratch, reused from pixel to pixel (no allocation per pixel).
+impl Cert {
+    const EXPIRED: Cert = Cert {
+        blocked: false,
+        t: [f64::NEG_INFINITY; 3],
+    };
+
+    #[inline]
+    fn holds(&self, dx: f64, dy: f64) -> bool {
+        dx < self.t[0] && dy < self.t[1] && dx + dy < self.t[2]
+    }
+}
+
+/// A certified verdict from clearance bounds, for segments that may lie
+/// `ext_lo` (any of them) or `ext_hi` (at the deepest point) away from the
+/// one bounded; `split` when the solid's radial and axial margins may be
+/// tracked apart (vertical cylinders). `dx`, `dy`: current displacement
+/// sums of the solid.
+#[inline]
+fn certify(
+    b: &Bounds,
+    split: bool,
+    ext_lo: f64,
+    ext_hi: f64,
+    m: f64,
+    dx: f64,
+    dy: f64,
+) -> Option<Cert> {
+    if b.lo - ext_lo > m {
+        let room = b.lo - ext_lo - m;
+        let t = match b.lo_dep {
+            Dep::Xz => [dx + room, FOREVER, FOREVER],
+            Dep::Y => [FOREVER, dy + room, FOREVER],
+            Dep::Both => [FOREVER, FOREVER, dx + dy + room],
+        };
+        return Some(Cert { blocked: false, t });
+    }
+    if b.hi_a.max(b.hi_b) + ext_hi < -m {
+        let (ra, rb) = (-(b.hi_a + ext_hi) - m, -(b.hi_b + ext_hi) - m);
+        let t = if split {
+            [dx + ra, dy + rb, FOREVER]
+        } else {
+            [FOREVER, FOREVER, dx + dy + ra.min(rb)]
+        };
+        return Some(Cert { blocked: true, t });
+    }
+    None
+}
+
+/// How far the lines of sight have moved along the walk, as sums over the
+/// pixels visited, split into horizontal (xz) and vertical (y) parts: of
+/// |Δp| (the receiving point) and of |Δq| (a sub-source: for a disc at most
+/// R (|Δe₁| + |Δe₂|) per part; a panel's or the centre's do not move).
+/// Between two pixels of the walk, the point at parameter t of a segment
+/// p → q moves by at most (1 − t) Δp_sum + t Δq_sum in each part.
 #[derive(Default)]
-struct Scratch {
-    active: Vec<Active>,
-    undecided: Vec<u32>,
+struct Path {
+    px: f64,
+    py: f64,
+    qx: f64,
+    qy: f64,
+    p: Option<DVec3>,
+    e: Option<(DVec3, DVec3)>,
+}
+
+fn xz_y(v: DVec3) -> (f64, f64) {
+    ((v.x * v.x + v.z * v.z).sqrt(), v.y.abs())
+}
+
+impl Path {
+    fn visit(&mut self, p: DVec3) {
+        if let Some(last) = self.p {
+            let (h, v) = xz_y(p - last);
+            self.px += h * (1.0 + 1.0e-9);
+            self.py += v * (1.0 + 1.0e-9);
+        }
+        self.p = Some(p);
+    }
+    fn turn(&mut self, e1: DVec3, e2: DVec3, rad: f64) {
+        if let Some((l1, l2)) = self.e {
+            let (h1, v1) = xz_y(e1 - l1);
+            let (h2, v2) = xz_y(e2 - l2);
+            self.qx += rad * (h1 + h2) * (1.0 + 1.0e-9);
+            self.qy += rad * (v1 + v2) * (1.0 + 1.0e-9);
+        }
+        self.e = Some((e1, e2));
+    }
+    /// Displacement sums (dx, dy) for a solid with t-range [t0, t1].
+    #[inline]
+    fn moved(&self, [t0, t1]: [f64; 2]) -> (f64, f64) {
+        (
+            (1.0 - t0) * self.px + t1 * self.qx,
+            (1.0 - t0) * self.py + t1 * self.qy,
+        )
+    }
 }
 
 /// Outcome of classifying a pixel's cone against every candidate solid.
 enum Verdict {
     Clear,
     Blocked,
-    /// Some solids undecided (listed in the scratch).
+    /// Some solids undecided (listed in the walker).
     Undecided,
 }
 
-fn classify_all<T: Tally>(
-    plan: &Plan,
-    solids: &[Solid],
-    active: &[Active],
-    undecided: &mut Vec<u32>,
-    col: u32,
-    p: DVec3,
-    tally: &mut T,
-) -> Verdict {
-    undecided.clear();
-    for a in active {
-        if col < a.c0 || col > a.c1 {
-            continue;
-        }
-        tally.cone();
-        match classify(&solids[a.solid as usize], p, plan.source.position_m, plan.reach_m, plan.margin_m) {
-            Cone::Clear => {}
-            Cone::Blocked => return Verdict::Blocked,
-            Cone::Undecided => undecided.push(a.solid),
-        }
-    }
-    if undecided.is_empty() { Verdict::Clear } else { Verdict::Undecided }
+/// Walks the pixels of one strip in a continuous path (boustrophedon),
+/// keeping certified verdicts from pixel to pixel.
+///
+/// Both memos rest on the clearance G of a segment from a solid being
+/// 1-Lipschitz: a verdict proved at one pixel with room |G| − m holds while
+/// the segment points near the solid (parameters in the solid's t-range)
+/// have moved less than that room. For a vertical cylinder the radial and
+/// the axial margins are followed apart, so that moving along a cylinder's
+/// axis does not spend its radial room.
+///
+/// - `cone`: per solid, its verdict on the cone from the pixel to the whole
+///   source;
+/// - `cert`/`bits`: per solid and sub-source, its verdict on that one line
+///   of sight (`bits`: hidden or not); `cmin`: per word of 64 sub-sources,
+///   the least thresholds, to skip words where nothing expired.
+struct Walker<'a> {
+    plan: &'a Plan<'a>,
+    solids: &'a [Solid],
+    /// Memo slot of each solid (u32::MAX: none).
+    slot_of: Vec<u32>,
+    /// Solids whose rectangle meets the current line.
+    line: Vec<u32>,
+    /// Solids undecided at this pixel.
+    undecided: Vec<u32>,
+    cone: Vec<Cert>,
+    memo_on: bool,
+    cert: Vec<Cert>,
+    bits: Vec<u64>,
+    cmin: Vec<[f64; 3]>,
+    /// Words of 64 bits per solid in `bits`.
+    words: usize,
+    /// Sub-sources hidden at this pixel, one bit each.
+    hidden: Vec<u64>,
+    path: Path,
 }
 
-/// The fast counterpart of [`shade_naive`]: same result, bit for bit.
-fn shade_fast<T: Tally>(
-    plan: &Plan,
-    solids: &[Solid],
-    scratch: &mut Scratch,
-    col: u32,
-    p: DVec3,
-    n: DVec3,
-    epsilon_m2: f64,
-    tally: &mut T,
-) -> (f64, f64) {
-    let Some(seen) = see(plan.source, p, n) else {
-        return (0.0, 1.0);
-    };
-    let source = plan.source;
-    let s = source.position_m;
-    let Scratch { active, undecided } = scratch;
-    match &plan.pattern {
-        Pattern::Point => {
-            let u = source.intensity * seen.f * seen.cos_t / (seen.r2 + epsilon_m2);
-            let m = plan.margin_m;
-            let blocked = active.iter().any(|a| {
-                if col < a.c0 || col > a.c1 {
-                    return false;
-                }
-                let so = &solids[a.solid as usize];
-                let lim = so.radius + m;
-                if dist2_point_segment(so.centre, p, s) >= lim * lim {
-                    return false;
-                }
-                tally.segment();
-                segment_hits_shape(&so.shape, p, s)
-            });
-            (u, if blocked { 0.0 } else { 1.0 })
-        }
-        Pattern::Disc { radius_m, offsets } => {
-            let u = source.intensity * seen.f * seen.cos_t / (seen.r2 + epsilon_m2);
-            match classify_all(plan, solids, active, undecided, col, p, tally) {
-                Verdict::Clear => (u, 1.0),
-                Verdict::Blocked => (u, 0.0),
-                Verdict::Undecided => {
-                    tally.undecided();
-                    let (e1, e2) = orthonormal_basis(seen.w);
-                    let clear = offsets
-                        .iter()
-                        .filter(|[a, b]| {
-                            let q = s + *radius_m * (*a * e1 + *b * e2);
-                            !undecided.iter().any(|&i| {
-                                tally.segment();
-                                segment_hits_shape(&solids[i as usize].shape, p, q)
-                            })
-                        })
-                        .count();
-                    (u, clear as f64 / offsets.len() as f64)
-                }
+impl<'a> Walker<'a> {
+    fn new(
+        plan: &'a Plan<'a>,
+        solids: &'a [Solid],
+        in_strip: impl Fn(&Rect) -> bool,
+    ) -> Walker<'a> {
+        let mut slot_of = vec![u32::MAX; solids.len()];
+        let mut slots = 0u32;
+        for (i, r) in plan.rects.iter().enumerate() {
+            if let Some(r) = r
+                && in_strip(r)
+            {
+                slot_of[i] = slots;
+                slots += 1;
             }
         }
-        Pattern::Panel { normal, points } => {
-            let verdict = classify_all(plan, solids, active, undecided, col, p, tally);
+        let slots = slots as usize;
+        let n = plan.subsources;
+        let words = n.div_ceil(64);
+        let memo_on = n > 1 && n * slots <= MEMO_CAP;
+        let (cert, bits, cmin) = if memo_on {
+            (
+                vec![Cert::EXPIRED; n * slots],
+                vec![0; words * slots],
+                vec![[f64::NEG_INFINITY; 3]; words * slots],
+            )
+        } else {
+            (Vec::new(), Vec::new(), Vec::new())
+        };
+        Walker {
+            plan,
+            solids,
+            slot_of,
+            line: Vec::new(),
+            undecided: Vec::new(),
+            cone: vec![Cert::EXPIRED; slots],
+            memo_on,
+            cert,
+            bits,
+            cmin,
+            words,
+            hidden: vec![0; words],
+            path: Path::default(),
+        }
+    }
+
+    /// The solids of the strip whose rectangle meets the current line.
+    fn start_line(&mut self, meets: impl Fn(&Rect) -> bool) {
+        self.line.clear();
+        for (i, r) in self.plan.rects.iter().enumerate() {
+            if let Some(r) = r
+                && self.slot_of[i] != u32::MAX
+                && meets(r)
+            {
+                self.line.push(i as u32);
+            }
+        }
+    }
+
+    fn is_hidden(&self, i: usize) -> bool {
+        self.hidden[i / 64] >> (i % 64) & 1 == 1
+    }
+
+    /// Number of sub-sources hidden at this pixel.
+    fn hidden_count(&self) -> usize {
+        self.hidden.iter().map(|w| w.count_ones() as usize).sum()
+    }
+
+    /// The verdict of every solid covering pixel (r, c) on the cone from p
+    /// to the whole source: Blocked if one blocks it, else the undecided
+    /// ones are listed in `undecided`. Call after `path.visit(p)`.
+    fn classify_cone<T: Tally>(&mut self, r: usize, c: u32, p: DVec3, tally: &mut T) -> Verdict {
+        self.undecided.clear();
+        let plan = self.plan;
+        let (s, rad, m) = (plan.source.position_m, plan.reach_m, plan.margin_m);
+        for &i in &self.line {
+            let i = i as usize;
+            let Some(rc) = plan.rects[i] else { continue };
+            if r < rc.r0 || r > rc.r1 || c < rc.c0 || c > rc.c1 {
+                continue;
+            }
+            let so = &self.solids[i];
+            let tr = plan.t_range[i];
+            let (dx, dy) = self.path.moved([tr[0], 0.0]);
+            let memo = &mut self.cone[self.slot_of[i] as usize];
+            let verdict = if memo.holds(dx, dy) {
+                if memo.blocked {
+                    Cone::Blocked
+                } else {
+                    Cone::Clear
+                }
+            } else {
+                tally.cone();
+                let split = matches!(so.shape, Shape::Cylinder { .. });
+                // Every segment of the cone stays within t·R of the axis.
+                match clearance(&so.shape, p, s) {
+                    Some(b) => match certify(
+                        &b,
+                        split,
+                        tr[1] * rad,
+                        b.t_hi * rad * (1.0 + 1.0e-9),
+                        m,
+                        dx,
+                        dy,
+                    ) {
+                        Some(cert) => {
+                            *memo = cert;
+                            if cert.blocked {
+                                Cone::Blocked
+                            } else {
+                                Cone::Clear
+                            }
+                        }
+                        None => {
+                            *memo = Cert::EXPIRED;
+                            Cone::Undecided
+                        }
+                    },
+                    None => classify(so, p, s, rad, m),
+                }
+            };
             match verdict {
-                Verdict::Clear => shade_panel(source.intensity, seen.f, *normal, points, p, n, epsilon_m2, |_, _| false),
-                Verdict::Blocked => shade_panel(source.intensity, seen.f, *normal, points, p, n, epsilon_m2, |_, _| true),
-                Verdict::Undecided => {
-                    tally.undecided();
-                    shade_panel(source.intensity, seen.f, *normal, points, p, n, epsilon_m2, |_, q| {
-                        undecided.iter().any(|&i| {
-                            tally.segment();
-                            segment_hits_shape(&solids[i as usize].shape, p, q)
-                        })
-                    })
+                Cone::Clear => {}
+                Cone::Blocked => return Verdict::Blocked,
+                Cone::Undecided => self.undecided.push(i as u32),
+            }
+        }
+        if self.undecided.is_empty() {
+            Verdict::Clear
+        } else {
+            Verdict::Undecided
+        }
+    }
+
+    /// Mark in `hidden` every sub-source i (at `q(i)`) that an undecided
+    /// solid hides from p: by the memo while it holds, else by a clearance
+    /// bound, else by the exact test.
+    fn mark_hidden<T: Tally>(&mut self, p: DVec3, q: impl Fn(usize) -> DVec3, tally: &mut T) {
+        let plan = self.plan;
+        let n = plan.subsources;
+        let m = plan.margin_m;
+        let w = self.words;
+        self.hidden.fill(0);
+        for &i in &self.undecided {
+            let i = i as usize;
+            let so = &self.solids[i];
+            let exact_only = !self.memo_on || matches!(so.shape, Shape::Box { .. });
+            if exact_only {
+                for k in 0..n {
+                    tally.segment();
+                    if segment_hits_shape(&so.shape, p, q(k)) {
+                        self.hidden[k / 64] |= 1 << (k % 64);
+                    }
+                }
+                continue;
+            }
+            let split = matches!(so.shape, Shape::Cylinder { .. });
+            let (dx, dy) = self.path.moved(plan.t_range[i]);
+            let slot = self.slot_of[i] as usize;
+            let certs = &mut self.cert[slot * n..(slot + 1) * n];
+            let bits = &mut self.bits[slot * w..(slot + 1) * w];
+            let cmin = &mut self.cmin[slot * w..(slot + 1) * w];
+            for (j, ((chunk, word), lo)) in certs
+                .chunks_mut(64)
+                .zip(bits.iter_mut())
+                .zip(cmin.iter_mut())
+                .enumerate()
+            {
+                if dx < lo[0] && dy < lo[1] && dx + dy < lo[2] {
+                    continue;
+                }
+                let mut least = [FOREVER; 3];
+                for (b, cert) in chunk.iter_mut().enumerate() {
+                    if !cert.holds(dx, dy) {
+                        let k = j * 64 + b;
+                        let qk = q(k);
+                        tally.clearance();
+                        let bd0 = clearance(&so.shape, p, qk);
+                        let new = bd0.and_then(|bd| certify(&bd, split, 0.0, 0.0, m, dx, dy));
+                        {
+                            let old = *cert;
+                            let key = format!(
+                                "{}-{}-{}-{}",
+                                if split { "cyl" } else { "sph" },
+                                match bd0.map(|b| b.lo_dep) {
+                                    Some(Dep::Xz) => "xz",
+                                    Some(Dep::Y) => "y",
+                                    _ => "both",
+                                },
+                                match new {
+                                    Some(c) if c.blocked => "B",
+                                    Some(_) => "C",
+                                    None => "U",
+                                },
+                                if old.t[0] == f64::NEG_INFINITY {
+                                    "cold"
+                                } else if old.blocked == new.map_or(false, |c| c.blocked) {
+                                    "same"
+                                } else {
+                                    "flip"
+                                }
+                            );
+                            DBG.with(|d| *d.borrow_mut().entry(key).or_insert(0) += 1);
+                        }
+                        let hit = match new {
+                            Some(c) => {
+                                *cert = c;
+                                c.blocked
+                            }
+                            None => {
+                                *cert = Cert::EXPIRED;
+                                tally.segment();
+                                segment_hits_shape(&so.shape, p, qk)
+                            }
+                        };
+                        if hit {
+                            *word |= 1 << b;
+                        } else {
+                            *word &= !(1 << b);
+                        }
+                    }
+                    least = [
+                        least[0].min(cert.t[0]),
+                        least[1].min(cert.t[1]),
+                        least[2].min(cert.t[2]),
+                    ];
+                }
+                *lo = least;
+            }
+            for (h, b) in self.hidden.iter_mut().zip(bits.iter()) {
+                *h |= *b;
+            }
+        }
+    }
+
+    /// Visibility of pixel (r, c) at p, bit-identical to [`shade_naive`],
+    /// or None when the source sends nothing there (the row pass then has
+    /// it right already). Panels return their (unoccluded, visibility).
+    fn pixel<T: Tally>(
+        &mut self,
+        r: usize,
+        c: u32,
+        p: DVec3,
+        n: DVec3,
+        eps: f64,
+        tally: &mut T,
+    ) -> Option<f64> {
+        let plan = self.plan;
+        let seen = see(plan.source, p, n)?;
+        let s = plan.source.position_m;
+        self.path.visit(p);
+        let verdict = self.classify_cone(r, c, p, tally);
+        let v = match (&plan.pattern, verdict) {
+            (_, Verdict::Clear) => match &plan.pattern {
+                Pattern::Panel { normal, points } => {
+                    shade_panel(
+                        plan.source.intensity,
+                        seen.f,
+                        *normal,
+                        points,
+                        p,
+                        n,
+                        eps,
+                        |_, _| false,
+                    )
+                    .1
+                }
+                _ => 1.0,
+            },
+            (_, Verdict::Blocked) => match &plan.pattern {
+                Pattern::Panel { normal, points } => {
+                    shade_panel(
+                        plan.source.intensity,
+                        seen.f,
+                        *normal,
+                        points,
+                        p,
+                        n,
+                        eps,
+                        |_, _| true,
+                    )
+                    .1
+                }
+                _ => 0.0,
+            },
+            (Pattern::Point, Verdict::Undecided) => {
+                let solids = self.solids;
+                let hit = self.undecided.iter().any(|&i| {
+                    tally.segment();
+                    segment_hits_shape(&solids[i as usize].shape, p, s)
+                });
+                if hit { 0.0 } else { 1.0 }
+            }
+            (Pattern::Disc { radius_m, offsets }, Verdict::Undecided) => {
+                tally.undecided();
+                let (e1, e2) = orthonormal_basis(seen.w);
+                self.path.turn(e1, e2, plan.reach_m);
+                let q = |i: usize| {
+                    let [a, b] = offsets[i];
+                    s + *radius_m * (a * e1 + b * e2)
+                };
+                self.mark_hidden(p, q, tally);
+                let clear = offsets.len() - self.hidden_count();
+                clear as f64 / offsets.len() as f64
+            }
+            (Pattern::Panel { normal, points }, Verdict::Undecided) => {
+                tally.undecided();
+                self.mark_hidden(p, |i| points[i], tally);
+                shade_panel(
+                    plan.source.intensity,
+                    seen.f,
+                    *normal,
+                    points,
+                    p,
+                    n,
+                    eps,
+                    |i, _| self.is_hidden(i),
+                )
+                .1
+            }
+        };
+        Some(v)
+    }
+}
+
+/// The pixel centres of a surface, with the arithmetic of
+/// [`Surface::pixel_centre`] (so the same bits).
+struct Grid<'a> {
+    surface: &'a Surface,
+    /// In-plane coordinate along u of each column, along v of each row.
+    a: Vec<f64>,
+    b: Vec<f64>,
+}
+
+impl<'a> Grid<'a> {
+    fn new(surface: &'a Surface) -> Grid<'a> {
+        Grid {
+            surface,
+            a: (0..surface.nx).map(|c| surface.pixel_uv(0, c).0).collect(),
+            b: (0..surface.ny).map(|r| surface.pixel_uv(r, 0).1).collect(),
+        }
+    }
+    #[inline]
+    fn point(&self, r: usize, c: usize) -> DVec3 {
+        self.surface.centre_m + self.a[c] * self.surface.u + self.b[r] * self.surface.v
+    }
+}
+
+/// Unoccluded light of an isotropic point or disc source along one row:
+/// `see` and I f cos θ / (r² + ε) with f = 1, written so that the compiler
+/// can vectorise it (no branch, no call).
+fn shade_row_isotropic(source: &Source, grid: &Grid, b: f64, eps: f64, urow: &mut [f32]) {
+    let surface = grid.surface;
+    let (o, u, v, n) = (surface.centre_m, surface.u, surface.v, surface.normal);
+    let s = source.position_m;
+    let intensity = source.intensity * 1.0;
+    for (out, &a) in urow.iter_mut().zip(&grid.a) {
+        let px = (o.x + a * u.x) + b * v.x;
+        let py = (o.y + a * u.y) + b * v.y;
+        let pz = (o.z + a * u.z) + b * v.z;
+        let (tx, ty, tz) = (s.x - px, s.y - py, s.z - pz);
+        let r2 = tx * tx + ty * ty + tz * tz;
+        let r = r2.sqrt();
+        let cos_t = (tx * n.x + ty * n.y + tz * n.z) / r;
+        let e = intensity * cos_t / (r2 + eps);
+        // r = 0 gives cos_t = NaN, which fails the test like the naive path.
+        *out = if cos_t > 0.0 { e as f32 } else { 0.0 };
+    }
+}
+
+/// The row pass: unoccluded light of every pixel of row r, and visibility
+/// 1 (panels: their visibility with nothing in the way).
+fn shade_row(plan: &Plan, grid: &Grid, r: usize, eps: f64, urow: &mut [f32], vrow: &mut [f32]) {
+    let source = plan.source;
+    let n = grid.surface.normal;
+    vrow.fill(1.0);
+    match &plan.pattern {
+        Pattern::Panel { normal, points } => {
+            for (c, (uo, vo)) in urow.iter_mut().zip(vrow.iter_mut()).enumerate() {
+                let p = grid.point(r, c);
+                let (u, v) = match see(source, p, n) {
+                    Some(seen) => shade_panel(
+                        source.intensity,
+                        seen.f,
+                        *normal,
+                        points,
+                        p,
+                        n,
+                        eps,
+                        |_, _| false,
+                    ),
+                    None => (0.0, 1.0),
+                };
+                *uo = u as f32;
+                *vo = v as f32;
+            }
+        }
+        _ if matches!(source.distribution, Distribution::Isotropic) => {
+            shade_row_isotropic(source, grid, grid.b[r], eps, urow)
+        }
+        _ => {
+            for (c, uo) in urow.iter_mut().enumerate() {
+                *uo = match see(source, grid.point(r, c), n) {
+                    Some(seen) => (source.intensity * seen.f * seen.cos_t / (seen.r2 + eps)) as f32,
+                    None => 0.0,
+                };
+            }
+        }
+    }
+}
+
+/// Which way the visibility pass walks: down the columns when the
+/// surface's v axis is the more vertical one (a wall: people's shadows
+/// have long vertical edges), else along the rows.
+fn walk_columns(surface: &Surface) -> bool {
+    surface.v.y.abs() >= surface.u.y.abs()
+}
+
+/// The visibility pass over one strip: the pixels (of the strip's lines
+/// `first..last`) that some solid may shadow, walked boustrophedon. Returns
+/// (pixel index, visibility) where it differs from 1.
+fn walk_strip<T: Tally>(
+    plan: &Plan,
+    grid: &Grid,
+    solids: &[Solid],
+    first: usize,
+    last: usize,
+    eps: f64,
+) -> (Vec<(u32, f32)>, T) {
+    let mut tally = T::default();
+    let mut out = Vec::new();
+    let (nx, ny) = (grid.surface.nx, grid.surface.ny);
+    let n = grid.surface.normal;
+    let columns = walk_columns(grid.surface);
+    let in_strip = |rc: &Rect| {
+        if columns {
+            (rc.c0 as usize) < last && rc.c1 as usize >= first
+        } else {
+            rc.r0 < last && rc.r1 >= first
+        }
+    };
+    let mut walker = Walker::new(plan, solids, in_strip);
+    for (k, line) in (first..last).enumerate() {
+        walker.start_line(|rc| {
+            if columns {
+                rc.c0 as usize <= line && line <= rc.c1 as usize
+            } else {
+                rc.r0 <= line && line <= rc.r1
+            }
+        });
+        let (lo, hi) = walker
+            .line
+            .iter()
+            .filter_map(|&i| plan.rects[i as usize])
+            .fold((usize::MAX, 0), |(lo, hi), rc| {
+                if columns {
+                    (lo.min(rc.r0), hi.max(rc.r1))
+                } else {
+                    (lo.min(rc.c0 as usize), hi.max(rc.c1 as usize))
+                }
+            });
+        if lo > hi {
+            continue;
+        }
+        for j in 0..=hi - lo {
+            let step = if k % 2 == 0 { lo + j } else { hi - j };
+            let (r, c) = if columns { (step, line) } else { (line, step) };
+            debug_assert!(r < ny && c < nx);
+            let p = grid.point(r, c);
+            if let Some(v) = walker.pixel(r, c as u32, p, n, eps, &mut tally) {
+                let v = v as f32;
+                if v.to_bits() != 1.0f32.to_bits() {
+                    out.push(((r * nx + c) as u32, v));
                 }
             }
         }
     }
+    (out, tally)
 }
 
 // ---------------------------------------------------------------------------
@@ -701,14 +1511,20 @@ fn render_layer<T: Tally>(
     let source = &scene.sources[source_index];
     let (nx, ny) = (surface.nx, surface.ny);
     let mut unoccluded = vec![0.0f32; nx * ny];
-    let mut visibility = vec![1.0f32; nx * ny];
+    // Zeroed memory comes lazily from the system; the rows write every value.
+    let mut visibility = vec![0.0f32; nx * ny];
     let eps = scene.settings.epsilon_m2;
-    let n = surface.normal;
     let tally = match method {
         Method::Naive => {
+            visibility.fill(1.0);
+            let n = surface.normal;
             let pattern = Pattern::of(source);
             let mut tally = T::default();
-            for (r, (urow, vrow)) in unoccluded.chunks_mut(nx).zip(visibility.chunks_mut(nx)).enumerate() {
+            for (r, (urow, vrow)) in unoccluded
+                .chunks_mut(nx)
+                .zip(visibility.chunks_mut(nx))
+                .enumerate()
+            {
                 for c in 0..nx {
                     let p = surface.pixel_centre(r, c);
                     tally.pixel();
@@ -722,46 +1538,60 @@ fn render_layer<T: Tally>(
         }
         Method::Fast => {
             let plan = Plan::new(surface, source, solids);
-            let row = |scratch: &mut Scratch, (r, (urow, vrow)): (usize, (&mut [f32], &mut [f32]))| -> T {
-                let mut tally = T::default();
-                scratch.active.clear();
-                for (i, rect) in plan.rects.iter().enumerate() {
-                    if let Some(rc) = rect
-                        && rc.r0 <= r
-                        && r <= rc.r1
-                    {
-                        scratch.active.push(Active { solid: i as u32, c0: rc.c0, c1: rc.c1 });
-                    }
-                }
-                for c in 0..nx {
-                    let p = surface.pixel_centre(r, c);
-                    tally.pixel();
-                    let (u, v) = shade_fast(&plan, solids, scratch, c as u32, p, n, eps, &mut tally);
-                    urow[c] = u as f32;
-                    vrow[c] = v as f32;
-                }
+            let grid = Grid::new(surface);
+            let row = |(r, (urow, vrow)): (usize, (&mut [f32], &mut [f32]))| {
+                shade_row(&plan, &grid, r, eps, urow, vrow);
                 progress(1);
-                tally
             };
-            if parallel {
+            let lines = if walk_columns(surface) { nx } else { ny };
+            let strips: Vec<(usize, usize)> = (0..lines)
+                .step_by(STRIP)
+                .map(|a| (a, (a + STRIP).min(lines)))
+                .collect();
+            let any = plan.rects.iter().any(Option::is_some);
+            let walk = |&(a, b): &(usize, usize)| walk_strip::<T>(&plan, &grid, solids, a, b, eps);
+            let results: Vec<(Vec<(u32, f32)>, T)> = if parallel {
                 unoccluded
                     .par_chunks_mut(nx)
                     .zip(visibility.par_chunks_mut(nx))
                     .enumerate()
-                    .map_init(Scratch::default, row)
-                    .reduce(T::default, T::merge)
+                    .for_each(row);
+                if any {
+                    strips.par_iter().map(walk).collect()
+                } else {
+                    Vec::new()
+                }
             } else {
-                let mut scratch = Scratch::default();
                 unoccluded
                     .chunks_mut(nx)
                     .zip(visibility.chunks_mut(nx))
                     .enumerate()
-                    .map(|x| row(&mut scratch, x))
-                    .fold(T::default(), T::merge)
+                    .for_each(row);
+                if any {
+                    strips.iter().map(walk).collect()
+                } else {
+                    Vec::new()
+                }
+            };
+            let mut tally = T::default();
+            tally.pixels((nx * ny) as u64);
+            for (changes, t) in results {
+                for (i, v) in changes {
+                    visibility[i as usize] = v;
+                }
+                tally = tally.merge(t);
             }
+            tally
         }
     };
-    (SourceLayer { source: source_index, unoccluded, visibility }, tally)
+    (
+        SourceLayer {
+            source: source_index,
+            unoccluded,
+            visibility,
+        },
+        tally,
+    )
 }
 
 /// Number of rows a render of `scene` works through (for progress bars).
@@ -782,7 +1612,12 @@ pub fn render(scene: &Scene, method: Method, progress: &(dyn Fn(usize) + Sync)) 
 
 /// Like [`render`], on one thread when `parallel` is false.
 #[must_use]
-pub fn render_with(scene: &Scene, method: Method, parallel: bool, progress: &(dyn Fn(usize) + Sync)) -> Render {
+pub fn render_with(
+    scene: &Scene,
+    method: Method,
+    parallel: bool,
+    progress: &(dyn Fn(usize) + Sync),
+) -> Render {
     render_impl::<NoCount>(scene, method, parallel, progress).0
 }
 
@@ -809,30 +1644,49 @@ fn render_impl<T: Tally>(
         .map(|(si, surface)| {
             let mut layers = Vec::new();
             for (k, _) in scene.enabled_sources() {
-                let (layer, t) = render_layer::<T>(scene, surface, k, &solids, method, parallel, progress);
+                let (layer, t) =
+                    render_layer::<T>(scene, surface, k, &solids, method, parallel, progress);
                 layers.push(layer);
                 total = std::mem::take(&mut total).merge(t);
             }
             let rgb = composite(scene, surface.nx * surface.ny, &layers);
-            SurfaceRender { surface: si, nx: surface.nx, ny: surface.ny, layers, rgb }
+            SurfaceRender {
+                surface: si,
+                nx: surface.nx,
+                ny: surface.ny,
+                layers,
+                rgb,
+            }
         })
         .collect();
     (Render { surfaces }, total)
 }
 
-/// E_RGB = Σ_k v_k E_k c_k, per pixel, in the order of the layers.
+/// E_RGB = Σ_k v_k E_k c_k, per pixel, in the order of the layers (in
+/// parallel over blocks of pixels; each pixel sums in layer order).
 #[must_use]
 pub fn composite(scene: &Scene, npix: usize, layers: &[SourceLayer]) -> Vec<f32> {
+    const BLOCK: usize = 8192;
     let mut rgb = vec![0.0f32; npix * 3];
-    for l in layers {
-        let c = scene.sources[l.source].colour.map(|x| x as f32);
-        for (i, px) in rgb.chunks_exact_mut(3).enumerate() {
-            let e = l.arriving(i);
-            px[0] += e * c[0];
-            px[1] += e * c[1];
-            px[2] += e * c[2];
-        }
-    }
+    let colours: Vec<[f32; 3]> = layers
+        .iter()
+        .map(|l| scene.sources[l.source].colour.map(|x| x as f32))
+        .collect();
+    rgb.par_chunks_mut(3 * BLOCK)
+        .enumerate()
+        .for_each(|(k, out)| {
+            let start = k * BLOCK;
+            for (l, c) in layers.iter().zip(&colours) {
+                let v = l.visibility.get(start..).unwrap_or_default();
+                let u = l.unoccluded.get(start..).unwrap_or_default();
+                for ((px, &v), &u) in out.chunks_exact_mut(3).zip(v).zip(u) {
+                    let e = v * u;
+                    px[0] += e * c[0];
+                    px[1] += e * c[1];
+                    px[2] += e * c[2];
+                }
+            }
+        });
     rgb
 }
 
@@ -841,7 +1695,16 @@ pub fn composite(scene: &Scene, npix: usize, layers: &[SourceLayer]) -> Vec<f32>
 /// over their sub-sources). For tests and read-outs.
 #[must_use]
 pub fn point_illuminance(scene: &Scene, source: &Source, p: DVec3, n: DVec3) -> f64 {
-    shade_naive(source, &Pattern::of(source), &[], p, n, scene.settings.epsilon_m2, &mut NoCount).0
+    shade_naive(
+        source,
+        &Pattern::of(source),
+        &[],
+        p,
+        n,
+        scene.settings.epsilon_m2,
+        &mut NoCount,
+    )
+    .0
 }
 
 /// Whether an emitter is extended (has more than one sample point).

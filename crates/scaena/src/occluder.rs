@@ -43,7 +43,11 @@ fn sphere_interval(o: DVec3, d: DVec3, c: DVec3, r: f64) -> Option<Interval> {
 fn cylinder_interval(o: DVec3, d: DVec3, base: DVec3, r: f64, h: f64) -> Option<Interval> {
     // Slab in y.
     let slab = if d.y.abs() < 1.0e-300 {
-        if o.y > base.y && o.y < base.y + h { (f64::NEG_INFINITY, f64::INFINITY) } else { return None }
+        if o.y > base.y && o.y < base.y + h {
+            (f64::NEG_INFINITY, f64::INFINITY)
+        } else {
+            return None;
+        }
     } else {
         let t0 = (base.y - o.y) / d.y;
         let t1 = (base.y + h - o.y) / d.y;
@@ -53,7 +57,11 @@ fn cylinder_interval(o: DVec3, d: DVec3, base: DVec3, r: f64, h: f64) -> Option<
     let (ox, oz) = (o.x - base.x, o.z - base.z);
     let a = d.x * d.x + d.z * d.z;
     let circ = if a < 1.0e-300 {
-        if ox * ox + oz * oz < r * r { (f64::NEG_INFINITY, f64::INFINITY) } else { return None }
+        if ox * ox + oz * oz < r * r {
+            (f64::NEG_INFINITY, f64::INFINITY)
+        } else {
+            return None;
+        }
     } else {
         let b = ox * d.x + oz * d.z;
         let c = ox * ox + oz * oz - r * r;
@@ -90,7 +98,11 @@ pub fn segment_hits_shape(shape: &Shape, p: DVec3, q: DVec3) -> bool {
     let d = q - p;
     let iv = match *shape {
         Shape::Sphere { centre_m, radius_m } => sphere_interval(p, d, centre_m, radius_m),
-        Shape::Cylinder { base_m, radius_m, height_m } => cylinder_interval(p, d, base_m, radius_m, height_m),
+        Shape::Cylinder {
+            base_m,
+            radius_m,
+            height_m,
+        } => cylinder_interval(p, d, base_m, radius_m, height_m),
         Shape::Box { min_m, max_m } => box_interval(p, d, min_m, max_m),
     };
     match iv {
@@ -109,7 +121,11 @@ pub fn chord(shape: &Shape, p: DVec3, q: DVec3) -> Option<(f64, f64)> {
     let d = q - p;
     let iv = match *shape {
         Shape::Sphere { centre_m, radius_m } => sphere_interval(p, d, centre_m, radius_m),
-        Shape::Cylinder { base_m, radius_m, height_m } => cylinder_interval(p, d, base_m, radius_m, height_m),
+        Shape::Cylinder {
+            base_m,
+            radius_m,
+            height_m,
+        } => cylinder_interval(p, d, base_m, radius_m, height_m),
         Shape::Box { min_m, max_m } => box_interval(p, d, min_m, max_m),
     }?;
     (iv.1 > iv.0 && iv.0.is_finite() && iv.1.is_finite()).then_some(iv)
@@ -118,7 +134,9 @@ pub fn chord(shape: &Shape, p: DVec3, q: DVec3) -> Option<(f64, f64)> {
 /// Does the segment from `p` to `q` pass through any solid of any occluder?
 #[must_use]
 pub fn segment_blocked(occluders: &[Occluder], p: DVec3, q: DVec3) -> bool {
-    occluders.iter().any(|o| o.shapes.iter().any(|s| segment_hits_shape(s, p, q)))
+    occluders
+        .iter()
+        .any(|o| o.shapes.iter().any(|s| segment_hits_shape(s, p, q)))
 }
 
 /// Euclidean distance from `x` to the solid (0 inside it).
@@ -126,7 +144,11 @@ pub fn segment_blocked(occluders: &[Occluder], p: DVec3, q: DVec3) -> bool {
 pub fn distance_to_shape(shape: &Shape, x: DVec3) -> f64 {
     match *shape {
         Shape::Sphere { centre_m, radius_m } => ((x - centre_m).length() - radius_m).max(0.0),
-        Shape::Cylinder { base_m, radius_m, height_m } => {
+        Shape::Cylinder {
+            base_m,
+            radius_m,
+            height_m,
+        } => {
             let radial = ((x.x - base_m.x).hypot(x.z - base_m.z) - radius_m).max(0.0);
             let axial = (base_m.y - x.y).max(x.y - (base_m.y + height_m)).max(0.0);
             radial.hypot(axial)
@@ -143,9 +165,14 @@ pub fn distance_to_shape(shape: &Shape, x: DVec3) -> f64 {
 pub fn bounding_sphere(shape: &Shape) -> (DVec3, f64) {
     match *shape {
         Shape::Sphere { centre_m, radius_m } => (centre_m, radius_m),
-        Shape::Cylinder { base_m, radius_m, height_m } => {
-            (base_m + DVec3::new(0.0, height_m / 2.0, 0.0), radius_m.hypot(height_m / 2.0))
-        }
+        Shape::Cylinder {
+            base_m,
+            radius_m,
+            height_m,
+        } => (
+            base_m + DVec3::new(0.0, height_m / 2.0, 0.0),
+            radius_m.hypot(height_m / 2.0),
+        ),
         Shape::Box { min_m, max_m } => ((min_m + max_m) / 2.0, (max_m - min_m).length() / 2.0),
     }
 }
@@ -166,7 +193,11 @@ pub fn surface_samples(shape: &Shape, n: usize) -> Vec<DVec3> {
                 out.push(centre_m + radius_m * DVec3::new(rr * phi.cos(), z, rr * phi.sin()));
             }
         }
-        Shape::Cylinder { base_m, radius_m, height_m } => {
+        Shape::Cylinder {
+            base_m,
+            radius_m,
+            height_m,
+        } => {
             let rings = 9;
             let per = (n / rings).max(8);
             for k in 0..rings {
@@ -201,39 +232,92 @@ mod tests {
 
     fn person() -> Vec<Shape> {
         vec![
-            Shape::Cylinder { base_m: DVec3::new(0.0, 0.0, 2.5), radius_m: 0.25, height_m: 1.8 },
-            Shape::Sphere { centre_m: DVec3::new(0.0, 1.7, 2.5), radius_m: 0.12 },
+            Shape::Cylinder {
+                base_m: DVec3::new(0.0, 0.0, 2.5),
+                radius_m: 0.25,
+                height_m: 1.8,
+            },
+            Shape::Sphere {
+                centre_m: DVec3::new(0.0, 1.7, 2.5),
+                radius_m: 0.12,
+            },
         ]
     }
 
     #[test]
     fn segment_through_body_is_blocked() {
         let body = &person()[0];
-        assert!(segment_hits_shape(body, DVec3::new(0.0, 1.0, 5.0), DVec3::new(0.0, 1.0, 0.0)));
+        assert!(segment_hits_shape(
+            body,
+            DVec3::new(0.0, 1.0, 5.0),
+            DVec3::new(0.0, 1.0, 0.0)
+        ));
         // Passing beside the body (x = 0.3 > r).
-        assert!(!segment_hits_shape(body, DVec3::new(0.3, 1.0, 5.0), DVec3::new(0.3, 1.0, 0.0)));
+        assert!(!segment_hits_shape(
+            body,
+            DVec3::new(0.3, 1.0, 5.0),
+            DVec3::new(0.3, 1.0, 0.0)
+        ));
         // Above the cap.
-        assert!(!segment_hits_shape(body, DVec3::new(0.0, 1.85, 5.0), DVec3::new(0.0, 1.85, 0.0)));
+        assert!(!segment_hits_shape(
+            body,
+            DVec3::new(0.0, 1.85, 5.0),
+            DVec3::new(0.0, 1.85, 0.0)
+        ));
         // Vertical segment through the caps.
-        assert!(segment_hits_shape(body, DVec3::new(0.1, -1.0, 2.5), DVec3::new(0.1, 3.0, 2.5)));
+        assert!(segment_hits_shape(
+            body,
+            DVec3::new(0.1, -1.0, 2.5),
+            DVec3::new(0.1, 3.0, 2.5)
+        ));
         // Segment that stops before the solid.
-        assert!(!segment_hits_shape(body, DVec3::new(0.0, 1.0, 5.0), DVec3::new(0.0, 1.0, 2.8)));
+        assert!(!segment_hits_shape(
+            body,
+            DVec3::new(0.0, 1.0, 5.0),
+            DVec3::new(0.0, 1.0, 2.8)
+        ));
     }
 
     #[test]
     fn tangent_ray_does_not_block() {
-        let s = Shape::Sphere { centre_m: DVec3::ZERO, radius_m: 1.0 };
-        assert!(!segment_hits_shape(&s, DVec3::new(-5.0, 1.0, 0.0), DVec3::new(5.0, 1.0, 0.0)));
-        assert!(segment_hits_shape(&s, DVec3::new(-5.0, 0.999, 0.0), DVec3::new(5.0, 0.999, 0.0)));
+        let s = Shape::Sphere {
+            centre_m: DVec3::ZERO,
+            radius_m: 1.0,
+        };
+        assert!(!segment_hits_shape(
+            &s,
+            DVec3::new(-5.0, 1.0, 0.0),
+            DVec3::new(5.0, 1.0, 0.0)
+        ));
+        assert!(segment_hits_shape(
+            &s,
+            DVec3::new(-5.0, 0.999, 0.0),
+            DVec3::new(5.0, 0.999, 0.0)
+        ));
     }
 
     #[test]
     fn box_slabs() {
-        let b = Shape::Box { min_m: DVec3::new(-1.0, 0.0, 2.0), max_m: DVec3::new(1.0, 1.0, 3.0) };
-        assert!(segment_hits_shape(&b, DVec3::new(0.0, 0.5, 5.0), DVec3::new(0.0, 0.5, 0.0)));
-        assert!(!segment_hits_shape(&b, DVec3::new(0.0, 1.5, 5.0), DVec3::new(0.0, 1.5, 0.0)));
+        let b = Shape::Box {
+            min_m: DVec3::new(-1.0, 0.0, 2.0),
+            max_m: DVec3::new(1.0, 1.0, 3.0),
+        };
+        assert!(segment_hits_shape(
+            &b,
+            DVec3::new(0.0, 0.5, 5.0),
+            DVec3::new(0.0, 0.5, 0.0)
+        ));
+        assert!(!segment_hits_shape(
+            &b,
+            DVec3::new(0.0, 1.5, 5.0),
+            DVec3::new(0.0, 1.5, 0.0)
+        ));
         // Axis-parallel segment lying in a face plane does not pass through.
-        assert!(!segment_hits_shape(&b, DVec3::new(0.0, 1.0, 5.0), DVec3::new(0.0, 1.0, 0.0)));
+        assert!(!segment_hits_shape(
+            &b,
+            DVec3::new(0.0, 1.0, 5.0),
+            DVec3::new(0.0, 1.0, 0.0)
+        ));
     }
 
     #[test]

@@ -15,12 +15,36 @@ pub struct Preset {
 
 /// Every preset.
 pub const PRESETS: &[Preset] = &[
-    Preset { name: "note-a", summary: "the note's scenario A: one point source", toml: include_str!("../../../scenes/note_a.toml") },
-    Preset { name: "note-b", summary: "the note's scenario B: key, fill and back light", toml: include_str!("../../../scenes/note_b.toml") },
-    Preset { name: "note-c", summary: "the note's scenario C: red, green and blue sources", toml: include_str!("../../../scenes/note_c.toml") },
-    Preset { name: "note-a-floor", summary: "scenario A with the stage floor as a second surface", toml: include_str!("../../../scenes/note_a_floor.toml") },
-    Preset { name: "followspot", summary: "a follow-spot (lumens, beam/field angles) on a performer, blue wash", toml: include_str!("../../../scenes/followspot.toml") },
-    Preset { name: "cross-light", summary: "warm/cold cross-light with coloured shadows and a riser", toml: include_str!("../../../scenes/cross_light.toml") },
+    Preset {
+        name: "note-a",
+        summary: "the note's scenario A: one point source",
+        toml: include_str!("../../../scenes/note_a.toml"),
+    },
+    Preset {
+        name: "note-b",
+        summary: "the note's scenario B: key, fill and back light",
+        toml: include_str!("../../../scenes/note_b.toml"),
+    },
+    Preset {
+        name: "note-c",
+        summary: "the note's scenario C: red, green and blue sources",
+        toml: include_str!("../../../scenes/note_c.toml"),
+    },
+    Preset {
+        name: "note-a-floor",
+        summary: "scenario A with the stage floor as a second surface",
+        toml: include_str!("../../../scenes/note_a_floor.toml"),
+    },
+    Preset {
+        name: "followspot",
+        summary: "a follow-spot (lumens, beam/field angles) on a performer, blue wash",
+        toml: include_str!("../../../scenes/followspot.toml"),
+    },
+    Preset {
+        name: "cross-light",
+        summary: "warm/cold cross-light with coloured shadows and a riser",
+        toml: include_str!("../../../scenes/cross_light.toml"),
+    },
 ];
 
 /// The preset called `name`.
@@ -40,5 +64,9 @@ pub fn load(p: &Preset) -> Result<Scene, SceneError> {
 /// Names of all presets, comma separated (for messages).
 #[must_use]
 pub fn names() -> String {
-    PRESETS.iter().map(|p| p.name).collect::<Vec<_>>().join(", ")
+    PRESETS
+        .iter()
+        .map(|p| p.name)
+        .collect::<Vec<_>>()
+        .join(", ")
 }

@@ -59,13 +59,26 @@ pub fn directional_factor(d: &Distribution, w: DVec3) -> f64 {
             let c = aim.dot(w).clamp(-1.0, 1.0);
             beam.relative(c.acos())
         }
-        Distribution::Ies { aim, up, profile, peak_cd } => {
+        Distribution::Ies {
+            aim,
+            up,
+            profile,
+            peak_cd,
+        } => {
             let c = aim.dot(w).clamp(-1.0, 1.0);
             let gamma = c.acos();
             let side = aim.cross(*up);
             let (x, y) = (w.dot(*up), w.dot(side));
-            let azimuth = if x == 0.0 && y == 0.0 { 0.0 } else { y.atan2(x).rem_euclid(std::f64::consts::TAU) };
-            if *peak_cd > 0.0 { profile.intensity_cd(gamma, azimuth) / peak_cd } else { 0.0 }
+            let azimuth = if x == 0.0 && y == 0.0 {
+                0.0
+            } else {
+                y.atan2(x).rem_euclid(std::f64::consts::TAU)
+            };
+            if *peak_cd > 0.0 {
+                profile.intensity_cd(gamma, azimuth) / peak_cd
+            } else {
+                0.0
+            }
         }
     }
 }
@@ -75,9 +88,15 @@ pub fn directional_factor(d: &Distribution, w: DVec3) -> f64 {
 pub enum Pattern {
     Point,
     /// Unit-disc offsets, scaled by the radius and turned per receiving point.
-    Disc { radius_m: f64, offsets: Vec<[f64; 2]> },
+    Disc {
+        radius_m: f64,
+        offsets: Vec<[f64; 2]>,
+    },
     /// Fixed world positions on a panel.
-    Panel { normal: DVec3, points: Vec<DVec3> },
+    Panel {
+        normal: DVec3,
+        points: Vec<DVec3>,
+    },
 }
 
 impl Pattern {
@@ -86,23 +105,43 @@ impl Pattern {
     pub fn of(source: &Source) -> Pattern {
         match &source.emitter {
             Emitter::Point => Pattern::Point,
-            Emitter::SoftDisc { diameter_m, subsources } => {
-                Pattern::Disc { radius_m: diameter_m / 2.0, offsets: sunflower_disc(*subsources) }
-            }
-            Emitter::Panel { normal, up, width_m, height_m, disc, subsources } => {
+            Emitter::SoftDisc {
+                diameter_m,
+                subsources,
+            } => Pattern::Disc {
+                radius_m: diameter_m / 2.0,
+                offsets: sunflower_disc(*subsources),
+            },
+            Emitter::Panel {
+                normal,
+                up,
+                width_m,
+                height_m,
+                disc,
+                subsources,
+            } => {
                 let side = normal.cross(*up);
                 let pts = if *disc {
                     sunflower_disc(*subsources)
                         .into_iter()
-                        .map(|[a, b]| source.position_m + (a * width_m / 2.0) * side + (b * width_m / 2.0) * *up)
+                        .map(|[a, b]| {
+                            source.position_m
+                                + (a * width_m / 2.0) * side
+                                + (b * width_m / 2.0) * *up
+                        })
                         .collect()
                 } else {
                     fibonacci_square(*subsources)
                         .into_iter()
-                        .map(|[a, b]| source.position_m + (a * width_m) * side + (b * height_m) * *up)
+                        .map(|[a, b]| {
+                            source.position_m + (a * width_m) * side + (b * height_m) * *up
+                        })
                         .collect()
                 };
-                Pattern::Panel { normal: *normal, points: pts }
+                Pattern::Panel {
+                    normal: *normal,
+                    points: pts,
+                }
             }
         }
     }
@@ -128,7 +167,12 @@ mod tests {
 
     #[test]
     fn basis_is_orthonormal() {
-        for w in [DVec3::X, DVec3::NEG_Z, DVec3::new(0.3, -0.4, 0.866).normalize(), DVec3::new(-1e-9, 0.0, -1.0).normalize()] {
+        for w in [
+            DVec3::X,
+            DVec3::NEG_Z,
+            DVec3::new(0.3, -0.4, 0.866).normalize(),
+            DVec3::new(-1e-9, 0.0, -1.0).normalize(),
+        ] {
             let (a, b) = orthonormal_basis(w);
             assert!((a.length() - 1.0).abs() < 1e-12 && (b.length() - 1.0).abs() < 1e-12);
             assert!(a.dot(b).abs() < 1e-12 && a.dot(w).abs() < 1e-12 && b.dot(w).abs() < 1e-12);

@@ -15,13 +15,17 @@ pub fn reinhard(x: f64) -> f64 {
 /// Per-channel Reinhard of a linear RGB image (3 values per pixel).
 #[must_use]
 pub fn tonemap_rgb(rgb: &[f32], exposure: f64) -> Vec<f32> {
-    rgb.iter().map(|&x| reinhard(f64::from(x) * exposure) as f32).collect()
+    rgb.iter()
+        .map(|&x| reinhard(f64::from(x) * exposure) as f32)
+        .collect()
 }
 
 /// Luminance of a tonemapped RGB image (Rec. 709 weights), per pixel.
 #[must_use]
 pub fn luminance_of(rgb: &[f32]) -> Vec<f32> {
-    rgb.chunks_exact(3).map(|c| 0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2]).collect()
+    rgb.chunks_exact(3)
+        .map(|c| 0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2])
+        .collect()
 }
 
 /// 8-bit sRGB-encoded display image (RGB, 3 bytes per pixel) of a
@@ -30,7 +34,11 @@ pub fn luminance_of(rgb: &[f32]) -> Vec<f32> {
 pub fn to_srgb8(tonemapped: &[f32]) -> Vec<u8> {
     tonemapped
         .iter()
-        .map(|&t| (crate::colour::srgb_encode(f64::from(t)) * 255.0).round().clamp(0.0, 255.0) as u8)
+        .map(|&t| {
+            (crate::colour::srgb_encode(f64::from(t)) * 255.0)
+                .round()
+                .clamp(0.0, 255.0) as u8
+        })
         .collect()
 }
 

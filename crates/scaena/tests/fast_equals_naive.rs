@@ -18,9 +18,16 @@ fn assert_same(what: &str, a: &Render, b: &Render) {
     for (sa, sb) in a.surfaces.iter().zip(&b.surfaces) {
         assert_eq!(sa.layers.len(), sb.layers.len(), "{what}: layers");
         for (la, lb) in sa.layers.iter().zip(&sb.layers) {
-            for (name, x, y) in [("unoccluded", &la.unoccluded, &lb.unoccluded), ("visibility", &la.visibility, &lb.visibility)] {
+            for (name, x, y) in [
+                ("unoccluded", &la.unoccluded, &lb.unoccluded),
+                ("visibility", &la.visibility, &lb.visibility),
+            ] {
                 if bits(x) != bits(y) {
-                    let i = x.iter().zip(y.iter()).position(|(p, q)| p.to_bits() != q.to_bits()).unwrap_or(0);
+                    let i = x
+                        .iter()
+                        .zip(y.iter())
+                        .position(|(p, q)| p.to_bits() != q.to_bits())
+                        .unwrap_or(0);
                     panic!(
                         "{what}: surface {} source {} {name} differs at pixel {i} (row {}, col {}): naive {} fast {}",
                         sa.surface,
@@ -81,7 +88,10 @@ fn result_does_not_depend_on_thread_count() {
     let runs: Vec<Render> = [1, 2, 3, 5]
         .iter()
         .map(|&n| {
-            let pool = rayon::ThreadPoolBuilder::new().num_threads(n).build().unwrap_or_else(|e| panic!("pool: {e}"));
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(n)
+                .build()
+                .unwrap_or_else(|e| panic!("pool: {e}"));
             pool.install(|| render_with(&scene, Method::Fast, true, &|_| {}))
         })
         .collect();
@@ -98,7 +108,11 @@ fn counting_does_not_change_the_result() {
     let (naive, ns) = render_counted(&scene, Method::Naive, false);
     let (fast, fs) = render_counted(&scene, Method::Fast, true);
     assert_same("counted", &naive, &fast);
-    assert_same("counted vs plain", &naive, &render_with(&scene, Method::Fast, true, &|_| {}));
+    assert_same(
+        "counted vs plain",
+        &naive,
+        &render_with(&scene, Method::Fast, true, &|_| {}),
+    );
     assert_eq!(ns.pixel_sources, 40 * 20 * 3);
     assert_eq!(fs.pixel_sources, ns.pixel_sources);
     assert!(fs.segment_tests < ns.segment_tests, "{fs:?} vs {ns:?}");
@@ -244,18 +258,57 @@ fn surface_strategy() -> impl Strategy<Value = SurfaceFile> {
 }
 
 fn occluder_strategy() -> impl Strategy<Value = OccluderFile> {
-    (0usize..4, -2.5f64..2.5, 0.0f64..2.5, 1.0f64..5.4, 0.05f64..0.8, 0.1f64..2.2).prop_map(|(kind, x, y, z, r, h)| match kind {
-        0 => OccluderFile::Person { label: None, position_m: [x, 0.0, z], height_m: Some(1.2 + h / 2.0), body_radius_m: Some(0.1 + r / 3.0), head_radius_m: None },
-        1 => OccluderFile::Cylinder { label: None, base_m: [x, y / 2.0, z], radius_m: r, height_m: h },
-        2 => OccluderFile::Sphere { label: None, centre_m: [x, y, z], radius_m: r },
-        _ => OccluderFile::Box { label: None, min_m: [x, y / 2.0, z], max_m: [x + r, y / 2.0 + h, z + r / 2.0] },
-    })
+    (
+        0usize..4,
+        -2.5f64..2.5,
+        0.0f64..2.5,
+        1.0f64..5.4,
+        0.05f64..0.8,
+        0.1f64..2.2,
+    )
+        .prop_map(|(kind, x, y, z, r, h)| match kind {
+            0 => OccluderFile::Person {
+                label: None,
+                position_m: [x, 0.0, z],
+                height_m: Some(1.2 + h / 2.0),
+                body_radius_m: Some(0.1 + r / 3.0),
+                head_radius_m: None,
+            },
+            1 => OccluderFile::Cylinder {
+                label: None,
+                base_m: [x, y / 2.0, z],
+                radius_m: r,
+                height_m: h,
+            },
+            2 => OccluderFile::Sphere {
+                label: None,
+                centre_m: [x, y, z],
+                radius_m: r,
+            },
+            _ => OccluderFile::Box {
+                label: None,
+                min_m: [x, y / 2.0, z],
+                max_m: [x + r, y / 2.0 + h, z + r / 2.0],
+            },
+        })
 }
 
 fn source_strategy() -> impl Strategy<Value = SourceFile> {
-    (0usize..5, -3.0f64..3.0, 0.1f64..4.0, -1.0f64..3.0, 0.02f64..1.6, 1u64..20, -1.0f64..1.0).prop_map(
-        |(kind, x, y, z, d, n, aim)| {
-            let mut s = SourceFile { position_m: [x, y, z], intensity: Some(1.0 + d), ..SourceFile::default() };
+    (
+        0usize..5,
+        -3.0f64..3.0,
+        0.1f64..4.0,
+        -1.0f64..3.0,
+        0.02f64..1.6,
+        1u64..20,
+        -1.0f64..1.0,
+    )
+        .prop_map(|(kind, x, y, z, d, n, aim)| {
+            let mut s = SourceFile {
+                position_m: [x, y, z],
+                intensity: Some(1.0 + d),
+                ..SourceFile::default()
+            };
             match kind {
                 0 => s.kind = Some("point".into()),
                 1 => {
@@ -286,8 +339,7 @@ fn source_strategy() -> impl Strategy<Value = SourceFile> {
                 }
             }
             s
-        },
-    )
+        })
 }
 
 fn scene_strategy() -> impl Strategy<Value = SceneFile> {
@@ -305,7 +357,14 @@ fn scene_strategy() -> impl Strategy<Value = SceneFile> {
                     s
                 })
                 .collect();
-            SceneFile { schema: 1, name: Some("random".into()), surfaces, occluders, sources, ..SceneFile::default() }
+            SceneFile {
+                schema: 1,
+                name: Some("random".into()),
+                surfaces,
+                occluders,
+                sources,
+                ..SceneFile::default()
+            }
         })
 }
 

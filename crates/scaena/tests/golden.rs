@@ -19,7 +19,11 @@ fn compare(path: &str, a: &Value, b: &Value, out: &mut Vec<String>) {
         }
         (Value::Array(x), Value::Array(y)) => {
             if x.len() != y.len() {
-                out.push(format!("{path}: expected {} items, got {}", x.len(), y.len()));
+                out.push(format!(
+                    "{path}: expected {} items, got {}",
+                    x.len(),
+                    y.len()
+                ));
             }
             for (i, (p, q)) in x.iter().zip(y).enumerate() {
                 compare(&format!("{path}[{i}]"), p, q, out);
@@ -51,12 +55,18 @@ fn check(name: &str) {
     let res = scaena::report::results::results(&scene, scaena::analysis::analyse(&scene, &r));
     let mut got = serde_json::to_value(&res).unwrap();
     got.as_object_mut().unwrap().remove("scaena_version");
-    let file = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/golden").join(format!("{name}.json"));
+    let file = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/golden")
+        .join(format!("{name}.json"));
     if std::env::var_os("SCAENA_UPDATE_GOLDEN").is_some() {
         std::fs::write(&file, serde_json::to_string_pretty(&got).unwrap() + "\n").unwrap();
         return;
     }
-    let want: Value = serde_json::from_str(&std::fs::read_to_string(&file).unwrap_or_else(|e| panic!("{}: {e} (SCAENA_UPDATE_GOLDEN=1 writes it)", file.display()))).unwrap();
+    let want: Value =
+        serde_json::from_str(&std::fs::read_to_string(&file).unwrap_or_else(|e| {
+            panic!("{}: {e} (SCAENA_UPDATE_GOLDEN=1 writes it)", file.display())
+        }))
+        .unwrap();
     let mut diffs = Vec::new();
     compare("$", &want, &got, &mut diffs);
     if !diffs.is_empty() {

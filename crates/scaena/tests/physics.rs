@@ -32,7 +32,10 @@ fn point_source_gives_i_cos_over_r2_at_every_pixel() {
             let e = 10.0 * cos / (r2 + 1e-4);
             let i = row * surf.nx + col;
             let got = f64::from(sr.layers[0].unoccluded[i]);
-            assert!((got - e).abs() <= 1e-6 * e, "pixel {row},{col}: {got} vs {e}");
+            assert!(
+                (got - e).abs() <= 1e-6 * e,
+                "pixel {row},{col}: {got} vs {e}"
+            );
             // White light: every channel equals E.
             for ch in 0..3 {
                 assert!((f64::from(sr.rgb[3 * i + ch]) - e).abs() <= 1e-6 * e);
@@ -56,7 +59,12 @@ fn pixel_centres_follow_the_documented_convention() {
 #[test]
 fn doubling_the_distance_quarters_the_illuminance() {
     // On the axis, cos θ = 1: E = I / r².
-    let mk = |z: f64| scene(&format!("schema = 1\n[settings]\nepsilon_m2 = 0.0\n{}\n[[source]]\nposition_m = [0.05, 1.55, {z}]\nintensity = 7.0\n", wall(5.0, 0.2, 0.2, 1.5, 2, 2)));
+    let mk = |z: f64| {
+        scene(&format!(
+            "schema = 1\n[settings]\nepsilon_m2 = 0.0\n{}\n[[source]]\nposition_m = [0.05, 1.55, {z}]\nintensity = 7.0\n",
+            wall(5.0, 0.2, 0.2, 1.5, 2, 2)
+        ))
+    };
     let e = |z: f64| {
         let s = mk(z);
         let r = render(&s);
@@ -81,7 +89,10 @@ fn tilting_by_theta_scales_by_cos_theta() {
             p[2]
         ));
         let e = f64::from(render(&s).surfaces[0].layers[0].unoccluded[1]);
-        assert!((e - 4.0 / 4.0 * t.cos()).abs() < 1e-6, "θ = {theta_deg}: {e}");
+        assert!(
+            (e - 4.0 / 4.0 * t.cos()).abs() < 1e-6,
+            "θ = {theta_deg}: {e}"
+        );
     }
 }
 
@@ -96,12 +107,20 @@ fn source_behind_or_on_the_wall_gives_nothing_and_no_nan() {
     assert!(e.to_string().contains("plane"), "{e}");
     // Grazing: a hair in front of the plane, far off to the side, ε = 0.
     let s = scene(&point_scene([10.0, 1.5, 4.999_999], 10.0, 0.0, ""));
-    assert!(render(&s).surfaces[0].rgb.iter().all(|x| x.is_finite() && *x >= 0.0));
+    assert!(
+        render(&s).surfaces[0]
+            .rgb
+            .iter()
+            .all(|x| x.is_finite() && *x >= 0.0)
+    );
 }
 
 #[test]
 fn epsilon_bounds_the_illuminance_near_a_source() {
-    let s = scene(&format!("schema = 1\n[settings]\nepsilon_m2 = 0.01\n{}\n[[source]]\nposition_m = [0.05, 1.55, 4.9999]\nintensity = 1.0\n", wall(5.0, 0.2, 0.2, 1.5, 2, 2)));
+    let s = scene(&format!(
+        "schema = 1\n[settings]\nepsilon_m2 = 0.01\n{}\n[[source]]\nposition_m = [0.05, 1.55, 4.9999]\nintensity = 1.0\n",
+        wall(5.0, 0.2, 0.2, 1.5, 2, 2)
+    ));
     let e = f64::from(render(&s).surfaces[0].layers[0].unoccluded[1]);
     assert!((e - 1.0 / (1e-8 + 0.01)).abs() / e < 1e-5, "{e}");
 }
@@ -122,7 +141,10 @@ fn superposition_the_scene_equals_the_sum_of_its_single_source_scenes() {
         }
     }
     for (a, b) in sum.iter().zip(&full.surfaces[0].rgb) {
-        assert!((a - f64::from(*b)).abs() <= 1e-6 * a.abs().max(1e-6), "{a} vs {b}");
+        assert!(
+            (a - f64::from(*b)).abs() <= 1e-6 * a.abs().max(1e-6),
+            "{a} vs {b}"
+        );
     }
 }
 
@@ -142,8 +164,16 @@ fn umbra_of_a_sphere_from_a_point_source_follows_similar_triangles() {
     let radius = dd * alpha.tan();
     let area_expected = std::f64::consts::PI * radius * radius;
     let px = s.surfaces[0].pixel_area_m2();
-    let dark = sr.layers[0].visibility.iter().filter(|&&v| v == 0.0).count() as f64 * px;
-    assert!((dark - area_expected).abs() / area_expected < 0.01, "{dark} vs {area_expected}");
+    let dark = sr.layers[0]
+        .visibility
+        .iter()
+        .filter(|&&v| v == 0.0)
+        .count() as f64
+        * px;
+    assert!(
+        (dark - area_expected).abs() / area_expected < 0.01,
+        "{dark} vs {area_expected}"
+    );
     // Every pixel's visibility matches the exact cone test.
     let surf = &s.surfaces[0];
     for row in (0..surf.ny).step_by(7) {
@@ -176,21 +206,43 @@ fn penumbra_width_follows_similar_triangles() {
     let sr = &out.surfaces[0];
     let surf = &sc.surfaces[0];
     let row = 3;
-    let vis: Vec<f64> = (0..surf.nx).map(|c| f64::from(sr.layers[0].visibility[row * surf.nx + c])).collect();
+    let vis: Vec<f64> = (0..surf.nx)
+        .map(|c| f64::from(sr.layers[0].visibility[row * surf.nx + c]))
+        .collect();
     let xs: Vec<f64> = (0..surf.nx).map(|c| surf.pixel_centre(row, c).x).collect();
-    let first = |pred: &dyn Fn(f64) -> bool| xs.iter().zip(&vis).find(|(_, v)| pred(**v)).map(|(x, _)| *x).unwrap();
+    let first = |pred: &dyn Fn(f64) -> bool| {
+        xs.iter()
+            .zip(&vis)
+            .find(|(_, v)| pred(**v))
+            .map(|(x, _)| *x)
+            .unwrap()
+    };
     let x_start = first(&|v| v > 0.0);
     let x_end = first(&|v| v >= 1.0);
     let measured = x_end - x_start;
     let expected = s_m * (dd - d) / d;
-    assert!((measured - expected).abs() < 0.02 + 2.0 * 3.0 / 600.0, "measured {measured}, expected {expected}");
+    assert!(
+        (measured - expected).abs() < 0.02 + 2.0 * 3.0 / 600.0,
+        "measured {measured}, expected {expected}"
+    );
     // The analysis' own estimate agrees too.
     let a = scaena::analysis::analyse(&sc, &out);
     let w = a.surfaces[0].sources[0].penumbra_width.clone().unwrap();
     let src = &a.surfaces[0].sources[0];
-    eprintln!("pen {} edge {} {:?}", src.penumbra_area_m2, src.shadow_edge_length_m, w);
-    assert!((w.predicted_perpendicular_m - expected).abs() < 0.01, "{:?}", w);
-    assert!((w.measured_mean_m - w.predicted_band_m[0]).abs() < 0.03, "{:?}", w);
+    eprintln!(
+        "pen {} edge {} {:?}",
+        src.penumbra_area_m2, src.shadow_edge_length_m, w
+    );
+    assert!(
+        (w.predicted_perpendicular_m - expected).abs() < 0.01,
+        "{:?}",
+        w
+    );
+    assert!(
+        (w.measured_mean_m - w.predicted_band_m[0]).abs() < 0.03,
+        "{:?}",
+        w
+    );
 }
 
 #[test]
@@ -205,10 +257,24 @@ fn soft_visibility_converges_to_the_exact_disc_visibility() {
         render(&sc).surfaces[0].layers[0].visibility.clone()
     };
     let reference = mk(4096);
-    let pen: Vec<usize> = (0..reference.len()).filter(|&i| reference[i] > 0.01 && reference[i] < 0.99).collect();
-    assert!(pen.len() > 30, "the test needs a penumbra ({} pixels)", pen.len());
-    let err = |v: &[f32]| pen.iter().map(|&i| f64::from((v[i] - reference[i]).abs())).sum::<f64>() / pen.len() as f64;
-    let errors: Vec<f64> = [4, 16, 64, 256, 1024].iter().map(|&n| err(&mk(n))).collect();
+    let pen: Vec<usize> = (0..reference.len())
+        .filter(|&i| reference[i] > 0.01 && reference[i] < 0.99)
+        .collect();
+    assert!(
+        pen.len() > 30,
+        "the test needs a penumbra ({} pixels)",
+        pen.len()
+    );
+    let err = |v: &[f32]| {
+        pen.iter()
+            .map(|&i| f64::from((v[i] - reference[i]).abs()))
+            .sum::<f64>()
+            / pen.len() as f64
+    };
+    let errors: Vec<f64> = [4, 16, 64, 256, 1024]
+        .iter()
+        .map(|&n| err(&mk(n)))
+        .collect();
     for w in errors.windows(2) {
         assert!(w[1] < w[0], "errors must fall: {errors:?}");
     }
@@ -219,8 +285,12 @@ fn soft_visibility_converges_to_the_exact_disc_visibility() {
 #[test]
 fn output_does_not_depend_on_the_thread_count() {
     let s = scaena::presets::load(scaena::presets::find("note-b").unwrap()).unwrap();
-    let one = scaena::illuminance::render_with(&s, scaena::illuminance::Method::Fast, false, &|_| {});
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(3).build().unwrap();
+    let one =
+        scaena::illuminance::render_with(&s, scaena::illuminance::Method::Fast, false, &|_| {});
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(3)
+        .build()
+        .unwrap();
     let many = pool.install(|| render(&s));
     assert_eq!(one, many);
 }
@@ -229,7 +299,12 @@ fn output_does_not_depend_on_the_thread_count() {
 fn a_point_source_casts_a_hard_shadow_a_soft_source_a_penumbra() {
     let a = scaena::presets::load(scaena::presets::find("note-a").unwrap()).unwrap();
     let r = render(&a);
-    assert!(r.surfaces[0].layers[0].visibility.iter().all(|&v| v == 0.0 || v == 1.0));
+    assert!(
+        r.surfaces[0].layers[0]
+            .visibility
+            .iter()
+            .all(|&v| v == 0.0 || v == 1.0)
+    );
     let b = scaena::presets::load(scaena::presets::find("note-b").unwrap()).unwrap();
     let r = render(&b);
     let key = &r.surfaces[0].layers[0];

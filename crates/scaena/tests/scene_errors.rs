@@ -37,14 +37,18 @@ fn malformed_toml_reports_line_and_column() {
     let bad = replaced("intensity = 8.0", "intensity = \"bright\"");
     let e = err(&bad);
     match e.location {
-        Location::Text { line, .. } => assert_eq!(bad.lines().nth(line - 1).map(str::trim), Some("intensity = \"bright\"")),
+        Location::Text { line, .. } => assert_eq!(
+            bad.lines().nth(line - 1).map(str::trim),
+            Some("intensity = \"bright\"")
+        ),
         _ => panic!("{e}"),
     }
 }
 
 #[test]
 fn malformed_json_reports_line_and_column() {
-    let e = parse_json("{\n  \"schema\": 1,\n  \"source\": [ {\"position_m\": [1, 2] } ]\n}").unwrap_err();
+    let e = parse_json("{\n  \"schema\": 1,\n  \"source\": [ {\"position_m\": [1, 2] } ]\n}")
+        .unwrap_err();
     assert!(matches!(e.location, Location::Text { line: 3, .. }), "{e}");
     let e = parse_json("{\"schema\": 1, \"source\": [], \"nonsense\": true}").unwrap_err();
     assert!(e.message.contains("nonsense"), "{e}");
@@ -52,7 +56,10 @@ fn malformed_json_reports_line_and_column() {
 
 #[test]
 fn unknown_fields_are_named() {
-    let e = err(&replaced("intensity = 8.0", "intensity = 8.0\nbrightness = 3"));
+    let e = err(&replaced(
+        "intensity = 8.0",
+        "intensity = 8.0\nbrightness = 3",
+    ));
     assert!(e.message.contains("brightness"), "{e}");
     let e = err(&replaced("kind = \"person\"", "kind = \"ghost\""));
     assert!(e.message.contains("ghost"), "{e}");
@@ -61,27 +68,127 @@ fn unknown_fields_are_named() {
 #[test]
 fn impossible_values_name_the_field_and_what_is_allowed() {
     let cases: &[(&str, &str, &str, &str)] = &[
-        ("intensity = 8.0", "intensity = -8.0", "source[0].intensity", "between 0"),
-        ("diameter_m = 0.3", "diameter_m = -0.3", "source[0].diameter_m", "> 0"),
-        ("diameter_m = 0.3", "diameter_m = nan", "source[0].diameter_m", "finite"),
-        ("intensity = 8.0", "intensity = inf", "source[0].intensity", "finite"),
-        ("resolution = [100, 50]", "resolution = [0, 50]", "surface[0].resolution[0]", "between 1 and 4096"),
-        ("resolution = [100, 50]", "resolution = [100000, 50]", "surface[0].resolution[0]", "between 1 and 4096"),
-        ("resolution = [100, 50]", "resolution = [4096, 4096]\n", "", ""),
-        ("subsources = 16", "subsources = 0", "source[0].subsources", "between 1 and 4096"),
-        ("subsources = 16", "subsources = 1000000", "source[0].subsources", "between 1 and 4096"),
-        ("epsilon_m2 = 1e-4", "epsilon_m2 = -1", "settings.epsilon_m2", "between 0 and 1"),
-        ("position_m = [-1.5, 2.8, 0.5]", "position_m = [0.0, 1.0, 2.5]", "source[0].position_m", "occluder \"person\""),
-        ("position_m = [-1.5, 2.8, 0.5]", "position_m = [0.0, 1.0, 5.0]", "source[0].position_m", "plane of surface"),
-        ("position_m = [-1.5, 2.8, 0.5]", "position_m = [1e12, 2.8, 0.5]", "source[0].position_m", "outside the stage"),
-        ("colour = \"warm-white\"", "colour = \"octarine\"", "source[0].colour", "unknown colour"),
-        ("colour = \"warm-white\"", "colour = [1.0, -1.0, 0.0]", "source[0].colour[1]", ">= 0"),
-        ("colour = \"warm-white\"", "colour = { cct_k = 100 }", "source[0].colour.cct_k", "1000"),
-        ("type = \"soft\"", "type = \"laser\"", "source[0].type", "point, soft, panel, spot"),
-        ("normal = [0.0, 0.0, -1.0]", "normal = [0.0, 0.0, 0.0]", "surface[0].normal", "non-zero"),
-        ("size_m = [6.0, 3.0]", "size_m = [6.0, 0.0]", "surface[0].size_m[1]", "> 0"),
+        (
+            "intensity = 8.0",
+            "intensity = -8.0",
+            "source[0].intensity",
+            "between 0",
+        ),
+        (
+            "diameter_m = 0.3",
+            "diameter_m = -0.3",
+            "source[0].diameter_m",
+            "> 0",
+        ),
+        (
+            "diameter_m = 0.3",
+            "diameter_m = nan",
+            "source[0].diameter_m",
+            "finite",
+        ),
+        (
+            "intensity = 8.0",
+            "intensity = inf",
+            "source[0].intensity",
+            "finite",
+        ),
+        (
+            "resolution = [100, 50]",
+            "resolution = [0, 50]",
+            "surface[0].resolution[0]",
+            "between 1 and 4096",
+        ),
+        (
+            "resolution = [100, 50]",
+            "resolution = [100000, 50]",
+            "surface[0].resolution[0]",
+            "between 1 and 4096",
+        ),
+        (
+            "resolution = [100, 50]",
+            "resolution = [4096, 4096]\n",
+            "",
+            "",
+        ),
+        (
+            "subsources = 16",
+            "subsources = 0",
+            "source[0].subsources",
+            "between 1 and 4096",
+        ),
+        (
+            "subsources = 16",
+            "subsources = 1000000",
+            "source[0].subsources",
+            "between 1 and 4096",
+        ),
+        (
+            "epsilon_m2 = 1e-4",
+            "epsilon_m2 = -1",
+            "settings.epsilon_m2",
+            "between 0 and 1",
+        ),
+        (
+            "position_m = [-1.5, 2.8, 0.5]",
+            "position_m = [0.0, 1.0, 2.5]",
+            "source[0].position_m",
+            "occluder \"person\"",
+        ),
+        (
+            "position_m = [-1.5, 2.8, 0.5]",
+            "position_m = [0.0, 1.0, 5.0]",
+            "source[0].position_m",
+            "plane of surface",
+        ),
+        (
+            "position_m = [-1.5, 2.8, 0.5]",
+            "position_m = [1e12, 2.8, 0.5]",
+            "source[0].position_m",
+            "outside the stage",
+        ),
+        (
+            "colour = \"warm-white\"",
+            "colour = \"octarine\"",
+            "source[0].colour",
+            "unknown colour",
+        ),
+        (
+            "colour = \"warm-white\"",
+            "colour = [1.0, -1.0, 0.0]",
+            "source[0].colour[1]",
+            ">= 0",
+        ),
+        (
+            "colour = \"warm-white\"",
+            "colour = { cct_k = 100 }",
+            "source[0].colour.cct_k",
+            "1000",
+        ),
+        (
+            "type = \"soft\"",
+            "type = \"laser\"",
+            "source[0].type",
+            "point, soft, panel, spot",
+        ),
+        (
+            "normal = [0.0, 0.0, -1.0]",
+            "normal = [0.0, 0.0, 0.0]",
+            "surface[0].normal",
+            "non-zero",
+        ),
+        (
+            "size_m = [6.0, 3.0]",
+            "size_m = [6.0, 0.0]",
+            "surface[0].size_m[1]",
+            "> 0",
+        ),
         ("schema = 1", "schema = 7", "schema", "schema 1"),
-        ("label = \"fill\"", "label = \"key\"", "source[1].label", "unique"),
+        (
+            "label = \"fill\"",
+            "label = \"key\"",
+            "source[1].label",
+            "unique",
+        ),
     ];
     for (from, to, field, what) in cases {
         let text = replaced(from, to);
@@ -146,9 +253,14 @@ proptest! {
 
 #[test]
 fn renders_that_would_exhaust_memory_or_time_are_refused() {
-    let mut text = String::from("schema = 1\n[[surface]]\ncentre_m = [0.0, 1.5, 5.0]\nnormal = [0.0, 0.0, -1.0]\nsize_m = [6.0, 3.0]\nresolution = [4096, 4096]\n");
+    let mut text = String::from(
+        "schema = 1\n[[surface]]\ncentre_m = [0.0, 1.5, 5.0]\nnormal = [0.0, 0.0, -1.0]\nsize_m = [6.0, 3.0]\nresolution = [4096, 4096]\n",
+    );
     for i in 0..8 {
-        text.push_str(&format!("[[source]]\nlabel = \"s{i}\"\nposition_m = [{}, 1.0, 1.0]\nintensity = 1.0\n", i as f64 * 0.1));
+        text.push_str(&format!(
+            "[[source]]\nlabel = \"s{i}\"\nposition_m = [{}, 1.0, 1.0]\nintensity = 1.0\n",
+            i as f64 * 0.1
+        ));
     }
     let e = err(&text);
     assert!(e.message.contains("per-source pixels"), "{e}");

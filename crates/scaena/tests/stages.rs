@@ -7,7 +7,9 @@ use common::{render, scene};
 use glam::DVec3;
 
 fn floor(size: f64, n: usize) -> String {
-    format!("[[surface]]\nlabel = \"floor\"\ncentre_m = [0.0, 0.0, 0.0]\nnormal = [0.0, 1.0, 0.0]\nu_axis = [1.0, 0.0, 0.0]\nsize_m = [{size}, {size}]\nresolution = [{n}, {n}]\n")
+    format!(
+        "[[surface]]\nlabel = \"floor\"\ncentre_m = [0.0, 0.0, 0.0]\nnormal = [0.0, 1.0, 0.0]\nu_axis = [1.0, 0.0, 0.0]\nsize_m = [{size}, {size}]\nresolution = [{n}, {n}]\n"
+    )
 }
 
 #[test]
@@ -20,8 +22,15 @@ fn a_spot_delivers_its_lumens_to_the_floor_below() {
         ));
         let r = render(&s);
         let a = s.surfaces[0].pixel_area_m2();
-        let flux: f64 = r.surfaces[0].illuminance().iter().map(|&e| f64::from(e) * a).sum();
-        assert!((flux - 1000.0).abs() < 5.0, "beam {beam}/{field}: {flux} lm");
+        let flux: f64 = r.surfaces[0]
+            .illuminance()
+            .iter()
+            .map(|&e| f64::from(e) * a)
+            .sum();
+        assert!(
+            (flux - 1000.0).abs() < 5.0,
+            "beam {beam}/{field}: {flux} lm"
+        );
     }
 }
 
@@ -58,12 +67,19 @@ fn an_ies_source_gives_its_candela_at_nadir() {
     let s = scene(&text);
     let r = render(&s);
     let e = f64::from(r.surfaces[0].illuminance()[1]); // the pixel right under the source
-    assert!((e - peak / 16.0).abs() < 1e-3 * peak / 16.0, "{e} vs {}", peak / 16.0);
+    assert!(
+        (e - peak / 16.0).abs() < 1e-3 * peak / 16.0,
+        "{e} vs {}",
+        peak / 16.0
+    );
     // A malformed profile is refused with the line it stops at.
     let bad = text.replace("TILT=NONE", "TILT=INCLUDE");
     let f = scaena::scene::parse_toml(&bad).unwrap();
     let err = scaena::scene::resolve_scene(&f, &scaena::scene::NoFiles).unwrap_err();
-    assert!(err.to_string().contains("source[0].ies") && err.to_string().contains("line"), "{err}");
+    assert!(
+        err.to_string().contains("source[0].ies") && err.to_string().contains("line"),
+        "{err}"
+    );
 }
 
 #[test]
@@ -82,9 +98,15 @@ fn a_floor_shadow_follows_similar_triangles() {
     let vis = &r.surfaces[0].layers[0].visibility;
     // Along the row through z = 0 (rows run along v = +z... row of z ≈ 0).
     let row = surf.ny / 2;
-    let tip = (0..surf.nx).filter(|&c| vis[row * surf.nx + c] == 0.0).map(|c| surf.pixel_centre(row, c).x).fold(f64::NEG_INFINITY, f64::max);
+    let tip = (0..surf.nx)
+        .filter(|&c| vis[row * surf.nx + c] == 0.0)
+        .map(|c| surf.pixel_centre(row, c).x)
+        .fold(f64::NEG_INFINITY, f64::max);
     let expected = (d + 0.02) * hh / (hh - h); // from the far edge of the pole top
-    assert!((tip - expected).abs() < 0.01, "tip at {tip}, similar triangles {expected}");
+    assert!(
+        (tip - expected).abs() < 0.01,
+        "tip at {tip}, similar triangles {expected}"
+    );
 }
 
 #[test]
@@ -108,29 +130,49 @@ fn superposition_holds_on_every_surface() {
             }
         }
         for (a, b) in sum.iter().zip(&surf.rgb) {
-            assert!((a - f64::from(*b)).abs() <= 1e-5 * a.abs().max(1e-3), "surface {si}: {a} vs {b}");
+            assert!(
+                (a - f64::from(*b)).abs() <= 1e-5 * a.abs().max(1e-3),
+                "surface {si}: {a} vs {b}"
+            );
         }
     }
 }
 
 #[test]
 fn colour_temperature_and_gels_reach_the_light() {
-    let s = scene("schema = 1\n[[source]]\nposition_m = [0.0, 1.5, 1.0]\nintensity = 1.0\ncolour = { cct_k = 2856 }\n[[source]]\nposition_m = [1.0, 1.5, 1.0]\nintensity = 1.0\ncolour = { cct_k = 3200 }\ngel = \"Full CTB\"\n");
+    let s = scene(
+        "schema = 1\n[[source]]\nposition_m = [0.0, 1.5, 1.0]\nintensity = 1.0\ncolour = { cct_k = 2856 }\n[[source]]\nposition_m = [1.0, 1.5, 1.0]\nintensity = 1.0\ncolour = { cct_k = 3200 }\ngel = \"Full CTB\"\n",
+    );
     let a = s.sources[0].colour;
     assert!(a[0] > a[1] && a[1] > a[2], "illuminant A is reddish: {a:?}");
-    let xy = scaena::colour::planck::xyz_to_xy(scaena::colour::planck::linear_srgb_to_xyz(s.sources[1].colour));
+    let xy = scaena::colour::planck::xyz_to_xy(scaena::colour::planck::linear_srgb_to_xyz(
+        s.sources[1].colour,
+    ));
     let d = scaena::colour::planck::cct_to_xy(5600.0);
-    assert!((xy[0] - d[0]).abs() < 0.005 && (xy[1] - d[1]).abs() < 0.005, "{xy:?} vs {d:?}");
+    assert!(
+        (xy[0] - d[0]).abs() < 0.005 && (xy[1] - d[1]).abs() < 0.005,
+        "{xy:?} vs {d:?}"
+    );
 }
 
 #[test]
 fn photometric_luminance_is_rho_e_over_pi() {
-    let s = scene(&format!("schema = 1\n[settings]\nunits = \"photometric\"\n{}\n[[source]]\nposition_m = [0.0, 2.0, 0.0]\nintensity = 400.0\n", floor(0.2, 2).replace("resolution = [2, 2]", "resolution = [2, 2]\nreflectance = 0.5")));
+    let s = scene(&format!(
+        "schema = 1\n[settings]\nunits = \"photometric\"\n{}\n[[source]]\nposition_m = [0.0, 2.0, 0.0]\nintensity = 400.0\n",
+        floor(0.2, 2).replace(
+            "resolution = [2, 2]",
+            "resolution = [2, 2]\nreflectance = 0.5"
+        )
+    ));
     let r = render(&s);
     let a = scaena::analysis::analyse(&s, &r);
     let sa = &a.surfaces[0];
     assert_eq!(sa.illuminance_unit, "lx");
     assert_eq!(sa.luminance_unit, "cd/m²");
     assert!((sa.luminance.avg - 0.5 * sa.illuminance.avg / std::f64::consts::PI).abs() < 1e-9);
-    assert!((sa.illuminance.max - 400.0 / 4.0 * (2.0 / (4.0f64 + 0.005).sqrt()) * 4.0 / (4.005 + 1e-4)).abs() < 0.5);
+    assert!(
+        (sa.illuminance.max - 400.0 / 4.0 * (2.0 / (4.0f64 + 0.005).sqrt()) * 4.0 / (4.005 + 1e-4))
+            .abs()
+            < 0.5
+    );
 }

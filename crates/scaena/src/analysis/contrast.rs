@@ -33,12 +33,22 @@ pub struct Statistics {
 #[must_use]
 pub fn statistics(y: &[f32]) -> Statistics {
     if y.is_empty() {
-        return Statistics { min: 0.0, avg: 0.0, max: 0.0, uniformity_u0: None };
+        return Statistics {
+            min: 0.0,
+            avg: 0.0,
+            max: 0.0,
+            uniformity_u0: None,
+        };
     }
     let min = f64::from(y.iter().copied().fold(f32::INFINITY, f32::min));
     let max = f64::from(y.iter().copied().fold(f32::NEG_INFINITY, f32::max));
     let avg = y.iter().map(|&v| f64::from(v)).sum::<f64>() / y.len() as f64;
-    Statistics { min, avg, max, uniformity_u0: (avg > 0.0).then(|| min / avg) }
+    Statistics {
+        min,
+        avg,
+        max,
+        uniformity_u0: (avg > 0.0).then(|| min / avg),
+    }
 }
 
 /// Named contrast ratios.
@@ -60,11 +70,20 @@ fn ratio(a: f64, b: f64) -> Option<f64> {
 
 /// Measure the contrast ratios.
 #[must_use]
-pub fn measure(scene: &Scene, _surface: &Surface, sr: &SurfaceRender, y: &[f32], _tone: &[f32]) -> Contrast {
+pub fn measure(
+    scene: &Scene,
+    _surface: &Surface,
+    sr: &SurfaceRender,
+    y: &[f32],
+    _tone: &[f32],
+) -> Contrast {
     let c = &scene.criteria;
     let n = y.len();
     let st = statistics(y);
-    let t: Vec<f64> = y.iter().map(|&v| crate::tonemap::reinhard(f64::from(v) * scene.settings.exposure)).collect();
+    let t: Vec<f64> = y
+        .iter()
+        .map(|&v| crate::tonemap::reinhard(f64::from(v) * scene.settings.exposure))
+        .collect();
     let tmin = t.iter().copied().fold(f64::INFINITY, f64::min);
     let tmax = t.iter().copied().fold(f64::NEG_INFINITY, f64::max);
     let thresholds: Vec<f64> = sr
@@ -91,14 +110,22 @@ pub fn measure(scene: &Scene, _surface: &Surface, sr: &SurfaceRender, y: &[f32],
             lmax = lmax.max(f64::from(yv));
         }
     }
-    let lit_over_shadow = if ln > 0 && sn > 0 { ratio(ls / ln as f64, ss / sn as f64) } else { None };
+    let lit_over_shadow = if ln > 0 && sn > 0 {
+        ratio(ls / ln as f64, ss / sn as f64)
+    } else {
+        None
+    };
     Contrast {
         tonemapped_max_over_min: if n > 0 { ratio(tmax, tmin) } else { None },
         max_over_min: ratio(st.max, st.min),
         lit_over_shadow,
         lit_max_over_min: if ln > 0 { ratio(lmax, lmin) } else { None },
         uniformity_u0: st.uniformity_u0,
-        michelson_tonemapped: if n > 0 { ratio(tmax - tmin, tmax + tmin) } else { None },
+        michelson_tonemapped: if n > 0 {
+            ratio(tmax - tmin, tmax + tmin)
+        } else {
+            None
+        },
     }
 }
 
@@ -123,7 +150,12 @@ pub struct Clipping {
 pub fn clipping(rgb: &[f32], tone: &[f32], exposure: f64) -> Clipping {
     let n = rgb.len() / 3;
     if n == 0 {
-        return Clipping { compressed_fraction: 0.0, saturated_fraction: 0.0, png_clipped_fraction: 0.0, flagged: false };
+        return Clipping {
+            compressed_fraction: 0.0,
+            saturated_fraction: 0.0,
+            png_clipped_fraction: 0.0,
+            flagged: false,
+        };
     }
     let mut comp = 0;
     let mut sat = 0;
@@ -137,7 +169,9 @@ pub fn clipping(rgb: &[f32], tone: &[f32], exposure: f64) -> Clipping {
         if t.iter().any(|&x| x >= 0.98) {
             sat += 1;
         }
-        if t.iter().any(|&x| crate::colour::srgb_encode(f64::from(x)) * 255.0 >= 254.5) {
+        if t.iter()
+            .any(|&x| crate::colour::srgb_encode(f64::from(x)) * 255.0 >= 254.5)
+        {
             clip += 1;
         }
     }

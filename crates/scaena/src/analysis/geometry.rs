@@ -84,16 +84,30 @@ pub fn polygon_area(p: &[[f64; 2]]) -> f64 {
     if n < 3 {
         return 0.0;
     }
-    (0..n).map(|i| { let (a, b) = (p[i], p[(i + 1) % n]); a[0] * b[1] - b[0] * a[1] }).sum::<f64>().abs() / 2.0
+    (0..n)
+        .map(|i| {
+            let (a, b) = (p[i], p[(i + 1) % n]);
+            a[0] * b[1] - b[0] * a[1]
+        })
+        .sum::<f64>()
+        .abs()
+        / 2.0
 }
 
 /// Clip a polygon to the rectangle [x0, x1] × [y0, y1] (Sutherland–Hodgman).
 #[must_use]
 pub fn clip_to_rect(poly: &[[f64; 2]], x0: f64, x1: f64, y0: f64, y1: f64) -> Vec<[f64; 2]> {
     let mut out = poly.to_vec();
-    let edges: [(usize, f64, bool); 4] = [(0, x0, true), (0, x1, false), (1, y0, true), (1, y1, false)];
+    let edges: [(usize, f64, bool); 4] =
+        [(0, x0, true), (0, x1, false), (1, y0, true), (1, y1, false)];
     for (axis, lim, keep_greater) in edges {
-        let inside = |p: &[f64; 2]| if keep_greater { p[axis] >= lim } else { p[axis] <= lim };
+        let inside = |p: &[f64; 2]| {
+            if keep_greater {
+                p[axis] >= lim
+            } else {
+                p[axis] <= lim
+            }
+        };
         let input = std::mem::take(&mut out);
         let n = input.len();
         for i in 0..n {
@@ -101,7 +115,10 @@ pub fn clip_to_rect(poly: &[[f64; 2]], x0: f64, x1: f64, y0: f64, y1: f64) -> Ve
             let (ci, pi) = (inside(&cur), inside(&prev));
             if ci != pi {
                 let t = (lim - prev[axis]) / (cur[axis] - prev[axis]);
-                out.push([prev[0] + t * (cur[0] - prev[0]), prev[1] + t * (cur[1] - prev[1])]);
+                out.push([
+                    prev[0] + t * (cur[0] - prev[0]),
+                    prev[1] + t * (cur[1] - prev[1]),
+                ]);
             }
             if ci {
                 out.push(cur);
@@ -140,7 +157,11 @@ fn side_words(surface: &Surface, fp: [f64; 4]) -> Vec<&'static str> {
     let (hw, hh) = (surface.width_m / 2.0, surface.height_m / 2.0);
     let mut w = Vec::new();
     let flip_u = axis_name(surface.u).is_some_and(|(_, _, s)| s < 0.0);
-    let (low_u, high_u) = if flip_u { ("right of", "left of") } else { ("left of", "right of") };
+    let (low_u, high_u) = if flip_u {
+        ("right of", "left of")
+    } else {
+        ("left of", "right of")
+    };
     if fp[1] <= -hw {
         w.push(low_u);
     }
@@ -178,13 +199,20 @@ pub fn explain(scene: &Scene, surface: &Surface, per: &[SourceShadows]) -> Vec<S
             let ds = surface.signed_distance_m(s);
             if ds <= 0.0 {
                 g.relation = Relation::SourceBehindSurface;
-                g.explanation = format!("\"{}\" is behind the plane of \"{}\", so it sends it no light and casts no shadow on it.", src.label, surface.label);
+                g.explanation = format!(
+                    "\"{}\" is behind the plane of \"{}\", so it sends it no light and casts no shadow on it.",
+                    src.label, surface.label
+                );
                 out.push(g);
                 continue;
             }
             let mut pts = Vec::new();
             let mut missing = 0;
-            let samples: Vec<DVec3> = o.shapes.iter().flat_map(|sh| surface_samples(sh, 400)).collect();
+            let samples: Vec<DVec3> = o
+                .shapes
+                .iter()
+                .flat_map(|sh| surface_samples(sh, 400))
+                .collect();
             for &q in &samples {
                 let d = q - s;
                 let dn = d.dot(surface.normal);
@@ -211,25 +239,54 @@ pub fn explain(scene: &Scene, surface: &Surface, per: &[SourceShadows]) -> Vec<S
                 out.push(g);
                 continue;
             }
-            let fp = pts.iter().fold([f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY], |f, p| {
-                [f[0].min(p[0]), f[1].max(p[0]), f[2].min(p[1]), f[3].max(p[1])]
-            });
+            let fp = pts.iter().fold(
+                [
+                    f64::INFINITY,
+                    f64::NEG_INFINITY,
+                    f64::INFINITY,
+                    f64::NEG_INFINITY,
+                ],
+                |f, p| {
+                    [
+                        f[0].min(p[0]),
+                        f[1].max(p[0]),
+                        f[2].min(p[1]),
+                        f[3].max(p[1]),
+                    ]
+                },
+            );
             g.footprint_uv_m = Some(fp);
             let hull = convex_hull(pts);
             let full = polygon_area(&hull);
             let inside = polygon_area(&clip_to_rect(&hull, -hw, hw, -hh, hh));
-            let frac = if full > 0.0 { (inside / full).clamp(0.0, 1.0) } else { 0.0 };
+            let frac = if full > 0.0 {
+                (inside / full).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
             g.fraction_in_window = Some(frac);
             let where_u = describe_range(surface, surface.u, fp[0], fp[1], "u");
             let where_v = describe_range(surface, surface.v, fp[2], fp[3], "v");
             let win_u = describe_range(surface, surface.u, -hw, hw, "u");
             let win_v = describe_range(surface, surface.v, -hh, hh, "v");
-            let unb = if missing > 0 { Relation::Unbounded } else { Relation::Projects };
+            let unb = if missing > 0 {
+                Relation::Unbounded
+            } else {
+                Relation::Projects
+            };
             g.relation = unb;
-            let extent = if missing > 0 { " (and beyond: part of it never reaches the plane)" } else { "" };
+            let extent = if missing > 0 {
+                " (and beyond: part of it never reaches the plane)"
+            } else {
+                ""
+            };
             g.explanation = if frac <= 1e-6 {
                 let sides = side_words(surface, fp);
-                let side = if sides.is_empty() { String::new() } else { format!(" ({} it)", sides.join(" and ")) };
+                let side = if sides.is_empty() {
+                    String::new()
+                } else {
+                    format!(" ({} it)", sides.join(" and "))
+                };
                 format!(
                     "The shadow of \"{}\" from \"{}\" falls on the plane of \"{}\" at {where_u}, {where_v}{extent} — entirely outside the window ({win_u}, {win_v}){side}.",
                     o.label, src.label, surface.label
@@ -242,7 +299,10 @@ pub fn explain(scene: &Scene, surface: &Surface, per: &[SourceShadows]) -> Vec<S
             } else {
                 format!(
                     "The shadow of \"{}\" from \"{}\" falls on the plane of \"{}\" at {where_u}, {where_v}{extent}; {:.0} % of it lies in the window ({win_u}, {win_v}).",
-                    o.label, src.label, surface.label, frac * 100.0
+                    o.label,
+                    src.label,
+                    surface.label,
+                    frac * 100.0
                 )
             };
             out.push(g);

@@ -48,6 +48,12 @@ mod tests {
         // inside the note's band 0.03..0.2 although nothing is soft.
         let img = [0.0f32, 0.0, 0.0, 0.2, 0.2, 0.2];
         let g = gradient_magnitude(&img, 6, 1);
-        assert_eq!(g, vec![0.0, 0.0, 0.1, 0.1, 0.0, 0.0].into_iter().map(|x: f64| x as f32).collect::<Vec<_>>());
+        assert_eq!(
+            g,
+            vec![0.0, 0.0, 0.1, 0.1, 0.0, 0.0]
+                .into_iter()
+                .map(|x: f64| x as f32)
+                .collect::<Vec<_>>()
+        );
     }
 }

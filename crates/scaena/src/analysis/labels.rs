@@ -27,7 +27,13 @@ pub fn label(mask: &[bool], nx: usize, ny: usize, eight: bool) -> Vec<Region> {
         }
         seen[start] = true;
         stack.push(start);
-        let mut reg = Region { pixels: Vec::new(), min_row: usize::MAX, max_row: 0, min_col: usize::MAX, max_col: 0 };
+        let mut reg = Region {
+            pixels: Vec::new(),
+            min_row: usize::MAX,
+            max_row: 0,
+            min_col: usize::MAX,
+            max_col: 0,
+        };
         while let Some(i) = stack.pop() {
             let (r, c) = (i / nx, i % nx);
             reg.pixels.push(i);
@@ -65,7 +71,13 @@ mod tests {
     fn mask(rows: &[&str]) -> (Vec<bool>, usize, usize) {
         let ny = rows.len();
         let nx = rows[0].len();
-        (rows.iter().flat_map(|r| r.chars().map(|c| c == '#')).collect(), nx, ny)
+        (
+            rows.iter()
+                .flat_map(|r| r.chars().map(|c| c == '#'))
+                .collect(),
+            nx,
+            ny,
+        )
     }
 
     #[test]
@@ -81,7 +93,10 @@ mod tests {
         let r = label(&m, nx, ny, false);
         assert_eq!(r.len(), 3);
         assert_eq!(r[0].pixels.len(), 4);
-        assert_eq!((r[0].min_row, r[0].max_row, r[0].min_col, r[0].max_col), (0, 1, 0, 1));
+        assert_eq!(
+            (r[0].min_row, r[0].max_row, r[0].min_col, r[0].max_col),
+            (0, 1, 0, 1)
+        );
         assert_eq!(r[1].pixels, vec![4, 9]);
         assert_eq!(r[2].pixels.len(), 3);
     }

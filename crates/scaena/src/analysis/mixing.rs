@@ -39,7 +39,11 @@ pub struct Mixing {
 #[must_use]
 pub fn chromaticity(c: [f64; 3]) -> [f64; 2] {
     let s = c[0] + c[1] + c[2];
-    if s > 0.0 { [c[0] / s, c[1] / s] } else { [1.0 / 3.0, 1.0 / 3.0] }
+    if s > 0.0 {
+        [c[0] / s, c[1] / s]
+    } else {
+        [1.0 / 3.0, 1.0 / 3.0]
+    }
 }
 
 /// A coarse hue name of a display colour (for reports).
@@ -69,8 +73,16 @@ pub fn measure(scene: &Scene, surface: &Surface, sr: &SurfaceRender, tone: &[f32
     let c = &scene.criteria;
     let n = sr.nx * sr.ny;
     let area = surface.pixel_area_m2();
-    let chroma: Vec<[f64; 2]> = sr.layers.iter().map(|l| chromaticity(scene.sources[l.source].colour)).collect();
-    let weight: Vec<f64> = sr.layers.iter().map(|l| scene.sources[l.source].colour.iter().sum::<f64>()).collect();
+    let chroma: Vec<[f64; 2]> = sr
+        .layers
+        .iter()
+        .map(|l| chromaticity(scene.sources[l.source].colour))
+        .collect();
+    let weight: Vec<f64> = sr
+        .layers
+        .iter()
+        .map(|l| scene.sources[l.source].colour.iter().sum::<f64>())
+        .collect();
     let mut mixing = 0usize;
     // Zones keyed by the bit set of significant layers (sorted for determinism).
     let mut zones: std::collections::BTreeMap<Vec<usize>, (usize, [f64; 3])> = Default::default();
@@ -84,7 +96,9 @@ pub fn measure(scene: &Scene, surface: &Surface, sr: &SurfaceRender, tone: &[f32
         if total <= 0.0 {
             continue;
         }
-        let sig: Vec<usize> = (0..sr.layers.len()).filter(|&k| contrib[k] >= c.mixing_min_share * total).collect();
+        let sig: Vec<usize> = (0..sr.layers.len())
+            .filter(|&k| contrib[k] >= c.mixing_min_share * total)
+            .collect();
         let mut mixes = false;
         'outer: for (a, &ka) in sig.iter().enumerate() {
             for &kb in &sig[a + 1..] {
@@ -110,14 +124,21 @@ pub fn measure(scene: &Scene, surface: &Surface, sr: &SurfaceRender, tone: &[f32
             let mean = sum.map(|s| s / count as f64);
             let enc = mean.map(|x| (crate::colour::srgb_encode(x) * 255.0).round() as u8);
             Zone {
-                sources: set.iter().map(|&k| scene.sources[sr.layers[k].source].label.clone()).collect(),
+                sources: set
+                    .iter()
+                    .map(|&k| scene.sources[sr.layers[k].source].label.clone())
+                    .collect(),
                 area_m2: count as f64 * area,
                 mean_colour: format!("#{:02x}{:02x}{:02x}", enc[0], enc[1], enc[2]),
                 hue_name: hue_name(mean).to_string(),
             }
         })
         .collect();
-    zl.sort_by(|a, b| b.area_m2.total_cmp(&a.area_m2).then_with(|| a.sources.cmp(&b.sources)));
+    zl.sort_by(|a, b| {
+        b.area_m2
+            .total_cmp(&a.area_m2)
+            .then_with(|| a.sources.cmp(&b.sources))
+    });
     let mixing_area = mixing as f64 * area;
     Mixing {
         mixing_area_m2: mixing_area,

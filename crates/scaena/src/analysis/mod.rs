@@ -111,7 +111,10 @@ impl Criteria {
             if v.is_finite() && (0.0..=1.0).contains(&v) {
                 Ok(())
             } else {
-                Err((name.to_string(), format!("must be between 0 and 1, got {v}")))
+                Err((
+                    name.to_string(),
+                    format!("must be between 0 and 1, got {v}"),
+                ))
             }
         };
         unit("shadow_visibility", self.shadow_visibility)?;
@@ -119,17 +122,26 @@ impl Criteria {
         unit("penumbra_visibility", self.penumbra_visibility)?;
         unit("lit_fraction", self.lit_fraction)?;
         unit("mixing_min_share", self.mixing_min_share)?;
-        unit("mixing_min_chroma_distance", self.mixing_min_chroma_distance)?;
+        unit(
+            "mixing_min_chroma_distance",
+            self.mixing_min_chroma_distance,
+        )?;
         unit("note_penumbra_fraction", self.note_penumbra_fraction)?;
         unit("note_mixing_channel_min", self.note_mixing_channel_min)?;
         if self.umbra_visibility >= self.penumbra_visibility {
-            return Err(("umbra_visibility".into(), "must be below penumbra_visibility".into()));
+            return Err((
+                "umbra_visibility".into(),
+                "must be below penumbra_visibility".into(),
+            ));
         }
         let nonneg = |name: &str, v: f64, hi: f64| -> Result<(), (String, String)> {
             if v.is_finite() && v >= 0.0 && v <= hi {
                 Ok(())
             } else {
-                Err((name.to_string(), format!("must be between 0 and {hi}, got {v}")))
+                Err((
+                    name.to_string(),
+                    format!("must be between 0 and {hi}, got {v}"),
+                ))
             }
         };
         nonneg("min_region_area_m2", self.min_region_area_m2, 1.0e6)?;
@@ -137,13 +149,22 @@ impl Criteria {
         nonneg("note_gradient_low", self.note_gradient_low, 1.0)?;
         nonneg("note_gradient_high", self.note_gradient_high, 1.0)?;
         if self.note_gradient_low > self.note_gradient_high {
-            return Err(("note_gradient_low".into(), "must not exceed note_gradient_high".into()));
+            return Err((
+                "note_gradient_low".into(),
+                "must not exceed note_gradient_high".into(),
+            ));
         }
         if self.connectivity != 4 && self.connectivity != 8 {
-            return Err(("connectivity".into(), format!("must be 4 or 8, got {}", self.connectivity)));
+            return Err((
+                "connectivity".into(),
+                format!("must be 4 or 8, got {}", self.connectivity),
+            ));
         }
         if self.multiple_shadow_sources < 2 {
-            return Err(("multiple_shadow_sources".into(), "must be at least 2".into()));
+            return Err((
+                "multiple_shadow_sources".into(),
+                "must be at least 2".into(),
+            ));
         }
         Ok(())
     }

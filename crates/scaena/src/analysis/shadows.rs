@@ -122,7 +122,10 @@ fn region_of(surface: &Surface, reg: &Region, umbra: &[bool], npx: usize) -> Sha
         area_m2: reg.pixels.len() as f64 * area,
         centroid_m: c.to_array(),
         bounds_uv_m: [u0, u1, v0, v1],
-        touches_edge: reg.min_row == 0 || reg.min_col == 0 || reg.max_row + 1 == surface.ny || reg.max_col + 1 == surface.nx,
+        touches_edge: reg.min_row == 0
+            || reg.min_col == 0
+            || reg.max_row + 1 == surface.ny
+            || reg.max_col + 1 == surface.nx,
         umbra_pixels: reg.pixels.iter().filter(|&&i| umbra[i]).count(),
     }
 }
@@ -140,10 +143,18 @@ pub fn per_source(scene: &Scene, surface: &Surface, sr: &SurfaceRender) -> Vec<S
             let src = &scene.sources[l.source];
             let umax = l.unoccluded.iter().copied().fold(0.0f32, f32::max);
             let thresh = (f64::from(umax) * c.lit_fraction) as f32;
-            let lit: Vec<bool> = l.unoccluded.iter().map(|&u| u > 0.0 && u >= thresh).collect();
+            let lit: Vec<bool> = l
+                .unoccluded
+                .iter()
+                .map(|&u| u > 0.0 && u >= thresh)
+                .collect();
             let vis = &l.visibility;
-            let shadow: Vec<bool> = (0..n).map(|i| lit[i] && f64::from(vis[i]) < c.shadow_visibility).collect();
-            let umbra: Vec<bool> = (0..n).map(|i| lit[i] && f64::from(vis[i]) <= c.umbra_visibility).collect();
+            let shadow: Vec<bool> = (0..n)
+                .map(|i| lit[i] && f64::from(vis[i]) < c.shadow_visibility)
+                .collect();
+            let umbra: Vec<bool> = (0..n)
+                .map(|i| lit[i] && f64::from(vis[i]) <= c.umbra_visibility)
+                .collect();
             let pen: Vec<bool> = (0..n)
                 .map(|i| {
                     let v = f64::from(vis[i]);
@@ -163,11 +174,24 @@ pub fn per_source(scene: &Scene, surface: &Surface, sr: &SurfaceRender) -> Vec<S
             let count = |m: &[bool]| m.iter().filter(|&&b| b).count();
             let (pu, pv) = surface.pitch_m();
             let lit_at = |i: usize| lit[i];
-            let edge = super::contour::contour_length_m(vis, sr.nx, sr.ny, c.shadow_visibility as f32, &lit_at, pu, pv);
+            let edge = super::contour::contour_length_m(
+                vis,
+                sr.nx,
+                sr.ny,
+                c.shadow_visibility as f32,
+                &lit_at,
+                pu,
+                pv,
+            );
             let penumbra_area = count(&pen) as f64 * area;
-            let light: f64 = (0..n).map(|i| f64::from(l.arriving(i))).sum::<f64>() * src.colour.iter().sum::<f64>();
+            let light: f64 = (0..n).map(|i| f64::from(l.arriving(i))).sum::<f64>()
+                * src.colour.iter().sum::<f64>();
             let lit_n = count(&lit);
-            let umean = if n > 0 { l.unoccluded.iter().map(|&u| f64::from(u)).sum::<f64>() / n as f64 } else { 0.0 };
+            let umean = if n > 0 {
+                l.unoccluded.iter().map(|&u| f64::from(u)).sum::<f64>() / n as f64
+            } else {
+                0.0
+            };
             let width = predicted_width(scene, surface, l.source, &kept, penumbra_area, edge);
             let _ = &shadow;
             SourceShadows {
@@ -175,7 +199,11 @@ pub fn per_source(scene: &Scene, surface: &Surface, sr: &SurfaceRender) -> Vec<S
                 source_index: l.source,
                 kind: src.emitter.type_name().to_string(),
                 lit_pixels: lit_n,
-                share_of_light: if total_light > 0.0 { light / total_light } else { 0.0 },
+                share_of_light: if total_light > 0.0 {
+                    light / total_light
+                } else {
+                    0.0
+                },
                 unoccluded_mean: umean,
                 unoccluded_max: f64::from(umax),
                 shadow_regions: kept,
@@ -234,10 +262,17 @@ fn predicted_width(
     let w = size * (d_surface - d_occ) / d_occ;
     let cos_in = (-dir).dot(surface.normal).abs().max(1e-6);
     let c = &scene.criteria;
-    let disc = matches!(src.emitter, Emitter::SoftDisc { .. } | Emitter::Panel { disc: true, .. });
+    let disc = matches!(
+        src.emitter,
+        Emitter::SoftDisc { .. } | Emitter::Panel { disc: true, .. }
+    );
     let band = band_fraction(disc, c.umbra_visibility, c.penumbra_visibility);
     Some(PenumbraWidth {
-        measured_mean_m: if edge > 0.0 { penumbra_area / edge } else { 0.0 },
+        measured_mean_m: if edge > 0.0 {
+            penumbra_area / edge
+        } else {
+            0.0
+        },
         predicted_perpendicular_m: w,
         predicted_on_surface_max_m: w / cos_in,
         band_fraction: band,
@@ -269,7 +304,11 @@ pub fn band_fraction(disc: bool, lo: f64, hi: f64) -> f64 {
         let (mut a, mut b) = (0.0, 1.0);
         for _ in 0..60 {
             let m = 0.5 * (a + b);
-            if disc_segment_fraction(m) < target { a = m } else { b = m }
+            if disc_segment_fraction(m) < target {
+                a = m
+            } else {
+                b = m
+            }
         }
         0.5 * (a + b)
     };
@@ -278,7 +317,12 @@ pub fn band_fraction(disc: bool, lo: f64, hi: f64) -> f64 {
 
 /// Union of all sources' shadows.
 #[must_use]
-pub fn summarise(scene: &Scene, surface: &Surface, sr: &SurfaceRender, per: &[SourceShadows]) -> ShadowSummary {
+pub fn summarise(
+    scene: &Scene,
+    surface: &Surface,
+    sr: &SurfaceRender,
+    per: &[SourceShadows],
+) -> ShadowSummary {
     let c = &scene.criteria;
     let n = sr.nx * sr.ny;
     let area = surface.pixel_area_m2();
@@ -292,14 +336,20 @@ pub fn summarise(scene: &Scene, surface: &Surface, sr: &SurfaceRender, per: &[So
             }
         }
     }
-    let unlit = (0..n).filter(|&i| sr.layers.iter().all(|l| l.arriving(i) <= 0.0)).count();
+    let unlit = (0..n)
+        .filter(|&i| sr.layers.iter().all(|l| l.arriving(i) <= 0.0))
+        .count();
     let union_regions = label(&union, sr.nx, sr.ny, c.eight())
         .iter()
         .filter(|r| r.pixels.len() as f64 * area + 1e-12 >= c.min_region_area_m2)
         .count();
     ShadowSummary {
         shadow_count: per.iter().map(|s| s.shadow_regions.len()).sum(),
-        sources_casting_shadows: per.iter().filter(|s| !s.shadow_regions.is_empty()).map(|s| s.label.clone()).collect(),
+        sources_casting_shadows: per
+            .iter()
+            .filter(|s| !s.shadow_regions.is_empty())
+            .map(|s| s.label.clone())
+            .collect(),
         union_regions,
         union_area_m2: union.iter().filter(|&&b| b).count() as f64 * area,
         unlit_area_m2: unlit as f64 * area,

@@ -49,7 +49,12 @@ fn verdict(multiple: bool, shadow_count: usize, penumbra: bool, mixing: bool) ->
         paths.push("colour_mixing".to_string());
     }
     Verdict {
-        m1: if paths.is_empty() { "supported" } else { "refuted" }.to_string(),
+        m1: if paths.is_empty() {
+            "supported"
+        } else {
+            "refuted"
+        }
+        .to_string(),
         paths,
         shadow_count,
         penumbra,
@@ -59,8 +64,16 @@ fn verdict(multiple: bool, shadow_count: usize, penumbra: bool, mixing: bool) ->
 
 /// Judge one surface.
 #[must_use]
-pub fn judge(c: &Criteria, sources: &[SourceShadows], mixing: &Mixing, note: &NoteMeasures) -> BothVerdicts {
-    let casting = sources.iter().filter(|s| !s.shadow_regions.is_empty()).count();
+pub fn judge(
+    c: &Criteria,
+    sources: &[SourceShadows],
+    mixing: &Mixing,
+    note: &NoteMeasures,
+) -> BothVerdicts {
+    let casting = sources
+        .iter()
+        .filter(|s| !s.shadow_regions.is_empty())
+        .count();
     let count: usize = sources.iter().map(|s| s.shadow_regions.len()).sum();
     let penumbra = sources.iter().any(|s| {
         s.penumbra_area_m2 > 0.0
@@ -68,8 +81,18 @@ pub fn judge(c: &Criteria, sources: &[SourceShadows], mixing: &Mixing, note: &No
             && s.penumbra_area_m2 / s.shadow_edge_length_m >= c.min_penumbra_width_m
     });
     BothVerdicts {
-        physical: verdict(casting >= c.multiple_shadow_sources, count, penumbra, mixing.detected),
-        note_v0_1: verdict(note.shadow_count >= c.note_shadow_count, note.shadow_count, note.penumbra_detected, note.mixing_detected),
+        physical: verdict(
+            casting >= c.multiple_shadow_sources,
+            count,
+            penumbra,
+            mixing.detected,
+        ),
+        note_v0_1: verdict(
+            note.shadow_count >= c.note_shadow_count,
+            note.shadow_count,
+            note.penumbra_detected,
+            note.mixing_detected,
+        ),
     }
 }
 
@@ -78,11 +101,15 @@ pub fn combine<'a>(all: impl Iterator<Item = &'a BothVerdicts> + Clone) -> BothV
     let one = |pick: &dyn Fn(&BothVerdicts) -> &Verdict| {
         let vs: Vec<&Verdict> = all.clone().map(pick).collect();
         verdict(
-            vs.iter().any(|v| v.paths.iter().any(|p| p == "multiple_shadows")),
+            vs.iter()
+                .any(|v| v.paths.iter().any(|p| p == "multiple_shadows")),
             vs.iter().map(|v| v.shadow_count).sum(),
             vs.iter().any(|v| v.penumbra),
             vs.iter().any(|v| v.colour_mixing),
         )
     };
-    BothVerdicts { physical: one(&|b| &b.physical), note_v0_1: one(&|b| &b.note_v0_1) }
+    BothVerdicts {
+        physical: one(&|b| &b.physical),
+        note_v0_1: one(&|b| &b.note_v0_1),
+    }
 }

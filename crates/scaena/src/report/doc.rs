@@ -10,9 +10,16 @@ pub enum Block {
     Heading(u8, String),
     Para(String),
     List(Vec<String>),
-    Table { head: Vec<String>, rows: Vec<Vec<String>> },
+    Table {
+        head: Vec<String>,
+        rows: Vec<Vec<String>>,
+    },
     /// An SVG figure: file name (for Markdown) and the SVG text (inlined in HTML).
-    Figure { file: String, caption: String, svg: String },
+    Figure {
+        file: String,
+        caption: String,
+        svg: String,
+    },
 }
 
 /// Markdown.
@@ -35,10 +42,22 @@ pub fn to_markdown(blocks: &[Block]) -> String {
             }
             Block::Table { head, rows } => {
                 let cell = |c: &String| c.replace('|', "\\|");
-                let _ = writeln!(s, "| {} |", head.iter().map(cell).collect::<Vec<_>>().join(" | "));
-                let _ = writeln!(s, "|{}|", head.iter().map(|_| "---").collect::<Vec<_>>().join("|"));
+                let _ = writeln!(
+                    s,
+                    "| {} |",
+                    head.iter().map(cell).collect::<Vec<_>>().join(" | ")
+                );
+                let _ = writeln!(
+                    s,
+                    "|{}|",
+                    head.iter().map(|_| "---").collect::<Vec<_>>().join("|")
+                );
                 for r in rows {
-                    let _ = writeln!(s, "| {} |", r.iter().map(cell).collect::<Vec<_>>().join(" | "));
+                    let _ = writeln!(
+                        s,
+                        "| {} |",
+                        r.iter().map(cell).collect::<Vec<_>>().join(" | ")
+                    );
                 }
                 s.push('\n');
             }
@@ -123,7 +142,11 @@ figcaption{{font-style:italic;color:#555}}</style></head><body>\n",
                 s.push_str("</table>\n");
             }
             Block::Figure { caption, svg, .. } => {
-                let _ = writeln!(s, "<figure>{svg}<figcaption>{}</figcaption></figure>", inline(caption));
+                let _ = writeln!(
+                    s,
+                    "<figure>{svg}<figcaption>{}</figcaption></figure>",
+                    inline(caption)
+                );
             }
         }
     }

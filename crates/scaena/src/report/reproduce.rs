@@ -32,9 +32,42 @@ pub struct NoteRow {
 
 /// The note's Result table.
 pub const NOTE_TABLE: [NoteRow; 3] = [
-    NoteRow { scenario: "A", preset: "note-a", figure: "buehnenlicht_A_single.svg", sources: 1, shadows: "1", shadow_count: 1, penumbra: false, colour_mixing: false, m1: "supported", contrast: 14.2 },
-    NoteRow { scenario: "B", preset: "note-b", figure: "buehnenlicht_B_3point.svg", sources: 3, shadows: "3", shadow_count: 3, penumbra: true, colour_mixing: false, m1: "refuted (penumbra + source count)", contrast: 8.7 },
-    NoteRow { scenario: "C", preset: "note-c", figure: "buehnenlicht_C_RGB.svg", sources: 3, shadows: "0 (overlap)", shadow_count: 0, penumbra: false, colour_mixing: true, m1: "refuted (colour mixing)", contrast: 2.03 },
+    NoteRow {
+        scenario: "A",
+        preset: "note-a",
+        figure: "buehnenlicht_A_single.svg",
+        sources: 1,
+        shadows: "1",
+        shadow_count: 1,
+        penumbra: false,
+        colour_mixing: false,
+        m1: "supported",
+        contrast: 14.2,
+    },
+    NoteRow {
+        scenario: "B",
+        preset: "note-b",
+        figure: "buehnenlicht_B_3point.svg",
+        sources: 3,
+        shadows: "3",
+        shadow_count: 3,
+        penumbra: true,
+        colour_mixing: false,
+        m1: "refuted (penumbra + source count)",
+        contrast: 8.7,
+    },
+    NoteRow {
+        scenario: "C",
+        preset: "note-c",
+        figure: "buehnenlicht_C_RGB.svg",
+        sources: 3,
+        shadows: "0 (overlap)",
+        shadow_count: 0,
+        penumbra: false,
+        colour_mixing: true,
+        m1: "refuted (colour mixing)",
+        contrast: 2.03,
+    },
 ];
 
 /// SCAENA's row for one scenario under one criteria set.
@@ -113,7 +146,11 @@ fn row_of(scene: &Scene, v: &crate::analysis::verdict::Verdict) -> ScaenaRow {
 }
 
 fn m1_text(r: &ScaenaRow) -> String {
-    if r.paths.is_empty() { r.m1.clone() } else { format!("{} ({})", r.m1, r.paths.join(" + ").replace('_', " ")) }
+    if r.paths.is_empty() {
+        r.m1.clone()
+    } else {
+        format!("{} ({})", r.m1, r.paths.join(" + ").replace('_', " "))
+    }
 }
 
 fn fmt_opt(x: Option<f64>) -> String {
@@ -124,12 +161,19 @@ fn fmt_opt(x: Option<f64>) -> String {
 fn shadow_reasons(scene: &Scene, sa: &SurfaceAnalysis) -> Vec<String> {
     let mut out = Vec::new();
     for s in &sa.sources {
-        let geo: Vec<&crate::analysis::geometry::ShadowGeometry> = sa.geometry.iter().filter(|g| g.source == s.label).collect();
+        let geo: Vec<&crate::analysis::geometry::ShadowGeometry> =
+            sa.geometry.iter().filter(|g| g.source == s.label).collect();
         let n = s.shadow_regions.len();
         let mut line = if n > 0 {
-            format!("**{}** casts {n} shadow region(s) on the window, {:.2} m² in all.", s.label, s.shadow_area_m2)
+            format!(
+                "**{}** casts {n} shadow region(s) on the window, {:.2} m² in all.",
+                s.label, s.shadow_area_m2
+            )
         } else if s.shadow_area_m2 > 0.0 {
-            format!("**{}** casts only {:.3} m² of shadow on the window, below the {:.3} m² a region needs.", s.label, s.shadow_area_m2, scene.criteria.min_region_area_m2)
+            format!(
+                "**{}** casts only {:.3} m² of shadow on the window, below the {:.3} m² a region needs.",
+                s.label, s.shadow_area_m2, scene.criteria.min_region_area_m2
+            )
         } else {
             format!("**{}** casts no shadow on the window.", s.label)
         };
@@ -171,7 +215,12 @@ fn penumbra_reason(sa: &SurfaceAnalysis, scene: &Scene) -> String {
         nm.max_gradient,
         scene.criteria.note_penumbra_fraction * 100.0
     ));
-    let widest = sa.sources.iter().filter_map(|s| s.penumbra_width.as_ref()).map(|p| p.measured_mean_m).fold(0.0, f64::max);
+    let widest = sa
+        .sources
+        .iter()
+        .filter_map(|s| s.penumbra_width.as_ref())
+        .map(|p| p.measured_mean_m)
+        .fold(0.0, f64::max);
     if widest > 0.0 && !nm.penumbra_detected {
         parts.push(format!(
             "A penumbra {widest:.2} m wide spreads the brightness step over about {:.0} pixels of {pitch:.3} m, so the gradient per pixel stays small: the rule misses exactly the soft edges it is meant to find, while a hard edge (a step over one pixel) lands in its band.",
@@ -183,10 +232,32 @@ fn penumbra_reason(sa: &SurfaceAnalysis, scene: &Scene) -> String {
 
 fn mixing_reason(sa: &SurfaceAnalysis, scene: &Scene) -> String {
     let mx = &sa.colour_mixing;
-    let colours: Vec<String> = sa.sources.iter().map(|s| format!("{} = {}", s.label, scene.sources[s.source_index].colour_description)).collect();
+    let colours: Vec<String> = sa
+        .sources
+        .iter()
+        .map(|s| {
+            format!(
+                "{} = {}",
+                s.label, scene.sources[s.source_index].colour_description
+            )
+        })
+        .collect();
     let mut s = format!("Source colours: {}.", colours.join(", "));
     if mx.detected {
-        let zones: Vec<String> = mx.zones.iter().take(6).map(|z| format!("{} → {} {} on {:.2} m²", z.sources.join(" + "), z.hue_name, z.mean_colour, z.area_m2)).collect();
+        let zones: Vec<String> = mx
+            .zones
+            .iter()
+            .take(6)
+            .map(|z| {
+                format!(
+                    "{} → {} {} on {:.2} m²",
+                    z.sources.join(" + "),
+                    z.hue_name,
+                    z.mean_colour,
+                    z.area_m2
+                )
+            })
+            .collect();
         s.push_str(&format!(" Light of different chromaticity from two or more sources meets on {:.2} m² of the window (zones: {}).", mx.mixing_area_m2, zones.join("; ")));
         if mx.zones.len() == 1 && mx.zones[0].sources.len() == sa.sources.len() {
             s.push_str(" Every pixel gets all sources: the complementary colours the note expects where one source is missing (yellow, magenta, cyan) would be in the shadows, and no shadow reaches the window.");
@@ -213,13 +284,27 @@ fn contrast_reason(note: f64, sa: &SurfaceAnalysis) -> (String, bool) {
         ("lit Emax/Emin", c.lit_max_over_min),
         ("Michelson (tonemapped)", c.michelson_tonemapped),
     ];
-    let close: Vec<&str> = named.iter().filter(|(_, v)| v.is_some_and(|v| (v - note).abs() <= 0.05 * note)).map(|(n, _)| *n).collect();
-    let list: Vec<String> = named.iter().map(|(n, v)| format!("{n} {}", fmt_opt(*v))).collect();
-    let mut s = format!("The note gives no definition of its contrast ratio. SCAENA reports named ratios: {}; U0 = Emin/Eavg {}.", list.join(", "), fmt_opt(c.uniformity_u0));
+    let close: Vec<&str> = named
+        .iter()
+        .filter(|(_, v)| v.is_some_and(|v| (v - note).abs() <= 0.05 * note))
+        .map(|(n, _)| *n)
+        .collect();
+    let list: Vec<String> = named
+        .iter()
+        .map(|(n, v)| format!("{n} {}", fmt_opt(*v)))
+        .collect();
+    let mut s = format!(
+        "The note gives no definition of its contrast ratio. SCAENA reports named ratios: {}; U0 = Emin/Eavg {}.",
+        list.join(", "),
+        fmt_opt(c.uniformity_u0)
+    );
     if close.is_empty() {
         s.push_str(&format!(" None is within the note's ε = 5 % of {note}."));
     } else {
-        s.push_str(&format!(" Within ε = 5 % of the note's {note}: {}.", close.join(", ")));
+        s.push_str(&format!(
+            " Within ε = 5 % of the note's {note}: {}.",
+            close.join(", ")
+        ));
     }
     if c.max_over_min.is_none() {
         s.push_str(" The umbra here is black (no ambient light and no inter-reflection, which the note leaves to K5 radiosity), so every ratio with the umbra in its denominator is unbounded.");
@@ -243,7 +328,13 @@ fn m1_reason(note: &NoteRow, phys: &ScaenaRow, nv: &ScaenaRow, sa: &SurfaceAnaly
     s
 }
 
-fn compare(note: &NoteRow, phys: &ScaenaRow, nv: &ScaenaRow, scene: &Scene, sa: &SurfaceAnalysis) -> Vec<Difference> {
+fn compare(
+    note: &NoteRow,
+    phys: &ScaenaRow,
+    nv: &ScaenaRow,
+    scene: &Scene,
+    sa: &SurfaceAnalysis,
+) -> Vec<Difference> {
     let mut d = Vec::new();
     let sc = note.scenario.to_string();
     let mut push = |q: &str, n: String, p: String, v: String, differs: bool, why: String| {
@@ -253,24 +344,78 @@ fn compare(note: &NoteRow, phys: &ScaenaRow, nv: &ScaenaRow, scene: &Scene, sa: 
             "shadows" => n.split(' ').next() != Some(v.as_str()),
             _ => n != v,
         };
-        d.push(Difference { scenario: sc.clone(), quantity: q.into(), note: n, physical: p, note_v0_1: v, differs, note_rules_differ, why });
+        d.push(Difference {
+            scenario: sc.clone(),
+            quantity: q.into(),
+            note: n,
+            physical: p,
+            note_v0_1: v,
+            differs,
+            note_rules_differ,
+            why,
+        });
     };
-    push("sources", note.sources.to_string(), phys.sources.to_string(), nv.sources.to_string(), note.sources != phys.sources, "The same sources as the note's §4 table.".into());
+    push(
+        "sources",
+        note.sources.to_string(),
+        phys.sources.to_string(),
+        nv.sources.to_string(),
+        note.sources != phys.sources,
+        "The same sources as the note's §4 table.".into(),
+    );
     let mut why = shadow_reasons(scene, sa).join(" ");
     if note.shadows.contains("overlap") && phys.shadow_count == 0 {
         why.push_str(" The count agrees with the note's, but not its reason: the shadows do not overlap on the wall — none reaches the window at all.");
     }
-    why.push_str(&format!(" (note-v0.1 counts connected regions of ≥ {} pixels of the union of all shadows.)", scene.criteria.note_min_region_pixels));
-    push("shadows", note.shadows.into(), phys.shadow_count.to_string(), nv.shadow_count.to_string(), note.shadow_count != phys.shadow_count, why);
-    push("penumbra", yes(note.penumbra).into(), yes(phys.penumbra).into(), yes(nv.penumbra).into(), note.penumbra != phys.penumbra, penumbra_reason(sa, scene));
-    push("colour mixing", yes(note.colour_mixing).into(), yes(phys.colour_mixing).into(), yes(nv.colour_mixing).into(), note.colour_mixing != phys.colour_mixing, mixing_reason(sa, scene));
-    let note_m1 = if note.m1.starts_with("supported") { "supported" } else { "refuted" };
-    push("M1", note.m1.into(), m1_text(phys), m1_text(nv), note_m1 != phys.m1, m1_reason(note, phys, nv, sa));
+    why.push_str(&format!(
+        " (note-v0.1 counts connected regions of ≥ {} pixels of the union of all shadows.)",
+        scene.criteria.note_min_region_pixels
+    ));
+    push(
+        "shadows",
+        note.shadows.into(),
+        phys.shadow_count.to_string(),
+        nv.shadow_count.to_string(),
+        note.shadow_count != phys.shadow_count,
+        why,
+    );
+    push(
+        "penumbra",
+        yes(note.penumbra).into(),
+        yes(phys.penumbra).into(),
+        yes(nv.penumbra).into(),
+        note.penumbra != phys.penumbra,
+        penumbra_reason(sa, scene),
+    );
+    push(
+        "colour mixing",
+        yes(note.colour_mixing).into(),
+        yes(phys.colour_mixing).into(),
+        yes(nv.colour_mixing).into(),
+        note.colour_mixing != phys.colour_mixing,
+        mixing_reason(sa, scene),
+    );
+    let note_m1 = if note.m1.starts_with("supported") {
+        "supported"
+    } else {
+        "refuted"
+    };
+    push(
+        "M1",
+        note.m1.into(),
+        m1_text(phys),
+        m1_text(nv),
+        note_m1 != phys.m1,
+        m1_reason(note, phys, nv, sa),
+    );
     let (why, differs) = contrast_reason(note.contrast, sa);
     push(
         "contrast",
         format!("{}", note.contrast),
-        format!("tonemapped max/min {}", fmt_opt(sa.contrast.tonemapped_max_over_min)),
+        format!(
+            "tonemapped max/min {}",
+            fmt_opt(sa.contrast.tonemapped_max_over_min)
+        ),
         "—".into(),
         differs,
         why,
@@ -307,7 +452,9 @@ pub fn reproduce() -> Result<Reproduction, crate::SceneError> {
     let mut comparison = Vec::new();
     let mut per_scenario_blocks = Vec::new();
     for note in NOTE_TABLE {
-        let preset = crate::presets::find(note.preset).ok_or_else(|| crate::SceneError::field("preset", format!("{} missing", note.preset)))?;
+        let preset = crate::presets::find(note.preset).ok_or_else(|| {
+            crate::SceneError::field("preset", format!("{} missing", note.preset))
+        })?;
         let scene = crate::presets::load(preset)?;
         let r = render(&scene, Method::Fast, &|_| {});
         let analysis = analyse(&scene, &r);
@@ -318,59 +465,172 @@ pub fn reproduce() -> Result<Reproduction, crate::SceneError> {
         let phys = row_of(&scene, &res.analysis.verdict.physical);
         let nv = row_of(&scene, &res.analysis.verdict.note_v0_1);
         let diffs = compare(&note, &phys, &nv, &scene, sa);
-        per_scenario_blocks.push(Block::Heading(2, format!("Scenario {} — {}", note.scenario, scene.description)));
+        per_scenario_blocks.push(Block::Heading(
+            2,
+            format!("Scenario {} — {}", note.scenario, scene.description),
+        ));
         per_scenario_blocks.push(Block::Figure { file: note.figure.into(), caption: format!("Scenario {}: the wall with shadow outlines, plan and elevation with rays to the shadow edges, a profile across the shadow edge, and the verdicts. Regenerate with `scaena reproduce`.", note.scenario), svg: svg.clone() });
-        per_scenario_blocks.push(Block::Heading(3, "Which source casts which shadow, and why".into()));
+        per_scenario_blocks.push(Block::Heading(
+            3,
+            "Which source casts which shadow, and why".into(),
+        ));
         per_scenario_blocks.push(Block::List(shadow_reasons(&scene, sa)));
         per_scenario_blocks.push(Block::Table {
-            head: vec!["quantity".into(), "note".into(), "SCAENA physical".into(), "SCAENA note-v0.1".into(), "why".into()],
-            rows: diffs.iter().map(|d| vec![d.quantity.clone(), d.note.clone(), if d.differs { format!("≠ {}", d.physical) } else { d.physical.clone() }, d.note_v0_1.clone(), d.why.clone()]).collect(),
+            head: vec![
+                "quantity".into(),
+                "note".into(),
+                "SCAENA physical".into(),
+                "SCAENA note-v0.1".into(),
+                "why".into(),
+            ],
+            rows: diffs
+                .iter()
+                .map(|d| {
+                    vec![
+                        d.quantity.clone(),
+                        d.note.clone(),
+                        if d.differs {
+                            format!("≠ {}", d.physical)
+                        } else {
+                            d.physical.clone()
+                        },
+                        d.note_v0_1.clone(),
+                        d.why.clone(),
+                    ]
+                })
+                .collect(),
         });
         figures.push((note.figure.to_string(), svg));
         comparison.extend(diffs);
-        scenarios.push(Scenario { note, physical: phys, note_v0_1: nv, results: res });
+        scenarios.push(Scenario {
+            note,
+            physical: phys,
+            note_v0_1: nv,
+            results: res,
+        });
     }
-    let data = ReproductionResults { schema: "scaena-reproduction/1", scaena_version: crate::VERSION, scenarios, comparison };
-    let results_json = serde_json::to_string_pretty(&data).map_err(|e| crate::SceneError::field("results", e.to_string()))?;
+    let data = ReproductionResults {
+        schema: "scaena-reproduction/1",
+        scaena_version: crate::VERSION,
+        scenarios,
+        comparison,
+    };
+    let results_json = serde_json::to_string_pretty(&data)
+        .map_err(|e| crate::SceneError::field("results", e.to_string()))?;
 
     let mut blocks = vec![
-        Block::Heading(1, "SCAENA reproduction of the stage-lighting note (v0.1)".into()),
-        Block::Para(format!("Generated by SCAENA {} with `scaena reproduce`. The results are in `{RESULTS_FILE}`; the figures are `buehnenlicht_A_single.svg`, `buehnenlicht_B_3point.svg` and `buehnenlicht_C_RGB.svg`. Two criteria sets are computed on every run: **physical** (the default: rules that mean what the note means) and **note-v0.1** (the note's rules exactly as written). Cells where SCAENA's physical result differs from the note are marked ≠.", crate::VERSION)),
+        Block::Heading(
+            1,
+            "SCAENA reproduction of the stage-lighting note (v0.1)".into(),
+        ),
+        Block::Para(format!(
+            "Generated by SCAENA {} with `scaena reproduce`. The results are in `{RESULTS_FILE}`; the figures are `buehnenlicht_A_single.svg`, `buehnenlicht_B_3point.svg` and `buehnenlicht_C_RGB.svg`. Two criteria sets are computed on every run: **physical** (the default: rules that mean what the note means) and **note-v0.1** (the note's rules exactly as written). Cells where SCAENA's physical result differs from the note are marked ≠.",
+            crate::VERSION
+        )),
         Block::Heading(2, "The Result table: the note's and SCAENA's".into()),
     ];
     let mut rows = Vec::new();
     for s in &data.scenarios {
         let sa = &s.results.analysis.surfaces[0];
         let n = &s.note;
-        rows.push(vec![format!("{} (note)", n.scenario), n.sources.to_string(), n.shadows.into(), yes(n.penumbra).into(), yes(n.colour_mixing).into(), n.m1.into(), format!("{}", n.contrast)]);
+        rows.push(vec![
+            format!("{} (note)", n.scenario),
+            n.sources.to_string(),
+            n.shadows.into(),
+            yes(n.penumbra).into(),
+            yes(n.colour_mixing).into(),
+            n.m1.into(),
+            format!("{}", n.contrast),
+        ]);
         let mark = |differs: bool, t: String| if differs { format!("≠ {t}") } else { t };
         let p = &s.physical;
-        let note_m1 = if n.m1.starts_with("supported") { "supported" } else { "refuted" };
+        let note_m1 = if n.m1.starts_with("supported") {
+            "supported"
+        } else {
+            "refuted"
+        };
         rows.push(vec![
             format!("{} (SCAENA physical)", n.scenario),
             p.sources.to_string(),
             mark(p.shadow_count != n.shadow_count, p.shadow_count.to_string()),
             mark(p.penumbra != n.penumbra, yes(p.penumbra).into()),
-            mark(p.colour_mixing != n.colour_mixing, yes(p.colour_mixing).into()),
+            mark(
+                p.colour_mixing != n.colour_mixing,
+                yes(p.colour_mixing).into(),
+            ),
             mark(p.m1 != note_m1, m1_text(p)),
-            format!("tonemapped max/min {}; lit/shadow {}", fmt_opt(sa.contrast.tonemapped_max_over_min), fmt_opt(sa.contrast.lit_over_shadow)),
+            format!(
+                "tonemapped max/min {}; lit/shadow {}",
+                fmt_opt(sa.contrast.tonemapped_max_over_min),
+                fmt_opt(sa.contrast.lit_over_shadow)
+            ),
         ]);
         let v = &s.note_v0_1;
-        rows.push(vec![format!("{} (SCAENA note-v0.1)", n.scenario), v.sources.to_string(), v.shadow_count.to_string(), yes(v.penumbra).into(), yes(v.colour_mixing).into(), m1_text(v), "—".into()]);
+        rows.push(vec![
+            format!("{} (SCAENA note-v0.1)", n.scenario),
+            v.sources.to_string(),
+            v.shadow_count.to_string(),
+            yes(v.penumbra).into(),
+            yes(v.colour_mixing).into(),
+            m1_text(v),
+            "—".into(),
+        ]);
     }
-    blocks.push(Block::Table { head: ["scenario", "sources", "shadows", "penumbra", "colour mixing", "M1", "contrast"].map(String::from).to_vec(), rows });
-    let differing: Vec<String> = data.comparison.iter().filter(|d| d.differs).map(|d| format!("**{} / {}**: note {}, SCAENA {}. {}", d.scenario, d.quantity, d.note, d.physical, d.why)).collect();
-    blocks.push(Block::Heading(2, "Where SCAENA differs from the note, and why".into()));
-    blocks.push(if differing.is_empty() { Block::Para("Nowhere.".into()) } else { Block::List(differing) });
+    blocks.push(Block::Table {
+        head: [
+            "scenario",
+            "sources",
+            "shadows",
+            "penumbra",
+            "colour mixing",
+            "M1",
+            "contrast",
+        ]
+        .map(String::from)
+        .to_vec(),
+        rows,
+    });
+    let differing: Vec<String> = data
+        .comparison
+        .iter()
+        .filter(|d| d.differs)
+        .map(|d| {
+            format!(
+                "**{} / {}**: note {}, SCAENA {}. {}",
+                d.scenario, d.quantity, d.note, d.physical, d.why
+            )
+        })
+        .collect();
+    blocks.push(Block::Heading(
+        2,
+        "Where SCAENA differs from the note, and why".into(),
+    ));
+    blocks.push(if differing.is_empty() {
+        Block::Para("Nowhere.".into())
+    } else {
+        Block::List(differing)
+    });
     let literal: Vec<String> = data
         .comparison
         .iter()
         .filter(|d| d.note_rules_differ)
-        .map(|d| format!("**{} / {}**: the note's table says {}, its rules applied as written give {}. {}", d.scenario, d.quantity, d.note, d.note_v0_1, d.why))
+        .map(|d| {
+            format!(
+                "**{} / {}**: the note's table says {}, its rules applied as written give {}. {}",
+                d.scenario, d.quantity, d.note, d.note_v0_1, d.why
+            )
+        })
         .collect();
-    blocks.push(Block::Heading(2, "Where the note's own rules contradict its table".into()));
+    blocks.push(Block::Heading(
+        2,
+        "Where the note's own rules contradict its table".into(),
+    ));
     blocks.push(Block::Para("The `note-v0.1` criteria set applies §6 and §9 exactly as written. Where that disagrees with the note's Result table, the rule — not the physics — is at fault:".into()));
-    blocks.push(if literal.is_empty() { Block::Para("Nowhere.".into()) } else { Block::List(literal) });
+    blocks.push(if literal.is_empty() {
+        Block::Para("Nowhere.".into())
+    } else {
+        Block::List(literal)
+    });
     blocks.push(Block::Heading(2, "How the note was read".into()));
     blocks.push(Block::Para("Every ambiguity listed in the project's reading of the note was decided as follows (all are settable in a scene file):".into()));
     blocks.push(Block::List(decisions()));
@@ -380,7 +640,22 @@ pub fn reproduce() -> Result<Reproduction, crate::SceneError> {
     let summary = data
         .scenarios
         .iter()
-        .map(|s| format!("scenario {}: M1 physical {}, note-v0.1 {} (the note: {})", s.note.scenario, m1_text(&s.physical), m1_text(&s.note_v0_1), s.note.m1))
+        .map(|s| {
+            format!(
+                "scenario {}: M1 physical {}, note-v0.1 {} (the note: {})",
+                s.note.scenario,
+                m1_text(&s.physical),
+                m1_text(&s.note_v0_1),
+                s.note.m1
+            )
+        })
         .collect();
-    Ok(Reproduction { results_json, figures, report_md, report_html, summary, data })
+    Ok(Reproduction {
+        results_json,
+        figures,
+        report_md,
+        report_html,
+        summary,
+        data,
+    })
 }

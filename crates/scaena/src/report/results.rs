@@ -55,8 +55,15 @@ pub struct Results {
 fn source_info(scene: &Scene, s: &crate::scene::Source) -> SourceInfo {
     let (diameter_m, subsources) = match &s.emitter {
         Emitter::Point => (None, None),
-        Emitter::SoftDisc { diameter_m, subsources } => (Some(*diameter_m), Some(*subsources)),
-        Emitter::Panel { width_m, subsources, .. } => (Some(*width_m), Some(*subsources)),
+        Emitter::SoftDisc {
+            diameter_m,
+            subsources,
+        } => (Some(*diameter_m), Some(*subsources)),
+        Emitter::Panel {
+            width_m,
+            subsources,
+            ..
+        } => (Some(*width_m), Some(*subsources)),
     };
     let distribution = match &s.distribution {
         Distribution::Isotropic => "isotropic".to_string(),
@@ -94,8 +101,16 @@ pub fn results(scene: &Scene, analysis: Analysis) -> Results {
             epsilon_m2: scene.settings.epsilon_m2,
             units: scene.settings.units.illuminance_label().to_string(),
         },
-        sources: scene.sources.iter().map(|s| source_info(scene, s)).collect(),
-        occluders: scene.occluders.iter().map(|o| format!("{} ({})", o.label, o.kind)).collect(),
+        sources: scene
+            .sources
+            .iter()
+            .map(|s| source_info(scene, s))
+            .collect(),
+        occluders: scene
+            .occluders
+            .iter()
+            .map(|o| format!("{} ({})", o.label, o.kind))
+            .collect(),
         criteria: scene.criteria.clone(),
         analysis,
     }

@@ -289,7 +289,8 @@ impl<'de> Deserialize<'de> for ColourSpec {
                         return Err(de::Error::unknown_field(&key, &["cct_k"]));
                     }
                 }
-                k.map(ColourSpec::Temperature).ok_or_else(|| de::Error::missing_field("cct_k"))
+                k.map(ColourSpec::Temperature)
+                    .ok_or_else(|| de::Error::missing_field("cct_k"))
             }
         }
         d.deserialize_any(V)
@@ -332,7 +333,10 @@ impl SceneFile {
                     [w, h]
                 } else {
                     let [a, b] = s.resolution;
-                    [((a as f64 * fx).round() as u64).max(1), ((b as f64 * fy).round() as u64).max(1)]
+                    [
+                        ((a as f64 * fx).round() as u64).max(1),
+                        ((b as f64 * fy).round() as u64).max(1),
+                    ]
                 };
             }
         }

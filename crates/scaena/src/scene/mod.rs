@@ -1,6 +1,6 @@
 //! The resolved scene: everything the physics needs, in SI units, validated.
 //!
-//! A [`Scene`] can only be built by [`crate::scene::parse`] (from TOML or JSON)
+//! A [`Scene`] is built by [`resolve_scene`] (from TOML or JSON via [`parse_toml`] / [`parse_json`])
 //! or by a preset. Every value in it is finite and within its documented
 //! range, so the physics never has to check its input again.
 //!
@@ -124,7 +124,10 @@ impl Surface {
     /// Pixel pitch along u and v, metres.
     #[must_use]
     pub fn pitch_m(&self) -> (f64, f64) {
-        (self.width_m / self.nx as f64, self.height_m / self.ny as f64)
+        (
+            self.width_m / self.nx as f64,
+            self.height_m / self.ny as f64,
+        )
     }
 
     /// Area of one pixel, m².
@@ -166,7 +169,11 @@ impl Surface {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Shape {
     /// Vertical cylinder (axis along +y) closed at both ends.
-    Cylinder { base_m: DVec3, radius_m: f64, height_m: f64 },
+    Cylinder {
+        base_m: DVec3,
+        radius_m: f64,
+        height_m: f64,
+    },
     /// Sphere.
     Sphere { centre_m: DVec3, radius_m: f64 },
     /// Axis-aligned box.
@@ -196,7 +203,14 @@ pub enum Emitter {
     /// `width_m` × `height_m` (or a disc when `disc` is set, diameter =
     /// width) facing `normal`. Each sub-source emits (I/N)·cos α where α is
     /// the angle from the panel normal; nothing behind the panel.
-    Panel { normal: DVec3, up: DVec3, width_m: f64, height_m: f64, disc: bool, subsources: usize },
+    Panel {
+        normal: DVec3,
+        up: DVec3,
+        width_m: f64,
+        height_m: f64,
+        disc: bool,
+        subsources: usize,
+    },
 }
 
 impl Emitter {
@@ -215,7 +229,12 @@ impl Emitter {
         match self {
             Emitter::Point => 0.0,
             Emitter::SoftDisc { diameter_m, .. } => diameter_m / 2.0,
-            Emitter::Panel { width_m, height_m, disc, .. } => {
+            Emitter::Panel {
+                width_m,
+                height_m,
+                disc,
+                ..
+            } => {
                 if *disc {
                     width_m / 2.0
                 } else {
@@ -246,7 +265,12 @@ pub enum Distribution {
     /// aligned with `aim`, its C = 0 half-plane contains `up`. `peak_cd` is
     /// the profile's own peak; the source's intensity is that peak times
     /// its `ies_multiplier`.
-    Ies { aim: DVec3, up: DVec3, profile: Arc<IesProfile>, peak_cd: f64 },
+    Ies {
+        aim: DVec3,
+        up: DVec3,
+        profile: Arc<IesProfile>,
+        peak_cd: f64,
+    },
 }
 
 impl PartialEq for Distribution {
@@ -257,8 +281,18 @@ impl PartialEq for Distribution {
                 a == c && b == d
             }
             (
-                Distribution::Ies { aim: a, up: b, profile: p, .. },
-                Distribution::Ies { aim: c, up: d, profile: q, .. },
+                Distribution::Ies {
+                    aim: a,
+                    up: b,
+                    profile: p,
+                    ..
+                },
+                Distribution::Ies {
+                    aim: c,
+                    up: d,
+                    profile: q,
+                    ..
+                },
             ) => a == c && b == d && Arc::ptr_eq(p, q),
             _ => false,
         }

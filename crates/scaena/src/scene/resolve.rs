@@ -1,6 +1,8 @@
 //! From a scene file to a validated [`Scene`].
 
-use super::file::{ColourSpec, GelSpec, OccluderFile, SCHEMA_VERSION, SceneFile, SourceFile, SurfaceFile};
+use super::file::{
+    ColourSpec, GelSpec, OccluderFile, SCHEMA_VERSION, SceneFile, SourceFile, SurfaceFile,
+};
 use super::*;
 use crate::colour::{self, Rgb};
 use crate::error::SceneError;
@@ -29,7 +31,10 @@ fn line_col(text: &str, offset: usize) -> (usize, usize) {
     let offset = offset.min(text.len());
     let before = &text.as_bytes()[..offset];
     let line = before.iter().filter(|&&b| b == b'\n').count() + 1;
-    let start = before.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
+    let start = before
+        .iter()
+        .rposition(|&b| b == b'\n')
+        .map_or(0, |i| i + 1);
     let column = String::from_utf8_lossy(&before[start..]).chars().count() + 1;
     (line, column)
 }
@@ -47,7 +52,10 @@ pub fn parse_json(text: &str) -> Result<SceneFile, SceneError> {
     serde_json::from_str::<SceneFile>(text).map_err(|e| {
         let msg = e.to_string();
         // serde_json appends " at line L column C"; keep the message alone.
-        let msg = msg.rsplit_once(" at line ").map_or(msg.as_str(), |(m, _)| m).to_string();
+        let msg = msg
+            .rsplit_once(" at line ")
+            .map_or(msg.as_str(), |(m, _)| m)
+            .to_string();
         SceneError::text(e.line(), e.column(), msg)
     })
 }
@@ -57,7 +65,14 @@ struct Ctx<'a> {
 }
 
 fn finite(path: &str, v: f64) -> Result<f64, SceneError> {
-    if v.is_finite() { Ok(v) } else { Err(SceneError::field(path, format!("must be a finite number, got {v}"))) }
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(SceneError::field(
+            path,
+            format!("must be a finite number, got {v}"),
+        ))
+    }
 }
 
 fn in_range(path: &str, v: f64, lo: f64, hi: f64, what: &str) -> Result<f64, SceneError> {
@@ -71,7 +86,10 @@ fn in_range(path: &str, v: f64, lo: f64, hi: f64, what: &str) -> Result<f64, Sce
 fn positive(path: &str, v: f64, hi: f64) -> Result<f64, SceneError> {
     let v = finite(path, v)?;
     if v <= 0.0 || v > hi {
-        return Err(SceneError::field(path, format!("must be > 0 and at most {hi}, got {v}")));
+        return Err(SceneError::field(
+            path,
+            format!("must be > 0 and at most {hi}, got {v}"),
+        ));
     }
     Ok(v)
 }
@@ -83,7 +101,9 @@ fn point(path: &str, p: [f64; 3]) -> Result<DVec3, SceneError> {
         if v.abs() > MAX_COORDINATE_M {
             return Err(SceneError::field(
                 path,
-                format!("{name} = {v} m is outside the stage (|coordinate| must be at most {MAX_COORDINATE_M} m)"),
+                format!(
+                    "{name} = {v} m is outside the stage (|coordinate| must be at most {MAX_COORDINATE_M} m)"
+                ),
             ));
         }
     }
@@ -123,7 +143,10 @@ pub fn note_wall_file() -> SurfaceFile {
 
 fn resolve_surface(i: usize, s: &SurfaceFile) -> Result<Surface, SceneError> {
     let p = format!("surface[{i}]");
-    let label = s.label.clone().unwrap_or_else(|| format!("surface {}", i + 1));
+    let label = s
+        .label
+        .clone()
+        .unwrap_or_else(|| format!("surface {}", i + 1));
     let centre_m = point(&format!("{p}.centre_m"), s.centre_m)?;
     let normal = direction(&format!("{p}.normal"), s.normal)?;
     let u_raw = match s.u_axis {
@@ -131,9 +154,11 @@ fn resolve_surface(i: usize, s: &SurfaceFile) -> Result<Surface, SceneError> {
         None if normal.x.abs() > 0.9 => DVec3::Z,
         None => DVec3::X,
     };
-    let u = (u_raw - u_raw.dot(normal) * normal).try_normalize().ok_or_else(|| {
-        SceneError::field(format!("{p}.u_axis"), "must not be parallel to the normal")
-    })?;
+    let u = (u_raw - u_raw.dot(normal) * normal)
+        .try_normalize()
+        .ok_or_else(|| {
+            SceneError::field(format!("{p}.u_axis"), "must not be parallel to the normal")
+        })?;
     let v = u.cross(normal);
     let width_m = positive(&format!("{p}.size_m[0]"), s.size_m[0], 1.0e3)?;
     let height_m = positive(&format!("{p}.size_m[1]"), s.size_m[1], 1.0e3)?;
@@ -153,9 +178,25 @@ fn resolve_surface(i: usize, s: &SurfaceFile) -> Result<Surface, SceneError> {
             format!("{nx} × {ny} pixels is more than the limit of {MAX_PIXELS_PER_SURFACE}"),
         ));
     }
-    let reflectance =
-        in_range(&format!("{p}.reflectance"), s.reflectance.unwrap_or(1.0), 0.0, 1.0, "must be between 0 and 1")?;
-    Ok(Surface { label, centre_m, normal, u, v, width_m, height_m, nx, ny, reflectance })
+    let reflectance = in_range(
+        &format!("{p}.reflectance"),
+        s.reflectance.unwrap_or(1.0),
+        0.0,
+        1.0,
+        "must be between 0 and 1",
+    )?;
+    Ok(Surface {
+        label,
+        centre_m,
+        normal,
+        u,
+        v,
+        width_m,
+        height_m,
+        nx,
+        ny,
+        reflectance,
+    })
 }
 
 /// The note's person: body cylinder radius and height, head radius.
@@ -170,43 +211,105 @@ fn resolve_occluder(i: usize, o: &OccluderFile) -> Result<Occluder, SceneError> 
     let p = format!("occluder[{i}]");
     let f = |name: &str| format!("{p}.{name}");
     let (label, kind, shapes) = match o {
-        OccluderFile::Person { label, position_m, height_m, body_radius_m, head_radius_m } => {
+        OccluderFile::Person {
+            label,
+            position_m,
+            height_m,
+            body_radius_m,
+            head_radius_m,
+        } => {
             let base = point(&f("position_m"), *position_m)?;
             let h = positive(&f("height_m"), height_m.unwrap_or(PERSON_HEIGHT_M), 10.0)?;
-            let r = positive(&f("body_radius_m"), body_radius_m.unwrap_or(PERSON_BODY_RADIUS_M), 5.0)?;
-            let hr = positive(&f("head_radius_m"), head_radius_m.unwrap_or(PERSON_HEAD_RADIUS_M), 5.0)?;
+            let r = positive(
+                &f("body_radius_m"),
+                body_radius_m.unwrap_or(PERSON_BODY_RADIUS_M),
+                5.0,
+            )?;
+            let hr = positive(
+                &f("head_radius_m"),
+                head_radius_m.unwrap_or(PERSON_HEAD_RADIUS_M),
+                5.0,
+            )?;
             let head_centre = base + DVec3::new(0.0, h - PERSON_HEAD_DROP_M, 0.0);
             let shapes = vec![
-                Shape::Cylinder { base_m: base, radius_m: r, height_m: h },
-                Shape::Sphere { centre_m: head_centre, radius_m: hr },
+                Shape::Cylinder {
+                    base_m: base,
+                    radius_m: r,
+                    height_m: h,
+                },
+                Shape::Sphere {
+                    centre_m: head_centre,
+                    radius_m: hr,
+                },
             ];
-            (label.clone().unwrap_or_else(|| format!("person {}", i + 1)), "person", shapes)
+            (
+                label.clone().unwrap_or_else(|| format!("person {}", i + 1)),
+                "person",
+                shapes,
+            )
         }
-        OccluderFile::Cylinder { label, base_m, radius_m, height_m } => {
+        OccluderFile::Cylinder {
+            label,
+            base_m,
+            radius_m,
+            height_m,
+        } => {
             let shapes = vec![Shape::Cylinder {
                 base_m: point(&f("base_m"), *base_m)?,
                 radius_m: positive(&f("radius_m"), *radius_m, 100.0)?,
                 height_m: positive(&f("height_m"), *height_m, 100.0)?,
             }];
-            (label.clone().unwrap_or_else(|| format!("cylinder {}", i + 1)), "cylinder", shapes)
+            (
+                label
+                    .clone()
+                    .unwrap_or_else(|| format!("cylinder {}", i + 1)),
+                "cylinder",
+                shapes,
+            )
         }
-        OccluderFile::Sphere { label, centre_m, radius_m } => {
+        OccluderFile::Sphere {
+            label,
+            centre_m,
+            radius_m,
+        } => {
             let shapes = vec![Shape::Sphere {
                 centre_m: point(&f("centre_m"), *centre_m)?,
                 radius_m: positive(&f("radius_m"), *radius_m, 100.0)?,
             }];
-            (label.clone().unwrap_or_else(|| format!("sphere {}", i + 1)), "sphere", shapes)
+            (
+                label.clone().unwrap_or_else(|| format!("sphere {}", i + 1)),
+                "sphere",
+                shapes,
+            )
         }
-        OccluderFile::Box { label, min_m, max_m } => {
+        OccluderFile::Box {
+            label,
+            min_m,
+            max_m,
+        } => {
             let lo = point(&f("min_m"), *min_m)?;
             let hi = point(&f("max_m"), *max_m)?;
             if !(lo.x < hi.x && lo.y < hi.y && lo.z < hi.z) {
-                return Err(SceneError::field(f("max_m"), "must be greater than min_m in x, y and z"));
+                return Err(SceneError::field(
+                    f("max_m"),
+                    "must be greater than min_m in x, y and z",
+                ));
             }
-            (label.clone().unwrap_or_else(|| format!("box {}", i + 1)), "box", vec![Shape::Box { min_m: lo, max_m: hi }])
+            (
+                label.clone().unwrap_or_else(|| format!("box {}", i + 1)),
+                "box",
+                vec![Shape::Box {
+                    min_m: lo,
+                    max_m: hi,
+                }],
+            )
         }
     };
-    Ok(Occluder { label, kind: kind.to_string(), shapes })
+    Ok(Occluder {
+        label,
+        kind: kind.to_string(),
+        shapes,
+    })
 }
 
 fn resolve_colour(path: &str, spec: Option<&ColourSpec>) -> Result<(Rgb, String), SceneError> {
@@ -216,16 +319,24 @@ fn resolve_colour(path: &str, spec: Option<&ColourSpec>) -> Result<(Rgb, String)
     let allowed = "allowed: a name (white, warm-white, cool-white, daylight, red, green, blue, cyan, magenta, yellow, amber), \"#rrggbb\", linear [r, g, b], or { cct_k = 3200 }";
     match spec {
         ColourSpec::Name(n) => {
-            let c = if n.starts_with('#') { colour::named::parse_hex(n) } else { colour::named::parse_colour_name(n) };
-            c.map(|c| (c, n.clone()))
-                .ok_or_else(|| SceneError::field(path, format!("unknown colour \"{n}\"; {allowed}")))
+            let c = if n.starts_with('#') {
+                colour::named::parse_hex(n)
+            } else {
+                colour::named::parse_colour_name(n)
+            };
+            c.map(|c| (c, n.clone())).ok_or_else(|| {
+                SceneError::field(path, format!("unknown colour \"{n}\"; {allowed}"))
+            })
         }
         ColourSpec::Rgb(c) => {
             for (k, &x) in c.iter().enumerate() {
                 in_range(&format!("{path}[{k}]"), x, 0.0, 1.0e6, "must be >= 0")?;
             }
             if c.iter().all(|&x| x == 0.0) {
-                return Err(SceneError::field(path, "is black ([0, 0, 0]); turn the source off with enabled = false instead"));
+                return Err(SceneError::field(
+                    path,
+                    "is black ([0, 0, 0]); turn the source off with enabled = false instead",
+                ));
             }
             Ok((*c, format!("linear RGB [{}, {}, {}]", c[0], c[1], c[2])))
         }
@@ -254,7 +365,10 @@ fn resolve_gel(path: &str, spec: &GelSpec) -> Result<(Rgb, String), SceneError> 
 
 fn only_for(path: &str, field: &str, present: bool, kinds: &str) -> Result<(), SceneError> {
     if present {
-        Err(SceneError::field(format!("{path}.{field}"), format!("is only valid for {kinds}")))
+        Err(SceneError::field(
+            format!("{path}.{field}"),
+            format!("is only valid for {kinds}"),
+        ))
     } else {
         Ok(())
     }
@@ -263,9 +377,15 @@ fn only_for(path: &str, field: &str, present: bool, kinds: &str) -> Result<(), S
 fn resolve_source(i: usize, s: &SourceFile, units: Units, ctx: &Ctx) -> Result<Source, SceneError> {
     let p = format!("source[{i}]");
     let f = |name: &str| format!("{p}.{name}");
-    let label = s.label.clone().unwrap_or_else(|| format!("source {}", i + 1));
+    let label = s
+        .label
+        .clone()
+        .unwrap_or_else(|| format!("source {}", i + 1));
     if label.trim().is_empty() || label.len() > 64 {
-        return Err(SceneError::field(f("label"), "must have 1 to 64 characters"));
+        return Err(SceneError::field(
+            f("label"),
+            "must have 1 to 64 characters",
+        ));
     }
     let position_m = point(&f("position_m"), s.position_m)?;
     let kind = s.kind.as_deref().unwrap_or("point");
@@ -273,7 +393,10 @@ fn resolve_source(i: usize, s: &SourceFile, units: Units, ctx: &Ctx) -> Result<S
         None => 16,
         Some(n) if n >= 1 && n as usize <= MAX_SUBSOURCES => n as usize,
         Some(n) => {
-            return Err(SceneError::field(f("subsources"), format!("must be between 1 and {MAX_SUBSOURCES}, got {n}")));
+            return Err(SceneError::field(
+                f("subsources"),
+                format!("must be between 1 and {MAX_SUBSOURCES}, got {n}"),
+            ));
         }
     };
     // Aim: a target, or pan/tilt.
@@ -286,44 +409,103 @@ fn resolve_source(i: usize, s: &SourceFile, units: Units, ctx: &Ctx) -> Result<S
         }
         (None, None, None) => None,
         (None, pan, tilt) => {
-            let pan = in_range(&f("pan_deg"), pan.unwrap_or(0.0), -360.0, 360.0, "must be between -360 and 360 degrees")?;
-            let tilt = in_range(&f("tilt_deg"), tilt.unwrap_or(0.0), -90.0, 90.0, "must be between -90 and 90 degrees")?;
+            let pan = in_range(
+                &f("pan_deg"),
+                pan.unwrap_or(0.0),
+                -360.0,
+                360.0,
+                "must be between -360 and 360 degrees",
+            )?;
+            let tilt = in_range(
+                &f("tilt_deg"),
+                tilt.unwrap_or(0.0),
+                -90.0,
+                90.0,
+                "must be between -90 and 90 degrees",
+            )?;
             Some(pan_tilt_direction(pan, tilt))
         }
         (Some(_), _, _) => {
-            return Err(SceneError::field(f("aim_at_m"), "give either aim_at_m or pan_deg/tilt_deg, not both"));
+            return Err(SceneError::field(
+                f("aim_at_m"),
+                "give either aim_at_m or pan_deg/tilt_deg, not both",
+            ));
         }
     };
     let emitter = match kind {
         "point" | "spot" => {
             only_for(&p, "diameter_m", s.diameter_m.is_some(), "soft sources")?;
-            only_for(&p, "subsources", s.subsources.is_some(), "soft sources and panels")?;
+            only_for(
+                &p,
+                "subsources",
+                s.subsources.is_some(),
+                "soft sources and panels",
+            )?;
             only_for(&p, "panel_size_m", s.panel_size_m.is_some(), "panels")?;
             Emitter::Point
         }
         "soft" => {
             only_for(&p, "panel_size_m", s.panel_size_m.is_some(), "panels")?;
-            let d = s.diameter_m.ok_or_else(|| SceneError::field(f("diameter_m"), "a soft source needs its diameter in metres"))?;
-            Emitter::SoftDisc { diameter_m: positive(&f("diameter_m"), d, 50.0)?, subsources }
+            let d = s.diameter_m.ok_or_else(|| {
+                SceneError::field(
+                    f("diameter_m"),
+                    "a soft source needs its diameter in metres",
+                )
+            })?;
+            Emitter::SoftDisc {
+                diameter_m: positive(&f("diameter_m"), d, 50.0)?,
+                subsources,
+            }
         }
         "panel" => {
-            only_for(&p, "diameter_m", s.diameter_m.is_some(), "soft sources (a panel has panel_size_m)")?;
-            let size = s.panel_size_m.ok_or_else(|| SceneError::field(f("panel_size_m"), "a panel needs [width, height] in metres"))?;
+            only_for(
+                &p,
+                "diameter_m",
+                s.diameter_m.is_some(),
+                "soft sources (a panel has panel_size_m)",
+            )?;
+            let size = s.panel_size_m.ok_or_else(|| {
+                SceneError::field(f("panel_size_m"), "a panel needs [width, height] in metres")
+            })?;
             let w = positive(&format!("{p}.panel_size_m[0]"), size[0], 50.0)?;
             let h = positive(&format!("{p}.panel_size_m[1]"), size[1], 50.0)?;
             let disc = match s.panel_shape.as_deref().unwrap_or("rect") {
                 "rect" => false,
                 "disc" => true,
-                other => return Err(SceneError::field(f("panel_shape"), format!("must be \"rect\" or \"disc\", got \"{other}\""))),
+                other => {
+                    return Err(SceneError::field(
+                        f("panel_shape"),
+                        format!("must be \"rect\" or \"disc\", got \"{other}\""),
+                    ));
+                }
             };
-            let normal = aim.ok_or_else(|| SceneError::field(f("aim_at_m"), "a panel needs a direction to face: aim_at_m or pan_deg/tilt_deg"))?;
-            let up_hint = if normal.y.abs() > 0.99 { DVec3::Z } else { DVec3::Y };
+            let normal = aim.ok_or_else(|| {
+                SceneError::field(
+                    f("aim_at_m"),
+                    "a panel needs a direction to face: aim_at_m or pan_deg/tilt_deg",
+                )
+            })?;
+            let up_hint = if normal.y.abs() > 0.99 {
+                DVec3::Z
+            } else {
+                DVec3::Y
+            };
             let side = normal.cross(up_hint).normalize();
             let up = side.cross(normal).normalize();
-            Emitter::Panel { normal, up, width_m: w, height_m: if disc { w } else { h }, disc, subsources }
+            Emitter::Panel {
+                normal,
+                up,
+                width_m: w,
+                height_m: if disc { w } else { h },
+                disc,
+                subsources,
+            }
         }
         other => {
-            return Err(SceneError::field(f("type"), format!("unknown source type \"{other}\"; allowed: point, soft, panel, spot")));
+            return Err(SceneError::field(
+                f("type"),
+                format!("unknown source type \"{other}\"; allowed: point, soft, panel, spot"),
+            ));
         }
     };
     if s.panel_shape.is_some() && kind != "panel" {
@@ -333,36 +515,68 @@ fn resolve_source(i: usize, s: &SourceFile, units: Units, ctx: &Ctx) -> Result<S
     let has_beam = s.beam_angle_deg.is_some() || s.field_angle_deg.is_some();
     let has_ies = s.ies.is_some() || s.ies_data.is_some();
     if kind == "spot" && !has_beam && !has_ies {
-        return Err(SceneError::field(f("beam_angle_deg"), "a spot needs beam_angle_deg and field_angle_deg (or an IES profile)"));
+        return Err(SceneError::field(
+            f("beam_angle_deg"),
+            "a spot needs beam_angle_deg and field_angle_deg (or an IES profile)",
+        ));
     }
     if has_beam && has_ies {
-        return Err(SceneError::field(f("ies"), "give either beam angles or an IES profile, not both"));
+        return Err(SceneError::field(
+            f("ies"),
+            "give either beam angles or an IES profile, not both",
+        ));
     }
     if s.flux_lm.is_some() && s.intensity.is_some() {
-        return Err(SceneError::field(f("flux_lm"), "give either intensity or flux_lm, not both"));
+        return Err(SceneError::field(
+            f("flux_lm"),
+            "give either intensity or flux_lm, not both",
+        ));
     }
     let intensity_of = |default: Option<f64>| -> Result<f64, SceneError> {
         match (s.intensity, default) {
             (Some(v), _) => in_range(&f("intensity"), v, 0.0, 1.0e9, "must be between 0 and 1e9"),
             (None, Some(d)) => Ok(d),
-            (None, None) => Err(SceneError::field(f("intensity"), format!("is required ({} of the source)", units.intensity_label()))),
+            (None, None) => Err(SceneError::field(
+                f("intensity"),
+                format!("is required ({} of the source)", units.intensity_label()),
+            )),
         }
     };
     let (distribution, intensity) = if has_beam {
         let (b, fa) = match (s.beam_angle_deg, s.field_angle_deg) {
             (Some(b), Some(fa)) => (b, fa),
-            _ => return Err(SceneError::field(f("field_angle_deg"), "a beam needs both beam_angle_deg (50 %) and field_angle_deg (10 %)")),
+            _ => {
+                return Err(SceneError::field(
+                    f("field_angle_deg"),
+                    "a beam needs both beam_angle_deg (50 %) and field_angle_deg (10 %)",
+                ));
+            }
         };
         finite(&f("beam_angle_deg"), b)?;
         finite(&f("field_angle_deg"), fa)?;
-        let beam = BeamProfile::new(b, fa).map_err(|e| SceneError::field(f("beam_angle_deg"), e.to_string()))?;
-        let aim = aim.ok_or_else(|| SceneError::field(f("aim_at_m"), "a spot needs an aim: aim_at_m or pan_deg/tilt_deg"))?;
+        let beam = BeamProfile::new(b, fa)
+            .map_err(|e| SceneError::field(f("beam_angle_deg"), e.to_string()))?;
+        let aim = aim.ok_or_else(|| {
+            SceneError::field(
+                f("aim_at_m"),
+                "a spot needs an aim: aim_at_m or pan_deg/tilt_deg",
+            )
+        })?;
         let intensity = match s.flux_lm {
             Some(phi) => {
                 if units != Units::Photometric {
-                    return Err(SceneError::field(f("flux_lm"), "needs settings.units = \"photometric\""));
+                    return Err(SceneError::field(
+                        f("flux_lm"),
+                        "needs settings.units = \"photometric\"",
+                    ));
                 }
-                let phi = in_range(&f("flux_lm"), phi, 0.0, 1.0e9, "must be between 0 and 1e9 lm")?;
+                let phi = in_range(
+                    &f("flux_lm"),
+                    phi,
+                    0.0,
+                    1.0e9,
+                    "must be between 0 and 1e9 lm",
+                )?;
                 beam.peak_cd_for_flux(phi)
             }
             None => intensity_of(None)?,
@@ -370,29 +584,68 @@ fn resolve_source(i: usize, s: &SourceFile, units: Units, ctx: &Ctx) -> Result<S
         (Distribution::Spot { aim, beam }, intensity)
     } else if has_ies {
         let text = match (&s.ies, &s.ies_data) {
-            (Some(path), None) => ctx.loader.load(path).map_err(|e| SceneError::field(f("ies"), e))?,
+            (Some(path), None) => ctx
+                .loader
+                .load(path)
+                .map_err(|e| SceneError::field(f("ies"), e))?,
             (None, Some(t)) => t.clone(),
-            _ => return Err(SceneError::field(f("ies"), "give either ies (a path) or ies_data (the text), not both")),
+            _ => {
+                return Err(SceneError::field(
+                    f("ies"),
+                    "give either ies (a path) or ies_data (the text), not both",
+                ));
+            }
         };
         if text.len() > 4 << 20 {
-            return Err(SceneError::field(f("ies"), "an IES profile may be at most 4 MiB"));
+            return Err(SceneError::field(
+                f("ies"),
+                "an IES profile may be at most 4 MiB",
+            ));
         }
-        let profile = ies::parse_ies(&text).map_err(|e| SceneError::field(f("ies"), format!("IES profile: {e}")))?;
+        let profile = ies::parse_ies(&text)
+            .map_err(|e| SceneError::field(f("ies"), format!("IES profile: {e}")))?;
         let aim = aim.unwrap_or(DVec3::NEG_Y);
-        let up_hint = if aim.y.abs() > 0.99 { DVec3::Z } else { DVec3::Y };
+        let up_hint = if aim.y.abs() > 0.99 {
+            DVec3::Z
+        } else {
+            DVec3::Y
+        };
         let up = (up_hint - up_hint.dot(aim) * aim).normalize();
-        let mult = in_range(&f("ies_multiplier"), s.ies_multiplier.unwrap_or(1.0), 0.0, 1.0e6, "must be between 0 and 1e6")?;
+        let mult = in_range(
+            &f("ies_multiplier"),
+            s.ies_multiplier.unwrap_or(1.0),
+            0.0,
+            1.0e6,
+            "must be between 0 and 1e6",
+        )?;
         if s.intensity.is_some() || s.flux_lm.is_some() {
-            return Err(SceneError::field(f("intensity"), "an IES source takes its intensity from the profile; scale it with ies_multiplier"));
+            return Err(SceneError::field(
+                f("intensity"),
+                "an IES source takes its intensity from the profile; scale it with ies_multiplier",
+            ));
         }
         let peak = profile.peak_cd();
         if peak.is_nan() || peak <= 0.0 {
-            return Err(SceneError::field(f("ies"), "the IES profile has no light (all candela values are 0)"));
+            return Err(SceneError::field(
+                f("ies"),
+                "the IES profile has no light (all candela values are 0)",
+            ));
         }
-        (Distribution::Ies { aim, up, profile: Arc::new(profile), peak_cd: peak }, peak * mult)
+        (
+            Distribution::Ies {
+                aim,
+                up,
+                profile: Arc::new(profile),
+                peak_cd: peak,
+            },
+            peak * mult,
+        )
     } else {
         if s.flux_lm.is_some() {
-            return Err(SceneError::field(f("flux_lm"), "is only valid for spots (with beam angles)"));
+            return Err(SceneError::field(
+                f("flux_lm"),
+                "is only valid for spots (with beam angles)",
+            ));
         }
         (Distribution::Isotropic, intensity_of(None)?)
     };
@@ -400,7 +653,10 @@ fn resolve_source(i: usize, s: &SourceFile, units: Units, ctx: &Ctx) -> Result<S
     if units == Units::Photometric {
         let y = colour::luminance(colour);
         if y <= 0.0 {
-            return Err(SceneError::field(f("colour"), "has no luminance, so it cannot carry photometric units"));
+            return Err(SceneError::field(
+                f("colour"),
+                "has no luminance, so it cannot carry photometric units",
+            ));
         }
         colour = colour.map(|c| c / y);
     }
@@ -427,46 +683,107 @@ fn resolve_source(i: usize, s: &SourceFile, units: Units, ctx: &Ctx) -> Result<S
 /// The first problem found, with the field it concerns and what is allowed.
 pub fn resolve_scene(file: &SceneFile, loader: &dyn FileLoader) -> Result<Scene, SceneError> {
     if file.schema != SCHEMA_VERSION {
-        return Err(SceneError::field("schema", format!("this SCAENA reads schema {SCHEMA_VERSION}, got {}", file.schema)));
+        return Err(SceneError::field(
+            "schema",
+            format!(
+                "this SCAENA reads schema {SCHEMA_VERSION}, got {}",
+                file.schema
+            ),
+        ));
     }
     let ctx = Ctx { loader };
     let st = &file.settings;
-    let epsilon_m2 = in_range("settings.epsilon_m2", st.epsilon_m2.unwrap_or(1.0e-4), 0.0, 1.0, "must be between 0 and 1 m²")?;
+    let epsilon_m2 = in_range(
+        "settings.epsilon_m2",
+        st.epsilon_m2.unwrap_or(1.0e-4),
+        0.0,
+        1.0,
+        "must be between 0 and 1 m²",
+    )?;
     let exposure = positive("settings.exposure", st.exposure.unwrap_or(1.0), 1.0e6)?;
     let units = match st.units.as_deref().unwrap_or("relative") {
         "relative" => Units::Relative,
         "photometric" => Units::Photometric,
-        other => return Err(SceneError::field("settings.units", format!("must be \"relative\" or \"photometric\", got \"{other}\""))),
+        other => {
+            return Err(SceneError::field(
+                "settings.units",
+                format!("must be \"relative\" or \"photometric\", got \"{other}\""),
+            ));
+        }
     };
     let default_wall = [note_wall_file()];
-    let surface_files: &[SurfaceFile] = if file.surfaces.is_empty() { &default_wall } else { &file.surfaces };
-    for (what, n) in [("surface", surface_files.len()), ("occluder", file.occluders.len()), ("source", file.sources.len())] {
+    let surface_files: &[SurfaceFile] = if file.surfaces.is_empty() {
+        &default_wall
+    } else {
+        &file.surfaces
+    };
+    for (what, n) in [
+        ("surface", surface_files.len()),
+        ("occluder", file.occluders.len()),
+        ("source", file.sources.len()),
+    ] {
         if n > MAX_ITEMS {
-            return Err(SceneError::field(what, format!("at most {MAX_ITEMS} of them, got {n}")));
+            return Err(SceneError::field(
+                what,
+                format!("at most {MAX_ITEMS} of them, got {n}"),
+            ));
         }
     }
-    let surfaces = surface_files.iter().enumerate().map(|(i, s)| resolve_surface(i, s)).collect::<Result<Vec<_>, _>>()?;
+    let surfaces = surface_files
+        .iter()
+        .enumerate()
+        .map(|(i, s)| resolve_surface(i, s))
+        .collect::<Result<Vec<_>, _>>()?;
     let total: usize = surfaces.iter().map(Surface::pixel_count).sum();
     if total > MAX_PIXELS_TOTAL {
-        return Err(SceneError::field("surface", format!("{total} pixels in all is more than the limit of {MAX_PIXELS_TOTAL}")));
+        return Err(SceneError::field(
+            "surface",
+            format!("{total} pixels in all is more than the limit of {MAX_PIXELS_TOTAL}"),
+        ));
     }
-    let occluders = file.occluders.iter().enumerate().map(|(i, o)| resolve_occluder(i, o)).collect::<Result<Vec<_>, _>>()?;
+    let occluders = file
+        .occluders
+        .iter()
+        .enumerate()
+        .map(|(i, o)| resolve_occluder(i, o))
+        .collect::<Result<Vec<_>, _>>()?;
     if file.sources.is_empty() {
-        return Err(SceneError::field("source", "a scene needs at least one [[source]]"));
+        return Err(SceneError::field(
+            "source",
+            "a scene needs at least one [[source]]",
+        ));
     }
-    let sources = file.sources.iter().enumerate().map(|(i, s)| resolve_source(i, s, units, &ctx)).collect::<Result<Vec<_>, _>>()?;
+    let sources = file
+        .sources
+        .iter()
+        .enumerate()
+        .map(|(i, s)| resolve_source(i, s, units, &ctx))
+        .collect::<Result<Vec<_>, _>>()?;
     for (i, s) in sources.iter().enumerate() {
         if sources[..i].iter().any(|o| o.label == s.label) {
-            return Err(SceneError::field(format!("source[{i}].label"), format!("\"{}\" is used by another source; labels must be unique", s.label)));
+            return Err(SceneError::field(
+                format!("source[{i}].label"),
+                format!(
+                    "\"{}\" is used by another source; labels must be unique",
+                    s.label
+                ),
+            ));
         }
         let reach = s.emitter.bounding_radius_m();
         for o in &occluders {
             for sh in &o.shapes {
                 if crate::occluder::distance_to_shape(sh, s.position_m) <= reach {
-                    let what = if reach > 0.0 { "reaches into" } else { "is inside" };
+                    let what = if reach > 0.0 {
+                        "reaches into"
+                    } else {
+                        "is inside"
+                    };
                     return Err(SceneError::field(
                         format!("source[{i}].position_m"),
-                        format!("source \"{}\" {what} occluder \"{}\"; move it out", s.label, o.label),
+                        format!(
+                            "source \"{}\" {what} occluder \"{}\"; move it out",
+                            s.label, o.label
+                        ),
                     ));
                 }
             }
@@ -476,7 +793,12 @@ pub fn resolve_scene(file: &SceneFile, loader: &dyn FileLoader) -> Result<Scene,
             if d.abs() <= reach.max(1.0e-6) {
                 return Err(SceneError::field(
                     format!("source[{i}].position_m"),
-                    format!("source \"{}\" lies on the plane of surface \"{}\" (distance {:.3} m); a source must be off the receiving plane", s.label, surf.label, d.abs()),
+                    format!(
+                        "source \"{}\" lies on the plane of surface \"{}\" (distance {:.3} m); a source must be off the receiving plane",
+                        s.label,
+                        surf.label,
+                        d.abs()
+                    ),
                 ));
             }
         }
@@ -485,7 +807,9 @@ pub fn resolve_scene(file: &SceneFile, loader: &dyn FileLoader) -> Result<Scene,
     if total.saturating_mul(enabled) > MAX_LAYER_PIXELS {
         return Err(SceneError::field(
             "source",
-            format!("{total} pixels × {enabled} sources is more than the limit of {MAX_LAYER_PIXELS} per-source pixels; use fewer pixels or sources"),
+            format!(
+                "{total} pixels × {enabled} sources is more than the limit of {MAX_LAYER_PIXELS} per-source pixels; use fewer pixels or sources"
+            ),
         ));
     }
     let solids: usize = occluders.iter().map(|o| o.shapes.len()).sum();
@@ -497,16 +821,24 @@ pub fn resolve_scene(file: &SceneFile, loader: &dyn FileLoader) -> Result<Scene,
     if work > MAX_WORK {
         return Err(SceneError::field(
             "source",
-            format!("this scene needs about {work:.1e} occlusion tests, more than the limit of {MAX_WORK:.0e}; use fewer pixels, sub-sources or occluders"),
+            format!(
+                "this scene needs about {work:.1e} occlusion tests, more than the limit of {MAX_WORK:.0e}; use fewer pixels, sub-sources or occluders"
+            ),
         ));
     }
     let mut criteria = file.analysis.clone().unwrap_or_default();
-    criteria.validate().map_err(|(field, msg)| SceneError::field(format!("analysis.{field}"), msg))?;
+    criteria
+        .validate()
+        .map_err(|(field, msg)| SceneError::field(format!("analysis.{field}"), msg))?;
     criteria.normalise();
     Ok(Scene {
         name: file.name.clone().unwrap_or_else(|| "scene".into()),
         description: file.description.clone().unwrap_or_default(),
-        settings: Settings { epsilon_m2, units, exposure },
+        settings: Settings {
+            epsilon_m2,
+            units,
+            exposure,
+        },
         surfaces,
         occluders,
         sources,

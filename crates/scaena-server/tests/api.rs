@@ -1,0 +1,531 @@
+//! Integration tests of the Lab's HTTP API against a server on 127.0.0.1,
+//! port 0.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use base64::Engine as _;
+use reqwest::StatusCode;
+use reqwest::blocking::Client;
+use scaena::scene::SceneFile;
+use serde_json::Value;
+use std::time::{Duration, Instant};
+
+fn preset(name: &str) -> SceneFile {
+    scaena::scene::parse_toml(scaena::presets::find(name).unwrap().toml).unwrap()
+}
+
+fn server() -> scaena_server::RunningServer {
+    scaena_server::start(scaena_server::ServerConfig {
+        addr: std::net::IpAddr::from([127, 0, 0, 1]),
+        port: 0,
+        initial_scene: preset("note-b"),
+    })
+    .unwrap()
+}
+
+fn client() -> Client {
+    Client::builder()
+        .timeout(Duration::from_secs(60))
+        .build()
+        .unwrap()
+}
+
+fn post(c: &Client, url: &str, body: impl Into<reqwest::blocking::Body>) -> (StatusCode, Value) {
+    let r = c
+        .post(url)
+        .header("content-type", "application/json")
+        .body(body)
+        .send()
+        .unwrap();
+    let status = r.status();
+    let text = r.text().unwrap();
+    (
+        status,
+        serde_json::from_str(&text).unwrap_or_else(|e| panic!("not JSON ({e}): {text:.300}")),
+    )
+}
+
+fn floats(b64: &Value) -> Vec<f32> {
+    let bytes = base64::engine::general_purpose::STANDARD
+        .decode(b64.as_str().unwrap())
+        .unwrap();
+    bytes
+        .chunks_exact(4)
+        .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+        .collect()
+}
+
+#[test]
+fn page_and_scripts_are_served_embedded() {
+    let s = server();
+    let c = client();
+    let r = c.get(s.url()).send().unwrap();
+    assert_eq!(r.status(), 200);
+    assert!(
+        r.headers()["content-type"]
+            .to_str()
+            .unwrap()
+            .starts_with("text/html")
+    );
+    assert!(
+        r.headers()["content-security-policy"]
+            .to_str()
+            .unwrap()
+            .contains("default-src 'self'")
+    );
+    let html = r.text().unwrap();
+    assert!(html.contains("SCAENA Lab") && html.contains("/lab.js"));
+    assert!(
+        !html.contains("http://") && !html.contains("https://"),
+        "the page must not load anything from elsewhere"
+    );
+    for f in ["lab.js", "stage.js", "wall.js", "palettes.js", "lab.css"] {
+        let r = c.get(format!("{}{f}", s.url())).send().unwrap();
+        assert_eq!(r.status(), 200, "{f}");
+        let ct = r.headers()["content-type"].to_str().unwrap().to_string();
+        assert!(
+            ct.contains(if f.ends_with(".css") {
+                "text/css"
+            } else {
+                "javascript"
+            }),
+            "{f}: {ct}"
+        );
+        let body = r.text().unwrap();
+        assert!(
+            !body.contains("https://"),
+            "{f} refers to a remote resource"
+        );
+    }
+    assert_eq!(
+        c.get(format!("{}nope.js", s.url()))
+            .send()
+            .unwrap()
+            .status(),
+        404
+    );
+}
+
+#[test]
+fn render_note_b_returns_image_floats_and_results() {
+    let s = server();
+    let c = client();
+    let (st, v) = post(
+        &c,
+        &format!("{}api/render?floats=1", s.url()),
+        serde_json::to_string(&preset("note-b")).unwrap(),
+    );
+    assert_eq!(st, 200, "{v}");
+    assert_eq!(v["scene"], "note-b");
+    assert_eq!(v["units"], "rel.");
+    let surf = &v["surfaces"][0];
+    assert_eq!(
+        (surf["nx"].as_u64(), surf["ny"].as_u64()),
+        (Some(100), Some(50))
+    );
+    let png = base64::engine::general_purpose::STANDARD
+        .decode(surf["png_base64"].as_str().unwrap())
+        .unwrap();
+    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+    let rgb = floats(&surf["rgb_f32"]);
+    assert_eq!(rgb.len(), 100 * 50 * 3);
+    let layers = surf["layers"].as_array().unwrap();
+    assert_eq!(layers.len(), 3);
+    // The layers add up to the RGB image.
+    let parts: Vec<(Vec<f32>, Vec<f32>, Vec<f64>)> = layers
+        .iter()
+        .map(|l| {
+            let col = l["colour_linear_rgb"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|x| x.as_f64().unwrap())
+                .collect();
+            (
+                floats(&l["unoccluded_f32"]),
+                floats(&l["visibility_f32"]),
+                col,
+            )
+        })
+        .collect();
+    for i in (0..5000).step_by(37) {
+        for ch in 0..3 {
+            let sum: f64 = parts
+                .iter()
+                .map(|(u, vis, c)| f64::from(u[i] * vis[i]) * c[ch])
+                .sum();
+            assert!(
+                (sum - f64::from(rgb[3 * i + ch])).abs() <= 1e-4 * sum.abs().max(1.0),
+                "pixel {i} channel {ch}"
+            );
+        }
+    }
+    // The key light (x = -1.5) throws the person's shadow right of centre.
+    let key = v["results"]["surfaces"][0]["sources"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|s| s["label"] == "key")
+        .unwrap();
+    let regions = key["shadow_regions"].as_array().unwrap();
+    assert!(
+        !regions.is_empty()
+            && regions
+                .iter()
+                .all(|r| r["centroid_m"][0].as_f64().unwrap() > 0.0),
+        "{regions:?}"
+    );
+    assert_eq!(v["results"]["verdict"]["physical"]["m1"], "refuted");
+    assert!(v["results"]["verdict"]["note-v0.1"]["m1"].is_string());
+    // Without floats=1 there are no layers; png=0 leaves out the image.
+    let (st, v) = post(
+        &c,
+        &format!("{}api/render?png=0", s.url()),
+        serde_json::to_string(&preset("note-a")).unwrap(),
+    );
+    assert_eq!(st, 200);
+    assert!(
+        v["surfaces"][0].get("layers").is_none() && v["surfaces"][0].get("png_base64").is_none()
+    );
+}
+
+#[test]
+fn moving_the_key_light_moves_its_shadow() {
+    let s = server();
+    let c = client();
+    let centroid = |x: f64| {
+        let mut f = preset("note-b");
+        f.sources[0].position_m[0] = x;
+        let (st, v) = post(
+            &c,
+            &format!("{}api/render?png=0", s.url()),
+            serde_json::to_string(&f).unwrap(),
+        );
+        assert_eq!(st, 200, "{v}");
+        let key = &v["results"]["surfaces"][0]["sources"][0];
+        assert_eq!(key["label"], "key");
+        key["shadow_regions"][0]["centroid_m"][0].as_f64().unwrap()
+    };
+    assert!(centroid(-1.5) > 0.5);
+    assert!(centroid(1.5) < -0.5);
+}
+
+#[test]
+fn bad_requests_get_400_with_the_library_message_and_location() {
+    let s = server();
+    let c = client();
+    let url = format!("{}api/render", s.url());
+    // Syntax error: line and column.
+    let (st, v) = post(&c, &url, "{\n  \"schema\": 1,\n  \"source\": [ }");
+    assert_eq!(st, 400, "{v}");
+    assert_eq!(v["location"]["line"], 3);
+    assert!(v["location"]["column"].as_u64().is_some());
+    assert!(v["error"].as_str().unwrap().starts_with("line 3, column "));
+    // Validation error: field path, the same message as the CLI.
+    let mut f = preset("note-b");
+    f.sources[1].intensity = Some(-2.0);
+    let (st, v) = post(&c, &url, serde_json::to_string(&f).unwrap());
+    assert_eq!(st, 400);
+    assert_eq!(v["location"]["field"], "source[1].intensity");
+    let lib = scaena::scene::resolve_scene(&f, &scaena::scene::NoFiles).unwrap_err();
+    assert_eq!(v["error"], lib.to_string());
+    // Unknown field, wrong schema, empty body, not UTF-8, unknown query.
+    let (st, v) = post(
+        &c,
+        &url,
+        r#"{"schema":1,"source":[{"position_m":[0,1,1],"intensity":1,"watts":3}]}"#,
+    );
+    assert_eq!(st, 400);
+    assert!(v["error"].as_str().unwrap().contains("watts"), "{v}");
+    let (st, v) = post(
+        &c,
+        &url,
+        r#"{"schema":2,"source":[{"position_m":[0,1,1],"intensity":1}]}"#,
+    );
+    assert_eq!(
+        (st, v["location"]["field"].as_str()),
+        (StatusCode::BAD_REQUEST, Some("schema"))
+    );
+    let (st, _) = post(&c, &url, "");
+    assert_eq!(st, 400);
+    let (st, v) = post(&c, &url, vec![0xff, 0xfe, 0x00]);
+    assert_eq!(st, 400);
+    assert!(v["error"].as_str().unwrap().contains("UTF-8"));
+    let (st, _) = post(
+        &c,
+        &format!("{url}?colour=1"),
+        serde_json::to_string(&preset("note-a")).unwrap(),
+    );
+    assert_eq!(st, 400);
+    // A scene that refers to a file: refused, the server reads no files.
+    let (st, v) = post(
+        &c,
+        &url,
+        r#"{"schema":1,"source":[{"position_m":[0,3,1],"ies":"/etc/passwd","aim_at_m":[0,0,3]}]}"#,
+    );
+    assert_eq!(st, 400, "{v}");
+    assert!(v["error"].as_str().unwrap().contains("source[0]"), "{v}");
+    // Unknown endpoint and preset: 404 as JSON.
+    let r = c.get(format!("{}api/nothing", s.url())).send().unwrap();
+    assert_eq!(r.status(), 404);
+    assert!(r.json::<Value>().unwrap()["error"].is_string());
+    let r = c
+        .get(format!("{}api/presets/nope", s.url()))
+        .send()
+        .unwrap();
+    assert_eq!(r.status(), 404);
+    assert!(
+        r.json::<Value>().unwrap()["error"]
+            .as_str()
+            .unwrap()
+            .contains("note-b")
+    );
+    // Wrong method.
+    assert_eq!(c.get(&url).send().unwrap().status(), 405);
+}
+
+#[test]
+fn oversized_requests_get_413() {
+    let s = server();
+    let c = client();
+    let url = format!("{}api/render", s.url());
+    // Body over 2 MiB.
+    let mut big = serde_json::to_string(&preset("note-b")).unwrap();
+    big.pop();
+    big.push_str(&format!(",\"description\":\"{}\"}}", "x".repeat(3 << 20)));
+    let (st, v) = post(&c, &url, big);
+    assert_eq!(st, 413, "{v}");
+    assert!(v["error"].as_str().unwrap().contains("2 MiB"));
+    // Too many pixels for the server (the library would accept them).
+    let mut f = preset("note-b");
+    f.apply_overrides(Some((2000, 1000)), None);
+    assert!(scaena::scene::resolve_scene(&f, &scaena::scene::NoFiles).is_ok());
+    let (st, v) = post(&c, &url, serde_json::to_string(&f).unwrap());
+    assert_eq!(st, 413, "{v}");
+    assert_eq!(v["location"]["field"], "surface[0].resolution");
+    // Too many sub-sources.
+    let mut f = preset("note-b");
+    f.sources[0].subsources = Some(4000);
+    let (st, v) = post(&c, &url, serde_json::to_string(&f).unwrap());
+    assert_eq!(st, 413, "{v}");
+    assert_eq!(v["location"]["field"], "source[0].subsources");
+    // Too much work in all.
+    let mut f = preset("note-b");
+    f.apply_overrides(Some((1000, 1000)), Some(1000));
+    let (st, v) = post(&c, &url, serde_json::to_string(&f).unwrap());
+    assert_eq!(st, 413, "{v}");
+    // The server still answers.
+    let (st, _) = post(&c, &url, serde_json::to_string(&preset("note-a")).unwrap());
+    assert_eq!(st, 200);
+}
+
+#[test]
+fn host_header_must_be_loopback() {
+    let s = server();
+    let c = client();
+    let r = c
+        .get(format!("{}api/info", s.url()))
+        .header("host", "evil.example:8135")
+        .send()
+        .unwrap();
+    assert_eq!(r.status(), 403);
+    let r = c
+        .get(format!("{}api/info", s.url()))
+        .header("host", format!("localhost:{}", s.addr.port()))
+        .send()
+        .unwrap();
+    assert_eq!(r.status(), 200);
+}
+
+#[test]
+fn presets_initial_import_export() {
+    let s = server();
+    let c = client();
+    let list: Value = c
+        .get(format!("{}api/presets", s.url()))
+        .send()
+        .unwrap()
+        .json()
+        .unwrap();
+    let names: Vec<&str> = list
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| p["name"].as_str().unwrap())
+        .collect();
+    let lib: Vec<&str> = scaena::presets::PRESETS.iter().map(|p| p.name).collect();
+    assert_eq!(names, lib, "every preset of the library, in order");
+    for p in list.as_array().unwrap() {
+        assert!(p["summary"].is_string() && p["scene"]["schema"] == 1);
+    }
+    let one: Value = c
+        .get(format!("{}api/presets/note-c", s.url()))
+        .send()
+        .unwrap()
+        .json()
+        .unwrap();
+    assert_eq!(
+        serde_json::from_value::<SceneFile>(one).unwrap(),
+        preset("note-c")
+    );
+    let init: Value = c
+        .get(format!("{}api/initial", s.url()))
+        .send()
+        .unwrap()
+        .json()
+        .unwrap();
+    assert_eq!(
+        serde_json::from_value::<SceneFile>(init).unwrap(),
+        preset("note-b")
+    );
+    let info: Value = c
+        .get(format!("{}api/info", s.url()))
+        .send()
+        .unwrap()
+        .json()
+        .unwrap();
+    assert_eq!(info["limits"]["max_pixels"], 1_000_000);
+
+    // Export TOML, import it back: the same scene.
+    let f = preset("note-b");
+    let r = c
+        .post(format!("{}api/export/toml", s.url()))
+        .body(serde_json::to_string(&f).unwrap())
+        .send()
+        .unwrap();
+    assert_eq!(r.status(), 200);
+    assert!(
+        r.headers()["content-type"]
+            .to_str()
+            .unwrap()
+            .contains("toml")
+    );
+    let toml = r.text().unwrap();
+    assert!(toml.contains("[[source]]"));
+    assert_eq!(scaena::scene::parse_toml(&toml).unwrap(), f);
+    let (st, v) = post(&c, &format!("{}api/import", s.url()), toml);
+    assert_eq!(st, 200, "{v}");
+    assert_eq!(v["format"], "toml");
+    assert_eq!(
+        serde_json::from_value::<SceneFile>(v["scene"].clone()).unwrap(),
+        f
+    );
+    let (st, v) = post(
+        &c,
+        &format!("{}api/import", s.url()),
+        serde_json::to_string(&f).unwrap(),
+    );
+    assert_eq!((st, v["format"].as_str()), (StatusCode::OK, Some("json")));
+    // A broken TOML file: line and column.
+    let (st, v) = post(
+        &c,
+        &format!("{}api/import?format=toml", s.url()),
+        "schema = 1\n[[source]]\nposition_m = [0, 1\n",
+    );
+    assert_eq!(st, 400, "{v}");
+    assert!(v["location"]["line"].as_u64().is_some());
+    // A valid file with an invalid scene.
+    let (st, v) = post(&c, &format!("{}api/import", s.url()), "schema = 1\n");
+    assert_eq!(st, 400);
+    assert_eq!(v["location"]["field"], "source");
+
+    // The wall PNG.
+    let r = c
+        .post(format!("{}api/png", s.url()))
+        .body(serde_json::to_string(&f).unwrap())
+        .send()
+        .unwrap();
+    assert_eq!(r.status(), 200);
+    assert_eq!(r.headers()["content-type"], "image/png");
+    assert_eq!(&r.bytes().unwrap()[..4], b"\x89PNG");
+    let (st, _) = post(
+        &c,
+        &format!("{}api/png?surface=5", s.url()),
+        serde_json::to_string(&f).unwrap(),
+    );
+    assert_eq!(st, 400);
+}
+
+#[test]
+fn concurrent_clients_are_all_served_and_a_heavy_one_does_not_block_the_page() {
+    let s = server();
+    let url = s.url();
+    let deadline = Instant::now() + Duration::from_secs(120);
+    // A heavy client: a big render, over and over, for a while.
+    let heavy = {
+        let url = url.clone();
+        std::thread::spawn(move || {
+            let c = client();
+            let mut f = preset("note-b");
+            f.apply_overrides(Some((1000, 500)), Some(64));
+            let body = serde_json::to_string(&f).unwrap();
+            let mut n = 0;
+            let t0 = Instant::now();
+            while t0.elapsed() < Duration::from_secs(3) && Instant::now() < deadline {
+                let r = c
+                    .post(format!("{url}api/render?png=0"))
+                    .body(body.clone())
+                    .send()
+                    .unwrap();
+                assert!(r.status() == 200 || r.status() == 503, "{}", r.status());
+                n += 1;
+            }
+            n
+        })
+    };
+    // Eight light clients, each sending renders and bad requests.
+    let light: Vec<_> = (0..8)
+        .map(|k| {
+            let url = url.clone();
+            std::thread::spawn(move || {
+                let c = client();
+                let mut f = preset(["note-a", "note-b", "note-c"][k % 3]);
+                for i in 0..4 {
+                    f.sources[0].position_m[0] = -1.0 + 0.25 * f64::from(i);
+                    let (st, v) = post(
+                        &c,
+                        &format!("{url}api/render?floats=1"),
+                        serde_json::to_string(&f).unwrap(),
+                    );
+                    assert_eq!(st, 200, "client {k}: {v}");
+                    assert_eq!(v["scene"], f.name.clone().unwrap());
+                    let (st, _) = post(
+                        &c,
+                        &format!("{url}api/render"),
+                        "{\"schema\": 1, \"source\": 3}",
+                    );
+                    assert_eq!(st, 400);
+                }
+            })
+        })
+        .collect();
+    // Meanwhile the page and the presets answer quickly.
+    let c = client();
+    let mut worst = Duration::ZERO;
+    for _ in 0..10 {
+        let t = Instant::now();
+        assert_eq!(c.get(&url).send().unwrap().status(), 200);
+        assert_eq!(
+            c.get(format!("{url}api/presets")).send().unwrap().status(),
+            200
+        );
+        worst = worst.max(t.elapsed());
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    for t in light {
+        t.join().unwrap();
+    }
+    let n = heavy.join().unwrap();
+    println!("heavy renders: {n}; slowest page + presets load while busy: {worst:?}");
+    assert!(
+        worst < Duration::from_secs(2),
+        "the page waited {worst:?} behind renders"
+    );
+}
+
+#[test]
+fn stop_releases_the_port() {
+    let s = server();
+    let addr = s.addr;
+    s.stop();
+    assert!(std::net::TcpListener::bind(addr).is_ok());
+}

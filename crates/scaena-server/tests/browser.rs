@@ -1,0 +1,705 @@
+//! End-to-end tests of the Lab page in real headless Chromium, through
+//! chromedriver. They run when `/usr/bin/chromium` and `/usr/bin/chromedriver`
+//! are installed (or `SCAENA_BROWSER_TESTS=1`, which makes a missing browser a
+//! failure); otherwise they print a message and pass.
+//! Screenshots go to `target/lab-screenshots/*.png`.
+//!
+//! One test drives one browser through every scenario in turn, so that the
+//! drag-rate measurement does not compete with a second browser for the CPU.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use fantoccini::actions::{InputSource, MOUSE_BUTTON_LEFT, MouseActions, PointerAction};
+use fantoccini::{Client, ClientBuilder, Locator};
+use serde_json::{Value, json};
+use std::path::PathBuf;
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+const CHROMIUM: &str = "/usr/bin/chromium";
+const CHROMEDRIVER: &str = "/usr/bin/chromedriver";
+/// Whole test, including browser start-up.
+const DEADLINE: Duration = Duration::from_secs(300);
+
+type R<T> = Result<T, String>;
+
+macro_rules! ensure {
+    ($cond:expr, $($msg:tt)+) => {
+        let ok: bool = $cond;
+        if !ok {
+            return Err(format!($($msg)+));
+        }
+    };
+}
+
+/// Run when `SCAENA_BROWSER_TESTS=1` (then a missing browser is a failure),
+/// or when it is unset and Chromium and ChromeDriver are installed; skip when
+/// it is `0` or the browser is missing.
+fn enabled() -> bool {
+    match std::env::var("SCAENA_BROWSER_TESTS").as_deref() {
+        Ok("1") => true,
+        Ok(_) => false,
+        Err(_) => {
+            std::path::Path::new(CHROMIUM).exists() && std::path::Path::new(CHROMEDRIVER).exists()
+        }
+    }
+}
+
+fn free_port() -> u16 {
+    std::net::TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port()
+}
+
+fn screenshot_dir() -> PathBuf {
+    let target = std::env::var_os("CARGO_TARGET_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../target"));
+    let d = target.join("lab-screenshots");
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// chromedriver in a process group of its own; dropping it kills the group
+/// (chromedriver and any browser it started).
+struct Driver {
+    child: Child,
+    port: u16,
+}
+
+impl Driver {
+    fn start() -> Driver {
+        use std::os::unix::process::CommandExt;
+        let port = free_port();
+        let child = Command::new(CHROMEDRIVER)
+            .arg(format!("--port={port}"))
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .process_group(0)
+            .spawn()
+            .unwrap_or_else(|e| panic!("cannot start {CHROMEDRIVER}: {e}"));
+        let d = Driver { child, port };
+        let t0 = Instant::now();
+        let http = reqwest::blocking::Client::builder()
+            .timeout(Duration::from_secs(2))
+            .build()
+            .unwrap();
+        loop {
+            let ok = http
+                .get(format!("http://127.0.0.1:{port}/status"))
+                .send()
+                .ok()
+                .and_then(|r| r.json::<Value>().ok())
+                .is_some_and(|v| v["value"]["ready"] == json!(true));
+            if ok {
+                break;
+            }
+            assert!(
+                t0.elapsed() < Duration::from_secs(20),
+                "chromedriver did not become ready"
+            );
+            std::thread::sleep(Duration::from_millis(100));
+        }
+        d
+    }
+}
+
+impl Drop for Driver {
+    fn drop(&mut self) {
+        // Ask chromedriver to quit (it closes its browsers), then make sure
+        // nothing of the group is left.
+        let pid = self.child.id();
+        let _ = Command::new("kill")
+            .args(["-TERM", &pid.to_string()])
+            .status();
+        let t0 = Instant::now();
+        while t0.elapsed() < Duration::from_secs(3) && matches!(self.child.try_wait(), Ok(None)) {
+            std::thread::sleep(Duration::from_millis(50));
+        }
+        let _ = Command::new("kill")
+            .args(["-KILL", "--", &format!("-{pid}")])
+            .status();
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+async fn connect(driver: &Driver, profile: &std::path::Path) -> Client {
+    let mut caps = serde_json::Map::new();
+    caps.insert(
+        "goog:chromeOptions".into(),
+        json!({
+            "binary": CHROMIUM,
+            "args": [
+                "--headless=new", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
+                "--disable-component-update", "--disable-sync", "--no-first-run", "--disable-dev-shm-usage",
+                "--window-size=1440,1000", "--force-device-scale-factor=1",
+                format!("--user-data-dir={}", profile.display()),
+            ],
+        }),
+    );
+    ClientBuilder::new(hyper_util::client::legacy::connect::HttpConnector::new())
+        .capabilities(caps)
+        .connect(&format!("http://127.0.0.1:{}", driver.port))
+        .await
+        .expect("cannot open a chromedriver session")
+}
+
+async fn js(c: &Client, script: &str) -> R<Value> {
+    c.execute(script, vec![])
+        .await
+        .map_err(|e| format!("script failed: {e}\n{script}"))
+}
+
+/// Wait until the page has rendered the latest scene.
+async fn idle(c: &Client) -> R<()> {
+    let v = c
+        .execute_async(
+            "const done = arguments[0]; window.scaenaLab.whenIdle().then(done);",
+            vec![],
+        )
+        .await
+        .map_err(|e| e.to_string())?;
+    ensure!(v == json!(true), "the page did not finish rendering");
+    Ok(())
+}
+
+async fn wait_ready(c: &Client) -> R<()> {
+    let t0 = Instant::now();
+    loop {
+        if js(c, "return !!(window.scaenaLab && window.scaenaLab.ready)").await? == json!(true) {
+            return Ok(());
+        }
+        ensure!(
+            t0.elapsed() < Duration::from_secs(30),
+            "the Lab page did not become ready"
+        );
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    }
+}
+
+async fn shot(c: &Client, name: &str) -> R<()> {
+    let png = c.screenshot().await.map_err(|e| e.to_string())?;
+    let p = screenshot_dir().join(name);
+    std::fs::write(&p, png).map_err(|e| e.to_string())?;
+    println!("screenshot: {}", p.display());
+    Ok(())
+}
+
+/// x of the centroids of a light's shadow regions on surface 0.
+async fn shadow_xs(c: &Client, light: &str) -> R<Vec<f64>> {
+    let v = js(
+        c,
+        &format!(
+            "return window.scaenaLab.lastResults.surfaces[0].sources.find(s => s.label === '{light}').shadow_regions.map(r => r.centroid_m[0])"
+        ),
+    )
+    .await?;
+    Ok(v.as_array()
+        .ok_or("no regions")?
+        .iter()
+        .filter_map(Value::as_f64)
+        .collect())
+}
+
+/// Client coordinates of the world point (h, v) in a stage view.
+async fn view_point(c: &Client, view: &str, h: f64, v: f64) -> R<(f64, f64)> {
+    let p = js(
+        c,
+        &format!("return window.scaenaLab.views.{view}.clientOf([{h}, {v}])"),
+    )
+    .await?;
+    Ok((p[0].as_f64().ok_or("x")?, p[1].as_f64().ok_or("y")?))
+}
+
+/// Press at `from`, move in `steps` steps of `step_ms` to `to` (and back
+/// `back` times), release.
+async fn drag(
+    c: &Client,
+    from: (f64, f64),
+    to: (f64, f64),
+    steps: usize,
+    step_ms: u64,
+    sweeps: usize,
+) -> R<()> {
+    let mut m = MouseActions::new("mouse".into())
+        .then(PointerAction::MoveTo {
+            duration: None,
+            x: from.0.round(),
+            y: from.1.round(),
+        })
+        .then(PointerAction::Down {
+            button: MOUSE_BUTTON_LEFT,
+        });
+    for sweep in 0..sweeps {
+        let (a, b) = if sweep % 2 == 0 {
+            (from, to)
+        } else {
+            (to, from)
+        };
+        for i in 1..=steps {
+            let t = i as f64 / steps as f64;
+            m = m.then(PointerAction::MoveTo {
+                duration: Some(Duration::from_millis(step_ms)),
+                x: (a.0 + (b.0 - a.0) * t).round(),
+                y: (a.1 + (b.1 - a.1) * t).round(),
+            });
+        }
+    }
+    m = m.then(PointerAction::Up {
+        button: MOUSE_BUTTON_LEFT,
+    });
+    c.perform_actions(m).await.map_err(|e| e.to_string())?;
+    c.release_actions().await.map_err(|e| e.to_string())?;
+    Ok(())
+}
+
+async fn set_select(c: &Client, id: &str, value: &str) -> R<()> {
+    js(c, &format!("const e = document.getElementById('{id}'); e.value = '{value}'; e.dispatchEvent(new Event('change', {{bubbles: true}})); return e.value")).await?;
+    Ok(())
+}
+
+fn note_b_200() -> scaena::scene::SceneFile {
+    let mut f = scaena::scene::parse_toml(scaena::presets::find("note-b").unwrap().toml).unwrap();
+    f.apply_overrides(Some((200, 100)), Some(16));
+    f
+}
+
+/// An optimised library renders and analyses note-b at 200 × 100 in well
+/// under this (≈ 8 ms on the 2-core machine); an unoptimised one takes
+/// ≈ 100 ms, and then 20 updates a second cannot be reached.
+const OPTIMISED_RENDER_MS: f64 = 25.0;
+
+/// Fastest of three in-process renders + analyses of [`note_b_200`], ms.
+fn library_render_ms() -> f64 {
+    let scene = scaena::scene::resolve_scene(&note_b_200(), &scaena::scene::NoFiles).unwrap();
+    (0..3)
+        .map(|_| {
+            let t = Instant::now();
+            let r = scaena::illuminance::render(&scene, scaena::illuminance::Method::Fast, &|_| {});
+            let _ = scaena::analysis::analyse(&scene, &r);
+            t.elapsed().as_secs_f64() * 1e3
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// The scene note-b at 200 × 100 pixels with 16 sub-sources, as a link.
+fn note_b_200_link(base: &str) -> String {
+    let f = note_b_200();
+    let json = serde_json::to_string(&f).unwrap();
+    use base64::Engine as _;
+    format!(
+        "{base}#scene={}",
+        base64::engine::general_purpose::URL_SAFE_NO_PAD.encode(json)
+    )
+}
+
+async fn scenarios(c: &Client, url: &str) -> R<()> {
+    c.goto(url).await.map_err(|e| e.to_string())?;
+    wait_ready(c).await?;
+    idle(c).await?;
+    shot(c, "01-note-b-initial.png").await?;
+
+    // Presets come from the library.
+    let names = js(
+        c,
+        "return [...document.querySelectorAll('#preset option')].map(o => o.value)",
+    )
+    .await?;
+    for p in scaena::presets::PRESETS {
+        ensure!(
+            names.as_array().is_some_and(|a| a.contains(&json!(p.name))),
+            "preset {} missing from {names}",
+            p.name
+        );
+    }
+
+    // note-b: the key light at x = -1.5 throws its shadow to the right half.
+    let before = shadow_xs(c, "key").await?;
+    println!("key at x = -1.5: shadow centroid x = {before:?}");
+    ensure!(
+        !before.is_empty() && before.iter().all(|&x| x > 0.0),
+        "key shadow should be right of centre: {before:?}"
+    );
+    let verdict = js(c, "return window.scaenaLab.lastResults.verdict.physical").await?;
+    ensure!(
+        verdict["m1"] == json!("refuted"),
+        "note-b should refute M1: {verdict}"
+    );
+
+    // Drag the key light in the plan view from x = -1.5 to x = +1.5.
+    let from = view_point(c, "plan", -1.5, 0.5).await?;
+    let to = view_point(c, "plan", 1.5, 0.5).await?;
+    drag(c, from, to, 30, 16, 1).await?;
+    idle(c).await?;
+    let pos = js(c, "return window.scaenaLab.scene.source[0].position_m").await?;
+    let x = pos[0].as_f64().unwrap_or(f64::NAN);
+    ensure!(
+        (x - 1.5).abs() < 0.05,
+        "key should be at x = 1.5 after the drag, is at {pos}"
+    );
+    ensure!(
+        (pos[2].as_f64().unwrap_or(0.0) - 0.5).abs() < 0.05,
+        "the drag moved z: {pos}"
+    );
+    let after = shadow_xs(c, "key").await?;
+    println!("key at x = {x}: shadow centroid x = {after:?}");
+    ensure!(
+        !after.is_empty() && after.iter().all(|&x| x < 0.0),
+        "key shadow should now be left of centre: {after:?}"
+    );
+    let shown = js(
+        c,
+        "return document.getElementById('shadow-table').textContent",
+    )
+    .await?;
+    ensure!(
+        shown.as_str().is_some_and(|s| s.contains("key")),
+        "the analysis table does not show the key light"
+    );
+    shot(c, "02-key-dragged-to-right.png").await?;
+    js(
+        c,
+        "document.getElementById('analysis-h').scrollIntoView(); return 1",
+    )
+    .await?;
+    shot(c, "02b-analysis-panel.png").await?;
+    js(c, "window.scrollTo(0, 0); return 1").await?;
+
+    // The link holds the scene: opening it reproduces the scene.
+    tokio::time::sleep(Duration::from_millis(400)).await;
+    let link = js(c, "return location.href").await?;
+    let link = link.as_str().ok_or("no link")?.to_string();
+    ensure!(
+        link.contains("#scene="),
+        "the URL does not hold the scene: {link}"
+    );
+    let scene_before = js(c, "return JSON.stringify(window.scaenaLab.scene)").await?;
+    c.goto("about:blank").await.map_err(|e| e.to_string())?;
+    c.goto(&link).await.map_err(|e| e.to_string())?;
+    wait_ready(c).await?;
+    let scene_after = js(c, "return JSON.stringify(window.scaenaLab.scene)").await?;
+    ensure!(
+        scene_before == scene_after,
+        "the link did not reproduce the scene"
+    );
+
+    // Keyboard: focus the fill light in the plan view and press → twice.
+    let fill = c
+        .find(Locator::Css("#plan g[data-key='s1']"))
+        .await
+        .map_err(|e| e.to_string())?;
+    js(
+        c,
+        "document.querySelector(\"#plan g[data-key='s1']\").focus(); return 1",
+    )
+    .await?;
+    fill.send_keys("\u{E014}\u{E014}")
+        .await
+        .map_err(|e| e.to_string())?;
+    idle(c).await?;
+    let fx = js(c, "return window.scaenaLab.scene.source[1].position_m[0]").await?;
+    ensure!(
+        (fx.as_f64().unwrap_or(0.0) - 1.7).abs() < 1e-6,
+        "two → presses should move fill from 1.5 to 1.7, got {fx}"
+    );
+    let focused = js(c, "return document.activeElement.getAttribute('data-key')").await?;
+    ensure!(
+        focused == json!("s1"),
+        "focus left the fill light: {focused}"
+    );
+    let ring = js(c, "const r = document.querySelector(\"#plan g[data-key='s1'] .ring\"); return getComputedStyle(r).visibility").await?;
+    ensure!(ring == json!("visible"), "no visible focus ring: {ring}");
+    shot(c, "03-keyboard-focus-on-fill.png").await?;
+    // Reset returns to the scene last loaded (here: the link).
+    js(c, "document.getElementById('reset').click(); return 1").await?;
+    idle(c).await?;
+    let fx = js(c, "return window.scaenaLab.scene.source[1].position_m[0]").await?;
+    ensure!(
+        fx == json!(1.5),
+        "reset should put fill back at x = 1.5, got {fx}"
+    );
+
+    // Read-out under the cursor.
+    let canvas = c
+        .find(Locator::Id("wall-canvas"))
+        .await
+        .map_err(|e| e.to_string())?;
+    let m = MouseActions::new("mouse".into()).then(PointerAction::MoveToElement {
+        element: canvas,
+        duration: None,
+        x: 0.0,
+        y: 0.0,
+    });
+    c.perform_actions(m).await.map_err(|e| e.to_string())?;
+    let readout = js(c, "return document.getElementById('readout').textContent").await?;
+    let readout = readout.as_str().unwrap_or("").to_string();
+    ensure!(
+        readout.contains("At x")
+            && readout.contains("RGB irradiance")
+            && readout.contains("key")
+            && readout.contains("rel."),
+        "read-out: {readout}"
+    );
+
+    // View modes.
+    set_select(c, "view-mode", "illuminance").await?;
+    let legend = js(c, "return document.getElementById('legend').textContent").await?;
+    ensure!(
+        legend
+            .as_str()
+            .is_some_and(|s| s.contains("Illuminance") && s.contains("rel.")),
+        "legend: {legend}"
+    );
+    shot(c, "04-false-colour-isolux.png").await?;
+    set_select(c, "view-source", "0").await?;
+    set_select(c, "view-mode", "visibility").await?;
+    shot(c, "05-visibility-key.png").await?;
+    set_select(c, "view-mode", "source-colour").await?;
+    shot(c, "06-key-alone.png").await?;
+    set_select(c, "view-mode", "colour").await?;
+
+    // Import by drag-and-drop: note-c (three coloured lights) mixes colours.
+    let toml = scaena::presets::find("note-c").unwrap().toml;
+    let drop = format!(
+        "const dt = new DataTransfer(); dt.items.add(new File([{}], 'note_c.toml', {{type: 'text/plain'}}));
+         for (const t of ['dragenter', 'dragover', 'drop']) window.dispatchEvent(new DragEvent(t, {{dataTransfer: dt, bubbles: true, cancelable: true}}));
+         return 1",
+        serde_json::to_string(toml).unwrap()
+    );
+    js(c, &drop).await?;
+    let t0 = Instant::now();
+    while js(c, "return window.scaenaLab.scene.name").await? != json!("note-c") {
+        ensure!(
+            t0.elapsed() < Duration::from_secs(10),
+            "the dropped scene was not opened"
+        );
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
+    idle(c).await?;
+    let v = js(
+        c,
+        "return window.scaenaLab.lastResults.verdict.physical.paths",
+    )
+    .await?;
+    ensure!(
+        v.as_array()
+            .is_some_and(|a| a.contains(&json!("colour_mixing"))),
+        "note-c should mix colours: {v}"
+    );
+    shot(c, "07-note-c-imported.png").await?;
+
+    // A light moved into the person: the page shows the library's message
+    // and keeps the last image; moving it out again clears the message.
+    let set_pos = |x: f64, y: f64, z: f64| {
+        format!(
+            "const card = document.querySelector('[data-item=\"s0\"]');
+             for (const [f, v] of [['x', {x}], ['z', {z}], ['y', {y}]]) {{
+               const e = card.querySelector(`[data-f=\"${{f}}\"]`); e.value = String(v);
+               e.dispatchEvent(new Event('input', {{bubbles: true}})); }}
+             return 1"
+        )
+    };
+    js(c, &set_pos(0.0, 1.0, 2.5)).await?;
+    idle(c).await?;
+    let st = js(c, "return document.getElementById('status').textContent").await?;
+    ensure!(
+        st.as_str()
+            .is_some_and(|s| s.contains("source[0].position_m") && s.contains("inside")),
+        "status: {st}"
+    );
+    shot(c, "08-light-inside-person.png").await?;
+    js(c, &set_pos(-2.5, 2.5, 1.5)).await?;
+    idle(c).await?;
+    let st = js(c, "return document.getElementById('status').className").await?;
+    ensure!(
+        !st.as_str().unwrap_or("").contains("error"),
+        "the error stayed after the fix"
+    );
+
+    // Add and remove a light and a person.
+    js(c, "document.getElementById('add-source').click(); document.getElementById('add-person').click(); return 1").await?;
+    idle(c).await?;
+    let n = js(c, "const l = window.scaenaLab; return [l.scene.source.length, l.scene.occluder.length, l.lastResults.sources.length, document.querySelectorAll('#plan g.item').length]").await?;
+    ensure!(
+        n == json!([4, 2, 4, 6]),
+        "after adding: [lights, occluders, lights rendered, items in the plan] = {n}"
+    );
+    shot(c, "09-added-light-and-person.png").await?;
+    js(c, "document.querySelector('[data-item=\"s3\"] [data-f=\"remove\"]').click(); document.querySelector('[data-item=\"o1\"] [data-f=\"remove\"]').click(); return 1").await?;
+    idle(c).await?;
+    let n = js(c, "const l = window.scaenaLab; return [l.scene.source.length, l.scene.occluder.length, l.lastResults.sources.length]").await?;
+    ensure!(n == json!([3, 1, 3]), "after removing: {n}");
+
+    // The side view moves z and y: lift the blue light by 0.5 m.
+    let p0 = js(c, "return window.scaenaLab.scene.source[2].position_m").await?;
+    let (x0, y0, z0) = (
+        p0[0].as_f64().unwrap_or(0.0),
+        p0[1].as_f64().unwrap_or(0.0),
+        p0[2].as_f64().unwrap_or(0.0),
+    );
+    let from = view_point(c, "side", z0, y0).await?;
+    let to = view_point(c, "side", z0, y0 + 0.5).await?;
+    drag(c, from, to, 10, 16, 1).await?;
+    idle(c).await?;
+    let p1 = js(c, "return window.scaenaLab.scene.source[2].position_m").await?;
+    ensure!(
+        (p1[1].as_f64().unwrap_or(0.0) - (y0 + 0.5)).abs() < 0.05
+            && p1[0].as_f64() == Some(x0)
+            && (p1[2].as_f64().unwrap_or(0.0) - z0).abs() < 0.05,
+        "side-view drag: {p0} -> {p1}"
+    );
+
+    // Several surfaces: a selector appears; show the floor.
+    set_select(c, "preset", "note-a-floor").await?;
+    js(
+        c,
+        "document.getElementById('load-preset').click(); return 1",
+    )
+    .await?;
+    idle(c).await?;
+    let s = js(c, "const p = document.getElementById('surface-pick'); return [p.hidden, [...document.querySelectorAll('#surface option')].map(o => o.textContent)]").await?;
+    ensure!(
+        s == json!([false, ["wall", "floor"]]),
+        "surface selector: {s}"
+    );
+    set_select(c, "surface", "1").await?;
+    set_select(c, "view-mode", "illuminance").await?;
+    let name = js(
+        c,
+        "return document.getElementById('surface-name').textContent",
+    )
+    .await?;
+    ensure!(name == json!("floor"), "shown surface: {name}");
+    shot(c, "10-note-a-floor-illuminance.png").await?;
+    set_select(c, "view-mode", "colour").await?;
+    set_select(c, "preset", "cross-light").await?;
+    js(
+        c,
+        "document.getElementById('load-preset').click(); return 1",
+    )
+    .await?;
+    idle(c).await?;
+    shot(c, "11-cross-light.png").await?;
+
+    // Drag rate: note-b at 200 × 100 px, 16 sub-sources; sweep the key light
+    // for about 5 s. On a busy machine the best of three sweeps counts.
+    c.goto("about:blank").await.map_err(|e| e.to_string())?;
+    c.goto(&note_b_200_link(url))
+        .await
+        .map_err(|e| e.to_string())?;
+    wait_ready(c).await?;
+    idle(c).await?;
+    let res = js(
+        c,
+        "return window.scaenaLab.lastResults.surfaces[0].resolution",
+    )
+    .await?;
+    ensure!(res == json!([200, 100]), "resolution {res}");
+    let lib_ms = library_render_ms();
+    let min_rate = if lib_ms <= OPTIMISED_RENDER_MS {
+        20.0
+    } else {
+        3.0
+    };
+    let from = view_point(c, "plan", -1.5, 0.5).await?;
+    let to = view_point(c, "plan", 1.5, 0.5).await?;
+    let mut best = 0.0f64;
+    for attempt in 1..=3 {
+        let t_start = js(c, "return performance.now()")
+            .await?
+            .as_f64()
+            .unwrap_or(0.0);
+        let req0 = js(c, "return window.scaenaLab.stats.requests")
+            .await?
+            .as_f64()
+            .unwrap_or(0.0);
+        drag(c, from, to, 45, 16, 4).await?;
+        let t_end = js(c, "return performance.now()")
+            .await?
+            .as_f64()
+            .unwrap_or(0.0);
+        let n = js(c, &format!("return window.scaenaLab.stats.updateTimes.filter(t => t > {t_start} && t <= {t_end}).length")).await?;
+        let n = n.as_f64().unwrap_or(0.0);
+        let req1 = js(c, "return window.scaenaLab.stats.requests")
+            .await?
+            .as_f64()
+            .unwrap_or(0.0);
+        let rate = n / ((t_end - t_start) / 1000.0);
+        println!(
+            "drag updates: {rate:.1} per second (sweep {attempt}: {n} updates in {:.2} s, {} requests)",
+            (t_end - t_start) / 1000.0,
+            req1 - req0
+        );
+        let t = js(c, "const t = window.scaenaLab.stats.timings.slice(-60); const avg = k => t.reduce((a, x) => a + x[k], 0) / t.length; return [avg(0), avg(1), avg(2), avg(3), avg(4)]").await?;
+        let t: Vec<f64> = (0..5).map(|k| t[k].as_f64().unwrap_or(0.0)).collect();
+        println!(
+            "  per update (mean of the last 60): round trip {:.1} ms (answer headers after {:.1} ms, body {:.1} ms), of which server {:.1} ms; drawing in the page {:.1} ms",
+            t[0], t[3], t[4], t[1], t[2]
+        );
+        best = best.max(rate);
+        idle(c).await?;
+        if best >= min_rate {
+            break;
+        }
+    }
+    shot(c, "12-note-b-200x100-after-drag.png").await?;
+    if min_rate < 20.0 {
+        println!(
+            "note: the scaena library in this build takes {lib_ms:.0} ms for this scene (unoptimised); the 20 per second target is checked \
+             when it takes at most {OPTIMISED_RENDER_MS} ms: cargo test --release, or opt-level for scaena in the dev profile"
+        );
+    }
+    ensure!(
+        best >= min_rate,
+        "drag updates {best:.1} per second, want at least {min_rate}"
+    );
+
+    // Large text for projectors.
+    js(c, "document.getElementById('large-text').click(); return 1").await?;
+    idle(c).await?;
+    shot(c, "13-large-text.png").await?;
+    Ok(())
+}
+
+#[test]
+fn lab_page_in_headless_chromium() {
+    if !enabled() {
+        println!(
+            "skipping the browser tests: they need {CHROMIUM} and {CHROMEDRIVER} (apt-get install -y chromium chromium-driver); SCAENA_BROWSER_TESTS=1 makes them mandatory"
+        );
+        return;
+    }
+    let scene = scaena::scene::parse_toml(scaena::presets::find("note-b").unwrap().toml).unwrap();
+    let server = scaena_server::start(scaena_server::ServerConfig {
+        addr: std::net::IpAddr::from([127, 0, 0, 1]),
+        port: 0,
+        initial_scene: scene,
+    })
+    .unwrap();
+    let url = server.url();
+    let driver = Driver::start();
+    let profile = tempfile::tempdir().unwrap();
+    let rt = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+        .unwrap();
+    let outcome = rt.block_on(async {
+        let c = connect(&driver, profile.path()).await;
+        let r = tokio::time::timeout(DEADLINE, scenarios(&c, &url)).await;
+        if r.is_err() || matches!(r, Ok(Err(_))) {
+            let _ = shot(&c, "99-failure.png").await;
+        }
+        let _ = tokio::time::timeout(Duration::from_secs(20), c.close()).await;
+        r
+    });
+    drop(driver);
+    server.stop();
+    match outcome {
+        Ok(Ok(())) => {}
+        Ok(Err(e)) => panic!("{e}"),
+        Err(_) => panic!("the browser test took longer than {DEADLINE:?}"),
+    }
+}
