@@ -101,7 +101,7 @@ fn render_writes_png_npy_csv_json_svg_with_the_documented_layout() {
     // Row 0 is the top of the window; the first CSV line is its first pixel.
     let csv = std::fs::read_to_string(out.join("note-a_wall.csv")).unwrap();
     let mut lines = csv.lines();
-    assert_eq!(lines.next(), Some("x_m,y_m,z_m,r,g,b"));
+    assert_eq!(lines.next(), Some("x_m,y_m,r,g,b"));
     let first: Vec<f64> = lines
         .next()
         .unwrap()
@@ -113,7 +113,7 @@ fn render_writes_png_npy_csv_json_svg_with_the_documented_layout() {
         "{first:?}"
     );
     let r0 = f32::from_le_bytes(npy[10 + hl..14 + hl].try_into().unwrap());
-    assert!((f64::from(r0) - first[3]).abs() <= 1e-6 * first[3].abs().max(1e-9));
+    assert!((f64::from(r0) - first[2]).abs() <= 1e-6 * first[2].abs().max(1e-9));
     assert_eq!(csv.lines().count(), 1 + 800);
     let png = std::fs::read(out.join("note-a_wall.png")).unwrap();
     assert_eq!(&png[1..4], b"PNG");

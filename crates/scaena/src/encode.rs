@@ -70,27 +70,42 @@ pub fn surface_npy(sr: &SurfaceRender) -> Vec<u8> {
     npy_f32(&sr.rgb, &[sr.ny, sr.nx, 3])
 }
 
+/// Name of the world axis a unit vector runs along ("x", "y", "z"), if any.
+fn world_axis(a: glam::DVec3) -> Option<usize> {
+    (0..3).find(|&k| (a[k].abs() - 1.0).abs() < 1e-9)
+}
+
 /// CSV of the linear irradiance: one line per pixel centre, in the order of
-/// the .npy (row-major from the top), columns x_m, y_m, z_m, r, g, b.
+/// the .npy (row-major from the top). When the surface's u and v run along
+/// world axes (the note's wall: x and y) the columns are those two
+/// coordinates and r, g, b — for the wall `x_m,y_m,r,g,b`; otherwise
+/// `x_m,y_m,z_m,r,g,b`.
 #[must_use]
 pub fn surface_csv(surface: &Surface, sr: &SurfaceRender) -> String {
     use std::fmt::Write;
+    const NAMES: [&str; 3] = ["x_m", "y_m", "z_m"];
+    let axes: Vec<usize> = match (world_axis(surface.u), world_axis(surface.v)) {
+        (Some(a), Some(b)) => {
+            let mut v = vec![a, b];
+            v.sort_unstable();
+            v
+        }
+        _ => vec![0, 1, 2],
+    };
     let mut s = String::with_capacity(sr.nx * sr.ny * 48);
-    s.push_str("x_m,y_m,z_m,r,g,b\n");
+    for &k in &axes {
+        s.push_str(NAMES[k]);
+        s.push(',');
+    }
+    s.push_str("r,g,b\n");
     for r in 0..sr.ny {
         for c in 0..sr.nx {
             let p = surface.pixel_centre(r, c);
             let i = 3 * (r * sr.nx + c);
-            let _ = writeln!(
-                s,
-                "{:.5},{:.5},{:.5},{:e},{:e},{:e}",
-                p.x,
-                p.y,
-                p.z,
-                sr.rgb[i],
-                sr.rgb[i + 1],
-                sr.rgb[i + 2]
-            );
+            for &k in &axes {
+                let _ = write!(s, "{:.5},", p[k]);
+            }
+            let _ = writeln!(s, "{:e},{:e},{:e}", sr.rgb[i], sr.rgb[i + 1], sr.rgb[i + 2]);
         }
     }
     s
