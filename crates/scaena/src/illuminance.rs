@@ -201,15 +201,8 @@ struct Solid {
 
 fn aabb(shape: &Shape) -> (DVec3, DVec3) {
     match *shape {
-        Shape::Sphere { centre_m, radius_m } => (
-            centre_m - DVec3::splat(radius_m),
-            centre_m + DVec3::splat(radius_m),
-        ),
-        Shape::Cylinder {
-            base_m,
-            radius_m,
-            height_m,
-        } => (
+        Shape::Sphere { centre_m, radius_m } => (centre_m - DVec3::splat(radius_m), centre_m + DVec3::splat(radius_m)),
+        Shape::Cylinder { base_m, radius_m, height_m } => (
             base_m - DVec3::new(radius_m, 0.0, radius_m),
             base_m + DVec3::new(radius_m, height_m, radius_m),
         ),
@@ -225,13 +218,7 @@ fn solids_of(scene: &Scene) -> Vec<Solid> {
         .map(|sh| {
             let (centre, radius) = bounding_sphere(sh);
             let (lo, hi) = aabb(sh);
-            Solid {
-                shape: sh.clone(),
-                centre,
-                radius,
-                lo,
-                hi,
-            }
+            Solid { shape: sh.clone(), centre, radius, lo, hi }
         })
         .collect()
 }
@@ -240,11 +227,7 @@ fn solids_of(scene: &Scene) -> Vec<Solid> {
 fn dist2_point_segment(c: DVec3, a: DVec3, b: DVec3) -> f64 {
     let ab = b - a;
     let l2 = ab.length_squared();
-    let t = if l2 > 0.0 {
-        ((c - a).dot(ab) / l2).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
+    let t = if l2 > 0.0 { ((c - a).dot(ab) / l2).clamp(0.0, 1.0) } else { 0.0 };
     (a + t * ab - c).length_squared()
 }
 
@@ -311,11 +294,7 @@ fn shade_panel(
             e += c;
         }
     }
-    if u > 0.0 {
-        (u, (e / u).clamp(0.0, 1.0))
-    } else {
-        (0.0, 1.0)
-    }
+    if u > 0.0 { (u, (e / u).clamp(0.0, 1.0)) } else { (0.0, 1.0) }
 }
 
 // ---------------------------------------------------------------------------
@@ -353,22 +332,12 @@ fn shade_naive<T: Tally>(
                 return (u, 1.0);
             }
             let (e1, e2) = orthonormal_basis(seen.w);
-            let clear = offsets
-                .iter()
-                .filter(|[a, b]| !blocked(s + *radius_m * (*a * e1 + *b * e2)))
-                .count();
+            let clear = offsets.iter().filter(|[a, b]| !blocked(s + *radius_m * (*a * e1 + *b * e2))).count();
             (u, clear as f64 / offsets.len() as f64)
         }
-        Pattern::Panel { normal, points } => shade_panel(
-            source.intensity,
-            seen.f,
-            *normal,
-            points,
-            p,
-            n,
-            epsilon_m2,
-            |_, q| blocked(q),
-        ),
+        Pattern::Panel { normal, points } => {
+            shade_panel(source.intensity, seen.f, *normal, points, p, n, epsilon_m2, |_, q| blocked(q))
+        }
     }
 }
 
@@ -391,23 +360,13 @@ enum Cone {
 /// with a ball of radius d).
 fn inflate(shape: &Shape, d: f64) -> Shape {
     match *shape {
-        Shape::Sphere { centre_m, radius_m } => Shape::Sphere {
-            centre_m,
-            radius_m: radius_m + d,
-        },
-        Shape::Cylinder {
-            base_m,
-            radius_m,
-            height_m,
-        } => Shape::Cylinder {
+        Shape::Sphere { centre_m, radius_m } => Shape::Sphere { centre_m, radius_m: radius_m + d },
+        Shape::Cylinder { base_m, radius_m, height_m } => Shape::Cylinder {
             base_m: base_m - DVec3::new(0.0, d, 0.0),
             radius_m: radius_m + d,
             height_m: height_m + 2.0 * d,
         },
-        Shape::Box { min_m, max_m } => Shape::Box {
-            min_m: min_m - DVec3::splat(d),
-            max_m: max_m + DVec3::splat(d),
-        },
+        Shape::Box { min_m, max_m } => Shape::Box { min_m: min_m - DVec3::splat(d), max_m: max_m + DVec3::splat(d) },
     }
 }
 
@@ -416,11 +375,7 @@ fn inflate(shape: &Shape, d: f64) -> Shape {
 fn depth(shape: &Shape, x: DVec3) -> f64 {
     match *shape {
         Shape::Sphere { centre_m, radius_m } => radius_m - (x - centre_m).length(),
-        Shape::Cylinder {
-            base_m,
-            radius_m,
-            height_m,
-        } => {
+        Shape::Cylinder { base_m, radius_m, height_m } => {
             let radial = radius_m - (x.x - base_m.x).hypot(x.z - base_m.z);
             radial.min(x.y - base_m.y).min(base_m.y + height_m - x.y)
         }
@@ -438,15 +393,9 @@ fn deep_param(shape: &Shape, p: DVec3, d: DVec3) -> f64 {
     match *shape {
         Shape::Sphere { centre_m, .. } => {
             let l2 = d.length_squared();
-            if l2 > 0.0 {
-                ((centre_m - p).dot(d) / l2).clamp(0.0, 1.0)
-            } else {
-                0.0
-            }
+            if l2 > 0.0 { ((centre_m - p).dot(d) / l2).clamp(0.0, 1.0) } else { 0.0 }
         }
-        Shape::Cylinder {
-            base_m, height_m, ..
-        } => {
+        Shape::Cylinder { base_m, height_m, .. } => {
             // Where the y slab holds the segment...
             let (mut lo, mut hi) = (0.0f64, 1.0f64);
             if d.y != 0.0 {
@@ -460,19 +409,11 @@ fn deep_param(shape: &Shape, p: DVec3, d: DVec3) -> f64 {
             }
             // ... the closest approach to the axis.
             let a = d.x * d.x + d.z * d.z;
-            let t = if a > 0.0 {
-                -((p.x - base_m.x) * d.x + (p.z - base_m.z) * d.z) / a
-            } else {
-                0.5 * (lo + hi)
-            };
+            let t = if a > 0.0 { -((p.x - base_m.x) * d.x + (p.z - base_m.z) * d.z) / a } else { 0.5 * (lo + hi) };
             let mid = 0.5 * (lo + hi);
             // Pull towards the middle of the slab when the axis is far from it.
             let t = t.clamp(lo, hi);
-            if (t - mid).abs() > 0.25 * (hi - lo) {
-                0.5 * (t + mid)
-            } else {
-                t
-            }
+            if (t - mid).abs() > 0.25 * (hi - lo) { 0.5 * (t + mid) } else { t }
         }
         Shape::Box { min_m, max_m } => {
             let (mut lo, mut hi) = (0.0f64, 1.0f64);
@@ -564,25 +505,11 @@ fn clearance(shape: &Shape, p: DVec3, q: DVec3) -> Option<Bounds> {
     match *shape {
         Shape::Sphere { centre_m, radius_m } => {
             let l2 = d.length_squared();
-            let t = if l2 > 0.0 {
-                ((centre_m - p).dot(d) / l2).clamp(0.0, 1.0)
-            } else {
-                0.0
-            };
+            let t = if l2 > 0.0 { ((centre_m - p).dot(d) / l2).clamp(0.0, 1.0) } else { 0.0 };
             let g = (p + t * d - centre_m).length() - radius_m;
-            Some(Bounds {
-                lo: g,
-                lo_dep: Dep::Both,
-                hi_a: g,
-                hi_b: g,
-                t_hi: t,
-            })
+            Some(Bounds { lo: g, lo_dep: Dep::Both, hi_a: g, hi_b: g, t_hi: t })
         }
-        Shape::Cylinder {
-            base_m,
-            radius_m,
-            height_m,
-        } => {
+        Shape::Cylinder { base_m, radius_m, height_m } => {
             // sd ≥ max(A, B) with A = radial − r, B = |y − y_c| − h/2, equal
             // inside; both convex along the segment.
             let (ox, oz) = (p.x - base_m.x, p.z - base_m.z);
@@ -594,46 +521,22 @@ fn clearance(shape: &Shape, p: DVec3, q: DVec3) -> Option<Bounds> {
             };
             let fb = |t: f64| (p.y + t * d.y - yc).abs() - hh;
             let alpha = d.x * d.x + d.z * d.z;
-            let ta = if alpha > 0.0 {
-                (-(ox * d.x + oz * d.z) / alpha).clamp(0.0, 1.0)
-            } else {
-                0.0
-            };
+            let ta = if alpha > 0.0 { (-(ox * d.x + oz * d.z) / alpha).clamp(0.0, 1.0) } else { 0.0 };
             let (a_ta, b_ta) = (fa(ta), fb(ta));
             if a_ta >= b_ta {
                 // L = min A: only the radial (horizontal) position matters.
-                return Some(Bounds {
-                    lo: a_ta,
-                    lo_dep: Dep::Xz,
-                    hi_a: a_ta,
-                    hi_b: b_ta,
-                    t_hi: ta,
-                });
+                return Some(Bounds { lo: a_ta, lo_dep: Dep::Xz, hi_a: a_ta, hi_b: b_ta, t_hi: ta });
             }
-            let tb = if d.y != 0.0 {
-                ((yc - p.y) / d.y).clamp(0.0, 1.0)
-            } else {
-                0.0
-            };
+            let tb = if d.y != 0.0 { ((yc - p.y) / d.y).clamp(0.0, 1.0) } else { 0.0 };
             let (a_tb, b_tb) = (fa(tb), fb(tb));
             if b_tb >= a_tb {
-                return Some(Bounds {
-                    lo: b_tb,
-                    lo_dep: Dep::Y,
-                    hi_a: a_tb,
-                    hi_b: b_tb,
-                    t_hi: tb,
-                });
+                return Some(Bounds { lo: b_tb, lo_dep: Dep::Y, hi_a: a_tb, hi_b: b_tb, t_hi: tb });
             }
             // Between ta and tb one of A, B rises while the other falls, so
             // for any τ there min(A(τ), B(τ)) ≤ G. Take τ at the crossing,
             // where B = λt + μ' is linear: radial(t) = λt + μ' + r.
             let (t_lo, t_hi) = if ta < tb { (ta, tb) } else { (tb, ta) };
-            let sigma = if p.y + ta * d.y - yc >= 0.0 {
-                1.0
-            } else {
-                -1.0
-            };
+            let sigma = if p.y + ta * d.y - yc >= 0.0 { 1.0 } else { -1.0 };
             let lam = sigma * d.y;
             let mu = sigma * (p.y - yc) - hh + radius_m;
             let qa = alpha - lam * lam;
@@ -644,31 +547,15 @@ fn clearance(shape: &Shape, p: DVec3, q: DVec3) -> Option<Bounds> {
                 let disc = (qb * qb - qa * qc).max(0.0).sqrt();
                 let r1 = (-qb - disc) / qa;
                 let r2 = (-qb + disc) / qa;
-                if (t_lo..=t_hi).contains(&r1) {
-                    r1
-                } else if (t_lo..=t_hi).contains(&r2) {
-                    r2
-                } else {
-                    mid
-                }
+                if (t_lo..=t_hi).contains(&r1) { r1 } else if (t_lo..=t_hi).contains(&r2) { r2 } else { mid }
             } else if qb != 0.0 {
                 -qc / (2.0 * qb)
             } else {
                 mid
             };
-            let tau = if tau.is_finite() {
-                tau.clamp(t_lo, t_hi)
-            } else {
-                mid
-            };
+            let tau = if tau.is_finite() { tau.clamp(t_lo, t_hi) } else { mid };
             let (a, b) = (fa(tau), fb(tau));
-            Some(Bounds {
-                lo: a.min(b),
-                lo_dep: Dep::Both,
-                hi_a: a,
-                hi_b: b,
-                t_hi: tau,
-            })
+            Some(Bounds { lo: a.min(b), lo_dep: Dep::Both, hi_a: a, hi_b: b, t_hi: tau })
         }
         Shape::Box { .. } => None,
     }
@@ -700,24 +587,12 @@ fn box_range(lo: DVec3, hi: DVec3, o: DVec3, dir: DVec3) -> (f64, f64) {
 /// plane, p = x + (λ − 1)(x − q) and λ − 1 = (h_x − h_p)/(h_q − h_x), bounded
 /// by interval arithmetic. When the box reaches the height of the source
 /// (or the source reaches the plane) the shadow is unbounded: every pixel.
-fn shadow_rect(
-    surface: &Surface,
-    s: DVec3,
-    rad: f64,
-    lo: DVec3,
-    hi: DVec3,
-    m: f64,
-) -> Option<Rect> {
+fn shadow_rect(surface: &Surface, s: DVec3, rad: f64, lo: DVec3, hi: DVec3, m: f64) -> Option<Rect> {
     let (nx, ny) = (surface.nx, surface.ny);
     if nx == 0 || ny == 0 {
         return None;
     }
-    let all = Some(Rect {
-        r0: 0,
-        r1: ny - 1,
-        c0: 0,
-        c1: (nx - 1) as u32,
-    });
+    let all = Some(Rect { r0: 0, r1: ny - 1, c0: 0, c1: (nx - 1) as u32 });
     let o = surface.centre_m;
     let hs = (s - o).dot(surface.normal);
     let (hq_min, hq_max) = (hs - rad, hs + rad);
@@ -737,12 +612,7 @@ fn shadow_rect(
         let (x_lo, x_hi) = box_range(lo, hi, o, dir);
         let sa = (s - o).dot(dir);
         let (d_lo, d_hi) = (x_lo - sa - rad, x_hi - sa + rad);
-        let pr = [
-            lam_min * d_lo,
-            lam_min * d_hi,
-            lam_max * d_lo,
-            lam_max * d_hi,
-        ];
+        let pr = [lam_min * d_lo, lam_min * d_hi, lam_max * d_lo, lam_max * d_hi];
         let p_lo = pr.iter().copied().fold(f64::INFINITY, f64::min);
         let p_hi = pr.iter().copied().fold(f64::NEG_INFINITY, f64::max);
         let slack = 4.0 * m * (1.0 + lam_max);
@@ -767,12 +637,7 @@ fn shadow_rect(
     };
     let (c0, c1) = index(c_lo, c_hi, nx)?;
     let (r0, r1) = index(r_lo, r_hi, ny)?;
-    Some(Rect {
-        r0,
-        r1,
-        c0: c0 as u32,
-        c1: c1 as u32,
-    })
+    Some(Rect { r0, r1, c0: c0 as u32, c1: c1 as u32 })
 }
 
 /// One source on one surface, prepared for the fast method.
@@ -800,9 +665,7 @@ impl<'a> Plan<'a> {
         let mut scale = surface.centre_m.abs().max_element() + surface.width_m + surface.height_m;
         scale = scale.max(source.position_m.abs().max_element() + reach_m);
         for so in solids {
-            scale = scale
-                .max(so.lo.abs().max_element())
-                .max(so.hi.abs().max_element());
+            scale = scale.max(so.lo.abs().max_element()).max(so.hi.abs().max_element());
         }
         let margin_m = 1.0e-6 * (1.0 + scale);
         let rects = solids
@@ -822,39 +685,15 @@ impl<'a> Plan<'a> {
             .map(|so| {
                 let (h_lo, h_hi) = box_range(so.lo, so.hi, o, surface.normal);
                 let c = 4.0 * margin_m;
-                let t0 = if hs + reach_m > 0.0 {
-                    ((h_lo - c) / (hs + reach_m)).clamp(0.0, 1.0)
-                } else {
-                    0.0
-                };
-                let t1 = if hs - reach_m > c {
-                    ((h_hi + c) / (hs - reach_m)).clamp(0.0, 1.0)
-                } else {
-                    1.0
-                };
+                let t0 = if hs + reach_m > 0.0 { ((h_lo - c) / (hs + reach_m)).clamp(0.0, 1.0) } else { 0.0 };
+                let t1 = if hs - reach_m > c { ((h_hi + c) / (hs - reach_m)).clamp(0.0, 1.0) } else { 1.0 };
                 if t0 <= t1 { [t0, t1] } else { [0.0, 1.0] }
             })
             .collect();
-        Plan {
-            source,
-            pattern,
-            reach_m,
-            margin_m,
-            rects,
-            subsources,
-            t_range,
-        }
+        Plan { source, pattern, reach_m, margin_m, rects, subsources, t_range }
     }
 }
 
-thread_local! { pub static DBG: std::cell::RefCell<std::collections::BTreeMap<String, u64>> = Default::default(); }
-pub fn dbg_dump() {
-    DBG.with(|d| {
-        for (k, v) in d.borrow().iter() {
-            eprintln!("{k}: {v}");
-        }
-    });
-}
 /// Largest memo table per strip (sub-sources × solids); beyond it
 /// sub-sources are tested exactly every time.
 const MEMO_CAP: usize = 1 << 20;
@@ -876,10 +715,7 @@ struct Cert {
 }
 
 impl Cert {
-    const EXPIRED: Cert = Cert {
-        blocked: false,
-        t: [f64::NEG_INFINITY; 3],
-    };
+    const EXPIRED: Cert = Cert { blocked: false, t: [f64::NEG_INFINITY; 3] };
 
     #[inline]
     fn holds(&self, dx: f64, dy: f64) -> bool {
@@ -893,15 +729,7 @@ impl Cert {
 /// tracked apart (vertical cylinders). `dx`, `dy`: current displacement
 /// sums of the solid.
 #[inline]
-fn certify(
-    b: &Bounds,
-    split: bool,
-    ext_lo: f64,
-    ext_hi: f64,
-    m: f64,
-    dx: f64,
-    dy: f64,
-) -> Option<Cert> {
+fn certify(b: &Bounds, split: bool, ext_lo: f64, ext_hi: f64, m: f64, dx: f64, dy: f64) -> Option<Cert> {
     if b.lo - ext_lo > m {
         let room = b.lo - ext_lo - m;
         let t = match b.lo_dep {
@@ -913,11 +741,7 @@ fn certify(
     }
     if b.hi_a.max(b.hi_b) + ext_hi < -m {
         let (ra, rb) = (-(b.hi_a + ext_hi) - m, -(b.hi_b + ext_hi) - m);
-        let t = if split {
-            [dx + ra, dy + rb, FOREVER]
-        } else {
-            [FOREVER, FOREVER, dx + dy + ra.min(rb)]
-        };
+        let t = if split { [dx + ra, dy + rb, FOREVER] } else { [FOREVER, FOREVER, dx + dy + ra.min(rb)] };
         return Some(Cert { blocked: true, t });
     }
     None
@@ -964,10 +788,7 @@ impl Path {
     /// Displacement sums (dx, dy) for a solid with t-range [t0, t1].
     #[inline]
     fn moved(&self, [t0, t1]: [f64; 2]) -> (f64, f64) {
-        (
-            (1.0 - t0) * self.px + t1 * self.qx,
-            (1.0 - t0) * self.py + t1 * self.qy,
-        )
+        ((1.0 - t0) * self.px + t1 * self.qx, (1.0 - t0) * self.py + t1 * self.qy)
     }
 }
 
@@ -991,9 +812,8 @@ enum Verdict {
 ///
 /// - `cone`: per solid, its verdict on the cone from the pixel to the whole
 ///   source;
-/// - `cert`/`bits`: per solid and sub-source, its verdict on that one line
-///   of sight (`bits`: hidden or not); `cmin`: per word of 64 sub-sources,
-///   the least thresholds, to skip words where nothing expired.
+/// - `tx`/`ty`/`ts`/`bits`: per solid and sub-source, its verdict on that
+///   one line of sight (`bits`: hidden or not).
 struct Walker<'a> {
     plan: &'a Plan<'a>,
     solids: &'a [Solid],
@@ -1005,9 +825,11 @@ struct Walker<'a> {
     undecided: Vec<u32>,
     cone: Vec<Cert>,
     memo_on: bool,
-    cert: Vec<Cert>,
+    /// Thresholds of the sub-source verdicts (see [`Cert`]), one array each.
+    tx: Vec<f64>,
+    ty: Vec<f64>,
+    ts: Vec<f64>,
     bits: Vec<u64>,
-    cmin: Vec<[f64; 3]>,
     /// Words of 64 bits per solid in `bits`.
     words: usize,
     /// Sub-sources hidden at this pixel, one bit each.
@@ -1016,11 +838,7 @@ struct Walker<'a> {
 }
 
 impl<'a> Walker<'a> {
-    fn new(
-        plan: &'a Plan<'a>,
-        solids: &'a [Solid],
-        in_strip: impl Fn(&Rect) -> bool,
-    ) -> Walker<'a> {
+    fn new(plan: &'a Plan<'a>, solids: &'a [Solid], in_strip: impl Fn(&Rect) -> bool) -> Walker<'a> {
         let mut slot_of = vec![u32::MAX; solids.len()];
         let mut slots = 0u32;
         for (i, r) in plan.rects.iter().enumerate() {
@@ -1035,15 +853,8 @@ impl<'a> Walker<'a> {
         let n = plan.subsources;
         let words = n.div_ceil(64);
         let memo_on = n > 1 && n * slots <= MEMO_CAP;
-        let (cert, bits, cmin) = if memo_on {
-            (
-                vec![Cert::EXPIRED; n * slots],
-                vec![0; words * slots],
-                vec![[f64::NEG_INFINITY; 3]; words * slots],
-            )
-        } else {
-            (Vec::new(), Vec::new(), Vec::new())
-        };
+        let len = if memo_on { n * slots } else { 0 };
+        let expired = vec![f64::NEG_INFINITY; len];
         Walker {
             plan,
             solids,
@@ -1052,9 +863,10 @@ impl<'a> Walker<'a> {
             undecided: Vec::new(),
             cone: vec![Cert::EXPIRED; slots],
             memo_on,
-            cert,
-            bits,
-            cmin,
+            tx: expired.clone(),
+            ty: expired.clone(),
+            ts: expired,
+            bits: vec![0; if memo_on { words * slots } else { 0 }],
             words,
             hidden: vec![0; words],
             path: Path::default(),
@@ -1101,32 +913,16 @@ impl<'a> Walker<'a> {
             let (dx, dy) = self.path.moved([tr[0], 0.0]);
             let memo = &mut self.cone[self.slot_of[i] as usize];
             let verdict = if memo.holds(dx, dy) {
-                if memo.blocked {
-                    Cone::Blocked
-                } else {
-                    Cone::Clear
-                }
+                if memo.blocked { Cone::Blocked } else { Cone::Clear }
             } else {
                 tally.cone();
                 let split = matches!(so.shape, Shape::Cylinder { .. });
                 // Every segment of the cone stays within t·R of the axis.
                 match clearance(&so.shape, p, s) {
-                    Some(b) => match certify(
-                        &b,
-                        split,
-                        tr[1] * rad,
-                        b.t_hi * rad * (1.0 + 1.0e-9),
-                        m,
-                        dx,
-                        dy,
-                    ) {
+                    Some(b) => match certify(&b, split, tr[1] * rad, b.t_hi * rad * (1.0 + 1.0e-9), m, dx, dy) {
                         Some(cert) => {
                             *memo = cert;
-                            if cert.blocked {
-                                Cone::Blocked
-                            } else {
-                                Cone::Clear
-                            }
+                            if cert.blocked { Cone::Blocked } else { Cone::Clear }
                         }
                         None => {
                             *memo = Cert::EXPIRED;
@@ -1142,11 +938,7 @@ impl<'a> Walker<'a> {
                 Cone::Undecided => self.undecided.push(i as u32),
             }
         }
-        if self.undecided.is_empty() {
-            Verdict::Clear
-        } else {
-            Verdict::Undecided
-        }
+        if self.undecided.is_empty() { Verdict::Clear } else { Verdict::Undecided }
     }
 
     /// Mark in `hidden` every sub-source i (at `q(i)`) that an undecided
@@ -1174,75 +966,41 @@ impl<'a> Walker<'a> {
             let split = matches!(so.shape, Shape::Cylinder { .. });
             let (dx, dy) = self.path.moved(plan.t_range[i]);
             let slot = self.slot_of[i] as usize;
-            let certs = &mut self.cert[slot * n..(slot + 1) * n];
+            let range = slot * n..(slot + 1) * n;
+            let (tx, ty, ts) = (&mut self.tx[range.clone()], &mut self.ty[range.clone()], &mut self.ts[range]);
             let bits = &mut self.bits[slot * w..(slot + 1) * w];
-            let cmin = &mut self.cmin[slot * w..(slot + 1) * w];
-            for (j, ((chunk, word), lo)) in certs
-                .chunks_mut(64)
-                .zip(bits.iter_mut())
-                .zip(cmin.iter_mut())
-                .enumerate()
-            {
-                if dx < lo[0] && dy < lo[1] && dx + dy < lo[2] {
-                    continue;
+            let sum = dx + dy;
+            let mut flags = [false; 64];
+            for (j, (((cx, cy), cs), word)) in tx.chunks_mut(64).zip(ty.chunks_mut(64)).zip(ts.chunks_mut(64)).zip(bits.iter_mut()).enumerate() {
+                // Branch-free, so that the compiler can vectorise the scan.
+                for (f, ((&x, &y), &z)) in flags.iter_mut().zip(cx.iter().zip(cy.iter()).zip(cs.iter())) {
+                    *f = !(dx < x) | !(dy < y) | !(sum < z);
                 }
-                let mut least = [FOREVER; 3];
-                for (b, cert) in chunk.iter_mut().enumerate() {
-                    if !cert.holds(dx, dy) {
-                        let k = j * 64 + b;
-                        let qk = q(k);
-                        tally.clearance();
-                        let bd0 = clearance(&so.shape, p, qk);
-                        let new = bd0.and_then(|bd| certify(&bd, split, 0.0, 0.0, m, dx, dy));
-                        {
-                            let old = *cert;
-                            let key = format!(
-                                "{}-{}-{}-{}",
-                                if split { "cyl" } else { "sph" },
-                                match bd0.map(|b| b.lo_dep) {
-                                    Some(Dep::Xz) => "xz",
-                                    Some(Dep::Y) => "y",
-                                    _ => "both",
-                                },
-                                match new {
-                                    Some(c) if c.blocked => "B",
-                                    Some(_) => "C",
-                                    None => "U",
-                                },
-                                if old.t[0] == f64::NEG_INFINITY {
-                                    "cold"
-                                } else if old.blocked == new.map_or(false, |c| c.blocked) {
-                                    "same"
-                                } else {
-                                    "flip"
-                                }
-                            );
-                            DBG.with(|d| *d.borrow_mut().entry(key).or_insert(0) += 1);
-                        }
-                        let hit = match new {
-                            Some(c) => {
-                                *cert = c;
-                                c.blocked
-                            }
-                            None => {
-                                *cert = Cert::EXPIRED;
-                                tally.segment();
-                                segment_hits_shape(&so.shape, p, qk)
-                            }
-                        };
-                        if hit {
-                            *word |= 1 << b;
-                        } else {
-                            *word &= !(1 << b);
-                        }
+                for (b, &f) in flags.iter().take(cx.len()).enumerate() {
+                    if !f {
+                        continue;
                     }
-                    least = [
-                        least[0].min(cert.t[0]),
-                        least[1].min(cert.t[1]),
-                        least[2].min(cert.t[2]),
-                    ];
+                    let k = j * 64 + b;
+                    let qk = q(k);
+                    tally.clearance();
+                    let new = clearance(&so.shape, p, qk).and_then(|bd| certify(&bd, split, 0.0, 0.0, m, dx, dy));
+                    let hit = match new {
+                        Some(c) => {
+                            [cx[b], cy[b], cs[b]] = c.t;
+                            c.blocked
+                        }
+                        None => {
+                            [cx[b], cy[b], cs[b]] = Cert::EXPIRED.t;
+                            tally.segment();
+                            segment_hits_shape(&so.shape, p, qk)
+                        }
+                    };
+                    if hit {
+                        *word |= 1 << b;
+                    } else {
+                        *word &= !(1 << b);
+                    }
                 }
-                *lo = least;
             }
             for (h, b) in self.hidden.iter_mut().zip(bits.iter()) {
                 *h |= *b;
@@ -1253,15 +1011,7 @@ impl<'a> Walker<'a> {
     /// Visibility of pixel (r, c) at p, bit-identical to [`shade_naive`],
     /// or None when the source sends nothing there (the row pass then has
     /// it right already). Panels return their (unoccluded, visibility).
-    fn pixel<T: Tally>(
-        &mut self,
-        r: usize,
-        c: u32,
-        p: DVec3,
-        n: DVec3,
-        eps: f64,
-        tally: &mut T,
-    ) -> Option<f64> {
+    fn pixel<T: Tally>(&mut self, r: usize, c: u32, p: DVec3, n: DVec3, eps: f64, tally: &mut T) -> Option<f64> {
         let plan = self.plan;
         let seen = see(plan.source, p, n)?;
         let s = plan.source.position_m;
@@ -1269,35 +1019,11 @@ impl<'a> Walker<'a> {
         let verdict = self.classify_cone(r, c, p, tally);
         let v = match (&plan.pattern, verdict) {
             (_, Verdict::Clear) => match &plan.pattern {
-                Pattern::Panel { normal, points } => {
-                    shade_panel(
-                        plan.source.intensity,
-                        seen.f,
-                        *normal,
-                        points,
-                        p,
-                        n,
-                        eps,
-                        |_, _| false,
-                    )
-                    .1
-                }
+                Pattern::Panel { normal, points } => shade_panel(plan.source.intensity, seen.f, *normal, points, p, n, eps, |_, _| false).1,
                 _ => 1.0,
             },
             (_, Verdict::Blocked) => match &plan.pattern {
-                Pattern::Panel { normal, points } => {
-                    shade_panel(
-                        plan.source.intensity,
-                        seen.f,
-                        *normal,
-                        points,
-                        p,
-                        n,
-                        eps,
-                        |_, _| true,
-                    )
-                    .1
-                }
+                Pattern::Panel { normal, points } => shade_panel(plan.source.intensity, seen.f, *normal, points, p, n, eps, |_, _| true).1,
                 _ => 0.0,
             },
             (Pattern::Point, Verdict::Undecided) => {
@@ -1323,17 +1049,7 @@ impl<'a> Walker<'a> {
             (Pattern::Panel { normal, points }, Verdict::Undecided) => {
                 tally.undecided();
                 self.mark_hidden(p, |i| points[i], tally);
-                shade_panel(
-                    plan.source.intensity,
-                    seen.f,
-                    *normal,
-                    points,
-                    p,
-                    n,
-                    eps,
-                    |i, _| self.is_hidden(i),
-                )
-                .1
+                shade_panel(plan.source.intensity, seen.f, *normal, points, p, n, eps, |i, _| self.is_hidden(i)).1
             }
         };
         Some(v)
@@ -1396,25 +1112,14 @@ fn shade_row(plan: &Plan, grid: &Grid, r: usize, eps: f64, urow: &mut [f32], vro
             for (c, (uo, vo)) in urow.iter_mut().zip(vrow.iter_mut()).enumerate() {
                 let p = grid.point(r, c);
                 let (u, v) = match see(source, p, n) {
-                    Some(seen) => shade_panel(
-                        source.intensity,
-                        seen.f,
-                        *normal,
-                        points,
-                        p,
-                        n,
-                        eps,
-                        |_, _| false,
-                    ),
+                    Some(seen) => shade_panel(source.intensity, seen.f, *normal, points, p, n, eps, |_, _| false),
                     None => (0.0, 1.0),
                 };
                 *uo = u as f32;
                 *vo = v as f32;
             }
         }
-        _ if matches!(source.distribution, Distribution::Isotropic) => {
-            shade_row_isotropic(source, grid, grid.b[r], eps, urow)
-        }
+        _ if matches!(source.distribution, Distribution::Isotropic) => shade_row_isotropic(source, grid, grid.b[r], eps, urow),
         _ => {
             for (c, uo) in urow.iter_mut().enumerate() {
                 *uo = match see(source, grid.point(r, c), n) {
@@ -1436,14 +1141,7 @@ fn walk_columns(surface: &Surface) -> bool {
 /// The visibility pass over one strip: the pixels (of the strip's lines
 /// `first..last`) that some solid may shadow, walked boustrophedon. Returns
 /// (pixel index, visibility) where it differs from 1.
-fn walk_strip<T: Tally>(
-    plan: &Plan,
-    grid: &Grid,
-    solids: &[Solid],
-    first: usize,
-    last: usize,
-    eps: f64,
-) -> (Vec<(u32, f32)>, T) {
+fn walk_strip<T: Tally>(plan: &Plan, grid: &Grid, solids: &[Solid], first: usize, last: usize, eps: f64) -> (Vec<(u32, f32)>, T) {
     let mut tally = T::default();
     let mut out = Vec::new();
     let (nx, ny) = (grid.surface.nx, grid.surface.ny);
@@ -1458,24 +1156,10 @@ fn walk_strip<T: Tally>(
     };
     let mut walker = Walker::new(plan, solids, in_strip);
     for (k, line) in (first..last).enumerate() {
-        walker.start_line(|rc| {
-            if columns {
-                rc.c0 as usize <= line && line <= rc.c1 as usize
-            } else {
-                rc.r0 <= line && line <= rc.r1
-            }
+        walker.start_line(|rc| if columns { rc.c0 as usize <= line && line <= rc.c1 as usize } else { rc.r0 <= line && line <= rc.r1 });
+        let (lo, hi) = walker.line.iter().filter_map(|&i| plan.rects[i as usize]).fold((usize::MAX, 0), |(lo, hi), rc| {
+            if columns { (lo.min(rc.r0), hi.max(rc.r1)) } else { (lo.min(rc.c0 as usize), hi.max(rc.c1 as usize)) }
         });
-        let (lo, hi) = walker
-            .line
-            .iter()
-            .filter_map(|&i| plan.rects[i as usize])
-            .fold((usize::MAX, 0), |(lo, hi), rc| {
-                if columns {
-                    (lo.min(rc.r0), hi.max(rc.r1))
-                } else {
-                    (lo.min(rc.c0 as usize), hi.max(rc.c1 as usize))
-                }
-            });
         if lo > hi {
             continue;
         }
@@ -1520,11 +1204,7 @@ fn render_layer<T: Tally>(
             let n = surface.normal;
             let pattern = Pattern::of(source);
             let mut tally = T::default();
-            for (r, (urow, vrow)) in unoccluded
-                .chunks_mut(nx)
-                .zip(visibility.chunks_mut(nx))
-                .enumerate()
-            {
+            for (r, (urow, vrow)) in unoccluded.chunks_mut(nx).zip(visibility.chunks_mut(nx)).enumerate() {
                 for c in 0..nx {
                     let p = surface.pixel_centre(r, c);
                     tally.pixel();
@@ -1544,34 +1224,15 @@ fn render_layer<T: Tally>(
                 progress(1);
             };
             let lines = if walk_columns(surface) { nx } else { ny };
-            let strips: Vec<(usize, usize)> = (0..lines)
-                .step_by(STRIP)
-                .map(|a| (a, (a + STRIP).min(lines)))
-                .collect();
+            let strips: Vec<(usize, usize)> = (0..lines).step_by(STRIP).map(|a| (a, (a + STRIP).min(lines))).collect();
             let any = plan.rects.iter().any(Option::is_some);
             let walk = |&(a, b): &(usize, usize)| walk_strip::<T>(&plan, &grid, solids, a, b, eps);
             let results: Vec<(Vec<(u32, f32)>, T)> = if parallel {
-                unoccluded
-                    .par_chunks_mut(nx)
-                    .zip(visibility.par_chunks_mut(nx))
-                    .enumerate()
-                    .for_each(row);
-                if any {
-                    strips.par_iter().map(walk).collect()
-                } else {
-                    Vec::new()
-                }
+                unoccluded.par_chunks_mut(nx).zip(visibility.par_chunks_mut(nx)).enumerate().for_each(row);
+                if any { strips.par_iter().map(walk).collect() } else { Vec::new() }
             } else {
-                unoccluded
-                    .chunks_mut(nx)
-                    .zip(visibility.chunks_mut(nx))
-                    .enumerate()
-                    .for_each(row);
-                if any {
-                    strips.iter().map(walk).collect()
-                } else {
-                    Vec::new()
-                }
+                unoccluded.chunks_mut(nx).zip(visibility.chunks_mut(nx)).enumerate().for_each(row);
+                if any { strips.iter().map(walk).collect() } else { Vec::new() }
             };
             let mut tally = T::default();
             tally.pixels((nx * ny) as u64);
@@ -1584,14 +1245,7 @@ fn render_layer<T: Tally>(
             tally
         }
     };
-    (
-        SourceLayer {
-            source: source_index,
-            unoccluded,
-            visibility,
-        },
-        tally,
-    )
+    (SourceLayer { source: source_index, unoccluded, visibility }, tally)
 }
 
 /// Number of rows a render of `scene` works through (for progress bars).
@@ -1612,12 +1266,7 @@ pub fn render(scene: &Scene, method: Method, progress: &(dyn Fn(usize) + Sync)) 
 
 /// Like [`render`], on one thread when `parallel` is false.
 #[must_use]
-pub fn render_with(
-    scene: &Scene,
-    method: Method,
-    parallel: bool,
-    progress: &(dyn Fn(usize) + Sync),
-) -> Render {
+pub fn render_with(scene: &Scene, method: Method, parallel: bool, progress: &(dyn Fn(usize) + Sync)) -> Render {
     render_impl::<NoCount>(scene, method, parallel, progress).0
 }
 
@@ -1644,19 +1293,12 @@ fn render_impl<T: Tally>(
         .map(|(si, surface)| {
             let mut layers = Vec::new();
             for (k, _) in scene.enabled_sources() {
-                let (layer, t) =
-                    render_layer::<T>(scene, surface, k, &solids, method, parallel, progress);
+                let (layer, t) = render_layer::<T>(scene, surface, k, &solids, method, parallel, progress);
                 layers.push(layer);
                 total = std::mem::take(&mut total).merge(t);
             }
             let rgb = composite(scene, surface.nx * surface.ny, &layers);
-            SurfaceRender {
-                surface: si,
-                nx: surface.nx,
-                ny: surface.ny,
-                layers,
-                rgb,
-            }
+            SurfaceRender { surface: si, nx: surface.nx, ny: surface.ny, layers, rgb }
         })
         .collect();
     (Render { surfaces }, total)
@@ -1668,25 +1310,20 @@ fn render_impl<T: Tally>(
 pub fn composite(scene: &Scene, npix: usize, layers: &[SourceLayer]) -> Vec<f32> {
     const BLOCK: usize = 8192;
     let mut rgb = vec![0.0f32; npix * 3];
-    let colours: Vec<[f32; 3]> = layers
-        .iter()
-        .map(|l| scene.sources[l.source].colour.map(|x| x as f32))
-        .collect();
-    rgb.par_chunks_mut(3 * BLOCK)
-        .enumerate()
-        .for_each(|(k, out)| {
-            let start = k * BLOCK;
-            for (l, c) in layers.iter().zip(&colours) {
-                let v = l.visibility.get(start..).unwrap_or_default();
-                let u = l.unoccluded.get(start..).unwrap_or_default();
-                for ((px, &v), &u) in out.chunks_exact_mut(3).zip(v).zip(u) {
-                    let e = v * u;
-                    px[0] += e * c[0];
-                    px[1] += e * c[1];
-                    px[2] += e * c[2];
-                }
+    let colours: Vec<[f32; 3]> = layers.iter().map(|l| scene.sources[l.source].colour.map(|x| x as f32)).collect();
+    rgb.par_chunks_mut(3 * BLOCK).enumerate().for_each(|(k, out)| {
+        let start = k * BLOCK;
+        for (l, c) in layers.iter().zip(&colours) {
+            let v = l.visibility.get(start..).unwrap_or_default();
+            let u = l.unoccluded.get(start..).unwrap_or_default();
+            for ((px, &v), &u) in out.chunks_exact_mut(3).zip(v).zip(u) {
+                let e = v * u;
+                px[0] += e * c[0];
+                px[1] += e * c[1];
+                px[2] += e * c[2];
             }
-        });
+        }
+    });
     rgb
 }
 
@@ -1695,16 +1332,7 @@ pub fn composite(scene: &Scene, npix: usize, layers: &[SourceLayer]) -> Vec<f32>
 /// over their sub-sources). For tests and read-outs.
 #[must_use]
 pub fn point_illuminance(scene: &Scene, source: &Source, p: DVec3, n: DVec3) -> f64 {
-    shade_naive(
-        source,
-        &Pattern::of(source),
-        &[],
-        p,
-        n,
-        scene.settings.epsilon_m2,
-        &mut NoCount,
-    )
-    .0
+    shade_naive(source, &Pattern::of(source), &[], p, n, scene.settings.epsilon_m2, &mut NoCount).0
 }
 
 /// Whether an emitter is extended (has more than one sample point).

@@ -12,7 +12,7 @@
 //! - `michelson_tonemapped`: (Tmax − Tmin) / (Tmax + Tmin).
 //!
 //! A ratio whose denominator is zero (a black umbra) is unbounded and
-//! reported as `null`.
+//! reported as `null`; so is `lit_over_shadow` when there is no shadow.
 
 use crate::illuminance::SurfaceRender;
 use crate::scene::{Scene, Surface};

@@ -289,9 +289,16 @@ fn contrast_reason(note: f64, sa: &SurfaceAnalysis) -> (String, bool) {
         .filter(|(_, v)| v.is_some_and(|v| (v - note).abs() <= 0.05 * note))
         .map(|(n, _)| *n)
         .collect();
+    let no_shadow = sa.shadows.union_area_m2 <= 0.0;
     let list: Vec<String> = named
         .iter()
-        .map(|(n, v)| format!("{n} {}", fmt_opt(*v)))
+        .map(|(n, v)| {
+            if no_shadow && n.starts_with("lit") {
+                format!("{n} — (no shadow on the window)")
+            } else {
+                format!("{n} {}", fmt_opt(*v))
+            }
+        })
         .collect();
     let mut s = format!(
         "The note gives no definition of its contrast ratio. SCAENA reports named ratios: {}; U0 = Emin/Eavg {}.",
@@ -562,7 +569,11 @@ pub fn reproduce() -> Result<Reproduction, crate::SceneError> {
             format!(
                 "tonemapped max/min {}; lit/shadow {}",
                 fmt_opt(sa.contrast.tonemapped_max_over_min),
-                fmt_opt(sa.contrast.lit_over_shadow)
+                if sa.shadows.union_area_m2 > 0.0 {
+                    fmt_opt(sa.contrast.lit_over_shadow)
+                } else {
+                    "— (no shadow)".into()
+                }
             ),
         ]);
         let v = &s.note_v0_1;
