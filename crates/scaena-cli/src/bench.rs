@@ -19,7 +19,9 @@ fn scene_file(name: &str) -> Result<SceneFile> {
     let text = if name == "stage12" {
         STAGE12_TOML
     } else {
-        scaena::presets::find(name).with_context(|| format!("no preset {name}"))?.toml
+        scaena::presets::find(name)
+            .with_context(|| format!("no preset {name}"))?
+            .toml
     };
     parse_toml(text).map_err(|e| anyhow!("{name}: {e}"))
 }
@@ -33,7 +35,12 @@ fn scene(name: &str, w: u64, h: u64, subsources: u64) -> Result<Scene> {
 
 /// Median wall time of `f`, run at least `min_runs` times and until
 /// `budget` is spent (at most `max_runs`).
-fn time<T>(min_runs: usize, max_runs: usize, budget: Duration, mut f: impl FnMut() -> T) -> Duration {
+fn time<T>(
+    min_runs: usize,
+    max_runs: usize,
+    budget: Duration,
+    mut f: impl FnMut() -> T,
+) -> Duration {
     let start = Instant::now();
     let mut runs = Vec::new();
     while runs.len() < min_runs || (runs.len() < max_runs && start.elapsed() < budget) {
@@ -67,21 +74,33 @@ struct Budget {
 
 impl Budget {
     fn fast(&self) -> (usize, usize, Duration) {
-        if self.quick { (3, 15, Duration::from_millis(300)) } else { (5, 60, Duration::from_millis(1500)) }
+        if self.quick {
+            (3, 15, Duration::from_millis(300))
+        } else {
+            (5, 60, Duration::from_millis(1500))
+        }
     }
     fn naive(&self) -> (usize, usize, Duration) {
-        if self.quick { (1, 3, Duration::from_millis(500)) } else { (3, 10, Duration::from_secs(4)) }
+        if self.quick {
+            (1, 3, Duration::from_millis(500))
+        } else {
+            (3, 10, Duration::from_secs(4))
+        }
     }
 }
 
 fn fast_time(b: &Budget, scene: &Scene, parallel: bool) -> Duration {
     let (lo, hi, d) = b.fast();
-    time(lo, hi, d, || render_with(scene, Method::Fast, parallel, &|_| {}))
+    time(lo, hi, d, || {
+        render_with(scene, Method::Fast, parallel, &|_| {})
+    })
 }
 
 fn naive_time(b: &Budget, scene: &Scene) -> Duration {
     let (lo, hi, d) = b.naive();
-    time(lo, hi, d, || render_with(scene, Method::Naive, false, &|_| {}))
+    time(lo, hi, d, || {
+        render_with(scene, Method::Naive, false, &|_| {})
+    })
 }
 
 /// Bit-identity check of the two methods (cheap next to the timings).
@@ -89,7 +108,12 @@ fn same(a: &Render, b: &Render) -> bool {
     let bits = |r: &Render| -> Vec<u32> {
         r.surfaces
             .iter()
-            .flat_map(|s| s.layers.iter().flat_map(|l| l.unoccluded.iter().chain(l.visibility.iter())).chain(s.rgb.iter()))
+            .flat_map(|s| {
+                s.layers
+                    .iter()
+                    .flat_map(|l| l.unoccluded.iter().chain(l.visibility.iter()))
+                    .chain(s.rgb.iter())
+            })
             .map(|x| x.to_bits())
             .collect()
     };
@@ -105,19 +129,41 @@ struct Case {
 fn comparison(out: &mut String, b: &Budget) -> Result<()> {
     let mut cases = Vec::new();
     for name in ["note-a", "note-b", "note-c"] {
-        cases.push(Case { label: format!("{name} 100x50x16"), scene: scene(name, 100, 50, 16)?, naive: true });
+        cases.push(Case {
+            label: format!("{name} 100x50x16"),
+            scene: scene(name, 100, 50, 16)?,
+            naive: true,
+        });
     }
-    cases.push(Case { label: "note-b 800x400x64".into(), scene: scene("note-b", 800, 400, 64)?, naive: true });
-    cases.push(Case { label: "note-b 1600x800x256".into(), scene: scene("note-b", 1600, 800, 256)?, naive: !b.quick });
-    cases.push(Case { label: "stage12 800x400x64".into(), scene: scene("stage12", 800, 400, 64)?, naive: true });
+    cases.push(Case {
+        label: "note-b 800x400x64".into(),
+        scene: scene("note-b", 800, 400, 64)?,
+        naive: true,
+    });
+    cases.push(Case {
+        label: "note-b 1600x800x256".into(),
+        scene: scene("note-b", 1600, 800, 256)?,
+        naive: !b.quick,
+    });
+    cases.push(Case {
+        label: "stage12 800x400x64".into(),
+        scene: scene("stage12", 800, 400, 64)?,
+        naive: true,
+    });
 
     let threads = rayon::current_num_threads();
-    let _ = writeln!(out, "## Naive reference vs fast, same run ({threads} threads for fast)\n");
+    let _ = writeln!(
+        out,
+        "## Naive reference vs fast, same run ({threads} threads for fast)\n"
+    );
     let _ = writeln!(
         out,
         "| case | naive ms | fast ms | fast 1-thread ms | speed-up | fast Mpx/s | naive tests | naive tests/s | fast exact + cone tests | fast equiv. tests/s | identical |"
     );
-    let _ = writeln!(out, "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|:-:|");
+    let _ = writeln!(
+        out,
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|:-:|"
+    );
     for c in &cases {
         let px = pixels(&c.scene) as f64;
         let (fast_r, fs): (Render, RenderStats) = render_counted(&c.scene, Method::Fast, true);
@@ -136,7 +182,14 @@ fn comparison(out: &mut String, b: &Budget) -> Result<()> {
                 if same(&naive_r, &fast_r) { "yes" } else { "NO" },
             )
         } else {
-            ("—".into(), "—".into(), "—".into(), "—".into(), "—".into(), "—")
+            (
+                "—".into(),
+                "—".into(),
+                "—".into(),
+                "—".into(),
+                "—".into(),
+                "—",
+            )
         };
         let _ = writeln!(
             out,
@@ -154,13 +207,25 @@ fn comparison(out: &mut String, b: &Budget) -> Result<()> {
 }
 
 fn scaling(out: &mut String, b: &Budget) -> Result<()> {
-    let _ = writeln!(out, "## Cost against pixels (note-b, 64 sub-sources, fast)\n");
-    let _ = writeln!(out, "| size | pixels | fast ms | ns per pixel | fast 1-thread ms | ns per pixel (1 thread) |");
+    let _ = writeln!(
+        out,
+        "## Cost against pixels (note-b, 64 sub-sources, fast)\n"
+    );
+    let _ = writeln!(
+        out,
+        "| size | pixels | fast ms | ns per pixel | fast 1-thread ms | ns per pixel (1 thread) |"
+    );
     let _ = writeln!(out, "|---|---:|---:|---:|---:|---:|");
     let sizes: &[(u64, u64)] = if b.quick {
         &[(200, 100), (400, 200), (800, 400)]
     } else {
-        &[(200, 100), (400, 200), (800, 400), (1600, 800), (3200, 1600)]
+        &[
+            (200, 100),
+            (400, 200),
+            (800, 400),
+            (1600, 800),
+            (3200, 1600),
+        ]
     };
     for &(w, h) in sizes {
         let s = scene("note-b", w, h, 64)?;
@@ -178,8 +243,14 @@ fn scaling(out: &mut String, b: &Budget) -> Result<()> {
     }
     out.push('\n');
 
-    let _ = writeln!(out, "## Cost against sources (stage12 at 400x200, 64 sub-sources, first k sources, fast)\n");
-    let _ = writeln!(out, "| sources | fast ms | ms per source | fast 1-thread ms |");
+    let _ = writeln!(
+        out,
+        "## Cost against sources (stage12 at 400x200, 64 sub-sources, first k sources, fast)\n"
+    );
+    let _ = writeln!(
+        out,
+        "| sources | fast ms | ms per source | fast 1-thread ms |"
+    );
     let _ = writeln!(out, "|---:|---:|---:|---:|");
     let full = scene("stage12", 400, 200, 64)?;
     for k in [1usize, 2, 3, 6, 12] {
@@ -189,18 +260,33 @@ fn scaling(out: &mut String, b: &Budget) -> Result<()> {
         }
         let t = fast_time(b, &s, true);
         let t1 = fast_time(b, &s, false);
-        let _ = writeln!(out, "| {k} | {:.2} | {:.2} | {:.2} |", ms(t), ms(t) / k as f64, ms(t1));
+        let _ = writeln!(
+            out,
+            "| {k} | {:.2} | {:.2} | {:.2} |",
+            ms(t),
+            ms(t) / k as f64,
+            ms(t1)
+        );
     }
     out.push('\n');
 
-    let _ = writeln!(out, "## Cost against sub-sources (note-b at 800x400, fast)\n");
+    let _ = writeln!(
+        out,
+        "## Cost against sub-sources (note-b at 800x400, fast)\n"
+    );
     let _ = writeln!(out, "| sub-sources | fast ms | exact tests | cone tests |");
     let _ = writeln!(out, "|---:|---:|---:|---:|");
     for n in [16u64, 64, 256] {
         let s = scene("note-b", 800, 400, n)?;
         let (_, st) = render_counted(&s, Method::Fast, true);
         let t = fast_time(b, &s, true);
-        let _ = writeln!(out, "| {n} | {:.2} | {} | {} |", ms(t), mega(st.segment_tests as f64), mega(st.cone_tests as f64));
+        let _ = writeln!(
+            out,
+            "| {n} | {:.2} | {} | {} |",
+            ms(t),
+            mega(st.segment_tests as f64),
+            mega(st.cone_tests as f64)
+        );
     }
     out.push('\n');
     Ok(())
@@ -219,8 +305,12 @@ fn phases(out: &mut String, b: &Budget) -> Result<()> {
     let scene = resolve_scene(&file, &NoFiles).map_err(|e| anyhow!("{e}"))?;
     let mut bare = scene.clone();
     bare.occluders.clear();
-    let t_shading = time(lo, hi, d, || render_with(&bare, Method::Fast, true, &|_| {}));
-    let t_render = time(lo, hi, d, || render_with(&scene, Method::Fast, true, &|_| {}));
+    let t_shading = time(lo, hi, d, || {
+        render_with(&bare, Method::Fast, true, &|_| {})
+    });
+    let t_render = time(lo, hi, d, || {
+        render_with(&scene, Method::Fast, true, &|_| {})
+    });
     let r = render_with(&scene, Method::Fast, true, &|_| {});
     let t_analysis = time(lo, hi, d, || scaena::analysis::analyse(&scene, &r));
     let analysis = scaena::analysis::analyse(&scene, &r);
@@ -231,14 +321,21 @@ fn phases(out: &mut String, b: &Budget) -> Result<()> {
     let results = scaena::report::results::results(&scene, analysis.clone());
     let sr = r.surfaces.first().context("no surface")?;
     let surface = scene.surfaces.first().context("no surface")?;
-    let t_png = time(lo, hi, d, || scaena::encode::surface_png(sr, scene.settings.exposure));
+    let t_png = time(lo, hi, d, || {
+        scaena::encode::surface_png(sr, scene.settings.exposure)
+    });
     let t_npy = time(lo, hi, d, || scaena::encode::surface_npy(sr));
     let t_csv = time(lo, hi, d, || scaena::encode::surface_csv(surface, sr));
-    let t_svg = time(lo, hi, d, || scaena::figures::scene_figure(&scene, &r, &results.analysis, &scene.name));
+    let t_svg = time(lo, hi, d, || {
+        scaena::figures::scene_figure(&scene, &r, &results.analysis, &scene.name)
+    });
     let rows = [
         ("parse + resolve the scene", t_resolve),
         ("shading (render without occluders)", t_shading),
-        ("visibility (render − shading)", t_render.saturating_sub(t_shading)),
+        (
+            "visibility (render − shading)",
+            t_render.saturating_sub(t_shading),
+        ),
         ("analysis", t_analysis),
         ("results JSON", t_json),
         ("PNG encoding", t_png),
@@ -247,11 +344,19 @@ fn phases(out: &mut String, b: &Budget) -> Result<()> {
         ("SVG figure (with its embedded PNG)", t_svg),
     ];
     let total: Duration = rows.iter().map(|r| r.1).sum();
-    let _ = writeln!(out, "## Where the time goes: note-b 800x400x64, in-process, no file writes\n");
+    let _ = writeln!(
+        out,
+        "## Where the time goes: note-b 800x400x64, in-process, no file writes\n"
+    );
     let _ = writeln!(out, "| step | ms | share |");
     let _ = writeln!(out, "|---|---:|---:|");
     for (name, t) in rows {
-        let _ = writeln!(out, "| {name} | {:.2} | {:.0} % |", ms(t), 100.0 * t.as_secs_f64() / total.as_secs_f64());
+        let _ = writeln!(
+            out,
+            "| {name} | {:.2} | {:.0} % |",
+            ms(t),
+            100.0 * t.as_secs_f64() / total.as_secs_f64()
+        );
     }
     let _ = writeln!(out, "| total | {:.2} | |", ms(total));
     out.push('\n');

@@ -59,27 +59,45 @@ pub fn render_cmd(
     pb.finish_and_clear();
     let analysis = scaena::analysis::analyse(&scene, &r);
     let results = scaena::report::results::results(&scene, analysis);
-    let results_json = serde_json::to_string_pretty(&results).context("results JSON")?;
     let stem = file_stem(&scene.name);
+    // Encode every output in parallel; each is independent of the others.
+    let ((results_json, figure), encoded) = rayon::join(
+        || {
+            rayon::join(
+                || serde_json::to_string_pretty(&results),
+                || scaena::figures::scene_figure(&scene, &r, &results.analysis, &scene.name),
+            )
+        },
+        || {
+            use rayon::prelude::*;
+            r.surfaces
+                .par_iter()
+                .map(|sr| {
+                    let surface = &scene.surfaces[sr.surface];
+                    let base = format!("{stem}_{}", file_stem(&surface.label));
+                    let (png, (npy, csv)) = rayon::join(
+                        || scaena::encode::surface_png(sr, scene.settings.exposure),
+                        || {
+                            rayon::join(
+                                || scaena::encode::surface_npy(sr),
+                                || scaena::encode::surface_csv(surface, sr),
+                            )
+                        },
+                    );
+                    png.map(|png| (base, png, npy, csv))
+                })
+                .collect::<Result<Vec<_>, String>>()
+        },
+    );
+    let results_json = results_json.context("results JSON")?;
     let mut files = Outputs::default();
-    for sr in &r.surfaces {
-        let surface = &scene.surfaces[sr.surface];
-        let base = format!("{stem}_{}", file_stem(&surface.label));
-        files.add(
-            format!("{base}.png"),
-            scaena::encode::surface_png(sr, scene.settings.exposure).map_err(|e| anyhow!(e))?,
-        );
-        files.add(format!("{base}.npy"), scaena::encode::surface_npy(sr));
-        files.add(
-            format!("{base}.csv"),
-            scaena::encode::surface_csv(surface, sr),
-        );
+    for (base, png, npy, csv) in encoded.map_err(|e| anyhow!(e))? {
+        files.add(format!("{base}.png"), png);
+        files.add(format!("{base}.npy"), npy);
+        files.add(format!("{base}.csv"), csv);
     }
     files.add(format!("{stem}_results.json"), results_json.clone());
-    files.add(
-        format!("{stem}.svg"),
-        scaena::figures::scene_figure(&scene, &r, &results.analysis, &scene.name),
-    );
+    files.add(format!("{stem}.svg"), figure);
     let written = files.commit(out)?;
     if json {
         println!("{results_json}");

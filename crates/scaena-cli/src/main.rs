@@ -1,6 +1,7 @@
 //! `scaena`: the command-line tool. Thin: parse arguments, read files, call
 //! the library, write outputs atomically.
 
+mod bench;
 mod io;
 mod progress;
 
@@ -16,7 +17,8 @@ Examples:
   scaena render scenes/note_c.toml --out out/c --json
   scaena check my_stage.toml            validate a scene file
   scaena serve note-b                   open the interactive Lab at http://127.0.0.1:8135/
-  scaena presets                        list the built-in scenes";
+  scaena presets                        list the built-in scenes
+  scaena bench --quick                  measure render speed against the naive loop";
 
 #[derive(Parser)]
 #[command(name = "scaena", version, about = "SCAENA — a physically based stage-lighting laboratory", after_help = EXAMPLES)]
@@ -64,6 +66,15 @@ enum Command {
     Check {
         /// A scene file (.toml or .json) or a preset name.
         scene: String,
+    },
+    /// Measure render speed against the naive reference loop and print a table.
+    #[command(
+        after_help = "Examples:\n  scaena bench           the full table (takes a few minutes)\n  scaena bench --quick   small sizes only"
+    )]
+    Bench {
+        /// Small sizes only (seconds instead of minutes).
+        #[arg(long)]
+        quick: bool,
     },
     /// List the built-in scenes.
     Presets,
@@ -130,6 +141,10 @@ fn run(cli: Cli) -> Result<()> {
             commands::render_cmd(&scene, &out, size, subsources, json)
         }
         Command::Check { scene } => commands::check(&scene),
+        Command::Bench { quick } => {
+            print!("{}", bench::run(quick)?);
+            Ok(())
+        }
         Command::Presets => {
             for p in scaena::presets::PRESETS {
                 println!("{:<16} {}", p.name, p.summary);

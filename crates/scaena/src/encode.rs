@@ -23,6 +23,7 @@ pub fn png_rgb8(pixels: &[u8], nx: usize, ny: usize) -> Result<Vec<u8>, String> 
         enc.set_color(png::ColorType::Rgb);
         enc.set_depth(png::BitDepth::Eight);
         enc.set_source_srgb(png::SrgbRenderingIntent::Perceptual);
+        enc.set_compression(png::Compression::Fast);
         let mut wr = enc.write_header().map_err(|e| e.to_string())?;
         wr.write_image_data(pixels).map_err(|e| e.to_string())?;
         wr.finish().map_err(|e| e.to_string())?;
@@ -35,8 +36,12 @@ pub fn png_rgb8(pixels: &[u8], nx: usize, ny: usize) -> Result<Vec<u8>, String> 
 /// # Errors
 /// See [`png_rgb8`].
 pub fn surface_png(sr: &SurfaceRender, exposure: f64) -> Result<Vec<u8>, String> {
-    let tone = crate::tonemap::tonemap_rgb(&sr.rgb, exposure);
-    png_rgb8(&crate::tonemap::to_srgb8(&tone), sr.nx, sr.ny)
+    let px: Vec<u8> = sr
+        .rgb
+        .iter()
+        .map(|&x| crate::tonemap::srgb8(crate::tonemap::reinhard(f64::from(x) * exposure) as f32))
+        .collect();
+    png_rgb8(&px, sr.nx, sr.ny)
 }
 
 /// NumPy `.npy` (format 1.0) of float32 data with the given C-order shape.
@@ -82,7 +87,7 @@ fn world_axis(a: glam::DVec3) -> Option<usize> {
 /// `x_m,y_m,z_m,r,g,b`.
 #[must_use]
 pub fn surface_csv(surface: &Surface, sr: &SurfaceRender) -> String {
-    use std::fmt::Write;
+    use rayon::prelude::*;
     const NAMES: [&str; 3] = ["x_m", "y_m", "z_m"];
     let axes: Vec<usize> = match (world_axis(surface.u), world_axis(surface.v)) {
         (Some(a), Some(b)) => {
@@ -92,23 +97,81 @@ pub fn surface_csv(surface: &Surface, sr: &SurfaceRender) -> String {
         }
         _ => vec![0, 1, 2],
     };
-    let mut s = String::with_capacity(sr.nx * sr.ny * 48);
+    let mut head = String::new();
     for &k in &axes {
-        s.push_str(NAMES[k]);
-        s.push(',');
+        head.push_str(NAMES[k]);
+        head.push(',');
     }
-    s.push_str("r,g,b\n");
-    for r in 0..sr.ny {
-        for c in 0..sr.nx {
-            let p = surface.pixel_centre(r, c);
-            let i = 3 * (r * sr.nx + c);
-            for &k in &axes {
-                let _ = write!(s, "{:.5},", p[k]);
+    head.push_str("r,g,b\n");
+    // Coordinates to 0.01 mm (pixel centres are exact to that), formatted once
+    // per row and per column where the axis follows only one of them.
+    let fmt = |v: f64| {
+        let v = (v * 1e5).round() / 1e5;
+        ryu::Buffer::new()
+            .format(if v == 0.0 { 0.0 } else { v })
+            .to_string()
+    };
+    let aligned = axes.len() == 2;
+    let along_u = |k: usize| world_axis(surface.u) == Some(k);
+    let col_txt: Vec<String> = (0..sr.nx)
+        .map(|c| {
+            let p = surface.pixel_centre(0, c);
+            axes.iter()
+                .filter(|&&k| aligned && along_u(k))
+                .map(|&k| fmt(p[k]))
+                .collect::<Vec<_>>()
+                .join(",")
+        })
+        .collect();
+    let row_txt: Vec<String> = (0..sr.ny)
+        .map(|r| {
+            let p = surface.pixel_centre(r, 0);
+            axes.iter()
+                .filter(|&&k| aligned && !along_u(k))
+                .map(|&k| fmt(p[k]))
+                .collect::<Vec<_>>()
+                .join(",")
+        })
+        .collect();
+    let u_first = aligned && along_u(axes[0]);
+    let rows: Vec<String> = (0..sr.ny)
+        .into_par_iter()
+        .map(|r| {
+            let mut s = String::with_capacity(sr.nx * 48);
+            let mut buf = ryu::Buffer::new();
+            for c in 0..sr.nx {
+                if aligned {
+                    let (a, b) = if u_first {
+                        (&col_txt[c], &row_txt[r])
+                    } else {
+                        (&row_txt[r], &col_txt[c])
+                    };
+                    s.push_str(a);
+                    s.push(',');
+                    s.push_str(b);
+                    s.push(',');
+                } else {
+                    let p = surface.pixel_centre(r, c);
+                    for &k in &axes {
+                        s.push_str(&fmt(p[k]));
+                        s.push(',');
+                    }
+                }
+                let i = 3 * (r * sr.nx + c);
+                for ch in 0..3 {
+                    s.push_str(buf.format(sr.rgb[i + ch]));
+                    s.push(if ch == 2 { '\n' } else { ',' });
+                }
             }
-            let _ = writeln!(s, "{:e},{:e},{:e}", sr.rgb[i], sr.rgb[i + 1], sr.rgb[i + 2]);
-        }
+            s
+        })
+        .collect();
+    let mut out = String::with_capacity(head.len() + rows.iter().map(String::len).sum::<usize>());
+    out.push_str(&head);
+    for r in rows {
+        out.push_str(&r);
     }
-    s
+    out
 }
 
 /// Standard base64 (for data URIs in self-contained SVG and HTML).

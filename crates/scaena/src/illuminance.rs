@@ -201,8 +201,15 @@ struct Solid {
 
 fn aabb(shape: &Shape) -> (DVec3, DVec3) {
     match *shape {
-        Shape::Sphere { centre_m, radius_m } => (centre_m - DVec3::splat(radius_m), centre_m + DVec3::splat(radius_m)),
-        Shape::Cylinder { base_m, radius_m, height_m } => (
+        Shape::Sphere { centre_m, radius_m } => (
+            centre_m - DVec3::splat(radius_m),
+            centre_m + DVec3::splat(radius_m),
+        ),
+        Shape::Cylinder {
+            base_m,
+            radius_m,
+            height_m,
+        } => (
             base_m - DVec3::new(radius_m, 0.0, radius_m),
             base_m + DVec3::new(radius_m, height_m, radius_m),
         ),
@@ -218,7 +225,13 @@ fn solids_of(scene: &Scene) -> Vec<Solid> {
         .map(|sh| {
             let (centre, radius) = bounding_sphere(sh);
             let (lo, hi) = aabb(sh);
-            Solid { shape: sh.clone(), centre, radius, lo, hi }
+            Solid {
+                shape: sh.clone(),
+                centre,
+                radius,
+                lo,
+                hi,
+            }
         })
         .collect()
 }
@@ -227,7 +240,11 @@ fn solids_of(scene: &Scene) -> Vec<Solid> {
 fn dist2_point_segment(c: DVec3, a: DVec3, b: DVec3) -> f64 {
     let ab = b - a;
     let l2 = ab.length_squared();
-    let t = if l2 > 0.0 { ((c - a).dot(ab) / l2).clamp(0.0, 1.0) } else { 0.0 };
+    let t = if l2 > 0.0 {
+        ((c - a).dot(ab) / l2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
     (a + t * ab - c).length_squared()
 }
 
@@ -294,7 +311,11 @@ fn shade_panel(
             e += c;
         }
     }
-    if u > 0.0 { (u, (e / u).clamp(0.0, 1.0)) } else { (0.0, 1.0) }
+    if u > 0.0 {
+        (u, (e / u).clamp(0.0, 1.0))
+    } else {
+        (0.0, 1.0)
+    }
 }
 
 // ---------------------------------------------------------------------------
@@ -332,12 +353,22 @@ fn shade_naive<T: Tally>(
                 return (u, 1.0);
             }
             let (e1, e2) = orthonormal_basis(seen.w);
-            let clear = offsets.iter().filter(|[a, b]| !blocked(s + *radius_m * (*a * e1 + *b * e2))).count();
+            let clear = offsets
+                .iter()
+                .filter(|[a, b]| !blocked(s + *radius_m * (*a * e1 + *b * e2)))
+                .count();
             (u, clear as f64 / offsets.len() as f64)
         }
-        Pattern::Panel { normal, points } => {
-            shade_panel(source.intensity, seen.f, *normal, points, p, n, epsilon_m2, |_, q| blocked(q))
-        }
+        Pattern::Panel { normal, points } => shade_panel(
+            source.intensity,
+            seen.f,
+            *normal,
+            points,
+            p,
+            n,
+            epsilon_m2,
+            |_, q| blocked(q),
+        ),
     }
 }
 
@@ -360,13 +391,23 @@ enum Cone {
 /// with a ball of radius d).
 fn inflate(shape: &Shape, d: f64) -> Shape {
     match *shape {
-        Shape::Sphere { centre_m, radius_m } => Shape::Sphere { centre_m, radius_m: radius_m + d },
-        Shape::Cylinder { base_m, radius_m, height_m } => Shape::Cylinder {
+        Shape::Sphere { centre_m, radius_m } => Shape::Sphere {
+            centre_m,
+            radius_m: radius_m + d,
+        },
+        Shape::Cylinder {
+            base_m,
+            radius_m,
+            height_m,
+        } => Shape::Cylinder {
             base_m: base_m - DVec3::new(0.0, d, 0.0),
             radius_m: radius_m + d,
             height_m: height_m + 2.0 * d,
         },
-        Shape::Box { min_m, max_m } => Shape::Box { min_m: min_m - DVec3::splat(d), max_m: max_m + DVec3::splat(d) },
+        Shape::Box { min_m, max_m } => Shape::Box {
+            min_m: min_m - DVec3::splat(d),
+            max_m: max_m + DVec3::splat(d),
+        },
     }
 }
 
@@ -375,7 +416,11 @@ fn inflate(shape: &Shape, d: f64) -> Shape {
 fn depth(shape: &Shape, x: DVec3) -> f64 {
     match *shape {
         Shape::Sphere { centre_m, radius_m } => radius_m - (x - centre_m).length(),
-        Shape::Cylinder { base_m, radius_m, height_m } => {
+        Shape::Cylinder {
+            base_m,
+            radius_m,
+            height_m,
+        } => {
             let radial = radius_m - (x.x - base_m.x).hypot(x.z - base_m.z);
             radial.min(x.y - base_m.y).min(base_m.y + height_m - x.y)
         }
@@ -393,9 +438,15 @@ fn deep_param(shape: &Shape, p: DVec3, d: DVec3) -> f64 {
     match *shape {
         Shape::Sphere { centre_m, .. } => {
             let l2 = d.length_squared();
-            if l2 > 0.0 { ((centre_m - p).dot(d) / l2).clamp(0.0, 1.0) } else { 0.0 }
+            if l2 > 0.0 {
+                ((centre_m - p).dot(d) / l2).clamp(0.0, 1.0)
+            } else {
+                0.0
+            }
         }
-        Shape::Cylinder { base_m, height_m, .. } => {
+        Shape::Cylinder {
+            base_m, height_m, ..
+        } => {
             // Where the y slab holds the segment...
             let (mut lo, mut hi) = (0.0f64, 1.0f64);
             if d.y != 0.0 {
@@ -409,11 +460,19 @@ fn deep_param(shape: &Shape, p: DVec3, d: DVec3) -> f64 {
             }
             // ... the closest approach to the axis.
             let a = d.x * d.x + d.z * d.z;
-            let t = if a > 0.0 { -((p.x - base_m.x) * d.x + (p.z - base_m.z) * d.z) / a } else { 0.5 * (lo + hi) };
+            let t = if a > 0.0 {
+                -((p.x - base_m.x) * d.x + (p.z - base_m.z) * d.z) / a
+            } else {
+                0.5 * (lo + hi)
+            };
             let mid = 0.5 * (lo + hi);
             // Pull towards the middle of the slab when the axis is far from it.
             let t = t.clamp(lo, hi);
-            if (t - mid).abs() > 0.25 * (hi - lo) { 0.5 * (t + mid) } else { t }
+            if (t - mid).abs() > 0.25 * (hi - lo) {
+                0.5 * (t + mid)
+            } else {
+                t
+            }
         }
         Shape::Box { min_m, max_m } => {
             let (mut lo, mut hi) = (0.0f64, 1.0f64);
@@ -470,48 +529,65 @@ fn classify(so: &Solid, p: DVec3, q: DVec3, rad: f64, m: f64) -> Cone {
     Cone::Undecided
 }
 
-/// Which displacements of a segment can change a clearance bound.
+/// What a clearance bound rests on (see [`Bounds`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Dep {
-    /// Only horizontal ones (a vertical cylinder's radial margin).
-    Xz,
-    /// Only vertical ones (its axial margin).
-    Y,
-    Both,
+enum Kind {
+    /// A sphere: `a` is the clearance G itself; any displacement moves it.
+    Iso,
+    /// A vertical cylinder's least radial margin `a` along the segment: the
+    /// segment misses the cylinder if it is positive, at any height, so
+    /// only horizontal displacements move it. `b`: the axial margin there.
+    Radial,
+    /// Its least axial margin `b` (the segment misses the slab if it is
+    /// positive); `a`: the radial margin there.
+    Axial,
+    /// Both margins at one parameter between the two minima: the segment
+    /// misses if both are positive (one of A, B falls and the other rises
+    /// around that point, so one of them stays above its value at every
+    /// parameter); the point is inside if both are negative.
+    Pair,
 }
 
-/// Bounds on the clearance G of a segment from a solid (see [`clearance`]).
+/// Clearance bounds of a segment from a solid: signed margins at the
+/// segment point of parameter `t` (a cylinder: radial A = ρ − r, axial
+/// B = |y − y_c| − h/2, and sd ≥ max(A, B) with equality inside; a sphere:
+/// the signed distance, in both), chosen as `kind` says.
 #[derive(Debug, Clone, Copy)]
 struct Bounds {
-    /// L ≤ G, a bound that moves only with displacements of kind `lo_dep`.
-    lo: f64,
-    lo_dep: Dep,
-    /// The deepest point found, at parameter `t_hi`: its signed margins to
-    /// the solid's constraints (a cylinder: radial `hi_a`, axial `hi_b`; a
-    /// sphere: both its signed distance). When both are negative the point
-    /// is inside, so G ≤ max(hi_a, hi_b).
-    hi_a: f64,
-    hi_b: f64,
-    t_hi: f64,
+    kind: Kind,
+    a: f64,
+    b: f64,
+    t: f64,
 }
 
-/// Bounds on the clearance G of the segment p → q from a solid: G is the
-/// least signed distance (negative inside) from a point of the segment to
-/// the solid. None for boxes (tested exactly). G is 1-Lipschitz: moving every point of the
-/// segment by at most D changes it by at most D, which is what lets a
-/// sub-source keep its verdict from one pixel to the next.
+/// Clearance bounds of the segment p → q from a solid (None for boxes,
+/// tested exactly). The clearance G, the least signed distance from a
+/// point of the segment to the solid, is 1-Lipschitz: moving every point of
+/// the segment by at most D changes it by at most D, which is what lets a
+/// verdict be kept from one pixel to the next.
 fn clearance(shape: &Shape, p: DVec3, q: DVec3) -> Option<Bounds> {
     let d = q - p;
     match *shape {
         Shape::Sphere { centre_m, radius_m } => {
             let l2 = d.length_squared();
-            let t = if l2 > 0.0 { ((centre_m - p).dot(d) / l2).clamp(0.0, 1.0) } else { 0.0 };
+            let t = if l2 > 0.0 {
+                ((centre_m - p).dot(d) / l2).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
             let g = (p + t * d - centre_m).length() - radius_m;
-            Some(Bounds { lo: g, lo_dep: Dep::Both, hi_a: g, hi_b: g, t_hi: t })
+            Some(Bounds {
+                kind: Kind::Iso,
+                a: g,
+                b: g,
+                t,
+            })
         }
-        Shape::Cylinder { base_m, radius_m, height_m } => {
-            // sd ≥ max(A, B) with A = radial − r, B = |y − y_c| − h/2, equal
-            // inside; both convex along the segment.
+        Shape::Cylinder {
+            base_m,
+            radius_m,
+            height_m,
+        } => {
             let (ox, oz) = (p.x - base_m.x, p.z - base_m.z);
             let hh = 0.5 * height_m;
             let yc = base_m.y + hh;
@@ -521,22 +597,45 @@ fn clearance(shape: &Shape, p: DVec3, q: DVec3) -> Option<Bounds> {
             };
             let fb = |t: f64| (p.y + t * d.y - yc).abs() - hh;
             let alpha = d.x * d.x + d.z * d.z;
-            let ta = if alpha > 0.0 { (-(ox * d.x + oz * d.z) / alpha).clamp(0.0, 1.0) } else { 0.0 };
+            let ta = if alpha > 0.0 {
+                (-(ox * d.x + oz * d.z) / alpha).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
             let (a_ta, b_ta) = (fa(ta), fb(ta));
             if a_ta >= b_ta {
-                // L = min A: only the radial (horizontal) position matters.
-                return Some(Bounds { lo: a_ta, lo_dep: Dep::Xz, hi_a: a_ta, hi_b: b_ta, t_hi: ta });
+                // max(A, B) is least where A is.
+                return Some(Bounds {
+                    kind: Kind::Radial,
+                    a: a_ta,
+                    b: b_ta,
+                    t: ta,
+                });
             }
-            let tb = if d.y != 0.0 { ((yc - p.y) / d.y).clamp(0.0, 1.0) } else { 0.0 };
+            let tb = if d.y != 0.0 {
+                ((yc - p.y) / d.y).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
             let (a_tb, b_tb) = (fa(tb), fb(tb));
             if b_tb >= a_tb {
-                return Some(Bounds { lo: b_tb, lo_dep: Dep::Y, hi_a: a_tb, hi_b: b_tb, t_hi: tb });
+                return Some(Bounds {
+                    kind: Kind::Axial,
+                    a: a_tb,
+                    b: b_tb,
+                    t: tb,
+                });
             }
-            // Between ta and tb one of A, B rises while the other falls, so
-            // for any τ there min(A(τ), B(τ)) ≤ G. Take τ at the crossing,
-            // where B = λt + μ' is linear: radial(t) = λt + μ' + r.
+            // Between ta and tb one of A, B rises while the other falls; B is
+            // linear there, B = λt + μ'. Any τ between gives a valid pair;
+            // take the crossing A = B (the deepest point, or the one farthest
+            // out), i.e. radial(τ) = λτ + μ' + r.
             let (t_lo, t_hi) = if ta < tb { (ta, tb) } else { (tb, ta) };
-            let sigma = if p.y + ta * d.y - yc >= 0.0 { 1.0 } else { -1.0 };
+            let sigma = if p.y + ta * d.y - yc >= 0.0 {
+                1.0
+            } else {
+                -1.0
+            };
             let lam = sigma * d.y;
             let mu = sigma * (p.y - yc) - hh + radius_m;
             let qa = alpha - lam * lam;
@@ -547,15 +646,29 @@ fn clearance(shape: &Shape, p: DVec3, q: DVec3) -> Option<Bounds> {
                 let disc = (qb * qb - qa * qc).max(0.0).sqrt();
                 let r1 = (-qb - disc) / qa;
                 let r2 = (-qb + disc) / qa;
-                if (t_lo..=t_hi).contains(&r1) { r1 } else if (t_lo..=t_hi).contains(&r2) { r2 } else { mid }
+                if (t_lo..=t_hi).contains(&r1) {
+                    r1
+                } else if (t_lo..=t_hi).contains(&r2) {
+                    r2
+                } else {
+                    mid
+                }
             } else if qb != 0.0 {
                 -qc / (2.0 * qb)
             } else {
                 mid
             };
-            let tau = if tau.is_finite() { tau.clamp(t_lo, t_hi) } else { mid };
-            let (a, b) = (fa(tau), fb(tau));
-            Some(Bounds { lo: a.min(b), lo_dep: Dep::Both, hi_a: a, hi_b: b, t_hi: tau })
+            let tau = if tau.is_finite() {
+                tau.clamp(t_lo, t_hi)
+            } else {
+                mid
+            };
+            Some(Bounds {
+                kind: Kind::Pair,
+                a: fa(tau),
+                b: fb(tau),
+                t: tau,
+            })
         }
         Shape::Box { .. } => None,
     }
@@ -587,12 +700,24 @@ fn box_range(lo: DVec3, hi: DVec3, o: DVec3, dir: DVec3) -> (f64, f64) {
 /// plane, p = x + (λ − 1)(x − q) and λ − 1 = (h_x − h_p)/(h_q − h_x), bounded
 /// by interval arithmetic. When the box reaches the height of the source
 /// (or the source reaches the plane) the shadow is unbounded: every pixel.
-fn shadow_rect(surface: &Surface, s: DVec3, rad: f64, lo: DVec3, hi: DVec3, m: f64) -> Option<Rect> {
+fn shadow_rect(
+    surface: &Surface,
+    s: DVec3,
+    rad: f64,
+    lo: DVec3,
+    hi: DVec3,
+    m: f64,
+) -> Option<Rect> {
     let (nx, ny) = (surface.nx, surface.ny);
     if nx == 0 || ny == 0 {
         return None;
     }
-    let all = Some(Rect { r0: 0, r1: ny - 1, c0: 0, c1: (nx - 1) as u32 });
+    let all = Some(Rect {
+        r0: 0,
+        r1: ny - 1,
+        c0: 0,
+        c1: (nx - 1) as u32,
+    });
     let o = surface.centre_m;
     let hs = (s - o).dot(surface.normal);
     let (hq_min, hq_max) = (hs - rad, hs + rad);
@@ -612,7 +737,12 @@ fn shadow_rect(surface: &Surface, s: DVec3, rad: f64, lo: DVec3, hi: DVec3, m: f
         let (x_lo, x_hi) = box_range(lo, hi, o, dir);
         let sa = (s - o).dot(dir);
         let (d_lo, d_hi) = (x_lo - sa - rad, x_hi - sa + rad);
-        let pr = [lam_min * d_lo, lam_min * d_hi, lam_max * d_lo, lam_max * d_hi];
+        let pr = [
+            lam_min * d_lo,
+            lam_min * d_hi,
+            lam_max * d_lo,
+            lam_max * d_hi,
+        ];
         let p_lo = pr.iter().copied().fold(f64::INFINITY, f64::min);
         let p_hi = pr.iter().copied().fold(f64::NEG_INFINITY, f64::max);
         let slack = 4.0 * m * (1.0 + lam_max);
@@ -637,7 +767,12 @@ fn shadow_rect(surface: &Surface, s: DVec3, rad: f64, lo: DVec3, hi: DVec3, m: f
     };
     let (c0, c1) = index(c_lo, c_hi, nx)?;
     let (r0, r1) = index(r_lo, r_hi, ny)?;
-    Some(Rect { r0, r1, c0: c0 as u32, c1: c1 as u32 })
+    Some(Rect {
+        r0,
+        r1,
+        c0: c0 as u32,
+        c1: c1 as u32,
+    })
 }
 
 /// One source on one surface, prepared for the fast method.
@@ -665,7 +800,9 @@ impl<'a> Plan<'a> {
         let mut scale = surface.centre_m.abs().max_element() + surface.width_m + surface.height_m;
         scale = scale.max(source.position_m.abs().max_element() + reach_m);
         for so in solids {
-            scale = scale.max(so.lo.abs().max_element()).max(so.hi.abs().max_element());
+            scale = scale
+                .max(so.lo.abs().max_element())
+                .max(so.hi.abs().max_element());
         }
         let margin_m = 1.0e-6 * (1.0 + scale);
         let rects = solids
@@ -685,12 +822,28 @@ impl<'a> Plan<'a> {
             .map(|so| {
                 let (h_lo, h_hi) = box_range(so.lo, so.hi, o, surface.normal);
                 let c = 4.0 * margin_m;
-                let t0 = if hs + reach_m > 0.0 { ((h_lo - c) / (hs + reach_m)).clamp(0.0, 1.0) } else { 0.0 };
-                let t1 = if hs - reach_m > c { ((h_hi + c) / (hs - reach_m)).clamp(0.0, 1.0) } else { 1.0 };
+                let t0 = if hs + reach_m > 0.0 {
+                    ((h_lo - c) / (hs + reach_m)).clamp(0.0, 1.0)
+                } else {
+                    0.0
+                };
+                let t1 = if hs - reach_m > c {
+                    ((h_hi + c) / (hs - reach_m)).clamp(0.0, 1.0)
+                } else {
+                    1.0
+                };
                 if t0 <= t1 { [t0, t1] } else { [0.0, 1.0] }
             })
             .collect();
-        Plan { source, pattern, reach_m, margin_m, rects, subsources, t_range }
+        Plan {
+            source,
+            pattern,
+            reach_m,
+            margin_m,
+            rects,
+            subsources,
+            t_range,
+        }
     }
 }
 
@@ -715,7 +868,10 @@ struct Cert {
 }
 
 impl Cert {
-    const EXPIRED: Cert = Cert { blocked: false, t: [f64::NEG_INFINITY; 3] };
+    const EXPIRED: Cert = Cert {
+        blocked: false,
+        t: [f64::NEG_INFINITY; 3],
+    };
 
     #[inline]
     fn holds(&self, dx: f64, dy: f64) -> bool {
@@ -724,72 +880,28 @@ impl Cert {
 }
 
 /// A certified verdict from clearance bounds, for segments that may lie
-/// `ext_lo` (any of them) or `ext_hi` (at the deepest point) away from the
-/// one bounded; `split` when the solid's radial and axial margins may be
-/// tracked apart (vertical cylinders). `dx`, `dy`: current displacement
-/// sums of the solid.
+/// `ext_lo` (any of them) or `ext_hi` (at the bounded point) away from the
+/// one bounded. `dx`, `dy`: current displacement sums of the solid.
 #[inline]
-fn certify(b: &Bounds, split: bool, ext_lo: f64, ext_hi: f64, m: f64, dx: f64, dy: f64) -> Option<Cert> {
-    if b.lo - ext_lo > m {
-        let room = b.lo - ext_lo - m;
-        let t = match b.lo_dep {
-            Dep::Xz => [dx + room, FOREVER, FOREVER],
-            Dep::Y => [FOREVER, dy + room, FOREVER],
-            Dep::Both => [FOREVER, FOREVER, dx + dy + room],
-        };
-        return Some(Cert { blocked: false, t });
-    }
-    if b.hi_a.max(b.hi_b) + ext_hi < -m {
-        let (ra, rb) = (-(b.hi_a + ext_hi) - m, -(b.hi_b + ext_hi) - m);
-        let t = if split { [dx + ra, dy + rb, FOREVER] } else { [FOREVER, FOREVER, dx + dy + ra.min(rb)] };
-        return Some(Cert { blocked: true, t });
-    }
-    None
-}
-
-/// How far the lines of sight have moved along the walk, as sums over the
-/// pixels visited, split into horizontal (xz) and vertical (y) parts: of
-/// |Δp| (the receiving point) and of |Δq| (a sub-source: for a disc at most
-/// R (|Δe₁| + |Δe₂|) per part; a panel's or the centre's do not move).
-/// Between two pixels of the walk, the point at parameter t of a segment
-/// p → q moves by at most (1 − t) Δp_sum + t Δq_sum in each part.
-#[derive(Default)]
-struct Path {
-    px: f64,
-    py: f64,
-    qx: f64,
-    qy: f64,
-    p: Option<DVec3>,
-    e: Option<(DVec3, DVec3)>,
+fn certify(b: &Bounds, ext_lo: f64, ext_hi: f64, m: f64, dx: f64, dy: f64) -> Option<Cert> {
+    let (ca, cb) = (b.a - ext_lo - m, b.b - ext_lo - m);
+    let (ia, ib) = (-(b.a + ext_hi) - m, -(b.b + ext_hi) - m);
+    let (blocked, t) = match b.kind {
+        Kind::Iso if ca > 0.0 => (false, [FOREVER, FOREVER, dx + dy + ca]),
+        Kind::Iso if ia > 0.0 => (true, [FOREVER, FOREVER, dx + dy + ia]),
+        Kind::Radial if ca > 0.0 => (false, [dx + ca, FOREVER, FOREVER]),
+        Kind::Axial if cb > 0.0 => (false, [FOREVER, dy + cb, FOREVER]),
+        Kind::Pair if ca > 0.0 && cb > 0.0 => (false, [dx + ca, dy + cb, FOREVER]),
+        Kind::Radial | Kind::Axial | Kind::Pair if ia > 0.0 && ib > 0.0 => {
+            (true, [dx + ia, dy + ib, FOREVER])
+        }
+        _ => return None,
+    };
+    Some(Cert { blocked, t })
 }
 
 fn xz_y(v: DVec3) -> (f64, f64) {
     ((v.x * v.x + v.z * v.z).sqrt(), v.y.abs())
-}
-
-impl Path {
-    fn visit(&mut self, p: DVec3) {
-        if let Some(last) = self.p {
-            let (h, v) = xz_y(p - last);
-            self.px += h * (1.0 + 1.0e-9);
-            self.py += v * (1.0 + 1.0e-9);
-        }
-        self.p = Some(p);
-    }
-    fn turn(&mut self, e1: DVec3, e2: DVec3, rad: f64) {
-        if let Some((l1, l2)) = self.e {
-            let (h1, v1) = xz_y(e1 - l1);
-            let (h2, v2) = xz_y(e2 - l2);
-            self.qx += rad * (h1 + h2) * (1.0 + 1.0e-9);
-            self.qy += rad * (v1 + v2) * (1.0 + 1.0e-9);
-        }
-        self.e = Some((e1, e2));
-    }
-    /// Displacement sums (dx, dy) for a solid with t-range [t0, t1].
-    #[inline]
-    fn moved(&self, [t0, t1]: [f64; 2]) -> (f64, f64) {
-        ((1.0 - t0) * self.px + t1 * self.qx, (1.0 - t0) * self.py + t1 * self.qy)
-    }
 }
 
 /// Outcome of classifying a pixel's cone against every candidate solid.
@@ -800,90 +912,316 @@ enum Verdict {
     Undecided,
 }
 
-/// Walks the pixels of one strip in a continuous path (boustrophedon),
-/// keeping certified verdicts from pixel to pixel.
+/// One pixel of a strip's walk.
+#[derive(Debug, Clone, Copy)]
+struct Step {
+    r: u32,
+    c: u32,
+    /// Index of the walk's line (column or row) in `Walker::lines`.
+    line: u32,
+    p: DVec3,
+    /// Whether the source sends light here (else nothing to do).
+    lit: bool,
+    /// The source's directional factor here (panels).
+    f: f64,
+    /// The disc's basis here (discs).
+    e1: DVec3,
+    e2: DVec3,
+}
+
+/// The solids of one line of the walk: `solids[a..b]` of the walker.
+#[derive(Debug, Clone, Copy)]
+struct Line {
+    a: u32,
+    b: u32,
+}
+
+/// End of a bucket list.
+const NIL: u32 = u32::MAX;
+
+/// The visibility pass over one strip of the surface.
 ///
-/// Both memos rest on the clearance G of a segment from a solid being
-/// 1-Lipschitz: a verdict proved at one pixel with room |G| − m holds while
-/// the segment points near the solid (parameters in the solid's t-range)
-/// have moved less than that room. For a vertical cylinder the radial and
-/// the axial margins are followed apart, so that moving along a cylinder's
-/// axis does not spend its radial room.
+/// The strip's pixels are walked in one continuous path (boustrophedon,
+/// along the surface axis nearest to vertical), and every verdict proved at
+/// one pixel is kept for as long as it provably holds. That rests on the
+/// clearance G of a segment from a solid being 1-Lipschitz: a verdict
+/// proved with room |G| − m holds while the segment points near the solid
+/// (parameters in the solid's t-range [t₀, t₁]) have moved less than that.
+/// Along the walk the points at parameter t of a segment p → q move by at
+/// most (1 − t) Δp + t Δq, summed over the steps; `sums` holds those
+/// sums (prefix sums per step) split into horizontal (xz) and
+/// vertical (y) parts, so that moving along a vertical cylinder does not
+/// spend its radial room. q is a sub-source: a disc's moves by at most
+/// R (|Δe₁| + |Δe₂|) per part; a panel's do not move.
 ///
 /// - `cone`: per solid, its verdict on the cone from the pixel to the whole
-///   source;
-/// - `tx`/`ty`/`ts`/`bits`: per solid and sub-source, its verdict on that
-///   one line of sight (`bits`: hidden or not).
+///   source, checked at every pixel;
+/// - per solid and sub-source, its verdict on that one line of sight:
+///   `bits` (hidden or not). When a verdict is proved, the step where it
+///   expires is found at once (the sums are known ahead), and the entry
+///   waits in that step's bucket; then it turns `stale`, and is proved
+///   again at the next pixel that needs it.
 struct Walker<'a> {
     plan: &'a Plan<'a>,
     solids: &'a [Solid],
+    steps: Vec<Step>,
+    /// Per step, the sums [p_xz, p_y, q_xz, q_y].
+    sums: Vec<[f64; 4]>,
+    lines: Vec<Line>,
+    /// Solid indices, per line (see [`Line`]).
+    line_solids: Vec<u32>,
     /// Memo slot of each solid (u32::MAX: none).
     slot_of: Vec<u32>,
-    /// Solids whose rectangle meets the current line.
-    line: Vec<u32>,
     /// Solids undecided at this pixel.
     undecided: Vec<u32>,
     cone: Vec<Cert>,
     memo_on: bool,
-    /// Thresholds of the sub-source verdicts (see [`Cert`]), one array each.
-    tx: Vec<f64>,
-    ty: Vec<f64>,
-    ts: Vec<f64>,
     bits: Vec<u64>,
     /// Words of 64 bits per solid in `bits`.
     words: usize,
+    /// Per slot, the sub-sources whose verdict expired (to prove again),
+    /// one bit each.
+    stale: Vec<u64>,
+    /// Bucket lists: first entry expiring at each step, next entry.
+    head: Vec<u32>,
+    next: Vec<u32>,
     /// Sub-sources hidden at this pixel, one bit each.
     hidden: Vec<u64>,
-    path: Path,
 }
 
 impl<'a> Walker<'a> {
-    fn new(plan: &'a Plan<'a>, solids: &'a [Solid], in_strip: impl Fn(&Rect) -> bool) -> Walker<'a> {
+    /// Plan the walk over lines `first..last` (columns if `columns`).
+    fn new(
+        plan: &'a Plan<'a>,
+        grid: &Grid,
+        solids: &'a [Solid],
+        first: usize,
+        last: usize,
+        columns: bool,
+    ) -> Walker<'a> {
+        let meets = |rc: &Rect, line: usize| {
+            if columns {
+                rc.c0 as usize <= line && line <= rc.c1 as usize
+            } else {
+                rc.r0 <= line && line <= rc.r1
+            }
+        };
         let mut slot_of = vec![u32::MAX; solids.len()];
         let mut slots = 0u32;
-        for (i, r) in plan.rects.iter().enumerate() {
-            if let Some(r) = r
-                && in_strip(r)
-            {
-                slot_of[i] = slots;
-                slots += 1;
+        let mut lines = Vec::new();
+        let mut line_solids = Vec::new();
+        let long = if columns {
+            grid.surface.ny
+        } else {
+            grid.surface.nx
+        };
+        let mut steps = Vec::with_capacity((last - first) * long);
+        let n = grid.surface.normal;
+        for (k, line) in (first..last).enumerate() {
+            let a = line_solids.len() as u32;
+            let (mut lo, mut hi) = (usize::MAX, 0usize);
+            for (i, rc) in plan.rects.iter().enumerate() {
+                if let Some(rc) = rc
+                    && meets(rc, line)
+                {
+                    line_solids.push(i as u32);
+                    if slot_of[i] == u32::MAX {
+                        slot_of[i] = slots;
+                        slots += 1;
+                    }
+                    let (l, h) = if columns {
+                        (rc.r0, rc.r1)
+                    } else {
+                        (rc.c0 as usize, rc.c1 as usize)
+                    };
+                    lo = lo.min(l);
+                    hi = hi.max(h);
+                }
+            }
+            let li = lines.len() as u32;
+            lines.push(Line {
+                a,
+                b: line_solids.len() as u32,
+            });
+            if lo > hi {
+                continue;
+            }
+            for j in 0..=hi - lo {
+                let s = if k % 2 == 0 { lo + j } else { hi - j };
+                let (r, c) = if columns { (s, line) } else { (line, s) };
+                let p = grid.point(r, c);
+                let mut step = Step {
+                    r: r as u32,
+                    c: c as u32,
+                    line: li,
+                    p,
+                    lit: false,
+                    f: 0.0,
+                    e1: DVec3::ZERO,
+                    e2: DVec3::ZERO,
+                };
+                if let Some(seen) = see(plan.source, p, n) {
+                    step.lit = true;
+                    step.f = seen.f;
+                    if let Pattern::Disc { .. } = plan.pattern {
+                        (step.e1, step.e2) = orthonormal_basis(seen.w);
+                    }
+                }
+                steps.push(step);
             }
         }
+        // Displacement sums along the walk.
+        let len = steps.len();
+        let mut sums = Vec::with_capacity(len);
+        let slack = 1.0 + 1.0e-9;
+        let (mut sx, mut sy, mut tx, mut ty) = (0.0, 0.0, 0.0, 0.0);
+        let mut last_p: Option<DVec3> = None;
+        let mut last_e: Option<(DVec3, DVec3)> = None;
+        let disc = matches!(plan.pattern, Pattern::Disc { .. });
+        for st in &steps {
+            if let Some(lp) = last_p {
+                let (h, v) = xz_y(st.p - lp);
+                sx += h * slack;
+                sy += v * slack;
+            }
+            last_p = Some(st.p);
+            if disc && st.lit {
+                if let Some((l1, l2)) = last_e {
+                    let (h1, v1) = xz_y(st.e1 - l1);
+                    let (h2, v2) = xz_y(st.e2 - l2);
+                    tx += plan.reach_m * (h1 + h2) * slack;
+                    ty += plan.reach_m * (v1 + v2) * slack;
+                }
+                last_e = Some((st.e1, st.e2));
+            }
+            sums.push([sx, sy, tx, ty]);
+        }
         let slots = slots as usize;
-        let n = plan.subsources;
-        let words = n.div_ceil(64);
-        let memo_on = n > 1 && n * slots <= MEMO_CAP;
-        let len = if memo_on { n * slots } else { 0 };
-        let expired = vec![f64::NEG_INFINITY; len];
+        let nsub = plan.subsources;
+        let words = nsub.div_ceil(64);
+        let memo_on = nsub > 1 && nsub * slots <= MEMO_CAP;
+        let entries = if memo_on { nsub * slots } else { 0 };
+        let mut stale = vec![0u64; if memo_on { words * slots } else { 0 }];
+        for slot in stale.chunks_mut(words) {
+            for (wi, word) in slot.iter_mut().enumerate() {
+                let bits = (nsub - 64 * wi).min(64);
+                *word = if bits == 64 {
+                    u64::MAX
+                } else {
+                    (1u64 << bits) - 1
+                };
+            }
+        }
         Walker {
             plan,
             solids,
+            steps,
+            sums,
+            lines,
+            line_solids,
             slot_of,
-            line: Vec::new(),
             undecided: Vec::new(),
             cone: vec![Cert::EXPIRED; slots],
             memo_on,
-            tx: expired.clone(),
-            ty: expired.clone(),
-            ts: expired,
             bits: vec![0; if memo_on { words * slots } else { 0 }],
             words,
+            stale,
+            head: vec![NIL; len + 1],
+            next: vec![NIL; entries],
             hidden: vec![0; words],
-            path: Path::default(),
         }
     }
 
-    /// The solids of the strip whose rectangle meets the current line.
-    fn start_line(&mut self, meets: impl Fn(&Rect) -> bool) {
-        self.line.clear();
-        for (i, r) in self.plan.rects.iter().enumerate() {
-            if let Some(r) = r
-                && self.slot_of[i] != u32::MAX
-                && meets(r)
-            {
-                self.line.push(i as u32);
-            }
+    /// Displacement sums (dx, dy) at step j for a solid with t-range
+    /// [t0, t1] (t1 = 0: the source centre, which does not move).
+    #[inline]
+    fn moved(&self, j: usize, [t0, t1]: [f64; 2]) -> (f64, f64) {
+        let [px, py, qx, qy] = self.sums[j];
+        ((1.0 - t0) * px + t1 * qx, (1.0 - t0) * py + t1 * qy)
+    }
+
+    /// The first step after j where `cert` no longer holds (or the end),
+    /// for segment points that move by (1 − t₀)·p + t₁·q per step sums
+    /// (`[t0, t1]`).
+    fn expiry(&self, j: usize, cert: &Cert, [t0, t1]: [f64; 2]) -> usize {
+        let sums = &self.sums[..];
+        let n = sums.len();
+        let a = 1.0 - t0;
+        let moved = |k: usize| {
+            let [px, py, qx, qy] = sums[k];
+            (a * px + t1 * qx, a * py + t1 * qy)
+        };
+        let holds = |k: usize| {
+            let (dx, dy) = moved(k);
+            cert.holds(dx, dy)
+        };
+        if j + 1 >= n {
+            return n;
         }
+        // Guess from the rate of the next step (the walk is nearly uniform),
+        // then gallop or bisect: holds at `ok`, fails at `bad` (or the end).
+        let (x0, y0) = moved(j);
+        let (x1, y1) = moved(j + 1);
+        let (rx, ry) = ((x1 - x0).max(0.0), (y1 - y0).max(0.0));
+        let room = |lim: f64, now: f64, rate: f64| {
+            if rate > 0.0 {
+                (lim - now) / rate
+            } else {
+                f64::INFINITY
+            }
+        };
+        let steps = room(cert.t[0], x0, rx)
+            .min(room(cert.t[1], y0, ry))
+            .min(room(cert.t[2], x0 + y0, rx + ry));
+        let guess = if steps.is_finite() {
+            (j + (steps.max(1.0) as usize).min(n)).min(n - 1)
+        } else {
+            n - 1
+        };
+        let (mut ok, mut bad) = if holds(guess) {
+            let mut ok = guess;
+            let mut stride = (guess - j).max(1);
+            loop {
+                let k = ok + stride;
+                if k >= n {
+                    break (ok, n);
+                }
+                if !holds(k) {
+                    break (ok, k);
+                }
+                ok = k;
+                stride *= 2;
+            }
+        } else {
+            (j, guess)
+        };
+        while bad - ok > 1 {
+            let mid = ok + (bad - ok) / 2;
+            if holds(mid) { ok = mid } else { bad = mid }
+        }
+        bad
+    }
+
+    /// Queue entry `e` (slot × N + sub-source) to be proved again at step k.
+    fn enqueue(&mut self, e: usize, k: usize) {
+        if k < self.steps.len() {
+            self.next[e] = self.head[k];
+            self.head[k] = e as u32;
+        }
+    }
+
+    /// Mark the entries expiring at step j stale.
+    fn drain(&mut self, j: usize) {
+        let n = self.plan.subsources;
+        let w = self.words;
+        let mut e = self.head[j];
+        while e != NIL {
+            let next = self.next[e as usize];
+            let (slot, k) = (e as usize / n, e as usize % n);
+            self.stale[slot * w + k / 64] |= 1 << (k % 64);
+            e = next;
+        }
+        self.head[j] = NIL;
     }
 
     fn is_hidden(&self, i: usize) -> bool {
@@ -895,41 +1233,52 @@ impl<'a> Walker<'a> {
         self.hidden.iter().map(|w| w.count_ones() as usize).sum()
     }
 
-    /// The verdict of every solid covering pixel (r, c) on the cone from p
-    /// to the whole source: Blocked if one blocks it, else the undecided
-    /// ones are listed in `undecided`. Call after `path.visit(p)`.
-    fn classify_cone<T: Tally>(&mut self, r: usize, c: u32, p: DVec3, tally: &mut T) -> Verdict {
+    /// The verdict of every solid covering step j's pixel on the cone from
+    /// it to the whole source: Blocked if one blocks it, else the undecided
+    /// ones are listed in `undecided`.
+    fn classify_cone<T: Tally>(&mut self, j: usize, tally: &mut T) -> Verdict {
         self.undecided.clear();
         let plan = self.plan;
+        let st = self.steps[j];
         let (s, rad, m) = (plan.source.position_m, plan.reach_m, plan.margin_m);
-        for &i in &self.line {
-            let i = i as usize;
+        let line = self.lines[st.line as usize];
+        for li in line.a..line.b {
+            let i = self.line_solids[li as usize] as usize;
             let Some(rc) = plan.rects[i] else { continue };
-            if r < rc.r0 || r > rc.r1 || c < rc.c0 || c > rc.c1 {
+            if (st.r as usize) < rc.r0 || st.r as usize > rc.r1 || st.c < rc.c0 || st.c > rc.c1 {
                 continue;
             }
             let so = &self.solids[i];
             let tr = plan.t_range[i];
-            let (dx, dy) = self.path.moved([tr[0], 0.0]);
+            let (dx, dy) = self.moved(j, [tr[0], 0.0]);
             let memo = &mut self.cone[self.slot_of[i] as usize];
             let verdict = if memo.holds(dx, dy) {
-                if memo.blocked { Cone::Blocked } else { Cone::Clear }
+                if memo.blocked {
+                    Cone::Blocked
+                } else {
+                    Cone::Clear
+                }
             } else {
                 tally.cone();
-                let split = matches!(so.shape, Shape::Cylinder { .. });
                 // Every segment of the cone stays within t·R of the axis.
-                match clearance(&so.shape, p, s) {
-                    Some(b) => match certify(&b, split, tr[1] * rad, b.t_hi * rad * (1.0 + 1.0e-9), m, dx, dy) {
-                        Some(cert) => {
-                            *memo = cert;
-                            if cert.blocked { Cone::Blocked } else { Cone::Clear }
+                match clearance(&so.shape, st.p, s) {
+                    Some(b) => {
+                        match certify(&b, tr[1] * rad, b.t * rad * (1.0 + 1.0e-9), m, dx, dy) {
+                            Some(cert) => {
+                                *memo = cert;
+                                if cert.blocked {
+                                    Cone::Blocked
+                                } else {
+                                    Cone::Clear
+                                }
+                            }
+                            None => {
+                                *memo = Cert::EXPIRED;
+                                Cone::Undecided
+                            }
                         }
-                        None => {
-                            *memo = Cert::EXPIRED;
-                            Cone::Undecided
-                        }
-                    },
-                    None => classify(so, p, s, rad, m),
+                    }
+                    None => classify(so, st.p, s, rad, m),
                 }
             };
             match verdict {
@@ -938,23 +1287,27 @@ impl<'a> Walker<'a> {
                 Cone::Undecided => self.undecided.push(i as u32),
             }
         }
-        if self.undecided.is_empty() { Verdict::Clear } else { Verdict::Undecided }
+        if self.undecided.is_empty() {
+            Verdict::Clear
+        } else {
+            Verdict::Undecided
+        }
     }
 
     /// Mark in `hidden` every sub-source i (at `q(i)`) that an undecided
-    /// solid hides from p: by the memo while it holds, else by a clearance
-    /// bound, else by the exact test.
-    fn mark_hidden<T: Tally>(&mut self, p: DVec3, q: impl Fn(usize) -> DVec3, tally: &mut T) {
+    /// solid hides from step j's pixel: by its kept verdict, or proved
+    /// again (clearance bound, else the exact test) if that expired.
+    fn mark_hidden<T: Tally>(&mut self, j: usize, q: impl Fn(usize) -> DVec3, tally: &mut T) {
         let plan = self.plan;
         let n = plan.subsources;
         let m = plan.margin_m;
         let w = self.words;
+        let p = self.steps[j].p;
         self.hidden.fill(0);
-        for &i in &self.undecided {
-            let i = i as usize;
+        for u in 0..self.undecided.len() {
+            let i = self.undecided[u] as usize;
             let so = &self.solids[i];
-            let exact_only = !self.memo_on || matches!(so.shape, Shape::Box { .. });
-            if exact_only {
+            if !self.memo_on || matches!(so.shape, Shape::Box { .. }) {
                 for k in 0..n {
                     tally.segment();
                     if segment_hits_shape(&so.shape, p, q(k)) {
@@ -963,96 +1316,130 @@ impl<'a> Walker<'a> {
                 }
                 continue;
             }
-            let split = matches!(so.shape, Shape::Cylinder { .. });
-            let (dx, dy) = self.path.moved(plan.t_range[i]);
+            let tr = plan.t_range[i];
+            let (dx, dy) = self.moved(j, tr);
             let slot = self.slot_of[i] as usize;
-            let range = slot * n..(slot + 1) * n;
-            let (tx, ty, ts) = (&mut self.tx[range.clone()], &mut self.ty[range.clone()], &mut self.ts[range]);
-            let bits = &mut self.bits[slot * w..(slot + 1) * w];
-            let sum = dx + dy;
-            let mut flags = [false; 64];
-            for (j, (((cx, cy), cs), word)) in tx.chunks_mut(64).zip(ty.chunks_mut(64)).zip(ts.chunks_mut(64)).zip(bits.iter_mut()).enumerate() {
-                // Branch-free, so that the compiler can vectorise the scan.
-                for (f, ((&x, &y), &z)) in flags.iter_mut().zip(cx.iter().zip(cy.iter()).zip(cs.iter())) {
-                    *f = !(dx < x) | !(dy < y) | !(sum < z);
-                }
-                for (b, &f) in flags.iter().take(cx.len()).enumerate() {
-                    if !f {
-                        continue;
-                    }
-                    let k = j * 64 + b;
+            // Sub-sources already hidden by an earlier solid need no verdict
+            // from this one now: they stay stale.
+            for wi in 0..w {
+                let mut todo = self.stale[slot * w + wi] & !self.hidden[wi];
+                self.stale[slot * w + wi] &= !todo;
+                while todo != 0 {
+                    let bit = todo.trailing_zeros() as usize;
+                    todo &= todo - 1;
+                    let k = wi * 64 + bit;
+                    let e = slot * n + k;
                     let qk = q(k);
                     tally.clearance();
-                    let new = clearance(&so.shape, p, qk).and_then(|bd| certify(&bd, split, 0.0, 0.0, m, dx, dy));
-                    let hit = match new {
-                        Some(c) => {
-                            [cx[b], cy[b], cs[b]] = c.t;
-                            c.blocked
-                        }
+                    let (hit, until) = match clearance(&so.shape, p, qk) {
+                        Some(bd) => match certify(&bd, 0.0, 0.0, m, dx, dy) {
+                            // A hidden verdict rests on one point, at bd.t.
+                            Some(c) if c.blocked => {
+                                let (bx, by) = self.moved(j, [bd.t, bd.t]);
+                                let c = certify(&bd, 0.0, 0.0, m, bx, by).unwrap_or(c);
+                                (true, self.expiry(j, &c, [bd.t, bd.t]))
+                            }
+                            Some(c) => (false, self.expiry(j, &c, tr)),
+                            None => {
+                                tally.segment();
+                                (segment_hits_shape(&so.shape, p, qk), j + 1)
+                            }
+                        },
                         None => {
-                            [cx[b], cy[b], cs[b]] = Cert::EXPIRED.t;
                             tally.segment();
-                            segment_hits_shape(&so.shape, p, qk)
+                            (segment_hits_shape(&so.shape, p, qk), j + 1)
                         }
                     };
+                    let word = &mut self.bits[slot * w + wi];
                     if hit {
-                        *word |= 1 << b;
+                        *word |= 1 << bit;
                     } else {
-                        *word &= !(1 << b);
+                        *word &= !(1 << bit);
                     }
+                    self.enqueue(e, until);
                 }
             }
-            for (h, b) in self.hidden.iter_mut().zip(bits.iter()) {
+            for (h, b) in self
+                .hidden
+                .iter_mut()
+                .zip(&self.bits[slot * w..(slot + 1) * w])
+            {
                 *h |= *b;
             }
         }
     }
 
-    /// Visibility of pixel (r, c) at p, bit-identical to [`shade_naive`],
-    /// or None when the source sends nothing there (the row pass then has
-    /// it right already). Panels return their (unoccluded, visibility).
-    fn pixel<T: Tally>(&mut self, r: usize, c: u32, p: DVec3, n: DVec3, eps: f64, tally: &mut T) -> Option<f64> {
+    /// Walk the strip; (pixel index, visibility) where it is not 1.
+    fn run<T: Tally>(
+        &mut self,
+        nx: usize,
+        normal: DVec3,
+        eps: f64,
+        tally: &mut T,
+    ) -> Vec<(u32, f32)> {
         let plan = self.plan;
-        let seen = see(plan.source, p, n)?;
         let s = plan.source.position_m;
-        self.path.visit(p);
-        let verdict = self.classify_cone(r, c, p, tally);
-        let v = match (&plan.pattern, verdict) {
-            (_, Verdict::Clear) => match &plan.pattern {
-                Pattern::Panel { normal, points } => shade_panel(plan.source.intensity, seen.f, *normal, points, p, n, eps, |_, _| false).1,
-                _ => 1.0,
-            },
-            (_, Verdict::Blocked) => match &plan.pattern {
-                Pattern::Panel { normal, points } => shade_panel(plan.source.intensity, seen.f, *normal, points, p, n, eps, |_, _| true).1,
-                _ => 0.0,
-            },
-            (Pattern::Point, Verdict::Undecided) => {
-                let solids = self.solids;
-                let hit = self.undecided.iter().any(|&i| {
-                    tally.segment();
-                    segment_hits_shape(&solids[i as usize].shape, p, s)
-                });
-                if hit { 0.0 } else { 1.0 }
+        let mut out = Vec::new();
+        for j in 0..self.steps.len() {
+            self.drain(j);
+            let st = self.steps[j];
+            if !st.lit {
+                continue;
             }
-            (Pattern::Disc { radius_m, offsets }, Verdict::Undecided) => {
-                tally.undecided();
-                let (e1, e2) = orthonormal_basis(seen.w);
-                self.path.turn(e1, e2, plan.reach_m);
-                let q = |i: usize| {
-                    let [a, b] = offsets[i];
-                    s + *radius_m * (a * e1 + b * e2)
-                };
-                self.mark_hidden(p, q, tally);
-                let clear = offsets.len() - self.hidden_count();
-                clear as f64 / offsets.len() as f64
+            let verdict = self.classify_cone(j, tally);
+            let v = match (&plan.pattern, verdict) {
+                (Pattern::Panel { normal: pn, points }, v) => {
+                    let shade = |blocked: &dyn Fn(usize) -> bool| {
+                        shade_panel(
+                            plan.source.intensity,
+                            st.f,
+                            *pn,
+                            points,
+                            st.p,
+                            normal,
+                            eps,
+                            |i, _| blocked(i),
+                        )
+                        .1
+                    };
+                    match v {
+                        Verdict::Clear => shade(&|_| false),
+                        Verdict::Blocked => shade(&|_| true),
+                        Verdict::Undecided => {
+                            tally.undecided();
+                            self.mark_hidden(j, |i| points[i], tally);
+                            shade(&|i| self.is_hidden(i))
+                        }
+                    }
+                }
+                (_, Verdict::Clear) => 1.0,
+                (_, Verdict::Blocked) => 0.0,
+                (Pattern::Point, Verdict::Undecided) => {
+                    let solids = self.solids;
+                    let hit = self.undecided.iter().any(|&i| {
+                        tally.segment();
+                        segment_hits_shape(&solids[i as usize].shape, st.p, s)
+                    });
+                    if hit { 0.0 } else { 1.0 }
+                }
+                (Pattern::Disc { radius_m, offsets }, Verdict::Undecided) => {
+                    tally.undecided();
+                    let (e1, e2) = (st.e1, st.e2);
+                    let q = |i: usize| {
+                        let [a, b] = offsets[i];
+                        s + *radius_m * (a * e1 + b * e2)
+                    };
+                    self.mark_hidden(j, q, tally);
+                    let clear = offsets.len() - self.hidden_count();
+                    clear as f64 / offsets.len() as f64
+                }
+            };
+            let v = v as f32;
+            if v.to_bits() != 1.0f32.to_bits() {
+                out.push((st.r * nx as u32 + st.c, v));
             }
-            (Pattern::Panel { normal, points }, Verdict::Undecided) => {
-                tally.undecided();
-                self.mark_hidden(p, |i| points[i], tally);
-                shade_panel(plan.source.intensity, seen.f, *normal, points, p, n, eps, |i, _| self.is_hidden(i)).1
-            }
-        };
-        Some(v)
+        }
+        out
     }
 }
 
@@ -1112,14 +1499,25 @@ fn shade_row(plan: &Plan, grid: &Grid, r: usize, eps: f64, urow: &mut [f32], vro
             for (c, (uo, vo)) in urow.iter_mut().zip(vrow.iter_mut()).enumerate() {
                 let p = grid.point(r, c);
                 let (u, v) = match see(source, p, n) {
-                    Some(seen) => shade_panel(source.intensity, seen.f, *normal, points, p, n, eps, |_, _| false),
+                    Some(seen) => shade_panel(
+                        source.intensity,
+                        seen.f,
+                        *normal,
+                        points,
+                        p,
+                        n,
+                        eps,
+                        |_, _| false,
+                    ),
                     None => (0.0, 1.0),
                 };
                 *uo = u as f32;
                 *vo = v as f32;
             }
         }
-        _ if matches!(source.distribution, Distribution::Isotropic) => shade_row_isotropic(source, grid, grid.b[r], eps, urow),
+        _ if matches!(source.distribution, Distribution::Isotropic) => {
+            shade_row_isotropic(source, grid, grid.b[r], eps, urow)
+        }
         _ => {
             for (c, uo) in urow.iter_mut().enumerate() {
                 *uo = match see(source, grid.point(r, c), n) {
@@ -1132,50 +1530,27 @@ fn shade_row(plan: &Plan, grid: &Grid, r: usize, eps: f64, urow: &mut [f32], vro
 }
 
 /// Which way the visibility pass walks: down the columns when the
-/// surface's v axis is the more vertical one (a wall: people's shadows
-/// have long vertical edges), else along the rows.
+/// surface's v axis is the more vertical one (a wall: the shadows of
+/// vertical cylinders keep their radial margins along a column), else
+/// along the rows. Either way is exact; this only decides how long kept
+/// verdicts last.
 fn walk_columns(surface: &Surface) -> bool {
     surface.v.y.abs() >= surface.u.y.abs()
 }
 
-/// The visibility pass over one strip: the pixels (of the strip's lines
-/// `first..last`) that some solid may shadow, walked boustrophedon. Returns
-/// (pixel index, visibility) where it differs from 1.
-fn walk_strip<T: Tally>(plan: &Plan, grid: &Grid, solids: &[Solid], first: usize, last: usize, eps: f64) -> (Vec<(u32, f32)>, T) {
+/// The visibility pass over one strip (lines `first..last`): (pixel index,
+/// visibility) where it differs from 1.
+fn walk_strip<T: Tally>(
+    plan: &Plan,
+    grid: &Grid,
+    solids: &[Solid],
+    first: usize,
+    last: usize,
+    eps: f64,
+) -> (Vec<(u32, f32)>, T) {
     let mut tally = T::default();
-    let mut out = Vec::new();
-    let (nx, ny) = (grid.surface.nx, grid.surface.ny);
-    let n = grid.surface.normal;
-    let columns = walk_columns(grid.surface);
-    let in_strip = |rc: &Rect| {
-        if columns {
-            (rc.c0 as usize) < last && rc.c1 as usize >= first
-        } else {
-            rc.r0 < last && rc.r1 >= first
-        }
-    };
-    let mut walker = Walker::new(plan, solids, in_strip);
-    for (k, line) in (first..last).enumerate() {
-        walker.start_line(|rc| if columns { rc.c0 as usize <= line && line <= rc.c1 as usize } else { rc.r0 <= line && line <= rc.r1 });
-        let (lo, hi) = walker.line.iter().filter_map(|&i| plan.rects[i as usize]).fold((usize::MAX, 0), |(lo, hi), rc| {
-            if columns { (lo.min(rc.r0), hi.max(rc.r1)) } else { (lo.min(rc.c0 as usize), hi.max(rc.c1 as usize)) }
-        });
-        if lo > hi {
-            continue;
-        }
-        for j in 0..=hi - lo {
-            let step = if k % 2 == 0 { lo + j } else { hi - j };
-            let (r, c) = if columns { (step, line) } else { (line, step) };
-            debug_assert!(r < ny && c < nx);
-            let p = grid.point(r, c);
-            if let Some(v) = walker.pixel(r, c as u32, p, n, eps, &mut tally) {
-                let v = v as f32;
-                if v.to_bits() != 1.0f32.to_bits() {
-                    out.push(((r * nx + c) as u32, v));
-                }
-            }
-        }
-    }
+    let mut walker = Walker::new(plan, grid, solids, first, last, walk_columns(grid.surface));
+    let out = walker.run(grid.surface.nx, grid.surface.normal, eps, &mut tally);
     (out, tally)
 }
 
@@ -1204,7 +1579,11 @@ fn render_layer<T: Tally>(
             let n = surface.normal;
             let pattern = Pattern::of(source);
             let mut tally = T::default();
-            for (r, (urow, vrow)) in unoccluded.chunks_mut(nx).zip(visibility.chunks_mut(nx)).enumerate() {
+            for (r, (urow, vrow)) in unoccluded
+                .chunks_mut(nx)
+                .zip(visibility.chunks_mut(nx))
+                .enumerate()
+            {
                 for c in 0..nx {
                     let p = surface.pixel_centre(r, c);
                     tally.pixel();
@@ -1224,15 +1603,34 @@ fn render_layer<T: Tally>(
                 progress(1);
             };
             let lines = if walk_columns(surface) { nx } else { ny };
-            let strips: Vec<(usize, usize)> = (0..lines).step_by(STRIP).map(|a| (a, (a + STRIP).min(lines))).collect();
+            let strips: Vec<(usize, usize)> = (0..lines)
+                .step_by(STRIP)
+                .map(|a| (a, (a + STRIP).min(lines)))
+                .collect();
             let any = plan.rects.iter().any(Option::is_some);
             let walk = |&(a, b): &(usize, usize)| walk_strip::<T>(&plan, &grid, solids, a, b, eps);
             let results: Vec<(Vec<(u32, f32)>, T)> = if parallel {
-                unoccluded.par_chunks_mut(nx).zip(visibility.par_chunks_mut(nx)).enumerate().for_each(row);
-                if any { strips.par_iter().map(walk).collect() } else { Vec::new() }
+                unoccluded
+                    .par_chunks_mut(nx)
+                    .zip(visibility.par_chunks_mut(nx))
+                    .enumerate()
+                    .for_each(row);
+                if any {
+                    strips.par_iter().map(walk).collect()
+                } else {
+                    Vec::new()
+                }
             } else {
-                unoccluded.chunks_mut(nx).zip(visibility.chunks_mut(nx)).enumerate().for_each(row);
-                if any { strips.iter().map(walk).collect() } else { Vec::new() }
+                unoccluded
+                    .chunks_mut(nx)
+                    .zip(visibility.chunks_mut(nx))
+                    .enumerate()
+                    .for_each(row);
+                if any {
+                    strips.iter().map(walk).collect()
+                } else {
+                    Vec::new()
+                }
             };
             let mut tally = T::default();
             tally.pixels((nx * ny) as u64);
@@ -1245,7 +1643,14 @@ fn render_layer<T: Tally>(
             tally
         }
     };
-    (SourceLayer { source: source_index, unoccluded, visibility }, tally)
+    (
+        SourceLayer {
+            source: source_index,
+            unoccluded,
+            visibility,
+        },
+        tally,
+    )
 }
 
 /// Number of rows a render of `scene` works through (for progress bars).
@@ -1266,7 +1671,12 @@ pub fn render(scene: &Scene, method: Method, progress: &(dyn Fn(usize) + Sync)) 
 
 /// Like [`render`], on one thread when `parallel` is false.
 #[must_use]
-pub fn render_with(scene: &Scene, method: Method, parallel: bool, progress: &(dyn Fn(usize) + Sync)) -> Render {
+pub fn render_with(
+    scene: &Scene,
+    method: Method,
+    parallel: bool,
+    progress: &(dyn Fn(usize) + Sync),
+) -> Render {
     render_impl::<NoCount>(scene, method, parallel, progress).0
 }
 
@@ -1293,12 +1703,19 @@ fn render_impl<T: Tally>(
         .map(|(si, surface)| {
             let mut layers = Vec::new();
             for (k, _) in scene.enabled_sources() {
-                let (layer, t) = render_layer::<T>(scene, surface, k, &solids, method, parallel, progress);
+                let (layer, t) =
+                    render_layer::<T>(scene, surface, k, &solids, method, parallel, progress);
                 layers.push(layer);
                 total = std::mem::take(&mut total).merge(t);
             }
             let rgb = composite(scene, surface.nx * surface.ny, &layers);
-            SurfaceRender { surface: si, nx: surface.nx, ny: surface.ny, layers, rgb }
+            SurfaceRender {
+                surface: si,
+                nx: surface.nx,
+                ny: surface.ny,
+                layers,
+                rgb,
+            }
         })
         .collect();
     (Render { surfaces }, total)
@@ -1310,20 +1727,25 @@ fn render_impl<T: Tally>(
 pub fn composite(scene: &Scene, npix: usize, layers: &[SourceLayer]) -> Vec<f32> {
     const BLOCK: usize = 8192;
     let mut rgb = vec![0.0f32; npix * 3];
-    let colours: Vec<[f32; 3]> = layers.iter().map(|l| scene.sources[l.source].colour.map(|x| x as f32)).collect();
-    rgb.par_chunks_mut(3 * BLOCK).enumerate().for_each(|(k, out)| {
-        let start = k * BLOCK;
-        for (l, c) in layers.iter().zip(&colours) {
-            let v = l.visibility.get(start..).unwrap_or_default();
-            let u = l.unoccluded.get(start..).unwrap_or_default();
-            for ((px, &v), &u) in out.chunks_exact_mut(3).zip(v).zip(u) {
-                let e = v * u;
-                px[0] += e * c[0];
-                px[1] += e * c[1];
-                px[2] += e * c[2];
+    let colours: Vec<[f32; 3]> = layers
+        .iter()
+        .map(|l| scene.sources[l.source].colour.map(|x| x as f32))
+        .collect();
+    rgb.par_chunks_mut(3 * BLOCK)
+        .enumerate()
+        .for_each(|(k, out)| {
+            let start = k * BLOCK;
+            for (l, c) in layers.iter().zip(&colours) {
+                let v = l.visibility.get(start..).unwrap_or_default();
+                let u = l.unoccluded.get(start..).unwrap_or_default();
+                for ((px, &v), &u) in out.chunks_exact_mut(3).zip(v).zip(u) {
+                    let e = v * u;
+                    px[0] += e * c[0];
+                    px[1] += e * c[1];
+                    px[2] += e * c[2];
+                }
             }
-        }
-    });
+        });
     rgb
 }
 
@@ -1332,7 +1754,16 @@ pub fn composite(scene: &Scene, npix: usize, layers: &[SourceLayer]) -> Vec<f32>
 /// over their sub-sources). For tests and read-outs.
 #[must_use]
 pub fn point_illuminance(scene: &Scene, source: &Source, p: DVec3, n: DVec3) -> f64 {
-    shade_naive(source, &Pattern::of(source), &[], p, n, scene.settings.epsilon_m2, &mut NoCount).0
+    shade_naive(
+        source,
+        &Pattern::of(source),
+        &[],
+        p,
+        n,
+        scene.settings.epsilon_m2,
+        &mut NoCount,
+    )
+    .0
 }
 
 /// Whether an emitter is extended (has more than one sample point).

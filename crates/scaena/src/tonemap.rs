@@ -28,23 +28,50 @@ pub fn luminance_of(rgb: &[f32]) -> Vec<f32> {
         .collect()
 }
 
+/// Thresholds of the 8-bit sRGB encoding: code k + 1 starts where the
+/// encoded value reaches (k + ½)/255, i.e. at linear t_k = decode((k + ½)/255).
+fn srgb8_thresholds() -> &'static [f32; 255] {
+    static T: std::sync::OnceLock<[f32; 255]> = std::sync::OnceLock::new();
+    T.get_or_init(|| {
+        let mut t = [0.0f32; 255];
+        for (k, v) in t.iter_mut().enumerate() {
+            *v = crate::colour::srgb_decode((k as f64 + 0.5) / 255.0) as f32;
+        }
+        t
+    })
+}
+
+/// 8-bit sRGB code of one linear value in [0, 1]: round(255 · encode(t)),
+/// found by binary search in the exact thresholds (no `powf` per pixel).
+#[must_use]
+pub fn srgb8(t: f32) -> u8 {
+    let th = srgb8_thresholds();
+    th.partition_point(|&x| x <= t) as u8
+}
+
 /// 8-bit sRGB-encoded display image (RGB, 3 bytes per pixel) of a
-/// tonemapped image. Marks nothing; see `analysis::clipping` for that.
+/// tonemapped image. Marks nothing; see `analysis::contrast::clipping`.
 #[must_use]
 pub fn to_srgb8(tonemapped: &[f32]) -> Vec<u8> {
-    tonemapped
-        .iter()
-        .map(|&t| {
-            (crate::colour::srgb_encode(f64::from(t)) * 255.0)
-                .round()
-                .clamp(0.0, 255.0) as u8
-        })
-        .collect()
+    tonemapped.iter().map(|&t| srgb8(t)).collect()
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    #[test]
+    fn srgb8_matches_the_curve() {
+        for i in 0..=10_000 {
+            let t = i as f64 / 10_000.0;
+            let want = (crate::colour::srgb_encode(t) * 255.0).round() as i32;
+            let got = i32::from(srgb8(t as f32));
+            assert!((want - got).abs() <= 1, "{t}: {want} vs {got}");
+        }
+        assert_eq!(srgb8(0.0), 0);
+        assert_eq!(srgb8(1.0), 255);
+        assert_eq!(srgb8(f32::NAN), 0);
+    }
+
     #[test]
     fn reinhard_limits() {
         assert_eq!(reinhard(0.0), 0.0);

@@ -10,7 +10,7 @@ pub fn contour_segments(
     nx: usize,
     ny: usize,
     level: f32,
-    mask: &dyn Fn(usize) -> bool,
+    mask: &impl Fn(usize) -> bool,
 ) -> Vec<[f64; 4]> {
     let mut out = Vec::new();
     if nx < 2 || ny < 2 {
@@ -28,27 +28,34 @@ pub fn contour_segments(
                 continue;
             }
             let v = idx.map(|i| f[i]);
+            // Cells entirely on one side of the level carry no line.
+            let below = v.iter().filter(|&&x| x < level).count();
+            if below == 0 || below == 4 {
+                continue;
+            }
             let pos = [
                 (c as f64, r as f64),
                 (c as f64 + 1.0, r as f64),
                 (c as f64 + 1.0, r as f64 + 1.0),
                 (c as f64, r as f64 + 1.0),
             ];
-            let mut pts = Vec::new();
+            let mut pts = [(0.0f64, 0.0f64); 4];
+            let mut np = 0;
             for e in 0..4 {
                 let (a, b) = (e, (e + 1) % 4);
                 let (va, vb) = (v[a], v[b]);
                 if (va < level) != (vb < level) {
                     let t = f64::from((level - va) / (vb - va));
-                    pts.push((
+                    pts[np] = (
                         pos[a].0 + t * (pos[b].0 - pos[a].0),
                         pos[a].1 + t * (pos[b].1 - pos[a].1),
-                    ));
+                    );
+                    np += 1;
                 }
             }
-            if pts.len() == 2 {
+            if np == 2 {
                 out.push([pts[0].0, pts[0].1, pts[1].0, pts[1].1]);
-            } else if pts.len() == 4 {
+            } else if np == 4 {
                 out.push([pts[0].0, pts[0].1, pts[1].0, pts[1].1]);
                 out.push([pts[2].0, pts[2].1, pts[3].0, pts[3].1]);
             }
@@ -101,7 +108,7 @@ pub fn contour_length_m(
     nx: usize,
     ny: usize,
     level: f32,
-    mask: &dyn Fn(usize) -> bool,
+    mask: &impl Fn(usize) -> bool,
     pu: f64,
     pv: f64,
 ) -> f64 {

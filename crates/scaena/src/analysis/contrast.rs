@@ -160,6 +160,8 @@ pub fn clipping(rgb: &[f32], tone: &[f32], exposure: f64) -> Clipping {
     let mut comp = 0;
     let mut sat = 0;
     let mut clip = 0;
+    // The 8-bit code rounds to 255 from this tonemapped value on.
+    let clip_at = crate::colour::srgb_decode(254.5 / 255.0) as f32;
     for i in 0..n {
         let e = &rgb[3 * i..3 * i + 3];
         let t = &tone[3 * i..3 * i + 3];
@@ -169,9 +171,7 @@ pub fn clipping(rgb: &[f32], tone: &[f32], exposure: f64) -> Clipping {
         if t.iter().any(|&x| x >= 0.98) {
             sat += 1;
         }
-        if t.iter()
-            .any(|&x| crate::colour::srgb_encode(f64::from(x)) * 255.0 >= 254.5)
-        {
+        if t.iter().any(|&x| x >= clip_at) {
             clip += 1;
         }
     }

@@ -6,23 +6,31 @@
 /// pixel. A dimension of size 1 has zero gradient along it.
 #[must_use]
 pub fn gradient_magnitude(img: &[f32], nx: usize, ny: usize) -> Vec<f32> {
-    let at = |r: usize, c: usize| f64::from(img[r * nx + c]);
-    let d = |n: usize, i: usize, f: &dyn Fn(usize) -> f64| -> f64 {
-        if n < 2 {
-            0.0
-        } else if i == 0 {
-            f(1) - f(0)
-        } else if i == n - 1 {
-            f(n - 1) - f(n - 2)
-        } else {
-            (f(i + 1) - f(i - 1)) / 2.0
-        }
-    };
     let mut out = vec![0.0f32; nx * ny];
+    if img.len() < nx * ny {
+        return out;
+    }
+    let at = |r: usize, c: usize| f64::from(img[r * nx + c]);
     for r in 0..ny {
         for c in 0..nx {
-            let gx = d(nx, c, &|k| at(r, k));
-            let gy = d(ny, r, &|k| at(k, c));
+            let gx = if nx < 2 {
+                0.0
+            } else if c == 0 {
+                at(r, 1) - at(r, 0)
+            } else if c == nx - 1 {
+                at(r, nx - 1) - at(r, nx - 2)
+            } else {
+                (at(r, c + 1) - at(r, c - 1)) / 2.0
+            };
+            let gy = if ny < 2 {
+                0.0
+            } else if r == 0 {
+                at(1, c) - at(0, c)
+            } else if r == ny - 1 {
+                at(ny - 1, c) - at(ny - 2, c)
+            } else {
+                (at(r + 1, c) - at(r - 1, c)) / 2.0
+            };
             out[r * nx + c] = gx.hypot(gy) as f32;
         }
     }

@@ -84,9 +84,23 @@ pub fn measure(scene: &Scene, surface: &Surface, sr: &SurfaceRender, tone: &[f32
         .map(|l| scene.sources[l.source].colour.iter().sum::<f64>())
         .collect();
     let mut mixing = 0usize;
-    // Zones keyed by the bit set of significant layers (sorted for determinism).
+    let nl = sr.layers.len();
+    // Which pairs of layers differ in colour, precomputed.
+    let differ: Vec<Vec<bool>> = (0..nl)
+        .map(|a| {
+            (0..nl)
+                .map(|b| {
+                    let (p, q) = (chroma[a], chroma[b]);
+                    (p[0] - q[0]).hypot(p[1] - q[1]) >= c.mixing_min_chroma_distance
+                })
+                .collect()
+        })
+        .collect();
+    // Zones keyed by the sorted set of significant layers.
     let mut zones: std::collections::BTreeMap<Vec<usize>, (usize, [f64; 3])> = Default::default();
-    let mut contrib = vec![0.0f64; sr.layers.len()];
+    let mut contrib = vec![0.0f64; nl];
+    let mut sig: Vec<usize> = Vec::with_capacity(nl);
+    let mut last: Option<(Vec<usize>, usize, [f64; 3])> = None;
     for i in 0..n {
         let mut total = 0.0;
         for (k, l) in sr.layers.iter().enumerate() {
@@ -96,26 +110,45 @@ pub fn measure(scene: &Scene, surface: &Surface, sr: &SurfaceRender, tone: &[f32
         if total <= 0.0 {
             continue;
         }
-        let sig: Vec<usize> = (0..sr.layers.len())
-            .filter(|&k| contrib[k] >= c.mixing_min_share * total)
-            .collect();
-        let mut mixes = false;
-        'outer: for (a, &ka) in sig.iter().enumerate() {
-            for &kb in &sig[a + 1..] {
-                let (p, q) = (chroma[ka], chroma[kb]);
-                if (p[0] - q[0]).hypot(p[1] - q[1]) >= c.mixing_min_chroma_distance {
-                    mixes = true;
-                    break 'outer;
-                }
-            }
-        }
+        sig.clear();
+        sig.extend((0..nl).filter(|&k| contrib[k] >= c.mixing_min_share * total));
+        let mixes = sig
+            .iter()
+            .enumerate()
+            .any(|(a, &ka)| sig[a + 1..].iter().any(|&kb| differ[ka][kb]));
         if mixes {
             mixing += 1;
         }
-        let e = zones.entry(sig).or_insert((0, [0.0; 3]));
-        e.0 += 1;
+        // Neighbouring pixels mostly share a zone: keep a running entry.
+        let t = [
+            f64::from(tone[3 * i]),
+            f64::from(tone[3 * i + 1]),
+            f64::from(tone[3 * i + 2]),
+        ];
+        match &mut last {
+            Some((set, count, sum)) if *set == sig => {
+                *count += 1;
+                for ch in 0..3 {
+                    sum[ch] += t[ch];
+                }
+            }
+            _ => {
+                if let Some((set, count, sum)) = last.take() {
+                    let e = zones.entry(set).or_insert((0, [0.0; 3]));
+                    e.0 += count;
+                    for ch in 0..3 {
+                        e.1[ch] += sum[ch];
+                    }
+                }
+                last = Some((sig.clone(), 1, t));
+            }
+        }
+    }
+    if let Some((set, count, sum)) = last.take() {
+        let e = zones.entry(set).or_insert((0, [0.0; 3]));
+        e.0 += count;
         for ch in 0..3 {
-            e.1[ch] += f64::from(tone[3 * i + ch]);
+            e.1[ch] += sum[ch];
         }
     }
     let mut zl: Vec<Zone> = zones

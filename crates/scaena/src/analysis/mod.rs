@@ -217,13 +217,32 @@ pub fn analyse_surface(scene: &Scene, surface: &Surface, sr: &SurfaceRender) -> 
     let c = &scene.criteria;
     let y = sr.illuminance();
     let tone = crate::tonemap::tonemap_rgb(&sr.rgb, scene.settings.exposure);
-    let sources = shadows::per_source(scene, surface, sr);
-    let summary = shadows::summarise(scene, surface, sr, &sources);
-    let colour_mixing = mixing::measure(scene, surface, sr, &tone);
-    let contrast = contrast::measure(scene, surface, sr, &y, &tone);
-    let clipping = contrast::clipping(&sr.rgb, &tone, scene.settings.exposure);
-    let note_v0_1 = note::measure(c, sr, &tone);
-    let geometry = geometry::explain(scene, surface, &sources);
+    // The measures are independent of one another: run them side by side.
+    let ((sources, summary, geometry), (colour_mixing, ((contrast, clipping), note_v0_1))) =
+        rayon::join(
+            || {
+                let sources = shadows::per_source(scene, surface, sr);
+                let summary = shadows::summarise(scene, surface, sr, &sources);
+                let geometry = geometry::explain(scene, surface, &sources);
+                (sources, summary, geometry)
+            },
+            || {
+                rayon::join(
+                    || mixing::measure(scene, surface, sr, &tone),
+                    || {
+                        rayon::join(
+                            || {
+                                (
+                                    contrast::measure(scene, surface, sr, &y, &tone),
+                                    contrast::clipping(&sr.rgb, &tone, scene.settings.exposure),
+                                )
+                            },
+                            || note::measure(c, sr, &tone),
+                        )
+                    },
+                )
+            },
+        );
     let criteria = verdict::judge(c, &sources, &colour_mixing, &note_v0_1);
     let (px, py) = surface.pitch_m();
     let stats = contrast::statistics(&y);

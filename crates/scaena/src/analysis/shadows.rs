@@ -137,8 +137,11 @@ pub fn per_source(scene: &Scene, surface: &Surface, sr: &SurfaceRender) -> Vec<S
     let n = sr.nx * sr.ny;
     let area = surface.pixel_area_m2();
     let total_light: f64 = sr.rgb.iter().map(|&x| f64::from(x)).sum();
+    use rayon::prelude::*;
+    // Sources are independent: measure them in parallel (the result is in
+    // layer order whatever the thread count).
     sr.layers
-        .iter()
+        .par_iter()
         .map(|l| {
             let src = &scene.sources[l.source];
             let umax = l.unoccluded.iter().copied().fold(0.0f32, f32::max);
