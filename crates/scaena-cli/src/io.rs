@@ -113,7 +113,17 @@ impl Outputs {
     /// Write every file into `dir`, atomically per file; nothing is left
     /// behind under a final name if any write fails.
     pub fn commit(self, dir: &Path) -> Result<Vec<PathBuf>> {
+        let existed = dir.exists();
         std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+        let result = self.write_all(dir);
+        if result.is_err() && !existed {
+            // Leave nothing behind: not even the folder we made.
+            let _ = std::fs::remove_dir(dir);
+        }
+        result
+    }
+
+    fn write_all(self, dir: &Path) -> Result<Vec<PathBuf>> {
         let pid = std::process::id();
         let mut temps = Vec::new();
         for (name, bytes) in &self.files {
@@ -128,10 +138,14 @@ impl Outputs {
             temps.push((tmp, dir.join(name)));
         }
         let mut done = Vec::new();
-        for (tmp, fin) in temps {
-            std::fs::rename(&tmp, &fin)
-                .with_context(|| format!("cannot move {} into place", fin.display()))?;
-            done.push(fin);
+        for (i, (tmp, fin)) in temps.iter().enumerate() {
+            if let Err(e) = std::fs::rename(tmp, fin) {
+                for (t, _) in &temps[i..] {
+                    let _ = std::fs::remove_file(t);
+                }
+                return Err(anyhow!("cannot move {} into place: {e}", fin.display()));
+            }
+            done.push(fin.clone());
         }
         Ok(done)
     }

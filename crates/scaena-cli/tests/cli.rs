@@ -259,3 +259,36 @@ fn ies_files_are_read_relative_to_the_scene_and_missing_ones_named() {
     );
     assert!(!t.path().join("o").exists());
 }
+
+#[test]
+fn hostile_names_and_paths_leave_nothing_behind() {
+    let t = tempfile::tempdir().unwrap();
+    let long = "n".repeat(5000);
+    std::fs::write(
+        t.path().join("long.toml"),
+        format!(
+            "schema = 1\nname = \"{long}\"\n[[source]]\nposition_m = [0, 1, 1]\nintensity = 1\n"
+        ),
+    )
+    .unwrap();
+    let o = scaena(t.path(), &["render", "long.toml", "--out", "o"]);
+    assert!(
+        !o.status.success() && text(&o.stderr).contains("name"),
+        "{}",
+        text(&o.stderr)
+    );
+    assert!(!t.path().join("o").exists());
+    // The output folder is a file: a clear error.
+    std::fs::write(t.path().join("taken"), "x").unwrap();
+    let o = scaena(t.path(), &["render", "note-a", "--out", "taken"]);
+    assert!(
+        !o.status.success() && text(&o.stderr).contains("taken"),
+        "{}",
+        text(&o.stderr)
+    );
+    // Deeply nested JSON is refused, not a stack overflow.
+    let deep = format!("{}{}", "[".repeat(100_000), "]".repeat(100_000));
+    std::fs::write(t.path().join("deep.json"), deep).unwrap();
+    let o = scaena(t.path(), &["check", "deep.json"]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o.stderr));
+}

@@ -381,7 +381,8 @@ fn resolve_source(i: usize, s: &SourceFile, units: Units, ctx: &Ctx) -> Result<S
         .label
         .clone()
         .unwrap_or_else(|| format!("source {}", i + 1));
-    if label.trim().is_empty() || label.len() > 64 {
+    if label.trim().is_empty() || label.chars().count() > 64 || label.chars().any(char::is_control)
+    {
         return Err(SceneError::field(
             f("label"),
             "must have 1 to 64 characters",
@@ -831,8 +832,21 @@ pub fn resolve_scene(file: &SceneFile, loader: &dyn FileLoader) -> Result<Scene,
         .validate()
         .map_err(|(field, msg)| SceneError::field(format!("analysis.{field}"), msg))?;
     criteria.normalise();
+    let name = file.name.clone().unwrap_or_else(|| "scene".into());
+    if name.trim().is_empty() || name.chars().count() > 64 || name.chars().any(char::is_control) {
+        return Err(SceneError::field(
+            "name",
+            "must have 1 to 64 printable characters",
+        ));
+    }
+    if file.description.as_ref().is_some_and(|d| d.len() > 4096) {
+        return Err(SceneError::field(
+            "description",
+            "may have at most 4096 bytes",
+        ));
+    }
     Ok(Scene {
-        name: file.name.clone().unwrap_or_else(|| "scene".into()),
+        name,
         description: file.description.clone().unwrap_or_default(),
         settings: Settings {
             epsilon_m2,
