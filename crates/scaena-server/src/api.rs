@@ -467,6 +467,56 @@ pub fn scene_toml(file: &SceneFile) -> Result<String, ApiError> {
 struct Imported {
     format: &'static str,
     scene: SceneFile,
+    /// Files the scene refers to (IES profiles by path), which the server
+    /// does not read: the page asks for them. The scene is valid otherwise.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    missing_files: Vec<MissingFile>,
+}
+
+#[derive(Serialize)]
+struct MissingFile {
+    /// `source[i].ies`.
+    field: String,
+    path: String,
+}
+
+/// A one-value IES profile (1 cd everywhere), standing in for the files a
+/// scene refers to while the rest of it is validated.
+const PLACEHOLDER_IES: &str =
+    "IESNA:LM-63-2002\n[TEST] placeholder\nTILT=NONE\n1 -1 1 2 1 1 2 0 0 0\n1 1 0\n0 90\n0\n1 1\n";
+
+/// Gives every file as [`PLACEHOLDER_IES`].
+struct PlaceholderFiles;
+
+impl scaena::scene::FileLoader for PlaceholderFiles {
+    fn load(&self, _path: &str) -> Result<String, String> {
+        Ok(PLACEHOLDER_IES.to_string())
+    }
+}
+
+/// Validate an imported scene. A scene whose only problem is that it
+/// refers to IES files by path is accepted, with the files it needs.
+fn check_import(file: &SceneFile) -> Result<Vec<MissingFile>, ApiError> {
+    let error = match resolve(file) {
+        Ok(_) => return Ok(Vec::new()),
+        Err(e) => e,
+    };
+    let missing: Vec<MissingFile> = file
+        .sources
+        .iter()
+        .enumerate()
+        .filter_map(|(i, s)| {
+            s.ies.as_ref().map(|p| MissingFile {
+                field: format!("source[{i}].ies"),
+                path: p.clone(),
+            })
+        })
+        .collect();
+    if missing.is_empty() {
+        return Err(error);
+    }
+    resolve_scene(file, &PlaceholderFiles).map_err(|e| ApiError::scene(&e))?;
+    Ok(missing)
 }
 
 /// `POST /api/import`: a scene file (TOML or JSON text) → the scene as JSON,
@@ -494,10 +544,11 @@ pub async fn import(RawQuery(q): RawQuery, body: Result<Bytes, BytesRejection>) 
             parse_toml(&text)
         }
         .map_err(|e| ApiError::scene(&e))?;
-        resolve(&file)?;
+        let missing_files = check_import(&file)?;
         Ok(Imported {
             format,
             scene: file,
+            missing_files,
         })
     })();
     match result {
@@ -509,6 +560,31 @@ pub async fn import(RawQuery(q): RawQuery, body: Result<Bytes, BytesRejection>) 
 /// `GET /api/initial`: the scene the server was started with.
 pub async fn initial(State(state): State<Shared>) -> Response {
     json_response(&state.initial)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_placeholder_profile_is_valid() {
+        let p = scaena::photometry::ies::parse_ies(PLACEHOLDER_IES);
+        assert!(p.is_ok_and(|p| p.peak_cd() > 0.0));
+    }
+
+    #[test]
+    fn a_scene_with_ies_paths_imports_with_the_files_it_needs() {
+        let file = parse_toml(include_str!("../../../scenes/ies_wash.toml")).unwrap_or_default();
+        let missing = check_import(&file).map_err(|e| e.message);
+        let missing = missing.as_deref().unwrap_or(&[]);
+        assert_eq!(missing.len(), 1);
+        assert_eq!(missing[0].field, "source[0].ies");
+        assert_eq!(missing[0].path, "ies/asymmetric_wash.ies");
+        // Another problem is still an error.
+        let mut bad = file.clone();
+        bad.sources[0].intensity = Some(3.0);
+        assert!(check_import(&bad).is_err());
+    }
 }
 
 #[derive(Serialize)]
@@ -570,6 +646,100 @@ pub async fn info(State(state): State<Shared>) -> Response {
         version: scaena::VERSION,
         limits: &state.limits,
         presets: scaena::presets::PRESETS.iter().map(|p| p.name).collect(),
+    })
+}
+
+/// A gel of the library, as `GET /api/gels` lists it.
+#[derive(Serialize)]
+struct GelOut {
+    name: &'static str,
+    description: &'static str,
+    /// Linear sRGB transmission per channel, each in [0, 1].
+    transmission: [f64; 3],
+    /// Rec. 709 luminance of the transmission (for a D65-white source).
+    luminous_transmission: f64,
+}
+
+/// `GET /api/gels`: the library's named gels, in its order.
+pub async fn gels() -> Response {
+    let list: Vec<GelOut> = scaena::colour::gel::gels()
+        .iter()
+        .map(|g| GelOut {
+            name: g.name,
+            description: g.description,
+            transmission: g.transmission,
+            luminous_transmission: g.luminous_transmission(),
+        })
+        .collect();
+    json_response(&list)
+}
+
+/// The colour names the library knows (`scaena::colour::named`), in the
+/// order of its documentation table.
+pub const COLOUR_NAMES: &[&str] = &[
+    "white",
+    "warm-white",
+    "cool-white",
+    "daylight",
+    "red",
+    "green",
+    "blue",
+    "cyan",
+    "magenta",
+    "yellow",
+    "amber",
+    "black",
+];
+
+/// A named colour, as `GET /api/colours` lists it.
+#[derive(Serialize)]
+struct NamedColourOut {
+    name: &'static str,
+    /// Linear sRGB, as the library resolves the name.
+    linear_rgb: [f64; 3],
+    /// Rec. 709 luminance of `linear_rgb`.
+    luminance: f64,
+    /// The colour normalised to its largest channel, sRGB-encoded (for
+    /// swatches); black for black.
+    display_hex: String,
+}
+
+#[derive(Serialize)]
+struct ColoursOut {
+    named: Vec<NamedColourOut>,
+    /// Colour temperatures `colour = { cct_k = … }` accepts, kelvin.
+    cct_k_range: [f64; 2],
+}
+
+/// `#rrggbb` of a linear colour normalised to its largest channel.
+fn display_hex(c: [f64; 3]) -> String {
+    let m = c.iter().copied().fold(0.0, f64::max);
+    let byte = |x: f64| {
+        let v = if m > 0.0 { x / m } else { 0.0 };
+        (scaena::colour::srgb_encode(v) * 255.0)
+            .round()
+            .clamp(0.0, 255.0) as u8
+    };
+    format!("#{:02x}{:02x}{:02x}", byte(c[0]), byte(c[1]), byte(c[2]))
+}
+
+/// `GET /api/colours`: the colour names of scene files and the range of
+/// colour temperatures.
+pub async fn colours() -> Response {
+    let named = COLOUR_NAMES
+        .iter()
+        .filter_map(|&name| {
+            scaena::colour::named::parse_colour_name(name).map(|c| NamedColourOut {
+                name,
+                linear_rgb: c,
+                luminance: scaena::colour::luminance(c),
+                display_hex: display_hex(c),
+            })
+        })
+        .collect();
+    json_response(&ColoursOut {
+        named,
+        cct_k_range: [scaena::colour::MIN_CCT_K, scaena::colour::MAX_CCT_K],
     })
 }
 

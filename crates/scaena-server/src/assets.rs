@@ -29,6 +29,16 @@ const FILES: &[(&str, &str, &str)] = &[
         include_str!("../web/wall.js"),
     ),
     (
+        "cards.js",
+        "text/javascript; charset=utf-8",
+        include_str!("../web/cards.js"),
+    ),
+    (
+        "scene.js",
+        "text/javascript; charset=utf-8",
+        include_str!("../web/scene.js"),
+    ),
+    (
         "palettes.js",
         "text/javascript; charset=utf-8",
         include_str!("../web/palettes.js"),

@@ -8,7 +8,7 @@
 //! - `POST /api/render` — a scene (JSON) → images, float layers, results;
 //! - `POST /api/png`, `POST /api/export/toml`, `POST /api/import`;
 //! - `GET /api/presets`, `GET /api/presets/{name}`, `GET /api/initial`,
-//!   `GET /api/info`.
+//!   `GET /api/info`, `GET /api/gels`, `GET /api/colours`.
 //!
 //! The server writes no files. Renders run on the blocking pool, a bounded
 //! number at a time, with caps on size and work, so one client cannot stop
@@ -68,6 +68,8 @@ pub fn router_with(initial_scene: SceneFile, limits: Limits, hosts: HostPolicy) 
         .route("/api/initial", get(api::initial))
         .route("/api/presets", get(api::presets))
         .route("/api/presets/{name}", get(api::preset))
+        .route("/api/gels", get(api::gels))
+        .route("/api/colours", get(api::colours))
         .route("/api/render", post(api::render))
         .route("/api/png", post(api::png))
         .route("/api/export/toml", post(api::export_toml))
@@ -304,6 +306,13 @@ mod tests {
             )),
             "http://[::1]:80/"
         );
+    }
+
+    #[test]
+    fn every_colour_name_is_known_to_the_library() {
+        for n in api::COLOUR_NAMES {
+            assert!(scaena::colour::named::parse_colour_name(n).is_some(), "{n}");
+        }
     }
 
     #[test]

@@ -78,7 +78,15 @@ fn page_and_scripts_are_served_embedded() {
         !html.contains("http://") && !html.contains("https://"),
         "the page must not load anything from elsewhere"
     );
-    for f in ["lab.js", "stage.js", "wall.js", "palettes.js", "lab.css"] {
+    for f in [
+        "lab.js",
+        "stage.js",
+        "wall.js",
+        "cards.js",
+        "scene.js",
+        "palettes.js",
+        "lab.css",
+    ] {
         let r = c.get(format!("{}{f}", s.url())).send().unwrap();
         assert_eq!(r.status(), 200, "{f}");
         let ct = r.headers()["content-type"].to_str().unwrap().to_string();
@@ -292,7 +300,22 @@ fn oversized_requests_get_413() {
     let mut big = serde_json::to_string(&preset("note-b")).unwrap();
     big.pop();
     big.push_str(&format!(",\"description\":\"{}\"}}", "x".repeat(3 << 20)));
-    let (st, v) = post(&c, &url, big);
+    // The server answers 413 without reading the rest of the body and closes
+    // the connection; the client may still be writing and then sees the
+    // connection end instead of the answer. Retry a few times, on
+    // connections of their own (a closed connection must not stay in the
+    // pool of the client the other requests use).
+    let answer = (0..8).find_map(|_| {
+        let r = client()
+            .post(&url)
+            .header("content-type", "application/json")
+            .body(big.clone())
+            .send()
+            .ok()?;
+        let st = r.status();
+        Some((st, serde_json::from_str::<Value>(&r.text().ok()?).ok()?))
+    });
+    let (st, v) = answer.expect("no answer to the oversized body in 8 tries");
     assert_eq!(st, 413, "{v}");
     assert!(v["error"].as_str().unwrap().contains("2 MiB"));
     // Too many pixels for the server (the library would accept them).
@@ -520,6 +543,194 @@ fn concurrent_clients_are_all_served_and_a_heavy_one_does_not_block_the_page() {
         worst < Duration::from_secs(2),
         "the page waited {worst:?} behind renders"
     );
+}
+
+#[test]
+fn gels_and_colours_come_from_the_library() {
+    let s = server();
+    let c = client();
+    let r = c.get(format!("{}api/gels", s.url())).send().unwrap();
+    assert_eq!(r.status(), 200);
+    assert!(
+        r.headers()["content-type"]
+            .to_str()
+            .unwrap()
+            .contains("json")
+    );
+    let gels: Value = r.json().unwrap();
+    let gels = gels.as_array().unwrap();
+    let lib = scaena::colour::gel::gels();
+    assert_eq!(gels.len(), lib.len());
+    for (g, l) in gels.iter().zip(lib) {
+        assert_eq!(g["name"], l.name);
+        assert_eq!(g["description"], l.description);
+        let t: Vec<f64> = g["transmission"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect();
+        for (x, y) in t.iter().zip(l.transmission) {
+            assert!((x - y).abs() < 1e-12, "{}: {t:?}", l.name);
+        }
+        assert!(
+            (g["luminous_transmission"].as_f64().unwrap() - l.luminous_transmission()).abs()
+                < 1e-12
+        );
+    }
+    let red = gels.iter().find(|g| g["name"] == "Primary Red").unwrap();
+    let t = &red["transmission"];
+    assert!(t[0].as_f64() > t[1].as_f64() && t[0].as_f64() > t[2].as_f64());
+
+    let r = c.get(format!("{}api/colours", s.url())).send().unwrap();
+    assert_eq!(r.status(), 200);
+    let v: Value = r.json().unwrap();
+    assert_eq!(v["cct_k_range"], serde_json::json!([1000.0, 40000.0]));
+    let named = v["named"].as_array().unwrap();
+    for n in [
+        "white",
+        "warm-white",
+        "cool-white",
+        "daylight",
+        "red",
+        "amber",
+    ] {
+        let e = named
+            .iter()
+            .find(|e| e["name"] == n)
+            .unwrap_or_else(|| panic!("{n} missing"));
+        let lib = scaena::colour::named::parse_colour_name(n).unwrap();
+        let rgb: Vec<f64> = e["linear_rgb"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect();
+        for (x, y) in rgb.iter().zip(lib) {
+            assert!((x - y).abs() < 1e-12, "{n}: {rgb:?}");
+        }
+        let hex = e["display_hex"].as_str().unwrap();
+        assert!(hex.len() == 7 && hex.starts_with('#'), "{hex}");
+    }
+    // Every listed name is accepted by the library in a scene file (in
+    // relative units: black has no luminance for photometric ones).
+    let mut f = preset("note-a");
+    for e in named {
+        f.sources[0].colour = Some(scaena::scene::file::ColourSpec::Name(
+            e["name"].as_str().unwrap().to_string(),
+        ));
+        assert!(
+            scaena::scene::resolve_scene(&f, &scaena::scene::NoFiles).is_ok(),
+            "{}",
+            e["name"]
+        );
+    }
+    assert_eq!(
+        named.iter().find(|e| e["name"] == "white").unwrap()["display_hex"],
+        "#ffffff"
+    );
+}
+
+#[test]
+fn spots_gels_floors_and_units_render_as_physics_says() {
+    let s = server();
+    let c = client();
+    let url = format!("{}api/render?png=0", s.url());
+    let render = |f: &SceneFile| {
+        let (st, v) = post(&c, &url, serde_json::to_string(f).unwrap());
+        assert_eq!(st, 200, "{v}");
+        v
+    };
+    // cross-light: spots given by their flux. A wider beam at the same flux
+    // has a lower peak intensity.
+    let mut f = preset("cross-light");
+    let v0 = render(&f);
+    let i0 = v0["results"]["sources"][0]["intensity"].as_f64().unwrap();
+    assert_eq!(v0["results"]["sources"][0]["intensity_unit"], "cd");
+    f.sources[0].beam_angle_deg = Some(70.0);
+    let v1 = render(&f);
+    let i1 = v1["results"]["sources"][0]["intensity"].as_f64().unwrap();
+    assert!(i1 < i0, "beam 50° → 70°: peak {i0} → {i1}");
+    // A Primary Red gel makes the light red.
+    f.sources[1].gel = Some(scaena::scene::file::GelSpec::Name("Primary Red".into()));
+    let v2 = render(&f);
+    let rgb = &v2["results"]["sources"][1]["colour_linear_rgb"];
+    let (r, g, b) = (
+        rgb[0].as_f64().unwrap(),
+        rgb[1].as_f64().unwrap(),
+        rgb[2].as_f64().unwrap(),
+    );
+    assert!(r > 10.0 * g && r > 10.0 * b, "{rgb}");
+    assert!(
+        v2["results"]["sources"][1]["colour"]
+            .as_str()
+            .unwrap()
+            .contains("Primary Red")
+    );
+    // Each surface reports illuminance and luminance with units.
+    let surf = &v2["results"]["surfaces"][1];
+    assert_eq!(surf["surface"], "floor");
+    assert_eq!(surf["illuminance_unit"], "lx");
+    assert_eq!(surf["luminance_unit"], "cd/m²");
+    let (e, l, rho) = (
+        surf["illuminance"]["avg"].as_f64().unwrap(),
+        surf["luminance"]["avg"].as_f64().unwrap(),
+        surf["reflectance"].as_f64().unwrap(),
+    );
+    assert!((l - rho * e / std::f64::consts::PI).abs() < 1e-6 * e.max(1.0));
+    assert!(surf["clipping"]["flagged"].is_boolean());
+    // Relative units: flux is refused with its field, intensity works.
+    f.settings.units = Some("relative".into());
+    let (st, v) = post(&c, &url, serde_json::to_string(&f).unwrap());
+    assert_eq!(st, 400);
+    assert_eq!(v["location"]["field"], "source[0].flux_lm");
+    for src in &mut f.sources {
+        src.flux_lm = None;
+        src.intensity = Some(5000.0);
+    }
+    let v3 = render(&f);
+    assert_eq!(v3["units"], "rel.");
+    assert_eq!(v3["results"]["surfaces"][0]["illuminance_unit"], "rel.");
+}
+
+#[test]
+fn a_scene_with_an_ies_path_imports_and_renders_once_the_profile_is_inline() {
+    let s = server();
+    let c = client();
+    let toml = include_str!("../../../scenes/ies_wash.toml");
+    let (st, v) = post(&c, &format!("{}api/import", s.url()), toml);
+    assert_eq!(st, 200, "{v}");
+    assert_eq!(v["missing_files"][0]["field"], "source[0].ies");
+    assert_eq!(v["missing_files"][0]["path"], "ies/asymmetric_wash.ies");
+    let mut f: SceneFile = serde_json::from_value(v["scene"].clone()).unwrap();
+    // The server reads no files: rendering refuses the path.
+    let url = format!("{}api/render?png=0", s.url());
+    let (st, v) = post(&c, &url, serde_json::to_string(&f).unwrap());
+    assert_eq!(st, 400);
+    assert_eq!(v["location"]["field"], "source[0].ies");
+    // With the profile inline (what the page's "Load .ies…" does), it renders.
+    f.sources[0].ies = None;
+    f.sources[0].ies_data =
+        Some(include_str!("../../../scenes/ies/asymmetric_wash.ies").to_string());
+    let (st, v) = post(&c, &url, serde_json::to_string(&f).unwrap());
+    assert_eq!(st, 200, "{v}");
+    let src = &v["results"]["sources"][0];
+    assert!(
+        src["distribution"]
+            .as_str()
+            .unwrap()
+            .starts_with("IES profile"),
+        "{src}"
+    );
+    assert_eq!(src["intensity_unit"], "cd");
+    // A scene without files has no missing_files.
+    let (st, v) = post(
+        &c,
+        &format!("{}api/import", s.url()),
+        scaena::presets::find("cross-light").unwrap().toml,
+    );
+    assert_eq!(st, 200);
+    assert!(v.get("missing_files").is_none(), "{v}");
 }
 
 #[test]

@@ -6,8 +6,14 @@
 // when it returns the latest scene is sent next, so intermediate states
 // during a drag are skipped, never queued.
 
-import { StageView, occluderAnchor, moveOccluder, round, esc } from "./stage.js";
-import { WallView, lum, fmt, srgbEncode, srgbDecode } from "./wall.js";
+import { StageView, moveOccluder, round, esc } from "./stage.js";
+import { WallView, lum, fmt } from "./wall.js";
+import { setAimHandle } from "./scene.js";
+import {
+  lookups, sourceCard, syncSourceCard, syncSourceResult, editSource, setIesProfile, hexOf, guessColour,
+  occluderCard, syncOccluderCard, editOccluder, newOccluder, surfaceCard, syncSurfaceCard, editSurface,
+  addStageFloor, hasFloor, setUnits, intensityUnit,
+} from "./cards.js";
 
 const $ = (id) => document.getElementById(id);
 
@@ -25,12 +31,16 @@ const lab = {
   presets: [],
   limits: null,
   selected: null,
-  view: { mode: "colour", source: 0, surface: 0, lockScale: false, contours: true },
+  view: { mode: "colour", source: 0, surface: 0, lockScale: false, contours: true, markSaturation: true },
   cursor: null,
   stats: { requests: 0, updates: 0, errors: 0, lastRoundTripMs: 0, lastServerMs: 0, lastApplyMs: 0, updateTimes: [], timings: [] },
   ready: false,
 };
 window.scaenaLab = lab;
+// Script errors, for the tests (and for curious people in the console).
+lab.jsErrors = [];
+window.addEventListener("error", (e) => lab.jsErrors.push(String(e.message)));
+window.addEventListener("unhandledrejection", (e) => lab.jsErrors.push(String(e.reason && e.reason.message ? e.reason.message : e.reason)));
 
 /** Resolves when the latest scene has been rendered (or refused). */
 lab.whenIdle = function whenIdle(timeoutMs = 20000) {
@@ -43,11 +53,6 @@ lab.whenIdle = function whenIdle(timeoutMs = 20000) {
     };
     check();
   });
-};
-
-const NAMED = {
-  white: [1, 1, 1], "warm-white": [1, 0.72, 0.42], "cool-white": [0.86, 0.93, 1], daylight: [0.95, 0.98, 1],
-  red: [1, 0, 0], green: [0, 1, 0], blue: [0, 0, 1], cyan: [0, 1, 1], magenta: [1, 0, 1], yellow: [1, 1, 0], amber: [1, 0.5, 0],
 };
 
 const clone = (x) => JSON.parse(JSON.stringify(x));
@@ -178,7 +183,7 @@ async function sendRender() {
     } else if (v > lab.renderedVersion) {
       const t1 = performance.now();
       lab.stats.lastRoundTripMs = t1 - t0;
-      applyRender(decode(j, block), v);
+      applyRender(decode(j, block), v, body);
       lab.stats.lastApplyMs = performance.now() - t1;
       lab.stats.timings.push([t1 - t0, j.timing.total_ms, lab.stats.lastApplyMs, lab.stats.lastHeadersMs, lab.stats.lastBodyMs]);
       if (lab.stats.timings.length > 500) lab.stats.timings.splice(0, 250);
@@ -199,19 +204,29 @@ async function sendRender() {
 function showSceneError(j, code) {
   document.querySelectorAll(".card.invalid").forEach((c) => c.classList.remove("invalid"));
   const f = j.location && j.location.field;
-  const m = f && /^(source|occluder)\[(\d+)\]/.exec(f);
+  const m = f && /^(source|occluder|surface)\[(\d+)\]/.exec(f);
   if (m) {
-    const card = document.querySelector(`[data-item="${m[1] === "source" ? "s" : "o"}${m[2]}"]`);
+    const card = document.querySelector(`[data-item="${{ source: "s", occluder: "o", surface: "f" }[m[1]]}${m[2]}"]`);
     if (card) card.classList.add("invalid");
+  } else if (f && f.startsWith("settings")) {
+    $("settings-card").classList.add("invalid");
   }
   const what = code === 413 ? "Too large for the Lab" : code === 503 ? "Server busy" : "Not a valid scene";
-  status(`${what}: ${j.error}. The image shows the last valid scene.`, "error");
+  const ies = f && /^source\[(\d+)\]\.ies$/.exec(f);
+  const src = ies && lab.scene.source[Number(ies[1])];
+  if (src && src.ies != null && src.ies_data == null) {
+    // a scene file that refers to an IES profile by path: the server reads no files
+    status(`${src.label || `source ${Number(ies[1]) + 1}`}: the IES file “${src.ies}” is not available to the Lab; load it with “Load .ies…” on the light's card.`, "error");
+  } else {
+    status(`${what}: ${j.error}. The image shows the last valid scene.`, "error");
+  }
   $("wall-canvas").style.opacity = "0.55";
 }
 
-function applyRender(resp, v) {
+function applyRender(resp, v, body) {
   lab.lastResponse = resp;
   lab.lastResults = resp.results;
+  lab.renderedScene = JSON.parse(body);
   lab.renderedVersion = v;
   lab.lastError = null;
   lab.stats.updates++;
@@ -225,7 +240,7 @@ function applyRender(resp, v) {
   drawWall();
   scheduleAnalysis();
   updateReadout();
-  syncSwatches();
+  syncResults();
   $("timing").textContent = `Rendered in ${resp.timing.total_ms.toFixed(0)} ms on the server (render ${resp.timing.render_ms.toFixed(0)} ms, analysis ${resp.timing.analysis_ms.toFixed(0)} ms); round trip ${lab.stats.lastRoundTripMs.toFixed(0)} ms.`;
   document.dispatchEvent(new CustomEvent("scaena:rendered", { detail: { version: v } }));
 }
@@ -275,22 +290,30 @@ function setScene(scene, { asBase = true } = {}) {
 
 // ---------------------------------------------------------------- colours
 
+/** What decides a light's resolved colour (compared with the scene last rendered). */
+const colourKey = (scene, i) => {
+  const s = scene && scene.source && scene.source[i];
+  return s ? JSON.stringify([s.label, s.colour, s.gel, scene.settings?.units]) : "";
+};
+
+/**
+ * The resolved linear colour of light i: the server's (results
+ * `colour_linear_rgb`, colour temperature and gel applied) when the last
+ * render had the same colour settings, else the page's guess.
+ */
 function colourOf(i) {
   const r = lab.lastResults;
+  if (r && r.sources[i] && lab.renderedScene && colourKey(lab.renderedScene, i) === colourKey(lab.scene, i)) return r.sources[i].colour_linear_rgb;
+  return guessColour(lab.scene.source[i]);
+}
+
+/** The results entry of light i, when the last render had this light (same label). */
+function resultOf(i) {
+  const r = lab.lastResults;
   const s = lab.scene.source[i];
-  let c = null;
-  if (r && r.sources[i] && r.sources[i].label === (s.label || `source ${i + 1}`)) c = r.sources[i].colour_linear_rgb;
-  else if (Array.isArray(s.colour)) c = s.colour;
-  else if (typeof s.colour === "string") c = NAMED[s.colour] || null;
-  return c || [1, 1, 1];
-}
-function hexOf(c) {
-  const m = Math.max(c[0], c[1], c[2], 1e-9);
-  return "#" + c.map((x) => Math.round(srgbEncode(x / m) * 255).toString(16).padStart(2, "0")).join("");
-}
-function linearOf(hex) {
-  const v = [1, 3, 5].map((k) => srgbDecode(parseInt(hex.slice(k, k + 2), 16) / 255));
-  return v.map((x) => Number(x.toFixed(4)));
+  if (!r || !s || !r.sources[i] || !lab.renderedScene) return null;
+  const was = lab.renderedScene.source[i];
+  return was && was.label === s.label ? r.sources[i] : null;
 }
 
 // ---------------------------------------------------------------- stage views
@@ -306,30 +329,49 @@ const plan = new StageView($("plan"), "plan", stageHooks("plan"));
 const side = new StageView($("side"), "side", stageHooks("side"));
 lab.views = { plan, side };
 
+/** The colours the stage views show (to redraw them when a render resolves a colour differently). */
+const colourSignature = () => lab.scene.source.map((_, i) => hexOf(colourOf(i))).join();
+
 function drawStage() {
+  lab.colourSignature = colourSignature();
   plan.draw(lab.scene, lab.view.surface);
   side.draw(lab.scene, lab.view.surface);
 }
 
 function moveItem(item, p, done) {
-  if (item.type === "source") lab.scene.source[item.index].position_m = p.map((x) => round(x));
-  else moveOccluder(lab.scene.occluder[item.index], p);
-  if (done) {
-    const name = item.type === "source" ? lab.scene.source[item.index].label : lab.scene.occluder[item.index].label || lab.scene.occluder[item.index].kind;
-    $("move-announce").textContent = `${name}: x ${p[0].toFixed(2)}, y ${p[1].toFixed(2)}, z ${p[2].toFixed(2)} m`;
+  let name;
+  if (item.type === "source") {
+    lab.scene.source[item.index].position_m = p.map((x) => round(x));
+    name = lab.scene.source[item.index].label;
+  } else if (item.type === "aim") {
+    setAimHandle(lab.scene.source[item.index], p);
+    name = `aim of ${lab.scene.source[item.index].label}`;
+  } else {
+    moveOccluder(lab.scene.occluder[item.index], p);
+    name = lab.scene.occluder[item.index].label || lab.scene.occluder[item.index].kind;
   }
+  if (done) $("move-announce").textContent = `${name}: x ${p[0].toFixed(2)}, y ${p[1].toFixed(2)}, z ${p[2].toFixed(2)} m`;
   changed();
 }
+
+const cardKey = (item) => (item ? `${{ source: "s", aim: "s", occluder: "o", surface: "f" }[item.type]}${item.index}` : "");
 
 function select(item) {
   const same = lab.selected && item && lab.selected.type === item.type && lab.selected.index === item.index;
   lab.selected = item;
-  if (item && item.type === "source") {
+  if (item && (item.type === "source" || item.type === "aim")) {
     lab.view.source = item.index;
     $("view-source").value = String(item.index);
     if (!same && lab.view.mode !== "colour" && lab.view.mode !== "illuminance") drawWall();
   }
-  document.querySelectorAll(".card").forEach((c) => c.classList.toggle("selected", !!item && c.dataset.item === `${item.type === "source" ? "s" : "o"}${item.index}`));
+  if (item && item.type === "surface" && !same && item.index !== lab.view.surface && lab.lastResponse && item.index < lab.lastResponse.surfaces.length) {
+    lab.view.surface = item.index;
+    setCursor(null);
+    drawWall();
+    drawAnalysis();
+  }
+  const key = cardKey(item);
+  document.querySelectorAll(".card").forEach((c) => c.classList.toggle("selected", !!item && c.dataset.item === key));
   if (!same) drawStage();
 }
 
@@ -341,62 +383,13 @@ function uniqueLabel(base, taken) {
   return `${base} ${n}`;
 }
 
-function num(input, fallback) {
-  const v = Number(input.value);
-  return input.value.trim() !== "" && Number.isFinite(v) ? v : fallback;
-}
-
-function field(label, id, html) {
-  return `<label for="${id}">${label}</label>${html}`;
-}
-
-function sourceCard(s, i) {
-  const id = (k) => `s${i}-${k}`;
-  const units = lab.scene.settings?.units === "photometric" ? "cd" : "rel.";
-  const types = ["point", "soft"].concat(s.type && !["point", "soft"].includes(s.type) ? [s.type] : []);
-  const named = Object.keys(NAMED);
-  const nameSel = typeof s.colour === "string" ? s.colour : s.colour === undefined ? "white" : "";
-  return `<fieldset class="card" data-item="s${i}">
-    <legend><span class="swatch" data-swatch="${i}"></span>
-      <input type="text" id="${id("label")}" data-f="label" aria-label="Name of light ${i + 1}" value="${esc(s.label || "")}" size="12"></legend>
-    <div class="fields">
-      ${field("On", id("on"), `<input type="checkbox" id="${id("on")}" data-f="enabled">`)}
-      ${field("Type", id("type"), `<select id="${id("type")}" data-f="type">${types.map((t) => `<option value="${t}">${t === "soft" ? "soft (disc)" : t}</option>`).join("")}</select>`)}
-      ${field("Intensity", id("int"), `<span class="inline"><input type="number" id="${id("int")}" data-f="intensity" min="0" step="0.1">
-        <input type="range" data-f="intensity-range" min="0" max="30" step="0.1" aria-label="Intensity of ${esc(s.label || "")} (slider)"><span class="unit">${units}</span></span>`)}
-      ${field("Colour", id("col"), `<span class="inline"><input type="color" id="${id("col")}" data-f="colour-pick">
-        <select data-f="colour-name" aria-label="Named colour of ${esc(s.label || "")}"><option value="">custom</option>${named.map((n) => `<option${n === nameSel ? " selected" : ""}>${n}</option>`).join("")}</select></span>`)}
-      <label for="${id("dia")}" data-soft>Soft size</label><span class="inline" data-soft><input type="number" id="${id("dia")}" data-f="diameter_m" min="0.01" max="50" step="0.05"><span class="unit">m diameter</span></span>
-      <label for="${id("sub")}" data-soft>Sub-sources</label><span class="inline" data-soft><input type="number" id="${id("sub")}" data-f="subsources" min="1" max="${lab.limits?.max_subsources ?? 1024}" step="1"><span class="unit">samples</span></span>
-      <label for="${id("x")}">Position</label><span class="inline xyz">
-        <input type="number" id="${id("x")}" data-f="x" step="0.05" aria-label="x of ${esc(s.label || "")} (m)">
-        <input type="number" data-f="y" step="0.05" aria-label="y of ${esc(s.label || "")} (m)">
-        <input type="number" data-f="z" step="0.05" aria-label="z of ${esc(s.label || "")} (m)"><span class="unit">x, y, z m</span></span>
-    </div>
-    <button type="button" class="remove" data-f="remove">Remove light</button>
-  </fieldset>`;
-}
-
-function occluderCard(o, i) {
-  const id = (k) => `o${i}-${k}`;
-  const isPerson = o.kind === "person";
-  return `<fieldset class="card" data-item="o${i}">
-    <legend><input type="text" id="${id("label")}" data-f="label" aria-label="Name of ${o.kind} ${i + 1}" value="${esc(o.label || "")}" size="12"> <span class="unit">${o.kind}</span></legend>
-    <div class="fields">
-      <label for="${id("x")}">${isPerson ? "Stands at" : "Position"}</label><span class="inline xyz">
-        <input type="number" id="${id("x")}" data-f="x" step="0.05" aria-label="x of ${esc(o.label || o.kind)} (m)">
-        <input type="number" data-f="y" step="0.05" aria-label="y of ${esc(o.label || o.kind)} (m)">
-        <input type="number" data-f="z" step="0.05" aria-label="z of ${esc(o.label || o.kind)} (m)"><span class="unit">x, y, z m</span></span>
-      ${isPerson ? field("Height", id("h"), `<span class="inline"><input type="number" id="${id("h")}" data-f="height_m" min="0.1" max="10" step="0.05"><span class="unit">m</span></span>`) : ""}
-    </div>
-    <button type="button" class="remove" data-f="remove">Remove ${esc(o.kind)}</button>
-  </fieldset>`;
-}
-
 function buildCards() {
-  $("sources").innerHTML = lab.scene.source.map(sourceCard).join("");
+  $("sources").innerHTML = lab.scene.source.map((s, i) => sourceCard(lab.scene, s, i, lab.limits)).join("");
   $("occluders").innerHTML = lab.scene.occluder.map(occluderCard).join("") ||
     '<p class="muted">No occluders: nothing casts a shadow.</p>';
+  const surfaces = lab.scene.surface && lab.scene.surface.length ? lab.scene.surface : null;
+  $("surfaces").innerHTML = surfaces ? surfaces.map((sf, i) => surfaceCard(sf, i, surfaces.length)).join("")
+    : '<p class="muted">No surfaces given: the scene receives on the note\'s wall (6 × 3 m at z = 5 m).</p>';
   const vs = $("view-source");
   vs.innerHTML = lab.scene.source.map((s, i) => `<option value="${i}">${esc(s.label || `source ${i + 1}`)}</option>`).join("");
   if (lab.view.source >= lab.scene.source.length) lab.view.source = 0;
@@ -405,42 +398,55 @@ function buildCards() {
   select(lab.selected);
 }
 
-function setIfIdle(input, value) {
-  if (!input || document.activeElement === input) return;
-  if (input.type === "checkbox") input.checked = !!value;
-  else input.value = value;
-}
-
 function syncCards() {
   lab.scene.source.forEach((s, i) => {
     const card = document.querySelector(`[data-item="s${i}"]`);
-    if (!card) return;
-    const q = (f) => card.querySelector(`[data-f="${f}"]`);
-    setIfIdle(q("label"), s.label || "");
-    setIfIdle(q("enabled"), s.enabled !== false);
-    setIfIdle(q("type"), s.type || "point");
-    setIfIdle(q("intensity"), s.intensity ?? "");
-    const range = q("intensity-range");
-    if (range) range.max = String(Math.max(30, Math.ceil((s.intensity ?? 0) * 1.5)));
-    setIfIdle(range, s.intensity ?? 0);
-    setIfIdle(q("diameter_m"), s.diameter_m ?? "");
-    setIfIdle(q("subsources"), s.subsources ?? 16);
-    const soft = s.type === "soft" || s.type === "panel";
-    card.querySelectorAll("[data-soft]").forEach((e) => { e.hidden = !soft; });
-    if (s.type === "panel") card.querySelectorAll("[data-soft]").forEach((e, k) => { if (k < 2) e.hidden = true; });
-    ["x", "y", "z"].forEach((a, k) => setIfIdle(q(a), s.position_m[k]));
-    q("remove").disabled = lab.scene.source.length <= 1;
+    if (card) syncSourceCard(card, lab.scene, s, i, resultOf(i), hexOf);
   });
   lab.scene.occluder.forEach((o, i) => {
     const card = document.querySelector(`[data-item="o${i}"]`);
-    if (!card) return;
-    const q = (f) => card.querySelector(`[data-f="${f}"]`);
-    setIfIdle(q("label"), o.label || "");
-    const p = occluderAnchor(o);
-    ["x", "y", "z"].forEach((a, k) => setIfIdle(q(a), round(p[k])));
-    setIfIdle(q("height_m"), o.height_m ?? 1.8);
+    if (card) syncOccluderCard(card, o);
   });
+  syncSurfaceCards();
+  syncSettings();
   syncSwatches();
+}
+
+function syncSurfaceCards() {
+  const stats = lab.lastResults ? lab.lastResults.surfaces : [];
+  (lab.scene.surface || []).forEach((sf, i) => {
+    const card = document.querySelector(`[data-item="f${i}"]`);
+    const st = stats[i] && stats[i].surface === (sf.label || `surface ${i + 1}`) ? stats[i] : null;
+    if (card) syncSurfaceCard(card, sf, st);
+  });
+  const floor = hasFloor(lab.scene);
+  $("add-floor").disabled = floor;
+  $("add-floor").title = floor ? "The scene has a stage floor already" : "Add the stage floor: as wide as the wall, from the front of the stage (z = 0) to the wall, facing up";
+}
+
+function syncSettings() {
+  const st = lab.scene.settings || {};
+  const u = $("units");
+  if (document.activeElement !== u) u.value = st.units || "relative";
+  const e = $("epsilon");
+  if (document.activeElement !== e) e.value = String(st.epsilon_m2 ?? 1e-4);
+  const x = $("exposure-num");
+  if (document.activeElement !== x) x.value = String(st.exposure ?? 1);
+  const phot = st.units === "photometric";
+  $("units-note").textContent = phot
+    ? "Intensities in cd, fluxes in lm, illuminance in lx, luminance in cd/m²; colours carry luminance 1."
+    : "The note's relative units (rel.): intensities, illuminance and luminance are relative numbers.";
+}
+
+/** After a render: swatches, peaks, resolved colours and surface statistics in the cards; the stage when a light's colour changed. */
+function syncResults() {
+  lab.scene.source.forEach((s, i) => {
+    const card = document.querySelector(`[data-item="s${i}"]`);
+    if (card) syncSourceResult(card, lab.scene, s, resultOf(i));
+  });
+  syncSurfaceCards();
+  syncSwatches();
+  if (colourSignature() !== lab.colourSignature) drawStage();
 }
 
 function syncSwatches() {
@@ -449,60 +455,46 @@ function syncSwatches() {
     if (!lab.scene.source[i]) return;
     const hex = hexOf(colourOf(i));
     sw.style.background = hex;
-    const pick = sw.closest(".card").querySelector('[data-f="colour-pick"]');
-    setIfIdle(pick, hex);
+    sw.title = `Resolved colour ${hex}`;
+    sw.dataset.colour = hex;
   });
 }
 
-function onSourceInput(i, f, input) {
-  const s = lab.scene.source[i];
-  let structure = false;
-  switch (f) {
-    case "label": s.label = input.value; structure = false; break;
-    case "enabled": if (input.checked) delete s.enabled; else s.enabled = false; break;
-    case "type":
-      s.type = input.value;
-      if (s.type === "point" || s.type === "spot") { delete s.diameter_m; delete s.subsources; }
-      if (s.type === "soft") { s.diameter_m = s.diameter_m ?? 0.3; s.subsources = s.subsources ?? 16; }
-      break;
-    case "intensity": case "intensity-range": s.intensity = Math.max(0, num(input, s.intensity ?? 0)); break;
-    case "colour-pick": s.colour = linearOf(input.value); input.closest(".card").querySelector('[data-f="colour-name"]').value = ""; break;
-    case "colour-name": if (input.value) s.colour = input.value; break;
-    case "diameter_m": s.diameter_m = num(input, s.diameter_m ?? 0.3); break;
-    case "subsources": s.subsources = Math.round(num(input, s.subsources ?? 16)); break;
-    case "x": case "y": case "z": s.position_m["xyz".indexOf(f)] = num(input, s.position_m["xyz".indexOf(f)]); break;
-    case "remove":
-      if (lab.scene.source.length <= 1) return;
-      lab.scene.source.splice(i, 1);
-      lab.selected = null;
-      structure = true;
-      break;
-    default: return;
+function after(result, kind) {
+  if (!result) return;
+  if (result.removed) lab.selected = null;
+  if (kind === "s" && !result.structure) {
+    // a label change renames the light in the image panel
+    lab.scene.source.forEach((s, i) => { const o = $("view-source").options[i]; if (o && o.textContent !== s.label) o.textContent = s.label; });
   }
-  if (f === "label") {
-    const opt = $("view-source").options[i];
-    if (opt) opt.textContent = s.label;
+  changed({ structure: result.structure, refit: result.removed || result.refit });
+}
+
+async function onSourceInput(i, f, input) {
+  if (f === "ies-file") {
+    const file = input.files && input.files[0];
+    input.value = "";
+    if (!file) return;
+    if (file.size > 1 << 20) { status(`${file.name} is larger than 1 MiB; the Lab takes profiles up to 1 MiB.`, "error"); return; }
+    const text = await file.text();
+    const s = lab.scene.source[i];
+    if (!s) return;
+    setIesProfile(s, text);
+    status(`${s.label}: IES profile ${file.name} loaded (it points along the aim; without an aim, straight down).`, "info");
+    changed({ structure: true });
+    return;
   }
-  changed({ structure });
+  after(editSource(lab.scene, i, f, input, resultOf(i)), "s");
 }
 
 function onOccluderInput(i, f, input) {
-  const o = lab.scene.occluder[i];
-  let structure = false;
-  switch (f) {
-    case "label": o.label = input.value; break;
-    case "x": case "y": case "z": {
-      const p = occluderAnchor(o).slice();
-      const k = "xyz".indexOf(f);
-      p[k] = num(input, p[k]);
-      moveOccluder(o, p);
-      break;
-    }
-    case "height_m": o.height_m = num(input, o.height_m ?? 1.8); break;
-    case "remove": lab.scene.occluder.splice(i, 1); lab.selected = null; structure = true; break;
-    default: return;
-  }
-  changed({ structure });
+  after(editOccluder(lab.scene, i, f, input), "o");
+}
+
+function onSurfaceInput(i, f, input) {
+  const r = editSurface(lab.scene, i, f, input);
+  if (r && r.removed && lab.view.surface >= lab.scene.surface.length) lab.view.surface = 0;
+  after(r ? { ...r, refit: true } : r, "f");
 }
 
 function wireCards(container, handler) {
@@ -511,19 +503,63 @@ function wireCards(container, handler) {
     const card = ev.target.closest("[data-item]");
     if (!input || !card) return;
     const f = input.dataset.f;
+    const onChange = input.type === "checkbox" || input.type === "file" || input.tagName === "SELECT";
     if (ev.type === "click" && f !== "remove") return;
     if (ev.type !== "click" && f === "remove") return;
-    if (ev.type === "input" && (input.type === "checkbox" || input.tagName === "SELECT")) return;
-    if (ev.type === "change" && input.type !== "checkbox" && input.tagName !== "SELECT") return;
-    handler(Number(card.dataset.item.slice(1)), f, input);
+    if (ev.type === "input" && onChange) return;
+    if (ev.type === "change" && !onChange) return;
+    void handler(Number(card.dataset.item.slice(1)), f, input);
   };
   container.addEventListener("input", on);
   container.addEventListener("change", on);
   container.addEventListener("click", on);
   container.addEventListener("focusin", (ev) => {
     const card = ev.target.closest("[data-item]");
-    if (card) select({ type: card.dataset.item[0] === "s" ? "source" : "occluder", index: Number(card.dataset.item.slice(1)) });
+    if (!card) return;
+    const type = { s: "source", o: "occluder", f: "surface" }[card.dataset.item[0]];
+    select({ type, index: Number(card.dataset.item.slice(1)) });
   });
+}
+
+function wireSettings() {
+  $("units").addEventListener("change", (e) => {
+    const converted = setUnits(lab.scene, e.target.value, lab.lastResults && lab.lastResults.sources);
+    status(e.target.value === "photometric"
+      ? "Photometric units: intensities are now candela, illuminance lux, luminance cd/m² (the numbers stay; colours are normalised to luminance 1)."
+      : `Relative units (rel.).${converted.length ? ` Flux needs photometric units: ${converted.join(", ")} now ${converted.length > 1 ? "give their" : "gives its"} peak intensity instead.` : ""}`, "info");
+    changed({ structure: true });
+  });
+  $("epsilon").addEventListener("input", (e) => {
+    const v = Number(e.target.value);
+    if (e.target.value.trim() === "" || !Number.isFinite(v)) return;
+    lab.scene.settings = lab.scene.settings || {};
+    if (v === 1e-4) delete lab.scene.settings.epsilon_m2; else lab.scene.settings.epsilon_m2 = v;
+    changed();
+  });
+  $("exposure-num").addEventListener("input", (e) => {
+    const v = Number(e.target.value);
+    if (e.target.value.trim() === "" || !(v > 0)) return;
+    setExposure(v);
+  });
+  $("add-floor").addEventListener("click", () => {
+    const k = addStageFloor(lab.scene, lab.limits);
+    if (k === null) { status("No room for a floor: the scene already uses all the pixels this server renders.", "error"); return; }
+    const f = lab.scene.surface[k];
+    status(`Added ${f.label}: ${fmt(f.size_m[0])} × ${fmt(f.size_m[1])} m, ${f.resolution[0]} × ${f.resolution[1]} px, reflectance ${f.reflectance}.`, "info");
+    changed({ structure: true, refit: true });
+  });
+}
+
+function setExposure(x) {
+  lab.scene.settings = lab.scene.settings || {};
+  if (x === 1) delete lab.scene.settings.exposure; else lab.scene.settings.exposure = x;
+  const stops = Math.log2(x);
+  const r = $("exposure");
+  r.min = String(Math.min(Number(r.min), Math.floor(stops)));
+  r.max = String(Math.max(Number(r.max), Math.ceil(stops)));
+  if (document.activeElement !== r) r.value = String(stops);
+  $("exposure-out").textContent = `×${fmt(x)}`;
+  changed();
 }
 
 // ---------------------------------------------------------------- wall image
@@ -560,6 +596,7 @@ function drawWall() {
     units: r.units,
     criteria: lab.lastResults.criteria,
     clipping: sa ? sa.clipping : null,
+    markSaturation: lab.view.markSaturation,
   });
 }
 
@@ -588,8 +625,14 @@ function updateReadout() {
       <td>${fmt(e * lum(...l.colour))}</td><td>${total > 0 ? ((light / total) * 100).toFixed(1) + " %" : "–"}</td></tr>`;
   });
   const off = lab.scene.source.filter((s) => s.enabled === false).map((s) => s.label);
+  const sa = lab.lastResults.surfaces[lab.view.surface];
+  const E = lum(R, G, B);
+  const exp = lab.lastResponse.exposure;
+  const saturated = [R, G, B].some((x) => x * exp > 0 && (x * exp) / (1 + x * exp) >= 0.98);
+  const lumLine = sa ? ` · luminance L = ρE/π = ${fmt((sa.reflectance * E) / Math.PI)} ${sa.luminance_unit} (ρ ${fmt(sa.reflectance)})` : "";
   el.innerHTML = `<p><b>At x ${w[0].toFixed(2)} m, y ${w[1].toFixed(2)} m, z ${w[2].toFixed(2)} m</b> <span class="muted">(pixel row ${row}, column ${col})</span></p>
-    <p>RGB irradiance: R ${fmt(R)}, G ${fmt(G)}, B ${fmt(B)} ${unit} · illuminance E ${fmt(lum(R, G, B))} ${unit}</p>
+    <p>RGB irradiance: R ${fmt(R)}, G ${fmt(G)}, B ${fmt(B)} ${unit} · illuminance E ${fmt(E)} ${unit}${lumLine}</p>
+    ${saturated ? '<p class="warn small">⚠ The display is saturated here (a channel ≥ 0.98 after tonemapping): lower the exposure to see differences.</p>' : ""}
     <div class="table-wrap"><table><thead><tr><th>Light</th><th>Line of sight</th><th>Visible</th><th>E (${unit})</th><th>Share of light</th></tr></thead>
     <tbody>${rows.join("")}</tbody></table></div>
     ${off.length ? `<p class="muted small">Off: ${off.map(esc).join(", ")}.</p>` : ""}
@@ -621,6 +664,7 @@ function wireWall() {
   $("surface").addEventListener("change", (e) => { lab.view.surface = Number(e.target.value); setCursor(null); drawWall(); drawAnalysis(); drawStage(); });
   $("lock-scale").addEventListener("change", (e) => { lab.view.lockScale = e.target.checked; drawWall(); });
   $("contours").addEventListener("change", (e) => { lab.view.contours = e.target.checked; drawWall(); });
+  $("mark-saturation").addEventListener("change", (e) => { lab.view.markSaturation = e.target.checked; drawWall(); });
   $("exposure").addEventListener("input", (e) => {
     const x = Number((2 ** Number(e.target.value)).toFixed(4));
     lab.scene.settings = lab.scene.settings || {};
@@ -669,9 +713,14 @@ function drawAnalysis() {
   const s = r.surfaces[lab.view.surface] || r.surfaces[0];
   if (!s) return;
   const st = s.illuminance;
+  // the analysis names the emitter (point, soft, panel); a spot or an IES profile is a point emitter with a distribution
+  const typeOf = (x) => {
+    const d = (r.sources.find((q) => q.label === x.label) || {}).distribution || "";
+    return d.startsWith("spot") ? "spot" : d.startsWith("IES") ? "IES profile" : x.type;
+  };
   const srcRows = s.sources.map((x) => {
     const pw = x.penumbra_width;
-    return `<tr><td>${esc(x.label)}</td><td>${esc(x.type)}</td><td>${(x.share_of_light * 100).toFixed(1)} %</td>
+    return `<tr><td>${esc(x.label)}</td><td>${esc(typeOf(x))}</td><td>${(x.share_of_light * 100).toFixed(1)} %</td>
       <td>${x.shadow_regions.length}</td><td>${m2(x.shadow_area_m2)}</td><td>${m2(x.umbra_area_m2)}</td><td>${m2(x.penumbra_area_m2)}</td>
       <td>${pw ? `${m(pw.measured_mean_m)} <span class="muted">(pred. ${fmt(pw.predicted_perpendicular_m, 2)}–${fmt(pw.predicted_on_surface_max_m, 2)})</span>` : x.type === "point" ? "none" : "–"}</td>
       <td>${x.shadow_regions.map((g) => `x ${fmt(g.centroid_m[0], 2)}, y ${fmt(g.centroid_m[1], 2)}`).join("; ") || "–"}</td></tr>`;
@@ -681,10 +730,26 @@ function drawAnalysis() {
   const c = s.contrast;
   const n = s.note_v0_1;
   const geo = s.geometry.map((g) => `<li>${esc(g.explanation)}</li>`);
+  const surfRows = r.surfaces.map((x, k) => {
+    const e = x.illuminance, l = x.luminance, cl = x.clipping;
+    return `<tr class="${k === lab.view.surface ? "current" : ""}"><td>${esc(x.surface)}</td><td>${x.resolution[0]} × ${x.resolution[1]}</td><td>${fmt(x.reflectance)}</td>
+      <td>${fmt(e.min)}</td><td>${fmt(e.avg)}</td><td>${fmt(e.max)}</td><td>${ratio(e.uniformity_u0)}</td><td>${fmt(l.avg)}</td><td>${fmt(l.max)}</td>
+      <td>${cl.flagged ? `<span class="warn">⚠ ${(cl.saturated_fraction * 100).toFixed(1)} % saturated</span>` : "ok"}</td></tr>`;
+  });
+  const lu = s.luminance_unit;
+  const lightRows = r.sources.map((x, k) => `<tr><td><span class="swatch" data-bg="${hexOf(x.colour_linear_rgb)}"></span>${esc(x.label)}${x.enabled ? "" : " (off)"}</td>
+    <td>${esc(x.distribution)}</td><td>${fmt(x.intensity, 4)} ${esc(x.intensity_unit)}</td><td class="wrap">${esc(x.colour)}</td></tr>`);
   $("analysis").innerHTML = `
+    <h3>Surfaces</h3>
+    <div class="table-wrap"><table id="surface-table"><thead><tr><th>Surface</th><th>Pixels</th><th>ρ</th><th>E min</th><th>E avg</th><th>E max (${esc(unit)})</th><th>U0</th>
+      <th>L avg</th><th>L max (${esc(lu)})</th><th>Display</th></tr></thead><tbody>${surfRows.join("")}</tbody></table></div>
+    <p class="muted small">E: illuminance; U0 = Emin/Eavg; L = ρE/π: luminance of the diffuse surface. “Display”: whether the tonemapped image saturates (a channel ≥ 0.98).</p>
+    <h3>Lights</h3>
+    <div class="table-wrap"><table id="light-table"><thead><tr><th>Light</th><th>Distribution</th><th>Peak I₀</th><th>Colour</th></tr></thead><tbody>${lightRows.join("")}</tbody></table></div>
     <h3>Illuminance on “${esc(s.surface)}” (${s.resolution[0]} × ${s.resolution[1]} px)</h3>
     <dl><dt>E min / avg / max</dt><dd>${fmt(st.min)} / ${fmt(st.avg)} / ${fmt(st.max)} ${unit}</dd>
-      <dt>Uniformity U0 = Emin/Eavg</dt><dd>${ratio(st.uniformity_u0)}</dd></dl>
+      <dt>Uniformity U0 = Emin/Eavg</dt><dd>${ratio(st.uniformity_u0)}</dd>
+      <dt>Luminance L min / avg / max</dt><dd>${fmt(s.luminance.min)} / ${fmt(s.luminance.avg)} / ${fmt(s.luminance.max)} ${esc(lu)} (ρ = ${fmt(s.reflectance)})</dd></dl>
     <h3>Shadows and penumbra (physical)</h3>
     <p class="small">${s.shadows.shadow_count} shadow region(s), cast by ${s.shadows.sources_casting_shadows.map(esc).join(", ") || "no light"}; union ${m2(s.shadows.union_area_m2)}, unlit ${m2(s.shadows.unlit_area_m2)}.</p>
     <div class="table-wrap"><table id="shadow-table"><thead><tr><th>Light</th><th>Type</th><th>Share</th><th>Regions</th><th>Shadow</th><th>Umbra</th><th>Penumbra</th><th>Penumbra width</th><th>Shadow centre (m)</th></tr></thead>
@@ -723,7 +788,13 @@ async function importText(text, filename = "") {
     const fmtQ = /\.json$/i.test(filename) ? "?format=json" : /\.toml$/i.test(filename) ? "?format=toml" : "";
     const j = await api("/api/import" + fmtQ, { method: "POST", body: text });
     setScene(j.scene);
-    status(`Opened ${filename || "the scene"} (${j.format.toUpperCase()}).`, "info");
+    const missing = j.missing_files || [];
+    if (missing.length) {
+      const list = missing.map((m) => `${lab.scene.source[Number(/\d+/.exec(m.field))]?.label ?? m.field}: ${m.path}`).join("; ");
+      status(`Opened ${filename || "the scene"} (${j.format.toUpperCase()}). It refers to IES files the Lab cannot read (${list}): load each with “Load .ies…” on its light's card.`, "error");
+    } else {
+      status(`Opened ${filename || "the scene"} (${j.format.toUpperCase()}).`, "info");
+    }
   } catch (e) {
     status(`Could not open ${filename || "the file"}: ${e.message}`, "error");
   }
@@ -786,17 +857,19 @@ function wireHeader() {
   });
   $("add-source").addEventListener("click", () => {
     const taken = lab.scene.source.map((s) => s.label);
-    lab.scene.source.push({ label: uniqueLabel("light", taken), type: "point", position_m: [0, 3, 1], intensity: 5, colour: "white" });
+    // a useful brightness in either unit system: 5 rel., or 500 cd
+    const intensity = intensityUnit(lab.scene) === "cd" ? 500 : 5;
+    lab.scene.source.push({ label: uniqueLabel("light", taken), type: "point", position_m: [0, 3, 1], intensity, colour: "white" });
     lab.selected = { type: "source", index: lab.scene.source.length - 1 };
     changed({ structure: true });
   });
-  $("add-person").addEventListener("click", () => {
-    const taken = lab.scene.occluder.map((o) => o.label);
-    const x = lab.scene.occluder.length % 2 ? -1 : 1;
-    lab.scene.occluder.push({ kind: "person", label: uniqueLabel("person", taken), position_m: [x, 0, 3] });
-    lab.selected = { type: "occluder", index: lab.scene.occluder.length - 1 };
-    changed({ structure: true });
-  });
+  for (const kind of ["person", "box", "cylinder", "sphere"]) {
+    $(`add-${kind}`).addEventListener("click", () => {
+      lab.scene.occluder.push(newOccluder(lab.scene, kind));
+      lab.selected = { type: "occluder", index: lab.scene.occluder.length - 1 };
+      changed({ structure: true });
+    });
+  }
   window.addEventListener("hashchange", () => {
     if (location.hash === lastHash) return;
     try { const s = sceneFromHash(); if (s) setScene(s); } catch (e) { status(`The link does not hold a scene: ${e.message}`, "error"); }
@@ -810,9 +883,14 @@ async function boot() {
   wireImportExport();
   wireCards($("sources"), onSourceInput);
   wireCards($("occluders"), onOccluderInput);
+  wireCards($("surfaces"), onSurfaceInput);
+  wireSettings();
   try {
-    const [info, presets] = await Promise.all([api("/api/info"), api("/api/presets")]);
+    const [info, presets, gels, colours] = await Promise.all([api("/api/info"), api("/api/presets"), api("/api/gels"), api("/api/colours")]);
     lab.limits = info.limits;
+    lookups.gels = gels;
+    lookups.colours = colours.named;
+    lookups.cctRange = colours.cct_k_range;
     lab.presets = presets;
     $("preset").innerHTML = presets.map((p) => `<option value="${esc(p.name)}">${esc(p.name)} — ${esc(p.summary)}</option>`).join("");
     let scene = null;

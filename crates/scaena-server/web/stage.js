@@ -1,6 +1,8 @@
-// Plan (x–z, from above) and side (z–y) views of the stage, as SVG. Lights
-// and occluders are focusable groups: drag them with the mouse, or move them
-// with the arrow keys.
+// Plan (x–z, from above) and side (z–y) views of the stage, as SVG. Lights,
+// the aim points of aimed lights and occluders are focusable groups: drag
+// them with the mouse, or move them with the arrow keys.
+
+import { surfaceFrame, surfacesOf, aimDirection, aimHandle, aimable, coneEdges, rayHit, panelOutline, add, scale } from "./scene.js";
 
 const SVG_NS = "http://www.w3.org/2000/svg";
 const PX_PER_M = 62; // SVG units per metre (the SVG scales to its box)
@@ -55,19 +57,11 @@ function solids(o) {
   }
 }
 
-/** Corners of a surface (world), from its scene-file description. */
-export function surfaceCorners(s) {
-  const norm = (v) => { const l = Math.hypot(...v) || 1; return v.map((x) => x / l); };
-  const n = norm(s.normal);
-  let u = s.u_axis ? norm(s.u_axis) : (Math.abs(n[0]) > 0.9 ? [0, 0, 1] : [1, 0, 0]);
-  const d = u[0] * n[0] + u[1] * n[1] + u[2] * n[2];
-  u = norm(u.map((x, i) => x - d * n[i]));
-  const v = [u[1] * n[2] - u[2] * n[1], u[2] * n[0] - u[0] * n[2], u[0] * n[1] - u[1] * n[0]];
-  const [w, h] = s.size_m;
-  const c = s.centre_m;
-  const at = (a, b) => c.map((x, i) => x + a * u[i] + b * v[i]);
-  return { corners: [at(-w / 2, -h / 2), at(w / 2, -h / 2), at(w / 2, h / 2), at(-w / 2, h / 2)], n, u, v, c };
-}
+/** Corners and frame of a surface (world), from its scene-file description. */
+export const surfaceCorners = surfaceFrame;
+
+/** Sources whose aim point is drawn and can be moved. */
+const hasHandle = (s) => aimable(s) && !!aimDirection(s);
 
 /** Where the ray from `s` through `p` meets the plane of surface `sf` (or null). */
 function hitPlane(s, p, sf) {
@@ -77,6 +71,12 @@ function hitPlane(s, p, sf) {
   const t = ((sf.c[0] - s[0]) * sf.n[0] + (sf.c[1] - s[1]) * sf.n[1] + (sf.c[2] - s[2]) * sf.n[2]) / denom;
   if (t <= 1) return null;
   return s.map((x, i) => x + t * dir[i]);
+}
+
+/** A light's label right of its marker, or left of it when it would run off the view. */
+function labelText(x, y, text, right) {
+  const wide = x + 12 + text.length * 7.5 > right;
+  return `<text class="label" x="${wide ? x - 12 : x + 12}" y="${y - 10}"${wide ? ' text-anchor="end"' : ""}>${esc(text)}</text>`;
 }
 
 /** Replace the content of `g` only when it changes (saves style and paint work during a drag). */
@@ -135,9 +135,12 @@ export class StageView {
   /** Choose the visible area from the scene (kept during a drag). */
   fit(scene, force = false) {
     const pts = [];
-    for (const s of scene.source || []) pts.push(this.hv(s.position_m));
+    for (const s of scene.source || []) {
+      pts.push(this.hv(s.position_m));
+      if (hasHandle(s)) pts.push(this.hv(aimHandle(s, scene)));
+    }
     for (const o of scene.occluder || []) pts.push(this.hv(occluderAnchor(o)));
-    for (const s of scene.surface || []) for (const c of surfaceCorners(s).corners) pts.push(this.hv(c));
+    for (const s of surfacesOf(scene)) for (const c of surfaceCorners(s).corners) pts.push(this.hv(c));
     let [h0, h1, v0, v1] = this.kind === "plan" ? [-3.5, 3.5, -0.5, 5.5] : [-0.5, 5.5, 0, 3.6];
     for (const [h, v] of pts) {
       h0 = Math.min(h0, h - 0.5); h1 = Math.max(h1, h + 0.5);
@@ -224,7 +227,8 @@ export class StageView {
     const g = this.back;
     g.textContent = "";
     // receiving surfaces
-    const surfs = (scene.surface || []).map(surfaceCorners);
+    const files = surfacesOf(scene);
+    const surfs = files.map(surfaceCorners);
     surfs.forEach((sf, i) => {
       const pts = sf.corners.map((c) => this.toSvg(this.hv(c)));
       el("polygon", { points: pts.map((p) => p.join(",")).join(" "), class: "surface-shape" + (i === surfaceIndex ? " current" : "") }, g);
@@ -235,7 +239,7 @@ export class StageView {
       const top = Math.min(...pts.map((p) => p[1]));
       const y = Math.abs(area) / 2 > 400 ? top + 16 : Math.max(12, top - 6);
       const t = el("text", { x: cx, y, "text-anchor": "middle", class: "surface-label" }, g);
-      t.textContent = scene.surface[i].label || `surface ${i + 1}`;
+      t.textContent = files[i].label || `surface ${i + 1}`;
     });
     // rays from each light through each occluder's middle to the current surface
     const sf = surfs[surfaceIndex];
@@ -254,6 +258,39 @@ export class StageView {
         }
       }
     }
+    this.drawBeams(scene, surfs, rays);
+  }
+
+  /** Aim lines, beam (50 %) and field (10 %) cones of spots, panel outlines. */
+  drawBeams(scene, surfs, g) {
+    const w = this.kind === "plan" ? [0, 1, 0] : [1, 0, 0];
+    (scene.source || []).forEach((s, i) => {
+      const d = aimDirection(s);
+      if (!d || !aimable(s)) return;
+      const col = this.hooks.colourOf(i);
+      const off = s.enabled === false ? " off" : "";
+      const p = s.position_m;
+      const [x0, y0] = this.toSvg(this.hv(p));
+      const line = (q, cls) => {
+        const [x1, y1] = this.toSvg(this.hv(q));
+        el("line", { x1: x0, y1: y0, x2: x1, y2: y1, class: cls + off, stroke: col, "data-source": i }, g);
+      };
+      const h = aimHandle(s, scene);
+      if (h) line(h, "aim-line");
+      if (s.type === "spot" && s.beam_angle_deg > 0 && s.field_angle_deg > 0) {
+        for (const [deg, cls] of [[s.beam_angle_deg, "beam-edge"], [s.field_angle_deg, "field-edge"]]) {
+          const alpha = Math.min(89, deg / 2) * Math.PI / 180;
+          for (const e of coneEdges(d, alpha, w)) {
+            const t = rayHit(p, e, surfs) ?? 8;
+            line(add(p, scale(e, Math.min(t, 40))), cls);
+          }
+        }
+      }
+      if (s.type === "panel") {
+        const pts = panelOutline(s);
+        if (pts) el("polygon", { points: pts.map((q) => this.toSvg(this.hv(q)).join(",")).join(" "), class: "panel-shape" + off, stroke: col }, g);
+      }
+    });
   }
 
   /** Draw everything (keeps the item groups, so drag and focus survive). */
@@ -263,11 +300,14 @@ export class StageView {
     const want = [];
     (scene.source || []).forEach((s, i) => want.push({ key: `s${i}`, type: "source", index: i }));
     (scene.occluder || []).forEach((o, i) => want.push({ key: `o${i}`, type: "occluder", index: i }));
+    (scene.source || []).forEach((s, i) => { if (hasHandle(s)) want.push({ key: `a${i}`, type: "aim", index: i }); });
     const keys = new Set(want.map((w) => w.key));
     for (const [k, g] of this.groups) if (!keys.has(k)) { g.remove(); this.groups.delete(k); }
     // occluders below lights; a group is only moved in the DOM when the
     // order changes (moving a node would take the keyboard focus away)
-    want.filter((x) => x.type === "occluder").concat(want.filter((x) => x.type === "source")).forEach((w, k) => {
+    const order = ["occluder", "aim", "source"];
+    want.sort((a, b) => order.indexOf(a.type) - order.indexOf(b.type) || a.index - b.index);
+    want.forEach((w, k) => {
       let g = this.groups.get(w.key);
       if (!g) {
         g = this.makeGroup(w);
@@ -307,20 +347,35 @@ export class StageView {
 
   itemOf(g) {
     const key = g.getAttribute("data-key");
-    return { type: key[0] === "s" ? "source" : "occluder", index: Number(key.slice(1)) };
+    return { type: { s: "source", a: "aim", o: "occluder" }[key[0]], index: Number(key.slice(1)) };
   }
 
   pointOf(item, scene) {
-    return item.type === "source" ? scene.source[item.index].position_m : occluderAnchor(scene.occluder[item.index]);
+    if (item.type === "source") return scene.source[item.index].position_m;
+    if (item.type === "aim") return aimHandle(scene.source[item.index], scene);
+    return occluderAnchor(scene.occluder[item.index]);
   }
 
   fill(g, w, scene) {
     const sel = this.hooks.selected();
     const selected = !!sel && sel.type === w.type && sel.index === w.index;
-    const off = w.type === "source" && scene.source[w.index].enabled === false;
-    g.setAttribute("class", `item ${w.type === "source" ? "source" : "person"}${selected ? " selected" : ""}${off ? " off" : ""}`);
+    const off = w.type !== "occluder" && scene.source[w.index].enabled === false;
+    g.setAttribute("class", `item ${w.type === "occluder" ? "person" : w.type}${selected ? " selected" : ""}${off ? " off" : ""}`);
     const [hn, vn] = this.axisNames();
-    if (w.type === "source") {
+    if (w.type === "aim") {
+      const s = scene.source[w.index];
+      const q = aimHandle(s, scene);
+      const [x, y] = this.toSvg(this.hv(q));
+      const col = this.hooks.colourOf(w.index);
+      const label = s.label || `source ${w.index + 1}`;
+      setHtml(g,
+        `<circle class="hit" cx="${x}" cy="${y}" r="12"/>` +
+        `<circle class="target" cx="${x}" cy="${y}" r="6" stroke="${col}"/>` +
+        `<path class="target-cross" d="M${x - 9},${y}h6M${x + 3},${y}h6M${x},${y - 9}v6M${x},${y + 3}v6" stroke="${col}"/>` +
+        `<circle class="ring" cx="${x}" cy="${y}" r="11"/>`);
+      const how = s.aim_at_m ? "target" : "pan/tilt, the point where the aim meets the floor";
+      g.setAttribute("aria-label", `Aim of ${label} (${how}): x ${q[0].toFixed(2)} m, y ${q[1].toFixed(2)} m, z ${q[2].toFixed(2)} m. Arrow keys move it in ${hn} and ${vn}.`);
+    } else if (w.type === "source") {
       const s = scene.source[w.index];
       const [x, y] = this.toSvg(this.hv(s.position_m));
       const col = this.hooks.colourOf(w.index);
@@ -331,7 +386,7 @@ export class StageView {
         (d > 4 ? `<circle class="size" cx="${x}" cy="${y}" r="${d / 2}"/>` : "") +
         `<circle class="lamp" cx="${x}" cy="${y}" r="8" fill="${col}"/>` +
         `<circle class="ring" cx="${x}" cy="${y}" r="14"/>` +
-        `<text class="label" x="${x + 12}" y="${y - 10}">${esc(label)}${off ? " (off)" : ""}</text>`);
+        labelText(x, y, `${label}${off ? " (off)" : ""}`, this.size[0] - MARGIN.right));
       const p = s.position_m;
       g.setAttribute("aria-label", `Light ${label}${off ? ", off" : ""}: x ${p[0].toFixed(2)} m, y ${p[1].toFixed(2)} m, z ${p[2].toFixed(2)} m. Arrow keys move it in ${hn} and ${vn}.`);
     } else {
@@ -425,7 +480,7 @@ export class StageView {
   }
 
   focusItem(item) {
-    const g = this.groups.get(`${item.type === "source" ? "s" : "o"}${item.index}`);
+    const g = this.groups.get(`${{ source: "s", aim: "a", occluder: "o" }[item.type]}${item.index}`);
     if (g) g.focus();
   }
 }

@@ -16,6 +16,72 @@ function scaleToPage() {
 }
 
 export const lum = (r, g, b) => 0.2126 * r + 0.7152 * g + 0.0722 * b;
+/** Tonemapped value at which the display counts as saturated (the results' clipping uses the same). */
+export const SATURATED = 0.98;
+
+/**
+ * The saturated pixels of a mask (1 = saturated), in pixel-grid units:
+ * `runs` [row, col0, col1) per row, and the outline `edges` [x1, y1, x2, y2]
+ * between saturated and other pixels (or the image border).
+ */
+export function saturationPaths(mask, nx, ny) {
+  const runs = [], edges = [];
+  const at = (r, c) => r >= 0 && r < ny && c >= 0 && c < nx && mask[r * nx + c] === 1;
+  for (let r = 0; r < ny; r++) {
+    let c0 = -1;
+    for (let c = 0; c <= nx; c++) {
+      const on = c < nx && mask[r * nx + c] === 1;
+      if (on && c0 < 0) c0 = c;
+      if (!on && c0 >= 0) { runs.push(r, c0, c); c0 = -1; }
+      if (!on) continue;
+      if (!at(r - 1, c)) edges.push(c, r, c + 1, r);
+      if (!at(r + 1, c)) edges.push(c, r + 1, c + 1, r + 1);
+      if (!at(r, c - 1)) edges.push(c, r, c, r + 1);
+      if (!at(r, c + 1)) edges.push(c + 1, r, c + 1, r + 1);
+    }
+  }
+  return { runs, edges };
+}
+
+let hatchTile = null;
+/** A diagonal hatch tile: black lines on transparent, readable on any colour and for every colour vision. */
+function hatch(ctx) {
+  if (!hatchTile) {
+    hatchTile = document.createElement("canvas");
+    hatchTile.width = hatchTile.height = 8;
+    const t = hatchTile.getContext("2d");
+    t.strokeStyle = "rgba(0,0,0,0.8)";
+    t.lineWidth = 1.6;
+    t.beginPath();
+    t.moveTo(-2, 10); t.lineTo(10, -2);
+    t.moveTo(-2, 2); t.lineTo(2, -2);
+    t.moveTo(6, 10); t.lineTo(10, 6);
+    t.stroke();
+  }
+  return ctx.createPattern(hatchTile, "repeat");
+}
+
+/** Hatch the saturated area and outline it with black-and-white dashes, in the rectangle (x, y, sx·nx, sy·ny). */
+export function drawSaturation(ctx, paths, x, y, sx, sy) {
+  ctx.save();
+  const area = new Path2D();
+  const { runs, edges } = paths;
+  for (let k = 0; k < runs.length; k += 3) area.rect(x + runs[k + 1] * sx, y + runs[k] * sy, (runs[k + 2] - runs[k + 1]) * sx, sy);
+  ctx.fillStyle = hatch(ctx);
+  ctx.fill(area);
+  ctx.beginPath();
+  for (let k = 0; k < edges.length; k += 4) {
+    ctx.moveTo(x + edges[k] * sx, y + edges[k + 1] * sy);
+    ctx.lineTo(x + edges[k + 2] * sx, y + edges[k + 3] * sy);
+  }
+  ctx.lineWidth = 2;
+  ctx.strokeStyle = "#000";
+  ctx.stroke();
+  ctx.setLineDash([4, 4]);
+  ctx.strokeStyle = "#fff";
+  ctx.stroke();
+  ctx.restore();
+}
 export const reinhard = (x) => (x > 0 ? x / (1 + x) : 0);
 export function srgbEncode(l) {
   const x = Math.min(1, Math.max(0, l));
@@ -42,9 +108,15 @@ export function niceCeil(v) {
 }
 export function fmt(v, digits = 3) {
   if (!Number.isFinite(v)) return "–";
+  digits = Math.min(21, Math.max(1, Math.round(digits) || 3));
   if (v === 0) return "0";
   const a = Math.abs(v);
-  if (a >= 1000 || a < 0.001) return v.toExponential(2);
+  if (a >= 1e7 || a < 0.001) return v.toExponential(2);
+  if (a >= 1000) {
+    // 11 300 rather than 1.13e+4: candela, lumens and lux run into thousands
+    const r = Number(v.toPrecision(Math.max(digits, 3)));
+    return (r < 0 ? "−" : "") + String(Math.round(Math.abs(r))).replace(/\B(?=(\d{3})+(?!\d))/g, "\u202f");
+  }
   return Number(v.toPrecision(digits)).toString();
 }
 
@@ -97,7 +169,9 @@ export class WallView {
     this.image = document.createElement("canvas");
     this.lockedMax = null;
     this.info = null;
-    new ResizeObserver(() => this.draw()).observe(canvas);
+    // redraw in the next frame: drawing sets the canvas height, which would re-trigger the observer in the same frame
+    let pending = 0;
+    new ResizeObserver(() => { if (!pending) pending = requestAnimationFrame(() => { pending = 0; this.draw(); }); }).observe(canvas);
   }
 
   /** New data (decoded surface of a render) or new view options. */
@@ -135,16 +209,21 @@ export class WallView {
       this.image.getContext("2d").putImageData(img, 0, 0);
       return;
     }
+    let sat = null, satCount = 0;
     if (mode === "colour" || mode === "source-colour") {
       const c = layer ? layer.colour : null;
+      sat = new Uint8Array(n);
       for (let i = 0; i < n; i++) {
         let r, g, b;
         if (mode === "colour") { r = s.rgb[3 * i]; g = s.rgb[3 * i + 1]; b = s.rgb[3 * i + 2]; }
         else { const e = layer.unoccluded[i] * layer.visibility[i]; r = e * c[0]; g = e * c[1]; b = e * c[2]; }
-        px[4 * i] = Math.round(srgbEncode(reinhard(r * exp)) * 255);
-        px[4 * i + 1] = Math.round(srgbEncode(reinhard(g * exp)) * 255);
-        px[4 * i + 2] = Math.round(srgbEncode(reinhard(b * exp)) * 255);
+        const tr = reinhard(r * exp), tg = reinhard(g * exp), tb = reinhard(b * exp);
+        px[4 * i] = Math.round(srgbEncode(tr) * 255);
+        px[4 * i + 1] = Math.round(srgbEncode(tg) * 255);
+        px[4 * i + 2] = Math.round(srgbEncode(tb) * 255);
         px[4 * i + 3] = 255;
+        // the display saturates: some channel at ≥ 0.98 after tonemapping (as the results' clipping counts it)
+        if (tr >= SATURATED || tg >= SATURATED || tb >= SATURATED) { sat[i] = 1; satCount++; }
       }
     } else if (mode === "illuminance" || mode === "source-illuminance") {
       field = new Float32Array(n);
@@ -194,7 +273,7 @@ export class WallView {
     this.image.height = s.ny;
     this.image.getContext("2d").putImageData(img, 0, 0);
     const segs = o.contours && field ? levels.map((L) => ({ L, segs: contourSegments(field, s.nx, s.ny, L) })) : [];
-    this.info = { mode, field, levels, max, palette, segs, note };
+    this.info = { mode, field, levels, max, palette, segs, note, sat, satCount, satPaths: satCount ? saturationPaths(sat, s.nx, s.ny) : null };
   }
 
   /** Image area in CSS pixels: {x, y, w, h}. */
@@ -277,6 +356,7 @@ export class WallView {
       });
       ctx.restore();
     }
+    if (this.opts.markSaturation && this.info && this.info.satPaths) drawSaturation(ctx, this.info.satPaths, a.x, a.y, sx, sy);
     this.drawAxes(ctx, a);
     if (this.cursor) {
       const { row, col } = this.cursor;
@@ -340,7 +420,23 @@ export class WallView {
       p.textContent = `Tonemapped colour: Reinhard x/(1+x) per channel after exposure ×${fmt(o.exposure)}, sRGB — as in the PNG. ` +
         "Switch to a false-colour view to read values.";
       el.appendChild(p);
-      if (o.clipping && o.clipping.flagged) {
+      const n = this.surf.nx * this.surf.ny;
+      if (info.satCount && o.markSaturation) {
+        const w = document.createElement("p");
+        w.className = "small saturation-legend";
+        const sw = document.createElement("canvas");
+        sw.width = 28; sw.height = 16;
+        sw.className = "hatch-swatch";
+        sw.setAttribute("aria-hidden", "true");
+        const c = sw.getContext("2d");
+        c.fillStyle = "#f4f4f4"; c.fillRect(0, 0, 28, 16);
+        drawSaturation(c, saturationPaths(new Uint8Array([1]), 1, 1), 2, 2, 24, 12);
+        w.appendChild(sw);
+        w.appendChild(document.createTextNode(
+          ` Hatched, with a black-and-white outline: the display saturates there (a channel ≥ ${SATURATED} after tonemapping), ` +
+          `${((info.satCount / n) * 100).toFixed(1)} % of ${info.mode === "colour" ? "the surface" : "this light's image"}. Differences there cannot be seen: lower the exposure or use false colour.`));
+        el.appendChild(w);
+      } else if (o.clipping && o.clipping.flagged) {
         const w = document.createElement("p");
         w.className = "small warn";
         w.textContent = `⚠ ${(o.clipping.saturated_fraction * 100).toFixed(1)} % of the surface is displayed as (nearly) flat white: lower the exposure or use false colour.`;
@@ -384,7 +480,7 @@ export class WallView {
     const unit = o.units || "rel.";
     if (info.mode === "visibility") {
       p.textContent = `Visibility v of “${o.sourceLabel}”: the fraction of the light that arrives (cividis: dark = hidden, light = fully seen). ` +
-        `Lines at v = ${info.levels.map(fmt).join(", ")}: umbra ≤ ${fmt(info.levels[0])}, shadow < ${fmt(info.levels[1])}, penumbra < ${fmt(info.levels[2])}. ` +
+        `Lines at v = ${info.levels.map((x) => fmt(x)).join(", ")}: umbra ≤ ${fmt(info.levels[0])}, shadow < ${fmt(info.levels[1])}, penumbra < ${fmt(info.levels[2])}. ` +
         "Hatched grey: the light sends nothing there.";
       cv.setAttribute("aria-label", "Colour scale from 0 (dark blue) to 1 (yellow)");
     } else {
