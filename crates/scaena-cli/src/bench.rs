@@ -1,4 +1,5 @@
-//! `scaena bench`: how fast the renderer is on this machine, as tables.
+//! `scaena bench`: how fast the renderer is on this machine, as Markdown
+//! tables.
 //!
 //! Every case is rendered by the naive reference loop (one thread; per
 //! pixel, per sub-source, per solid) and by the fast method in the same
@@ -60,14 +61,18 @@ fn pixels(scene: &Scene) -> u64 {
     scene.surfaces.iter().map(|s| s.pixel_count() as u64).sum()
 }
 
-fn mega(x: f64) -> String {
+/// 1234567 → "1.23 M".
+fn si(x: f64) -> String {
     if x >= 1e9 {
-        format!("{:.1} G", x / 1e9)
+        format!("{:.2} G", x / 1e9)
+    } else if x >= 1e6 {
+        format!("{:.2} M", x / 1e6)
     } else {
-        format!("{:.1} M", x / 1e6)
+        format!("{:.1} k", x / 1e3)
     }
 }
 
+/// How long to measure.
 struct Budget {
     quick: bool,
 }
@@ -77,7 +82,7 @@ impl Budget {
         if self.quick {
             (3, 15, Duration::from_millis(300))
         } else {
-            (5, 60, Duration::from_millis(1500))
+            (7, 60, Duration::from_millis(1500))
         }
     }
     fn naive(&self) -> (usize, usize, Duration) {
@@ -103,7 +108,7 @@ fn naive_time(b: &Budget, scene: &Scene) -> Duration {
     })
 }
 
-/// Bit-identity check of the two methods (cheap next to the timings).
+/// Bit-identity of two renders (every layer value and every RGB value).
 fn same(a: &Render, b: &Render) -> bool {
     let bits = |r: &Render| -> Vec<u32> {
         r.surfaces
@@ -111,8 +116,8 @@ fn same(a: &Render, b: &Render) -> bool {
             .flat_map(|s| {
                 s.layers
                     .iter()
-                    .flat_map(|l| l.unoccluded.iter().chain(l.visibility.iter()))
-                    .chain(s.rgb.iter())
+                    .flat_map(|l| l.unoccluded.iter().chain(&l.visibility))
+                    .chain(&s.rgb)
             })
             .map(|x| x.to_bits())
             .collect()
@@ -121,85 +126,121 @@ fn same(a: &Render, b: &Render) -> bool {
 }
 
 struct Case {
-    label: String,
+    label: &'static str,
     scene: Scene,
     naive: bool,
 }
 
-fn comparison(out: &mut String, b: &Budget) -> Result<()> {
-    let mut cases = Vec::new();
-    for name in ["note-a", "note-b", "note-c"] {
-        cases.push(Case {
-            label: format!("{name} 100x50x16"),
-            scene: scene(name, 100, 50, 16)?,
+fn cases(b: &Budget) -> Result<Vec<Case>> {
+    Ok(vec![
+        Case {
+            label: "note-a 100x50x16",
+            scene: scene("note-a", 100, 50, 16)?,
             naive: true,
-        });
-    }
-    cases.push(Case {
-        label: "note-b 800x400x64".into(),
-        scene: scene("note-b", 800, 400, 64)?,
-        naive: true,
-    });
-    cases.push(Case {
-        label: "note-b 1600x800x256".into(),
-        scene: scene("note-b", 1600, 800, 256)?,
-        naive: !b.quick,
-    });
-    cases.push(Case {
-        label: "stage12 800x400x64".into(),
-        scene: scene("stage12", 800, 400, 64)?,
-        naive: true,
-    });
+        },
+        Case {
+            label: "note-b 100x50x16",
+            scene: scene("note-b", 100, 50, 16)?,
+            naive: true,
+        },
+        Case {
+            label: "note-c 100x50x16",
+            scene: scene("note-c", 100, 50, 16)?,
+            naive: true,
+        },
+        Case {
+            label: "note-b 800x400x64",
+            scene: scene("note-b", 800, 400, 64)?,
+            naive: true,
+        },
+        Case {
+            label: "note-b 1600x800x256",
+            scene: scene("note-b", 1600, 800, 256)?,
+            naive: !b.quick,
+        },
+        Case {
+            label: "stage12 800x400x64",
+            scene: scene("stage12", 800, 400, 64)?,
+            naive: true,
+        },
+    ])
+}
 
+fn comparison(out: &mut String, b: &Budget) -> Result<()> {
+    let cases = cases(b)?;
     let threads = rayon::current_num_threads();
     let _ = writeln!(
         out,
-        "## Naive reference vs fast, same run ({threads} threads for fast)\n"
+        "## Naive reference vs fast, same run (fast on {threads} threads)\n"
     );
     let _ = writeln!(
         out,
-        "| case | naive ms | fast ms | fast 1-thread ms | speed-up | fast Mpx/s | naive tests | naive tests/s | fast exact + cone tests | fast equiv. tests/s | identical |"
+        "| case | naive ms | fast ms | speed-up | fast 1-thread ms | speed-up, 1 thread | naive Mpx/s | fast Mpx/s | naive occluder tests | naive tests/s | fast tests/s | naive-equivalent tests/s | identical |"
     );
     let _ = writeln!(
         out,
-        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|:-:|"
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|:-:|"
     );
+    let mut work = Vec::new();
     for c in &cases {
         let px = pixels(&c.scene) as f64;
         let (fast_r, fs): (Render, RenderStats) = render_counted(&c.scene, Method::Fast, true);
+        work.push((c.label, fs));
         let tf = fast_time(b, &c.scene, true);
         let tf1 = fast_time(b, &c.scene, false);
-        let (naive_ms, ratio, ntests, nrate, erate, ident) = if c.naive {
+        let fast_tests = (fs.segment_tests + fs.cone_tests + fs.clearance_tests) as f64;
+        let mpx = |t: Duration| px / t.as_secs_f64() / 1e6;
+        if c.naive {
             let (naive_r, ns) = render_counted(&c.scene, Method::Naive, false);
             let tn = naive_time(b, &c.scene);
             let n = ns.segment_tests as f64;
-            (
-                format!("{:.1}", ms(tn)),
-                format!("{:.0}x", tn.as_secs_f64() / tf.as_secs_f64()),
-                mega(n),
-                mega(n / tn.as_secs_f64()),
-                mega(n / tf.as_secs_f64()),
+            let _ = writeln!(
+                out,
+                "| {} | {:.1} | {:.2} | **{:.0}x** | {:.2} | {:.0}x | {:.2} | {:.1} | {} | {}/s | {}/s | {}/s | {} |",
+                c.label,
+                ms(tn),
+                ms(tf),
+                tn.as_secs_f64() / tf.as_secs_f64(),
+                ms(tf1),
+                tn.as_secs_f64() / tf1.as_secs_f64(),
+                mpx(tn),
+                mpx(tf),
+                si(n),
+                si(n / tn.as_secs_f64()),
+                si(fast_tests / tf.as_secs_f64()),
+                si(n / tf.as_secs_f64()),
                 if same(&naive_r, &fast_r) { "yes" } else { "NO" },
-            )
+            );
         } else {
-            (
-                "—".into(),
-                "—".into(),
-                "—".into(),
-                "—".into(),
-                "—".into(),
-                "—",
-            )
-        };
+            let _ = writeln!(
+                out,
+                "| {} | — | {:.2} | — | {:.2} | — | — | {:.1} | — | — | {}/s | — | — |",
+                c.label,
+                ms(tf),
+                ms(tf1),
+                mpx(tf),
+                si(fast_tests / tf.as_secs_f64()),
+            );
+        }
+    }
+    let _ = writeln!(
+        out,
+        "\n## Work of the fast method (counted in a separate pass)\n"
+    );
+    let _ = writeln!(
+        out,
+        "| case | pixel × source | undecided (penumbra) | cone verdicts | clearance bounds | exact tests |"
+    );
+    let _ = writeln!(out, "|---|---:|---:|---:|---:|---:|");
+    for (label, fs) in work {
         let _ = writeln!(
             out,
-            "| {} | {naive_ms} | {:.2} | {:.2} | {ratio} | {:.1} | {ntests} | {nrate} | {} + {} | {erate} | {ident} |",
-            c.label,
-            ms(tf),
-            ms(tf1),
-            px / tf.as_secs_f64() / 1e6,
-            mega(fs.segment_tests as f64),
-            mega(fs.cone_tests as f64),
+            "| {label} | {} | {} | {} | {} | {} |",
+            fs.pixel_sources,
+            fs.undecided_pixels,
+            fs.cone_tests,
+            fs.clearance_tests,
+            fs.segment_tests
         );
     }
     out.push('\n');
@@ -213,7 +254,7 @@ fn scaling(out: &mut String, b: &Budget) -> Result<()> {
     );
     let _ = writeln!(
         out,
-        "| size | pixels | fast ms | ns per pixel | fast 1-thread ms | ns per pixel (1 thread) |"
+        "| size | pixels | fast ms | ns per pixel | fast 1-thread ms | ns per pixel, 1 thread |"
     );
     let _ = writeln!(out, "|---|---:|---:|---:|---:|---:|");
     let sizes: &[(u64, u64)] = if b.quick {
@@ -241,11 +282,9 @@ fn scaling(out: &mut String, b: &Budget) -> Result<()> {
             t1.as_secs_f64() * 1e9 / px
         );
     }
-    out.push('\n');
-
     let _ = writeln!(
         out,
-        "## Cost against sources (stage12 at 400x200, 64 sub-sources, first k sources, fast)\n"
+        "\n## Cost against sources (stage12 at 400x200, 64 sub-sources, its first k sources, fast)\n"
     );
     let _ = writeln!(
         out,
@@ -268,13 +307,14 @@ fn scaling(out: &mut String, b: &Budget) -> Result<()> {
             ms(t1)
         );
     }
-    out.push('\n');
-
     let _ = writeln!(
         out,
-        "## Cost against sub-sources (note-b at 800x400, fast)\n"
+        "\n## Cost against sub-sources (note-b at 800x400, fast)\n"
     );
-    let _ = writeln!(out, "| sub-sources | fast ms | exact tests | cone tests |");
+    let _ = writeln!(
+        out,
+        "| sub-sources | fast ms | clearance bounds | exact tests |"
+    );
     let _ = writeln!(out, "|---:|---:|---:|---:|");
     for n in [16u64, 64, 256] {
         let s = scene("note-b", 800, 400, n)?;
@@ -284,8 +324,8 @@ fn scaling(out: &mut String, b: &Budget) -> Result<()> {
             out,
             "| {n} | {:.2} | {} | {} |",
             ms(t),
-            mega(st.segment_tests as f64),
-            mega(st.cone_tests as f64)
+            si(st.clearance_tests as f64),
+            si(st.segment_tests as f64)
         );
     }
     out.push('\n');
@@ -293,7 +333,8 @@ fn scaling(out: &mut String, b: &Budget) -> Result<()> {
 }
 
 /// Where the time of `scaena render note-b --size 800x400 --subsources 64`
-/// goes, step by step (the same library calls as the command, no files).
+/// goes, step by step: the same library calls as the command, without the
+/// file writes.
 fn phases(out: &mut String, b: &Budget) -> Result<()> {
     let (lo, hi, d) = b.fast();
     let file = {
@@ -364,8 +405,8 @@ fn phases(out: &mut String, b: &Budget) -> Result<()> {
 }
 
 /// Run every benchmark and return the tables (Markdown). `quick` uses
-/// shorter timings, skips the naive loop at 1600 x 800 x 256 and the
-/// largest sizes.
+/// shorter timings and skips the naive loop at 1600 x 800 x 256 and the
+/// two largest sizes (a few seconds, not a few minutes).
 ///
 /// # Errors
 /// Only if a built-in scene failed to load.
@@ -396,5 +437,11 @@ mod tests {
         let s = super::scene("stage12", 40, 20, 8).unwrap_or_else(|e| panic!("{e}"));
         assert_eq!(s.sources.len(), 12);
         assert_eq!(s.occluders.len(), 6);
+        let soft = s
+            .sources
+            .iter()
+            .filter(|x| !matches!(x.emitter, scaena::scene::Emitter::Point))
+            .count();
+        assert_eq!(soft, 6);
     }
 }

@@ -141,9 +141,20 @@ pub fn gels() -> Result<()> {
 }
 
 /// `scaena serve`.
-pub fn serve(loaded: io::Loaded, addr: std::net::IpAddr, port: u16) -> Result<()> {
+pub fn serve(mut loaded: io::Loaded, addr: std::net::IpAddr, port: u16) -> Result<()> {
     // Validate first so that a bad scene is reported here, not in the page.
     io::resolve(&loaded)?;
+    // The page's scenes are self-contained: put IES files inline.
+    let dir = io::DirLoader(loaded.base.clone());
+    for (i, s) in loaded.file.sources.iter_mut().enumerate() {
+        if let Some(path) = s.ies.take() {
+            use scaena::scene::FileLoader;
+            let text = dir
+                .load(&path)
+                .map_err(|e| anyhow!("{}: source[{i}].ies: {e}", loaded.origin))?;
+            s.ies_data = Some(text);
+        }
+    }
     scaena_server::run_blocking(scaena_server::ServerConfig {
         addr,
         port,

@@ -226,7 +226,7 @@ fn solids_of(scene: &Scene) -> Vec<Solid> {
             let (centre, radius) = bounding_sphere(sh);
             let (lo, hi) = aabb(sh);
             Solid {
-                shape: sh.clone(),
+                shape: *sh,
                 centre,
                 radius,
                 lo,
@@ -281,6 +281,7 @@ fn see(src: &Source, p: DVec3, n: DVec3) -> Option<Seen> {
 /// A panel: unoccluded light and visibility, with `blocked(i, q)` telling
 /// whether sub-source i at q is hidden. Sums run in sub-source order.
 #[inline]
+#[allow(clippy::too_many_arguments)]
 fn shade_panel(
     intensity: f64,
     f: f64,
@@ -504,7 +505,7 @@ fn deep_param(shape: &Shape, p: DVec3, d: DVec3) -> f64 {
 fn classify(so: &Solid, p: DVec3, q: DVec3, rad: f64, m: f64) -> Cone {
     let d = q - p;
     let l = d.length();
-    if !(l > rad + m) {
+    if l.is_nan() || l <= rad + m {
         return Cone::Undecided;
     }
     let dir = d / l;
@@ -721,7 +722,7 @@ fn shadow_rect(
     let o = surface.centre_m;
     let hs = (s - o).dot(surface.normal);
     let (hq_min, hq_max) = (hs - rad, hs + rad);
-    if !(hq_min > 2.0 * m) {
+    if hq_min.is_nan() || hq_min <= 2.0 * m {
         return all;
     }
     let (h_lo, h_hi) = box_range(lo, hi, o, surface.normal);
@@ -982,9 +983,10 @@ struct Walker<'a> {
     /// Per slot, the sub-sources whose verdict expired (to prove again),
     /// one bit each.
     stale: Vec<u64>,
-    /// Bucket lists: first entry expiring at each step, next entry.
+    /// Bucket lists: first entry to check again at each step, next entry.
     head: Vec<u32>,
     next: Vec<u32>,
+
     /// Sub-sources hidden at this pixel, one bit each.
     hidden: Vec<u64>,
 }
@@ -1128,6 +1130,7 @@ impl<'a> Walker<'a> {
             stale,
             head: vec![NIL; len + 1],
             next: vec![NIL; entries],
+
             hidden: vec![0; words],
         }
     }
@@ -1140,66 +1143,44 @@ impl<'a> Walker<'a> {
         ((1.0 - t0) * px + t1 * qx, (1.0 - t0) * py + t1 * qy)
     }
 
-    /// The first step after j where `cert` no longer holds (or the end),
-    /// for segment points that move by (1 − t₀)·p + t₁·q per step sums
-    /// (`[t0, t1]`).
-    fn expiry(&self, j: usize, cert: &Cert, [t0, t1]: [f64; 2]) -> usize {
-        let sums = &self.sums[..];
-        let n = sums.len();
-        let a = 1.0 - t0;
-        let moved = |k: usize| {
-            let [px, py, qx, qy] = sums[k];
-            (a * px + t1 * qx, a * py + t1 * qy)
-        };
+    /// Displacement sums at step k, weighted [of p, of q].
+    #[inline]
+    fn weighted(&self, k: usize, [wp, wq]: [f64; 2]) -> (f64, f64) {
+        let [px, py, qx, qy] = self.sums[k];
+        (wp * px + wq * qx, wp * py + wq * qy)
+    }
+
+    /// Queue entry e, whose verdict `cert` was proved at step j, to be
+    /// proved again at the first later step where the verdict no longer
+    /// holds (found by galloping then bisecting on the monotone sums).
+    fn schedule(&mut self, e: usize, j: usize, cert: Cert, wt: [f64; 2]) {
+        let n = self.steps.len();
         let holds = |k: usize| {
-            let (dx, dy) = moved(k);
-            cert.holds(dx, dy)
+            let (x, y) = self.weighted(k, wt);
+            cert.holds(x, y)
         };
-        if j + 1 >= n {
-            return n;
-        }
-        // Guess from the rate of the next step (the walk is nearly uniform),
-        // then gallop or bisect: holds at `ok`, fails at `bad` (or the end).
-        let (x0, y0) = moved(j);
-        let (x1, y1) = moved(j + 1);
-        let (rx, ry) = ((x1 - x0).max(0.0), (y1 - y0).max(0.0));
-        let room = |lim: f64, now: f64, rate: f64| {
-            if rate > 0.0 {
-                (lim - now) / rate
-            } else {
-                f64::INFINITY
+        let mut ok = j;
+        let mut stride = 1;
+        let mut bad = loop {
+            let k = j + stride;
+            if k >= n {
+                break n;
             }
-        };
-        let steps = room(cert.t[0], x0, rx)
-            .min(room(cert.t[1], y0, ry))
-            .min(room(cert.t[2], x0 + y0, rx + ry));
-        let guess = if steps.is_finite() {
-            (j + (steps.max(1.0) as usize).min(n)).min(n - 1)
-        } else {
-            n - 1
-        };
-        let (mut ok, mut bad) = if holds(guess) {
-            let mut ok = guess;
-            let mut stride = (guess - j).max(1);
-            loop {
-                let k = ok + stride;
-                if k >= n {
-                    break (ok, n);
-                }
-                if !holds(k) {
-                    break (ok, k);
-                }
-                ok = k;
-                stride *= 2;
+            if !holds(k) {
+                break k;
             }
-        } else {
-            (j, guess)
+            ok = k;
+            stride *= 2;
         };
         while bad - ok > 1 {
             let mid = ok + (bad - ok) / 2;
-            if holds(mid) { ok = mid } else { bad = mid }
+            if holds(mid) {
+                ok = mid;
+            } else {
+                bad = mid;
+            }
         }
-        bad
+        self.enqueue(e, bad);
     }
 
     /// Queue entry `e` (slot × N + sub-source) to be proved again at step k.
@@ -1215,13 +1196,13 @@ impl<'a> Walker<'a> {
         let n = self.plan.subsources;
         let w = self.words;
         let mut e = self.head[j];
+        self.head[j] = NIL;
         while e != NIL {
             let next = self.next[e as usize];
             let (slot, k) = (e as usize / n, e as usize % n);
             self.stale[slot * w + k / 64] |= 1 << (k % 64);
             e = next;
         }
-        self.head[j] = NIL;
     }
 
     fn is_hidden(&self, i: usize) -> bool {
@@ -1331,23 +1312,26 @@ impl<'a> Walker<'a> {
                     let e = slot * n + k;
                     let qk = q(k);
                     tally.clearance();
-                    let (hit, until) = match clearance(&so.shape, p, qk) {
-                        Some(bd) => match certify(&bd, 0.0, 0.0, m, dx, dy) {
+                    let verdict = clearance(&so.shape, p, qk).and_then(|bd| {
+                        let c = certify(&bd, 0.0, 0.0, m, dx, dy)?;
+                        if c.blocked {
                             // A hidden verdict rests on one point, at bd.t.
-                            Some(c) if c.blocked => {
-                                let (bx, by) = self.moved(j, [bd.t, bd.t]);
-                                let c = certify(&bd, 0.0, 0.0, m, bx, by).unwrap_or(c);
-                                (true, self.expiry(j, &c, [bd.t, bd.t]))
-                            }
-                            Some(c) => (false, self.expiry(j, &c, tr)),
-                            None => {
-                                tally.segment();
-                                (segment_hits_shape(&so.shape, p, qk), j + 1)
-                            }
-                        },
+                            let wt = [1.0 - bd.t, bd.t];
+                            let (bx, by) = self.weighted(j, wt);
+                            Some((certify(&bd, 0.0, 0.0, m, bx, by).unwrap_or(c), wt))
+                        } else {
+                            Some((c, [1.0 - tr[0], tr[1]]))
+                        }
+                    });
+                    let hit = match verdict {
+                        Some((c, wt)) => {
+                            self.schedule(e, j, c, wt);
+                            c.blocked
+                        }
                         None => {
                             tally.segment();
-                            (segment_hits_shape(&so.shape, p, qk), j + 1)
+                            self.enqueue(e, j + 1);
+                            segment_hits_shape(&so.shape, p, qk)
                         }
                     };
                     let word = &mut self.bits[slot * w + wi];
@@ -1356,7 +1340,6 @@ impl<'a> Walker<'a> {
                     } else {
                         *word &= !(1 << bit);
                     }
-                    self.enqueue(e, until);
                 }
             }
             for (h, b) in self
@@ -1770,4 +1753,191 @@ pub fn point_illuminance(scene: &Scene, source: &Source, p: DVec3, n: DVec3) -> 
 #[must_use]
 pub fn is_extended(e: &Emitter) -> bool {
     !matches!(e, Emitter::Point)
+}
+
+#[cfg(test)]
+mod tests {
+    //! The conservative tests must never disagree with the exact test.
+    use super::*;
+    use proptest::prelude::*;
+
+    fn v3() -> impl Strategy<Value = DVec3> {
+        (-3.0f64..3.0, -0.5f64..3.5, -1.0f64..6.0).prop_map(|(x, y, z)| DVec3::new(x, y, z))
+    }
+
+    fn shape() -> impl Strategy<Value = Shape> {
+        (0usize..3, v3(), 0.05f64..1.0, 0.1f64..2.0).prop_map(|(k, c, r, h)| match k {
+            0 => Shape::Sphere {
+                centre_m: c,
+                radius_m: r,
+            },
+            1 => Shape::Cylinder {
+                base_m: c,
+                radius_m: r,
+                height_m: h,
+            },
+            _ => Shape::Box {
+                min_m: c,
+                max_m: c + DVec3::new(r, h, r * 0.7),
+            },
+        })
+    }
+
+    fn solid(sh: &Shape) -> Solid {
+        let (centre, radius) = bounding_sphere(sh);
+        let (lo, hi) = aabb(sh);
+        Solid {
+            shape: *sh,
+            centre,
+            radius,
+            lo,
+            hi,
+        }
+    }
+
+    /// A point within `r` of the origin.
+    fn offset() -> impl Strategy<Value = DVec3> {
+        (-1.0f64..1.0, -1.0f64..1.0, -1.0f64..1.0).prop_map(|(x, y, z)| {
+            let v = DVec3::new(x, y, z);
+            if v.length() > 1.0 { v / v.length() } else { v }
+        })
+    }
+
+    const M: f64 = 1.0e-5;
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 2000, ..ProptestConfig::default() })]
+
+        /// A verdict certified for a segment holds, for the exact test, on
+        /// every segment whose points moved less than its thresholds, the
+        /// horizontal and vertical parts apart.
+        #[test]
+        fn certified_verdicts_survive_displacements(
+            sh in shape(), p in v3(), q in v3(), dp in offset(), dq in offset(), scale in 0.0f64..0.3,
+        ) {
+            let Some(b) = clearance(&sh, p, q) else { return Ok(()) };
+            let Some(cert) = certify(&b, 0.0, 0.0, M, 0.0, 0.0) else { return Ok(()) };
+            prop_assert_eq!(segment_hits_shape(&sh, p, q), cert.blocked);
+            let (dp, dq) = (dp * scale, dq * scale);
+            // Every point of the segment moves by at most max(|Δp|, |Δq|)
+            // in each part (t-range [0, 1]); a hidden verdict's point by
+            // (1 − t) Δp + t Δq.
+            let (hp, vp) = xz_y(dp);
+            let (hq, vq) = xz_y(dq);
+            let (dx, dy) = if cert.blocked {
+                ((1.0 - b.t) * hp + b.t * hq, (1.0 - b.t) * vp + b.t * vq)
+            } else {
+                (hp.max(hq), vp.max(vq))
+            };
+            if cert.holds(dx, dy) {
+                prop_assert_eq!(segment_hits_shape(&sh, p + dp, q + dq), cert.blocked, "{:?} {:?}", b, cert);
+            }
+        }
+
+        /// The cone verdicts (clearance of the axis, or `classify` for
+        /// boxes) hold for every sub-source within R of the centre.
+        #[test]
+        fn cone_verdicts_hold_for_every_subsource(
+            sh in shape(), p in v3(), s in v3(), rad in 0.0f64..0.8, offs in prop::collection::vec(offset(), 24),
+        ) {
+            let so = solid(&sh);
+            let verdict = match clearance(&sh, p, s) {
+                Some(b) => match certify(&b, rad, b.t * rad * (1.0 + 1.0e-9), M, 0.0, 0.0) {
+                    Some(c) if c.blocked => Cone::Blocked,
+                    Some(_) => Cone::Clear,
+                    None => Cone::Undecided,
+                },
+                None => classify(&so, p, s, rad, M),
+            };
+            for o in &offs {
+                let q = s + *o * rad;
+                match verdict {
+                    Cone::Clear => prop_assert!(!segment_hits_shape(&sh, p, q)),
+                    Cone::Blocked => prop_assert!(segment_hits_shape(&sh, p, q)),
+                    Cone::Undecided => {}
+                }
+            }
+            // `classify` on its own, for every shape.
+            match classify(&so, p, s, rad, M) {
+                Cone::Clear => for o in &offs { prop_assert!(!segment_hits_shape(&sh, p, s + *o * rad)) },
+                Cone::Blocked => for o in &offs { prop_assert!(segment_hits_shape(&sh, p, s + *o * rad)) },
+                Cone::Undecided => {}
+            }
+        }
+
+        /// No pixel outside a solid's shadow rectangle sees that solid in
+        /// front of any sub-source.
+        #[test]
+        fn shadow_rectangles_are_conservative(
+            sh in shape(), s in v3(), rad in 0.0f64..0.8, offs in prop::collection::vec(offset(), 8),
+            near in proptest::bool::ANY,
+            nx in 4usize..24, ny in 4usize..16, tilt in -0.5f64..0.5,
+        ) {
+            let normal = DVec3::new(tilt, 0.0, -1.0).normalize();
+            let u = DVec3::Y.cross(normal).normalize();
+            let surface = Surface {
+                label: "s".into(),
+                centre_m: DVec3::new(0.0, 1.5, 5.0),
+                normal,
+                u,
+                v: u.cross(normal),
+                width_m: 6.0,
+                height_m: 3.0,
+                nx,
+                ny,
+                reflectance: 1.0,
+            };
+            // Half the cases: source in front, solid between it and the wall.
+            let (sh, s) = if near {
+                let sh = match sh {
+                    Shape::Sphere { centre_m, radius_m } => Shape::Sphere { centre_m: DVec3::new(centre_m.x, centre_m.y, 2.0 + centre_m.z.abs() / 3.0), radius_m },
+                    Shape::Cylinder { base_m, radius_m, height_m } => Shape::Cylinder { base_m: DVec3::new(base_m.x, 0.0, 2.0 + base_m.z.abs() / 3.0), radius_m, height_m },
+                    Shape::Box { min_m, max_m } => Shape::Box { min_m: DVec3::new(min_m.x, min_m.y, 2.5), max_m: DVec3::new(max_m.x, max_m.y, 2.5 + (max_m.z - min_m.z)) },
+                };
+                (sh, DVec3::new(s.x, s.y, s.z.min(1.0) - 0.5))
+            } else {
+                (sh, s)
+            };
+            let so = solid(&sh);
+            let rect = shadow_rect(&surface, s, rad, so.lo, so.hi, M);
+            for r in 0..ny {
+                for c in 0..nx {
+                    let inside = rect.is_some_and(|rc| rc.r0 <= r && r <= rc.r1 && rc.c0 as usize <= c && c <= rc.c1 as usize);
+                    if inside {
+                        continue;
+                    }
+                    let p = surface.pixel_centre(r, c);
+                    for o in &offs {
+                        prop_assert!(!segment_hits_shape(&sh, p, s + *o * rad), "pixel ({r}, {c}) outside {rect:?}");
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn grid_points_are_the_pixel_centres_bit_for_bit() {
+        let surface = Surface {
+            label: "s".into(),
+            centre_m: DVec3::new(0.1, 1.5, 5.0),
+            normal: DVec3::new(0.3, 0.1, -1.0).normalize(),
+            u: DVec3::X,
+            v: DVec3::Y,
+            width_m: 6.3,
+            height_m: 2.9,
+            nx: 37,
+            ny: 23,
+            reflectance: 1.0,
+        };
+        let grid = Grid::new(&surface);
+        for r in 0..surface.ny {
+            for c in 0..surface.nx {
+                let (a, b) = (grid.point(r, c), surface.pixel_centre(r, c));
+                assert_eq!(
+                    a.to_array().map(f64::to_bits),
+                    b.to_array().map(f64::to_bits)
+                );
+            }
+        }
+    }
 }

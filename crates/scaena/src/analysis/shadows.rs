@@ -200,7 +200,7 @@ pub fn per_source(scene: &Scene, surface: &Surface, sr: &SurfaceRender) -> Vec<S
             SourceShadows {
                 label: src.label.clone(),
                 source_index: l.source,
-                kind: src.emitter.type_name().to_string(),
+                kind: src.type_name().to_string(),
                 lit_pixels: lit_n,
                 share_of_light: if total_light > 0.0 {
                     light / total_light

@@ -23,6 +23,11 @@ pub struct SourceInfo {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub subsources: Option<usize>,
     pub distribution: String,
+    /// "isotropic", "spot" or "ies".
+    pub distribution_kind: String,
+    /// Unit aim direction of spots, IES sources and panels.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub aim: Option<[f64; 3]>,
     pub enabled: bool,
 }
 
@@ -65,6 +70,12 @@ fn source_info(scene: &Scene, s: &crate::scene::Source) -> SourceInfo {
             ..
         } => (Some(*width_m), Some(*subsources)),
     };
+    let distribution_kind = match &s.distribution {
+        Distribution::Isotropic => "isotropic",
+        Distribution::Spot { .. } => "spot",
+        Distribution::Ies { .. } => "ies",
+    }
+    .to_string();
     let distribution = match &s.distribution {
         Distribution::Isotropic => "isotropic".to_string(),
         Distribution::Spot { .. } => "spot (GDTF beam/field angles)".to_string(),
@@ -72,7 +83,7 @@ fn source_info(scene: &Scene, s: &crate::scene::Source) -> SourceInfo {
     };
     SourceInfo {
         label: s.label.clone(),
-        kind: s.emitter.type_name().to_string(),
+        kind: s.type_name().to_string(),
         position_m: s.position_m.to_array(),
         intensity: s.intensity,
         intensity_unit: scene.settings.units.intensity_label().to_string(),
@@ -81,6 +92,8 @@ fn source_info(scene: &Scene, s: &crate::scene::Source) -> SourceInfo {
         diameter_m,
         subsources,
         distribution,
+        distribution_kind,
+        aim: s.aim().map(|a| a.to_array()),
         enabled: s.enabled,
     }
 }

@@ -334,6 +334,29 @@ pub struct Scene {
     pub criteria: Criteria,
 }
 
+impl Source {
+    /// The type as a scene file names it: "point", "soft", "panel", or
+    /// "spot" (a point with a beam) and "ies" (a point with an IES profile).
+    #[must_use]
+    pub fn type_name(&self) -> &'static str {
+        match (&self.emitter, &self.distribution) {
+            (Emitter::Point, Distribution::Spot { .. }) => "spot",
+            (Emitter::Point, Distribution::Ies { .. }) => "ies",
+            (e, _) => e.type_name(),
+        }
+    }
+
+    /// The aim direction of a spot, IES source or panel (unit vector).
+    #[must_use]
+    pub fn aim(&self) -> Option<DVec3> {
+        match (&self.emitter, &self.distribution) {
+            (_, Distribution::Spot { aim, .. }) | (_, Distribution::Ies { aim, .. }) => Some(*aim),
+            (Emitter::Panel { normal, .. }, _) => Some(*normal),
+            _ => None,
+        }
+    }
+}
+
 impl Scene {
     /// The enabled sources, with their index in [`Scene::sources`].
     pub fn enabled_sources(&self) -> impl Iterator<Item = (usize, &Source)> {
