@@ -369,7 +369,7 @@ fn scene_strategy() -> impl Strategy<Value = SceneFile> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 96, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 256, ..ProptestConfig::default() })]
 
     #[test]
     fn random_scenes(file in scene_strategy()) {

@@ -20,6 +20,22 @@
 
 use super::{Rgb, planck::cct_to_linear_srgb, srgb_decode};
 
+/// Every colour name [`parse_colour_name`] knows, in its canonical spelling.
+pub const COLOUR_NAMES: &[&str] = &[
+    "white",
+    "warm-white",
+    "cool-white",
+    "daylight",
+    "red",
+    "green",
+    "blue",
+    "cyan",
+    "magenta",
+    "yellow",
+    "amber",
+    "black",
+];
+
 /// Lower-cases ASCII and drops whitespace, hyphens and underscores.
 fn normalise(name: &str) -> String {
     name.chars()
@@ -198,5 +214,17 @@ mod tests {
         assert_eq!(parse_colour("NaNK"), None);
         assert_eq!(parse_colour("K"), None);
         assert_eq!(parse_colour("banana"), None);
+    }
+}
+
+#[cfg(test)]
+mod names_tests {
+    use super::*;
+
+    #[test]
+    fn every_listed_name_parses() {
+        for n in COLOUR_NAMES {
+            assert!(parse_colour_name(n).is_some(), "{n}");
+        }
     }
 }

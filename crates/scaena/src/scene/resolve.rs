@@ -316,7 +316,10 @@ fn resolve_colour(path: &str, spec: Option<&ColourSpec>) -> Result<(Rgb, String)
     let Some(spec) = spec else {
         return Ok(([1.0, 1.0, 1.0], "white".into()));
     };
-    let allowed = "allowed: a name (white, warm-white, cool-white, daylight, red, green, blue, cyan, magenta, yellow, amber), \"#rrggbb\", linear [r, g, b], or { cct_k = 3200 }";
+    let allowed = format!(
+        "allowed: a name ({}), \"#rrggbb\", linear [r, g, b], or {{ cct_k = 3200 }}",
+        colour::named::COLOUR_NAMES.join(", ")
+    );
     match spec {
         ColourSpec::Name(n) => {
             let c = if n.starts_with('#') {
