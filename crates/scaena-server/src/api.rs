@@ -674,22 +674,8 @@ pub async fn gels() -> Response {
     json_response(&list)
 }
 
-/// The colour names the library knows (`scaena::colour::named`), in the
-/// order of its documentation table.
-pub const COLOUR_NAMES: &[&str] = &[
-    "white",
-    "warm-white",
-    "cool-white",
-    "daylight",
-    "red",
-    "green",
-    "blue",
-    "cyan",
-    "magenta",
-    "yellow",
-    "amber",
-    "black",
-];
+/// The colour names the library knows.
+pub use scaena::colour::named::COLOUR_NAMES;
 
 /// A named colour, as `GET /api/colours` lists it.
 #[derive(Serialize)]
