@@ -859,11 +859,11 @@ fn verdict_panel(
                 .filter_map(|s| {
                     s.penumbra_width.as_ref().map(|p| {
                         format!(
-                            "{} {:.2} m (similar triangles {:.2}–{:.2})",
+                            "{} {:.2} m (similar triangles: {:.2}–{:.2})",
                             s.label,
                             p.measured_mean_m,
-                            p.predicted_perpendicular_m,
-                            p.predicted_on_surface_max_m
+                            p.predicted_band_m[0],
+                            p.predicted_band_m[1]
                         )
                     })
                 })
