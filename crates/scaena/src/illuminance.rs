@@ -853,7 +853,11 @@ impl<'a> Plan<'a> {
 const MEMO_CAP: usize = 1 << 20;
 
 /// Columns (or rows) per strip of the visibility pass.
-const STRIP: usize = 16;
+const STRIP: usize = 32;
+
+/// Most pixels per strip when one thread walks (the walk keeps ~100 bytes
+/// per pixel).
+const WALK_STEPS: usize = 1 << 16;
 
 /// Never expires.
 const FOREVER: f64 = f64::INFINITY;
@@ -1579,17 +1583,19 @@ fn render_layer<T: Tally>(
             tally
         }
         Method::Fast => {
+            let parallel = parallel && nx * ny >= PARALLEL_PIXELS;
             let plan = Plan::new(surface, source, solids);
             let grid = Grid::new(surface);
             let row = |(r, (urow, vrow)): (usize, (&mut [f32], &mut [f32]))| {
                 shade_row(&plan, &grid, r, eps, urow, vrow);
                 progress(1);
             };
-            let lines = if walk_columns(surface) { nx } else { ny };
-            let strips: Vec<(usize, usize)> = (0..lines)
-                .step_by(STRIP)
-                .map(|a| (a, (a + STRIP).min(lines)))
-                .collect();
+            let (lines, long) = if walk_columns(surface) { (nx, ny) } else { (ny, nx) };
+            // Narrow strips balance the threads; on one thread, wide ones
+            // start cold less often (within a bound on the walk's memory).
+            let width = if parallel { STRIP } else { (WALK_STEPS / long.max(1)).max(STRIP).min(lines.max(1)) };
+            let strips: Vec<(usize, usize)> =
+                (0..lines).step_by(width).map(|a| (a, (a + width).min(lines))).collect();
             let any = plan.rects.iter().any(Option::is_some);
             let walk = |&(a, b): &(usize, usize)| walk_strip::<T>(&plan, &grid, solids, a, b, eps);
             let results: Vec<(Vec<(u32, f32)>, T)> = if parallel {
@@ -1714,23 +1720,30 @@ pub fn composite(scene: &Scene, npix: usize, layers: &[SourceLayer]) -> Vec<f32>
         .iter()
         .map(|l| scene.sources[l.source].colour.map(|x| x as f32))
         .collect();
-    rgb.par_chunks_mut(3 * BLOCK)
-        .enumerate()
-        .for_each(|(k, out)| {
-            let start = k * BLOCK;
-            for (l, c) in layers.iter().zip(&colours) {
-                let v = l.visibility.get(start..).unwrap_or_default();
-                let u = l.unoccluded.get(start..).unwrap_or_default();
-                for ((px, &v), &u) in out.chunks_exact_mut(3).zip(v).zip(u) {
-                    let e = v * u;
-                    px[0] += e * c[0];
-                    px[1] += e * c[1];
-                    px[2] += e * c[2];
-                }
+    let block = |(k, out): (usize, &mut [f32])| {
+        let start = k * BLOCK;
+        for (l, c) in layers.iter().zip(&colours) {
+            let v = l.visibility.get(start..).unwrap_or_default();
+            let u = l.unoccluded.get(start..).unwrap_or_default();
+            for ((px, &v), &u) in out.chunks_exact_mut(3).zip(v).zip(u) {
+                let e = v * u;
+                px[0] += e * c[0];
+                px[1] += e * c[1];
+                px[2] += e * c[2];
             }
-        });
+        }
+    };
+    if npix >= PARALLEL_PIXELS {
+        rgb.par_chunks_mut(3 * BLOCK).enumerate().for_each(block);
+    } else {
+        rgb.chunks_mut(3 * BLOCK).enumerate().for_each(block);
+    }
     rgb
 }
+
+/// Below this many pixels a layer is rendered on one thread: starting the
+/// threads would cost more than it saves (the result is the same).
+const PARALLEL_PIXELS: usize = 1 << 15;
 
 /// The unoccluded illuminance of `source` at point `p` on a surface with
 /// normal `n`, without any occluder: I f cos θ / (r² + ε) (panels: the sum

@@ -82,8 +82,9 @@ fn every_preset_with_many_subsources() {
 
 #[test]
 fn result_does_not_depend_on_thread_count() {
+    // Large enough for the layers to be rendered in parallel.
     let mut f = preset_file("note-b");
-    f.apply_overrides(Some((48, 24)), Some(32));
+    f.apply_overrides(Some((256, 128)), Some(32));
     let scene = scene_of(&f);
     let runs: Vec<Render> = [1, 2, 3, 5]
         .iter()
@@ -98,6 +99,14 @@ fn result_does_not_depend_on_thread_count() {
     for r in &runs[1..] {
         assert_same("threads", &runs[0], r);
     }
+}
+
+/// Large enough for the parallel strips, with the exact reference.
+#[test]
+fn parallel_render_of_a_larger_wall() {
+    let mut f = preset_file("note-b");
+    f.apply_overrides(Some((256, 128)), Some(16));
+    check("note-b 256x128x16", &scene_of(&f));
 }
 
 #[test]

@@ -198,8 +198,8 @@ fn penumbra_reason(sa: &SurfaceAnalysis, scene: &Scene) -> String {
     for s in &sa.sources {
         match &s.penumbra_width {
             Some(p) => parts.push(format!(
-                "{}: soft source s = {:.2} m, d_occluder = {:.2} m, d_wall = {:.2} m; similar triangles w = s (d_wall − d_occluder)/d_occluder = {:.2} m across the ray, up to {:.2} m on the oblique wall; the part with 0.02 < v < 0.98 is {:.0} % of that for a disc, {:.2}–{:.2} m; measured mean width of that band {:.2} m ({:.2} m² of penumbra).",
-                s.label, p.source_size_m, p.d_occluder_m, p.d_surface_m, p.predicted_perpendicular_m, p.predicted_on_surface_max_m, p.band_fraction * 100.0, p.predicted_band_m[0], p.predicted_band_m[1], p.measured_mean_m, s.penumbra_area_m2
+                "{}: soft source s = {:.2} m, d_occluder = {:.2} m, d_wall = {:.2} m; similar triangles w = s (d_wall − d_occluder)/d_occluder = {:.2} m across the ray, up to {:.2} m on the oblique wall; the part with {} < v < {} is {:.0} % of that for a disc, {:.2}–{:.2} m; measured mean width of that band {:.2} m ({:.2} m² of penumbra).",
+                s.label, p.source_size_m, p.d_occluder_m, p.d_surface_m, p.predicted_perpendicular_m, p.predicted_on_surface_max_m, scene.criteria.umbra_visibility, scene.criteria.penumbra_visibility, p.band_fraction * 100.0, p.predicted_band_m[0], p.predicted_band_m[1], p.measured_mean_m, s.penumbra_area_m2
             )),
             None if scene.sources[s.source_index].emitter == crate::scene::Emitter::Point => parts.push(format!("{}: a point source, so v is 0 or 1 and there is no penumbra.", s.label)),
             None => parts.push(format!("{}: extended, but casts no shadow region on the window, so no penumbra there.", s.label)),
