@@ -139,12 +139,12 @@ pub fn surface_csv(surface: &Surface, sr: &SurfaceRender) -> String {
         .map(|r| {
             let mut s = String::with_capacity(sr.nx * 48);
             let mut buf = ryu::Buffer::new();
-            for c in 0..sr.nx {
+            for (c, ctxt) in col_txt.iter().enumerate() {
                 if aligned {
                     let (a, b) = if u_first {
-                        (&col_txt[c], &row_txt[r])
+                        (ctxt, &row_txt[r])
                     } else {
-                        (&row_txt[r], &col_txt[c])
+                        (&row_txt[r], ctxt)
                     };
                     s.push_str(a);
                     s.push(',');

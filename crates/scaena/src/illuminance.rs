@@ -26,14 +26,23 @@
 //! 1. per source and solid, a conservative rectangle of pixels that the
 //!    solid can shadow at all (its bounding box projected from the whole
 //!    source onto the receiving plane); other pixels test nothing;
-//! 2. per pixel, source and solid, a conservative classification of the
-//!    cone from the pixel to the whole source (or to a cluster of its
-//!    sub-sources): certainly clear of the solid, certainly inside it, or
-//!    undecided. Only undecided cases run the exact per-sub-source test,
-//!    the same function the naive method calls. Both certainties keep a
-//!    margin far larger than rounding, so they agree with the exact test;
-//! 3. rows in parallel (rayon); every pixel is computed on its own, so
-//!    the result does not depend on the number of threads.
+//! 2. the unoccluded light in a row pass written to vectorise, with the
+//!    naive expressions in the naive order (the same bits);
+//! 3. visibility from *proved* verdicts: a clearance bound of a segment
+//!    from a solid (its least signed distance, or for a vertical cylinder
+//!    its radial and axial margins) decides a line of sight — or, widened
+//!    by t·R, the whole cone from the pixel to the source — when it clears
+//!    a margin m far above any rounding; what cannot be proved is tested
+//!    exactly with the naive method's function;
+//! 4. the clearance is 1-Lipschitz, so a proved verdict holds while the
+//!    lines of sight move less than its room: each strip of the surface is
+//!    walked in one continuous path with the displacement sums known ahead,
+//!    and each verdict is proved again only when it may have expired
+//!    (the private `Walker`);
+//! 5. strips and rows in parallel (rayon); every pixel's value depends only
+//!    on the pixel, so the result does not depend on the number of threads.
+//!
+//! [`render_counted`] reports the work done ([`RenderStats`]).
 
 use crate::occluder::{bounding_sphere, segment_hits_shape};
 use crate::scene::{Distribution, Emitter, Scene, Shape, Source, Surface};
@@ -1590,12 +1599,22 @@ fn render_layer<T: Tally>(
                 shade_row(&plan, &grid, r, eps, urow, vrow);
                 progress(1);
             };
-            let (lines, long) = if walk_columns(surface) { (nx, ny) } else { (ny, nx) };
+            let (lines, long) = if walk_columns(surface) {
+                (nx, ny)
+            } else {
+                (ny, nx)
+            };
             // Narrow strips balance the threads; on one thread, wide ones
             // start cold less often (within a bound on the walk's memory).
-            let width = if parallel { STRIP } else { (WALK_STEPS / long.max(1)).max(STRIP).min(lines.max(1)) };
-            let strips: Vec<(usize, usize)> =
-                (0..lines).step_by(width).map(|a| (a, (a + width).min(lines))).collect();
+            let width = if parallel {
+                STRIP
+            } else {
+                (WALK_STEPS / long.max(1)).max(STRIP).min(lines.max(1))
+            };
+            let strips: Vec<(usize, usize)> = (0..lines)
+                .step_by(width)
+                .map(|a| (a, (a + width).min(lines)))
+                .collect();
             let any = plan.rects.iter().any(Option::is_some);
             let walk = |&(a, b): &(usize, usize)| walk_strip::<T>(&plan, &grid, solids, a, b, eps);
             let results: Vec<(Vec<(u32, f32)>, T)> = if parallel {

@@ -246,7 +246,7 @@ proptest! {
         let text = GOOD.replacen("intensity = 8.0", &format!("intensity = {x:?}"), 1)
             .replacen("diameter_m = 0.3", &format!("diameter_m = {y:?}"), 1)
             .replacen("subsources = 16", &format!("subsources = {n}"), 1);
-        let text = text.replace("intensity = NaN", "intensity = nan").replace("intensity = inf", "intensity = inf");
+        let text = text.replace("intensity = NaN", "intensity = nan");
         let _ = resolve(&text);
     }
 }

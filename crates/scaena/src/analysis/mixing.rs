@@ -128,16 +128,16 @@ pub fn measure(scene: &Scene, surface: &Surface, sr: &SurfaceRender, tone: &[f32
         match &mut last {
             Some((set, count, sum)) if *set == sig => {
                 *count += 1;
-                for ch in 0..3 {
-                    sum[ch] += t[ch];
+                for (a, b) in sum.iter_mut().zip(t) {
+                    *a += b;
                 }
             }
             _ => {
                 if let Some((set, count, sum)) = last.take() {
                     let e = zones.entry(set).or_insert((0, [0.0; 3]));
                     e.0 += count;
-                    for ch in 0..3 {
-                        e.1[ch] += sum[ch];
+                    for (a, b) in e.1.iter_mut().zip(sum) {
+                        *a += b;
                     }
                 }
                 last = Some((sig.clone(), 1, t));
@@ -147,8 +147,8 @@ pub fn measure(scene: &Scene, surface: &Surface, sr: &SurfaceRender, tone: &[f32
     if let Some((set, count, sum)) = last.take() {
         let e = zones.entry(set).or_insert((0, [0.0; 3]));
         e.0 += count;
-        for ch in 0..3 {
-            e.1[ch] += sum[ch];
+        for (a, b) in e.1.iter_mut().zip(sum) {
+            *a += b;
         }
     }
     let mut zl: Vec<Zone> = zones
