@@ -75,26 +75,24 @@ pub fn render_cmd(
                 .map(|sr| {
                     let surface = &scene.surfaces[sr.surface];
                     let base = format!("{stem}_{}", file_stem(&surface.label));
-                    let (png, (npy, csv)) = rayon::join(
+                    let (png, npy) = rayon::join(
                         || scaena::encode::surface_png(sr, scene.settings.exposure),
-                        || {
-                            rayon::join(
-                                || scaena::encode::surface_npy(sr),
-                                || scaena::encode::surface_csv(surface, sr),
-                            )
-                        },
+                        || scaena::encode::surface_npy(sr),
                     );
-                    png.map(|png| (base, png, npy, csv))
+                    png.map(|png| (base, surface, sr, png, npy))
                 })
                 .collect::<Result<Vec<_>, String>>()
         },
     );
     let results_json = results_json.context("results JSON")?;
     let mut files = Outputs::default();
-    for (base, png, npy, csv) in encoded.map_err(|e| anyhow!(e))? {
+    for (base, surface, sr, png, npy) in encoded.map_err(|e| anyhow!(e))? {
         files.add(format!("{base}.png"), png);
         files.add(format!("{base}.npy"), npy);
-        files.add(format!("{base}.csv"), csv);
+        // The CSV is large (50 bytes a pixel): stream it into its file.
+        files.add_writer(format!("{base}.csv"), move |w| {
+            scaena::encode::write_surface_csv(surface, sr, w)
+        });
     }
     files.add(format!("{stem}_results.json"), results_json.clone());
     files.add(format!("{stem}.svg"), figure);

@@ -98,20 +98,36 @@ pub fn resolve(l: &Loaded) -> Result<Scene> {
         .map_err(|e| anyhow!("{}:{}", l.origin, prefix_location(&e)))
 }
 
+/// What goes into one output file.
+enum Content<'a> {
+    Bytes(Vec<u8>),
+    /// Streamed into the file (large text outputs such as the CSV).
+    Writer(Box<dyn FnOnce(&mut dyn std::io::Write) -> std::io::Result<()> + 'a>),
+}
+
 /// Files to write, all or nothing: every file is written to a temporary
 /// name in the output folder first, then renamed into place.
 #[derive(Default)]
-pub struct Outputs {
-    files: Vec<(String, Vec<u8>)>,
+pub struct Outputs<'a> {
+    files: Vec<(String, Content<'a>)>,
 }
 
-impl Outputs {
+impl<'a> Outputs<'a> {
     pub fn add(&mut self, name: impl Into<String>, bytes: impl Into<Vec<u8>>) {
-        self.files.push((name.into(), bytes.into()));
+        self.files.push((name.into(), Content::Bytes(bytes.into())));
     }
 
-    /// Write every file into `dir`, atomically per file; nothing is left
-    /// behind under a final name if any write fails.
+    /// A file whose content is streamed by `write` when the outputs are
+    /// committed.
+    pub fn add_writer(
+        &mut self,
+        name: impl Into<String>,
+        write: impl FnOnce(&mut dyn std::io::Write) -> std::io::Result<()> + 'a,
+    ) {
+        self.files
+            .push((name.into(), Content::Writer(Box::new(write))));
+    }
+
     pub fn commit(self, dir: &Path) -> Result<Vec<PathBuf>> {
         let existed = dir.exists();
         std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
@@ -126,9 +142,18 @@ impl Outputs {
     fn write_all(self, dir: &Path) -> Result<Vec<PathBuf>> {
         let pid = std::process::id();
         let mut temps = Vec::new();
-        for (name, bytes) in &self.files {
+        for (name, content) in self.files {
             let tmp = dir.join(format!(".{name}.{pid}.tmp"));
-            if let Err(e) = std::fs::write(&tmp, bytes) {
+            let written = match content {
+                Content::Bytes(bytes) => std::fs::write(&tmp, bytes),
+                Content::Writer(write) => std::fs::File::create(&tmp).and_then(|f| {
+                    use std::io::Write;
+                    let mut w = std::io::BufWriter::with_capacity(1 << 20, f);
+                    write(&mut w)?;
+                    w.flush()
+                }),
+            };
+            if let Err(e) = written {
                 for (t, _) in &temps {
                     let _ = std::fs::remove_file(t);
                 }

@@ -87,6 +87,25 @@ fn world_axis(a: glam::DVec3) -> Option<usize> {
 /// `x_m,y_m,z_m,r,g,b`.
 #[must_use]
 pub fn surface_csv(surface: &Surface, sr: &SurfaceRender) -> String {
+    let mut out = Vec::new();
+    // Writing into a Vec cannot fail.
+    let _ = write_surface_csv(surface, sr, &mut out);
+    String::from_utf8(out).unwrap_or_default()
+}
+
+/// Rows formatted at a time by [`write_surface_csv`] (in parallel), so that
+/// a large CSV streams through a few megabytes instead of being held whole.
+const CSV_CHUNK_ROWS: usize = 32;
+
+/// Write the CSV of [`surface_csv`] to `w`, a chunk of rows at a time.
+///
+/// # Errors
+/// Whatever `w` returns.
+pub fn write_surface_csv(
+    surface: &Surface,
+    sr: &SurfaceRender,
+    w: &mut dyn std::io::Write,
+) -> std::io::Result<()> {
     use rayon::prelude::*;
     const NAMES: [&str; 3] = ["x_m", "y_m", "z_m"];
     let axes: Vec<usize> = match (world_axis(surface.u), world_axis(surface.v)) {
@@ -134,44 +153,46 @@ pub fn surface_csv(surface: &Surface, sr: &SurfaceRender) -> String {
         })
         .collect();
     let u_first = aligned && along_u(axes[0]);
-    let rows: Vec<String> = (0..sr.ny)
-        .into_par_iter()
-        .map(|r| {
-            let mut s = String::with_capacity(sr.nx * 48);
-            let mut buf = ryu::Buffer::new();
-            for (c, ctxt) in col_txt.iter().enumerate() {
-                if aligned {
-                    let (a, b) = if u_first {
-                        (ctxt, &row_txt[r])
-                    } else {
-                        (&row_txt[r], ctxt)
-                    };
-                    s.push_str(a);
-                    s.push(',');
-                    s.push_str(b);
-                    s.push(',');
+    let row = |r: usize| -> String {
+        let mut s = String::with_capacity(sr.nx * 48);
+        let mut buf = ryu::Buffer::new();
+        for (c, ctxt) in col_txt.iter().enumerate() {
+            if aligned {
+                let (a, b) = if u_first {
+                    (ctxt, &row_txt[r])
                 } else {
-                    let p = surface.pixel_centre(r, c);
-                    for &k in &axes {
-                        s.push_str(&fmt(p[k]));
-                        s.push(',');
-                    }
-                }
-                let i = 3 * (r * sr.nx + c);
-                for ch in 0..3 {
-                    s.push_str(buf.format(sr.rgb[i + ch]));
-                    s.push(if ch == 2 { '\n' } else { ',' });
+                    (&row_txt[r], ctxt)
+                };
+                s.push_str(a);
+                s.push(',');
+                s.push_str(b);
+                s.push(',');
+            } else {
+                let p = surface.pixel_centre(r, c);
+                for &k in &axes {
+                    s.push_str(&fmt(p[k]));
+                    s.push(',');
                 }
             }
-            s
-        })
-        .collect();
-    let mut out = String::with_capacity(head.len() + rows.iter().map(String::len).sum::<usize>());
-    out.push_str(&head);
-    for r in rows {
-        out.push_str(&r);
+            let i = 3 * (r * sr.nx + c);
+            for ch in 0..3 {
+                s.push_str(buf.format(sr.rgb[i + ch]));
+                s.push(if ch == 2 { '\n' } else { ',' });
+            }
+        }
+        s
+    };
+    w.write_all(head.as_bytes())?;
+    let mut start = 0;
+    while start < sr.ny {
+        let end = (start + CSV_CHUNK_ROWS).min(sr.ny);
+        let chunk: Vec<String> = (start..end).into_par_iter().map(row).collect();
+        for line in chunk {
+            w.write_all(line.as_bytes())?;
+        }
+        start = end;
     }
-    out
+    Ok(())
 }
 
 /// Standard base64 (for data URIs in self-contained SVG and HTML).
