@@ -98,11 +98,14 @@ pub fn resolve(l: &Loaded) -> Result<Scene> {
         .map_err(|e| anyhow!("{}:{}", l.origin, prefix_location(&e)))
 }
 
+/// Streams the content of one output file.
+type WriteFn<'a> = Box<dyn FnOnce(&mut dyn std::io::Write) -> std::io::Result<()> + 'a>;
+
 /// What goes into one output file.
 enum Content<'a> {
     Bytes(Vec<u8>),
     /// Streamed into the file (large text outputs such as the CSV).
-    Writer(Box<dyn FnOnce(&mut dyn std::io::Write) -> std::io::Result<()> + 'a>),
+    Writer(WriteFn<'a>),
 }
 
 /// Files to write, all or nothing: every file is written to a temporary
