@@ -952,6 +952,13 @@ async fn scenarios(c: &Client, url: &str) -> R<()> {
         }
     }
     shot(c, "12-note-b-200x100-after-drag.png").await?;
+    // The figure, also as a file: cargo test hides a passing test's output.
+    let _ = std::fs::write(
+        screenshot_dir().join("drag-rate.txt"),
+        format!(
+            "drag updates: {best:.1} per second (note-b, 200 x 100 px, 16 sub-sources; best of the sweeps; mean round trip {best_round_trip:.0} ms, drawing {best_draw_ms:.1} ms)\n"
+        ),
+    );
     if min_rate < 20.0 {
         println!(
             "note: the scaena library in this build takes {lib_ms:.0} ms for this scene (unoptimised); the 20 per second target is checked \
