@@ -93,6 +93,23 @@ fn source_legend(scene: &Scene, src: &crate::scene::Source) -> String {
     )
 }
 
+/// SVG path data of contour segments given in pixel coordinates, for an
+/// image drawn at (x0, y0) with `px` × `py` SVG pixels per image pixel.
+fn segments_path(segs: &[[f64; 4]], x0: f64, y0: f64, px: f64, py: f64) -> String {
+    let mut d = String::new();
+    for [a, b, c, e] in segs {
+        let _ = write!(
+            d,
+            "M{:.1} {:.1}L{:.1} {:.1}",
+            x0 + (a + 0.5) * px,
+            y0 + (b + 0.5) * py,
+            x0 + (c + 0.5) * px,
+            y0 + (e + 0.5) * py
+        );
+    }
+    d
+}
+
 /// A tick label without "-0".
 fn tick(t: f64) -> String {
     let r = t.round();
@@ -553,17 +570,7 @@ fn surface_panel(
         if segs.is_empty() {
             continue;
         }
-        let mut d = String::new();
-        for [a, b, c, e] in segs {
-            let _ = write!(
-                d,
-                "M{:.1} {:.1}L{:.1} {:.1}",
-                x0 + (a + 0.5) * px,
-                y0 + (b + 0.5) * py,
-                x0 + (c + 0.5) * px,
-                y0 + (e + 0.5) * py
-            );
-        }
+        let d = segments_path(&segs, x0, y0, px, py);
         let _ = write!(
             svg,
             r#"<path d="{d}" fill="none" stroke="{col}" stroke-width="2.5"/>"#
@@ -578,17 +585,7 @@ fn surface_panel(
         .collect();
     let segs = crate::analysis::contour::contour_segments(&sat, sr.nx, sr.ny, 0.98, &|_| true);
     if !segs.is_empty() {
-        let mut d = String::new();
-        for [a, b, c, e] in segs {
-            let _ = write!(
-                d,
-                "M{:.1} {:.1}L{:.1} {:.1}",
-                x0 + (a + 0.5) * px,
-                y0 + (b + 0.5) * py,
-                x0 + (c + 0.5) * px,
-                y0 + (e + 0.5) * py
-            );
-        }
+        let d = segments_path(&segs, x0, y0, px, py);
         let _ = write!(
             svg,
             r##"<path d="{d}" fill="none" stroke="#d00" stroke-width="1.5" stroke-dasharray="3 2"/><text x="{:.1}" y="{:.1}" font-size="11" fill="#d00" text-anchor="end">red dashes: display saturated</text>"##,
