@@ -75,20 +75,20 @@ pub fn render_cmd(
                 .map(|sr| {
                     let surface = &scene.surfaces[sr.surface];
                     let base = format!("{stem}_{}", file_stem(&surface.label));
-                    let (png, npy) = rayon::join(
-                        || scaena::encode::surface_png(sr, scene.settings.exposure),
-                        || scaena::encode::surface_npy(sr),
-                    );
-                    png.map(|png| (base, surface, sr, png, npy))
+                    scaena::encode::surface_png(sr, scene.settings.exposure)
+                        .map(|png| (base, surface, sr, png))
                 })
                 .collect::<Result<Vec<_>, String>>()
         },
     );
     let results_json = results_json.context("results JSON")?;
     let mut files = Outputs::default();
-    for (base, surface, sr, png, npy) in encoded.map_err(|e| anyhow!(e))? {
+    for (base, surface, sr, png) in encoded.map_err(|e| anyhow!(e))? {
         files.add(format!("{base}.png"), png);
-        files.add(format!("{base}.npy"), npy);
+        // The float data goes straight from the render into its file.
+        files.add_writer(format!("{base}.npy"), move |w| {
+            scaena::encode::write_surface_npy(sr, w)
+        });
         // The CSV is large (50 bytes a pixel): stream it into its file.
         files.add_writer(format!("{base}.csv"), move |w| {
             scaena::encode::write_surface_csv(surface, sr, w)

@@ -16,7 +16,10 @@ fn main() {
     let sr = &r.surfaces[0];
     let surface = &scene.surfaces[0];
     let t = Instant::now();
-    let tone = scaena::tonemap::tonemap_rgb(&sr.rgb, 1.0);
+    let tone = scaena::tonemap::Tonemapped {
+        rgb: &sr.rgb,
+        exposure: 1.0,
+    };
     let y = sr.illuminance();
     println!("tone+y {:?}", t.elapsed());
     let t = Instant::now();

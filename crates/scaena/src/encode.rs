@@ -68,6 +68,37 @@ pub fn npy_f32(data: &[f32], shape: &[usize]) -> Vec<u8> {
     out
 }
 
+/// Write a NumPy `.npy` of float32 data to `w` without copying the data.
+///
+/// # Errors
+/// Whatever `w` returns.
+pub fn write_npy_f32(
+    data: &[f32],
+    shape: &[usize],
+    w: &mut dyn std::io::Write,
+) -> std::io::Result<()> {
+    let header = npy_f32(&[], shape);
+    // The header of an empty array differs only in the shape it names.
+    w.write_all(&header)?;
+    let mut buf = Vec::with_capacity(1 << 16);
+    for chunk in data.chunks(1 << 14) {
+        buf.clear();
+        for v in chunk {
+            buf.extend_from_slice(&v.to_le_bytes());
+        }
+        w.write_all(&buf)?;
+    }
+    Ok(())
+}
+
+/// Stream the linear irradiance of a surface as `.npy` (see [`surface_npy`]).
+///
+/// # Errors
+/// Whatever `w` returns.
+pub fn write_surface_npy(sr: &SurfaceRender, w: &mut dyn std::io::Write) -> std::io::Result<()> {
+    write_npy_f32(&sr.rgb, &[sr.ny, sr.nx, 3], w)
+}
+
 /// The linear irradiance of a surface as `.npy`: float32, shape (H, W, 3),
 /// row 0 = top of the window (largest v), column 0 = smallest u.
 #[must_use]
@@ -236,6 +267,14 @@ mod tests {
             f32::from_le_bytes([b[10 + hl], b[11 + hl], b[12 + hl], b[13 + hl]]),
             1.0
         );
+    }
+
+    #[test]
+    fn streamed_npy_equals_the_bytes() {
+        let data: Vec<f32> = (0..40_000).map(|i| i as f32 * 0.5).collect();
+        let mut out = Vec::new();
+        write_npy_f32(&data, &[100, 400], &mut out).unwrap_or_default();
+        assert_eq!(out, npy_f32(&data, &[100, 400]));
     }
 
     #[test]

@@ -578,10 +578,14 @@ fn surface_panel(
     }
     // Where the display saturates (some channel ≥ 0.98 after tonemapping),
     // brightness differences are hidden: outline those pixels in red.
-    let tone = crate::tonemap::tonemap_rgb(&sr.rgb, scene.settings.exposure);
-    let sat: Vec<f32> = tone
+    let exposure = scene.settings.exposure;
+    let sat: Vec<f32> = sr
+        .rgb
         .chunks_exact(3)
-        .map(|t| t.iter().copied().fold(0.0f32, f32::max))
+        .map(|c| {
+            let m = c.iter().copied().fold(0.0f32, f32::max);
+            crate::tonemap::reinhard(f64::from(m) * exposure) as f32
+        })
         .collect();
     let segs = crate::analysis::contour::contour_segments(&sat, sr.nx, sr.ny, 0.98, &|_| true);
     if !segs.is_empty() {

@@ -12,6 +12,36 @@ pub fn reinhard(x: f64) -> f64 {
     if x > 0.0 { x / (1.0 + x) } else { 0.0 }
 }
 
+/// A linear RGB image seen through per-channel Reinhard tonemapping,
+/// computed pixel by pixel on demand (no copy of the image is made).
+#[derive(Debug, Clone, Copy)]
+pub struct Tonemapped<'a> {
+    pub rgb: &'a [f32],
+    pub exposure: f64,
+}
+
+impl Tonemapped<'_> {
+    /// Number of pixels.
+    #[must_use]
+    pub fn pixels(&self) -> usize {
+        self.rgb.len() / 3
+    }
+
+    /// The tonemapped channels of pixel `i`.
+    #[must_use]
+    pub fn at(&self, i: usize) -> [f32; 3] {
+        let c = &self.rgb[3 * i..3 * i + 3];
+        [0, 1, 2].map(|k| reinhard(f64::from(c[k]) * self.exposure) as f32)
+    }
+
+    /// Rec. 709 luminance of the tonemapped pixel `i`.
+    #[must_use]
+    pub fn luminance(&self, i: usize) -> f32 {
+        let t = self.at(i);
+        0.2126 * t[0] + 0.7152 * t[1] + 0.0722 * t[2]
+    }
+}
+
 /// Per-channel Reinhard of a linear RGB image (3 values per pixel).
 #[must_use]
 pub fn tonemap_rgb(rgb: &[f32], exposure: f64) -> Vec<f32> {

@@ -75,7 +75,7 @@ pub fn measure(
     _surface: &Surface,
     sr: &SurfaceRender,
     y: &[f32],
-    _tone: &[f32],
+    _tone: &crate::tonemap::Tonemapped,
 ) -> Contrast {
     let c = &scene.criteria;
     let n = y.len();
@@ -147,7 +147,7 @@ pub struct Clipping {
 
 /// Measure clipping and compression of the display image.
 #[must_use]
-pub fn clipping(rgb: &[f32], tone: &[f32], exposure: f64) -> Clipping {
+pub fn clipping(rgb: &[f32], tone: &crate::tonemap::Tonemapped, exposure: f64) -> Clipping {
     let n = rgb.len() / 3;
     if n == 0 {
         return Clipping {
@@ -164,7 +164,7 @@ pub fn clipping(rgb: &[f32], tone: &[f32], exposure: f64) -> Clipping {
     let clip_at = crate::colour::srgb_decode(254.5 / 255.0) as f32;
     for i in 0..n {
         let e = &rgb[3 * i..3 * i + 3];
-        let t = &tone[3 * i..3 * i + 3];
+        let t = tone.at(i);
         if e.iter().any(|&x| f64::from(x) * exposure > 1.0) {
             comp += 1;
         }

@@ -69,7 +69,12 @@ pub fn hue_name(rgb: [f64; 3]) -> &'static str {
 
 /// Measure colour mixing on a surface.
 #[must_use]
-pub fn measure(scene: &Scene, surface: &Surface, sr: &SurfaceRender, tone: &[f32]) -> Mixing {
+pub fn measure(
+    scene: &Scene,
+    surface: &Surface,
+    sr: &SurfaceRender,
+    tone: &crate::tonemap::Tonemapped,
+) -> Mixing {
     let c = &scene.criteria;
     let n = sr.nx * sr.ny;
     let area = surface.pixel_area_m2();
@@ -120,11 +125,7 @@ pub fn measure(scene: &Scene, surface: &Surface, sr: &SurfaceRender, tone: &[f32
             mixing += 1;
         }
         // Neighbouring pixels mostly share a zone: keep a running entry.
-        let t = [
-            f64::from(tone[3 * i]),
-            f64::from(tone[3 * i + 1]),
-            f64::from(tone[3 * i + 2]),
-        ];
+        let t = tone.at(i).map(f64::from);
         match &mut last {
             Some((set, count, sum)) if *set == sig => {
                 *count += 1;

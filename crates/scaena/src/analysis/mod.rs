@@ -216,7 +216,10 @@ pub struct Analysis {
 pub fn analyse_surface(scene: &Scene, surface: &Surface, sr: &SurfaceRender) -> SurfaceAnalysis {
     let c = &scene.criteria;
     let y = sr.illuminance();
-    let tone = crate::tonemap::tonemap_rgb(&sr.rgb, scene.settings.exposure);
+    let tone = crate::tonemap::Tonemapped {
+        rgb: &sr.rgb,
+        exposure: scene.settings.exposure,
+    };
     // The measures are independent of one another: run them side by side.
     let ((sources, summary, geometry), (colour_mixing, ((contrast, clipping), note_v0_1))) =
         rayon::join(

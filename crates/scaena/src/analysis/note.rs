@@ -33,7 +33,11 @@ pub struct NoteMeasures {
 
 /// Apply the note's rules.
 #[must_use]
-pub fn measure(c: &Criteria, sr: &SurfaceRender, tone: &[f32]) -> NoteMeasures {
+pub fn measure(
+    c: &Criteria,
+    sr: &SurfaceRender,
+    tone: &crate::tonemap::Tonemapped,
+) -> NoteMeasures {
     let n = sr.nx * sr.ny;
     let mut mask = vec![false; n];
     for l in &sr.layers {
@@ -48,16 +52,19 @@ pub fn measure(c: &Criteria, sr: &SurfaceRender, tone: &[f32]) -> NoteMeasures {
         .map(|r| r.pixels.len())
         .filter(|&k| k >= c.note_min_region_pixels)
         .collect();
-    let lum = crate::tonemap::luminance_of(tone);
+    let lum: Vec<f32> = (0..tone.pixels()).map(|i| tone.luminance(i)).collect();
     let g = gradient_magnitude(&lum, sr.nx, sr.ny);
     let band = g
         .iter()
         .filter(|&&x| f64::from(x) >= c.note_gradient_low && f64::from(x) <= c.note_gradient_high)
         .count();
     let frac = if n > 0 { band as f64 / n as f64 } else { 0.0 };
-    let mix = tone
-        .chunks_exact(3)
-        .filter(|t| t.iter().all(|&x| f64::from(x) >= c.note_mixing_channel_min))
+    let mix = (0..tone.pixels())
+        .filter(|&i| {
+            tone.at(i)
+                .iter()
+                .all(|&x| f64::from(x) >= c.note_mixing_channel_min)
+        })
         .count();
     NoteMeasures {
         shadow_count: regions.len(),
