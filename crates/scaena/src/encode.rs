@@ -106,9 +106,9 @@ pub fn surface_npy(sr: &SurfaceRender) -> Vec<u8> {
     npy_f32(&sr.rgb, &[sr.ny, sr.nx, 3])
 }
 
-/// Name of the world axis a unit vector runs along ("x", "y", "z"), if any.
+/// Index of the world axis a unit vector runs along, if any.
 fn world_axis(a: glam::DVec3) -> Option<usize> {
-    (0..3).find(|&k| (a[k].abs() - 1.0).abs() < 1e-9)
+    crate::scene::world_axis(a).map(|(k, _)| k)
 }
 
 /// CSV of the linear irradiance: one line per pixel centre, in the order of

@@ -557,9 +557,8 @@ fn surface_panel(
     let (px, py) = (iw / sr.nx as f64, ih / sr.ny as f64);
     for (k, l) in sr.layers.iter().enumerate() {
         let col = OKABE_ITO[k % OKABE_ITO.len()];
-        let umax = l.unoccluded.iter().copied().fold(0.0f32, f32::max);
-        let th = umax * scene.criteria.lit_fraction as f32;
-        let lit = |i: usize| l.unoccluded[i] > 0.0 && l.unoccluded[i] >= th;
+        let th = l.lit_threshold(scene.criteria.lit_fraction);
+        let lit = |i: usize| l.lights(i, th);
         let segs = crate::analysis::contour::contour_segments(
             &l.visibility,
             sr.nx,
@@ -682,12 +681,10 @@ fn surface_panel(
 }
 
 fn axis_of(a: DVec3, c: DVec3) -> (&'static str, f64, f64) {
-    for (k, n) in ["x", "y", "z"].iter().enumerate() {
-        if (a[k].abs() - 1.0).abs() < 1e-9 {
-            return (n, c[k], a[k].signum());
-        }
+    match crate::scene::world_axis(a) {
+        Some((k, sign)) => (crate::scene::AXIS_NAMES[k], c[k], sign),
+        None => ("u", 0.0, 1.0),
     }
-    ("u", 0.0, 1.0)
 }
 
 /// The brightness profile along the row through the largest shadow region

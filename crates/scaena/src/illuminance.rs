@@ -64,6 +64,28 @@ pub struct SourceLayer {
 }
 
 impl SourceLayer {
+    /// Smallest unoccluded illuminance at which this source counts as
+    /// lighting a pixel: `lit_fraction` of its maximum on the surface.
+    #[must_use]
+    pub fn lit_threshold(&self, lit_fraction: f64) -> f32 {
+        let umax = self.unoccluded.iter().copied().fold(0.0f32, f32::max);
+        (f64::from(umax) * lit_fraction) as f32
+    }
+
+    /// Whether this source lights pixel `i`, given [`Self::lit_threshold`].
+    #[must_use]
+    pub fn lights(&self, i: usize, threshold: f32) -> bool {
+        let u = self.unoccluded[i];
+        u > 0.0 && u >= threshold
+    }
+
+    /// Whether pixel `i` lies in this source's shadow: lit, with visibility
+    /// below `shadow_visibility`.
+    #[must_use]
+    pub fn shadows(&self, i: usize, threshold: f32, shadow_visibility: f64) -> bool {
+        self.lights(i, threshold) && f64::from(self.visibility[i]) < shadow_visibility
+    }
+
     /// Illuminance (scalar) that arrives at pixel i: v · E_unoccluded.
     #[must_use]
     pub fn arriving(&self, i: usize) -> f32 {

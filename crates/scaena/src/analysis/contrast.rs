@@ -86,16 +86,16 @@ pub fn measure(
         .collect();
     let tmin = t.iter().copied().fold(f64::INFINITY, f64::min);
     let tmax = t.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    let thresholds: Vec<f64> = sr
+    let thresholds: Vec<f32> = sr
         .layers
         .iter()
-        .map(|l| f64::from(l.unoccluded.iter().copied().fold(0.0f32, f32::max)) * c.lit_fraction)
+        .map(|l| l.lit_threshold(c.lit_fraction))
         .collect();
     let in_shadow = |i: usize| {
-        sr.layers.iter().zip(&thresholds).any(|(l, &th)| {
-            let u = l.unoccluded[i];
-            u > 0.0 && f64::from(u) >= th && f64::from(l.visibility[i]) < c.shadow_visibility
-        })
+        sr.layers
+            .iter()
+            .zip(&thresholds)
+            .any(|(l, &th)| l.shadows(i, th, c.shadow_visibility))
     };
     let (mut ls, mut ln, mut ss, mut sn) = (0.0, 0usize, 0.0, 0usize);
     let (mut lmin, mut lmax) = (f64::INFINITY, 0.0f64);

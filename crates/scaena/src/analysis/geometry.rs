@@ -131,14 +131,9 @@ pub fn clip_to_rect(poly: &[[f64; 2]], x0: f64, x1: f64, y0: f64, y1: f64) -> Ve
     out
 }
 
-/// Name of a world axis that `a` runs along, with its sign, if any.
+/// Name of a world axis that `a` runs along, its index and sign, if any.
 fn axis_name(a: DVec3) -> Option<(&'static str, usize, f64)> {
-    for (k, name) in ["x", "y", "z"].iter().enumerate() {
-        if (a[k].abs() - 1.0).abs() < 1e-9 {
-            return Some((name, k, a[k].signum()));
-        }
-    }
-    None
+    crate::scene::world_axis(a).map(|(k, sign)| (crate::scene::AXIS_NAMES[k], k, sign))
 }
 
 /// "x ∈ [a, b] m" for an in-plane interval along `axis`.

@@ -145,12 +145,8 @@ pub fn per_source(scene: &Scene, surface: &Surface, sr: &SurfaceRender) -> Vec<S
         .map(|l| {
             let src = &scene.sources[l.source];
             let umax = l.unoccluded.iter().copied().fold(0.0f32, f32::max);
-            let thresh = (f64::from(umax) * c.lit_fraction) as f32;
-            let lit: Vec<bool> = l
-                .unoccluded
-                .iter()
-                .map(|&u| u > 0.0 && u >= thresh)
-                .collect();
+            let thresh = l.lit_threshold(c.lit_fraction);
+            let lit: Vec<bool> = (0..n).map(|i| l.lights(i, thresh)).collect();
             let vis = &l.visibility;
             let shadow: Vec<bool> = (0..n)
                 .map(|i| lit[i] && f64::from(vis[i]) < c.shadow_visibility)
@@ -331,12 +327,9 @@ pub fn summarise(
     let area = surface.pixel_area_m2();
     let mut union = vec![false; n];
     for l in &sr.layers {
-        let umax = l.unoccluded.iter().copied().fold(0.0f32, f32::max);
-        let thresh = (f64::from(umax) * c.lit_fraction) as f32;
-        for ((m, &u), &v) in union.iter_mut().zip(&l.unoccluded).zip(&l.visibility) {
-            if u > 0.0 && u >= thresh && f64::from(v) < c.shadow_visibility {
-                *m = true;
-            }
+        let thresh = l.lit_threshold(c.lit_fraction);
+        for (i, m) in union.iter_mut().enumerate() {
+            *m |= l.shadows(i, thresh, c.shadow_visibility);
         }
     }
     let unlit = (0..n)

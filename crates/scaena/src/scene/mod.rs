@@ -165,6 +165,18 @@ impl Surface {
     }
 }
 
+/// Names of the world axes, by index.
+pub const AXIS_NAMES: [&str; 3] = ["x", "y", "z"];
+
+/// The world axis (index 0, 1, 2 for x, y, z) a unit vector runs along, with
+/// its sign, or `None` if it runs along none of them.
+#[must_use]
+pub fn world_axis(a: DVec3) -> Option<(usize, f64)> {
+    (0..3)
+        .find(|&k| (a[k].abs() - 1.0).abs() < 1e-9)
+        .map(|k| (k, a[k].signum()))
+}
+
 /// A solid that blocks light.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Shape {
