@@ -50,6 +50,8 @@ use crate::source::{Pattern, directional_factor, orthonormal_basis};
 use glam::DVec3;
 use rayon::prelude::*;
 
+mod silhouette;
+
 /// One source's light on one surface, per pixel (row-major, row 0 at the top).
 #[derive(Debug, Clone, PartialEq)]
 pub struct SourceLayer {
@@ -151,6 +153,9 @@ pub struct RenderStats {
     /// Pixel × source pairs where some sub-source needed an exact test
     /// (Fast, extended sources only): the penumbra, roughly.
     pub undecided_pixels: u64,
+    /// Whole-disc classifications of every sub-source against one solid
+    /// (Fast, soft discs: pixel × solid in a penumbra).
+    pub disc_batches: u64,
 }
 
 impl RenderStats {
@@ -161,6 +166,7 @@ impl RenderStats {
             cone_tests: self.cone_tests + o.cone_tests,
             clearance_tests: self.clearance_tests + o.clearance_tests,
             undecided_pixels: self.undecided_pixels + o.undecided_pixels,
+            disc_batches: self.disc_batches + o.disc_batches,
         }
     }
 }
@@ -173,6 +179,7 @@ trait Tally: Default + Send {
     fn cone(&mut self) {}
     fn clearance(&mut self) {}
     fn undecided(&mut self) {}
+    fn batch(&mut self) {}
     fn merge(self, other: Self) -> Self;
     fn stats(&self) -> RenderStats;
 }
@@ -210,6 +217,9 @@ impl Tally for Count {
     }
     fn undecided(&mut self) {
         self.0.undecided_pixels += 1;
+    }
+    fn batch(&mut self) {
+        self.0.disc_batches += 1;
     }
     fn merge(self, o: Self) -> Self {
         Count(self.0.merge(o.0))
@@ -823,6 +833,10 @@ struct Plan<'a> {
     /// from the surface to a sub-source comes within 4m of the solid (by
     /// height above the surface).
     t_range: Vec<[f64; 2]>,
+    /// A soft disc's pattern by coordinate, for whole-disc verdicts.
+    disc: Option<silhouette::DiscPattern>,
+    /// The surface is vertical (its normal has no y component).
+    vertical_plane: bool,
 }
 
 impl<'a> Plan<'a> {
@@ -867,6 +881,10 @@ impl<'a> Plan<'a> {
                 if t0 <= t1 { [t0, t1] } else { [0.0, 1.0] }
             })
             .collect();
+        let disc = match &pattern {
+            Pattern::Disc { offsets, .. } => Some(silhouette::DiscPattern::new(offsets)),
+            _ => None,
+        };
         Plan {
             source,
             pattern,
@@ -875,6 +893,8 @@ impl<'a> Plan<'a> {
             rects,
             subsources,
             t_range,
+            disc,
+            vertical_plane: surface.normal.y == 0.0,
         }
     }
 }
@@ -1024,6 +1044,9 @@ struct Walker<'a> {
 
     /// Sub-sources hidden at this pixel, one bit each.
     hidden: Vec<u64>,
+    /// Whole-disc verdicts of one solid: hidden, and to test exactly.
+    batch_hidden: Vec<u64>,
+    batch_unsure: Vec<u64>,
 }
 
 impl<'a> Walker<'a> {
@@ -1035,6 +1058,7 @@ impl<'a> Walker<'a> {
         first: usize,
         last: usize,
         columns: bool,
+        scratch: Scratch,
     ) -> Walker<'a> {
         let meets = |rc: &Rect, line: usize| {
             if columns {
@@ -1052,7 +1076,15 @@ impl<'a> Walker<'a> {
         } else {
             grid.surface.nx
         };
-        let mut steps = Vec::with_capacity((last - first) * long);
+        let Scratch {
+            mut steps,
+            mut sums,
+            mut head,
+        } = scratch;
+        steps.clear();
+        sums.clear();
+        head.clear();
+        steps.reserve((last - first) * long);
         let n = grid.surface.normal;
         for (k, line) in (first..last).enumerate() {
             let a = line_solids.len() as u32;
@@ -1109,7 +1141,7 @@ impl<'a> Walker<'a> {
         }
         // Displacement sums along the walk.
         let len = steps.len();
-        let mut sums = Vec::with_capacity(len);
+        sums.reserve(len);
         let slack = 1.0 + 1.0e-9;
         let (mut sx, mut sy, mut tx, mut ty) = (0.0, 0.0, 0.0, 0.0);
         let mut last_p: Option<DVec3> = None;
@@ -1163,10 +1195,15 @@ impl<'a> Walker<'a> {
             bits: vec![0; if memo_on { words * slots } else { 0 }],
             words,
             stale,
-            head: vec![NIL; len + 1],
+            head: {
+                head.resize(len + 1, NIL);
+                head
+            },
             next: vec![NIL; entries],
 
             hidden: vec![0; words],
+            batch_hidden: vec![0; words],
+            batch_unsure: vec![0; words],
         }
     }
 
@@ -1313,7 +1350,17 @@ impl<'a> Walker<'a> {
     /// Mark in `hidden` every sub-source i (at `q(i)`) that an undecided
     /// solid hides from step j's pixel: by its kept verdict, or proved
     /// again (clearance bound, else the exact test) if that expired.
-    fn mark_hidden<T: Tally>(&mut self, j: usize, q: impl Fn(usize) -> DVec3, tally: &mut T) {
+    ///
+    /// A soft disc (`frame`) is first classified whole against spheres and
+    /// cylinders (see [`silhouette`]); the walk's kept verdicts serve the
+    /// rest.
+    fn mark_hidden<T: Tally>(
+        &mut self,
+        j: usize,
+        q: impl Fn(usize) -> DVec3,
+        frame: Option<silhouette::Frame>,
+        tally: &mut T,
+    ) {
         let plan = self.plan;
         let n = plan.subsources;
         let m = plan.margin_m;
@@ -1323,6 +1370,39 @@ impl<'a> Walker<'a> {
         for u in 0..self.undecided.len() {
             let i = self.undecided[u] as usize;
             let so = &self.solids[i];
+            if let (Some(fr), Some(pat)) = (frame.as_ref(), plan.disc.as_ref()) {
+                let ctx = silhouette::Context {
+                    margin_m: m,
+                    t_range: plan.t_range[i],
+                    vertical_plane: plan.vertical_plane,
+                    reach_m: plan.reach_m,
+                };
+                if silhouette::classify(
+                    &so.shape,
+                    fr,
+                    &ctx,
+                    pat,
+                    &mut self.batch_hidden,
+                    &mut self.batch_unsure,
+                ) {
+                    tally.batch();
+                    for wi in 0..w {
+                        // Sub-sources an earlier solid hides need no test.
+                        let mut todo = self.batch_unsure[wi] & !self.hidden[wi];
+                        let mut hid = self.batch_hidden[wi];
+                        while todo != 0 {
+                            let bit = todo.trailing_zeros() as usize;
+                            todo &= todo - 1;
+                            tally.segment();
+                            if segment_hits_shape(&so.shape, p, q(wi * 64 + bit)) {
+                                hid |= 1 << bit;
+                            }
+                        }
+                        self.hidden[wi] |= hid;
+                    }
+                    continue;
+                }
+            }
             if !self.memo_on || matches!(so.shape, Shape::Box { .. }) {
                 for k in 0..n {
                     tally.segment();
@@ -1397,7 +1477,8 @@ impl<'a> Walker<'a> {
     ) -> Vec<(u32, f32)> {
         let plan = self.plan;
         let s = plan.source.position_m;
-        let mut out = Vec::new();
+        // At most one entry per step: no regrowth (and no copying) on the way.
+        let mut out = Vec::with_capacity(self.steps.len());
         for j in 0..self.steps.len() {
             self.drain(j);
             let st = self.steps[j];
@@ -1425,7 +1506,7 @@ impl<'a> Walker<'a> {
                         Verdict::Blocked => shade(&|_| true),
                         Verdict::Undecided => {
                             tally.undecided();
-                            self.mark_hidden(j, |i| points[i], tally);
+                            self.mark_hidden(j, |i| points[i], None, tally);
                             shade(&|i| self.is_hidden(i))
                         }
                     }
@@ -1447,7 +1528,14 @@ impl<'a> Walker<'a> {
                         let [a, b] = offsets[i];
                         s + *radius_m * (a * e1 + b * e2)
                     };
-                    self.mark_hidden(j, q, tally);
+                    let frame = silhouette::Frame {
+                        p: st.p,
+                        s,
+                        radius: *radius_m,
+                        e1,
+                        e2,
+                    };
+                    self.mark_hidden(j, q, Some(frame), tally);
                     let clear = offsets.len() - self.hidden_count();
                     clear as f64 / offsets.len() as f64
                 }
@@ -1556,6 +1644,19 @@ fn walk_columns(surface: &Surface) -> bool {
     surface.v.y.abs() >= surface.u.y.abs()
 }
 
+/// The walk's largest buffers, kept per thread from one strip to the next:
+/// fresh ones cost a page fault every 4 KiB.
+#[derive(Default)]
+struct Scratch {
+    steps: Vec<Step>,
+    sums: Vec<[f64; 4]>,
+    head: Vec<u32>,
+}
+
+thread_local! {
+    static SCRATCH: std::cell::Cell<Scratch> = std::cell::Cell::new(Scratch::default());
+}
+
 /// The visibility pass over one strip (lines `first..last`): (pixel index,
 /// visibility) where it differs from 1.
 fn walk_strip<T: Tally>(
@@ -1567,8 +1668,15 @@ fn walk_strip<T: Tally>(
     eps: f64,
 ) -> (Vec<(u32, f32)>, T) {
     let mut tally = T::default();
-    let mut walker = Walker::new(plan, grid, solids, first, last, walk_columns(grid.surface));
+    let scratch = SCRATCH.take();
+    let columns = walk_columns(grid.surface);
+    let mut walker = Walker::new(plan, grid, solids, first, last, columns, scratch);
     let out = walker.run(grid.surface.nx, grid.surface.normal, eps, &mut tally);
+    SCRATCH.set(Scratch {
+        steps: walker.steps,
+        sums: walker.sums,
+        head: walker.head,
+    });
     (out, tally)
 }
 

@@ -1,0 +1,42 @@
+//! One render of a preset, for instruction counts and profiles
+//! (development aid):
+//!
+//! `cargo run --release -p scaena --example render_once -- note-b 800 400 64 fast 1`
+//!
+//! Arguments: preset, width, height, sub-sources, `fast` or `naive`, and
+//! `1` to run on one thread (any other value: all threads). Prints the
+//! work counted in a second, counting pass.
+use scaena::illuminance::{Method, render_counted, render_with};
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let arg = |i: usize, d: &str| args.get(i).cloned().unwrap_or_else(|| d.to_string());
+    let num = |i: usize, d: u64| arg(i, "").parse::<u64>().unwrap_or(d);
+    let Some(p) = scaena::presets::find(&arg(0, "note-b")) else {
+        eprintln!("unknown preset; try {}", scaena::presets::names());
+        return;
+    };
+    let Ok(mut file) = scaena::scene::parse_toml(p.toml) else {
+        return;
+    };
+    file.apply_overrides(Some((num(1, 800), num(2, 400))), Some(num(3, 64)));
+    let Ok(scene) = scaena::scene::resolve_scene(&file, &scaena::scene::NoFiles) else {
+        return;
+    };
+    let method = if arg(4, "fast") == "naive" {
+        Method::Naive
+    } else {
+        Method::Fast
+    };
+    let parallel = arg(5, "all") != "1";
+    let t = std::time::Instant::now();
+    let r = render_with(&scene, method, parallel, &|_| {});
+    let dt = t.elapsed();
+    let (_, stats) = if std::env::var_os("SCAENA_COUNT").is_some() {
+        render_counted(&scene, method, parallel)
+    } else {
+        (r.clone(), Default::default())
+    };
+    println!("{:?} {:.2} ms {stats:?}", method, dt.as_secs_f64() * 1e3);
+    std::hint::black_box(r);
+}

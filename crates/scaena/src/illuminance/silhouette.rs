@@ -1,0 +1,540 @@
+//! Every sub-source of a soft disc against one solid at once.
+//!
+//! In a penumbra the fast method needs a verdict for each sub-source. The
+//! walk keeps verdicts from pixel to pixel (see `Walker`), but where the
+//! silhouette of a solid crosses the disc, several of them expire at every
+//! step. For a sphere and for a vertical cylinder there is a cheaper way:
+//! seen from the pixel p, the lines of sight hidden by the solid are the
+//! ones that pass within its radius of its centre (sphere) or axis
+//! (cylinder, in the horizontal xz plane). With the disc's sub-source i at
+//! q_i = s + R (a_i e₁ + b_i e₂) and d_i = q_i − p, w = p − c:
+//!
+//! - L(a, b) = |d|² is a quadratic polynomial in (a, b) and D(a, b) = d·w an
+//!   affine one, with coefficients computed once per pixel;
+//! - the squared distance δ² from c to the *line* through p and q_i is
+//!   W − D²/L (W = |w|²), so X = L·W − D² = L·δ².
+//!
+//! Then, with a margin μ = 8m (m: the fast method's margin, which dwarfs
+//! the exact test's rounding):
+//!
+//! - **clear** when X > L (r + μ)²: the line, hence the segment, stays
+//!   farther than r + m from c (the segment is never closer than the line),
+//!   the certificate of a clearance bound G > m. For a cylinder, also when
+//!   the whole stretch of the line within r + μ of the axis runs above the
+//!   top (or below the base) by more than μ;
+//! - **hidden** when X < L (r − μ)² and, for a cylinder, the stretch of the
+//!   line within r − μ of the axis meets the slab between base and top
+//!   shrunk by μ: some point of the line then lies deeper than m inside the
+//!   solid. That point is inside the solid's bounding box, so its parameter
+//!   lies in the plan's t-range, which the caller checks to be inside
+//!   (0, 1): the point is on the segment. This is the certificate of a
+//!   hidden verdict;
+//! - otherwise **unsure**: the caller tests that sub-source exactly.
+//!
+//! So every certain verdict is the exact test's verdict, and the result
+//! stays bit-identical to the naive method. When the cylinder's base and
+//! top are out of reach of the whole cone (heights bounded from the
+//! t-range), the radial test alone decides: one quadratic polynomial in
+//! (a, b), five products and five sums per sub-source. Otherwise the caps
+//! are checked per sub-source (about fifty operations). The loops run over
+//! the pattern stored by coordinate, four sub-sources per vector
+//! (`wide::f64x4`), without branches.
+//!
+//! # Why the margin covers the rounding
+//!
+//! The preconditions of [`classify`] keep every quantity well scaled: the
+//! pixel is farther than 4R from the disc's centre (horizontally, for a
+//! cylinder, with a line of sight no steeper than 1 in 8), so L stays
+//! within a factor 9 of |d₀|², and every term of the expansions of L and D
+//! is at most a few times |d||w|; the pixel is outside the solid's sphere or
+//! infinite cylinder grown by 2μ. The computed X then differs from the
+//! exact one by less than ~10⁻¹³ L W, while the band between (r + m)² and
+//! (r + μ)² is 2 r (μ − m) ≥ 14 r m wide: with r > 2μ and W < 12 scale²
+//! (m = 10⁻⁶ (1 + scale)) it is over a hundred times the error. The heights
+//! are checked with the same kind of room. A test checks the verdicts
+//! against the exact test on thousands of random penumbrae on walls and
+//! floors, and `tests/fast_equals_naive.rs` checks whole renders bit for
+//! bit.
+
+use crate::scene::Shape;
+use glam::DVec3;
+use wide::{CmpGt, CmpLt, f64x4};
+
+/// Margin of the verdicts, in units of the fast method's margin m.
+const MARGIN_FACTOR: f64 = 8.0;
+
+/// The closest point of the line must lie at a parameter in [τ, 1 − τ].
+const TAU: f64 = 1.0e-6;
+
+/// Lanes per vector.
+const LANES: usize = 4;
+
+/// Vectors per word of 64 sub-sources.
+const PER_WORD: usize = 64 / LANES;
+
+/// A disc's sub-source pattern stored by coordinate, padded with zeros to
+/// whole words of 64 (the padding's verdicts are masked off).
+#[derive(Debug, Clone)]
+pub(super) struct DiscPattern {
+    n: usize,
+    /// Per vector of 4 sub-sources: a, b, a², ab, b².
+    m: Vec<[f64x4; 5]>,
+}
+
+impl DiscPattern {
+    pub(super) fn new(offsets: &[[f64; 2]]) -> DiscPattern {
+        let n = offsets.len();
+        let len = n.div_ceil(64) * 64;
+        let mut flat = vec![[0.0f64; 5]; len];
+        for (x, &[a, b]) in flat.iter_mut().zip(offsets) {
+            *x = [a, b, a * a, a * b, b * b];
+        }
+        let m = flat
+            .chunks_exact(LANES)
+            .map(|c| std::array::from_fn(|j| f64x4::new(std::array::from_fn(|l| c[l][j]))))
+            .collect();
+        DiscPattern { n, m }
+    }
+
+    /// Words of 64 sub-sources.
+    #[cfg(test)]
+    fn words(&self) -> usize {
+        self.m.len() / PER_WORD
+    }
+
+    /// The bits of word `wi` that stand for real sub-sources.
+    fn valid(&self, wi: usize) -> u64 {
+        let bits = self.n.saturating_sub(64 * wi).min(64);
+        if bits == 64 {
+            u64::MAX
+        } else {
+            (1u64 << bits) - 1
+        }
+    }
+}
+
+/// The disc as seen from one receiving point.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Frame {
+    /// The receiving point.
+    pub p: DVec3,
+    /// The disc's centre.
+    pub s: DVec3,
+    /// Its radius R and its basis at p (facing p).
+    pub radius: f64,
+    pub e1: DVec3,
+    pub e2: DVec3,
+}
+
+/// What the caller knows about the solid and the source (from its plan).
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Context {
+    /// The fast method's margin m, metres.
+    pub margin_m: f64,
+    /// Parameters [t₀, t₁] that hold every point of every line of sight
+    /// that lies inside the solid's bounding box (by height above the
+    /// receiving plane).
+    pub t_range: [f64; 2],
+    /// The receiving plane is vertical (its normal has no y component): a
+    /// point within r of a vertical axis then has its height above the
+    /// plane inside the cylinder's bounding box.
+    pub vertical_plane: bool,
+    /// Radius of a ball around `s` holding every sub-source.
+    pub reach_m: f64,
+}
+
+/// Expansion of |d|² and d·w for d = d0 + a A + b B, as coefficients of
+/// (1, a, b, a², ab, b²) and (1, a, b).
+fn expand(d0: [f64; 3], ax: [f64; 3], bx: [f64; 3], w: [f64; 3]) -> ([f64; 6], [f64; 3]) {
+    let dot = |x: [f64; 3], y: [f64; 3]| x[0] * y[0] + x[1] * y[1] + x[2] * y[2];
+    (
+        [
+            dot(d0, d0),
+            2.0 * dot(d0, ax),
+            2.0 * dot(d0, bx),
+            dot(ax, ax),
+            2.0 * dot(ax, bx),
+            dot(bx, bx),
+        ],
+        [dot(d0, w), dot(ax, w), dot(bx, w)],
+    )
+}
+
+/// The radial test of every sub-source: L = l·(1, a, b, a², ab, b²),
+/// D = g·(1, a, b), W = |w|², k_out = (r + μ)², k_in = (r − μ)², and an
+/// upper bound of L over the disc.
+struct Radial {
+    l: [f64; 6],
+    g: [f64; 3],
+    w2: f64,
+    k_out: f64,
+    k_in: f64,
+    l_max: f64,
+}
+
+impl Radial {
+    /// P(a, b) = L (W − k_out) − D² as coefficients of (1, a, b, a², ab,
+    /// b²): P > 0 ⇔ the line stays farther than r + μ from the centre.
+    fn clear_poly(&self) -> [f64; 6] {
+        let k = self.w2 - self.k_out;
+        let [g0, g1, g2] = self.g;
+        let sq = [
+            g0 * g0,
+            2.0 * g0 * g1,
+            2.0 * g0 * g2,
+            g1 * g1,
+            2.0 * g1 * g2,
+            g2 * g2,
+        ];
+        std::array::from_fn(|j| self.l[j] * k - sq[j])
+    }
+}
+
+/// A cylinder's heights, when they are not proved for the whole cone:
+/// y = (p_y − y₀ − μ, y₁ − μ − p_y, 2μ) and h, the vertical part of d as
+/// coefficients of (1, a, b).
+struct Heights {
+    y: [f64; 3],
+    h: [f64; 3],
+}
+
+/// Classify every sub-source of the disc against one solid. Sets in
+/// `hidden` the sub-sources the solid certainly hides and in `unsure` those
+/// that need the exact test; the rest are certainly clear. Returns false,
+/// leaving both untouched, when the solid is not a sphere or a vertical
+/// cylinder or the geometry is outside the preconditions (the caller then
+/// uses the general method).
+pub(super) fn classify(
+    shape: &Shape,
+    frame: &Frame,
+    ctx: &Context,
+    pattern: &DiscPattern,
+    hidden: &mut [u64],
+    unsure: &mut [u64],
+) -> bool {
+    let m = ctx.margin_m;
+    let mu = MARGIN_FACTOR * m;
+    let (p, s, rr) = (frame.p, frame.s, frame.radius);
+    let d0 = s - p;
+    let (ax, bx) = (rr * frame.e1, rr * frame.e2);
+    let [t0, t1] = ctx.t_range;
+    // Hidden verdicts rest on a point inside the solid, hence inside its
+    // bounding box, hence at a parameter in the t-range: inside (0, 1).
+    let t_inside = t0 >= TAU && t1 <= 1.0 - TAU;
+    if !t_inside {
+        return false;
+    }
+    let reach = ctx.reach_m.max(rr);
+    match *shape {
+        Shape::Sphere { centre_m, radius_m } => {
+            let l0 = d0.length();
+            let w = p - centre_m;
+            let w2 = w.length_squared();
+            // (Written so that NaN fails: every comparison is then false.)
+            let well_posed =
+                radius_m > 2.0 * mu && l0 > 4.0 * reach && w2 > (radius_m + 2.0 * mu).powi(2);
+            if !well_posed {
+                return false;
+            }
+            let (l, g) = expand(d0.to_array(), ax.to_array(), bx.to_array(), w.to_array());
+            let radial = Radial {
+                l,
+                g,
+                w2,
+                k_out: (radius_m + mu).powi(2),
+                k_in: (radius_m - mu).powi(2),
+                l_max: (l0 + 1.01 * rr).powi(2),
+            };
+            // The closest point of a line within r of the centre lies in
+            // the bounding box: nothing else to check.
+            run_radial(&radial, pattern, hidden, unsure);
+        }
+        Shape::Cylinder {
+            base_m,
+            radius_m,
+            height_m,
+        } => {
+            let d0_xz = (d0.x * d0.x + d0.z * d0.z).sqrt();
+            let w = [p.x - base_m.x, 0.0, p.z - base_m.z];
+            let w2 = w[0] * w[0] + w[2] * w[2];
+            let well_posed = radius_m > 2.0 * mu
+                && d0_xz > 4.0 * reach
+                && 8.0 * d0_xz > d0.length()
+                && w2 > (radius_m + 2.0 * mu).powi(2);
+            if !well_posed {
+                return false;
+            }
+            let flat = |v: DVec3| [v.x, 0.0, v.z];
+            let (l, g) = expand(flat(d0), flat(ax), flat(bx), w);
+            let ab_xz = (ax.x * ax.x + ax.z * ax.z + bx.x * bx.x + bx.z * bx.z).sqrt();
+            let radial = Radial {
+                l,
+                g,
+                w2,
+                k_out: (radius_m + mu).powi(2),
+                k_in: (radius_m - mu).powi(2),
+                l_max: (d0_xz + 1.01 * ab_xz).powi(2),
+            };
+            let (y0, y1) = (base_m.y, base_m.y + height_m);
+            // Heights of every point of every line of sight with a
+            // parameter in the t-range (bilinear in t and q_y: extremes at
+            // the corners). On a vertical plane the closest point of a line
+            // within r of the axis lies in the t-range.
+            let (qlo, qhi) = (s.y - ctx.reach_m, s.y + ctx.reach_m);
+            let ys = [t0, t1].map(|t| [qlo, qhi].map(|q| p.y + t * (q - p.y)));
+            let ys = ys.as_flattened();
+            let lo = ys.iter().copied().fold(f64::INFINITY, f64::min);
+            let hi = ys.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            if ctx.vertical_plane && lo > y0 + 2.0 * mu && hi < y1 - 2.0 * mu {
+                run_radial(&radial, pattern, hidden, unsure);
+            } else {
+                let heights = Heights {
+                    y: [p.y - y0 - mu, y1 - mu - p.y, 2.0 * mu],
+                    h: [d0.y, ax.y, bx.y],
+                };
+                run_heights(&radial, &heights, pattern, hidden, unsure);
+            }
+        }
+        Shape::Box { .. } => return false,
+    }
+    true
+}
+
+/// Bits of a vector mask.
+#[inline]
+fn bits(mask: f64x4) -> u64 {
+    mask.move_mask() as u64
+}
+
+/// Clear: P > 0. Hidden: P + (k_out − k_in) L < 0, which P < −(k_out −
+/// k_in) L_max implies. Five products and five sums per sub-source.
+fn run_radial(c: &Radial, pat: &DiscPattern, hidden: &mut [u64], unsure: &mut [u64]) {
+    let q = c.clear_poly();
+    let [c0, c1, c2, c3, c4, c5] = q.map(f64x4::splat);
+    let zero = f64x4::splat(0.0);
+    let deep = f64x4::splat(-(c.k_out - c.k_in) * c.l_max);
+    for (wi, word) in pat.m.chunks_exact(PER_WORD).enumerate() {
+        let (mut cw, mut hw) = (0u64, 0u64);
+        for (j, [a, b, aa, ab, bb]) in word.iter().enumerate() {
+            let p = c0 + c1 * *a + c2 * *b + c3 * *aa + c4 * *ab + c5 * *bb;
+            cw |= bits(p.cmp_gt(zero)) << (LANES * j);
+            hw |= bits(p.cmp_lt(deep)) << (LANES * j);
+        }
+        let valid = pat.valid(wi);
+        hidden[wi] = hw & valid;
+        unsure[wi] = !(cw | hw) & valid;
+    }
+}
+
+/// The radial test with a cylinder's caps, per sub-source:
+///
+/// - clear when the line stays farther than r + μ from the axis, or when
+///   the whole stretch of it within r + μ of the axis (t* ± √(L k_out −
+///   X) / L) runs above y₁ + μ or below y₀ − μ;
+/// - hidden when the stretch within r − μ of the axis (t* ± √(L k_in −
+///   X) / L) meets the slab (y₀ + μ, y₁ − μ): a point there lies deeper
+///   than μ, inside the bounding box, so at a parameter in the t-range.
+///
+/// With e_lo = (p_y − y₀ − μ) L − D d_y and e_hi = (y₁ − μ − p_y) L + D d_y
+/// (L times the margins of the closest point's height), and squared to
+/// need no root.
+fn run_heights(
+    c: &Radial,
+    hgt: &Heights,
+    pat: &DiscPattern,
+    hidden: &mut [u64],
+    unsure: &mut [u64],
+) {
+    let sp = f64x4::splat;
+    let [l0, l1, l2, l3, l4, l5] = c.l.map(sp);
+    let [g0, g1, g2] = c.g.map(sp);
+    let [h0, h1, h2] = hgt.h.map(sp);
+    let [ylo, yhi, two_mu] = hgt.y.map(sp);
+    let (w2, k_out, k_in) = (sp(c.w2), sp(c.k_out), sp(c.k_in));
+    let zero = sp(0.0);
+    for (wi, word) in pat.m.chunks_exact(PER_WORD).enumerate() {
+        let (mut cw, mut hw) = (0u64, 0u64);
+        for (j, [a, b, aa, ab, bb]) in word.iter().enumerate() {
+            let (a, b) = (*a, *b);
+            let l = l0 + l1 * a + l2 * b + l3 * *aa + l4 * *ab + l5 * *bb;
+            let d = g0 + g1 * a + g2 * b;
+            let dy = h0 + h1 * a + h2 * b;
+            let x = l * w2 - d * d;
+            let dy2 = dy * dy;
+            let e_lo = ylo * l - d * dy;
+            let e_hi = yhi * l + d * dy;
+            let within_in = dy2 * (l * k_in - x);
+            let inside = x.cmp_lt(l * k_in)
+                & (e_lo.cmp_gt(zero) | (e_lo * e_lo).cmp_lt(within_in))
+                & (e_hi.cmp_gt(zero) | (e_hi * e_hi).cmp_lt(within_in));
+            let within_out = dy2 * (l * k_out - x);
+            let a_hi = zero - e_hi - two_mu * l;
+            let a_lo = zero - e_lo - two_mu * l;
+            let clear = x.cmp_gt(l * k_out)
+                | (a_hi.cmp_gt(zero) & (a_hi * a_hi).cmp_gt(within_out))
+                | (a_lo.cmp_gt(zero) & (a_lo * a_lo).cmp_gt(within_out));
+            cw |= bits(clear) << (LANES * j);
+            hw |= bits(inside) << (LANES * j);
+        }
+        let valid = pat.valid(wi);
+        hidden[wi] = hw & valid;
+        unsure[wi] = !(cw | hw) & valid;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::occluder::segment_hits_shape;
+    use crate::source::{orthonormal_basis, sunflower_disc};
+
+    /// SplitMix64: a small deterministic generator for the geometry.
+    struct Rng(u64);
+    impl Rng {
+        fn next(&mut self) -> f64 {
+            self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+            let mut z = self.0;
+            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+            (z ^ (z >> 31)) as f64 / u64::MAX as f64
+        }
+        fn range(&mut self, lo: f64, hi: f64) -> f64 {
+            lo + (hi - lo) * self.next()
+        }
+    }
+
+    /// Every certain verdict is the exact test's verdict, on points of a
+    /// wall (z = 0, or a floor y = 0), discs in front of it and spheres
+    /// and cylinders placed across the lines of sight, so that most cases
+    /// are penumbrae; and the verdicts are mostly certain.
+    #[test]
+    fn verdicts_agree_with_the_exact_test() {
+        let mut rng = Rng(7);
+        let (mut hidden_n, mut clear_n, mut unsure_n, mut batches) = (0u64, 0u64, 0u64, 0u64);
+        for case in 0..6000 {
+            let floor = case % 3 == 2;
+            // The receiving plane: z = 0 (a wall) or y = 0 (a floor).
+            let (p, s) = if floor {
+                let p = DVec3::new(rng.range(-3.0, 3.0), 0.0, rng.range(-3.0, 3.0));
+                let s = DVec3::new(
+                    rng.range(-4.0, 4.0),
+                    rng.range(1.5, 6.0),
+                    rng.range(-4.0, 4.0),
+                );
+                (p, s)
+            } else {
+                let p = DVec3::new(rng.range(-3.0, 3.0), rng.range(0.0, 3.0), 0.0);
+                let s = DVec3::new(
+                    rng.range(-4.0, 4.0),
+                    rng.range(0.0, 5.0),
+                    rng.range(1.5, 6.0),
+                );
+                (p, s)
+            };
+            let radius = rng.range(0.02, 0.5);
+            let r = rng.range(0.05, 0.4);
+            let h = rng.range(0.3, 2.0);
+            // A solid near the line of sight to the centre, at 20–80 %.
+            let t = rng.range(0.2, 0.8);
+            let off = DVec3::new(
+                rng.range(-1.0, 1.0),
+                rng.range(-1.0, 1.0),
+                rng.range(-1.0, 1.0),
+            );
+            let c = p + t * (s - p) + (r + radius * t) * off;
+            let shape = if case % 2 == 0 {
+                Shape::Sphere {
+                    centre_m: c,
+                    radius_m: r,
+                }
+            } else {
+                Shape::Cylinder {
+                    base_m: c - DVec3::new(0.0, rng.range(0.0, h), 0.0),
+                    radius_m: r,
+                    height_m: h,
+                }
+            };
+            let (e1, e2) = orthonormal_basis((p - s).normalize());
+            let frame = Frame {
+                p,
+                s,
+                radius,
+                e1,
+                e2,
+            };
+            let m = 1.0e-6 * (1.0 + 10.0);
+            // The t-range from heights above the plane, as the plan does.
+            let normal = if floor { DVec3::Y } else { DVec3::Z };
+            let (lo, hi) = match shape {
+                Shape::Sphere { centre_m, radius_m } => {
+                    let hc = centre_m.dot(normal);
+                    (hc - radius_m, hc + radius_m)
+                }
+                Shape::Cylinder {
+                    base_m,
+                    radius_m,
+                    height_m,
+                } => {
+                    if floor {
+                        (base_m.y, base_m.y + height_m)
+                    } else {
+                        (base_m.z - radius_m, base_m.z + radius_m)
+                    }
+                }
+                Shape::Box { .. } => unreachable!(),
+            };
+            let hs = s.dot(normal);
+            let cc = 4.0 * m;
+            let t0 = ((lo - cc) / (hs + radius)).clamp(0.0, 1.0);
+            let t1 = if hs - radius > cc {
+                ((hi + cc) / (hs - radius)).clamp(0.0, 1.0)
+            } else {
+                1.0
+            };
+            let ctx = Context {
+                margin_m: m,
+                t_range: if t0 <= t1 { [t0, t1] } else { [0.0, 1.0] },
+                vertical_plane: !floor,
+                reach_m: radius,
+            };
+            let offsets = sunflower_disc(1 + case % 150);
+            let pat = DiscPattern::new(&offsets);
+            let mut hidden = vec![0u64; pat.words()];
+            let mut unsure = vec![0u64; pat.words()];
+            if !classify(&shape, &frame, &ctx, &pat, &mut hidden, &mut unsure) {
+                continue;
+            }
+            batches += 1;
+            for (i, [a, b]) in offsets.iter().enumerate() {
+                let q = s + radius * (*a * e1 + *b * e2);
+                let bit = |v: &[u64]| v[i / 64] >> (i % 64) & 1 == 1;
+                if bit(&unsure) {
+                    unsure_n += 1;
+                    continue;
+                }
+                let exact = segment_hits_shape(&shape, p, q);
+                assert_eq!(
+                    bit(&hidden),
+                    exact,
+                    "case {case}, sub-source {i}: {shape:?} p {p} q {q}"
+                );
+                if exact {
+                    hidden_n += 1;
+                } else {
+                    clear_n += 1;
+                }
+            }
+            for wi in 0..pat.words() {
+                assert_eq!((hidden[wi] | unsure[wi]) & !pat.valid(wi), 0);
+            }
+        }
+        // The test means something: many batches, both verdicts, few unsure.
+        assert!(batches > 2000, "{batches} batches");
+        assert!(
+            hidden_n > 20_000 && clear_n > 20_000,
+            "{hidden_n} hidden, {clear_n} clear"
+        );
+        assert!(unsure_n * 50 < hidden_n + clear_n, "{unsure_n} unsure");
+        eprintln!("{batches} batches: {hidden_n} hidden, {clear_n} clear, {unsure_n} unsure");
+    }
+}
