@@ -367,8 +367,15 @@ fn phases(out: &mut String, b: &Budget) -> Result<()> {
     });
     let t_npy = time(lo, hi, d, || scaena::encode::surface_npy(sr));
     let t_csv = time(lo, hi, d, || scaena::encode::surface_csv(surface, sr));
+    // As `scaena render` does: the figure embeds the PNGs already encoded.
+    let pngs: Vec<Vec<u8>> = r
+        .surfaces
+        .iter()
+        .map(|sr| scaena::encode::surface_png(sr, scene.settings.exposure))
+        .collect::<Result<_, _>>()
+        .map_err(|e| anyhow!(e))?;
     let t_svg = time(lo, hi, d, || {
-        scaena::figures::scene_figure(&scene, &r, &results.analysis, &scene.name)
+        scaena::figures::scene_figure_with_pngs(&scene, &r, &results.analysis, &scene.name, &pngs)
     });
     let rows = [
         ("parse + resolve the scene", t_resolve),
@@ -382,7 +389,7 @@ fn phases(out: &mut String, b: &Budget) -> Result<()> {
         ("PNG encoding", t_png),
         (".npy encoding", t_npy),
         ("CSV encoding", t_csv),
-        ("SVG figure (with its embedded PNG)", t_svg),
+        ("SVG figure (embeds the PNG above)", t_svg),
     ];
     let total: Duration = rows.iter().map(|r| r.1).sum();
     let _ = writeln!(

@@ -57,33 +57,40 @@ pub fn render_cmd(
     let pb = progress::bar(rows, 2000);
     let r = render(&scene, Method::Fast, &|n| pb.inc(n as u64));
     pb.finish_and_clear();
-    let analysis = scaena::analysis::analyse(&scene, &r);
-    let results = scaena::report::results::results(&scene, analysis);
-    let stem = file_stem(&scene.name);
-    // Encode every output in parallel; each is independent of the others.
-    let ((results_json, figure), encoded) = rayon::join(
-        || {
-            rayon::join(
-                || serde_json::to_string_pretty(&results),
-                || scaena::figures::scene_figure(&scene, &r, &results.analysis, &scene.name),
-            )
-        },
+    // The display PNGs need only the render: encode them while the
+    // analysis runs (PNG compression runs on one thread, the analysis
+    // leaves a core free part of the time). The figure embeds the same
+    // bytes instead of encoding every image again.
+    let (analysis, pngs) = rayon::join(
+        || scaena::analysis::analyse(&scene, &r),
         || {
             use rayon::prelude::*;
             r.surfaces
                 .par_iter()
-                .map(|sr| {
-                    let surface = &scene.surfaces[sr.surface];
-                    let base = format!("{stem}_{}", file_stem(&surface.label));
-                    scaena::encode::surface_png(sr, scene.settings.exposure)
-                        .map(|png| (base, surface, sr, png))
-                })
+                .map(|sr| scaena::encode::surface_png(sr, scene.settings.exposure))
                 .collect::<Result<Vec<_>, String>>()
+        },
+    );
+    let pngs = pngs.map_err(|e| anyhow!(e))?;
+    let results = scaena::report::results::results(&scene, analysis);
+    let stem = file_stem(&scene.name);
+    let (results_json, figure) = rayon::join(
+        || serde_json::to_string_pretty(&results),
+        || {
+            scaena::figures::scene_figure_with_pngs(
+                &scene,
+                &r,
+                &results.analysis,
+                &scene.name,
+                &pngs,
+            )
         },
     );
     let results_json = results_json.context("results JSON")?;
     let mut files = Outputs::default();
-    for (base, surface, sr, png) in encoded.map_err(|e| anyhow!(e))? {
+    for (sr, png) in r.surfaces.iter().zip(pngs) {
+        let surface = &scene.surfaces[sr.surface];
+        let base = format!("{stem}_{}", file_stem(&surface.label));
         files.add(format!("{base}.png"), png);
         // The float data goes straight from the render into its file.
         files.add_writer(format!("{base}.npy"), move |w| {

@@ -36,9 +36,13 @@ pub fn png_rgb8(pixels: &[u8], nx: usize, ny: usize) -> Result<Vec<u8>, String> 
 /// # Errors
 /// See [`png_rgb8`].
 pub fn surface_png(sr: &SurfaceRender, exposure: f64) -> Result<Vec<u8>, String> {
+    use rayon::prelude::*;
+    // Tonemapping and the sRGB look-up cost more than the compression:
+    // done in parallel (each byte depends only on its own value).
     let px: Vec<u8> = sr
         .rgb
-        .iter()
+        .par_iter()
+        .with_min_len(1 << 14)
         .map(|&x| crate::tonemap::srgb8(crate::tonemap::reinhard(f64::from(x) * exposure) as f32))
         .collect();
     png_rgb8(&px, sr.nx, sr.ny)
@@ -186,7 +190,7 @@ pub fn write_surface_csv(
     let u_first = aligned && along_u(axes[0]);
     let row = |r: usize| -> String {
         let mut s = String::with_capacity(sr.nx * 48);
-        let mut buf = ryu::Buffer::new();
+        let mut buf = ShortestF32::new();
         for (c, ctxt) in col_txt.iter().enumerate() {
             if aligned {
                 let (a, b) = if u_first {
@@ -224,6 +228,38 @@ pub fn write_surface_csv(
         start = end;
     }
     Ok(())
+}
+
+/// Shortest round-trip text of an `f32`, exactly as `ryu::Buffer::format`
+/// writes it (the CSV's numbers have always been ryu's), but faster: most
+/// values go through zmij, which writes the same text as ryu for every
+/// finite `f32` below 2^43 in magnitude (checked for all of them; see the
+/// tests). From 1e13 on zmij spells the exponent "e+13" where ryu writes
+/// "e13", so large values, infinities and NaN go to ryu.
+struct ShortestF32 {
+    zmij: zmij::Buffer,
+    ryu: ryu::Buffer,
+}
+
+impl ShortestF32 {
+    /// Below this magnitude zmij and ryu agree (2^43 ≈ 8.8e12).
+    const ZMIJ_BELOW: f32 = 8_796_093_022_208.0;
+
+    fn new() -> Self {
+        ShortestF32 {
+            zmij: zmij::Buffer::new(),
+            ryu: ryu::Buffer::new(),
+        }
+    }
+
+    fn format(&mut self, x: f32) -> &str {
+        // NaN fails the comparison and goes to ryu.
+        if x.abs() < Self::ZMIJ_BELOW {
+            self.zmij.format_finite(x)
+        } else {
+            self.ryu.format(x)
+        }
+    }
 }
 
 /// Standard base64 (for data URIs in self-contained SVG and HTML).
@@ -275,6 +311,33 @@ mod tests {
         let mut out = Vec::new();
         write_npy_f32(&data, &[100, 400], &mut out).unwrap_or_default();
         assert_eq!(out, npy_f32(&data, &[100, 400]));
+    }
+
+    #[test]
+    fn shortest_f32_is_ryus_text() {
+        // Every 997th bit pattern of both signs (the whole range was checked
+        // once, exhaustively), plus the edges of the zmij range.
+        let mut fast = ShortestF32::new();
+        let mut reference = ryu::Buffer::new();
+        let edge = ShortestF32::ZMIJ_BELOW;
+        let specials = [
+            0.0,
+            -0.0,
+            f32::MIN_POSITIVE,
+            f32::MAX,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            f32::NAN,
+            edge,
+            -edge,
+            f32::from_bits(edge.to_bits() - 1),
+            1e13,
+            1e-7,
+        ];
+        let sampled = (0..u32::MAX).step_by(997).map(f32::from_bits);
+        for x in specials.into_iter().chain(sampled) {
+            assert_eq!(fast.format(x), reference.format(x), "{x:e}");
+        }
     }
 
     #[test]

@@ -525,11 +525,14 @@ fn bounds_of(scene: &Scene, pr: Projection) -> ((f64, f64), (f64, f64)) {
 }
 
 /// The wall image with per-source shadow outlines (v = 0.5) and a metre
-/// grid. Returns the SVG fragment.
+/// grid. Returns the SVG fragment. `png` is the surface's display PNG
+/// ([`crate::encode::surface_png`]), embedded as it is.
+#[allow(clippy::too_many_arguments)]
 fn surface_panel(
     svg: &mut String,
     scene: &Scene,
     sr: &SurfaceRender,
+    png: &[u8],
     x0: f64,
     y0: f64,
     w: f64,
@@ -538,7 +541,6 @@ fn surface_panel(
     let surface = &scene.surfaces[sr.surface];
     let s = (w / surface.width_m).min(h / surface.height_m);
     let (iw, ih) = (surface.width_m * s, surface.height_m * s);
-    let png = crate::encode::surface_png(sr, scene.settings.exposure).unwrap_or_default();
     let _ = write!(
         svg,
         r##"<text x="{x0:.1}" y="{:.1}" font-size="14" font-weight="bold" fill="#222">Light on "{}" (Reinhard tonemapped; outlines: shadow edge v = 0.5 per source)</text>"##,
@@ -548,7 +550,7 @@ fn surface_panel(
     let _ = write!(
         svg,
         r#"<image x="{x0:.1}" y="{y0:.1}" width="{iw:.1}" height="{ih:.1}" preserveAspectRatio="none" style="image-rendering:pixelated" href="data:image/png;base64,{}"/>"#,
-        crate::encode::base64(&png)
+        crate::encode::base64(png)
     );
     let _ = write!(
         svg,
@@ -923,6 +925,36 @@ fn verdict_panel(
 /// verdicts; one row per extra surface.
 #[must_use]
 pub fn scene_figure(scene: &Scene, render: &Render, analysis: &Analysis, title: &str) -> String {
+    let pngs: Vec<Vec<u8>> = render
+        .surfaces
+        .iter()
+        .map(|sr| crate::encode::surface_png(sr, scene.settings.exposure).unwrap_or_default())
+        .collect();
+    scene_figure_with_pngs(scene, render, analysis, title, &pngs)
+}
+
+/// [`scene_figure`] with the display PNG of each surface already encoded
+/// (`pngs[i]` of `render.surfaces[i]`, as [`crate::encode::surface_png`]
+/// makes it): a caller that writes the PNG files anyway saves encoding
+/// every image a second time. A surface without a PNG in `pngs` is encoded
+/// here.
+#[must_use]
+pub fn scene_figure_with_pngs(
+    scene: &Scene,
+    render: &Render,
+    analysis: &Analysis,
+    title: &str,
+    pngs: &[Vec<u8>],
+) -> String {
+    let png_of = |i: usize| -> std::borrow::Cow<'_, [u8]> {
+        match pngs.get(i) {
+            Some(p) => std::borrow::Cow::Borrowed(p.as_slice()),
+            None => std::borrow::Cow::Owned(
+                crate::encode::surface_png(&render.surfaces[i], scene.settings.exposure)
+                    .unwrap_or_default(),
+            ),
+        }
+    };
     let width = 1280.0;
     let extra = render.surfaces.len().saturating_sub(1);
     let height = 970.0 + 360.0 * extra as f64;
@@ -938,7 +970,7 @@ pub fn scene_figure(scene: &Scene, render: &Render, analysis: &Analysis, title: 
         esc(&scene.description)
     );
     if let (Some(sr), Some(sa)) = (render.surfaces.first(), analysis.surfaces.first()) {
-        surface_panel(&mut svg, scene, sr, 60.0, 90.0, 640.0, 320.0);
+        surface_panel(&mut svg, scene, sr, &png_of(0), 60.0, 90.0, 640.0, 320.0);
         let ((a0, a1), (b0, b1)) = bounds_of(scene, Projection::Plan);
         let vp = View::fit(800.0, 90.0, 450.0, 330.0, (a0, a1), (b0, b1));
         stage_view(
@@ -983,7 +1015,7 @@ pub fn scene_figure(scene: &Scene, render: &Render, analysis: &Analysis, title: 
         .skip(1)
     {
         let y0 = 970.0 + 360.0 * (i - 1) as f64 + 20.0;
-        surface_panel(&mut svg, scene, sr, 60.0, y0, 640.0, 250.0);
+        surface_panel(&mut svg, scene, sr, &png_of(i), 60.0, y0, 640.0, 250.0);
     }
     svg.push_str("</svg>");
     svg

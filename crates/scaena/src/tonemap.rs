@@ -37,7 +37,13 @@ impl Tonemapped<'_> {
     /// Rec. 709 luminance of the tonemapped pixel `i`.
     #[must_use]
     pub fn luminance(&self, i: usize) -> f32 {
-        let t = self.at(i);
+        Self::luminance_of(self.at(i))
+    }
+
+    /// Rec. 709 luminance of tonemapped channels `t` (as [`Self::at`]
+    /// returns them), for callers that need both.
+    #[must_use]
+    pub fn luminance_of(t: [f32; 3]) -> f32 {
         0.2126 * t[0] + 0.7152 * t[1] + 0.0722 * t[2]
     }
 }

@@ -16,21 +16,51 @@ pub fn contour_segments(
     if nx < 2 || ny < 2 {
         return out;
     }
+    march(
+        nx,
+        ny,
+        level,
+        |r, row| row.copy_from_slice(&f[r * nx..(r + 1) * nx]),
+        |r, c| mask(r * nx + c),
+        |s| out.push(s),
+    );
+    out
+}
+
+/// The marching-squares walk behind [`contour_segments`] and
+/// [`contour_length_m`], on a `nx` × `ny` grid whose rows are filled on
+/// demand by `fill_row(row, buffer)` (so that the padded field of
+/// [`contour_length_m`] never has to exist as a whole image). `masked(row,
+/// col)` says whether a grid point takes part. Segments are emitted in cell
+/// scan order (row-major), the order callers sum lengths in.
+///
+/// Most cells carry no line: those are rejected from their four values
+/// alone, before the (costlier) mask is asked, which changes nothing in the
+/// result since both tests only skip cells.
+fn march(
+    nx: usize,
+    ny: usize,
+    level: f32,
+    mut fill_row: impl FnMut(usize, &mut [f32]),
+    masked: impl Fn(usize, usize) -> bool,
+    mut emit: impl FnMut([f64; 4]),
+) {
+    if nx < 2 || ny < 2 {
+        return;
+    }
+    let mut top = vec![0.0f32; nx];
+    let mut bottom = vec![0.0f32; nx];
+    fill_row(0, &mut top);
     for r in 0..ny - 1 {
+        fill_row(r + 1, &mut bottom);
         for c in 0..nx - 1 {
-            let idx = [
-                r * nx + c,
-                r * nx + c + 1,
-                (r + 1) * nx + c + 1,
-                (r + 1) * nx + c,
-            ];
-            if !idx.iter().all(|&i| mask(i)) {
-                continue;
-            }
-            let v = idx.map(|i| f[i]);
+            let v = [top[c], top[c + 1], bottom[c + 1], bottom[c]];
             // Cells entirely on one side of the level carry no line.
             let below = v.iter().filter(|&&x| x < level).count();
             if below == 0 || below == 4 {
+                continue;
+            }
+            if !(masked(r, c) && masked(r, c + 1) && masked(r + 1, c + 1) && masked(r + 1, c)) {
                 continue;
             }
             let pos = [
@@ -54,14 +84,14 @@ pub fn contour_segments(
                 }
             }
             if np == 2 {
-                out.push([pts[0].0, pts[0].1, pts[1].0, pts[1].1]);
+                emit([pts[0].0, pts[0].1, pts[1].0, pts[1].1]);
             } else if np == 4 {
-                out.push([pts[0].0, pts[0].1, pts[1].0, pts[1].1]);
-                out.push([pts[2].0, pts[2].1, pts[3].0, pts[3].1]);
+                emit([pts[0].0, pts[0].1, pts[1].0, pts[1].1]);
+                emit([pts[2].0, pts[2].1, pts[3].0, pts[3].1]);
             }
         }
+        std::mem::swap(&mut top, &mut bottom);
     }
-    out
 }
 
 /// Clip the segment [x0, y0, x1, y1] to the box [lo_x, hi_x] × [lo_y, hi_y]
@@ -116,15 +146,24 @@ pub fn contour_length_m(
         return 0.0;
     }
     let (px, py) = (nx + 2, ny + 2);
-    let src = |i: usize| {
-        let (r, c) = (i / px, i % px);
-        let rr = r.saturating_sub(1).min(ny - 1);
-        let cc = c.saturating_sub(1).min(nx - 1);
-        rr * nx + cc
-    };
-    let padded: Vec<f32> = (0..px * py).map(|i| f[src(i)]).collect();
-    let pmask = |i: usize| mask(src(i));
-    contour_segments(&padded, px, py, level, &pmask)
+    // Padded row or column k is the field's row or column k − 1, clamped.
+    let src_row = |r: usize| r.saturating_sub(1).min(ny - 1);
+    let src_col = |c: usize| c.saturating_sub(1).min(nx - 1);
+    let mut segments = Vec::new();
+    march(
+        px,
+        py,
+        level,
+        |r, row| {
+            let line = &f[src_row(r) * nx..(src_row(r) + 1) * nx];
+            row[0] = line[0];
+            row[1..=nx].copy_from_slice(line);
+            row[nx + 1] = line[nx - 1];
+        },
+        |r, c| mask(src_row(r) * nx + src_col(c)),
+        |s| segments.push(s),
+    );
+    segments
         .into_iter()
         .filter_map(|s| {
             clip_segment(

@@ -72,35 +72,39 @@ fn ratio(a: f64, b: f64) -> Option<f64> {
 #[must_use]
 pub fn measure(
     scene: &Scene,
-    _surface: &Surface,
+    surface: &Surface,
     sr: &SurfaceRender,
     y: &[f32],
-    _tone: &crate::tonemap::Tonemapped,
+    tone: &crate::tonemap::Tonemapped,
 ) -> Contrast {
-    let c = &scene.criteria;
+    let union = super::shadows::shadow_union(scene, sr);
+    measure_in(scene, surface, sr, y, tone, &union)
+}
+
+/// [`measure`] given the pixels in some source's shadow
+/// ([`super::shadows::shadow_union`]), which the analysis computes once.
+#[must_use]
+pub fn measure_in(
+    scene: &Scene,
+    _surface: &Surface,
+    _sr: &SurfaceRender,
+    y: &[f32],
+    _tone: &crate::tonemap::Tonemapped,
+    in_shadow: &[bool],
+) -> Contrast {
     let n = y.len();
     let st = statistics(y);
-    let t: Vec<f64> = y
-        .iter()
-        .map(|&v| crate::tonemap::reinhard(f64::from(v) * scene.settings.exposure))
-        .collect();
-    let tmin = t.iter().copied().fold(f64::INFINITY, f64::min);
-    let tmax = t.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    let thresholds: Vec<f32> = sr
-        .layers
-        .iter()
-        .map(|l| l.lit_threshold(c.lit_fraction))
-        .collect();
-    let in_shadow = |i: usize| {
-        sr.layers
-            .iter()
-            .zip(&thresholds)
-            .any(|(l, &th)| l.shadows(i, th, c.shadow_visibility))
-    };
+    // The extremes of the tonemapped luminance, without keeping the image.
+    let (mut tmin, mut tmax) = (f64::INFINITY, f64::NEG_INFINITY);
+    for &v in y {
+        let t = crate::tonemap::reinhard(f64::from(v) * scene.settings.exposure);
+        tmin = tmin.min(t);
+        tmax = tmax.max(t);
+    }
     let (mut ls, mut ln, mut ss, mut sn) = (0.0, 0usize, 0.0, 0usize);
     let (mut lmin, mut lmax) = (f64::INFINITY, 0.0f64);
     for (i, &yv) in y.iter().enumerate().take(n) {
-        if in_shadow(i) {
+        if in_shadow[i] {
             ss += f64::from(yv);
             sn += 1;
         } else {

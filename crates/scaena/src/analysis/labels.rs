@@ -18,15 +18,75 @@ pub struct Region {
 /// pixel in a row-major scan, so the result is deterministic.
 #[must_use]
 pub fn label(mask: &[bool], nx: usize, ny: usize, eight: bool) -> Vec<Region> {
-    let mut seen = vec![false; mask.len()];
+    let n = mask.len().min(nx * ny);
     let mut out = Vec::new();
+    flood(n, nx, ny, eight, |i| mask[i], |f| out.push(f.region), true);
+    out
+}
+
+/// [`label`] of the pixels `i < nx * ny` where `is_set(i)`, without a mask
+/// image.
+#[must_use]
+pub fn label_where(
+    nx: usize,
+    ny: usize,
+    eight: bool,
+    is_set: impl Fn(usize) -> bool,
+) -> Vec<Region> {
+    let mut out = Vec::new();
+    flood(nx * ny, nx, ny, eight, is_set, |f| out.push(f.region), true);
+    out
+}
+
+/// Sizes (pixel counts) of the regions [`label_where`] finds, in the same
+/// order, for callers that need nothing else: the pixel lists are never
+/// built.
+#[must_use]
+pub fn region_sizes_where(
+    nx: usize,
+    ny: usize,
+    eight: bool,
+    is_set: impl Fn(usize) -> bool,
+) -> Vec<usize> {
+    let mut out = Vec::new();
+    flood(nx * ny, nx, ny, eight, is_set, |f| out.push(f.size), false);
+    out
+}
+
+/// A region as the flood fill finds it.
+struct Found {
+    size: usize,
+    region: Region,
+}
+
+/// The flood fill behind [`label`]: scans pixels `0..n` in row-major
+/// order and hands each new region to `found`. With `with_pixels`, each
+/// region's pixel list is filled and put in row-major order; without, the
+/// region's bounds and size are still exact but its pixel list is empty.
+fn flood(
+    n: usize,
+    nx: usize,
+    ny: usize,
+    eight: bool,
+    is_set: impl Fn(usize) -> bool,
+    mut found: impl FnMut(Found),
+    with_pixels: bool,
+) {
+    // Number (from 1) of the region each pixel belongs to; 0: not seen yet.
+    // Knowing which region a pixel belongs to lets a region's pixels be
+    // collected in scan order from its bounding box instead of by sorting.
+    let mut seen = vec![0u32; n];
     let mut stack = Vec::new();
-    for start in 0..mask.len().min(nx * ny) {
-        if !mask[start] || seen[start] {
+    let mut pixels = Vec::new();
+    let mut number = 0u32;
+    for start in 0..n {
+        if seen[start] != 0 || !is_set(start) {
             continue;
         }
-        seen[start] = true;
+        number += 1;
+        seen[start] = number;
         stack.push(start);
+        pixels.clear();
         let mut reg = Region {
             pixels: Vec::new(),
             min_row: usize::MAX,
@@ -34,34 +94,74 @@ pub fn label(mask: &[bool], nx: usize, ny: usize, eight: bool) -> Vec<Region> {
             min_col: usize::MAX,
             max_col: 0,
         };
+        let mut size = 0;
         while let Some(i) = stack.pop() {
             let (r, c) = (i / nx, i % nx);
-            reg.pixels.push(i);
+            size += 1;
+            if with_pixels {
+                pixels.push(i);
+            }
             reg.min_row = reg.min_row.min(r);
             reg.max_row = reg.max_row.max(r);
             reg.min_col = reg.min_col.min(c);
             reg.max_col = reg.max_col.max(c);
-            for dr in -1i64..=1 {
-                for dc in -1i64..=1 {
-                    if (dr == 0 && dc == 0) || (!eight && dr != 0 && dc != 0) {
-                        continue;
-                    }
-                    let (rr, cc) = (r as i64 + dr, c as i64 + dc);
-                    if rr < 0 || cc < 0 || rr >= ny as i64 || cc >= nx as i64 {
-                        continue;
-                    }
-                    let j = rr as usize * nx + cc as usize;
-                    if mask[j] && !seen[j] {
-                        seen[j] = true;
-                        stack.push(j);
-                    }
+            // The order neighbours are visited in changes neither a
+            // region's pixels (they are put in scan order) nor its bounds.
+            let mut visit = |j: usize| {
+                if j < n && seen[j] == 0 && is_set(j) {
+                    seen[j] = number;
+                    stack.push(j);
+                }
+            };
+            let (left, right, up, down) = (c > 0, c + 1 < nx, r > 0, r + 1 < ny);
+            if left {
+                visit(i - 1);
+            }
+            if right {
+                visit(i + 1);
+            }
+            if up {
+                visit(i - nx);
+            }
+            if down {
+                visit(i + nx);
+            }
+            if eight {
+                if up && left {
+                    visit(i - nx - 1);
+                }
+                if up && right {
+                    visit(i - nx + 1);
+                }
+                if down && left {
+                    visit(i + nx - 1);
+                }
+                if down && right {
+                    visit(i + nx + 1);
                 }
             }
         }
-        reg.pixels.sort_unstable();
-        out.push(reg);
+        if with_pixels {
+            let box_area = (reg.max_row - reg.min_row + 1) * (reg.max_col - reg.min_col + 1);
+            // Reading the bounding box row by row yields the pixels already
+            // in scan order; a long thin diagonal region has a box far
+            // larger than itself, and is sorted instead.
+            if box_area <= 8 * size {
+                reg.pixels.reserve_exact(size);
+                for r in reg.min_row..=reg.max_row {
+                    let first = r * nx + reg.min_col;
+                    let row = &seen[first..=r * nx + reg.max_col];
+                    for (k, _) in row.iter().enumerate().filter(|&(_, &s)| s == number) {
+                        reg.pixels.push(first + k);
+                    }
+                }
+            } else {
+                pixels.sort_unstable();
+                reg.pixels.extend_from_slice(&pixels);
+            }
+        }
+        found(Found { size, region: reg });
     }
-    out
 }
 
 #[cfg(test)]

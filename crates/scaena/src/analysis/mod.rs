@@ -221,25 +221,33 @@ pub fn analyse_surface(scene: &Scene, surface: &Surface, sr: &SurfaceRender) -> 
         exposure: scene.settings.exposure,
     };
     // The measures are independent of one another: run them side by side.
-    let ((sources, summary, geometry), (colour_mixing, ((contrast, clipping), note_v0_1))) =
+    // The shadow union is shared by the shadow summary and the contrast.
+    let ((sources, summary, geometry, contrast), (colour_mixing, (clipping, note_v0_1))) =
         rayon::join(
             || {
-                let sources = shadows::per_source(scene, surface, sr);
-                let summary = shadows::summarise(scene, surface, sr, &sources);
-                let geometry = geometry::explain(scene, surface, &sources);
-                (sources, summary, geometry)
+                let union = shadows::shadow_union(scene, sr);
+                let ((sources, geometry), (summary, contrast)) = rayon::join(
+                    || {
+                        let sources = shadows::per_source(scene, surface, sr);
+                        let geometry = geometry::explain(scene, surface, &sources);
+                        (sources, geometry)
+                    },
+                    || {
+                        rayon::join(
+                            || shadows::UnionMeasures::measure(scene, surface, sr, &union),
+                            || contrast::measure_in(scene, surface, sr, &y, &tone, &union),
+                        )
+                    },
+                );
+                let summary = summary.summary(&sources);
+                (sources, summary, geometry, contrast)
             },
             || {
                 rayon::join(
                     || mixing::measure(scene, surface, sr, &tone),
                     || {
                         rayon::join(
-                            || {
-                                (
-                                    contrast::measure(scene, surface, sr, &y, &tone),
-                                    contrast::clipping(&sr.rgb, &tone, scene.settings.exposure),
-                                )
-                            },
+                            || contrast::clipping(&sr.rgb, &tone, scene.settings.exposure),
                             || note::measure(c, sr, &tone),
                         )
                     },

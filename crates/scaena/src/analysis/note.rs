@@ -13,8 +13,8 @@
 //!   light meets this.
 
 use super::Criteria;
-use super::gradient::gradient_magnitude;
-use super::labels::label;
+use super::gradient::gradient_band;
+use super::labels::region_sizes_where;
 use crate::illuminance::SurfaceRender;
 use serde::Serialize;
 
@@ -39,38 +39,42 @@ pub fn measure(
     tone: &crate::tonemap::Tonemapped,
 ) -> NoteMeasures {
     let n = sr.nx * sr.ny;
-    let mut mask = vec![false; n];
-    for l in &sr.layers {
-        for (i, m) in mask.iter_mut().enumerate() {
-            if l.unoccluded[i] > 0.0 && l.visibility[i] < 0.5 {
-                *m = true;
-            }
-        }
-    }
-    let regions: Vec<usize> = label(&mask, sr.nx, sr.ny, false)
+    let blocked: Vec<bool> = (0..n)
+        .map(|i| {
+            sr.layers
+                .iter()
+                .any(|l| l.unoccluded[i] > 0.0 && l.visibility[i] < 0.5)
+        })
+        .collect();
+    let regions: Vec<usize> = region_sizes_where(sr.nx, sr.ny, false, |i| blocked[i])
         .into_iter()
-        .map(|r| r.pixels.len())
         .filter(|&k| k >= c.note_min_region_pixels)
         .collect();
-    let lum: Vec<f32> = (0..tone.pixels()).map(|i| tone.luminance(i)).collect();
-    let g = gradient_magnitude(&lum, sr.nx, sr.ny);
-    let band = g
-        .iter()
-        .filter(|&&x| f64::from(x) >= c.note_gradient_low && f64::from(x) <= c.note_gradient_high)
-        .count();
-    let frac = if n > 0 { band as f64 / n as f64 } else { 0.0 };
-    let mix = (0..tone.pixels())
-        .filter(|&i| {
-            tone.at(i)
-                .iter()
-                .all(|&x| f64::from(x) >= c.note_mixing_channel_min)
+    // One pass over the tonemapped image: its luminance (for the gradient)
+    // and the pixels with every channel bright enough (colour mixing).
+    let mut mix = 0;
+    let lum: Vec<f32> = (0..tone.pixels())
+        .map(|i| {
+            let t = tone.at(i);
+            if t.iter().all(|&x| f64::from(x) >= c.note_mixing_channel_min) {
+                mix += 1;
+            }
+            crate::tonemap::Tonemapped::luminance_of(t)
         })
-        .count();
+        .collect();
+    let (band, max_gradient) = gradient_band(
+        &lum,
+        sr.nx,
+        sr.ny,
+        c.note_gradient_low,
+        c.note_gradient_high,
+    );
+    let frac = if n > 0 { band as f64 / n as f64 } else { 0.0 };
     NoteMeasures {
         shadow_count: regions.len(),
         shadow_region_pixels: regions,
         gradient_band_fraction: frac,
-        max_gradient: f64::from(g.iter().copied().fold(0.0f32, f32::max)),
+        max_gradient: f64::from(max_gradient),
         penumbra_detected: frac >= c.note_penumbra_fraction,
         mixing_pixels: mix,
         mixing_detected: mix > c.note_mixing_min_pixels,

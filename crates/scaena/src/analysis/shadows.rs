@@ -12,7 +12,7 @@
 //! v_k = `shadow_visibility` iso-line (marching squares between pixel
 //! centres) inside the window.
 
-use super::labels::{Region, label};
+use super::labels::{Region, label_where, region_sizes_where};
 use crate::illuminance::SurfaceRender;
 use crate::scene::{Emitter, Scene, Surface};
 use serde::Serialize;
@@ -105,7 +105,12 @@ pub struct ShadowSummary {
     pub unlit_area_m2: f64,
 }
 
-fn region_of(surface: &Surface, reg: &Region, umbra: &[bool], npx: usize) -> ShadowRegion {
+fn region_of(
+    surface: &Surface,
+    reg: &Region,
+    is_umbra: impl Fn(usize) -> bool,
+    npx: usize,
+) -> ShadowRegion {
     let area = surface.pixel_area_m2();
     let mut c = glam::DVec3::ZERO;
     for &i in &reg.pixels {
@@ -126,8 +131,21 @@ fn region_of(surface: &Surface, reg: &Region, umbra: &[bool], npx: usize) -> Sha
             || reg.min_col == 0
             || reg.max_row + 1 == surface.ny
             || reg.max_col + 1 == surface.nx,
-        umbra_pixels: reg.pixels.iter().filter(|&&i| umbra[i]).count(),
+        umbra_pixels: reg.pixels.iter().filter(|&&i| is_umbra(i)).count(),
     }
+}
+
+/// Pixel classes of one source, one byte a pixel (see [`per_source`]).
+const LIT: u8 = 1;
+const SHADOW: u8 = 2;
+const UMBRA: u8 = 4;
+
+/// The value `Iterator::sum` starts an `f64` sum from. The measures below
+/// add up in one pass what used to be several `.sum()` calls; starting
+/// from the same value keeps every result bit-identical (this matters only
+/// for an empty or all −0 sum, which `.sum()` may return as −0).
+fn sum_start() -> f64 {
+    std::iter::empty::<f64>().sum()
 }
 
 /// Shadows of each enabled source.
@@ -146,33 +164,48 @@ pub fn per_source(scene: &Scene, surface: &Surface, sr: &SurfaceRender) -> Vec<S
             let src = &scene.sources[l.source];
             let umax = l.unoccluded.iter().copied().fold(0.0f32, f32::max);
             let thresh = l.lit_threshold(c.lit_fraction);
-            let lit: Vec<bool> = (0..n).map(|i| l.lights(i, thresh)).collect();
             let vis = &l.visibility;
-            let shadow: Vec<bool> = (0..n)
-                .map(|i| lit[i] && f64::from(vis[i]) < c.shadow_visibility)
-                .collect();
-            let umbra: Vec<bool> = (0..n)
-                .map(|i| lit[i] && f64::from(vis[i]) <= c.umbra_visibility)
-                .collect();
-            let pen: Vec<bool> = (0..n)
-                .map(|i| {
-                    let v = f64::from(vis[i]);
-                    lit[i] && v > c.umbra_visibility && v < c.penumbra_visibility
-                })
-                .collect();
-            let regions = label(&shadow, sr.nx, sr.ny, c.eight());
+            // One pass over the pixels classifies each (lit, shadow, umbra;
+            // see the module docs) and adds up what is counted and summed,
+            // each sum in pixel order as before.
+            let mut class = vec![0u8; n];
+            let (mut lit_n, mut shadow_n, mut umbra_n, mut pen_n) =
+                (0usize, 0usize, 0usize, 0usize);
+            let (mut arriving, mut unoccluded) = (sum_start(), sum_start());
+            for (i, class) in class.iter_mut().enumerate() {
+                arriving += f64::from(l.arriving(i));
+                unoccluded += f64::from(l.unoccluded[i]);
+                if !l.lights(i, thresh) {
+                    continue;
+                }
+                let v = f64::from(vis[i]);
+                let mut k = LIT;
+                lit_n += 1;
+                if v < c.shadow_visibility {
+                    k |= SHADOW;
+                    shadow_n += 1;
+                }
+                if v <= c.umbra_visibility {
+                    k |= UMBRA;
+                    umbra_n += 1;
+                }
+                if v > c.umbra_visibility && v < c.penumbra_visibility {
+                    pen_n += 1;
+                }
+                *class = k;
+            }
+            let regions = label_where(sr.nx, sr.ny, c.eight(), |i| class[i] & SHADOW != 0);
             let mut kept = Vec::new();
             let mut small = 0;
             for reg in &regions {
                 if reg.pixels.len() as f64 * area + 1e-12 >= c.min_region_area_m2 {
-                    kept.push(region_of(surface, reg, &umbra, sr.nx));
+                    kept.push(region_of(surface, reg, |i| class[i] & UMBRA != 0, sr.nx));
                 } else {
                     small += reg.pixels.len();
                 }
             }
-            let count = |m: &[bool]| m.iter().filter(|&&b| b).count();
             let (pu, pv) = surface.pitch_m();
-            let lit_at = |i: usize| lit[i];
+            let lit_at = |i: usize| class[i] & LIT != 0;
             let edge = super::contour::contour_length_m(
                 vis,
                 sr.nx,
@@ -182,17 +215,10 @@ pub fn per_source(scene: &Scene, surface: &Surface, sr: &SurfaceRender) -> Vec<S
                 pu,
                 pv,
             );
-            let penumbra_area = count(&pen) as f64 * area;
-            let light: f64 = (0..n).map(|i| f64::from(l.arriving(i))).sum::<f64>()
-                * src.colour.iter().sum::<f64>();
-            let lit_n = count(&lit);
-            let umean = if n > 0 {
-                l.unoccluded.iter().map(|&u| f64::from(u)).sum::<f64>() / n as f64
-            } else {
-                0.0
-            };
+            let penumbra_area = pen_n as f64 * area;
+            let light = arriving * src.colour.iter().sum::<f64>();
+            let umean = if n > 0 { unoccluded / n as f64 } else { 0.0 };
             let width = predicted_width(scene, surface, l.source, &kept, penumbra_area, edge);
-            let _ = &shadow;
             SourceShadows {
                 label: src.label.clone(),
                 source_index: l.source,
@@ -207,8 +233,8 @@ pub fn per_source(scene: &Scene, surface: &Surface, sr: &SurfaceRender) -> Vec<S
                 unoccluded_max: f64::from(umax),
                 shadow_regions: kept,
                 small_shadow_pixels: small,
-                shadow_area_m2: count(&shadow) as f64 * area,
-                umbra_area_m2: count(&umbra) as f64 * area,
+                shadow_area_m2: shadow_n as f64 * area,
+                umbra_area_m2: umbra_n as f64 * area,
                 penumbra_area_m2: penumbra_area,
                 shadow_edge_length_m: edge,
                 penumbra_width: width,
@@ -322,32 +348,86 @@ pub fn summarise(
     sr: &SurfaceRender,
     per: &[SourceShadows],
 ) -> ShadowSummary {
+    summarise_in(scene, surface, sr, per, &shadow_union(scene, sr))
+}
+
+/// Whether each pixel lies in some source's shadow (the union of the
+/// sources' shadow masks), one `bool` a pixel.
+#[must_use]
+pub fn shadow_union(scene: &Scene, sr: &SurfaceRender) -> Vec<bool> {
     let c = &scene.criteria;
-    let n = sr.nx * sr.ny;
-    let area = surface.pixel_area_m2();
-    let mut union = vec![false; n];
-    for l in &sr.layers {
-        let thresh = l.lit_threshold(c.lit_fraction);
-        for (i, m) in union.iter_mut().enumerate() {
-            *m |= l.shadows(i, thresh, c.shadow_visibility);
+    let thresholds: Vec<f32> = sr
+        .layers
+        .iter()
+        .map(|l| l.lit_threshold(c.lit_fraction))
+        .collect();
+    (0..sr.nx * sr.ny)
+        .map(|i| {
+            sr.layers
+                .iter()
+                .zip(&thresholds)
+                .any(|(l, &th)| l.shadows(i, th, c.shadow_visibility))
+        })
+        .collect()
+}
+
+/// [`summarise`] given the [`shadow_union`], which the analysis also uses
+/// for the contrast and so computes once.
+#[must_use]
+pub fn summarise_in(
+    scene: &Scene,
+    surface: &Surface,
+    sr: &SurfaceRender,
+    per: &[SourceShadows],
+    union: &[bool],
+) -> ShadowSummary {
+    UnionMeasures::measure(scene, surface, sr, union).summary(per)
+}
+
+/// What [`summarise`] measures on the whole image, apart from the
+/// per-source results it only gathers: so that it can run alongside
+/// [`per_source`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct UnionMeasures {
+    union_regions: usize,
+    union_area_m2: f64,
+    unlit_area_m2: f64,
+}
+
+impl UnionMeasures {
+    /// Measure the union of shadows ([`shadow_union`]) and the unlit area.
+    #[must_use]
+    pub fn measure(scene: &Scene, surface: &Surface, sr: &SurfaceRender, union: &[bool]) -> Self {
+        let c = &scene.criteria;
+        let n = sr.nx * sr.ny;
+        let area = surface.pixel_area_m2();
+        let unlit = (0..n)
+            .filter(|&i| sr.layers.iter().all(|l| l.arriving(i) <= 0.0))
+            .count();
+        let union_regions = region_sizes_where(sr.nx, sr.ny, c.eight(), |i| union[i])
+            .iter()
+            .filter(|&&size| size as f64 * area + 1e-12 >= c.min_region_area_m2)
+            .count();
+        UnionMeasures {
+            union_regions,
+            union_area_m2: union.iter().filter(|&&b| b).count() as f64 * area,
+            unlit_area_m2: unlit as f64 * area,
         }
     }
-    let unlit = (0..n)
-        .filter(|&i| sr.layers.iter().all(|l| l.arriving(i) <= 0.0))
-        .count();
-    let union_regions = label(&union, sr.nx, sr.ny, c.eight())
-        .iter()
-        .filter(|r| r.pixels.len() as f64 * area + 1e-12 >= c.min_region_area_m2)
-        .count();
-    ShadowSummary {
-        shadow_count: per.iter().map(|s| s.shadow_regions.len()).sum(),
-        sources_casting_shadows: per
-            .iter()
-            .filter(|s| !s.shadow_regions.is_empty())
-            .map(|s| s.label.clone())
-            .collect(),
-        union_regions,
-        union_area_m2: union.iter().filter(|&&b| b).count() as f64 * area,
-        unlit_area_m2: unlit as f64 * area,
+
+    /// The summary, with the per-source shadows.
+    #[must_use]
+    pub fn summary(self, per: &[SourceShadows]) -> ShadowSummary {
+        ShadowSummary {
+            shadow_count: per.iter().map(|s| s.shadow_regions.len()).sum(),
+            sources_casting_shadows: per
+                .iter()
+                .filter(|s| !s.shadow_regions.is_empty())
+                .map(|s| s.label.clone())
+                .collect(),
+            union_regions: self.union_regions,
+            union_area_m2: self.union_area_m2,
+            unlit_area_m2: self.unlit_area_m2,
+        }
     }
 }
