@@ -188,7 +188,8 @@ fn comparison(out: &mut String, b: &Budget) -> Result<()> {
         work.push((c.label, fs));
         let tf = fast_time(b, &c.scene, true);
         let tf1 = fast_time(b, &c.scene, false);
-        let fast_tests = (fs.segment_tests + fs.cone_tests + fs.clearance_tests) as f64;
+        let fast_tests =
+            (fs.segment_tests + fs.cone_tests + fs.clearance_tests + fs.disc_verdicts) as f64;
         let mpx = |t: Duration| px / t.as_secs_f64() / 1e6;
         if c.naive {
             let (naive_r, ns) = render_counted(&c.scene, Method::Naive, false);
@@ -229,16 +230,18 @@ fn comparison(out: &mut String, b: &Budget) -> Result<()> {
     );
     let _ = writeln!(
         out,
-        "| case | pixel × source | undecided (penumbra) | cone verdicts | clearance bounds | exact tests |"
+        "| case | pixel × source | undecided (penumbra) | cone verdicts | whole-disc classifications | their sub-source verdicts | clearance bounds | exact tests |"
     );
-    let _ = writeln!(out, "|---|---:|---:|---:|---:|---:|");
+    let _ = writeln!(out, "|---|---:|---:|---:|---:|---:|---:|---:|");
     for (label, fs) in work {
         let _ = writeln!(
             out,
-            "| {label} | {} | {} | {} | {} | {} |",
+            "| {label} | {} | {} | {} | {} | {} | {} | {} |",
             fs.pixel_sources,
             fs.undecided_pixels,
             fs.cone_tests,
+            fs.disc_batches,
+            fs.disc_verdicts,
             fs.clearance_tests,
             fs.segment_tests
         );
@@ -313,17 +316,18 @@ fn scaling(out: &mut String, b: &Budget) -> Result<()> {
     );
     let _ = writeln!(
         out,
-        "| sub-sources | fast ms | clearance bounds | exact tests |"
+        "| sub-sources | fast ms | whole-disc classifications | clearance bounds | exact tests |"
     );
-    let _ = writeln!(out, "|---:|---:|---:|---:|");
+    let _ = writeln!(out, "|---:|---:|---:|---:|---:|");
     for n in [16u64, 64, 256] {
         let s = scene("note-b", 800, 400, n)?;
         let (_, st) = render_counted(&s, Method::Fast, true);
         let t = fast_time(b, &s, true);
         let _ = writeln!(
             out,
-            "| {n} | {:.2} | {} | {} |",
+            "| {n} | {:.2} | {} | {} | {} |",
             ms(t),
+            si(st.disc_batches as f64),
             si(st.clearance_tests as f64),
             si(st.segment_tests as f64)
         );

@@ -156,6 +156,8 @@ pub struct RenderStats {
     /// Whole-disc classifications of every sub-source against one solid
     /// (Fast, soft discs: pixel × solid in a penumbra).
     pub disc_batches: u64,
+    /// Sub-source verdicts those gave (disc_batches × sub-sources).
+    pub disc_verdicts: u64,
 }
 
 impl RenderStats {
@@ -167,6 +169,7 @@ impl RenderStats {
             clearance_tests: self.clearance_tests + o.clearance_tests,
             undecided_pixels: self.undecided_pixels + o.undecided_pixels,
             disc_batches: self.disc_batches + o.disc_batches,
+            disc_verdicts: self.disc_verdicts + o.disc_verdicts,
         }
     }
 }
@@ -179,7 +182,7 @@ trait Tally: Default + Send {
     fn cone(&mut self) {}
     fn clearance(&mut self) {}
     fn undecided(&mut self) {}
-    fn batch(&mut self) {}
+    fn batch(&mut self, _subsources: u64) {}
     fn merge(self, other: Self) -> Self;
     fn stats(&self) -> RenderStats;
 }
@@ -218,8 +221,9 @@ impl Tally for Count {
     fn undecided(&mut self) {
         self.0.undecided_pixels += 1;
     }
-    fn batch(&mut self) {
+    fn batch(&mut self, subsources: u64) {
         self.0.disc_batches += 1;
+        self.0.disc_verdicts += subsources;
     }
     fn merge(self, o: Self) -> Self {
         Count(self.0.merge(o.0))
@@ -916,7 +920,7 @@ const FOREVER: f64 = f64::INFINITY;
 /// A verdict that holds while the lines of sight have moved less than its
 /// thresholds: `dx < t[0]`, `dy < t[1]` and `dx + dy < t[2]`, where dx and
 /// dy bound the horizontal (xz) and vertical (y) displacement of the
-/// segment points near the solid (see [`Path`]).
+/// segment points near the solid (see [`Walker`]).
 #[derive(Debug, Clone, Copy)]
 struct Cert {
     blocked: bool,
@@ -1385,7 +1389,7 @@ impl<'a> Walker<'a> {
                     &mut self.batch_hidden,
                     &mut self.batch_unsure,
                 ) {
-                    tally.batch();
+                    tally.batch(n as u64);
                     for wi in 0..w {
                         // Sub-sources an earlier solid hides need no test.
                         let mut todo = self.batch_unsure[wi] & !self.hidden[wi];

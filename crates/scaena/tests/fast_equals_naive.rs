@@ -389,3 +389,35 @@ proptest! {
         }
     }
 }
+
+/// Scenes made of penumbrae, where the fast method classifies whole discs
+/// at once (see the renderer's `silhouette` module): scenario B with the
+/// person and the lights moved around, at 120 × 60 with 64 sub-sources,
+/// and the presets with a floor, side light and a follow spot.
+#[test]
+fn penumbra_heavy_scenes() {
+    let mut batches = 0;
+    for k in 0..8 {
+        let mut f = preset_file("note-b");
+        f.apply_overrides(Some((120, 60)), Some(64));
+        let t = f64::from(k);
+        if let Some(OccluderFile::Person { position_m, .. }) = f.occluders.first_mut() {
+            *position_m = [-1.2 + 0.35 * t, 0.0, 1.6 + 0.3 * t];
+        }
+        for (i, s) in f.sources.iter_mut().enumerate() {
+            let [x, y, z] = s.position_m;
+            let di = i as f64;
+            s.position_m = [x + 0.2 * (t - 4.0), y - 0.15 * t + 0.1 * di, z + 0.1 * t];
+        }
+        let scene = scene_of(&f);
+        check(&format!("note-b moved {k}"), &scene);
+        batches += render_counted(&scene, Method::Fast, true).1.disc_batches;
+    }
+    // The scenes do exercise the whole-disc verdicts.
+    assert!(batches > 2000, "{batches} whole-disc classifications");
+    for name in ["note-a-floor", "cross-light", "followspot"] {
+        let mut f = preset_file(name);
+        f.apply_overrides(Some((100, 60)), Some(64));
+        check(name, &scene_of(&f));
+    }
+}

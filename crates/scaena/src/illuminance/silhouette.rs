@@ -37,8 +37,14 @@
 //! t-range), the radial test alone decides: one quadratic polynomial in
 //! (a, b), five products and five sums per sub-source. Otherwise the caps
 //! are checked per sub-source (about fifty operations). The loops run over
-//! the pattern stored by coordinate, four sub-sources per vector
-//! (`wide::f64x4`), without branches.
+//! the pattern stored by coordinate, eight sub-sources per vector
+//! (`wide::f32x8`), without branches.
+//!
+//! The per-pixel coefficients are computed in f64; the per-sub-source
+//! evaluation runs in f32, with a bound of its rounding (from bounds of
+//! the magnitudes over the whole disc, see [`HeightBounds`] and
+//! [`run_radial`]) added to every comparison's room: a sub-source within
+//! that band of a boundary, about a micrometre on a stage, is unsure.
 //!
 //! # Why the margin covers the rounding
 //!
@@ -48,7 +54,7 @@
 //! within a factor 9 of |d₀|², and every term of the expansions of L and D
 //! is at most a few times |d||w|; the pixel is outside the solid's sphere or
 //! infinite cylinder grown by 2μ. The computed X then differs from the
-//! exact one by less than ~10⁻¹³ L W, while the band between (r + m)² and
+//! exact one by less than ~10⁻¹³ L W (in f64), while the band between (r + m)² and
 //! (r + μ)² is 2 r (μ − m) ≥ 14 r m wide: with r > 2μ and W < 12 scale²
 //! (m = 10⁻⁶ (1 + scale)) it is over a hundred times the error. The heights
 //! are checked with the same kind of room. A test checks the verdicts
@@ -58,7 +64,7 @@
 
 use crate::scene::Shape;
 use glam::DVec3;
-use wide::{CmpGt, CmpLt, f64x4};
+use wide::{CmpGt, CmpLt, f32x8};
 
 /// Margin of the verdicts, in units of the fast method's margin m.
 const MARGIN_FACTOR: f64 = 8.0;
@@ -66,8 +72,8 @@ const MARGIN_FACTOR: f64 = 8.0;
 /// The closest point of the line must lie at a parameter in [τ, 1 − τ].
 const TAU: f64 = 1.0e-6;
 
-/// Lanes per vector.
-const LANES: usize = 4;
+/// Lanes per vector (f32).
+const LANES: usize = 8;
 
 /// Vectors per word of 64 sub-sources.
 const PER_WORD: usize = 64 / LANES;
@@ -77,8 +83,9 @@ const PER_WORD: usize = 64 / LANES;
 #[derive(Debug, Clone)]
 pub(super) struct DiscPattern {
     n: usize,
-    /// Per vector of 4 sub-sources: a, b, a², ab, b².
-    m: Vec<[f64x4; 5]>,
+    /// Per vector of 8 sub-sources: a, b, a², ab, b² (computed in f64,
+    /// rounded to f32).
+    m32: Vec<[f32x8; 5]>,
 }
 
 impl DiscPattern {
@@ -89,17 +96,17 @@ impl DiscPattern {
         for (x, &[a, b]) in flat.iter_mut().zip(offsets) {
             *x = [a, b, a * a, a * b, b * b];
         }
-        let m = flat
+        let m32 = flat
             .chunks_exact(LANES)
-            .map(|c| std::array::from_fn(|j| f64x4::new(std::array::from_fn(|l| c[l][j]))))
+            .map(|c| std::array::from_fn(|j| f32x8::new(std::array::from_fn(|l| c[l][j] as f32))))
             .collect();
-        DiscPattern { n, m }
+        DiscPattern { n, m32 }
     }
 
     /// Words of 64 sub-sources.
     #[cfg(test)]
     fn words(&self) -> usize {
-        self.m.len() / PER_WORD
+        self.m32.len() / PER_WORD
     }
 
     /// The bits of word `wi` that stand for real sub-sources.
@@ -285,14 +292,25 @@ pub(super) fn classify(
             let ys = ys.as_flattened();
             let lo = ys.iter().copied().fold(f64::INFINITY, f64::min);
             let hi = ys.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-            if ctx.vertical_plane && lo > y0 + 2.0 * mu && hi < y1 - 2.0 * mu {
-                run_radial(&radial, pattern, hidden, unsure);
-            } else {
-                let heights = Heights {
-                    y: [p.y - y0 - mu, y1 - mu - p.y, 2.0 * mu],
-                    h: [d0.y, ax.y, bx.y],
-                };
-                run_heights(&radial, &heights, pattern, hidden, unsure);
+            // Which of base and top may matter (on a vertical plane the
+            // heights in the t-range bound them; elsewhere both may).
+            let base = !(ctx.vertical_plane && lo > y0 + 2.0 * mu);
+            let top = !(ctx.vertical_plane && hi < y1 - 2.0 * mu);
+            let heights = Heights {
+                y: [p.y - y0 - mu, y1 - mu - p.y, 2.0 * mu],
+                h: [d0.y, ax.y, bx.y],
+            };
+            match (base, top) {
+                (false, false) => run_radial(&radial, pattern, hidden, unsure),
+                (false, true) => {
+                    run_heights::<false, true>(&radial, &heights, pattern, hidden, unsure)
+                }
+                (true, false) => {
+                    run_heights::<true, false>(&radial, &heights, pattern, hidden, unsure)
+                }
+                (true, true) => {
+                    run_heights::<true, true>(&radial, &heights, pattern, hidden, unsure)
+                }
             }
         }
         Shape::Box { .. } => return false,
@@ -300,33 +318,54 @@ pub(super) fn classify(
     true
 }
 
-/// Bits of a vector mask.
-#[inline]
-fn bits(mask: f64x4) -> u64 {
-    mask.move_mask() as u64
-}
-
 /// Clear: P > 0. Hidden: P + (k_out − k_in) L < 0, which P < −(k_out −
-/// k_in) L_max implies. Five products and five sums per sub-source.
+/// k_in) L_max implies. Five products and five sums per sub-source, in
+/// f32, eight sub-sources per vector.
+///
+/// The f32 value of P differs from the f64 one by at most 9ε₃₂ Σ|c_j|
+/// (ε₃₂ = 2⁻²⁴): the coefficients and the pattern rounded to f32 (2ε
+/// each term, as |a|, |b| ≤ 1) and six sums of products (γ₆). Both
+/// verdicts keep that much room, `slack` = 10⁻⁶ Σ|c_j| > 16ε Σ|c_j|; on a
+/// stage it is a band about a micrometre wide, so it leaves almost nothing
+/// unsure.
 fn run_radial(c: &Radial, pat: &DiscPattern, hidden: &mut [u64], unsure: &mut [u64]) {
     let q = c.clear_poly();
-    let [c0, c1, c2, c3, c4, c5] = q.map(f64x4::splat);
-    let zero = f64x4::splat(0.0);
-    let deep = f64x4::splat(-(c.k_out - c.k_in) * c.l_max);
-    for (wi, word) in pat.m.chunks_exact(PER_WORD).enumerate() {
+    let slack = 1.0e-6 * q.iter().map(|x| x.abs()).sum::<f64>();
+    let [c0, c1, c2, c3, c4, c5] = q.map(|x| f32x8::splat(x as f32));
+    // Rounded to f32 away from the boundary (the relative rounding of an
+    // f32 is under 10⁻⁷): the thresholds only ever grow stricter.
+    let widen = 1.0 + 1.0e-6;
+    let clear_at = slack * widen;
+    let hidden_at = (-(c.k_out - c.k_in) * c.l_max - slack) * widen;
+    let clear_above = f32x8::splat(clear_at as f32);
+    let deep = f32x8::splat(hidden_at as f32);
+    // f32 overflow must not help: if anything is not finite in f32, say
+    // nothing is certain.
+    let thresholds_ok = slack > 1.0e-20
+        && (clear_at as f32).is_finite()
+        && (hidden_at as f32).is_finite()
+        && q.iter().all(|x| (*x as f32).is_finite());
+    for (wi, word) in pat.m32.chunks_exact(PER_WORD).enumerate() {
+        let valid = pat.valid(wi);
+        if !thresholds_ok {
+            hidden[wi] = 0;
+            unsure[wi] = valid;
+            continue;
+        }
         let (mut cw, mut hw) = (0u64, 0u64);
         for (j, [a, b, aa, ab, bb]) in word.iter().enumerate() {
             let p = c0 + c1 * *a + c2 * *b + c3 * *aa + c4 * *ab + c5 * *bb;
-            cw |= bits(p.cmp_gt(zero)) << (LANES * j);
-            hw |= bits(p.cmp_lt(deep)) << (LANES * j);
+            cw |= (p.cmp_gt(clear_above).move_mask() as u64) << (LANES * j);
+            hw |= (p.cmp_lt(deep).move_mask() as u64) << (LANES * j);
         }
-        let valid = pat.valid(wi);
         hidden[wi] = hw & valid;
         unsure[wi] = !(cw | hw) & valid;
     }
 }
 
-/// The radial test with a cylinder's caps, per sub-source:
+/// The radial test with a cylinder's caps (`BASE`, `TOP`: those that may
+/// matter; the others are out of reach of every line of sight that comes
+/// within r of the axis), per sub-source:
 ///
 /// - clear when the line stays farther than r + μ from the axis, or when
 ///   the whole stretch of it within r + μ of the axis (t* ± √(L k_out −
@@ -338,21 +377,29 @@ fn run_radial(c: &Radial, pat: &DiscPattern, hidden: &mut [u64], unsure: &mut [u
 /// With e_lo = (p_y − y₀ − μ) L − D d_y and e_hi = (y₁ − μ − p_y) L + D d_y
 /// (L times the margins of the closest point's height), and squared to
 /// need no root.
-fn run_heights(
+fn run_heights<const BASE: bool, const TOP: bool>(
     c: &Radial,
     hgt: &Heights,
     pat: &DiscPattern,
     hidden: &mut [u64],
     unsure: &mut [u64],
 ) {
-    let sp = f64x4::splat;
+    let bounds = HeightBounds::new(c, hgt);
+    let Some(t) = bounds.thresholds() else {
+        for wi in 0..pat.m32.len() / PER_WORD {
+            hidden[wi] = 0;
+            unsure[wi] = pat.valid(wi);
+        }
+        return;
+    };
+    let sp = |x: f64| f32x8::splat(x as f32);
     let [l0, l1, l2, l3, l4, l5] = c.l.map(sp);
     let [g0, g1, g2] = c.g.map(sp);
     let [h0, h1, h2] = hgt.h.map(sp);
     let [ylo, yhi, two_mu] = hgt.y.map(sp);
     let (w2, k_out, k_in) = (sp(c.w2), sp(c.k_out), sp(c.k_in));
-    let zero = sp(0.0);
-    for (wi, word) in pat.m.chunks_exact(PER_WORD).enumerate() {
+    let [t_rad, t_e, t_sq_in, t_a, t_sq_out] = t.map(f32x8::splat);
+    for (wi, word) in pat.m32.chunks_exact(PER_WORD).enumerate() {
         let (mut cw, mut hw) = (0u64, 0u64);
         for (j, [a, b, aa, ab, bb]) in word.iter().enumerate() {
             let (a, b) = (*a, *b);
@@ -360,25 +407,100 @@ fn run_heights(
             let d = g0 + g1 * a + g2 * b;
             let dy = h0 + h1 * a + h2 * b;
             let x = l * w2 - d * d;
+            let (room_in, room_out) = (l * k_in - x, x - l * k_out);
             let dy2 = dy * dy;
-            let e_lo = ylo * l - d * dy;
-            let e_hi = yhi * l + d * dy;
-            let within_in = dy2 * (l * k_in - x);
-            let inside = x.cmp_lt(l * k_in)
-                & (e_lo.cmp_gt(zero) | (e_lo * e_lo).cmp_lt(within_in))
-                & (e_hi.cmp_gt(zero) | (e_hi * e_hi).cmp_lt(within_in));
-            let within_out = dy2 * (l * k_out - x);
-            let a_hi = zero - e_hi - two_mu * l;
-            let a_lo = zero - e_lo - two_mu * l;
-            let clear = x.cmp_gt(l * k_out)
-                | (a_hi.cmp_gt(zero) & (a_hi * a_hi).cmp_gt(within_out))
-                | (a_lo.cmp_gt(zero) & (a_lo * a_lo).cmp_gt(within_out));
-            cw |= bits(clear) << (LANES * j);
-            hw |= bits(inside) << (LANES * j);
+            let ddy = d * dy;
+            let within_in = dy2 * room_in;
+            let within_out = f32x8::ZERO - dy2 * room_out;
+            let mut inside = room_in.cmp_gt(t_rad);
+            let mut clear = room_out.cmp_gt(t_rad);
+            if BASE {
+                let e = ylo * l - ddy;
+                inside &= e.cmp_gt(t_e) | (within_in - e * e).cmp_gt(t_sq_in);
+                let a = f32x8::ZERO - e - two_mu * l;
+                clear |= a.cmp_gt(t_a) & (a * a - within_out).cmp_gt(t_sq_out);
+            }
+            if TOP {
+                let e = yhi * l + ddy;
+                inside &= e.cmp_gt(t_e) | (within_in - e * e).cmp_gt(t_sq_in);
+                let a = f32x8::ZERO - e - two_mu * l;
+                clear |= a.cmp_gt(t_a) & (a * a - within_out).cmp_gt(t_sq_out);
+            }
+            cw |= (clear.move_mask() as u64) << (LANES * j);
+            hw |= (inside.move_mask() as u64) << (LANES * j);
         }
         let valid = pat.valid(wi);
         hidden[wi] = hw & valid;
         unsure[wi] = !(cw | hw) & valid;
+    }
+}
+
+/// Bounds, over the whole disc, of the magnitudes in [`run_heights`], and
+/// from them how far its f32 values may be from exact (u = 2⁻²⁴, the unit
+/// roundoff of f32).
+///
+/// Each of L, D, d_y is a sum of products of coefficients and pattern
+/// values (|a|, |b| ≤ 1), both rounded to f32: within 8u of its bound
+/// (Lb = Σ|l_j|, Db = Σ|g_j|, Hb = Σ|h_j|). Carrying that through the
+/// operations after it (each rounding adds at most u of its operands'
+/// bounds) gives, with Xb = Lb W + Db², K = Lb k_out + Xb, Eb = y Lb + Db Hb
+/// (y the larger height margin) and Ab = Eb + 2μ Lb:
+///
+/// - X within 12u Xb; L k − X (either k) within 13u K;
+/// - e_lo, e_hi within 20u Eb; a_lo, a_hi within 22u Ab;
+/// - d_y² (L k − X) within 33u Hb² K; e² within 41u Eb²; a² within 45u Ab²;
+///   the differences compared: 34u Hb² K + 42u Eb² and 34u Hb² K + 46u Ab².
+///
+/// Every comparison keeps twice that room (then rounded to f32 upwards),
+/// so a certain verdict in f32 is a certain verdict of the exact
+/// conditions. Magnitudes so small that f32 would lose its relative
+/// precision (subnormals) make every sub-source unsure instead.
+struct HeightBounds {
+    lb: f64,
+    db: f64,
+    hb: f64,
+    k: f64,
+    e: f64,
+    a: f64,
+}
+
+impl HeightBounds {
+    fn new(c: &Radial, hgt: &Heights) -> HeightBounds {
+        let sum = |v: &[f64]| v.iter().map(|x| x.abs()).sum::<f64>();
+        let (lb, db, hb) = (sum(&c.l), sum(&c.g), sum(&hgt.h));
+        let xb = lb * c.w2 + db * db;
+        let y = hgt.y[0].abs().max(hgt.y[1].abs());
+        let eb = y * lb + db * hb;
+        HeightBounds {
+            lb,
+            db,
+            hb,
+            k: lb * c.k_out.max(c.k_in) + xb,
+            e: eb,
+            a: eb + hgt.y[2] * lb,
+        }
+    }
+
+    /// The rooms [radial, e, e² against d_y² (L k_in − X), a, a² against
+    /// d_y² (L k_out − X)] as f32, or None when the magnitudes are out of
+    /// f32's normal range.
+    fn thresholds(&self) -> Option<[f32; 5]> {
+        let normal = |x: f64| x == 0.0 || (1.0e-9..1.0e12).contains(&x);
+        let in_range = self.lb > 1.0e-9 && normal(self.db) && normal(self.hb) && self.k < 1.0e24;
+        if !in_range {
+            return None;
+        }
+        let u = f64::from(f32::EPSILON) / 2.0;
+        let (h2k, e2, a2) = (self.hb * self.hb * self.k, self.e * self.e, self.a * self.a);
+        let t_rad = 2.0 * 13.0 * u * self.k;
+        let t_e = 2.0 * 20.0 * u * self.e;
+        let t_a = 2.0 * 22.0 * u * self.a;
+        let t_sq_in = 2.0 * u * (34.0 * h2k + 42.0 * e2);
+        let t_sq_out = 2.0 * u * (34.0 * h2k + 46.0 * a2);
+        // Rounding to f32 moves a value by less than 10⁻⁷ of it.
+        let up = |x: f64| (x * (1.0 + 1.0e-6)) as f32;
+        let t = [t_rad, t_e, t_sq_in, t_a, t_sq_out].map(up);
+        t.iter().all(|x| x.is_finite()).then_some(t)
     }
 }
 
