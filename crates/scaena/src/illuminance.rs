@@ -39,7 +39,12 @@
 //!    walked in one continuous path with the displacement sums known ahead,
 //!    and each verdict is proved again only when it may have expired
 //!    (the private `Walker`);
-//! 5. strips and rows in parallel (rayon); every pixel's value depends only
+//! 5. in a soft disc's penumbra, every sub-source against a sphere or a
+//!    vertical cylinder at once: the lines of sight it hides are those
+//!    within its radius of its centre or axis, a quadratic in the disc's
+//!    coordinates evaluated eight sub-sources at a time, with margins that
+//!    cover m and the rounding (the private `silhouette` module);
+//! 6. strips and rows in parallel (rayon); every pixel's value depends only
 //!    on the pixel, so the result does not depend on the number of threads.
 //!
 //! [`render_counted`] reports the work done ([`RenderStats`]).
@@ -984,9 +989,6 @@ struct Step {
     lit: bool,
     /// The source's directional factor here (panels).
     f: f64,
-    /// The disc's basis here (discs).
-    e1: DVec3,
-    e2: DVec3,
 }
 
 /// The solids of one line of the walk: `solids[a..b]` of the walker.
@@ -1011,12 +1013,15 @@ const NIL: u32 = u32::MAX;
 /// most (1 − t) Δp + t Δq, summed over the steps; `sums` holds those
 /// sums (prefix sums per step) split into horizontal (xz) and
 /// vertical (y) parts, so that moving along a vertical cylinder does not
-/// spend its radial room. q is a sub-source: a disc's moves by at most
-/// R (|Δe₁| + |Δe₂|) per part; a panel's do not move.
+/// spend its radial room. q is the source's centre (for cones) or a
+/// panel's sub-source: neither moves, so the q parts of the sums stay 0.
+/// A disc's sub-sources turn with the pixel; they keep no verdicts but are
+/// classified whole at every pixel that needs them (see [`silhouette`]),
+/// or tested exactly.
 ///
 /// - `cone`: per solid, its verdict on the cone from the pixel to the whole
 ///   source, checked at every pixel;
-/// - per solid and sub-source, its verdict on that one line of sight:
+/// - per solid and panel sub-source, its verdict on that one line of sight:
 ///   `bits` (hidden or not). When a verdict is proved, the step where it
 ///   expires is found at once (the sums are known ahead), and the entry
 ///   waits in that step's bucket; then it turns `stale`, and is proved
@@ -1025,7 +1030,7 @@ struct Walker<'a> {
     plan: &'a Plan<'a>,
     solids: &'a [Solid],
     steps: Vec<Step>,
-    /// Per step, the sums [p_xz, p_y, q_xz, q_y].
+    /// Per step, the sums [p_xz, p_y, q_xz, q_y] (q parts 0: see above).
     sums: Vec<[f64; 4]>,
     lines: Vec<Line>,
     /// Solid indices, per line (see [`Line`]).
@@ -1130,15 +1135,10 @@ impl<'a> Walker<'a> {
                     p,
                     lit: false,
                     f: 0.0,
-                    e1: DVec3::ZERO,
-                    e2: DVec3::ZERO,
                 };
                 if let Some(seen) = see(plan.source, p, n) {
                     step.lit = true;
                     step.f = seen.f;
-                    if let Pattern::Disc { .. } = plan.pattern {
-                        (step.e1, step.e2) = orthonormal_basis(seen.w);
-                    }
                 }
                 steps.push(step);
             }
@@ -1147,10 +1147,12 @@ impl<'a> Walker<'a> {
         let len = steps.len();
         sums.reserve(len);
         let slack = 1.0 + 1.0e-9;
-        let (mut sx, mut sy, mut tx, mut ty) = (0.0, 0.0, 0.0, 0.0);
+        // Sub-sources that move along the walk are a disc's, and a disc's
+        // lines of sight are decided afresh at every pixel (whole-disc
+        // verdicts, else exact tests): no kept verdict needs their moves.
+        // A panel's sub-sources stay put. So only p moves.
+        let (mut sx, mut sy) = (0.0, 0.0);
         let mut last_p: Option<DVec3> = None;
-        let mut last_e: Option<(DVec3, DVec3)> = None;
-        let disc = matches!(plan.pattern, Pattern::Disc { .. });
         for st in &steps {
             if let Some(lp) = last_p {
                 let (h, v) = xz_y(st.p - lp);
@@ -1158,21 +1160,13 @@ impl<'a> Walker<'a> {
                 sy += v * slack;
             }
             last_p = Some(st.p);
-            if disc && st.lit {
-                if let Some((l1, l2)) = last_e {
-                    let (h1, v1) = xz_y(st.e1 - l1);
-                    let (h2, v2) = xz_y(st.e2 - l2);
-                    tx += plan.reach_m * (h1 + h2) * slack;
-                    ty += plan.reach_m * (v1 + v2) * slack;
-                }
-                last_e = Some((st.e1, st.e2));
-            }
-            sums.push([sx, sy, tx, ty]);
+            sums.push([sx, sy, 0.0, 0.0]);
         }
         let slots = slots as usize;
         let nsub = plan.subsources;
         let words = nsub.div_ceil(64);
-        let memo_on = nsub > 1 && nsub * slots <= MEMO_CAP;
+        let disc = matches!(plan.pattern, Pattern::Disc { .. });
+        let memo_on = nsub > 1 && nsub * slots <= MEMO_CAP && !disc;
         let entries = if memo_on { nsub * slots } else { 0 };
         let mut stale = vec![0u64; if memo_on { words * slots } else { 0 }];
         for slot in stale.chunks_mut(words) {
@@ -1527,7 +1521,9 @@ impl<'a> Walker<'a> {
                 }
                 (Pattern::Disc { radius_m, offsets }, Verdict::Undecided) => {
                     tally.undecided();
-                    let (e1, e2) = (st.e1, st.e2);
+                    // The disc's basis here (`see` succeeded: the step is lit).
+                    let (e1, e2) = see(plan.source, st.p, normal)
+                        .map_or((DVec3::X, DVec3::Y), |seen| orthonormal_basis(seen.w));
                     let q = |i: usize| {
                         let [a, b] = offsets[i];
                         s + *radius_m * (a * e1 + b * e2)
