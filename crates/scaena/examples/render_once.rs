@@ -32,10 +32,10 @@ fn main() {
     let t = std::time::Instant::now();
     let r = render_with(&scene, method, parallel, &|_| {});
     let dt = t.elapsed();
-    let (_, stats) = if std::env::var_os("SCAENA_COUNT").is_some() {
-        render_counted(&scene, method, parallel)
+    let stats = if std::env::var_os("SCAENA_COUNT").is_some() {
+        render_counted(&scene, method, parallel).1
     } else {
-        (r.clone(), Default::default())
+        Default::default()
     };
     println!("{:?} {:.2} ms {stats:?}", method, dt.as_secs_f64() * 1e3);
     std::hint::black_box(r);
