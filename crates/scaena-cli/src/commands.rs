@@ -57,23 +57,46 @@ pub fn render_cmd(
     let pb = progress::bar(rows, 2000);
     let r = render(&scene, Method::Fast, &|n| pb.inc(n as u64));
     pb.finish_and_clear();
-    // The display PNGs need only the render: encode them while the
-    // analysis runs (PNG compression runs on one thread, the analysis
-    // leaves a core free part of the time). The figure embeds the same
-    // bytes instead of encoding every image again.
-    let (analysis, pngs) = rayon::join(
-        || scaena::analysis::analyse(&scene, &r),
+    let stem = file_stem(&scene.name);
+    let base_of =
+        |surface: &scaena::scene::Surface| format!("{stem}_{}", file_stem(&surface.label));
+    // The float data (.npy) and the CSV need only the render: write them
+    // under temporary names while the analysis runs, and the display PNGs
+    // too (the analysis leaves a core free part of the time). The figure
+    // embeds the same PNG bytes instead of encoding every image again.
+    let mut staging = io::Staging::new(out)?;
+    let ((analysis, pngs), staged) = rayon::join(
         || {
-            use rayon::prelude::*;
-            r.surfaces
-                .par_iter()
-                .map(|sr| scaena::encode::surface_png(sr, scene.settings.exposure))
-                .collect::<Result<Vec<_>, String>>()
+            rayon::join(
+                || scaena::analysis::analyse(&scene, &r),
+                || {
+                    use rayon::prelude::*;
+                    r.surfaces
+                        .par_iter()
+                        .map(|sr| scaena::encode::surface_png(sr, scene.settings.exposure))
+                        .collect::<Result<Vec<_>, String>>()
+                },
+            )
+        },
+        || -> Result<()> {
+            for sr in &r.surfaces {
+                let surface = &scene.surfaces[sr.surface];
+                let base = base_of(surface);
+                // Straight from the render into the file.
+                staging.write_with(&format!("{base}.npy"), |w| {
+                    scaena::encode::write_surface_npy(sr, w)
+                })?;
+                // Large (50 bytes a pixel): streamed, never held whole.
+                staging.write_with(&format!("{base}.csv"), |w| {
+                    scaena::encode::write_surface_csv(surface, sr, w)
+                })?;
+            }
+            Ok(())
         },
     );
+    staged?;
     let pngs = pngs.map_err(|e| anyhow!(e))?;
     let results = scaena::report::results::results(&scene, analysis);
-    let stem = file_stem(&scene.name);
     let (results_json, figure) = rayon::join(
         || serde_json::to_string_pretty(&results),
         || {
@@ -89,21 +112,12 @@ pub fn render_cmd(
     let results_json = results_json.context("results JSON")?;
     let mut files = Outputs::default();
     for (sr, png) in r.surfaces.iter().zip(pngs) {
-        let surface = &scene.surfaces[sr.surface];
-        let base = format!("{stem}_{}", file_stem(&surface.label));
-        files.add(format!("{base}.png"), png);
-        // The float data goes straight from the render into its file.
-        files.add_writer(format!("{base}.npy"), move |w| {
-            scaena::encode::write_surface_npy(sr, w)
-        });
-        // The CSV is large (50 bytes a pixel): stream it into its file.
-        files.add_writer(format!("{base}.csv"), move |w| {
-            scaena::encode::write_surface_csv(surface, sr, w)
-        });
+        files.add(format!("{}.png", base_of(&scene.surfaces[sr.surface])), png);
     }
     files.add(format!("{stem}_results.json"), results_json.clone());
     files.add(format!("{stem}.svg"), figure);
-    let written = files.commit(out)?;
+    files.stage(&mut staging)?;
+    let written = staging.commit()?;
     if json {
         println!("{results_json}");
     }

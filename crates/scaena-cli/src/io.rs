@@ -120,61 +120,165 @@ impl<'a> Outputs<'a> {
         self.files.push((name.into(), Content::Bytes(bytes.into())));
     }
 
-    /// A file whose content is streamed by `write` when the outputs are
-    /// committed.
-    pub fn add_writer(
-        &mut self,
-        name: impl Into<String>,
-        write: impl FnOnce(&mut dyn std::io::Write) -> std::io::Result<()> + 'a,
-    ) {
-        self.files
-            .push((name.into(), Content::Writer(Box::new(write))));
+    /// Write every file under its temporary name in `staging`.
+    pub fn stage(self, staging: &mut Staging) -> Result<()> {
+        for (name, content) in self.files {
+            staging.write(&name, content)?;
+        }
+        Ok(())
     }
 
     pub fn commit(self, dir: &Path) -> Result<Vec<PathBuf>> {
+        let mut staging = Staging::new(dir)?;
+        self.stage(&mut staging)?;
+        staging.commit()
+    }
+}
+
+/// Output files on their way into a folder, all or nothing: each is written
+/// to a temporary name in the folder as soon as it is ready (so that large
+/// files can be written while other work goes on), and all are renamed
+/// into place by [`Staging::commit`]. Dropped without a commit — an error
+/// anywhere on the way — it removes its temporary files, and the folder if
+/// it made it.
+pub struct Staging {
+    dir: PathBuf,
+    made_dir: bool,
+    /// (temporary, final) paths.
+    temps: Vec<(PathBuf, PathBuf)>,
+    committed: bool,
+}
+
+impl Staging {
+    pub fn new(dir: &Path) -> Result<Staging> {
         let existed = dir.exists();
         std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
-        let result = self.write_all(dir);
-        if result.is_err() && !existed {
-            // Leave nothing behind: not even the folder we made.
-            let _ = std::fs::remove_dir(dir);
-        }
-        result
+        Ok(Staging {
+            dir: dir.to_path_buf(),
+            made_dir: !existed,
+            temps: Vec::new(),
+            committed: false,
+        })
     }
 
-    fn write_all(self, dir: &Path) -> Result<Vec<PathBuf>> {
-        let pid = std::process::id();
-        let mut temps = Vec::new();
-        for (name, content) in self.files {
-            let tmp = dir.join(format!(".{name}.{pid}.tmp"));
-            let written = match content {
-                Content::Bytes(bytes) => std::fs::write(&tmp, bytes),
-                Content::Writer(write) => std::fs::File::create(&tmp).and_then(|f| {
-                    use std::io::Write;
-                    let mut w = std::io::BufWriter::with_capacity(1 << 20, f);
-                    write(&mut w)?;
-                    w.flush()
-                }),
-            };
-            if let Err(e) = written {
-                for (t, _) in &temps {
-                    let _ = std::fs::remove_file(t);
-                }
-                let _ = std::fs::remove_file(&tmp);
-                return Err(anyhow!("cannot write {}: {e}", tmp.display()));
-            }
-            temps.push((tmp, dir.join(name)));
-        }
+    fn write(&mut self, name: &str, content: Content) -> Result<()> {
+        let tmp = self.dir.join(format!(".{name}.{}.tmp", std::process::id()));
+        // Registered first, so that a failed write is removed too.
+        self.temps.push((tmp.clone(), self.dir.join(name)));
+        let written = match content {
+            Content::Bytes(bytes) => std::fs::write(&tmp, bytes),
+            Content::Writer(write) => std::fs::File::create(&tmp).and_then(|f| {
+                use std::io::Write;
+                let mut w = std::io::BufWriter::with_capacity(1 << 20, f);
+                write(&mut w)?;
+                w.flush()
+            }),
+        };
+        written.map_err(|e| anyhow!("cannot write {}: {e}", tmp.display()))
+    }
+
+    /// A file streamed by `write`, written now under its temporary name.
+    pub fn write_with(
+        &mut self,
+        name: &str,
+        write: impl FnOnce(&mut dyn std::io::Write) -> std::io::Result<()>,
+    ) -> Result<()> {
+        self.write(name, Content::Writer(Box::new(write)))
+    }
+
+    /// Rename every staged file into place.
+    pub fn commit(mut self) -> Result<Vec<PathBuf>> {
         let mut done = Vec::new();
+        let temps = std::mem::take(&mut self.temps);
         for (i, (tmp, fin)) in temps.iter().enumerate() {
             if let Err(e) = std::fs::rename(tmp, fin) {
-                for (t, _) in &temps[i..] {
-                    let _ = std::fs::remove_file(t);
-                }
+                // The rest are removed by `drop`.
+                self.temps = temps[i..].to_vec();
                 return Err(anyhow!("cannot move {} into place: {e}", fin.display()));
             }
             done.push(fin.clone());
         }
+        self.committed = true;
         Ok(done)
+    }
+}
+
+impl Drop for Staging {
+    fn drop(&mut self) {
+        if self.committed {
+            return;
+        }
+        for (tmp, _) in &self.temps {
+            let _ = std::fs::remove_file(tmp);
+        }
+        if self.made_dir {
+            // Leave nothing behind: not even the folder we made.
+            let _ = std::fs::remove_dir(&self.dir);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn names(dir: &Path) -> Vec<String> {
+        let mut v: Vec<String> = std::fs::read_dir(dir)
+            .map(|d| {
+                d.filter_map(|e| e.ok())
+                    .map(|e| e.file_name().to_string_lossy().into_owned())
+                    .collect()
+            })
+            .unwrap_or_default();
+        v.sort();
+        v
+    }
+
+    #[test]
+    fn staged_files_appear_only_on_commit() -> Result<()> {
+        let root = tempfile::tempdir()?;
+        let dir = root.path().join("out");
+        let mut staging = Staging::new(&dir)?;
+        staging.write_with("a.csv", |w| w.write_all(b"x,y\n"))?;
+        let mut files = Outputs::default();
+        files.add("b.json", "{}");
+        files.stage(&mut staging)?;
+        // Written, but only under temporary (hidden) names.
+        assert!(
+            names(&dir)
+                .iter()
+                .all(|n| n.starts_with('.') && n.ends_with(".tmp"))
+        );
+        let done = staging.commit()?;
+        assert_eq!(done.len(), 2);
+        assert_eq!(names(&dir), ["a.csv", "b.json"]);
+        assert_eq!(std::fs::read_to_string(dir.join("a.csv"))?, "x,y\n");
+        Ok(())
+    }
+
+    #[test]
+    fn a_staging_dropped_without_commit_leaves_nothing() -> Result<()> {
+        let root = tempfile::tempdir()?;
+        let dir = root.path().join("out");
+        {
+            let mut staging = Staging::new(&dir)?;
+            staging.write_with("a.csv", |w| w.write_all(b"x\n"))?;
+            // A writer that fails half-way.
+            let failed = staging.write_with("b.csv", |w| {
+                w.write_all(b"partial")?;
+                Err(std::io::Error::other("disk full"))
+            });
+            assert!(failed.is_err());
+        }
+        assert!(!dir.exists(), "left {:?}", names(&dir));
+        // In a folder that existed before, only its own files go.
+        std::fs::create_dir_all(&dir)?;
+        std::fs::write(dir.join("keep.txt"), "mine")?;
+        {
+            let mut staging = Staging::new(&dir)?;
+            staging.write_with("a.csv", |w| w.write_all(b"x\n"))?;
+        }
+        assert_eq!(names(&dir), ["keep.txt"]);
+        Ok(())
     }
 }
