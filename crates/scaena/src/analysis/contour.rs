@@ -36,7 +36,11 @@ pub fn contour_segments(
 ///
 /// Most cells carry no line: those are rejected from their four values
 /// alone, before the (costlier) mask is asked, which changes nothing in the
-/// result since both tests only skip cells.
+/// result since both tests only skip cells. The rejection itself works on
+/// whole rows: each grid point's side of the level (`x < level`) is found
+/// once per row, not once for each of the four cells it is a corner of,
+/// and the cells of a row pair are skipped eight at a time where none
+/// crosses the level — on a large image almost all of them.
 fn march(
     nx: usize,
     ny: usize,
@@ -50,47 +54,83 @@ fn march(
     }
     let mut top = vec![0.0f32; nx];
     let mut bottom = vec![0.0f32; nx];
+    // 1 where the grid point lies below the level, per row.
+    let mut top_below = vec![0u8; nx];
+    let mut bottom_below = vec![0u8; nx];
+    // Per cell of the row pair: how many of its corners lie below the
+    // level (0 to 4), padded with 0 to whole words of eight cells.
+    let words = (nx - 1).div_ceil(8);
+    let mut corners = vec![0u8; words * 8];
+    let below_of = |row: &[f32], out: &mut [u8]| {
+        for (b, &x) in out.iter_mut().zip(row) {
+            *b = u8::from(x < level);
+        }
+    };
     fill_row(0, &mut top);
+    below_of(&top, &mut top_below);
     for r in 0..ny - 1 {
         fill_row(r + 1, &mut bottom);
-        for c in 0..nx - 1 {
-            let v = [top[c], top[c + 1], bottom[c + 1], bottom[c]];
-            // Cells entirely on one side of the level carry no line.
-            let below = v.iter().filter(|&&x| x < level).count();
-            if below == 0 || below == 4 {
+        below_of(&bottom, &mut bottom_below);
+        for (c, n) in corners[..nx - 1].iter_mut().enumerate() {
+            *n = top_below[c] + top_below[c + 1] + bottom_below[c] + bottom_below[c + 1];
+        }
+        for (w, word) in corners.chunks_exact(8).enumerate() {
+            // Cells entirely on one side of the level carry no line: 0 or
+            // 4 corners below, the counts with both low bits clear.
+            let bits = u64::from_le_bytes(word.try_into().unwrap_or([0; 8]));
+            if bits & 0x0303_0303_0303_0303 == 0 {
                 continue;
             }
-            if !(masked(r, c) && masked(r, c + 1) && masked(r + 1, c + 1) && masked(r + 1, c)) {
-                continue;
-            }
-            let pos = [
-                (c as f64, r as f64),
-                (c as f64 + 1.0, r as f64),
-                (c as f64 + 1.0, r as f64 + 1.0),
-                (c as f64, r as f64 + 1.0),
-            ];
-            let mut pts = [(0.0f64, 0.0f64); 4];
-            let mut np = 0;
-            for e in 0..4 {
-                let (a, b) = (e, (e + 1) % 4);
-                let (va, vb) = (v[a], v[b]);
-                if (va < level) != (vb < level) {
-                    let t = f64::from((level - va) / (vb - va));
-                    pts[np] = (
-                        pos[a].0 + t * (pos[b].0 - pos[a].0),
-                        pos[a].1 + t * (pos[b].1 - pos[a].1),
-                    );
-                    np += 1;
+            for (k, &count) in word.iter().enumerate() {
+                if count & 3 == 0 {
+                    continue;
                 }
-            }
-            if np == 2 {
-                emit([pts[0].0, pts[0].1, pts[1].0, pts[1].1]);
-            } else if np == 4 {
-                emit([pts[0].0, pts[0].1, pts[1].0, pts[1].1]);
-                emit([pts[2].0, pts[2].1, pts[3].0, pts[3].1]);
+                let c = w * 8 + k;
+                if !(masked(r, c) && masked(r, c + 1) && masked(r + 1, c + 1) && masked(r + 1, c)) {
+                    continue;
+                }
+                cell_segments(
+                    level,
+                    r,
+                    c,
+                    [top[c], top[c + 1], bottom[c + 1], bottom[c]],
+                    &mut emit,
+                );
             }
         }
         std::mem::swap(&mut top, &mut bottom);
+        std::mem::swap(&mut top_below, &mut bottom_below);
+    }
+}
+
+/// The segments of one marching-squares cell at row `r`, column `c` whose
+/// corner values `v` are (top left, top right, bottom right, bottom left).
+fn cell_segments(level: f32, r: usize, c: usize, v: [f32; 4], emit: &mut impl FnMut([f64; 4])) {
+    let pos = [
+        (c as f64, r as f64),
+        (c as f64 + 1.0, r as f64),
+        (c as f64 + 1.0, r as f64 + 1.0),
+        (c as f64, r as f64 + 1.0),
+    ];
+    let mut pts = [(0.0f64, 0.0f64); 4];
+    let mut np = 0;
+    for e in 0..4 {
+        let (a, b) = (e, (e + 1) % 4);
+        let (va, vb) = (v[a], v[b]);
+        if (va < level) != (vb < level) {
+            let t = f64::from((level - va) / (vb - va));
+            pts[np] = (
+                pos[a].0 + t * (pos[b].0 - pos[a].0),
+                pos[a].1 + t * (pos[b].1 - pos[a].1),
+            );
+            np += 1;
+        }
+    }
+    if np == 2 {
+        emit([pts[0].0, pts[0].1, pts[1].0, pts[1].1]);
+    } else if np == 4 {
+        emit([pts[0].0, pts[0].1, pts[1].0, pts[1].1]);
+        emit([pts[2].0, pts[2].1, pts[3].0, pts[3].1]);
     }
 }
 
