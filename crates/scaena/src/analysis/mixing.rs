@@ -67,9 +67,91 @@ pub fn hue_name(rgb: [f64; 3]) -> &'static str {
     }
 }
 
+/// A set of layers (indices into a render's layers), as the zones of
+/// [`measure`] are keyed by. A scene's few sources fit one machine word,
+/// which makes the per-pixel work a few bit operations; a rig of more
+/// than 64 sources uses as many words as it needs.
+trait LayerSet: Clone + Ord {
+    /// The empty set, able to hold layers `0..nl`.
+    fn empty(nl: usize) -> Self;
+    /// Make the set empty.
+    fn reset(&mut self);
+    /// Put layer `k` in the set.
+    fn add(&mut self, k: usize);
+    /// Whether the two sets share a layer.
+    fn meets(&self, other: &Self) -> bool;
+    /// Add the members of `other`.
+    fn unite(&mut self, other: &Self);
+    /// The members in increasing order.
+    fn members(&self) -> Vec<usize>;
+}
+
+impl LayerSet for u64 {
+    fn empty(_: usize) -> Self {
+        0
+    }
+    fn reset(&mut self) {
+        *self = 0;
+    }
+    fn add(&mut self, k: usize) {
+        *self |= 1 << k;
+    }
+    fn meets(&self, other: &Self) -> bool {
+        self & other != 0
+    }
+    fn unite(&mut self, other: &Self) {
+        *self |= other;
+    }
+    fn members(&self) -> Vec<usize> {
+        (0..64).filter(|&k| self >> k & 1 != 0).collect()
+    }
+}
+
+impl LayerSet for Vec<u64> {
+    fn empty(nl: usize) -> Self {
+        vec![0; nl.div_ceil(64)]
+    }
+    fn reset(&mut self) {
+        self.fill(0);
+    }
+    fn add(&mut self, k: usize) {
+        self[k / 64] |= 1 << (k % 64);
+    }
+    fn meets(&self, other: &Self) -> bool {
+        self.iter().zip(other).any(|(a, b)| a & b != 0)
+    }
+    fn unite(&mut self, other: &Self) {
+        for (a, b) in self.iter_mut().zip(other) {
+            *a |= b;
+        }
+    }
+    fn members(&self) -> Vec<usize> {
+        (0..self.len() * 64)
+            .filter(|&k| self[k / 64] >> (k % 64) & 1 != 0)
+            .collect()
+    }
+}
+
+/// A zone's pixel count and the sum of its tonemapped colours.
+type ZoneSum = (usize, [f64; 3]);
+
 /// Measure colour mixing on a surface.
 #[must_use]
 pub fn measure(
+    scene: &Scene,
+    surface: &Surface,
+    sr: &SurfaceRender,
+    tone: &crate::tonemap::Tonemapped,
+) -> Mixing {
+    if sr.layers.len() <= 64 {
+        measure_with::<u64>(scene, surface, sr, tone)
+    } else {
+        measure_with::<Vec<u64>>(scene, surface, sr, tone)
+    }
+}
+
+/// [`measure`] with the sets of significant layers held as `S`.
+fn measure_with<S: LayerSet>(
     scene: &Scene,
     surface: &Surface,
     sr: &SurfaceRender,
@@ -90,41 +172,62 @@ pub fn measure(
         .collect();
     let mut mixing = 0usize;
     let nl = sr.layers.len();
-    // Which pairs of layers differ in colour, precomputed.
-    let differ: Vec<Vec<bool>> = (0..nl)
+    // Per layer a, the later layers b > a that differ from it in colour: a
+    // pixel mixes when the union of these sets over its significant layers
+    // meets its significant layers.
+    let differ: Vec<S> = (0..nl)
         .map(|a| {
-            (0..nl)
-                .map(|b| {
-                    let (p, q) = (chroma[a], chroma[b]);
-                    (p[0] - q[0]).hypot(p[1] - q[1]) >= c.mixing_min_chroma_distance
-                })
-                .collect()
+            let mut set = S::empty(nl);
+            for b in a + 1..nl {
+                let (p, q) = (chroma[a], chroma[b]);
+                if (p[0] - q[0]).hypot(p[1] - q[1]) >= c.mixing_min_chroma_distance {
+                    set.add(b);
+                }
+            }
+            set
         })
         .collect();
-    // Zones keyed by the sorted set of significant layers.
-    let mut zones: std::collections::BTreeMap<Vec<usize>, (usize, [f64; 3])> = Default::default();
+    // Zones by their set of significant layers. Neighbouring pixels mostly
+    // share a zone, so the pixels of a run are added up first and the run
+    // then to its zone (the order of the sums is that of the pixels,
+    // whatever the set's representation).
+    let mut zones: std::collections::BTreeMap<S, ZoneSum> = Default::default();
+    let flush = |zones: &mut std::collections::BTreeMap<S, ZoneSum>,
+                 set: S,
+                 count: usize,
+                 sum: [f64; 3]| {
+        let e = zones.entry(set).or_insert((0, [0.0; 3]));
+        e.0 += count;
+        for (a, b) in e.1.iter_mut().zip(sum) {
+            *a += b;
+        }
+    };
     let mut contrib = vec![0.0f64; nl];
-    let mut sig: Vec<usize> = Vec::with_capacity(nl);
-    let mut last: Option<(Vec<usize>, usize, [f64; 3])> = None;
+    let mut sig = S::empty(nl);
+    // The layers that differ in colour from some significant layer.
+    let mut differing = S::empty(nl);
+    let mut last: Option<(S, usize, [f64; 3])> = None;
     for i in 0..n {
         let mut total = 0.0;
-        for (k, l) in sr.layers.iter().enumerate() {
-            contrib[k] = f64::from(l.arriving(i)) * weight[k];
-            total += contrib[k];
+        for ((x, l), w) in contrib.iter_mut().zip(&sr.layers).zip(&weight) {
+            *x = f64::from(l.arriving(i)) * w;
+            total += *x;
         }
         if total <= 0.0 {
             continue;
         }
-        sig.clear();
-        sig.extend((0..nl).filter(|&k| contrib[k] >= c.mixing_min_share * total));
-        let mixes = sig
-            .iter()
-            .enumerate()
-            .any(|(a, &ka)| sig[a + 1..].iter().any(|&kb| differ[ka][kb]));
-        if mixes {
+        let least = c.mixing_min_share * total;
+        sig.reset();
+        differing.reset();
+        for (k, (&x, d)) in contrib.iter().zip(&differ).enumerate() {
+            if x >= least {
+                sig.add(k);
+                differing.unite(d);
+            }
+        }
+        if differing.meets(&sig) {
             mixing += 1;
         }
-        // Neighbouring pixels mostly share a zone: keep a running entry.
         let t = tone.at(i).map(f64::from);
         match &mut last {
             Some((set, count, sum)) if *set == sig => {
@@ -135,23 +238,22 @@ pub fn measure(
             }
             _ => {
                 if let Some((set, count, sum)) = last.take() {
-                    let e = zones.entry(set).or_insert((0, [0.0; 3]));
-                    e.0 += count;
-                    for (a, b) in e.1.iter_mut().zip(sum) {
-                        *a += b;
-                    }
+                    flush(&mut zones, set, count, sum);
                 }
                 last = Some((sig.clone(), 1, t));
             }
         }
     }
     if let Some((set, count, sum)) = last.take() {
-        let e = zones.entry(set).or_insert((0, [0.0; 3]));
-        e.0 += count;
-        for (a, b) in e.1.iter_mut().zip(sum) {
-            *a += b;
-        }
+        flush(&mut zones, set, count, sum);
     }
+    // In the order of their layer lists, as the zones were always listed
+    // before sorting (it decides between zones of equal area and labels).
+    let mut zones: Vec<(Vec<usize>, ZoneSum)> = zones
+        .into_iter()
+        .map(|(set, zone)| (set.members(), zone))
+        .collect();
+    zones.sort_by(|a, b| a.0.cmp(&b.0));
     let mut zl: Vec<Zone> = zones
         .into_iter()
         .map(|(set, (count, sum))| {
@@ -179,5 +281,54 @@ pub fn measure(
         mixing_pixels: mixing,
         detected: mixing > 0 && mixing_area + 1e-12 >= c.min_region_area_m2,
         zones: zl,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn one_word_and_many_words_of_layers_agree() {
+        // The followspot scene: sources of different colours, mixing in
+        // several zones.
+        let Some(preset) = crate::presets::find("followspot") else {
+            panic!("followspot preset");
+        };
+        let scene = crate::presets::load(preset).unwrap_or_else(|e| panic!("{e}"));
+        let r = crate::illuminance::render(&scene, crate::illuminance::Method::Fast, &|_| {});
+        for sr in &r.surfaces {
+            let surface = &scene.surfaces[sr.surface];
+            let tone = crate::tonemap::Tonemapped {
+                rgb: &sr.rgb,
+                exposure: scene.settings.exposure,
+            };
+            let one = measure_with::<u64>(&scene, surface, sr, &tone);
+            let many = measure_with::<Vec<u64>>(&scene, surface, sr, &tone);
+            assert_eq!(one, many);
+        }
+        let mixes = |sr: &crate::illuminance::SurfaceRender| {
+            let tone = crate::tonemap::Tonemapped {
+                rgb: &sr.rgb,
+                exposure: scene.settings.exposure,
+            };
+            measure(&scene, &scene.surfaces[sr.surface], sr, &tone)
+                .zones
+                .len()
+        };
+        assert!(r.surfaces.iter().any(|sr| mixes(sr) > 1));
+    }
+
+    #[test]
+    fn layer_sets_list_their_members() {
+        let mut a = <Vec<u64> as LayerSet>::empty(130);
+        a.add(3);
+        a.add(129);
+        assert_eq!(a.members(), vec![3, 129]);
+        let mut b = <u64 as LayerSet>::empty(5);
+        b.add(4);
+        b.add(0);
+        assert_eq!(b.members(), vec![0, 4]);
+        assert!(b.meets(&(1 << 4)) && !b.meets(&(1 << 2)));
     }
 }
