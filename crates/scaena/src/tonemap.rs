@@ -77,19 +77,89 @@ fn srgb8_thresholds() -> &'static [f32; 255] {
     })
 }
 
+/// Low bits of an `f32` dropped to find its bucket in [`srgb8_buckets`].
+const BUCKET_SHIFT: u32 = 16;
+
+/// Bit pattern of 1.0, the largest value [`srgb8`] looks up by bucket.
+const ONE_BITS: u32 = 0x3f80_0000;
+
+/// For each bucket of values in [0, 1] — those sharing their bits above
+/// [`BUCKET_SHIFT`], i.e. sign, exponent and the top 7 bits of the
+/// mantissa, so a bucket is at most 1/128 of its values wide — the 8-bit
+/// code of the bucket's smallest value. The codes of a bucket then differ
+/// by at most a step or two: at 1/128 relative width a bucket is narrower
+/// than a code except near the bottom of the curve, where codes lie
+/// further apart still.
+fn srgb8_buckets() -> &'static [u8] {
+    static B: std::sync::OnceLock<Vec<u8>> = std::sync::OnceLock::new();
+    B.get_or_init(|| {
+        let th = srgb8_thresholds();
+        (0..=ONE_BITS >> BUCKET_SHIFT)
+            .map(|b| {
+                let low = f32::from_bits(b << BUCKET_SHIFT);
+                th.partition_point(|&x| x <= low) as u8
+            })
+            .collect()
+    })
+}
+
 /// 8-bit sRGB code of one linear value in [0, 1]: round(255 · encode(t)),
-/// found by binary search in the exact thresholds (no `powf` per pixel).
+/// the number of exact thresholds at or below `t` (no `powf` per pixel).
+/// See [`Srgb8`] for many values.
 #[must_use]
 pub fn srgb8(t: f32) -> u8 {
-    let th = srgb8_thresholds();
-    th.partition_point(|&x| x <= t) as u8
+    Srgb8::get().code(t)
+}
+
+/// The tables behind [`srgb8`], fetched once for a whole image so that
+/// each value costs a few instructions.
+#[derive(Debug, Clone, Copy)]
+pub struct Srgb8 {
+    thresholds: &'static [f32; 255],
+    buckets: &'static [u8],
+}
+
+impl Srgb8 {
+    /// The (shared, lazily built) tables.
+    #[must_use]
+    pub fn get() -> Self {
+        Srgb8 {
+            thresholds: srgb8_thresholds(),
+            buckets: srgb8_buckets(),
+        }
+    }
+
+    /// [`srgb8`] of `t`.
+    ///
+    /// Values in [0, 1] start from the code of their bucket
+    /// (a table of the code at the bottom of each bucket of values sharing
+    /// their top 16 bits) and step over the few thresholds between the
+    /// bucket's bottom and `t`: the same count as a binary search of all
+    /// thresholds (they are sorted, and those below the bucket's bottom are
+    /// below `t`), in a fraction of the work. Anything else (negative,
+    /// above 1, NaN) is searched for.
+    #[inline]
+    #[must_use]
+    pub fn code(&self, t: f32) -> u8 {
+        let th = self.thresholds;
+        let bits = t.to_bits();
+        if bits > ONE_BITS {
+            return th.partition_point(|&x| x <= t) as u8;
+        }
+        let mut k = usize::from(self.buckets[(bits >> BUCKET_SHIFT) as usize]);
+        while k < th.len() && th[k] <= t {
+            k += 1;
+        }
+        k as u8
+    }
 }
 
 /// 8-bit sRGB-encoded display image (RGB, 3 bytes per pixel) of a
 /// tonemapped image. Marks nothing; see `analysis::contrast::clipping`.
 #[must_use]
 pub fn to_srgb8(tonemapped: &[f32]) -> Vec<u8> {
-    tonemapped.iter().map(|&t| srgb8(t)).collect()
+    let lut = Srgb8::get();
+    tonemapped.iter().map(|&t| lut.code(t)).collect()
 }
 
 #[cfg(test)]
@@ -106,6 +176,27 @@ mod tests {
         assert_eq!(srgb8(0.0), 0);
         assert_eq!(srgb8(1.0), 255);
         assert_eq!(srgb8(f32::NAN), 0);
+    }
+
+    #[test]
+    fn srgb8_is_the_binary_search_of_the_thresholds() {
+        let th = srgb8_thresholds();
+        let search = |t: f32| th.partition_point(|&x| x <= t) as u8;
+        // Every threshold and its neighbours, every bucket's edges, and a
+        // stride through all values of [0, 1] and beyond.
+        let mut values = vec![0.0f32, -0.0, 1.0, 2.0, -1.0, f32::NAN, f32::INFINITY];
+        for &x in th {
+            let b = x.to_bits();
+            values.extend([b - 1, b, b + 1].map(f32::from_bits));
+        }
+        for b in 0..=(ONE_BITS >> BUCKET_SHIFT) + 1 {
+            let low = b << BUCKET_SHIFT;
+            values.extend([low, low + 1, low.saturating_sub(1)].map(f32::from_bits));
+        }
+        values.extend((0..=ONE_BITS + 4096).step_by(97).map(f32::from_bits));
+        for t in values {
+            assert_eq!(srgb8(t), search(t), "{t:e}");
+        }
     }
 
     #[test]
