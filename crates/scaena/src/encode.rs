@@ -39,11 +39,12 @@ pub fn surface_png(sr: &SurfaceRender, exposure: f64) -> Result<Vec<u8>, String>
     use rayon::prelude::*;
     // Tonemapping and the sRGB look-up cost more than the compression:
     // done in parallel (each byte depends only on its own value).
+    let lut = crate::tonemap::Srgb8::get();
     let px: Vec<u8> = sr
         .rgb
         .par_iter()
         .with_min_len(1 << 14)
-        .map(|&x| crate::tonemap::srgb8(crate::tonemap::reinhard(f64::from(x) * exposure) as f32))
+        .map(|&x| lut.code(crate::tonemap::reinhard(f64::from(x) * exposure) as f32))
         .collect();
     png_rgb8(&px, sr.nx, sr.ny)
 }
@@ -84,13 +85,15 @@ pub fn write_npy_f32(
     let header = npy_f32(&[], shape);
     // The header of an empty array differs only in the shape it names.
     w.write_all(&header)?;
-    let mut buf = Vec::with_capacity(1 << 16);
+    // Each value's four bytes go into their place in a fixed buffer (no
+    // growth check per value, so the loop is little more than a copy).
+    let mut buf = vec![0u8; 1 << 16];
     for chunk in data.chunks(1 << 14) {
-        buf.clear();
-        for v in chunk {
-            buf.extend_from_slice(&v.to_le_bytes());
+        let bytes = &mut buf[..4 * chunk.len()];
+        for (b, v) in bytes.chunks_exact_mut(4).zip(chunk) {
+            b.copy_from_slice(&v.to_le_bytes());
         }
-        w.write_all(&buf)?;
+        w.write_all(bytes)?;
     }
     Ok(())
 }

@@ -39,13 +39,14 @@ pub fn measure(
     tone: &crate::tonemap::Tonemapped,
 ) -> NoteMeasures {
     let n = sr.nx * sr.ny;
-    let blocked: Vec<bool> = (0..n)
-        .map(|i| {
-            sr.layers
-                .iter()
-                .any(|l| l.unoccluded[i] > 0.0 && l.visibility[i] < 0.5)
-        })
-        .collect();
+    // Source by source over the whole image: one simple loop per layer
+    // instead of a walk over the layers for every pixel.
+    let mut blocked = vec![false; n];
+    for l in &sr.layers {
+        for ((b, &u), &v) in blocked.iter_mut().zip(&l.unoccluded).zip(&l.visibility) {
+            *b |= u > 0.0 && v < 0.5;
+        }
+    }
     let regions: Vec<usize> = region_sizes_where(sr.nx, sr.ny, false, |i| blocked[i])
         .into_iter()
         .filter(|&k| k >= c.note_min_region_pixels)

@@ -172,13 +172,15 @@ pub fn per_source(scene: &Scene, surface: &Surface, sr: &SurfaceRender) -> Vec<S
             let (mut lit_n, mut shadow_n, mut umbra_n, mut pen_n) =
                 (0usize, 0usize, 0usize, 0usize);
             let (mut arriving, mut unoccluded) = (sum_start(), sum_start());
-            for (i, class) in class.iter_mut().enumerate() {
-                arriving += f64::from(l.arriving(i));
-                unoccluded += f64::from(l.unoccluded[i]);
-                if !l.lights(i, thresh) {
+            for ((class, &u), &vf) in class.iter_mut().zip(&l.unoccluded).zip(vis) {
+                // SourceLayer::arriving and SourceLayer::lights, on the
+                // pixel's values (read in order, without indexing).
+                arriving += f64::from(vf * u);
+                unoccluded += f64::from(u);
+                if !(u > 0.0 && u >= thresh) {
                     continue;
                 }
-                let v = f64::from(vis[i]);
+                let v = f64::from(vf);
                 let mut k = LIT;
                 lit_n += 1;
                 if v < c.shadow_visibility {
@@ -361,14 +363,17 @@ pub fn shadow_union(scene: &Scene, sr: &SurfaceRender) -> Vec<bool> {
         .iter()
         .map(|l| l.lit_threshold(c.lit_fraction))
         .collect();
-    (0..sr.nx * sr.ny)
-        .map(|i| {
-            sr.layers
-                .iter()
-                .zip(&thresholds)
-                .any(|(l, &th)| l.shadows(i, th, c.shadow_visibility))
-        })
-        .collect()
+    // Source by source over the whole image (each layer's data read in
+    // order, one simple loop the compiler can vectorise) rather than pixel
+    // by pixel over the sources: the union is the same either way.
+    let mut union = vec![false; sr.nx * sr.ny];
+    for (l, &th) in sr.layers.iter().zip(&thresholds) {
+        for ((b, &u), &v) in union.iter_mut().zip(&l.unoccluded).zip(&l.visibility) {
+            // SourceLayer::shadows, on the pixel's values.
+            *b |= u > 0.0 && u >= th && f64::from(v) < c.shadow_visibility;
+        }
+    }
+    union
 }
 
 /// [`summarise`] given the [`shadow_union`], which the analysis also uses
@@ -401,9 +406,16 @@ impl UnionMeasures {
         let c = &scene.criteria;
         let n = sr.nx * sr.ny;
         let area = surface.pixel_area_m2();
-        let unlit = (0..n)
-            .filter(|&i| sr.layers.iter().all(|l| l.arriving(i) <= 0.0))
-            .count();
+        // Pixels where every source's arriving light is ≤ 0 (NaN counts as
+        // light), found source by source as in [`shadow_union`].
+        let mut unlit = vec![true; n];
+        for l in &sr.layers {
+            for ((d, &u), &v) in unlit.iter_mut().zip(&l.unoccluded).zip(&l.visibility) {
+                // SourceLayer::arriving is v · u.
+                *d &= v * u <= 0.0;
+            }
+        }
+        let unlit = unlit.iter().filter(|&&d| d).count();
         let union_regions = region_sizes_where(sr.nx, sr.ny, c.eight(), |i| union[i])
             .iter()
             .filter(|&&size| size as f64 * area + 1e-12 >= c.min_region_area_m2)
