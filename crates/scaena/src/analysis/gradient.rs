@@ -38,12 +38,64 @@ pub fn gradient_band(img: &[f32], nx: usize, ny: usize, lo: f64, hi: f64) -> (us
         }
     } else {
         for r in 0..ny {
-            for c in 0..nx {
-                count(magnitude_at(img, nx, ny, r, c));
+            if r == 0 || r + 1 == ny || nx < 3 {
+                for c in 0..nx {
+                    count(magnitude_at(img, nx, ny, r, c));
+                }
+                continue;
             }
+            // An inner row: central differences both ways everywhere but
+            // at its two ends, read from the three rows as slices (the
+            // same expressions as magnitude_at, without its case analysis
+            // and index checks per pixel).
+            let (up, mid, down) = (
+                &img[(r - 1) * nx..r * nx],
+                &img[r * nx..(r + 1) * nx],
+                &img[(r + 1) * nx..(r + 2) * nx],
+            );
+            count(magnitude_at(img, nx, ny, r, 0));
+            for c in 1..nx - 1 {
+                let gx = (f64::from(mid[c + 1]) - f64::from(mid[c - 1])) / 2.0;
+                let gy = (f64::from(down[c]) - f64::from(up[c])) / 2.0;
+                count(hypot_f32(gx, gy));
+            }
+            count(magnitude_at(img, nx, ny, r, nx - 1));
         }
     }
     (band, max)
+}
+
+/// `gx.hypot(gy) as f32`, bit for bit, mostly without calling `hypot`.
+///
+/// √(gx² + gy²) in plain arithmetic is within about two units in the last
+/// place (of an f64) of the true magnitude, and `hypot` within one. Both
+/// therefore round to the same f32 unless the true value lies within a few
+/// f64 units of a rounding boundary of f32 (the midpoint between two
+/// neighbouring f32 values) — which happens for a tiny share of pixels, and
+/// those (and any non-finite value, and magnitudes so far from 1 that the
+/// squares could underflow or overflow) are given to `hypot` itself.
+fn hypot_f32(gx: f64, gy: f64) -> f32 {
+    if gx == 0.0 && gy == 0.0 {
+        // hypot(±0, ±0) = +0: flat parts of the image.
+        return 0.0;
+    }
+    let s = (gx * gx + gy * gy).sqrt();
+    if !(1e-140..=1e140).contains(&s) {
+        // Squares that may underflow or overflow lose the error bound.
+        return gx.hypot(gy) as f32;
+    }
+    let f = s as f32;
+    let (lo, hi) = (f64::from(f.next_down()), f64::from(f.next_up()));
+    let fv = f64::from(f);
+    // The boundaries towards both neighbours are exact in f64 (f32 values
+    // have 24 significant bits); keep 1e-15 · s (about nine units of s)
+    // away from either.
+    let room = s * 1e-15;
+    if s - (fv + lo) / 2.0 > room && (fv + hi) / 2.0 - s > room {
+        f
+    } else {
+        gx.hypot(gy) as f32
+    }
 }
 
 /// The gradient magnitude at pixel (r, c) of a valid `nx` × `ny` image.
@@ -67,7 +119,7 @@ fn magnitude_at(img: &[f32], nx: usize, ny: usize, r: usize, c: usize) -> f32 {
     } else {
         (at(r + 1, c) - at(r - 1, c)) / 2.0
     };
-    gx.hypot(gy) as f32
+    hypot_f32(gx, gy)
 }
 
 #[cfg(test)]
@@ -81,6 +133,57 @@ mod tests {
         for g in gradient_magnitude(&img, nx, 3) {
             assert!((g - 0.1).abs() < 1e-6);
         }
+    }
+
+    #[test]
+    fn hypot_f32_is_hypot_rounded() {
+        // Pseudo-random components over many scales, zeros, and values
+        // near rounding boundaries of f32.
+        let mut x = 0x2545_f491_4f6c_dd1du64;
+        let mut next = || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            x
+        };
+        for _ in 0..200_000 {
+            let a = (next() >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
+            let b = (next() >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
+            let scale = 2f64.powi((next() % 60) as i32 - 50);
+            let (gx, gy) = (a * scale, b * scale);
+            assert_eq!(hypot_f32(gx, gy).to_bits(), (gx.hypot(gy) as f32).to_bits());
+            // A component whose magnitude is a midpoint between two f32s.
+            let m = f64::from(gx as f32) + f64::from((gx as f32).next_up());
+            let mid = m / 2.0;
+            assert_eq!(
+                hypot_f32(mid, 0.0).to_bits(),
+                (mid.hypot(0.0) as f32).to_bits()
+            );
+        }
+        for (gx, gy) in [
+            (0.0, 0.0),
+            (-0.0, 0.0),
+            (3.0, 4.0),
+            (f64::NAN, 1.0),
+            (f64::INFINITY, 1.0),
+        ] {
+            assert_eq!(hypot_f32(gx, gy).to_bits(), (gx.hypot(gy) as f32).to_bits());
+        }
+    }
+
+    #[test]
+    fn inner_rows_match_magnitude_at() {
+        let (nx, ny) = (7, 5);
+        let img: Vec<f32> = (0..nx * ny)
+            .map(|i| ((i * 37) % 11) as f32 * 0.013)
+            .collect();
+        let g = gradient_magnitude(&img, nx, ny);
+        let max = g.iter().copied().fold(0.0f32, f32::max);
+        let band = g
+            .iter()
+            .filter(|&&x| (0.01..=0.05).contains(&f64::from(x)))
+            .count();
+        assert_eq!(gradient_band(&img, nx, ny, 0.01, 0.05), (band, max));
     }
 
     #[test]
