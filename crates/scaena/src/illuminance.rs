@@ -1871,9 +1871,23 @@ pub fn composite(scene: &Scene, npix: usize, layers: &[SourceLayer]) -> Vec<f32>
         .collect();
     let block = |(k, out): (usize, &mut [f32])| {
         let start = k * BLOCK;
-        for (l, c) in layers.iter().zip(&colours) {
+        for (i, (l, c)) in layers.iter().zip(&colours).enumerate() {
             let v = l.visibility.get(start..).unwrap_or_default();
             let u = l.unoccluded.get(start..).unwrap_or_default();
+            if i == 0 {
+                // The first layer writes without reading (0 + x, the same
+                // bits as adding to 0): the zeroed memory is then touched
+                // by a write first, not read from the shared zero page and
+                // copied on the next write, which needs a TLB flush on
+                // every core.
+                for ((px, &v), &u) in out.chunks_exact_mut(3).zip(v).zip(u) {
+                    let e = v * u;
+                    px[0] = 0.0 + e * c[0];
+                    px[1] = 0.0 + e * c[1];
+                    px[2] = 0.0 + e * c[2];
+                }
+                continue;
+            }
             for ((px, &v), &u) in out.chunks_exact_mut(3).zip(v).zip(u) {
                 let e = v * u;
                 px[0] += e * c[0];

@@ -75,7 +75,11 @@ fn flood(
     // Number (from 1) of the region each pixel belongs to; 0: not seen yet.
     // Knowing which region a pixel belongs to lets a region's pixels be
     // collected in scan order from its bounding box instead of by sorting.
-    let mut seen = vec![0u32; n];
+    // Written before it is read: `vec![0; n]` would map the shared zero
+    // page, and every page's first write would then need a TLB flush on
+    // every core (an interrupt to each, costly on a virtual machine).
+    let mut seen = Vec::with_capacity(n);
+    seen.resize(n, 0u32);
     let mut stack = Vec::new();
     let mut pixels = Vec::new();
     let mut number = 0u32;
