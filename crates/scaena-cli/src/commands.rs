@@ -60,14 +60,15 @@ pub fn render_cmd(
     let stem = file_stem(&scene.name);
     let base_of =
         |surface: &scaena::scene::Surface| format!("{stem}_{}", file_stem(&surface.label));
-    // The float data (.npy) and the CSV need only the render: write them
-    // under temporary names while the analysis runs, and the display PNGs
-    // too (the analysis leaves a core free part of the time). The figure
-    // embeds the same PNG bytes instead of encoding every image again.
+    // Two branches in parallel. One analyses, encodes the display PNGs
+    // (the analysis leaves a core free part of the time), then writes the
+    // results and the figure, which embeds the same PNG bytes. The other
+    // streams the float data (.npy) and the CSV, which need only the
+    // render, under temporary names.
     let mut staging = io::Staging::new(out)?;
-    let ((analysis, pngs), staged) = rayon::join(
-        || {
-            rayon::join(
+    let (made, staged) = rayon::join(
+        || -> Result<_> {
+            let (analysis, pngs) = rayon::join(
                 || scaena::analysis::analyse(&scene, &r),
                 || {
                     use rayon::prelude::*;
@@ -76,7 +77,22 @@ pub fn render_cmd(
                         .map(|sr| scaena::encode::surface_png(sr, scene.settings.exposure))
                         .collect::<Result<Vec<_>, String>>()
                 },
-            )
+            );
+            let pngs = pngs.map_err(|e| anyhow!(e))?;
+            let results = scaena::report::results::results(&scene, analysis);
+            let texts = rayon::join(
+                || serde_json::to_string_pretty(&results),
+                || {
+                    scaena::figures::scene_figure_with_pngs(
+                        &scene,
+                        &r,
+                        &results.analysis,
+                        &scene.name,
+                        &pngs,
+                    )
+                },
+            );
+            Ok((results, pngs, texts))
         },
         || -> Result<()> {
             for sr in &r.surfaces {
@@ -95,20 +111,7 @@ pub fn render_cmd(
         },
     );
     staged?;
-    let pngs = pngs.map_err(|e| anyhow!(e))?;
-    let results = scaena::report::results::results(&scene, analysis);
-    let (results_json, figure) = rayon::join(
-        || serde_json::to_string_pretty(&results),
-        || {
-            scaena::figures::scene_figure_with_pngs(
-                &scene,
-                &r,
-                &results.analysis,
-                &scene.name,
-                &pngs,
-            )
-        },
-    );
+    let (results, pngs, (results_json, figure)) = made?;
     let results_json = results_json.context("results JSON")?;
     let mut files = Outputs::default();
     for (sr, png) in r.surfaces.iter().zip(pngs) {
