@@ -78,8 +78,12 @@ fn flood(
     // Written before it is read: `vec![0; n]` would map the shared zero
     // page, and every page's first write would then need a TLB flush on
     // every core (an interrupt to each, costly on a virtual machine).
-    let mut seen = Vec::with_capacity(n);
-    seen.resize(n, 0u32);
+    #[allow(clippy::slow_vector_initialization)]
+    let mut seen = {
+        let mut v = Vec::with_capacity(n);
+        v.resize(n, 0u32);
+        v
+    };
     let mut stack = Vec::new();
     let mut pixels = Vec::new();
     let mut number = 0u32;
