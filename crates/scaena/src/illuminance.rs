@@ -912,8 +912,12 @@ impl<'a> Plan<'a> {
 /// sub-sources are tested exactly every time.
 const MEMO_CAP: usize = 1 << 20;
 
-/// Columns (or rows) per strip of the visibility pass.
-const STRIP: usize = 32;
+/// Columns (or rows) per strip of the visibility pass when the strips run
+/// in parallel. Shadows cover a few strips only, so narrow strips balance
+/// the threads: 16 instead of 32 took one render of note-b at 800 × 400 ×
+/// 64 on 2 threads from 29–31 to 20–21 ms (fastest of 15 interleaved runs);
+/// 8 gains nothing more, and each strip starts its walk cold.
+const STRIP: usize = 16;
 
 /// Most pixels per strip when one thread walks (the walk keeps ~100 bytes
 /// per pixel).
