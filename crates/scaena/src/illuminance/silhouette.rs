@@ -54,8 +54,9 @@
 //! within a factor 9 of |d₀|², and every term of the expansions of L and D
 //! is at most a few times |d||w|; the pixel is outside the solid's sphere or
 //! infinite cylinder grown by 2μ. The computed X then differs from the
-//! exact one by less than ~10⁻¹³ L W (in f64), while the band between (r + m)² and
-//! (r + μ)² is 2 r (μ − m) ≥ 14 r m wide: with r > 2μ and W < 12 scale²
+//! exact one by less than ~10⁻¹³ L W (in f64), while the band between
+//! (r + m)² and (r + μ)² is 2 r (μ − m) ≥ 14 r m wide: with r > 2μ and
+//! W < 12 scale²
 //! (m = 10⁻⁶ (1 + scale)) it is over a hundred times the error. The heights
 //! are checked with the same kind of room. A test checks the verdicts
 //! against the exact test on thousands of random penumbrae on walls and
@@ -69,7 +70,9 @@ use wide::{CmpGt, CmpLt, f32x8};
 /// Margin of the verdicts, in units of the fast method's margin m.
 const MARGIN_FACTOR: f64 = 8.0;
 
-/// The closest point of the line must lie at a parameter in [τ, 1 − τ].
+/// The plan's t-range must lie in [τ, 1 − τ]: every point a hidden
+/// verdict rests on (inside the solid, so inside its bounding box) is then
+/// a point of the segment, not of the line beyond it.
 const TAU: f64 = 1.0e-6;
 
 /// Lanes per vector (f32).
