@@ -56,8 +56,8 @@
 //! infinite cylinder grown by 2μ. The computed X then differs from the
 //! exact one by less than ~10⁻¹³ L W (in f64), while the band between
 //! (r + m)² and (r + μ)² is 2 r (μ − m) ≥ 14 r m wide: with r > 2μ and
-//! W < 12 scale²
-//! (m = 10⁻⁶ (1 + scale)) it is over a hundred times the error. The heights
+//! W < 12 scale² (m = 10⁻⁶ (1 + scale)) it is over a hundred times the
+//! error. The heights
 //! are checked with the same kind of room. A test checks the verdicts
 //! against the exact test on thousands of random penumbrae on walls and
 //! floors, and `tests/fast_equals_naive.rs` checks whole renders bit for
