@@ -191,6 +191,13 @@ impl Staging {
         let mut done = Vec::new();
         let temps = std::mem::take(&mut self.temps);
         for (i, (tmp, fin)) in temps.iter().enumerate() {
+            // An older file of the same name goes first. Renaming over it
+            // would make ext4 write the new file's data out there and then
+            // (its guard for programs that replace files without fsync):
+            // 20–25 ms for a render's 19 MB, a quarter of the whole run.
+            // No reader ever sees a partial file either way; for a moment
+            // there is none.
+            let _ = std::fs::remove_file(fin);
             if let Err(e) = std::fs::rename(tmp, fin) {
                 // The rest are removed by `drop`.
                 self.temps = temps[i..].to_vec();
@@ -253,6 +260,21 @@ mod tests {
         assert_eq!(done.len(), 2);
         assert_eq!(names(&dir), ["a.csv", "b.json"]);
         assert_eq!(std::fs::read_to_string(dir.join("a.csv"))?, "x,y\n");
+        Ok(())
+    }
+
+    #[test]
+    fn a_commit_replaces_older_files_of_the_same_name() -> Result<()> {
+        let root = tempfile::tempdir()?;
+        let dir = root.path().join("out");
+        std::fs::create_dir_all(&dir)?;
+        std::fs::write(dir.join("a.csv"), "old, and longer than the new one\n")?;
+        std::fs::write(dir.join("keep.txt"), "mine")?;
+        let mut staging = Staging::new(&dir)?;
+        staging.write_with("a.csv", |w| w.write_all(b"new\n"))?;
+        staging.commit()?;
+        assert_eq!(std::fs::read_to_string(dir.join("a.csv"))?, "new\n");
+        assert_eq!(names(&dir), ["a.csv", "keep.txt"]);
         Ok(())
     }
 
