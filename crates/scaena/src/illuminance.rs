@@ -44,7 +44,7 @@
 //!    within its radius of its centre or axis, a quadratic in the disc's
 //!    coordinates evaluated eight sub-sources at a time, with margins that
 //!    cover m and the rounding (the private `silhouette` module);
-//! 6. strips and rows in parallel (rayon); every pixel's value depends only
+//! 6. layers, strips and rows in parallel (rayon); every pixel's value depends only
 //!    on the pixel, so the result does not depend on the number of threads.
 //!
 //! [`render_counted`] reports the work done ([`RenderStats`]).
@@ -1843,10 +1843,21 @@ fn render_impl<T: Tally>(
         .iter()
         .enumerate()
         .map(|(si, surface)| {
-            let mut layers = Vec::new();
-            for (k, _) in scene.enabled_sources() {
-                let (layer, t) =
-                    render_layer::<T>(scene, surface, k, &solids, method, parallel, progress);
+            let sources: Vec<usize> = scene.enabled_sources().map(|(k, _)| k).collect();
+            let one = |&k: &usize| {
+                render_layer::<T>(scene, surface, k, &solids, method, parallel, progress)
+            };
+            // The fast method renders the layers side by side as well (their
+            // rows and strips already run in parallel; several layers give
+            // the threads more to balance). The naive one stays on one
+            // thread. Either way the layers come back in source order.
+            let done: Vec<(SourceLayer, T)> = if method == Method::Fast && parallel {
+                sources.par_iter().map(one).collect()
+            } else {
+                sources.iter().map(one).collect()
+            };
+            let mut layers = Vec::with_capacity(done.len());
+            for (layer, t) in done {
                 layers.push(layer);
                 total = std::mem::take(&mut total).merge(t);
             }
