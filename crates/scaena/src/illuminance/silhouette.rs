@@ -321,6 +321,21 @@ pub(super) fn classify(
     true
 }
 
+/// `x` as an f32 no nearer to zero than `x`: a threshold rounded so that
+/// it only grows stricter (rounding to f32 moves a value by less than 10⁻⁷
+/// of it).
+fn away_from_zero_f32(x: f64) -> f32 {
+    (x * (1.0 + 1.0e-6)) as f32
+}
+
+/// Nothing certain: every real sub-source to be tested exactly.
+fn all_unsure(pat: &DiscPattern, hidden: &mut [u64], unsure: &mut [u64]) {
+    for wi in 0..pat.m32.len() / PER_WORD {
+        hidden[wi] = 0;
+        unsure[wi] = pat.valid(wi);
+    }
+}
+
 /// Clear: P > 0. Hidden: P + (k_out − k_in) L < 0, which P < −(k_out −
 /// k_in) L_max implies. Five products and five sums per sub-source, in
 /// f32, eight sub-sources per vector.
@@ -335,26 +350,21 @@ fn run_radial(c: &Radial, pat: &DiscPattern, hidden: &mut [u64], unsure: &mut [u
     let q = c.clear_poly();
     let slack = 1.0e-6 * q.iter().map(|x| x.abs()).sum::<f64>();
     let [c0, c1, c2, c3, c4, c5] = q.map(|x| f32x8::splat(x as f32));
-    // Rounded to f32 away from the boundary (the relative rounding of an
-    // f32 is under 10⁻⁷): the thresholds only ever grow stricter.
-    let widen = 1.0 + 1.0e-6;
-    let clear_at = slack * widen;
-    let hidden_at = (-(c.k_out - c.k_in) * c.l_max - slack) * widen;
-    let clear_above = f32x8::splat(clear_at as f32);
-    let deep = f32x8::splat(hidden_at as f32);
+    let clear_at = away_from_zero_f32(slack);
+    let hidden_at = away_from_zero_f32(-(c.k_out - c.k_in) * c.l_max - slack);
     // f32 overflow must not help: if anything is not finite in f32, say
     // nothing is certain.
     let thresholds_ok = slack > 1.0e-20
-        && (clear_at as f32).is_finite()
-        && (hidden_at as f32).is_finite()
+        && clear_at.is_finite()
+        && hidden_at.is_finite()
         && q.iter().all(|x| (*x as f32).is_finite());
+    if !thresholds_ok {
+        all_unsure(pat, hidden, unsure);
+        return;
+    }
+    let (clear_above, deep) = (f32x8::splat(clear_at), f32x8::splat(hidden_at));
     for (wi, word) in pat.m32.chunks_exact(PER_WORD).enumerate() {
         let valid = pat.valid(wi);
-        if !thresholds_ok {
-            hidden[wi] = 0;
-            unsure[wi] = valid;
-            continue;
-        }
         let (mut cw, mut hw) = (0u64, 0u64);
         for (j, [a, b, aa, ab, bb]) in word.iter().enumerate() {
             let p = c0 + c1 * *a + c2 * *b + c3 * *aa + c4 * *ab + c5 * *bb;
@@ -389,10 +399,7 @@ fn run_heights<const BASE: bool, const TOP: bool>(
 ) {
     let bounds = HeightBounds::new(c, hgt);
     let Some(t) = bounds.thresholds() else {
-        for wi in 0..pat.m32.len() / PER_WORD {
-            hidden[wi] = 0;
-            unsure[wi] = pat.valid(wi);
-        }
+        all_unsure(pat, hidden, unsure);
         return;
     };
     let sp = |x: f64| f32x8::splat(x as f32);
@@ -500,9 +507,7 @@ impl HeightBounds {
         let t_a = 2.0 * 22.0 * u * self.a;
         let t_sq_in = 2.0 * u * (34.0 * h2k + 42.0 * e2);
         let t_sq_out = 2.0 * u * (34.0 * h2k + 46.0 * a2);
-        // Rounding to f32 moves a value by less than 10⁻⁷ of it.
-        let up = |x: f64| (x * (1.0 + 1.0e-6)) as f32;
-        let t = [t_rad, t_e, t_sq_in, t_a, t_sq_out].map(up);
+        let t = [t_rad, t_e, t_sq_in, t_a, t_sq_out].map(away_from_zero_f32);
         t.iter().all(|x| x.is_finite()).then_some(t)
     }
 }
