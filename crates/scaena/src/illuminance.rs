@@ -1014,14 +1014,13 @@ const NIL: u32 = u32::MAX;
 /// proved with room |G| − m holds while the segment points near the solid
 /// (parameters in the solid's t-range [t₀, t₁]) have moved less than that.
 /// Along the walk the points at parameter t of a segment p → q move by at
-/// most (1 − t) Δp + t Δq, summed over the steps; `sums` holds those
-/// sums (prefix sums per step) split into horizontal (xz) and
-/// vertical (y) parts, so that moving along a vertical cylinder does not
-/// spend its radial room. q is the source's centre (for cones) or a
-/// panel's sub-source: neither moves, so the q parts of the sums stay 0.
-/// A disc's sub-sources turn with the pixel; they keep no verdicts but are
-/// classified whole at every pixel that needs them (see [`silhouette`]),
-/// or tested exactly.
+/// most (1 − t) Δp + t Δq, summed over the steps. q is the source's centre
+/// (for cones) or a panel's sub-source: neither moves, so that is
+/// (1 − t) Σ|Δp|. `sums` holds Σ|Δp| (prefix sums per step) split into
+/// horizontal (xz) and vertical (y) parts, so that moving along a vertical
+/// cylinder does not spend its radial room. A disc's sub-sources turn with
+/// the pixel; they keep no verdicts but are classified whole at every pixel
+/// that needs them (see [`silhouette`]), or tested exactly.
 ///
 /// - `cone`: per solid, its verdict on the cone from the pixel to the whole
 ///   source, checked at every pixel;
@@ -1034,8 +1033,8 @@ struct Walker<'a> {
     plan: &'a Plan<'a>,
     solids: &'a [Solid],
     steps: Vec<Step>,
-    /// Per step, the sums [p_xz, p_y, q_xz, q_y] (q parts 0: see above).
-    sums: Vec<[f64; 4]>,
+    /// Per step, the sums of |Δp|: [xz, y].
+    sums: Vec<[f64; 2]>,
     lines: Vec<Line>,
     /// Solid indices, per line (see [`Line`]).
     line_solids: Vec<u32>,
@@ -1164,7 +1163,7 @@ impl<'a> Walker<'a> {
                 sy += v * slack;
             }
             last_p = Some(st.p);
-            sums.push([sx, sy, 0.0, 0.0]);
+            sums.push([sx, sy]);
         }
         let slots = slots as usize;
         let nsub = plan.subsources;
@@ -1209,28 +1208,22 @@ impl<'a> Walker<'a> {
         }
     }
 
-    /// Displacement sums (dx, dy) at step j for a solid with t-range
-    /// [t0, t1] (t1 = 0: the source centre, which does not move).
+    /// Displacement sums (dx, dy) at step k of the segment points whose
+    /// weight of p is `wp` (1 − t at parameter t; for a solid, 1 − t₀ of its
+    /// t-range bounds them all).
     #[inline]
-    fn moved(&self, j: usize, [t0, t1]: [f64; 2]) -> (f64, f64) {
-        let [px, py, qx, qy] = self.sums[j];
-        ((1.0 - t0) * px + t1 * qx, (1.0 - t0) * py + t1 * qy)
-    }
-
-    /// Displacement sums at step k, weighted [of p, of q].
-    #[inline]
-    fn weighted(&self, k: usize, [wp, wq]: [f64; 2]) -> (f64, f64) {
-        let [px, py, qx, qy] = self.sums[k];
-        (wp * px + wq * qx, wp * py + wq * qy)
+    fn moved(&self, k: usize, wp: f64) -> (f64, f64) {
+        let [px, py] = self.sums[k];
+        (wp * px, wp * py)
     }
 
     /// Queue entry e, whose verdict `cert` was proved at step j, to be
     /// proved again at the first later step where the verdict no longer
     /// holds (found by galloping then bisecting on the monotone sums).
-    fn schedule(&mut self, e: usize, j: usize, cert: Cert, wt: [f64; 2]) {
+    fn schedule(&mut self, e: usize, j: usize, cert: Cert, wp: f64) {
         let n = self.steps.len();
         let holds = |k: usize| {
-            let (x, y) = self.weighted(k, wt);
+            let (x, y) = self.moved(k, wp);
             cert.holds(x, y)
         };
         let mut ok = j;
@@ -1305,7 +1298,7 @@ impl<'a> Walker<'a> {
             }
             let so = &self.solids[i];
             let tr = plan.t_range[i];
-            let (dx, dy) = self.moved(j, [tr[0], 0.0]);
+            let (dx, dy) = self.moved(j, 1.0 - tr[0]);
             let memo = &mut self.cone[self.slot_of[i] as usize];
             let verdict = if memo.holds(dx, dy) {
                 if memo.blocked {
@@ -1415,7 +1408,7 @@ impl<'a> Walker<'a> {
                 continue;
             }
             let tr = plan.t_range[i];
-            let (dx, dy) = self.moved(j, tr);
+            let (dx, dy) = self.moved(j, 1.0 - tr[0]);
             let slot = self.slot_of[i] as usize;
             // Sub-sources already hidden by an earlier solid need no verdict
             // from this one now: they stay stale.
@@ -1433,16 +1426,16 @@ impl<'a> Walker<'a> {
                         let c = certify(&bd, 0.0, 0.0, m, dx, dy)?;
                         if c.blocked {
                             // A hidden verdict rests on one point, at bd.t.
-                            let wt = [1.0 - bd.t, bd.t];
-                            let (bx, by) = self.weighted(j, wt);
-                            Some((certify(&bd, 0.0, 0.0, m, bx, by).unwrap_or(c), wt))
+                            let wp = 1.0 - bd.t;
+                            let (bx, by) = self.moved(j, wp);
+                            Some((certify(&bd, 0.0, 0.0, m, bx, by).unwrap_or(c), wp))
                         } else {
-                            Some((c, [1.0 - tr[0], tr[1]]))
+                            Some((c, 1.0 - tr[0]))
                         }
                     });
                     let hit = match verdict {
-                        Some((c, wt)) => {
-                            self.schedule(e, j, c, wt);
+                        Some((c, wp)) => {
+                            self.schedule(e, j, c, wp);
                             c.blocked
                         }
                         None => {
@@ -1653,7 +1646,7 @@ fn walk_columns(surface: &Surface) -> bool {
 #[derive(Default)]
 struct Scratch {
     steps: Vec<Step>,
-    sums: Vec<[f64; 4]>,
+    sums: Vec<[f64; 2]>,
     head: Vec<u32>,
 }
 
