@@ -925,12 +925,8 @@ fn verdict_panel(
 /// verdicts; one row per extra surface.
 #[must_use]
 pub fn scene_figure(scene: &Scene, render: &Render, analysis: &Analysis, title: &str) -> String {
-    let pngs: Vec<Vec<u8>> = render
-        .surfaces
-        .iter()
-        .map(|sr| crate::encode::surface_png(sr, scene.settings.exposure).unwrap_or_default())
-        .collect();
-    scene_figure_with_pngs(scene, render, analysis, title, &pngs)
+    // With no PNGs given, each surface's is encoded where it is embedded.
+    scene_figure_with_pngs(scene, render, analysis, title, &[])
 }
 
 /// [`scene_figure`] with the display PNG of each surface already encoded
