@@ -32,7 +32,7 @@ fn main() {
     let _ = scaena::analysis::mixing::measure(&scene, surface, sr, &tone);
     println!("mixing {:?}", t.elapsed());
     let t = Instant::now();
-    let _ = scaena::analysis::contrast::measure(&scene, surface, sr, &y, &tone);
+    let _ = scaena::analysis::contrast::measure(&scene, sr, &y);
     println!("contrast {:?}", t.elapsed());
     let t = Instant::now();
     let _ = scaena::analysis::contrast::clipping(&sr.rgb, &tone, 1.0);

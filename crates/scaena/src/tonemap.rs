@@ -60,7 +60,7 @@ pub fn tonemap_rgb(rgb: &[f32], exposure: f64) -> Vec<f32> {
 #[must_use]
 pub fn luminance_of(rgb: &[f32]) -> Vec<f32> {
     rgb.chunks_exact(3)
-        .map(|c| 0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2])
+        .map(|c| Tonemapped::luminance_of([c[0], c[1], c[2]]))
         .collect()
 }
 

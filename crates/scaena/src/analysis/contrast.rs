@@ -15,7 +15,7 @@
 //! reported as `null`; so is `lit_over_shadow` when there is no shadow.
 
 use crate::illuminance::SurfaceRender;
-use crate::scene::{Scene, Surface};
+use crate::scene::Scene;
 use serde::Serialize;
 
 /// Emin, Eavg, Emax and U0 of an illuminance image (lux in photometric
@@ -70,28 +70,14 @@ fn ratio(a: f64, b: f64) -> Option<f64> {
 
 /// Measure the contrast ratios.
 #[must_use]
-pub fn measure(
-    scene: &Scene,
-    surface: &Surface,
-    sr: &SurfaceRender,
-    y: &[f32],
-    tone: &crate::tonemap::Tonemapped,
-) -> Contrast {
-    let union = super::shadows::shadow_union(scene, sr);
-    measure_in(scene, surface, sr, y, tone, &union)
+pub fn measure(scene: &Scene, sr: &SurfaceRender, y: &[f32]) -> Contrast {
+    measure_in(scene, y, &super::shadows::shadow_union(scene, sr))
 }
 
 /// [`measure`] given the pixels in some source's shadow
 /// ([`super::shadows::shadow_union`]), which the analysis computes once.
 #[must_use]
-pub fn measure_in(
-    scene: &Scene,
-    _surface: &Surface,
-    _sr: &SurfaceRender,
-    y: &[f32],
-    _tone: &crate::tonemap::Tonemapped,
-    in_shadow: &[bool],
-) -> Contrast {
+pub fn measure_in(scene: &Scene, y: &[f32], in_shadow: &[bool]) -> Contrast {
     let n = y.len();
     let st = statistics(y);
     // The extremes of the tonemapped luminance, without keeping the image.

@@ -235,7 +235,7 @@ pub fn analyse_surface(scene: &Scene, surface: &Surface, sr: &SurfaceRender) -> 
                     || {
                         rayon::join(
                             || shadows::UnionMeasures::measure(scene, surface, sr, &union),
-                            || contrast::measure_in(scene, surface, sr, &y, &tone, &union),
+                            || contrast::measure_in(scene, &y, &union),
                         )
                     },
                 );
