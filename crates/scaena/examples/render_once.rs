@@ -4,8 +4,9 @@
 //! `cargo run --release -p scaena --example render_once -- note-b 800 400 64 fast 1`
 //!
 //! Arguments: preset, width, height, sub-sources, `fast` or `naive`, and
-//! `1` to run on one thread (any other value: all threads). Prints the
-//! work counted in a second, counting pass.
+//! `1` to run on one thread (any other value: all threads), and how many
+//! times to render (the median time is printed). With `SCAENA_COUNT` set,
+//! prints the work counted in a second, counting pass.
 use scaena::illuminance::{Method, render_counted, render_with};
 
 fn main() {
@@ -29,9 +30,16 @@ fn main() {
         Method::Fast
     };
     let parallel = arg(5, "all") != "1";
-    let t = std::time::Instant::now();
-    let r = render_with(&scene, method, parallel, &|_| {});
-    let dt = t.elapsed();
+    let repeat = num(6, 1).max(1);
+    let mut times = Vec::new();
+    let mut r = None;
+    for _ in 0..repeat {
+        let t = std::time::Instant::now();
+        r = Some(render_with(&scene, method, parallel, &|_| {}));
+        times.push(t.elapsed());
+    }
+    times.sort();
+    let dt = times[times.len() / 2];
     let stats = if std::env::var_os("SCAENA_COUNT").is_some() {
         render_counted(&scene, method, parallel).1
     } else {
