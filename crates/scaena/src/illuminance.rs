@@ -1377,6 +1377,7 @@ impl<'a> Walker<'a> {
                     fr,
                     &ctx,
                     pat,
+                    &self.hidden,
                     &mut self.batch_hidden,
                     &mut self.batch_unsure,
                 ) {
@@ -1521,8 +1522,10 @@ impl<'a> Walker<'a> {
                     // The disc's basis here (`see` succeeded: the step is lit).
                     let (e1, e2) = see(plan.source, st.p, normal)
                         .map_or((DVec3::X, DVec3::Y), |seen| orthonormal_basis(seen.w));
-                    let q = |i: usize| {
-                        let [a, b] = offsets[i];
+                    // Sub-sources by slot (see `silhouette::DiscPattern`).
+                    let pat = plan.disc.as_ref();
+                    let q = |slot: usize| {
+                        let [a, b] = offsets[pat.map_or(slot, |d| d.index(slot))];
                         s + *radius_m * (a * e1 + b * e2)
                     };
                     let frame = silhouette::Frame {

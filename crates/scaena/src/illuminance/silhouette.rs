@@ -83,27 +83,44 @@ const PER_WORD: usize = 64 / LANES;
 
 /// A disc's sub-source pattern stored by coordinate, padded with zeros to
 /// whole words of 64 (the padding's verdicts are masked off).
+///
+/// The sub-sources are stored in *slots*, ordered so that each vector of
+/// eight is a compact cell of the disc ([`cells_of_eight`]): where a
+/// silhouette crosses the disc, most vectors then lie wholly on one side
+/// of it, and a vector whose sub-sources an earlier solid already hides is
+/// skipped whole. Verdicts are per slot; [`DiscPattern::index`] gives the
+/// sub-source of a slot (the visibility is a count, so the order changes
+/// nothing else).
 #[derive(Debug, Clone)]
 pub(super) struct DiscPattern {
     n: usize,
-    /// Per vector of 8 sub-sources: a, b, a², ab, b² (computed in f64,
-    /// rounded to f32).
+    /// The sub-source (index into the source's offsets) of each slot.
+    order: Vec<usize>,
+    /// Per vector of 8 slots: a, b, a², ab, b² (computed in f64, rounded
+    /// to f32).
     m32: Vec<[f32x8; 5]>,
 }
 
 impl DiscPattern {
     pub(super) fn new(offsets: &[[f64; 2]]) -> DiscPattern {
         let n = offsets.len();
+        let order = cells_of_eight(offsets);
         let len = n.div_ceil(64) * 64;
         let mut flat = vec![[0.0f64; 5]; len];
-        for (x, &[a, b]) in flat.iter_mut().zip(offsets) {
+        for (x, &i) in flat.iter_mut().zip(&order) {
+            let [a, b] = offsets[i];
             *x = [a, b, a * a, a * b, b * b];
         }
         let m32 = flat
             .chunks_exact(LANES)
             .map(|c| std::array::from_fn(|j| f32x8::new(std::array::from_fn(|l| c[l][j] as f32))))
             .collect();
-        DiscPattern { n, m32 }
+        DiscPattern { n, order, m32 }
+    }
+
+    /// The sub-source in slot `slot` (< the number of sub-sources).
+    pub(super) fn index(&self, slot: usize) -> usize {
+        self.order[slot]
     }
 
     /// Words of 64 sub-sources.
@@ -121,6 +138,35 @@ impl DiscPattern {
             (1u64 << bits) - 1
         }
     }
+}
+
+/// The sub-sources in cells of eight neighbours: the points are halved
+/// again and again across their wider extent (a k-d split, cut at a
+/// multiple of eight), so that every run of eight in the result, but
+/// perhaps the last, is one compact cell. Deterministic (ties by index).
+fn cells_of_eight(offsets: &[[f64; 2]]) -> Vec<usize> {
+    fn split(idx: &mut [usize], offsets: &[[f64; 2]]) {
+        if idx.len() <= LANES {
+            return;
+        }
+        let extent = |k: usize| {
+            let (lo, hi) = idx
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &i| {
+                    (lo.min(offsets[i][k]), hi.max(offsets[i][k]))
+                });
+            hi - lo
+        };
+        let k = if extent(0) >= extent(1) { 0 } else { 1 };
+        idx.sort_by(|&i, &j| offsets[i][k].total_cmp(&offsets[j][k]).then(i.cmp(&j)));
+        let half = idx.len().div_ceil(LANES) / 2 * LANES;
+        let (a, b) = idx.split_at_mut(half);
+        split(a, offsets);
+        split(b, offsets);
+    }
+    let mut idx: Vec<usize> = (0..offsets.len()).collect();
+    split(&mut idx, offsets);
+    idx
 }
 
 /// The disc as seen from one receiving point.
@@ -210,7 +256,9 @@ struct Heights {
 
 /// Classify every sub-source of the disc against one solid. Sets in
 /// `hidden` the sub-sources the solid certainly hides and in `unsure` those
-/// that need the exact test; the rest are certainly clear. Returns false,
+/// that need the exact test; the rest are certainly clear — except that a
+/// vector of eight slots all set in `known` (hidden by an earlier solid) is
+/// skipped, its slots left neither hidden nor unsure. Returns false,
 /// leaving both untouched, when the solid is not a sphere or a vertical
 /// cylinder or the geometry is outside the preconditions (the caller then
 /// uses the general method).
@@ -219,6 +267,7 @@ pub(super) fn classify(
     frame: &Frame,
     ctx: &Context,
     pattern: &DiscPattern,
+    known: &[u64],
     hidden: &mut [u64],
     unsure: &mut [u64],
 ) -> bool {
@@ -257,7 +306,7 @@ pub(super) fn classify(
             };
             // The closest point of a line within r of the centre lies in
             // the bounding box: nothing else to check.
-            run_radial(&radial, pattern, hidden, unsure);
+            run_radial(&radial, pattern, known, hidden, unsure);
         }
         Shape::Cylinder {
             base_m,
@@ -304,15 +353,15 @@ pub(super) fn classify(
                 h: [d0.y, ax.y, bx.y],
             };
             match (base, top) {
-                (false, false) => run_radial(&radial, pattern, hidden, unsure),
+                (false, false) => run_radial(&radial, pattern, known, hidden, unsure),
                 (false, true) => {
-                    run_heights::<false, true>(&radial, &heights, pattern, hidden, unsure)
+                    run_heights::<false, true>(&radial, &heights, pattern, known, hidden, unsure)
                 }
                 (true, false) => {
-                    run_heights::<true, false>(&radial, &heights, pattern, hidden, unsure)
+                    run_heights::<true, false>(&radial, &heights, pattern, known, hidden, unsure)
                 }
                 (true, true) => {
-                    run_heights::<true, true>(&radial, &heights, pattern, hidden, unsure)
+                    run_heights::<true, true>(&radial, &heights, pattern, known, hidden, unsure)
                 }
             }
         }
@@ -326,6 +375,15 @@ pub(super) fn classify(
 /// of it).
 fn away_from_zero_f32(x: f64) -> f32 {
     (x * (1.0 + 1.0e-6)) as f32
+}
+
+/// The bits of one vector in a word.
+const VECTOR: u64 = (1 << LANES) - 1;
+
+/// Whether vector `j` of a word is wholly in `known` (hidden by an earlier
+/// solid): it needs no verdict from this one.
+fn known_vector(known: u64, j: usize) -> bool {
+    (known >> (LANES * j)) & VECTOR == VECTOR
 }
 
 /// Nothing certain: every real sub-source to be tested exactly.
@@ -346,7 +404,13 @@ fn all_unsure(pat: &DiscPattern, hidden: &mut [u64], unsure: &mut [u64]) {
 /// verdicts keep that much room, `slack` = 10⁻⁶ Σ|c_j| > 16ε Σ|c_j|; on a
 /// stage it is a band about a micrometre wide, so it leaves almost nothing
 /// unsure.
-fn run_radial(c: &Radial, pat: &DiscPattern, hidden: &mut [u64], unsure: &mut [u64]) {
+fn run_radial(
+    c: &Radial,
+    pat: &DiscPattern,
+    known: &[u64],
+    hidden: &mut [u64],
+    unsure: &mut [u64],
+) {
     let q = c.clear_poly();
     let slack = 1.0e-6 * q.iter().map(|x| x.abs()).sum::<f64>();
     let [c0, c1, c2, c3, c4, c5] = q.map(|x| f32x8::splat(x as f32));
@@ -367,6 +431,10 @@ fn run_radial(c: &Radial, pat: &DiscPattern, hidden: &mut [u64], unsure: &mut [u
         let valid = pat.valid(wi);
         let (mut cw, mut hw) = (0u64, 0u64);
         for (j, [a, b, aa, ab, bb]) in word.iter().enumerate() {
+            if known_vector(known[wi], j) {
+                cw |= VECTOR << (LANES * j);
+                continue;
+            }
             let p = c0 + c1 * *a + c2 * *b + c3 * *aa + c4 * *ab + c5 * *bb;
             cw |= (p.cmp_gt(clear_above).move_mask() as u64) << (LANES * j);
             hw |= (p.cmp_lt(deep).move_mask() as u64) << (LANES * j);
@@ -394,6 +462,7 @@ fn run_heights<const BASE: bool, const TOP: bool>(
     c: &Radial,
     hgt: &Heights,
     pat: &DiscPattern,
+    known: &[u64],
     hidden: &mut [u64],
     unsure: &mut [u64],
 ) {
@@ -412,6 +481,10 @@ fn run_heights<const BASE: bool, const TOP: bool>(
     for (wi, word) in pat.m32.chunks_exact(PER_WORD).enumerate() {
         let (mut cw, mut hw) = (0u64, 0u64);
         for (j, [a, b, aa, ab, bb]) in word.iter().enumerate() {
+            if known_vector(known[wi], j) {
+                cw |= VECTOR << (LANES * j);
+                continue;
+            }
             let (a, b) = (*a, *b);
             let l = l0 + l1 * a + l2 * b + l3 * *aa + l4 * *ab + l5 * *bb;
             let d = g0 + g1 * a + g2 * b;
@@ -422,8 +495,14 @@ fn run_heights<const BASE: bool, const TOP: bool>(
             let ddy = d * dy;
             let within_in = dy2 * room_in;
             let within_out = f32x8::ZERO - dy2 * room_out;
-            let mut inside = room_in.cmp_gt(t_rad);
             let mut clear = room_out.cmp_gt(t_rad);
+            if clear.move_mask() == VECTOR as i32 {
+                // All eight clear of the infinite cylinder: no cap can
+                // change that.
+                cw |= VECTOR << (LANES * j);
+                continue;
+            }
+            let mut inside = room_in.cmp_gt(t_rad);
             if BASE {
                 let e = ylo * l - ddy;
                 inside &= e.cmp_gt(t_e) | (within_in - e * e).cmp_gt(t_sq_in);
@@ -533,6 +612,39 @@ mod tests {
         }
     }
 
+    /// The slots hold every sub-source once, and the cells of eight are
+    /// compact: far smaller than the disc.
+    #[test]
+    fn cells_of_eight_are_a_compact_permutation() {
+        for n in [1usize, 7, 8, 9, 16, 50, 64, 100, 256] {
+            let offsets = sunflower_disc(n);
+            let order = cells_of_eight(&offsets);
+            let mut seen = order.clone();
+            seen.sort_unstable();
+            assert_eq!(seen, (0..n).collect::<Vec<_>>(), "n = {n}");
+            if n >= 64 {
+                // Mean squared radius of a cell about its centre: a whole
+                // disc's is 1/2; a compact cell of 8 in n is about 4/n.
+                let cells: Vec<f64> = order
+                    .chunks_exact(LANES)
+                    .map(|c| {
+                        let m = c.iter().fold([0.0, 0.0], |m, &i| {
+                            [m[0] + offsets[i][0] / 8.0, m[1] + offsets[i][1] / 8.0]
+                        });
+                        c.iter()
+                            .map(|&i| {
+                                (offsets[i][0] - m[0]).powi(2) + (offsets[i][1] - m[1]).powi(2)
+                            })
+                            .sum::<f64>()
+                            / 8.0
+                    })
+                    .collect();
+                let mean = cells.iter().sum::<f64>() / cells.len() as f64;
+                assert!(mean < 8.0 / n as f64, "n = {n}: {mean}");
+            }
+        }
+    }
+
     /// Every certain verdict is the exact test's verdict, on points of a
     /// wall (z = 0, or a floor y = 0), discs in front of it and spheres
     /// and cylinders placed across the lines of sight, so that most cases
@@ -631,13 +743,31 @@ mod tests {
             let pat = DiscPattern::new(&offsets);
             let mut hidden = vec![0u64; pat.words()];
             let mut unsure = vec![0u64; pat.words()];
-            if !classify(&shape, &frame, &ctx, &pat, &mut hidden, &mut unsure) {
+            // Every fourth case, some vectors count as hidden already.
+            let known: Vec<u64> = (0..pat.words())
+                .map(|_| {
+                    if case % 4 == 3 {
+                        (rng.next() * u64::MAX as f64) as u64
+                    } else {
+                        0
+                    }
+                })
+                .collect();
+            if !classify(&shape, &frame, &ctx, &pat, &known, &mut hidden, &mut unsure) {
                 continue;
             }
             batches += 1;
-            for (i, [a, b]) in offsets.iter().enumerate() {
-                let q = s + radius * (*a * e1 + *b * e2);
-                let bit = |v: &[u64]| v[i / 64] >> (i % 64) & 1 == 1;
+            for slot in 0..offsets.len() {
+                let [a, b] = offsets[pat.index(slot)];
+                let q = s + radius * (a * e1 + b * e2);
+                let bit = |v: &[u64]| v[slot / 64] >> (slot % 64) & 1 == 1;
+                if known_vector(known[slot / 64], slot % 64 / LANES) {
+                    assert!(
+                        !bit(&hidden) && !bit(&unsure),
+                        "case {case}: a known vector was classified"
+                    );
+                    continue;
+                }
                 if bit(&unsure) {
                     unsure_n += 1;
                     continue;
@@ -646,7 +776,7 @@ mod tests {
                 assert_eq!(
                     bit(&hidden),
                     exact,
-                    "case {case}, sub-source {i}: {shape:?} p {p} q {q}"
+                    "case {case}, slot {slot}: {shape:?} p {p} q {q}"
                 );
                 if exact {
                     hidden_n += 1;
