@@ -328,6 +328,25 @@ fn see(src: &Source, p: DVec3, n: DVec3) -> Option<Seen> {
     Some(Seen { r2, cos_t, w, f })
 }
 
+/// `see(src, p, n).map(|s| s.f)`: the same verdict and factor, without
+/// the direction where the factor does not need it (isotropic sources).
+#[inline]
+fn lit_factor(src: &Source, p: DVec3, n: DVec3) -> Option<f64> {
+    if !matches!(src.distribution, Distribution::Isotropic) {
+        return see(src, p, n).map(|s| s.f);
+    }
+    let to_src = src.position_m - p;
+    let r = to_src.length_squared().sqrt();
+    if r == 0.0 {
+        return None;
+    }
+    let cos_t = to_src.dot(n) / r;
+    if cos_t <= 0.0 {
+        return None;
+    }
+    Some(1.0)
+}
+
 /// A panel: unoccluded light and visibility, with `blocked(i, q)` telling
 /// whether sub-source i at q is hidden. Sums run in sub-source order.
 #[inline]
@@ -1139,9 +1158,9 @@ impl<'a> Walker<'a> {
                     lit: false,
                     f: 0.0,
                 };
-                if let Some(seen) = see(plan.source, p, n) {
+                if let Some(f) = lit_factor(plan.source, p, n) {
                     step.lit = true;
-                    step.f = seen.f;
+                    step.f = f;
                 }
                 steps.push(step);
             }
