@@ -131,11 +131,22 @@ pub fn surface_csv(surface: &Surface, sr: &SurfaceRender) -> String {
     String::from_utf8(out).unwrap_or_default()
 }
 
-/// Rows formatted at a time by [`write_surface_csv`] (in parallel), so that
-/// a large CSV streams through a few megabytes instead of being held whole.
-const CSV_CHUNK_ROWS: usize = 32;
+/// Rows of the CSV formatted as one block, into one reusable buffer: about
+/// 256 KB of text (a few rows of a large surface, many of a small one).
+const CSV_BLOCK_BYTES: usize = 1 << 18;
 
-/// Write the CSV of [`surface_csv`] to `w`, a chunk of rows at a time.
+/// Blocks formatted at a time by [`write_surface_csv`] (in parallel) while
+/// the blocks before them are written, so that a large CSV streams through
+/// a few megabytes instead of being held whole.
+const CSV_WINDOW_BLOCKS: usize = 8;
+
+/// Write the CSV of [`surface_csv`] to `w`.
+///
+/// The text is formatted a window of blocks at a time, in parallel, into
+/// buffers that are reused from window to window; while one window is
+/// written to `w` (on the calling thread), the next is being formatted.
+/// Each block reaches `w` in one `write_all` of about 256 KB, so `w`
+/// needs no buffering of its own.
 ///
 /// # Errors
 /// Whatever `w` returns.
@@ -145,92 +156,204 @@ pub fn write_surface_csv(
     w: &mut dyn std::io::Write,
 ) -> std::io::Result<()> {
     use rayon::prelude::*;
-    const NAMES: [&str; 3] = ["x_m", "y_m", "z_m"];
-    let axes: Vec<usize> = match (world_axis(surface.u), world_axis(surface.v)) {
-        (Some(a), Some(b)) => {
-            let mut v = vec![a, b];
-            v.sort_unstable();
-            v
-        }
-        _ => vec![0, 1, 2],
+    let rows = CsvRows::new(surface, sr);
+    w.write_all(rows.header.as_bytes())?;
+    let row_bytes = rows.max_row_bytes();
+    let per_block = (CSV_BLOCK_BYTES / row_bytes.max(1)).max(1);
+    let per_window = per_block * CSV_WINDOW_BLOCKS;
+    // The blocks of the window that starts at row `first`, into `bufs`
+    // (one buffer and the length of its text per block).
+    let format = |bufs: &mut Vec<(Vec<u8>, usize)>, first: usize| {
+        let last = (first + per_window).min(sr.ny);
+        let blocks = (last - first).div_ceil(per_block);
+        bufs.resize_with(blocks, Default::default);
+        bufs.par_iter_mut().enumerate().for_each(|(b, (buf, len))| {
+            let start = first + b * per_block;
+            let end = (start + per_block).min(last);
+            // Room for the longest text the rows can take (zeroed once:
+            // the buffers are reused from window to window).
+            let room = (end - start) * row_bytes;
+            if buf.len() < room {
+                buf.resize(room, 0);
+            }
+            *len = (start..end).fold(0, |at, r| rows.write_row(r, buf, at));
+        });
     };
-    let mut head = String::new();
-    for &k in &axes {
-        head.push_str(NAMES[k]);
-        head.push(',');
-    }
-    head.push_str("r,g,b\n");
-    // Coordinates to 0.01 mm (pixel centres are exact to that), formatted once
-    // per row and per column where the axis follows only one of them.
-    let fmt = |v: f64| {
-        let v = (v * 1e5).round() / 1e5;
-        ryu::Buffer::new()
-            .format(if v == 0.0 { 0.0 } else { v })
-            .to_string()
-    };
-    let aligned = axes.len() == 2;
-    let along_u = |k: usize| world_axis(surface.u) == Some(k);
-    let col_txt: Vec<String> = (0..sr.nx)
-        .map(|c| {
-            let p = surface.pixel_centre(0, c);
-            axes.iter()
-                .filter(|&&k| aligned && along_u(k))
-                .map(|&k| fmt(p[k]))
-                .collect::<Vec<_>>()
-                .join(",")
-        })
-        .collect();
-    let row_txt: Vec<String> = (0..sr.ny)
-        .map(|r| {
-            let p = surface.pixel_centre(r, 0);
-            axes.iter()
-                .filter(|&&k| aligned && !along_u(k))
-                .map(|&k| fmt(p[k]))
-                .collect::<Vec<_>>()
-                .join(",")
-        })
-        .collect();
-    let u_first = aligned && along_u(axes[0]);
-    let row = |r: usize| -> String {
-        let mut s = String::with_capacity(sr.nx * 48);
-        let mut buf = ShortestF32::new();
-        for (c, ctxt) in col_txt.iter().enumerate() {
-            if aligned {
-                let (a, b) = if u_first {
-                    (ctxt, &row_txt[r])
-                } else {
-                    (&row_txt[r], ctxt)
-                };
-                s.push_str(a);
-                s.push(',');
-                s.push_str(b);
-                s.push(',');
+    let mut ready = Vec::new();
+    let mut next = Vec::new();
+    format(&mut ready, 0);
+    let mut first = per_window;
+    while !ready.is_empty() {
+        let written = rayon::in_place_scope(|s| {
+            if first < sr.ny {
+                let next = &mut next;
+                s.spawn(move |_| format(next, first));
             } else {
-                let p = surface.pixel_centre(r, c);
-                for &k in &axes {
-                    s.push_str(&fmt(p[k]));
-                    s.push(',');
-                }
+                next.clear();
             }
-            let i = 3 * (r * sr.nx + c);
-            for ch in 0..3 {
-                s.push_str(buf.format(sr.rgb[i + ch]));
-                s.push(if ch == 2 { '\n' } else { ',' });
-            }
-        }
-        s
-    };
-    w.write_all(head.as_bytes())?;
-    let mut start = 0;
-    while start < sr.ny {
-        let end = (start + CSV_CHUNK_ROWS).min(sr.ny);
-        let chunk: Vec<String> = (start..end).into_par_iter().map(row).collect();
-        for line in chunk {
-            w.write_all(line.as_bytes())?;
-        }
-        start = end;
+            ready
+                .iter()
+                .try_for_each(|(buf, len)| w.write_all(&buf[..*len]))
+        });
+        written?;
+        std::mem::swap(&mut ready, &mut next);
+        first += per_window;
     }
     Ok(())
+}
+
+/// What [`write_surface_csv`] needs to write any row of the CSV: the header,
+/// and the coordinates as text, formatted once per column and per row when
+/// the surface is axis-aligned.
+struct CsvRows<'a> {
+    surface: &'a Surface,
+    sr: &'a SurfaceRender,
+    /// World axes of the coordinate columns, in order.
+    axes: Vec<usize>,
+    /// `x_m,y_m,r,g,b` and the like, with its newline.
+    header: String,
+    /// For an axis-aligned surface, each pixel's line starts with
+    /// `first[i]` and `second[j]` (each with its comma), where (i, j) is
+    /// (column, row) when u's axis comes first and (row, column) otherwise:
+    /// the coordinate along u is the same down a column, the one along v
+    /// the same along a row. Both are empty for any other surface, whose
+    /// pixels' coordinates are formatted one by one.
+    first: Vec<Vec<u8>>,
+    second: Vec<Vec<u8>>,
+    /// Whether `first` is indexed by column.
+    u_first: bool,
+}
+
+impl<'a> CsvRows<'a> {
+    fn new(surface: &'a Surface, sr: &'a SurfaceRender) -> Self {
+        const NAMES: [&str; 3] = ["x_m", "y_m", "z_m"];
+        let axes: Vec<usize> = match (world_axis(surface.u), world_axis(surface.v)) {
+            (Some(a), Some(b)) => {
+                let mut v = vec![a, b];
+                v.sort_unstable();
+                v
+            }
+            _ => vec![0, 1, 2],
+        };
+        let mut header = String::new();
+        for &k in &axes {
+            header.push_str(NAMES[k]);
+            header.push(',');
+        }
+        header.push_str("r,g,b\n");
+        let aligned = axes.len() == 2;
+        let along_u = |k: usize| world_axis(surface.u) == Some(k);
+        // The coordinates of `p` on the axes along u (or not), joined by
+        // commas, and a comma.
+        let text = |p: glam::DVec3, on_u: bool| -> Vec<u8> {
+            let mut t = Vec::new();
+            for (n, &k) in axes.iter().filter(|&&k| along_u(k) == on_u).enumerate() {
+                if n > 0 {
+                    t.push(b',');
+                }
+                push_coordinate(p[k], &mut t);
+            }
+            t.push(b',');
+            t
+        };
+        let (mut first, mut second) = (Vec::new(), Vec::new());
+        let u_first = aligned && along_u(axes[0]);
+        if aligned {
+            let cols = (0..sr.nx).map(|c| text(surface.pixel_centre(0, c), true));
+            let rows = (0..sr.ny).map(|r| text(surface.pixel_centre(r, 0), false));
+            (first, second) = if u_first {
+                (cols.collect(), rows.collect())
+            } else {
+                (rows.collect(), cols.collect())
+            };
+        }
+        CsvRows {
+            surface,
+            sr,
+            axes,
+            header,
+            first,
+            second,
+            u_first,
+        }
+    }
+
+    /// The most bytes a row can take: [`Self::write_row`] needs that much
+    /// room after where it starts.
+    fn max_row_bytes(&self) -> usize {
+        let longest = |t: &[Vec<u8>]| t.iter().map(Vec::len).max().unwrap_or(0);
+        // The coordinates, then three values, each of at most
+        // `MAX_NUMBER` bytes and its separator.
+        let coords = if self.first.is_empty() {
+            (MAX_NUMBER + 1) * self.axes.len()
+        } else {
+            longest(&self.first) + longest(&self.second)
+        };
+        self.sr.nx * (coords + 3 * (MAX_NUMBER + 1))
+    }
+
+    /// Write the lines of row `r` (one per pixel) into `buf` from `at` on,
+    /// and return where they end. `buf` must have [`Self::max_row_bytes`]
+    /// of room from `at`.
+    fn write_row(&self, r: usize, buf: &mut [u8], at: usize) -> usize {
+        let nx = self.sr.nx;
+        let mut num = ShortestF32::new();
+        let mut coords = ryu::Buffer::new();
+        let mut at = at;
+        let rgb = &self.sr.rgb[3 * r * nx..3 * (r + 1) * nx];
+        for (c, px) in rgb.chunks_exact(3).enumerate() {
+            if self.first.is_empty() {
+                let p = self.surface.pixel_centre(r, c);
+                for &k in &self.axes {
+                    at = put(buf, at, coords.format(coordinate(p[k])).as_bytes());
+                    buf[at] = b',';
+                    at += 1;
+                }
+            } else {
+                let (i, j) = if self.u_first { (c, r) } else { (r, c) };
+                at = put(buf, at, &self.first[i]);
+                at = put(buf, at, &self.second[j]);
+            }
+            for (&x, end) in px.iter().zip([b',', b',', b'\n']) {
+                at = put(buf, at, num.format(x).as_bytes());
+                buf[at] = end;
+                at += 1;
+            }
+        }
+        at
+    }
+}
+
+/// The longest number [`write_surface_csv`] writes: ryu's and zmij's
+/// buffers hold 24 bytes.
+const MAX_NUMBER: usize = 24;
+
+/// Copy `s` into `buf` at `at` and return where it ends. The short texts
+/// of the CSV (numbers, coordinates) go as two overlapping 8-byte copies,
+/// which cost a few instructions instead of a call to `memcpy`.
+#[inline]
+fn put(buf: &mut [u8], at: usize, s: &[u8]) -> usize {
+    let n = s.len();
+    if (8..=16).contains(&n) {
+        buf[at..at + 8].copy_from_slice(&s[..8]);
+        buf[at + n - 8..at + n].copy_from_slice(&s[n - 8..]);
+    } else {
+        buf[at..at + n].copy_from_slice(s);
+    }
+    at + n
+}
+
+/// A coordinate as the CSV writes it: metres rounded to 0.01 mm (pixel
+/// centres are exact to that), with no minus sign on zero, for ryu's
+/// shortest round-trip text.
+fn coordinate(v: f64) -> f64 {
+    let v = (v * 1e5).round() / 1e5;
+    if v == 0.0 { 0.0 } else { v }
+}
+
+/// Append [`coordinate`]`(v)` as text to `out`.
+fn push_coordinate(v: f64, out: &mut Vec<u8>) {
+    out.extend_from_slice(ryu::Buffer::new().format(coordinate(v)).as_bytes());
 }
 
 /// Shortest round-trip text of an `f32`, exactly as `ryu::Buffer::format`
@@ -255,6 +378,7 @@ impl ShortestF32 {
         }
     }
 
+    #[inline]
     fn format(&mut self, x: f32) -> &str {
         // NaN fails the comparison and goes to ryu.
         if x.abs() < Self::ZMIJ_BELOW {
@@ -340,6 +464,89 @@ mod tests {
         let sampled = (0..u32::MAX).step_by(997).map(f32::from_bits);
         for x in specials.into_iter().chain(sampled) {
             assert_eq!(fast.format(x), reference.format(x), "{x:e}");
+        }
+    }
+
+    /// The CSV as it was first written: a `String` per row, one value at a
+    /// time (the reference for the buffered writer).
+    fn csv_reference(surface: &Surface, sr: &SurfaceRender) -> String {
+        let names = ["x_m", "y_m", "z_m"];
+        let axes: Vec<usize> = match (world_axis(surface.u), world_axis(surface.v)) {
+            (Some(a), Some(b)) => {
+                let mut v = vec![a, b];
+                v.sort_unstable();
+                v
+            }
+            _ => vec![0, 1, 2],
+        };
+        let mut out: String = axes.iter().map(|&k| format!("{},", names[k])).collect();
+        out.push_str("r,g,b\n");
+        let fmt = |v: f64| ryu::Buffer::new().format(coordinate(v)).to_string();
+        for r in 0..sr.ny {
+            for c in 0..sr.nx {
+                let p = surface.pixel_centre(r, c);
+                for &k in &axes {
+                    out.push_str(&fmt(p[k]));
+                    out.push(',');
+                }
+                let i = 3 * (r * sr.nx + c);
+                for ch in 0..3 {
+                    out.push_str(ryu::Buffer::new().format(sr.rgb[i + ch]));
+                    out.push(if ch == 2 { '\n' } else { ',' });
+                }
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn csv_equals_the_reference() {
+        use glam::DVec3;
+        let odd = [
+            0.0,
+            -0.0,
+            f32::NAN,
+            f32::INFINITY,
+            1e13,
+            -2.5e20,
+            1e-7,
+            f32::from_bits(1),
+            123_456_790.0,
+        ];
+        // Front wall, side wall (v's axis comes first), tilted panel; the
+        // first spans several windows of blocks.
+        let surfaces = [
+            (DVec3::X, DVec3::Y, 37, 1000),
+            (DVec3::Z, DVec3::Y, 5, 7),
+            (DVec3::X, DVec3::new(0.0, 0.6, 0.8), 9, 4),
+        ];
+        for (u, v, nx, ny) in surfaces {
+            let surface = Surface {
+                label: "s".into(),
+                centre_m: DVec3::new(0.25, 3.0, -1.0),
+                normal: u.cross(v),
+                u,
+                v,
+                width_m: 6.0,
+                height_m: 4.0,
+                nx,
+                ny,
+                reflectance: 0.5,
+            };
+            let rgb = (0..3 * nx * ny)
+                .map(|i| match i % 101 {
+                    k if k < odd.len() => odd[k],
+                    k => (i as f32).sqrt() * 0.137 + k as f32 * 1e-3,
+                })
+                .collect();
+            let sr = SurfaceRender {
+                surface: 0,
+                nx,
+                ny,
+                layers: Vec::new(),
+                rgb,
+            };
+            assert_eq!(surface_csv(&surface, &sr), csv_reference(&surface, &sr));
         }
     }
 
