@@ -98,7 +98,8 @@ pub fn resolve(l: &Loaded) -> Result<Scene> {
         .map_err(|e| anyhow!("{}:{}", l.origin, prefix_location(&e)))
 }
 
-/// Streams the content of one output file.
+/// Streams the content of one output file, unbuffered: it should write in
+/// large pieces.
 type WriteFn<'a> = Box<dyn FnOnce(&mut dyn std::io::Write) -> std::io::Result<()> + 'a>;
 
 /// What goes into one output file.
@@ -167,17 +168,16 @@ impl Staging {
         self.temps.push((tmp.clone(), self.dir.join(name)));
         let written = match content {
             Content::Bytes(bytes) => std::fs::write(&tmp, bytes),
-            Content::Writer(write) => std::fs::File::create(&tmp).and_then(|f| {
-                use std::io::Write;
-                let mut w = std::io::BufWriter::with_capacity(1 << 20, f);
-                write(&mut w)?;
-                w.flush()
-            }),
+            // Straight into the file: the streamed outputs (.npy, CSV) come
+            // in pieces of 64 KB and more, which a buffer would only copy.
+            Content::Writer(write) => std::fs::File::create(&tmp).and_then(|mut f| write(&mut f)),
         };
         written.map_err(|e| anyhow!("cannot write {}: {e}", tmp.display()))
     }
 
-    /// A file streamed by `write`, written now under its temporary name.
+    /// A file streamed by `write`, written now under its temporary name
+    /// (into the file itself, unbuffered: `write` should write large pieces,
+    /// as the .npy and CSV encoders do).
     pub fn write_with(
         &mut self,
         name: &str,
