@@ -389,28 +389,19 @@ impl ShortestF32 {
     }
 }
 
-/// Standard base64 (for data URIs in self-contained SVG and HTML).
+/// Standard base64, with padding (for data URIs in self-contained SVG and
+/// HTML).
 #[must_use]
 pub fn base64(bytes: &[u8]) -> String {
-    const T: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-    let mut out = String::with_capacity(bytes.len().div_ceil(3) * 4);
-    for ch in bytes.chunks(3) {
-        let b = [ch[0], *ch.get(1).unwrap_or(&0), *ch.get(2).unwrap_or(&0)];
-        let n = (u32::from(b[0]) << 16) | (u32::from(b[1]) << 8) | u32::from(b[2]);
-        out.push(T[(n >> 18) as usize & 63] as char);
-        out.push(T[(n >> 12) as usize & 63] as char);
-        out.push(if ch.len() > 1 {
-            T[(n >> 6) as usize & 63] as char
-        } else {
-            '='
-        });
-        out.push(if ch.len() > 2 {
-            T[n as usize & 63] as char
-        } else {
-            '='
-        });
-    }
+    let mut out = String::new();
+    base64_into(bytes, &mut out);
     out
+}
+
+/// [`base64`], appended to `out` (no copy of the text on the way).
+pub fn base64_into(bytes: &[u8], out: &mut String) {
+    use base64::Engine;
+    base64::engine::general_purpose::STANDARD.encode_string(bytes, out);
 }
 
 #[cfg(test)]
@@ -547,6 +538,24 @@ mod tests {
                 rgb,
             };
             assert_eq!(surface_csv(&surface, &sr), csv_reference(&surface, &sr));
+        }
+    }
+
+    #[test]
+    fn base64_is_the_standard_alphabet_with_padding() {
+        const T: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+        let bytes: Vec<u8> = (0..=255u8).chain((0..=255u8).rev().step_by(3)).collect();
+        for n in [0, 1, 2, 3, 100, 254, bytes.len()] {
+            let mut want = String::new();
+            for ch in bytes[..n].chunks(3) {
+                let b = [ch[0], *ch.get(1).unwrap_or(&0), *ch.get(2).unwrap_or(&0)];
+                let v = (u32::from(b[0]) << 16) | (u32::from(b[1]) << 8) | u32::from(b[2]);
+                for (i, shift) in [18, 12, 6, 0].into_iter().enumerate() {
+                    let c = T[(v >> shift) as usize & 63] as char;
+                    want.push(if i <= ch.len() { c } else { '=' });
+                }
+            }
+            assert_eq!(base64(&bytes[..n]), want);
         }
     }
 

@@ -549,9 +549,10 @@ fn surface_panel(
     );
     let _ = write!(
         svg,
-        r#"<image x="{x0:.1}" y="{y0:.1}" width="{iw:.1}" height="{ih:.1}" preserveAspectRatio="none" style="image-rendering:pixelated" href="data:image/png;base64,{}"/>"#,
-        crate::encode::base64(png)
+        r#"<image x="{x0:.1}" y="{y0:.1}" width="{iw:.1}" height="{ih:.1}" preserveAspectRatio="none" style="image-rendering:pixelated" href="data:image/png;base64,"#
     );
+    crate::encode::base64_into(png, svg);
+    svg.push_str(r#""/>"#);
     let _ = write!(
         svg,
         r##"<rect x="{x0:.1}" y="{y0:.1}" width="{iw:.1}" height="{ih:.1}" fill="none" stroke="#333"/>"##
@@ -580,11 +581,13 @@ fn surface_panel(
     // Where the display saturates (some channel ≥ 0.98 after tonemapping),
     // brightness differences are hidden: outline those pixels in red.
     let exposure = scene.settings.exposure;
+    // The largest channel of each pixel (NaN ignored, at least 0: the
+    // order of the comparisons changes nothing), tonemapped.
     let sat: Vec<f32> = sr
         .rgb
         .chunks_exact(3)
         .map(|c| {
-            let m = c.iter().copied().fold(0.0f32, f32::max);
+            let m = c[0].max(c[1]).max(c[2]).max(0.0);
             crate::tonemap::reinhard(f64::from(m) * exposure) as f32
         })
         .collect();
