@@ -39,13 +39,18 @@ pub fn surface_png(sr: &SurfaceRender, exposure: f64) -> Result<Vec<u8>, String>
     use rayon::prelude::*;
     // Tonemapping and the sRGB look-up cost more than the compression:
     // done in parallel (each byte depends only on its own value).
+    // Pieces of 16 Ki values each go through a plain loop (no per-value
+    // work of the parallel iterator).
+    const PIECE: usize = 1 << 14;
     let lut = crate::tonemap::Srgb8::get();
-    let px: Vec<u8> = sr
-        .rgb
-        .par_iter()
-        .with_min_len(1 << 14)
-        .map(|&x| lut.code(crate::tonemap::reinhard(f64::from(x) * exposure) as f32))
-        .collect();
+    let mut px = vec![0u8; sr.rgb.len()];
+    px.par_chunks_mut(PIECE)
+        .zip(sr.rgb.par_chunks(PIECE))
+        .for_each(|(out, rgb)| {
+            for (o, &x) in out.iter_mut().zip(rgb) {
+                *o = lut.code(crate::tonemap::reinhard(f64::from(x) * exposure) as f32);
+            }
+        });
     png_rgb8(&px, sr.nx, sr.ny)
 }
 
