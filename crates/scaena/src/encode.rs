@@ -136,8 +136,10 @@ pub fn surface_csv(surface: &Surface, sr: &SurfaceRender) -> String {
     String::from_utf8(out).unwrap_or_default()
 }
 
-/// Rows of the CSV formatted as one block, into one reusable buffer: about
-/// 256 KB of text (a few rows of a large surface, many of a small one).
+/// Room for the rows of the CSV formatted as one block, into one reusable
+/// buffer: as many rows as their longest possible text fits in 256 KB (a
+/// few rows of a large surface, many of a small one; the text itself is
+/// usually about half that).
 const CSV_BLOCK_BYTES: usize = 1 << 18;
 
 /// Blocks formatted at a time by [`write_surface_csv`] (in parallel) while
@@ -150,8 +152,9 @@ const CSV_WINDOW_BLOCKS: usize = 8;
 /// The text is formatted a window of blocks at a time, in parallel, into
 /// buffers that are reused from window to window; while one window is
 /// written to `w` (on the calling thread), the next is being formatted.
-/// Each block reaches `w` in one `write_all` of about 256 KB, so `w`
-/// needs no buffering of its own.
+/// Each block reaches `w` in one `write_all` of up to 256 KB (about
+/// 100 KB for a surface 800 pixels wide), so `w` needs no buffering of its
+/// own.
 ///
 /// # Errors
 /// Whatever `w` returns.
