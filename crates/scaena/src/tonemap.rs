@@ -12,6 +12,11 @@ pub fn reinhard(x: f64) -> f64 {
     if x > 0.0 { x / (1.0 + x) } else { 0.0 }
 }
 
+/// Pixels a block of [`Tonemapped::for_each_block`]: enough to make the
+/// per-block work negligible, few enough for a block's channels (and what
+/// callers derive from them) to stay in the first-level cache.
+pub const BLOCK: usize = 1024;
+
 /// A linear RGB image seen through per-channel Reinhard tonemapping,
 /// computed pixel by pixel on demand (no copy of the image is made).
 #[derive(Debug, Clone, Copy)]
@@ -32,6 +37,31 @@ impl Tonemapped<'_> {
     pub fn at(&self, i: usize) -> [f32; 3] {
         let c = &self.rgb[3 * i..3 * i + 3];
         [0, 1, 2].map(|k| reinhard(f64::from(c[k]) * self.exposure) as f32)
+    }
+
+    /// The tonemapped channels of pixels `first..`, as many as `out` holds
+    /// (three values a pixel), each as [`Self::at`] computes it, in a loop
+    /// the compiler can vectorise. Values past the end of the image are
+    /// left as they are.
+    pub fn fill(&self, first: usize, out: &mut [f32]) {
+        let rgb = self.rgb.get(3 * first..).unwrap_or(&[]);
+        for (o, &x) in out.iter_mut().zip(rgb) {
+            *o = reinhard(f64::from(x) * self.exposure) as f32;
+        }
+    }
+
+    /// Walk the image [`BLOCK`] pixels at a time, tonemapped once:
+    /// `f(first, rgb, tone)` gets the block's first pixel and its linear and
+    /// tonemapped channels (three values a pixel each), blocks in order.
+    pub fn for_each_block(&self, mut f: impl FnMut(usize, &[f32], &[f32])) {
+        let n = self.pixels();
+        let mut tone = vec![0.0f32; 3 * BLOCK.min(n)];
+        for first in (0..n).step_by(BLOCK) {
+            let end = (first + BLOCK).min(n);
+            let tone = &mut tone[..3 * (end - first)];
+            self.fill(first, tone);
+            f(first, &self.rgb[3 * first..3 * end], tone);
+        }
     }
 
     /// Rec. 709 luminance of the tonemapped pixel `i`.

@@ -75,10 +75,9 @@ pub fn measure(scene: &Scene, sr: &SurfaceRender, y: &[f32]) -> Contrast {
 }
 
 /// [`measure`] given the pixels in some source's shadow
-/// ([`super::shadows::shadow_union`]), which the analysis computes once.
+/// ([`super::shadows::shadow_union`]).
 #[must_use]
 pub fn measure_in(scene: &Scene, y: &[f32], in_shadow: &[bool]) -> Contrast {
-    let n = y.len();
     let st = statistics(y);
     // The extremes of the tonemapped luminance, without keeping the image.
     let (mut tmin, mut tmax) = (f64::INFINITY, f64::NEG_INFINITY);
@@ -87,35 +86,156 @@ pub fn measure_in(scene: &Scene, y: &[f32], in_shadow: &[bool]) -> Contrast {
         tmin = tmin.min(t);
         tmax = tmax.max(t);
     }
-    let (mut ls, mut ln, mut ss, mut sn) = (0.0, 0usize, 0.0, 0usize);
-    let (mut lmin, mut lmax) = (f64::INFINITY, 0.0f64);
-    for (i, &yv) in y.iter().enumerate().take(n) {
-        if in_shadow[i] {
-            ss += f64::from(yv);
-            sn += 1;
+    let mut split = Split::new();
+    for (&yv, &shadow) in y.iter().zip(in_shadow) {
+        split.add(yv, shadow);
+    }
+    split.contrast(&st, [tmin, tmax], y.len())
+}
+
+/// Illuminance Y of one RGB pixel, as `SurfaceRender::illuminance` computes
+/// it.
+fn illuminance_of(c: &[f32]) -> f32 {
+    0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2]
+}
+
+/// What one pass over a surface's RGB irradiance finds: the total light,
+/// the statistics of the illuminance Y and the extremes of its tonemapped
+/// value — all that the analysis needs of Y except the split by shadow
+/// ([`measure_light`]), so that Y never has to be kept as an image.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Light {
+    /// Σ (R + G + B) over the pixels, in order (as `.sum()` adds it).
+    pub total: f64,
+    /// [`statistics`] of Y.
+    pub statistics: Statistics,
+    /// Smallest and largest Reinhard-tonemapped Y (exposed).
+    pub tonemapped: [f64; 2],
+    /// Number of pixels.
+    pub pixels: usize,
+}
+
+impl Light {
+    /// One pass over `rgb` (3 values a pixel) with the scene's exposure:
+    /// the same sums, in the same order, as `.sum()` over `rgb`,
+    /// [`statistics`] of `SurfaceRender::illuminance` and the extremes in
+    /// [`measure_in`].
+    #[must_use]
+    pub fn measure(rgb: &[f32], exposure: f64) -> Light {
+        let pixels = rgb.chunks_exact(3);
+        let rest = pixels.remainder();
+        let n = pixels.len();
+        let start = super::shadows::sum_start();
+        let (mut total, mut ysum) = (start, start);
+        let (mut ymin, mut ymax) = (f32::INFINITY, f32::NEG_INFINITY);
+        let (mut tmin, mut tmax) = (f64::INFINITY, f64::NEG_INFINITY);
+        for c in pixels {
+            total += f64::from(c[0]);
+            total += f64::from(c[1]);
+            total += f64::from(c[2]);
+            let y = illuminance_of(c);
+            ysum += f64::from(y);
+            ymin = ymin.min(y);
+            ymax = ymax.max(y);
+            let t = crate::tonemap::reinhard(f64::from(y) * exposure);
+            tmin = tmin.min(t);
+            tmax = tmax.max(t);
+        }
+        for &x in rest {
+            total += f64::from(x);
+        }
+        let statistics = if n == 0 {
+            statistics(&[])
         } else {
-            ls += f64::from(yv);
-            ln += 1;
-            lmin = lmin.min(f64::from(yv));
-            lmax = lmax.max(f64::from(yv));
+            let avg = ysum / n as f64;
+            Statistics {
+                min: f64::from(ymin),
+                avg,
+                max: f64::from(ymax),
+                uniformity_u0: (avg > 0.0).then(|| f64::from(ymin) / avg),
+            }
+        };
+        Light {
+            total,
+            statistics,
+            tonemapped: [tmin, tmax],
+            pixels: n,
         }
     }
-    let lit_over_shadow = if ln > 0 && sn > 0 {
-        ratio(ls / ln as f64, ss / sn as f64)
-    } else {
-        None
-    };
-    Contrast {
-        tonemapped_max_over_min: if n > 0 { ratio(tmax, tmin) } else { None },
-        max_over_min: ratio(st.max, st.min),
-        lit_over_shadow,
-        lit_max_over_min: if ln > 0 { ratio(lmax, lmin) } else { None },
-        uniformity_u0: st.uniformity_u0,
-        michelson_tonemapped: if n > 0 {
-            ratio(tmax - tmin, tmax + tmin)
+}
+
+/// [`measure_in`] from the [`Light`] of `rgb` and the layers' classes
+/// combined ([`super::shadows::combine`]), whose
+/// [`super::shadows::SHADOW`] bit marks the union of shadows.
+#[must_use]
+pub fn measure_light(light: &Light, rgb: &[f32], all: &[u8]) -> Contrast {
+    let mut split = Split::new();
+    for (c, &k) in rgb.chunks_exact(3).zip(all) {
+        split.add(illuminance_of(c), k & super::shadows::SHADOW != 0);
+    }
+    split.contrast(&light.statistics, light.tonemapped, light.pixels)
+}
+
+/// The illuminance summed, counted and bounded apart in and out of shadow.
+struct Split {
+    lit_sum: f64,
+    lit_n: usize,
+    shadow_sum: f64,
+    shadow_n: usize,
+    lit_min: f64,
+    lit_max: f64,
+}
+
+impl Split {
+    fn new() -> Self {
+        Split {
+            lit_sum: 0.0,
+            lit_n: 0,
+            shadow_sum: 0.0,
+            shadow_n: 0,
+            lit_min: f64::INFINITY,
+            lit_max: 0.0,
+        }
+    }
+
+    fn add(&mut self, y: f32, in_shadow: bool) {
+        let y = f64::from(y);
+        if in_shadow {
+            self.shadow_sum += y;
+            self.shadow_n += 1;
+        } else {
+            self.lit_sum += y;
+            self.lit_n += 1;
+            self.lit_min = self.lit_min.min(y);
+            self.lit_max = self.lit_max.max(y);
+        }
+    }
+
+    /// The ratios, with the statistics of Y, the extremes of the
+    /// tonemapped Y and the number of pixels `n`.
+    fn contrast(&self, st: &Statistics, [tmin, tmax]: [f64; 2], n: usize) -> Contrast {
+        let (ln, sn) = (self.lit_n, self.shadow_n);
+        let lit_over_shadow = if ln > 0 && sn > 0 {
+            ratio(self.lit_sum / ln as f64, self.shadow_sum / sn as f64)
         } else {
             None
-        },
+        };
+        Contrast {
+            tonemapped_max_over_min: if n > 0 { ratio(tmax, tmin) } else { None },
+            max_over_min: ratio(st.max, st.min),
+            lit_over_shadow,
+            lit_max_over_min: if ln > 0 {
+                ratio(self.lit_max, self.lit_min)
+            } else {
+                None
+            },
+            uniformity_u0: st.uniformity_u0,
+            michelson_tonemapped: if n > 0 {
+                ratio(tmax - tmin, tmax + tmin)
+            } else {
+                None
+            },
+        }
     }
 }
 
@@ -139,37 +259,76 @@ pub struct Clipping {
 #[must_use]
 pub fn clipping(rgb: &[f32], tone: &crate::tonemap::Tonemapped, exposure: f64) -> Clipping {
     let n = rgb.len() / 3;
-    if n == 0 {
-        return Clipping {
-            compressed_fraction: 0.0,
-            saturated_fraction: 0.0,
-            png_clipped_fraction: 0.0,
-            flagged: false,
-        };
+    let mut counts = ClippingCounts::new(exposure);
+    let mut t = vec![0.0f32; 3 * crate::tonemap::BLOCK];
+    for first in (0..n).step_by(crate::tonemap::BLOCK) {
+        let end = (first + crate::tonemap::BLOCK).min(n);
+        let t = &mut t[..3 * (end - first)];
+        tone.fill(first, t);
+        counts.add(&rgb[3 * first..3 * end], t);
     }
-    let mut comp = 0;
-    let mut sat = 0;
-    let mut clip = 0;
-    // The 8-bit code rounds to 255 from this tonemapped value on.
-    let clip_at = crate::colour::srgb_decode(254.5 / 255.0) as f32;
-    for i in 0..n {
-        let e = &rgb[3 * i..3 * i + 3];
-        let t = tone.at(i);
-        if e.iter().any(|&x| f64::from(x) * exposure > 1.0) {
-            comp += 1;
-        }
-        if t.iter().any(|&x| x >= 0.98) {
-            sat += 1;
-        }
-        if t.iter().any(|&x| x >= clip_at) {
-            clip += 1;
+    counts.finish()
+}
+
+/// The counts behind [`clipping`], added up a block of pixels at a time
+/// (see `Tonemapped::for_each_block`).
+#[derive(Debug, Clone)]
+pub struct ClippingCounts {
+    exposure: f64,
+    /// The 8-bit code rounds to 255 from this tonemapped value on.
+    clip_at: f32,
+    pixels: usize,
+    compressed: usize,
+    saturated: usize,
+    clipped: usize,
+}
+
+impl ClippingCounts {
+    /// No pixels yet; `exposure` multiplies the irradiance.
+    #[must_use]
+    pub fn new(exposure: f64) -> Self {
+        ClippingCounts {
+            exposure,
+            clip_at: crate::colour::srgb_decode(254.5 / 255.0) as f32,
+            pixels: 0,
+            compressed: 0,
+            saturated: 0,
+            clipped: 0,
         }
     }
-    let f = |k: usize| k as f64 / n as f64;
-    Clipping {
-        compressed_fraction: f(comp),
-        saturated_fraction: f(sat),
-        png_clipped_fraction: f(clip),
-        flagged: sat > 0 || clip > 0,
+
+    /// Count the pixels of `rgb` (linear irradiance) whose tonemapped
+    /// channels are `tone` (three values a pixel each).
+    pub fn add(&mut self, rgb: &[f32], tone: &[f32]) {
+        let exposure = self.exposure;
+        let over = |x: f32| f64::from(x) * exposure > 1.0;
+        for (e, t) in rgb.chunks_exact(3).zip(tone.chunks_exact(3)) {
+            self.compressed += usize::from(over(e[0]) | over(e[1]) | over(e[2]));
+            self.saturated += usize::from((t[0] >= 0.98) | (t[1] >= 0.98) | (t[2] >= 0.98));
+            let clip = self.clip_at;
+            self.clipped += usize::from((t[0] >= clip) | (t[1] >= clip) | (t[2] >= clip));
+            self.pixels += 1;
+        }
+    }
+
+    /// The fractions.
+    #[must_use]
+    pub fn finish(&self) -> Clipping {
+        let n = self.pixels;
+        if n == 0 {
+            return Clipping {
+                compressed_fraction: 0.0,
+                saturated_fraction: 0.0,
+                png_clipped_fraction: 0.0,
+                flagged: false,
+            };
+        }
+        let f = |k: usize| k as f64 / n as f64;
+        Clipping {
+            compressed_fraction: f(self.compressed),
+            saturated_fraction: f(self.saturated),
+            png_clipped_fraction: f(self.clipped),
+            flagged: self.saturated > 0 || self.clipped > 0,
+        }
     }
 }

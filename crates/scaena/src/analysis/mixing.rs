@@ -78,6 +78,10 @@ trait LayerSet: Clone + Ord {
     fn reset(&mut self);
     /// Put layer `k` in the set.
     fn add(&mut self, k: usize);
+    /// Put layer `k` in the set if `yes` (without a branch where it can).
+    fn add_if(&mut self, k: usize, yes: bool);
+    /// Whether layer `k` is in the set.
+    fn contains(&self, k: usize) -> bool;
     /// Whether the two sets share a layer.
     fn meets(&self, other: &Self) -> bool;
     /// Add the members of `other`.
@@ -95,6 +99,12 @@ impl LayerSet for u64 {
     }
     fn add(&mut self, k: usize) {
         *self |= 1 << k;
+    }
+    fn add_if(&mut self, k: usize, yes: bool) {
+        *self |= u64::from(yes) << k;
+    }
+    fn contains(&self, k: usize) -> bool {
+        self >> k & 1 != 0
     }
     fn meets(&self, other: &Self) -> bool {
         self & other != 0
@@ -116,6 +126,12 @@ impl LayerSet for Vec<u64> {
     }
     fn add(&mut self, k: usize) {
         self[k / 64] |= 1 << (k % 64);
+    }
+    fn add_if(&mut self, k: usize, yes: bool) {
+        self[k / 64] |= u64::from(yes) << (k % 64);
+    }
+    fn contains(&self, k: usize) -> bool {
+        self[k / 64] >> (k % 64) & 1 != 0
     }
     fn meets(&self, other: &Self) -> bool {
         self.iter().zip(other).any(|(a, b)| a & b != 0)
@@ -143,145 +159,255 @@ pub fn measure(
     sr: &SurfaceRender,
     tone: &crate::tonemap::Tonemapped,
 ) -> Mixing {
-    if sr.layers.len() <= 64 {
-        measure_with::<u64>(scene, surface, sr, tone)
-    } else {
-        measure_with::<Vec<u64>>(scene, surface, sr, tone)
+    let mut mixer = Mixer::new(scene, sr);
+    tone.for_each_block(|first, _, t| mixer.add(first, t));
+    mixer.finish(scene, surface, sr)
+}
+
+/// Colour mixing measured a block of pixels at a time, in pixel order
+/// (see `Tonemapped::for_each_block`).
+#[derive(Debug, Clone)]
+pub struct Mixer<'a>(Sets<'a>);
+
+/// A [`Mixer`] for the number of layers: a scene's few sources fit one
+/// machine word.
+#[derive(Debug, Clone)]
+enum Sets<'a> {
+    One(MixerWith<'a, u64>),
+    Many(MixerWith<'a, Vec<u64>>),
+}
+
+impl<'a> Mixer<'a> {
+    /// Nothing seen yet of the surface render `sr`.
+    #[must_use]
+    pub fn new(scene: &Scene, sr: &'a SurfaceRender) -> Self {
+        Mixer(if sr.layers.len() <= 64 {
+            Sets::One(MixerWith::new(scene, sr))
+        } else {
+            Sets::Many(MixerWith::new(scene, sr))
+        })
+    }
+
+    /// The pixels from `first` on, whose tonemapped channels are `tone`
+    /// (three values a pixel); blocks must come in order, one after the
+    /// other.
+    pub fn add(&mut self, first: usize, tone: &[f32]) {
+        match &mut self.0 {
+            Sets::One(m) => m.add(first, tone),
+            Sets::Many(m) => m.add(first, tone),
+        }
+    }
+
+    /// The measures, once every pixel has been added.
+    #[must_use]
+    pub fn finish(self, scene: &Scene, surface: &Surface, sr: &SurfaceRender) -> Mixing {
+        match self.0 {
+            Sets::One(m) => m.finish(scene, surface, sr),
+            Sets::Many(m) => m.finish(scene, surface, sr),
+        }
+    }
+}
+
+/// [`Mixer`] with the sets of significant layers held as `S`.
+#[derive(Debug, Clone)]
+struct MixerWith<'a, S> {
+    layers: &'a [crate::illuminance::SourceLayer],
+    min_share: f64,
+    /// Per layer, the sum of its colour's channels.
+    weight: Vec<f64>,
+    /// Per layer a, the later layers b > a that differ from it in colour: a
+    /// set of layers mixes when the union of these sets over its members
+    /// meets it.
+    differ: Vec<S>,
+    /// Pixels that mix.
+    mixing: usize,
+    /// Zones by their set of significant layers.
+    zones: std::collections::BTreeMap<S, ZoneSum>,
+    /// The run of pixels being added up (see [`Self::add`]).
+    run: Option<(S, usize, [f64; 3])>,
+    /// Per layer, its contribution to each pixel of the block (layer k's
+    /// at k × block length), and per pixel their total.
+    contrib: Vec<f64>,
+    total: Vec<f64>,
+}
+
+impl<'a, S: LayerSet> MixerWith<'a, S> {
+    fn new(scene: &Scene, sr: &'a SurfaceRender) -> Self {
+        let c = &scene.criteria;
+        let nl = sr.layers.len();
+        let chroma: Vec<[f64; 2]> = sr
+            .layers
+            .iter()
+            .map(|l| chromaticity(scene.sources[l.source].colour))
+            .collect();
+        let differ = (0..nl)
+            .map(|a| {
+                let mut set = S::empty(nl);
+                for b in a + 1..nl {
+                    let (p, q) = (chroma[a], chroma[b]);
+                    if (p[0] - q[0]).hypot(p[1] - q[1]) >= c.mixing_min_chroma_distance {
+                        set.add(b);
+                    }
+                }
+                set
+            })
+            .collect();
+        MixerWith {
+            layers: &sr.layers,
+            min_share: c.mixing_min_share,
+            weight: sr
+                .layers
+                .iter()
+                .map(|l| scene.sources[l.source].colour.iter().sum::<f64>())
+                .collect(),
+            differ,
+            mixing: 0,
+            zones: Default::default(),
+            run: None,
+            contrib: Vec::new(),
+            total: Vec::new(),
+        }
+    }
+
+    /// Whether the set of significant layers `set` mixes.
+    fn mixes(&self, set: &S) -> bool {
+        let mut differing = S::empty(self.layers.len());
+        for (k, d) in self.differ.iter().enumerate() {
+            if set.contains(k) {
+                differing.unite(d);
+            }
+        }
+        differing.meets(set)
+    }
+
+    /// Close the current run: add it to its zone (and, if its set mixes,
+    /// its pixels to the mixing ones).
+    fn flush(&mut self) {
+        if let Some((set, count, sum)) = self.run.take() {
+            if self.mixes(&set) {
+                self.mixing += count;
+            }
+            let e = self.zones.entry(set).or_insert((0, [0.0; 3]));
+            e.0 += count;
+            for (a, b) in e.1.iter_mut().zip(sum) {
+                *a += b;
+            }
+        }
+    }
+
+    /// Pixels `first..` with tonemapped channels `tone`.
+    ///
+    /// A pixel takes part when some light reaches it; its significant
+    /// layers bring at least `mixing_min_share` of its light. Neighbouring
+    /// pixels mostly share a set of significant layers, so the pixels of a
+    /// run with one set are added up first and the run then to its zone
+    /// (the order of the sums is that of the pixels, whatever the set's
+    /// representation); whether a set mixes is asked once per run.
+    fn add(&mut self, first: usize, tone: &[f32]) {
+        let m = tone.len() / 3;
+        let nl = self.layers.len();
+        self.contrib.resize(nl * m, 0.0);
+        self.total.clear();
+        self.total.resize(m, 0.0);
+        // Each layer's contribution, SourceLayer::arriving × the colour's
+        // weight, and the total in layer order, as pixel by pixel.
+        for ((l, &w), x) in self
+            .layers
+            .iter()
+            .zip(&self.weight)
+            .zip(self.contrib.chunks_exact_mut(m.max(1)))
+        {
+            let (vs, us) = (
+                &l.visibility[first..first + m],
+                &l.unoccluded[first..first + m],
+            );
+            for (((x, total), &v), &u) in x.iter_mut().zip(&mut self.total).zip(vs).zip(us) {
+                *x = f64::from(v * u) * w;
+                *total += *x;
+            }
+        }
+        let mut sig = S::empty(nl);
+        for (p, t) in tone.chunks_exact(3).enumerate() {
+            let total = self.total[p];
+            if total <= 0.0 {
+                continue;
+            }
+            let least = self.min_share * total;
+            sig.reset();
+            for k in 0..nl {
+                sig.add_if(k, self.contrib[k * m + p] >= least);
+            }
+            let t = [t[0], t[1], t[2]].map(f64::from);
+            match &mut self.run {
+                Some((set, count, sum)) if *set == sig => {
+                    *count += 1;
+                    for (a, b) in sum.iter_mut().zip(t) {
+                        *a += b;
+                    }
+                }
+                _ => {
+                    self.flush();
+                    self.run = Some((sig.clone(), 1, t));
+                }
+            }
+        }
+    }
+
+    fn finish(mut self, scene: &Scene, surface: &Surface, sr: &SurfaceRender) -> Mixing {
+        let c = &scene.criteria;
+        let area = surface.pixel_area_m2();
+        self.flush();
+        let mixing = self.mixing;
+        // In the order of their layer lists, as the zones were always listed
+        // before sorting (it decides between zones of equal area and labels).
+        let mut zones: Vec<(Vec<usize>, ZoneSum)> = self
+            .zones
+            .into_iter()
+            .map(|(set, zone)| (set.members(), zone))
+            .collect();
+        zones.sort_by(|a, b| a.0.cmp(&b.0));
+        let mut zl: Vec<Zone> = zones
+            .into_iter()
+            .map(|(set, (count, sum))| {
+                let mean = sum.map(|s| s / count as f64);
+                let enc = mean.map(|x| (crate::colour::srgb_encode(x) * 255.0).round() as u8);
+                Zone {
+                    sources: set
+                        .iter()
+                        .map(|&k| scene.sources[sr.layers[k].source].label.clone())
+                        .collect(),
+                    area_m2: count as f64 * area,
+                    mean_colour: format!("#{:02x}{:02x}{:02x}", enc[0], enc[1], enc[2]),
+                    hue_name: hue_name(mean).to_string(),
+                }
+            })
+            .collect();
+        zl.sort_by(|a, b| {
+            b.area_m2
+                .total_cmp(&a.area_m2)
+                .then_with(|| a.sources.cmp(&b.sources))
+        });
+        let mixing_area = mixing as f64 * area;
+        Mixing {
+            mixing_area_m2: mixing_area,
+            mixing_pixels: mixing,
+            detected: mixing > 0 && mixing_area + 1e-12 >= c.min_region_area_m2,
+            zones: zl,
+        }
     }
 }
 
 /// [`measure`] with the sets of significant layers held as `S`.
+#[cfg(test)]
 fn measure_with<S: LayerSet>(
     scene: &Scene,
     surface: &Surface,
     sr: &SurfaceRender,
     tone: &crate::tonemap::Tonemapped,
 ) -> Mixing {
-    let c = &scene.criteria;
-    let n = sr.nx * sr.ny;
-    let area = surface.pixel_area_m2();
-    let chroma: Vec<[f64; 2]> = sr
-        .layers
-        .iter()
-        .map(|l| chromaticity(scene.sources[l.source].colour))
-        .collect();
-    let weight: Vec<f64> = sr
-        .layers
-        .iter()
-        .map(|l| scene.sources[l.source].colour.iter().sum::<f64>())
-        .collect();
-    let mut mixing = 0usize;
-    let nl = sr.layers.len();
-    // Per layer a, the later layers b > a that differ from it in colour: a
-    // pixel mixes when the union of these sets over its significant layers
-    // meets its significant layers.
-    let differ: Vec<S> = (0..nl)
-        .map(|a| {
-            let mut set = S::empty(nl);
-            for b in a + 1..nl {
-                let (p, q) = (chroma[a], chroma[b]);
-                if (p[0] - q[0]).hypot(p[1] - q[1]) >= c.mixing_min_chroma_distance {
-                    set.add(b);
-                }
-            }
-            set
-        })
-        .collect();
-    // Zones by their set of significant layers. Neighbouring pixels mostly
-    // share a zone, so the pixels of a run are added up first and the run
-    // then to its zone (the order of the sums is that of the pixels,
-    // whatever the set's representation).
-    let mut zones: std::collections::BTreeMap<S, ZoneSum> = Default::default();
-    let flush = |zones: &mut std::collections::BTreeMap<S, ZoneSum>,
-                 set: S,
-                 count: usize,
-                 sum: [f64; 3]| {
-        let e = zones.entry(set).or_insert((0, [0.0; 3]));
-        e.0 += count;
-        for (a, b) in e.1.iter_mut().zip(sum) {
-            *a += b;
-        }
-    };
-    let mut contrib = vec![0.0f64; nl];
-    let mut sig = S::empty(nl);
-    // The layers that differ in colour from some significant layer.
-    let mut differing = S::empty(nl);
-    let mut last: Option<(S, usize, [f64; 3])> = None;
-    for i in 0..n {
-        let mut total = 0.0;
-        for ((x, l), w) in contrib.iter_mut().zip(&sr.layers).zip(&weight) {
-            *x = f64::from(l.arriving(i)) * w;
-            total += *x;
-        }
-        if total <= 0.0 {
-            continue;
-        }
-        let least = c.mixing_min_share * total;
-        sig.reset();
-        differing.reset();
-        for (k, (&x, d)) in contrib.iter().zip(&differ).enumerate() {
-            if x >= least {
-                sig.add(k);
-                differing.unite(d);
-            }
-        }
-        if differing.meets(&sig) {
-            mixing += 1;
-        }
-        let t = tone.at(i).map(f64::from);
-        match &mut last {
-            Some((set, count, sum)) if *set == sig => {
-                *count += 1;
-                for (a, b) in sum.iter_mut().zip(t) {
-                    *a += b;
-                }
-            }
-            _ => {
-                if let Some((set, count, sum)) = last.take() {
-                    flush(&mut zones, set, count, sum);
-                }
-                last = Some((sig.clone(), 1, t));
-            }
-        }
-    }
-    if let Some((set, count, sum)) = last.take() {
-        flush(&mut zones, set, count, sum);
-    }
-    // In the order of their layer lists, as the zones were always listed
-    // before sorting (it decides between zones of equal area and labels).
-    let mut zones: Vec<(Vec<usize>, ZoneSum)> = zones
-        .into_iter()
-        .map(|(set, zone)| (set.members(), zone))
-        .collect();
-    zones.sort_by(|a, b| a.0.cmp(&b.0));
-    let mut zl: Vec<Zone> = zones
-        .into_iter()
-        .map(|(set, (count, sum))| {
-            let mean = sum.map(|s| s / count as f64);
-            let enc = mean.map(|x| (crate::colour::srgb_encode(x) * 255.0).round() as u8);
-            Zone {
-                sources: set
-                    .iter()
-                    .map(|&k| scene.sources[sr.layers[k].source].label.clone())
-                    .collect(),
-                area_m2: count as f64 * area,
-                mean_colour: format!("#{:02x}{:02x}{:02x}", enc[0], enc[1], enc[2]),
-                hue_name: hue_name(mean).to_string(),
-            }
-        })
-        .collect();
-    zl.sort_by(|a, b| {
-        b.area_m2
-            .total_cmp(&a.area_m2)
-            .then_with(|| a.sources.cmp(&b.sources))
-    });
-    let mixing_area = mixing as f64 * area;
-    Mixing {
-        mixing_area_m2: mixing_area,
-        mixing_pixels: mixing,
-        detected: mixing > 0 && mixing_area + 1e-12 >= c.min_region_area_m2,
-        zones: zl,
-    }
+    let mut mixer = MixerWith::<S>::new(scene, sr);
+    tone.for_each_block(|first, _, t| mixer.add(first, t));
+    mixer.finish(scene, surface, sr)
 }
 
 #[cfg(test)]

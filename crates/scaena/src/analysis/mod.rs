@@ -177,6 +177,23 @@ impl Criteria {
     }
 }
 
+/// The least `f32` at or above `s`: for every `f32` x,
+/// `f64::from(x) < s` exactly when `x < f32_at_least(s)`, and
+/// `f64::from(x) >= s` exactly when `x >= f32_at_least(s)` (NaN: all false).
+/// So a criterion on f64 can be tested on the f32 data as it is.
+fn f32_at_least(s: f64) -> f32 {
+    let f = s as f32;
+    if f64::from(f) < s { f.next_up() } else { f }
+}
+
+/// The greatest `f32` at or below `s`: for every `f32` x,
+/// `f64::from(x) <= s` exactly when `x <= f32_at_most(s)`, and
+/// `f64::from(x) > s` exactly when `x > f32_at_most(s)` (NaN: all false).
+fn f32_at_most(s: f64) -> f32 {
+    let f = s as f32;
+    if f64::from(f) > s { f.next_down() } else { f }
+}
+
 /// Everything measured on one surface.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct SurfaceAnalysis {
@@ -212,51 +229,74 @@ pub struct Analysis {
 }
 
 /// Analyse one surface.
+///
+/// The measures share their passes over the pixels: one over each source's
+/// layer ([`shadows::scan`]), whose classes, combined, give the union of
+/// shadows, the note's blocked pixels and the unlit ones; one over the RGB
+/// irradiance ([`contrast::Light`]); and one over the tonemapped image, a
+/// block at a time, for colour mixing, clipping and the note's display
+/// rules. The two sides run side by side, and so do the measures within.
 #[must_use]
 pub fn analyse_surface(scene: &Scene, surface: &Surface, sr: &SurfaceRender) -> SurfaceAnalysis {
     let c = &scene.criteria;
-    let y = sr.illuminance();
+    let n = sr.nx * sr.ny;
+    let exposure = scene.settings.exposure;
     let tone = crate::tonemap::Tonemapped {
         rgb: &sr.rgb,
-        exposure: scene.settings.exposure,
+        exposure,
     };
-    // The measures are independent of one another: run them side by side.
-    // The shadow union is shared by the shadow summary and the contrast.
-    let ((sources, summary, geometry, contrast), (colour_mixing, (clipping, note_v0_1))) =
-        rayon::join(
-            || {
-                let union = shadows::shadow_union(scene, sr);
-                let ((sources, geometry), (summary, contrast)) = rayon::join(
-                    || {
-                        let sources = shadows::per_source(scene, surface, sr);
-                        let geometry = geometry::explain(scene, surface, &sources);
-                        (sources, geometry)
-                    },
-                    || {
-                        rayon::join(
-                            || shadows::UnionMeasures::measure(scene, surface, sr, &union),
-                            || contrast::measure_in(scene, &y, &union),
-                        )
-                    },
-                );
-                let summary = summary.summary(&sources);
-                (sources, summary, geometry, contrast)
-            },
-            || {
-                rayon::join(
-                    || mixing::measure(scene, surface, sr, &tone),
-                    || {
-                        rayon::join(
-                            || contrast::clipping(&sr.rgb, &tone, scene.settings.exposure),
-                            || note::measure(c, sr, &tone),
-                        )
-                    },
-                )
-            },
-        );
+    let (
+        (sources, summary, geometry, contrast, light, note_regions),
+        (colour_mixing, clipping, display),
+    ) = rayon::join(
+        || {
+            let (scans, light) = rayon::join(
+                || shadows::scan_layers(c, sr),
+                || contrast::Light::measure(&sr.rgb, exposure),
+            );
+            let all = shadows::combine(&scans, n);
+            let ((sources, geometry), (union, (contrast, note_regions))) = rayon::join(
+                || {
+                    let sources =
+                        shadows::per_source_scanned(scene, surface, sr, &scans, light.total);
+                    let geometry = geometry::explain(scene, surface, &sources);
+                    (sources, geometry)
+                },
+                || {
+                    rayon::join(
+                        || shadows::UnionMeasures::measure(scene, surface, sr, &all),
+                        || {
+                            rayon::join(
+                                || contrast::measure_light(&light, &sr.rgb, &all),
+                                || note::shadow_regions(c, &all, sr.nx, sr.ny),
+                            )
+                        },
+                    )
+                },
+            );
+            let summary = union.summary(&sources);
+            (sources, summary, geometry, contrast, light, note_regions)
+        },
+        || {
+            let mut mixer = mixing::Mixer::new(scene, sr);
+            let mut clipping = contrast::ClippingCounts::new(exposure);
+            let mut display = note::Display::new(c, tone.pixels());
+            tone.for_each_block(|first, rgb, t| {
+                mixer.add(first, t);
+                clipping.add(rgb, t);
+                display.add(t);
+            });
+            (
+                mixer.finish(scene, surface, sr),
+                clipping.finish(),
+                display.finish(c, sr.nx, sr.ny),
+            )
+        },
+    );
+    let note_v0_1 = note::assemble(c, note_regions, display, n);
     let criteria = verdict::judge(c, &sources, &colour_mixing, &note_v0_1);
     let (px, py) = surface.pitch_m();
-    let stats = contrast::statistics(&y);
+    let stats = light.statistics;
     let k = surface.reflectance / std::f64::consts::PI;
     let luminance = contrast::Statistics {
         min: stats.min * k,

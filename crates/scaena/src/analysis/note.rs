@@ -14,7 +14,8 @@
 
 use super::Criteria;
 use super::gradient::gradient_band;
-use super::labels::region_sizes_where;
+use super::labels::region_sizes_bits;
+use super::shadows::{BLOCKED, combine, scan_layers};
 use crate::illuminance::SurfaceRender;
 use serde::Serialize;
 
@@ -38,44 +39,106 @@ pub fn measure(
     sr: &SurfaceRender,
     tone: &crate::tonemap::Tonemapped,
 ) -> NoteMeasures {
-    let n = sr.nx * sr.ny;
-    // Source by source over the whole image: one simple loop per layer
-    // instead of a walk over the layers for every pixel.
-    let mut blocked = vec![false; n];
-    for l in &sr.layers {
-        for ((b, &u), &v) in blocked.iter_mut().zip(&l.unoccluded).zip(&l.visibility) {
-            *b |= u > 0.0 && v < 0.5;
-        }
-    }
-    let regions: Vec<usize> = region_sizes_where(sr.nx, sr.ny, false, |i| blocked[i])
+    let all = combine(&scan_layers(c, sr), sr.nx * sr.ny);
+    let regions = shadow_regions(c, &all, sr.nx, sr.ny);
+    let mut display = Display::new(c, tone.pixels());
+    tone.for_each_block(|_, _, t| display.add(t));
+    assemble(c, regions, display.finish(c, sr.nx, sr.ny), sr.nx * sr.ny)
+}
+
+/// The sizes of the note's shadow regions (§9.6), from the layers'
+/// classes combined ([`combine`]), whose [`BLOCKED`] bit marks the pixels
+/// where some source's line of sight is blocked.
+#[must_use]
+pub fn shadow_regions(c: &Criteria, all: &[u8], nx: usize, ny: usize) -> Vec<usize> {
+    region_sizes_bits(all, BLOCKED, nx, ny, false)
         .into_iter()
         .filter(|&k| k >= c.note_min_region_pixels)
-        .collect();
-    // One pass over the tonemapped image: its luminance (for the gradient)
-    // and the pixels with every channel bright enough (colour mixing).
-    let mut mix = 0;
-    let lum: Vec<f32> = (0..tone.pixels())
-        .map(|i| {
-            let t = tone.at(i);
-            if t.iter().all(|&x| f64::from(x) >= c.note_mixing_channel_min) {
-                mix += 1;
-            }
-            crate::tonemap::Tonemapped::luminance_of(t)
-        })
-        .collect();
-    let (band, max_gradient) = gradient_band(
-        &lum,
-        sr.nx,
-        sr.ny,
-        c.note_gradient_low,
-        c.note_gradient_high,
-    );
-    let frac = if n > 0 { band as f64 / n as f64 } else { 0.0 };
+        .collect()
+}
+
+/// The note's rules on the tonemapped image, fed a block of pixels at a
+/// time (see `Tonemapped::for_each_block`): the pixels with every channel
+/// bright enough (colour mixing, §9.8) and the luminance, kept for its
+/// gradient (penumbra, §9.7).
+#[derive(Debug, Clone)]
+pub struct Display {
+    /// `f64::from(t) >= note_mixing_channel_min` exactly when `t >= this`.
+    channel_min: f32,
+    mixing: usize,
+    luminance: Vec<f32>,
+}
+
+/// What [`Display`] finds once the image is done.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DisplayMeasures {
+    /// Pixels whose gradient magnitude lies in the band, and the largest.
+    pub gradient_band: usize,
+    pub max_gradient: f32,
+    /// Pixels with all three channels bright enough.
+    pub mixing: usize,
+}
+
+impl Display {
+    /// Nothing seen yet, of an image of `pixels` pixels.
+    #[must_use]
+    pub fn new(c: &Criteria, pixels: usize) -> Self {
+        Display {
+            channel_min: super::f32_at_least(c.note_mixing_channel_min),
+            mixing: 0,
+            luminance: Vec::with_capacity(pixels),
+        }
+    }
+
+    /// The next pixels' tonemapped channels (three values a pixel).
+    pub fn add(&mut self, tone: &[f32]) {
+        let min = self.channel_min;
+        for t in tone.chunks_exact(3) {
+            self.mixing += usize::from((t[0] >= min) & (t[1] >= min) & (t[2] >= min));
+            self.luminance
+                .push(crate::tonemap::Tonemapped::luminance_of([t[0], t[1], t[2]]));
+        }
+    }
+
+    /// The gradient band of the `nx` × `ny` luminance, and the counts.
+    #[must_use]
+    pub fn finish(self, c: &Criteria, nx: usize, ny: usize) -> DisplayMeasures {
+        let (band, max_gradient) = gradient_band(
+            &self.luminance,
+            nx,
+            ny,
+            c.note_gradient_low,
+            c.note_gradient_high,
+        );
+        DisplayMeasures {
+            gradient_band: band,
+            max_gradient,
+            mixing: self.mixing,
+        }
+    }
+}
+
+/// The note's measures from the sizes of its shadow regions
+/// ([`shadow_regions`]) and what [`Display`] found on an image of `n`
+/// pixels.
+#[must_use]
+pub fn assemble(
+    c: &Criteria,
+    regions: Vec<usize>,
+    display: DisplayMeasures,
+    n: usize,
+) -> NoteMeasures {
+    let frac = if n > 0 {
+        display.gradient_band as f64 / n as f64
+    } else {
+        0.0
+    };
+    let mix = display.mixing;
     NoteMeasures {
         shadow_count: regions.len(),
         shadow_region_pixels: regions,
         gradient_band_fraction: frac,
-        max_gradient: f64::from(max_gradient),
+        max_gradient: f64::from(display.max_gradient),
         penumbra_detected: frac >= c.note_penumbra_fraction,
         mixing_pixels: mix,
         mixing_detected: mix > c.note_mixing_min_pixels,

@@ -12,8 +12,8 @@
 //! v_k = `shadow_visibility` iso-line (marching squares between pixel
 //! centres) inside the window.
 
-use super::labels::{Region, label_where, region_sizes_where};
-use crate::illuminance::SurfaceRender;
+use super::labels::{Region, label_bits, region_sizes_bits};
+use crate::illuminance::{SourceLayer, SurfaceRender};
 use crate::scene::{Emitter, Scene, Surface};
 use serde::Serialize;
 
@@ -135,114 +135,253 @@ fn region_of(
     }
 }
 
-/// Pixel classes of one source, one byte a pixel (see [`per_source`]).
-const LIT: u8 = 1;
-const SHADOW: u8 = 2;
-const UMBRA: u8 = 4;
+/// Class bits of a pixel for one source, one byte a pixel (see [`scan`]).
+/// The source lights the pixel (see the module docs).
+pub const LIT: u8 = 1;
+/// Lit and in the source's shadow: v < `shadow_visibility`.
+pub const SHADOW: u8 = 2;
+/// Lit and in the umbra: v ≤ `umbra_visibility`.
+pub const UMBRA: u8 = 4;
+/// Lit and in the penumbra: `umbra_visibility` < v < `penumbra_visibility`.
+pub const PENUMBRA: u8 = 8;
+/// The note's "line of sight blocked" (§9.6): u > 0 and v < 0.5, whatever
+/// the lit threshold (see [`super::note`]).
+pub const BLOCKED: u8 = 16;
+/// Some of the source's light arrives: v · u > 0, or NaN (which counts as
+/// light).
+pub const ARRIVES: u8 = 32;
 
-/// The value `Iterator::sum` starts an `f64` sum from. The measures below
-/// add up in one pass what used to be several `.sum()` calls; starting
-/// from the same value keeps every result bit-identical (this matters only
-/// for an empty or all −0 sum, which `.sum()` may return as −0).
-fn sum_start() -> f64 {
+/// Pixels classified, and summed, a block at a time: small enough for the
+/// block's values to stay in the cache between the passes over it.
+const BLOCK: usize = 4096;
+
+/// The value `Iterator::sum` starts an `f64` sum from. The measures add up
+/// in one pass what used to be several `.sum()` calls; starting from the
+/// same value keeps every result bit-identical (this matters only for an
+/// empty or all −0 sum, which `.sum()` may return as −0).
+pub(crate) fn sum_start() -> f64 {
     std::iter::empty::<f64>().sum()
+}
+
+/// What one pass over a source's layer finds: the class of each pixel and
+/// the counts and sums the shadow measures need. The union of the
+/// sources' shadows, the note's blocked pixels and the unlit pixels all
+/// follow from the classes (see [`combine`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct LayerScan {
+    /// [`LIT`], [`SHADOW`], [`UMBRA`], [`PENUMBRA`], [`BLOCKED`] and
+    /// [`ARRIVES`] of each pixel.
+    pub class: Vec<u8>,
+    /// Largest unoccluded illuminance (0 if none is positive).
+    pub unoccluded_max: f32,
+    /// Σ v · u and Σ u over the pixels, in pixel order.
+    pub arriving: f64,
+    pub unoccluded: f64,
+    /// Pixels lit, in shadow, in umbra, in penumbra.
+    pub lit: usize,
+    pub shadow: usize,
+    pub umbra: usize,
+    pub penumbra: usize,
+}
+
+/// `values.iter().copied().fold(0.0, f32::max)`, eight lanes at a time.
+///
+/// Where some value is positive the fold is the largest value, which the
+/// lanes find in any order (NaN is passed over either way); otherwise it
+/// is a zero whose sign depends on the order, and the fold itself is run.
+fn max_from_zero(values: &[f32]) -> f32 {
+    let mut lanes = [0.0f32; 8];
+    let chunks = values.chunks_exact(8);
+    let tail = chunks.remainder();
+    for chunk in chunks {
+        for (m, &x) in lanes.iter_mut().zip(chunk) {
+            *m = m.max(x);
+        }
+    }
+    let m = lanes.iter().chain(tail).copied().fold(0.0f32, f32::max);
+    if m > 0.0 {
+        m
+    } else {
+        values.iter().copied().fold(0.0f32, f32::max)
+    }
+}
+
+/// Classify and sum one source's layer (see [`LayerScan`]).
+#[must_use]
+pub fn scan(c: &super::Criteria, l: &SourceLayer) -> LayerScan {
+    let umax = max_from_zero(&l.unoccluded);
+    // SourceLayer::lit_threshold, from the maximum found here.
+    let thresh = (f64::from(umax) * c.lit_fraction) as f32;
+    debug_assert_eq!(thresh.to_bits(), l.lit_threshold(c.lit_fraction).to_bits());
+    // The criteria compare f64::from(v) with f64 thresholds; the same
+    // comparisons of v with these f32 thresholds say the same.
+    let shadow_below = super::f32_at_least(c.shadow_visibility);
+    let umbra_at_most = super::f32_at_most(c.umbra_visibility);
+    let penumbra_below = super::f32_at_least(c.penumbra_visibility);
+    let n = l.unoccluded.len().min(l.visibility.len());
+    let mut class = Vec::with_capacity(n);
+    let (mut arriving, mut unoccluded) = (sum_start(), sum_start());
+    let (mut lit, mut shadow, mut umbra, mut penumbra) = (0usize, 0usize, 0usize, 0usize);
+    for (us, vs) in l.unoccluded[..n]
+        .chunks(BLOCK)
+        .zip(l.visibility[..n].chunks(BLOCK))
+    {
+        // The sums, in pixel order (SourceLayer::arriving is v · u) ...
+        for (&u, &v) in us.iter().zip(vs) {
+            arriving += f64::from(v * u);
+            unoccluded += f64::from(u);
+        }
+        // ... and the classes, in a loop free of branches.
+        let first = class.len();
+        class.extend(us.iter().zip(vs).map(|(&u, &v)| {
+            // SourceLayer::lights.
+            let lights = (u > 0.0) & (u >= thresh);
+            let arrives = v * u;
+            u8::from(lights)
+                | (u8::from(lights & (v < shadow_below)) * SHADOW)
+                | (u8::from(lights & (v <= umbra_at_most)) * UMBRA)
+                | (u8::from(lights & (v > umbra_at_most) & (v < penumbra_below)) * PENUMBRA)
+                | (u8::from((u > 0.0) & (v < 0.5)) * BLOCKED)
+                | (u8::from((arrives > 0.0) | arrives.is_nan()) * ARRIVES)
+        }));
+        for &k in &class[first..] {
+            lit += usize::from(k & LIT);
+            shadow += usize::from(k & SHADOW != 0);
+            umbra += usize::from(k & UMBRA != 0);
+            penumbra += usize::from(k & PENUMBRA != 0);
+        }
+    }
+    LayerScan {
+        class,
+        unoccluded_max: umax,
+        arriving,
+        unoccluded,
+        lit,
+        shadow,
+        umbra,
+        penumbra,
+    }
+}
+
+/// [`scan`] of every layer, in parallel (in layer order whatever the
+/// thread count).
+#[must_use]
+pub fn scan_layers(c: &super::Criteria, sr: &SurfaceRender) -> Vec<LayerScan> {
+    use rayon::prelude::*;
+    sr.layers.par_iter().map(|l| scan(c, l)).collect()
+}
+
+/// The classes of all layers together, one byte a pixel: each bit set
+/// where some layer has it. So [`SHADOW`] marks the union of the sources'
+/// shadows, [`BLOCKED`] the note's blocked pixels, and a pixel without
+/// [`ARRIVES`] receives no light.
+#[must_use]
+pub fn combine(scans: &[LayerScan], n: usize) -> Vec<u8> {
+    let mut all = vec![0u8; n];
+    for s in scans {
+        for (a, &k) in all.iter_mut().zip(&s.class) {
+            *a |= k;
+        }
+    }
+    all
 }
 
 /// Shadows of each enabled source.
 #[must_use]
 pub fn per_source(scene: &Scene, surface: &Surface, sr: &SurfaceRender) -> Vec<SourceShadows> {
-    let c = &scene.criteria;
-    let n = sr.nx * sr.ny;
-    let area = surface.pixel_area_m2();
     let total_light: f64 = sr.rgb.iter().map(|&x| f64::from(x)).sum();
+    per_source_scanned(
+        scene,
+        surface,
+        sr,
+        &scan_layers(&scene.criteria, sr),
+        total_light,
+    )
+}
+
+/// [`per_source`] given the layers' [`scan`]s and the surface's total
+/// light Σ (R + G + B) (in pixel order, as `.sum()` adds it).
+#[must_use]
+pub fn per_source_scanned(
+    scene: &Scene,
+    surface: &Surface,
+    sr: &SurfaceRender,
+    scans: &[LayerScan],
+    total_light: f64,
+) -> Vec<SourceShadows> {
     use rayon::prelude::*;
     // Sources are independent: measure them in parallel (the result is in
     // layer order whatever the thread count).
     sr.layers
         .par_iter()
-        .map(|l| {
-            let src = &scene.sources[l.source];
-            let umax = l.unoccluded.iter().copied().fold(0.0f32, f32::max);
-            let thresh = l.lit_threshold(c.lit_fraction);
-            let vis = &l.visibility;
-            // One pass over the pixels classifies each (lit, shadow, umbra;
-            // see the module docs) and adds up what is counted and summed,
-            // each sum in pixel order as before.
-            let mut class = vec![0u8; n];
-            let (mut lit_n, mut shadow_n, mut umbra_n, mut pen_n) =
-                (0usize, 0usize, 0usize, 0usize);
-            let (mut arriving, mut unoccluded) = (sum_start(), sum_start());
-            for ((class, &u), &vf) in class.iter_mut().zip(&l.unoccluded).zip(vis) {
-                // SourceLayer::arriving and SourceLayer::lights, on the
-                // pixel's values (read in order, without indexing).
-                arriving += f64::from(vf * u);
-                unoccluded += f64::from(u);
-                if !(u > 0.0 && u >= thresh) {
-                    continue;
-                }
-                let v = f64::from(vf);
-                let mut k = LIT;
-                lit_n += 1;
-                if v < c.shadow_visibility {
-                    k |= SHADOW;
-                    shadow_n += 1;
-                }
-                if v <= c.umbra_visibility {
-                    k |= UMBRA;
-                    umbra_n += 1;
-                }
-                if v > c.umbra_visibility && v < c.penumbra_visibility {
-                    pen_n += 1;
-                }
-                *class = k;
-            }
-            let regions = label_where(sr.nx, sr.ny, c.eight(), |i| class[i] & SHADOW != 0);
-            let mut kept = Vec::new();
-            let mut small = 0;
-            for reg in &regions {
-                if reg.pixels.len() as f64 * area + 1e-12 >= c.min_region_area_m2 {
-                    kept.push(region_of(surface, reg, |i| class[i] & UMBRA != 0, sr.nx));
-                } else {
-                    small += reg.pixels.len();
-                }
-            }
-            let (pu, pv) = surface.pitch_m();
-            let lit_at = |i: usize| class[i] & LIT != 0;
-            let edge = super::contour::contour_length_m(
-                vis,
-                sr.nx,
-                sr.ny,
-                c.shadow_visibility as f32,
-                &lit_at,
-                pu,
-                pv,
-            );
-            let penumbra_area = pen_n as f64 * area;
-            let light = arriving * src.colour.iter().sum::<f64>();
-            let umean = if n > 0 { unoccluded / n as f64 } else { 0.0 };
-            let width = predicted_width(scene, surface, l.source, &kept, penumbra_area, edge);
-            SourceShadows {
-                label: src.label.clone(),
-                source_index: l.source,
-                kind: src.type_name().to_string(),
-                lit_pixels: lit_n,
-                share_of_light: if total_light > 0.0 {
-                    light / total_light
-                } else {
-                    0.0
-                },
-                unoccluded_mean: umean,
-                unoccluded_max: f64::from(umax),
-                shadow_regions: kept,
-                small_shadow_pixels: small,
-                shadow_area_m2: shadow_n as f64 * area,
-                umbra_area_m2: umbra_n as f64 * area,
-                penumbra_area_m2: penumbra_area,
-                shadow_edge_length_m: edge,
-                penumbra_width: width,
-            }
-        })
+        .zip(scans)
+        .map(|(l, scan)| source_shadows(scene, surface, sr, l, scan, total_light))
         .collect()
+}
+
+/// What one source does on the surface, from its layer's [`scan`].
+fn source_shadows(
+    scene: &Scene,
+    surface: &Surface,
+    sr: &SurfaceRender,
+    l: &SourceLayer,
+    scan: &LayerScan,
+    total_light: f64,
+) -> SourceShadows {
+    let c = &scene.criteria;
+    let n = sr.nx * sr.ny;
+    let area = surface.pixel_area_m2();
+    let src = &scene.sources[l.source];
+    let class = &scan.class;
+    let regions = label_bits(class, SHADOW, sr.nx, sr.ny, c.eight());
+    let mut kept = Vec::new();
+    let mut small = 0;
+    for reg in &regions {
+        if reg.pixels.len() as f64 * area + 1e-12 >= c.min_region_area_m2 {
+            kept.push(region_of(surface, reg, |i| class[i] & UMBRA != 0, sr.nx));
+        } else {
+            small += reg.pixels.len();
+        }
+    }
+    let (pu, pv) = surface.pitch_m();
+    let lit_at = |i: usize| class.get(i).is_some_and(|&k| k & LIT != 0);
+    let edge = super::contour::contour_length_m(
+        &l.visibility,
+        sr.nx,
+        sr.ny,
+        c.shadow_visibility as f32,
+        &lit_at,
+        pu,
+        pv,
+    );
+    let penumbra_area = scan.penumbra as f64 * area;
+    let light = scan.arriving * src.colour.iter().sum::<f64>();
+    let umean = if n > 0 {
+        scan.unoccluded / n as f64
+    } else {
+        0.0
+    };
+    let width = predicted_width(scene, surface, l.source, &kept, penumbra_area, edge);
+    SourceShadows {
+        label: src.label.clone(),
+        source_index: l.source,
+        kind: src.type_name().to_string(),
+        lit_pixels: scan.lit,
+        share_of_light: if total_light > 0.0 {
+            light / total_light
+        } else {
+            0.0
+        },
+        unoccluded_mean: umean,
+        unoccluded_max: f64::from(scan.unoccluded_max),
+        shadow_regions: kept,
+        small_shadow_pixels: small,
+        shadow_area_m2: scan.shadow as f64 * area,
+        umbra_area_m2: scan.umbra as f64 * area,
+        penumbra_area_m2: penumbra_area,
+        shadow_edge_length_m: edge,
+        penumbra_width: width,
+    }
 }
 
 /// Source size used by the similar-triangles prediction: the soft disc's
@@ -350,43 +489,18 @@ pub fn summarise(
     sr: &SurfaceRender,
     per: &[SourceShadows],
 ) -> ShadowSummary {
-    summarise_in(scene, surface, sr, per, &shadow_union(scene, sr))
+    let all = combine(&scan_layers(&scene.criteria, sr), sr.nx * sr.ny);
+    UnionMeasures::measure(scene, surface, sr, &all).summary(per)
 }
 
 /// Whether each pixel lies in some source's shadow (the union of the
 /// sources' shadow masks), one `bool` a pixel.
 #[must_use]
 pub fn shadow_union(scene: &Scene, sr: &SurfaceRender) -> Vec<bool> {
-    let c = &scene.criteria;
-    let thresholds: Vec<f32> = sr
-        .layers
+    combine(&scan_layers(&scene.criteria, sr), sr.nx * sr.ny)
         .iter()
-        .map(|l| l.lit_threshold(c.lit_fraction))
-        .collect();
-    // Source by source over the whole image (each layer's data read in
-    // order, one simple loop the compiler can vectorise) rather than pixel
-    // by pixel over the sources: the union is the same either way.
-    let mut union = vec![false; sr.nx * sr.ny];
-    for (l, &th) in sr.layers.iter().zip(&thresholds) {
-        for ((b, &u), &v) in union.iter_mut().zip(&l.unoccluded).zip(&l.visibility) {
-            // SourceLayer::shadows, on the pixel's values.
-            *b |= u > 0.0 && u >= th && f64::from(v) < c.shadow_visibility;
-        }
-    }
-    union
-}
-
-/// [`summarise`] given the [`shadow_union`], which the analysis also uses
-/// for the contrast and so computes once.
-#[must_use]
-pub fn summarise_in(
-    scene: &Scene,
-    surface: &Surface,
-    sr: &SurfaceRender,
-    per: &[SourceShadows],
-    union: &[bool],
-) -> ShadowSummary {
-    UnionMeasures::measure(scene, surface, sr, union).summary(per)
+        .map(|&k| k & SHADOW != 0)
+        .collect()
 }
 
 /// What [`summarise`] measures on the whole image, apart from the
@@ -400,29 +514,26 @@ pub struct UnionMeasures {
 }
 
 impl UnionMeasures {
-    /// Measure the union of shadows ([`shadow_union`]) and the unlit area.
+    /// Measure the union of shadows and the unlit area, given the layers'
+    /// classes [`combine`]d.
     #[must_use]
-    pub fn measure(scene: &Scene, surface: &Surface, sr: &SurfaceRender, union: &[bool]) -> Self {
+    pub fn measure(scene: &Scene, surface: &Surface, sr: &SurfaceRender, all: &[u8]) -> Self {
         let c = &scene.criteria;
-        let n = sr.nx * sr.ny;
         let area = surface.pixel_area_m2();
-        // Pixels where every source's arriving light is ≤ 0 (NaN counts as
-        // light), found source by source as in [`shadow_union`].
-        let mut unlit = vec![true; n];
-        for l in &sr.layers {
-            for ((d, &u), &v) in unlit.iter_mut().zip(&l.unoccluded).zip(&l.visibility) {
-                // SourceLayer::arriving is v · u.
-                *d &= v * u <= 0.0;
-            }
+        // Pixels where every source's arriving light is ≤ 0, and pixels in
+        // some source's shadow.
+        let (mut unlit, mut union) = (0usize, 0usize);
+        for &k in all {
+            unlit += usize::from(k & ARRIVES == 0);
+            union += usize::from(k & SHADOW != 0);
         }
-        let unlit = unlit.iter().filter(|&&d| d).count();
-        let union_regions = region_sizes_where(sr.nx, sr.ny, c.eight(), |i| union[i])
+        let union_regions = region_sizes_bits(all, SHADOW, sr.nx, sr.ny, c.eight())
             .iter()
             .filter(|&&size| size as f64 * area + 1e-12 >= c.min_region_area_m2)
             .count();
         UnionMeasures {
             union_regions,
-            union_area_m2: union.iter().filter(|&&b| b).count() as f64 * area,
+            union_area_m2: union as f64 * area,
             unlit_area_m2: unlit as f64 * area,
         }
     }
