@@ -206,6 +206,35 @@ fn max_from_zero(values: &[f32]) -> f32 {
     }
 }
 
+/// How many of `class` have bit 0, 1, 2 and 3 set ([`LIT`], [`SHADOW`],
+/// [`UMBRA`], [`PENUMBRA`]): eight bytes at a time, each bit added up in
+/// its own byte lanes of a word (at most 255 words before the lanes are
+/// emptied).
+fn count_bits(class: &[u8]) -> [usize; 4] {
+    const ONES: u64 = 0x0101_0101_0101_0101;
+    let mut counts = [0usize; 4];
+    for part in class.chunks(255 * 8) {
+        let words = part.chunks_exact(8);
+        let tail = words.remainder();
+        let mut lanes = [0u64; 4];
+        for word in words {
+            let w = u64::from_le_bytes(word.try_into().unwrap_or([0; 8]));
+            for (b, lane) in lanes.iter_mut().enumerate() {
+                *lane += (w >> b) & ONES;
+            }
+        }
+        for (b, (count, lane)) in counts.iter_mut().zip(lanes).enumerate() {
+            *count += lane
+                .to_le_bytes()
+                .iter()
+                .map(|&x| usize::from(x))
+                .sum::<usize>();
+            *count += tail.iter().filter(|&&k| k >> b & 1 != 0).count();
+        }
+    }
+    counts
+}
+
 /// Classify and sum one source's layer (see [`LayerScan`]).
 #[must_use]
 pub fn scan(c: &super::Criteria, l: &SourceLayer) -> LayerScan {
@@ -219,38 +248,43 @@ pub fn scan(c: &super::Criteria, l: &SourceLayer) -> LayerScan {
     let umbra_at_most = super::f32_at_most(c.umbra_visibility);
     let penumbra_below = super::f32_at_least(c.penumbra_visibility);
     let n = l.unoccluded.len().min(l.visibility.len());
-    let mut class = Vec::with_capacity(n);
+    let mut class = vec![0u8; n];
+    // A block's classes as 32-bit words first: computed from the 32-bit
+    // data in a loop that vectorises well, then narrowed to bytes.
+    let mut wide = vec![0u32; BLOCK.min(n)];
     let (mut arriving, mut unoccluded) = (sum_start(), sum_start());
-    let (mut lit, mut shadow, mut umbra, mut penumbra) = (0usize, 0usize, 0usize, 0usize);
-    for (us, vs) in l.unoccluded[..n]
+    let mut counts = [0usize; 4];
+    for ((us, vs), class) in l.unoccluded[..n]
         .chunks(BLOCK)
         .zip(l.visibility[..n].chunks(BLOCK))
+        .zip(class.chunks_mut(BLOCK))
     {
         // The sums, in pixel order (SourceLayer::arriving is v · u) ...
         for (&u, &v) in us.iter().zip(vs) {
             arriving += f64::from(v * u);
             unoccluded += f64::from(u);
         }
-        // ... and the classes, in a loop free of branches.
-        let first = class.len();
-        class.extend(us.iter().zip(vs).map(|(&u, &v)| {
+        // ... and the classes, without a branch.
+        let bit = |yes: bool, bit: u8| u32::from(yes).wrapping_neg() & u32::from(bit);
+        for ((k, &u), &v) in wide.iter_mut().zip(us).zip(vs) {
             // SourceLayer::lights.
             let lights = (u > 0.0) & (u >= thresh);
             let arrives = v * u;
-            u8::from(lights)
-                | (u8::from(lights & (v < shadow_below)) * SHADOW)
-                | (u8::from(lights & (v <= umbra_at_most)) * UMBRA)
-                | (u8::from(lights & (v > umbra_at_most) & (v < penumbra_below)) * PENUMBRA)
-                | (u8::from((u > 0.0) & (v < 0.5)) * BLOCKED)
-                | (u8::from((arrives > 0.0) | arrives.is_nan()) * ARRIVES)
-        }));
-        for &k in &class[first..] {
-            lit += usize::from(k & LIT);
-            shadow += usize::from(k & SHADOW != 0);
-            umbra += usize::from(k & UMBRA != 0);
-            penumbra += usize::from(k & PENUMBRA != 0);
+            let within = bit(v < shadow_below, SHADOW)
+                | bit(v <= umbra_at_most, UMBRA)
+                | bit((v > umbra_at_most) & (v < penumbra_below), PENUMBRA);
+            *k = bit(lights, LIT | SHADOW | UMBRA | PENUMBRA) & (within | u32::from(LIT))
+                | bit((u > 0.0) & (v < 0.5), BLOCKED)
+                | bit((arrives > 0.0) | arrives.is_nan(), ARRIVES);
+        }
+        for (k, &w) in class.iter_mut().zip(&wide) {
+            *k = w as u8;
+        }
+        for (total, count) in counts.iter_mut().zip(count_bits(class)) {
+            *total += count;
         }
     }
+    let [lit, shadow, umbra, penumbra] = counts;
     LayerScan {
         class,
         unoccluded_max: umax,
