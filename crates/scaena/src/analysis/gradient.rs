@@ -23,46 +23,94 @@ pub fn gradient_magnitude(img: &[f32], nx: usize, ny: usize) -> Vec<f32> {
 /// `lo ≤ g ≤ hi`, and the largest magnitude (0 for an empty image).
 #[must_use]
 pub fn gradient_band(img: &[f32], nx: usize, ny: usize, lo: f64, hi: f64) -> (usize, f32) {
-    let mut band = 0;
-    let mut max = 0.0f32;
-    let mut count = |g: f32| {
-        if f64::from(g) >= lo && f64::from(g) <= hi {
-            band += 1;
-        }
-        max = max.max(g);
+    // f64::from(g) >= lo and f64::from(g) <= hi, compared in f32.
+    let (lo, hi) = (super::f32_at_least(lo), super::f32_at_most(hi));
+    // The band count and the largest magnitude (f32::max passes over
+    // NaN; magnitudes are never −0): neither depends on the order.
+    let (mut band, mut max) = (0usize, 0.0f32);
+    let count = |g: f32, band: &mut usize, max: &mut f32| {
+        *band += usize::from((g >= lo) & (g <= hi));
+        *max = max.max(g);
     };
     if img.len() < nx * ny {
         // As gradient_magnitude: an image of zeros.
         for _ in 0..nx * ny {
-            count(0.0);
+            count(0.0, &mut band, &mut max);
         }
-    } else {
-        for r in 0..ny {
-            if r == 0 || r + 1 == ny || nx < 3 {
-                for c in 0..nx {
-                    count(magnitude_at(img, nx, ny, r, c));
+        return (band, max);
+    }
+    // √(gx² + gy²) of an inner row's inner pixels.
+    let mut root = vec![0.0f64; nx.saturating_sub(2)];
+    for r in 0..ny {
+        if r == 0 || r + 1 == ny || nx < 3 {
+            for c in 0..nx {
+                count(magnitude_at(img, nx, ny, r, c), &mut band, &mut max);
+            }
+            continue;
+        }
+        // An inner row: central differences both ways everywhere but at
+        // its two ends, read from the three rows as slices (the same
+        // expressions as magnitude_at, without its case analysis and index
+        // checks per pixel).
+        let (up, mid, down) = (
+            &img[(r - 1) * nx..r * nx],
+            &img[r * nx..(r + 1) * nx],
+            &img[(r + 1) * nx..(r + 2) * nx],
+        );
+        count(magnitude_at(img, nx, ny, r, 0), &mut band, &mut max);
+        for ((s, (&left, &right)), (&above, &below)) in root
+            .iter_mut()
+            .zip(mid.iter().zip(&mid[2..]))
+            .zip(up[1..].iter().zip(&down[1..]))
+        {
+            let gx = (f64::from(right) - f64::from(left)) / 2.0;
+            let gy = (f64::from(below) - f64::from(above)) / 2.0;
+            *s = (gx * gx + gy * gy).sqrt();
+        }
+        // Nearly always every root rounds to the f32 of its hypot, and
+        // the row is counted in a loop free of branches (its band count
+        // and maximum do not depend on the order); otherwise pixel by
+        // pixel, with hypot where it is needed.
+        let mut all_rounded = true;
+        for &s in &root {
+            all_rounded &= rounds_as_hypot(s);
+        }
+        if all_rounded {
+            for &s in &root {
+                count(s as f32, &mut band, &mut max);
+            }
+        } else {
+            for (c, &s) in (1..nx - 1).zip(&root) {
+                if rounds_as_hypot(s) {
+                    count(s as f32, &mut band, &mut max);
+                } else {
+                    count(magnitude_at(img, nx, ny, r, c), &mut band, &mut max);
                 }
-                continue;
             }
-            // An inner row: central differences both ways everywhere but
-            // at its two ends, read from the three rows as slices (the
-            // same expressions as magnitude_at, without its case analysis
-            // and index checks per pixel).
-            let (up, mid, down) = (
-                &img[(r - 1) * nx..r * nx],
-                &img[r * nx..(r + 1) * nx],
-                &img[(r + 1) * nx..(r + 2) * nx],
-            );
-            count(magnitude_at(img, nx, ny, r, 0));
-            for c in 1..nx - 1 {
-                let gx = (f64::from(mid[c + 1]) - f64::from(mid[c - 1])) / 2.0;
-                let gy = (f64::from(down[c]) - f64::from(up[c])) / 2.0;
-                count(hypot_f32(gx, gy));
-            }
-            count(magnitude_at(img, nx, ny, r, nx - 1));
         }
+        count(magnitude_at(img, nx, ny, r, nx - 1), &mut band, &mut max);
     }
     (band, max)
+}
+
+/// Whether `s` = √(gx² + gy²), computed in f64, rounds to the same f32 as
+/// `gx.hypot(gy)`: true when it is zero, or a normal f32 magnitude more
+/// than 16 units in the last place (of an f64) from a rounding boundary of
+/// f32 — the error bounds of [`hypot_f32`], with room to spare (it keeps
+/// s · 1e-15, under nine units, away).
+///
+/// In a binade of f64, the f32 values are the f64 values whose low 29 bits
+/// are zero, and the boundaries between them (the midpoints) those whose
+/// low 29 bits are 2²⁸: the distance in units of `s` to the nearest
+/// boundary is the distance of its low bits from 2²⁸ (boundaries in other
+/// binades lie 2²⁸ units away or more).
+fn rounds_as_hypot(s: f64) -> bool {
+    const LOW: u64 = (1 << 29) - 1;
+    const MID: u64 = 1 << 28;
+    const ROOM: u64 = 16;
+    let normal = (s >= f64::from(f32::MIN_POSITIVE)) & (s < 1e38);
+    let away = ((s.to_bits() & LOW).wrapping_sub(MID - ROOM)) > 2 * ROOM;
+    (normal & away) | (s == 0.0)
 }
 
 /// `gx.hypot(gy) as f32`, bit for bit, mostly without calling `hypot`.
@@ -169,6 +217,39 @@ mod tests {
         ] {
             assert_eq!(hypot_f32(gx, gy).to_bits(), (gx.hypot(gy) as f32).to_bits());
         }
+    }
+
+    #[test]
+    fn rounded_roots_are_hypot_rounded() {
+        let mut x = 0x2545_f491_4f6c_dd1du64;
+        let mut next = || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            x
+        };
+        let mut taken = 0;
+        for _ in 0..200_000 {
+            let a = (next() >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
+            let b = (next() >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
+            let scale = 2f64.powi((next() % 60) as i32 - 50);
+            let (gx, gy) = (a * scale, b * scale);
+            let s = (gx * gx + gy * gy).sqrt();
+            if rounds_as_hypot(s) {
+                taken += 1;
+                assert_eq!((s as f32).to_bits(), (gx.hypot(gy) as f32).to_bits());
+            }
+            // Just beside a rounding boundary: never taken.
+            let f = s as f32;
+            let mid = (f64::from(f) + f64::from(f.next_up())) / 2.0;
+            for k in -16i64..=16 {
+                let near = f64::from_bits((mid.to_bits() as i64 + k) as u64);
+                assert!(!rounds_as_hypot(near) || f == 0.0 && mid == 0.0, "{near:e}");
+            }
+        }
+        assert!(taken > 190_000);
+        assert!(rounds_as_hypot(0.0) && !rounds_as_hypot(f64::NAN));
+        assert!(!rounds_as_hypot(1e-300) && !rounds_as_hypot(f64::INFINITY));
     }
 
     #[test]
