@@ -128,8 +128,8 @@ impl Light {
         let start = super::shadows::sum_start();
         let (mut total, mut ysum) = (start, start);
         let (mut ymin, mut ymax) = (f32::INFINITY, f32::NEG_INFINITY);
-        let (mut tmin, mut tmax) = (f64::INFINITY, f64::NEG_INFINITY);
-        for c in pixels {
+        let mut any_nan = false;
+        for c in pixels.clone() {
             total += f64::from(c[0]);
             total += f64::from(c[1]);
             total += f64::from(c[2]);
@@ -137,10 +137,27 @@ impl Light {
             ysum += f64::from(y);
             ymin = ymin.min(y);
             ymax = ymax.max(y);
-            let t = crate::tonemap::reinhard(f64::from(y) * exposure);
-            tmin = tmin.min(t);
-            tmax = tmax.max(t);
+            any_nan |= y.is_nan();
         }
+        let tone = |y: f32| crate::tonemap::reinhard(f64::from(y) * exposure);
+        // Computed in f64 from f32 values, the Reinhard curve is strictly
+        // increasing while x = Y · exposure < 8.9e7: neighbouring f32
+        // values of Y are 2⁻²⁴ apart relatively, which moves x / (1 + x)
+        // by more than 2⁻²⁴ / (1 + x), and that outweighs the three
+        // roundings (3 units of 2⁻⁵³ each way). Below that the extremes of
+        // the tonemapped Y are the tonemapped extremes of Y; a NaN Y maps
+        // to 0, Y ≤ 0 too. Otherwise every pixel is tonemapped.
+        let tonemapped = if n > 0 && exposure > 0.0 && f64::from(ymax) * exposure < 1e6 {
+            [if any_nan { 0.0 } else { tone(ymin) }, tone(ymax)]
+        } else {
+            let (mut tmin, mut tmax) = (f64::INFINITY, f64::NEG_INFINITY);
+            for c in pixels {
+                let t = tone(illuminance_of(c));
+                tmin = tmin.min(t);
+                tmax = tmax.max(t);
+            }
+            [tmin, tmax]
+        };
         for &x in rest {
             total += f64::from(x);
         }
@@ -158,7 +175,7 @@ impl Light {
         Light {
             total,
             statistics,
-            tonemapped: [tmin, tmax],
+            tonemapped,
             pixels: n,
         }
     }

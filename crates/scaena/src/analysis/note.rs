@@ -95,9 +95,11 @@ impl Display {
         let min = self.channel_min;
         for t in tone.chunks_exact(3) {
             self.mixing += usize::from((t[0] >= min) & (t[1] >= min) & (t[2] >= min));
-            self.luminance
-                .push(crate::tonemap::Tonemapped::luminance_of([t[0], t[1], t[2]]));
         }
+        self.luminance.extend(
+            tone.chunks_exact(3)
+                .map(|t| crate::tonemap::Tonemapped::luminance_of([t[0], t[1], t[2]])),
+        );
     }
 
     /// The gradient band of the `nx` × `ny` luminance, and the counts.
