@@ -169,7 +169,7 @@ impl Staging {
         let written = match content {
             Content::Bytes(bytes) => std::fs::write(&tmp, bytes),
             // Straight into the file: the streamed outputs (.npy, CSV) come
-            // in pieces of 64 KB and more, which a buffer would only copy.
+            // in pieces of tens of kilobytes, which a buffer would only copy.
             Content::Writer(write) => std::fs::File::create(&tmp).and_then(|mut f| write(&mut f)),
         };
         written.map_err(|e| anyhow!("cannot write {}: {e}", tmp.display()))

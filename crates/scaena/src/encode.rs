@@ -137,10 +137,12 @@ pub fn surface_csv(surface: &Surface, sr: &SurfaceRender) -> String {
 }
 
 /// Room for the rows of the CSV formatted as one block, into one reusable
-/// buffer: as many rows as their longest possible text fits in 256 KB (a
-/// few rows of a large surface, many of a small one; the text itself is
-/// usually about half that).
-const CSV_BLOCK_BYTES: usize = 1 << 18;
+/// buffer: as many rows as their longest possible text fits in 64 KB, and
+/// at least one (one row of a surface 800 pixels wide, many of a small
+/// one; the text itself is usually about half that). Small blocks keep the
+/// buffers small: each is zeroed once, and fresh memory costs a page fault
+/// every 4 KB (256 KB blocks cost 600 more faults on note-b at 800 × 400).
+const CSV_BLOCK_BYTES: usize = 1 << 16;
 
 /// Blocks formatted at a time by [`write_surface_csv`] (in parallel) while
 /// the blocks before them are written, so that a large CSV streams through
@@ -152,9 +154,8 @@ const CSV_WINDOW_BLOCKS: usize = 8;
 /// The text is formatted a window of blocks at a time, in parallel, into
 /// buffers that are reused from window to window; while one window is
 /// written to `w` (on the calling thread), the next is being formatted.
-/// Each block reaches `w` in one `write_all` of up to 256 KB (about
-/// 100 KB for a surface 800 pixels wide), so `w` needs no buffering of its
-/// own.
+/// Each block reaches `w` in one `write_all` (about 40 KB, one row, for a
+/// surface 800 pixels wide), so `w` needs no buffering of its own.
 ///
 /// # Errors
 /// Whatever `w` returns.
