@@ -369,8 +369,14 @@ fn phases(out: &mut String, b: &Budget) -> Result<()> {
     let t_png = time(lo, hi, d, || {
         scaena::encode::surface_png(sr, scene.settings.exposure)
     });
-    let t_npy = time(lo, hi, d, || scaena::encode::surface_npy(sr));
-    let t_csv = time(lo, hi, d, || scaena::encode::surface_csv(surface, sr));
+    // Streamed, as `scaena render` writes them (here into a sink: the
+    // encoding without the file system).
+    let t_npy = time(lo, hi, d, || {
+        scaena::encode::write_surface_npy(sr, &mut std::io::sink())
+    });
+    let t_csv = time(lo, hi, d, || {
+        scaena::encode::write_surface_csv(surface, sr, &mut std::io::sink())
+    });
     // As `scaena render` does: the figure embeds the PNGs already encoded.
     let pngs: Vec<Vec<u8>> = r
         .surfaces
@@ -391,8 +397,8 @@ fn phases(out: &mut String, b: &Budget) -> Result<()> {
         ("analysis", t_analysis),
         ("results JSON", t_json),
         ("PNG encoding", t_png),
-        (".npy encoding", t_npy),
-        ("CSV encoding", t_csv),
+        (".npy encoding (streamed)", t_npy),
+        ("CSV encoding (streamed)", t_csv),
         ("SVG figure (embeds the PNG above)", t_svg),
     ];
     let total: Duration = rows.iter().map(|r| r.1).sum();
