@@ -407,7 +407,7 @@ pub fn base64(bytes: &[u8]) -> String {
     out
 }
 
-/// [`base64`], appended to `out` (no copy of the text on the way).
+/// [`base64()`], appended to `out` (no copy of the text on the way).
 pub fn base64_into(bytes: &[u8], out: &mut String) {
     use base64::Engine;
     base64::engine::general_purpose::STANDARD.encode_string(bytes, out);
