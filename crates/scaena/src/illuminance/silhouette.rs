@@ -386,11 +386,15 @@ fn known_vector(known: u64, j: usize) -> bool {
     (known >> (LANES * j)) & VECTOR == VECTOR
 }
 
-/// Nothing certain: every real sub-source to be tested exactly.
-fn all_unsure(pat: &DiscPattern, hidden: &mut [u64], unsure: &mut [u64]) {
+/// Nothing certain: every real sub-source to be tested exactly (but those
+/// of vectors wholly in `known`, which need no verdict).
+fn all_unsure(pat: &DiscPattern, known: &[u64], hidden: &mut [u64], unsure: &mut [u64]) {
     for wi in 0..pat.m32.len() / PER_WORD {
+        let skipped = (0..PER_WORD)
+            .filter(|&j| known_vector(known[wi], j))
+            .fold(0u64, |m, j| m | VECTOR << (LANES * j));
         hidden[wi] = 0;
-        unsure[wi] = pat.valid(wi);
+        unsure[wi] = pat.valid(wi) & !skipped;
     }
 }
 
@@ -423,7 +427,7 @@ fn run_radial(
         && hidden_at.is_finite()
         && q.iter().all(|x| (*x as f32).is_finite());
     if !thresholds_ok {
-        all_unsure(pat, hidden, unsure);
+        all_unsure(pat, known, hidden, unsure);
         return;
     }
     let (clear_above, deep) = (f32x8::splat(clear_at), f32x8::splat(hidden_at));
@@ -468,7 +472,7 @@ fn run_heights<const BASE: bool, const TOP: bool>(
 ) {
     let bounds = HeightBounds::new(c, hgt);
     let Some(t) = bounds.thresholds() else {
-        all_unsure(pat, hidden, unsure);
+        all_unsure(pat, known, hidden, unsure);
         return;
     };
     let sp = |x: f64| f32x8::splat(x as f32);
@@ -643,6 +647,20 @@ mod tests {
                 assert!(mean < 8.0 / n as f64, "n = {n}: {mean}");
             }
         }
+    }
+
+    /// When nothing is certain, every real sub-source is to be tested but
+    /// those of vectors an earlier solid already hides.
+    #[test]
+    fn all_unsure_leaves_known_vectors_out() {
+        let pat = DiscPattern::new(&sunflower_disc(70));
+        let known = [0x0000_0000_0000_ff00u64 | 0x7f, u64::MAX];
+        let (mut hidden, mut unsure) = ([1u64; 2], [0u64; 2]);
+        all_unsure(&pat, &known, &mut hidden, &mut unsure);
+        assert_eq!(hidden, [0, 0]);
+        // Vector 1 of word 0 is wholly known; vector 0 only in part. Word 1
+        // holds the 6 last sub-sources, all in a known vector.
+        assert_eq!(unsure, [!0xff00u64, 0]);
     }
 
     /// Every certain verdict is the exact test's verdict, on points of a
