@@ -889,11 +889,7 @@ fn verdict_panel(
         format!(
             "contrast: tonemapped max/min {}, lit/shadow {}, U0 = Emin/Eavg {}",
             fmt(sa.contrast.tonemapped_max_over_min),
-            if sa.shadows.union_area_m2 > 0.0 {
-                fmt(sa.contrast.lit_over_shadow)
-            } else {
-                "— (no shadow)".to_string()
-            },
+            crate::report::lit_over_shadow_text(sa, fmt),
             fmt(sa.contrast.uniformity_u0)
         ),
         format!(

@@ -569,11 +569,7 @@ pub fn reproduce() -> Result<Reproduction, crate::SceneError> {
             format!(
                 "tonemapped max/min {}; lit/shadow {}",
                 fmt_opt(sa.contrast.tonemapped_max_over_min),
-                if sa.shadows.union_area_m2 > 0.0 {
-                    fmt_opt(sa.contrast.lit_over_shadow)
-                } else {
-                    "— (no shadow)".into()
-                }
+                super::lit_over_shadow_text(sa, fmt_opt)
             ),
         ]);
         let v = &s.note_v0_1;
