@@ -56,6 +56,11 @@ pub fn statistics(y: &[f32]) -> Statistics {
 pub struct Contrast {
     pub tonemapped_max_over_min: Option<f64>,
     pub max_over_min: Option<f64>,
+    /// Mean E of the pixels in no source's shadow over the mean E of those
+    /// in the union of shadows. `None` (JSON `null`) in two cases, told
+    /// apart by the shadows' `union_area_m2`: no shadow falls on the
+    /// surface (area 0), or the shadows are black (area > 0: the ratio is
+    /// unbounded).
     pub lit_over_shadow: Option<f64>,
     /// Emax / Emin over the pixels in no source's shadow: the falloff of
     /// the lit wall alone (inverse square and cosine law).
