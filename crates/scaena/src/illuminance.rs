@@ -307,9 +307,10 @@ struct Seen {
     f: f64,
 }
 
-/// Geometry shared by both methods (same operations, same bits).
+/// Whether point p (normal n) faces the source: (s − p, r², r, cos θ) if
+/// so. The part of [`see`] that every caller needs.
 #[inline]
-fn see(src: &Source, p: DVec3, n: DVec3) -> Option<Seen> {
+fn facing(src: &Source, p: DVec3, n: DVec3) -> Option<(DVec3, f64, f64, f64)> {
     let to_src = src.position_m - p;
     let r2 = to_src.length_squared();
     let r = r2.sqrt();
@@ -320,6 +321,13 @@ fn see(src: &Source, p: DVec3, n: DVec3) -> Option<Seen> {
     if cos_t <= 0.0 {
         return None;
     }
+    Some((to_src, r2, r, cos_t))
+}
+
+/// Geometry shared by both methods (same operations, same bits).
+#[inline]
+fn see(src: &Source, p: DVec3, n: DVec3) -> Option<Seen> {
+    let (to_src, r2, r, cos_t) = facing(src, p, n)?;
     let w = -to_src / r;
     let f = directional_factor(&src.distribution, w);
     if f <= 0.0 {
@@ -332,19 +340,11 @@ fn see(src: &Source, p: DVec3, n: DVec3) -> Option<Seen> {
 /// the direction where the factor does not need it (isotropic sources).
 #[inline]
 fn lit_factor(src: &Source, p: DVec3, n: DVec3) -> Option<f64> {
-    if !matches!(src.distribution, Distribution::Isotropic) {
-        return see(src, p, n).map(|s| s.f);
+    if matches!(src.distribution, Distribution::Isotropic) {
+        facing(src, p, n).map(|_| 1.0)
+    } else {
+        see(src, p, n).map(|s| s.f)
     }
-    let to_src = src.position_m - p;
-    let r = to_src.length_squared().sqrt();
-    if r == 0.0 {
-        return None;
-    }
-    let cos_t = to_src.dot(n) / r;
-    if cos_t <= 0.0 {
-        return None;
-    }
-    Some(1.0)
 }
 
 /// A panel: unoccluded light and visibility, with `blocked(i, q)` telling
