@@ -24,6 +24,9 @@ pub mod scene;
 pub mod source;
 pub mod tonemap;
 
+#[cfg(test)]
+mod testing;
+
 pub use error::{Location, SceneError};
 
 /// Version of SCAENA, for outputs.

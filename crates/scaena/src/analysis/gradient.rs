@@ -187,13 +187,7 @@ mod tests {
     fn hypot_f32_is_hypot_rounded() {
         // Pseudo-random components over many scales, zeros, and values
         // near rounding boundaries of f32.
-        let mut x = 0x2545_f491_4f6c_dd1du64;
-        let mut next = || {
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
-            x
-        };
+        let mut next = crate::testing::xorshift64(0x2545_f491_4f6c_dd1du64);
         for _ in 0..200_000 {
             let a = (next() >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
             let b = (next() >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
@@ -221,13 +215,7 @@ mod tests {
 
     #[test]
     fn rounded_roots_are_hypot_rounded() {
-        let mut x = 0x2545_f491_4f6c_dd1du64;
-        let mut next = || {
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
-            x
-        };
+        let mut next = crate::testing::xorshift64(0x2545_f491_4f6c_dd1du64);
         let mut taken = 0;
         for _ in 0..200_000 {
             let a = (next() >> 11) as f64 / (1u64 << 53) as f64 - 0.5;

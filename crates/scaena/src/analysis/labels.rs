@@ -351,13 +351,7 @@ mod tests {
 
     #[test]
     fn runs_find_what_a_flood_fill_finds() {
-        let mut x = 0x9e37_79b9_7f4a_7c15u64;
-        let mut next = || {
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
-            x
-        };
+        let mut next = crate::testing::xorshift64(0x9e37_79b9_7f4a_7c15u64);
         for case in 0..400 {
             let nx = 1 + (next() % 40) as usize;
             let ny = 1 + (next() % 12) as usize;
