@@ -226,20 +226,13 @@ impl Drop for Staging {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
+#[path = "../tests/support/mod.rs"]
+mod test_support;
 
-    fn names(dir: &Path) -> Vec<String> {
-        let mut v: Vec<String> = std::fs::read_dir(dir)
-            .map(|d| {
-                d.filter_map(|e| e.ok())
-                    .map(|e| e.file_name().to_string_lossy().into_owned())
-                    .collect()
-            })
-            .unwrap_or_default();
-        v.sort();
-        v
-    }
+#[cfg(test)]
+mod tests {
+    use super::test_support::files as listing;
+    use super::*;
 
     #[test]
     fn staged_files_appear_only_on_commit() -> Result<()> {
@@ -252,13 +245,13 @@ mod tests {
         files.stage(&mut staging)?;
         // Written, but only under temporary (hidden) names.
         assert!(
-            names(&dir)
+            listing(&dir)
                 .iter()
                 .all(|n| n.starts_with('.') && n.ends_with(".tmp"))
         );
         let done = staging.commit()?;
         assert_eq!(done.len(), 2);
-        assert_eq!(names(&dir), ["a.csv", "b.json"]);
+        assert_eq!(listing(&dir), ["a.csv", "b.json"]);
         assert_eq!(std::fs::read_to_string(dir.join("a.csv"))?, "x,y\n");
         Ok(())
     }
@@ -274,7 +267,7 @@ mod tests {
         staging.write_with("a.csv", |w| w.write_all(b"new\n"))?;
         staging.commit()?;
         assert_eq!(std::fs::read_to_string(dir.join("a.csv"))?, "new\n");
-        assert_eq!(names(&dir), ["a.csv", "keep.txt"]);
+        assert_eq!(listing(&dir), ["a.csv", "keep.txt"]);
         Ok(())
     }
 
@@ -292,7 +285,7 @@ mod tests {
             });
             assert!(failed.is_err());
         }
-        assert!(!dir.exists(), "left {:?}", names(&dir));
+        assert!(!dir.exists(), "left {:?}", listing(&dir));
         // In a folder that existed before, only its own files go.
         std::fs::create_dir_all(&dir)?;
         std::fs::write(dir.join("keep.txt"), "mine")?;
@@ -300,7 +293,7 @@ mod tests {
             let mut staging = Staging::new(&dir)?;
             staging.write_with("a.csv", |w| w.write_all(b"x\n"))?;
         }
-        assert_eq!(names(&dir), ["keep.txt"]);
+        assert_eq!(listing(&dir), ["keep.txt"]);
         Ok(())
     }
 }
