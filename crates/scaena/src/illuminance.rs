@@ -267,22 +267,26 @@ fn aabb(shape: &Shape) -> (DVec3, DVec3) {
     }
 }
 
+impl Solid {
+    fn of(shape: &Shape) -> Solid {
+        let (centre, radius) = bounding_sphere(shape);
+        let (lo, hi) = aabb(shape);
+        Solid {
+            shape: *shape,
+            centre,
+            radius,
+            lo,
+            hi,
+        }
+    }
+}
+
 fn solids_of(scene: &Scene) -> Vec<Solid> {
     scene
         .occluders
         .iter()
         .flat_map(|o| o.shapes.iter())
-        .map(|sh| {
-            let (centre, radius) = bounding_sphere(sh);
-            let (lo, hi) = aabb(sh);
-            Solid {
-                shape: *sh,
-                centre,
-                radius,
-                lo,
-                hi,
-            }
-        })
+        .map(Solid::of)
         .collect()
 }
 
@@ -845,6 +849,77 @@ fn shadow_rect(
     })
 }
 
+/// What of a solid may hide a line of sight that no other solid hides.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Uncovered {
+    /// No statement: all of it (its bounding box).
+    Whole,
+    /// At most what lies in this box.
+    Part(DVec3, DVec3),
+    /// Nothing: another solid holds all of it deep inside.
+    Nothing,
+}
+
+/// The part of solid `i` that may matter on its own: points of it that
+/// lie deeper than `delta` inside another solid never decide a line of
+/// sight, as every segment through such a point also passes through that
+/// solid (its exact test sees a chord at least `delta` long on either side
+/// of the point, far beyond any rounding, where the first solid's exact
+/// test may see a chord of rounding size only).
+///
+/// So the pixels where the solid's verdicts count are those whose lines of
+/// sight may pass through the box returned (its shadow rectangle); at
+/// every other pixel the other solid's verdicts already include the
+/// solid's. For the note's person: the head sphere lies inside the body
+/// cylinder but for the cap above the body's top, a box 13 cm wide and
+/// 2 cm high instead of the head's 24 cm.
+///
+/// Worked out for a sphere inside a vertical cylinder (radially by more
+/// than `delta`, and above its base): the part within `delta` of the
+/// cylinder's top or above it. Every other pair says [`Uncovered::Whole`].
+fn uncovered(solids: &[Solid], i: usize, delta: f64) -> Uncovered {
+    let Shape::Sphere {
+        centre_m: c,
+        radius_m: rho,
+    } = solids[i].shape
+    else {
+        return Uncovered::Whole;
+    };
+    for (j, other) in solids.iter().enumerate() {
+        let Shape::Cylinder {
+            base_m,
+            radius_m,
+            height_m,
+        } = other.shape
+        else {
+            continue;
+        };
+        let off = ((c.x - base_m.x).powi(2) + (c.z - base_m.z).powi(2)).sqrt();
+        let (y0, y1) = (base_m.y, base_m.y + height_m);
+        // (Written so that NaN fails.)
+        let inside = j != i && off + rho <= radius_m - 2.0 * delta && c.y - rho >= y0 + 2.0 * delta;
+        if !inside {
+            continue;
+        }
+        let cut = y1 - 2.0 * delta;
+        if c.y + rho <= cut {
+            return Uncovered::Nothing;
+        }
+        // The widest slice of the sphere at or above `cut`, and some room
+        // for the rounding of this computation.
+        let half = if cut >= c.y {
+            (rho * rho - (cut - c.y).powi(2)).max(0.0).sqrt()
+        } else {
+            rho
+        } + delta;
+        return Uncovered::Part(
+            DVec3::new(c.x - half, cut - delta, c.z - half),
+            DVec3::new(c.x + half, c.y + rho + delta, c.z + half),
+        );
+    }
+    Uncovered::Whole
+}
+
 /// One source on one surface, prepared for the fast method.
 struct Plan<'a> {
     source: &'a Source,
@@ -879,9 +954,20 @@ impl<'a> Plan<'a> {
                 .max(so.hi.abs().max_element());
         }
         let margin_m = 1.0e-6 * (1.0 + scale);
-        let rects = solids
+        let uncovered: Vec<Uncovered> = (0..solids.len())
+            .map(|i| uncovered(solids, i, 4.0 * margin_m))
+            .collect();
+        let rects = uncovered
             .iter()
-            .map(|so| shadow_rect(surface, source.position_m, reach_m, so.lo, so.hi, margin_m))
+            .zip(solids)
+            .map(|(part, so)| {
+                let (lo, hi) = match *part {
+                    Uncovered::Whole => (so.lo, so.hi),
+                    Uncovered::Part(lo, hi) => (lo, hi),
+                    Uncovered::Nothing => return None,
+                };
+                shadow_rect(surface, source.position_m, reach_m, lo, hi, margin_m)
+            })
             .collect();
         let pattern = Pattern::of(source);
         let subsources = match &pattern {
@@ -2068,6 +2154,47 @@ mod tests {
                 Cone::Clear => for o in &offs { prop_assert!(!segment_hits_shape(&sh, p, s + *o * rad)) },
                 Cone::Blocked => for o in &offs { prop_assert!(segment_hits_shape(&sh, p, s + *o * rad)) },
                 Cone::Undecided => {}
+            }
+        }
+
+        /// A sphere inside a vertical cylinder: a segment that hits the
+        /// sphere but not the box of its uncovered part hits the cylinder
+        /// (so the sphere can be left out wherever no line of sight meets
+        /// that box). Segments aimed at points near the sphere's surface,
+        /// the cylinder's top and the box's faces, and at every height.
+        #[test]
+        fn a_sphere_adds_nothing_outside_its_uncovered_part(
+            off in (0.0f64..1.0, 0.0f64..std::f64::consts::TAU),
+            rho in 0.05f64..0.2, sink in -0.25f64..0.25,
+            p in v3(), aims in prop::collection::vec((v3(), -1.0f64..1.0), 16),
+        ) {
+            let cylinder = Shape::Cylinder { base_m: DVec3::new(0.1, -1.0, -0.2), radius_m: 0.3, height_m: 1.6 };
+            let delta = 4.0 * M;
+            // The sphere's centre within reach of the cylinder's side, its
+            // top from 0.25 below to 0.25 above the cylinder's (y₁ = 0.6).
+            let room = 0.3 - rho - 2.0 * delta;
+            let c = DVec3::new(0.1 + room * off.0 * off.1.cos(), 0.6 + sink - rho, -0.2 + room * off.0 * off.1.sin());
+            let sphere = Shape::Sphere { centre_m: c, radius_m: rho };
+            let solids = [Solid::of(&cylinder), Solid::of(&sphere)];
+            let part = uncovered(&solids, 1, delta);
+            prop_assert!(part != Uncovered::Whole);
+            prop_assert_eq!(uncovered(&solids, 0, delta), Uncovered::Whole);
+            let p = p * 3.0;
+            for (aim, along) in &aims {
+                // Through a point on (or just off) the sphere's surface,
+                // the cap's rim or the box's corner, then beyond.
+                let on = c + aim.normalize_or(DVec3::Y) * rho * (1.0 + 1.0e-7 * along);
+                let rim = DVec3::new(c.x + aim.x * rho, 0.6 + 1.0e-7 * along, c.z + aim.z * rho);
+                for target in [on, rim] {
+                    let q = p + (target - p) * (1.5 + along.abs());
+                    let through_part = match part {
+                        Uncovered::Part(min_m, max_m) => segment_hits_shape(&Shape::Box { min_m, max_m }, p, q),
+                        _ => false,
+                    };
+                    if segment_hits_shape(&sphere, p, q) && !through_part {
+                        prop_assert!(segment_hits_shape(&cylinder, p, q), "{:?} {p} {q}", part);
+                    }
+                }
             }
         }
 
