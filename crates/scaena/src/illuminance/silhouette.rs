@@ -495,10 +495,6 @@ fn run_heights<const BASE: bool, const TOP: bool>(
             let dy = h0 + h1 * a + h2 * b;
             let x = l * w2 - d * d;
             let (room_in, room_out) = (l * k_in - x, x - l * k_out);
-            let dy2 = dy * dy;
-            let ddy = d * dy;
-            let within_in = dy2 * room_in;
-            let within_out = f32x8::ZERO - dy2 * room_out;
             let mut clear = room_out.cmp_gt(t_rad);
             if clear.move_mask() == VECTOR as i32 {
                 // All eight clear of the infinite cylinder: no cap can
@@ -506,15 +502,35 @@ fn run_heights<const BASE: bool, const TOP: bool>(
                 cw |= VECTOR << (LANES * j);
                 continue;
             }
+            let ddy = d * dy;
+            let e_lo = ylo * l - ddy;
+            let e_hi = yhi * l + ddy;
             let mut inside = room_in.cmp_gt(t_rad);
+            // All eight within r − μ of the axis with the closest point
+            // between the caps (e > 0 for those that matter): hidden, the
+            // caps' finer tests can only agree.
+            let mut deep = inside;
             if BASE {
-                let e = ylo * l - ddy;
+                deep &= e_lo.cmp_gt(t_e);
+            }
+            if TOP {
+                deep &= e_hi.cmp_gt(t_e);
+            }
+            if deep.move_mask() == VECTOR as i32 {
+                hw |= VECTOR << (LANES * j);
+                continue;
+            }
+            let dy2 = dy * dy;
+            let within_in = dy2 * room_in;
+            let within_out = f32x8::ZERO - dy2 * room_out;
+            if BASE {
+                let e = e_lo;
                 inside &= e.cmp_gt(t_e) | (within_in - e * e).cmp_gt(t_sq_in);
                 let a = f32x8::ZERO - e - two_mu * l;
                 clear |= a.cmp_gt(t_a) & (a * a - within_out).cmp_gt(t_sq_out);
             }
             if TOP {
-                let e = yhi * l + ddy;
+                let e = e_hi;
                 inside &= e.cmp_gt(t_e) | (within_in - e * e).cmp_gt(t_sq_in);
                 let a = f32x8::ZERO - e - two_mu * l;
                 clear |= a.cmp_gt(t_a) & (a * a - within_out).cmp_gt(t_sq_out);
