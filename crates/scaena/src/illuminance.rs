@@ -2075,18 +2075,6 @@ mod tests {
         })
     }
 
-    fn solid(sh: &Shape) -> Solid {
-        let (centre, radius) = bounding_sphere(sh);
-        let (lo, hi) = aabb(sh);
-        Solid {
-            shape: *sh,
-            centre,
-            radius,
-            lo,
-            hi,
-        }
-    }
-
     /// A point within `r` of the origin.
     fn offset() -> impl Strategy<Value = DVec3> {
         (-1.0f64..1.0, -1.0f64..1.0, -1.0f64..1.0).prop_map(|(x, y, z)| {
@@ -2132,7 +2120,7 @@ mod tests {
         fn cone_verdicts_hold_for_every_subsource(
             sh in shape(), p in v3(), s in v3(), rad in 0.0f64..0.8, offs in prop::collection::vec(offset(), 24),
         ) {
-            let so = solid(&sh);
+            let so = Solid::of(&sh);
             let verdict = match clearance(&sh, p, s) {
                 Some(b) => match certify(&b, rad, b.t * rad * (1.0 + 1.0e-9), M, 0.0, 0.0) {
                     Some(c) if c.blocked => Cone::Blocked,
@@ -2231,7 +2219,7 @@ mod tests {
             } else {
                 (sh, s)
             };
-            let so = solid(&sh);
+            let so = Solid::of(&sh);
             let rect = shadow_rect(&surface, s, rad, so.lo, so.hi, M);
             for r in 0..ny {
                 for c in 0..nx {
