@@ -885,7 +885,7 @@ fn uncovered(solids: &[Solid], i: usize, delta: f64) -> Uncovered {
     else {
         return Uncovered::Whole;
     };
-    for (j, other) in solids.iter().enumerate() {
+    for other in solids {
         let Shape::Cylinder {
             base_m,
             radius_m,
@@ -896,8 +896,9 @@ fn uncovered(solids: &[Solid], i: usize, delta: f64) -> Uncovered {
         };
         let off = ((c.x - base_m.x).powi(2) + (c.z - base_m.z).powi(2)).sqrt();
         let (y0, y1) = (base_m.y, base_m.y + height_m);
-        // (Written so that NaN fails.)
-        let inside = j != i && off + rho <= radius_m - 2.0 * delta && c.y - rho >= y0 + 2.0 * delta;
+        // (Written so that NaN fails. Solid i is a sphere, so `other` is
+        // another solid.)
+        let inside = off + rho <= radius_m - 2.0 * delta && c.y - rho >= y0 + 2.0 * delta;
         if !inside {
             continue;
         }
@@ -2148,8 +2149,9 @@ mod tests {
         /// A sphere inside a vertical cylinder: a segment that hits the
         /// sphere but not the box of its uncovered part hits the cylinder
         /// (so the sphere can be left out wherever no line of sight meets
-        /// that box). Segments aimed at points near the sphere's surface,
-        /// the cylinder's top and the box's faces, and at every height.
+        /// that box). Segments from anywhere, aimed at points on or just
+        /// off the sphere's surface and at points over the sphere at the
+        /// height of the cylinder's top, just above or below it.
         #[test]
         fn a_sphere_adds_nothing_outside_its_uncovered_part(
             off in (0.0f64..1.0, 0.0f64..std::f64::consts::TAU),
@@ -2170,7 +2172,8 @@ mod tests {
             let p = p * 3.0;
             for (aim, along) in &aims {
                 // Through a point on (or just off) the sphere's surface,
-                // the cap's rim or the box's corner, then beyond.
+                // or one over the sphere at (or just off) the height of the
+                // cylinder's top, then beyond.
                 let on = c + aim.normalize_or(DVec3::Y) * rho * (1.0 + 1.0e-7 * along);
                 let rim = DVec3::new(c.x + aim.x * rho, 0.6 + 1.0e-7 * along, c.z + aim.z * rho);
                 for target in [on, rim] {
