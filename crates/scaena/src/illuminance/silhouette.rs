@@ -687,6 +687,7 @@ mod tests {
     fn verdicts_agree_with_the_exact_test() {
         let mut rng = Rng(7);
         let (mut hidden_n, mut clear_n, mut unsure_n, mut batches) = (0u64, 0u64, 0u64, 0u64);
+        let mut skipped_n = 0u64;
         for case in 0..6000 {
             let floor = case % 3 == 2;
             // The receiving plane: z = 0 (a wall) or y = 0 (a floor).
@@ -777,14 +778,21 @@ mod tests {
             let pat = DiscPattern::new(&offsets);
             let mut hidden = vec![0u64; pat.words()];
             let mut unsure = vec![0u64; pat.words()];
-            // Every fourth case, some vectors count as hidden already.
+            // Every fourth case, some sub-sources count as hidden already:
+            // a third of the vectors wholly, the others a random few.
             let known: Vec<u64> = (0..pat.words())
                 .map(|_| {
-                    if case % 4 == 3 {
-                        (rng.next() * u64::MAX as f64) as u64
-                    } else {
-                        0
+                    if case % 4 != 3 {
+                        return 0;
                     }
+                    (0..PER_WORD).fold(0u64, |word, j| {
+                        let byte = if rng.next() < 1.0 / 3.0 {
+                            VECTOR
+                        } else {
+                            (rng.next() * 255.0) as u64
+                        };
+                        word | byte << (LANES * j)
+                    })
                 })
                 .collect();
             if !classify(&shape, &frame, &ctx, &pat, &known, &mut hidden, &mut unsure) {
@@ -800,6 +808,7 @@ mod tests {
                         !bit(&hidden) && !bit(&unsure),
                         "case {case}: a known vector was classified"
                     );
+                    skipped_n += 1;
                     continue;
                 }
                 if bit(&unsure) {
@@ -829,6 +838,10 @@ mod tests {
             "{hidden_n} hidden, {clear_n} clear"
         );
         assert!(unsure_n * 50 < hidden_n + clear_n, "{unsure_n} unsure");
-        eprintln!("{batches} batches: {hidden_n} hidden, {clear_n} clear, {unsure_n} unsure");
+        // ... and it passes over vectors an earlier solid hides.
+        assert!(skipped_n > 10_000, "{skipped_n} known sub-sources skipped");
+        eprintln!(
+            "{batches} batches: {hidden_n} hidden, {clear_n} clear, {unsure_n} unsure, {skipped_n} skipped"
+        );
     }
 }
