@@ -37,10 +37,7 @@ pub fn label_where(
     eight: bool,
     is_set: impl Fn(usize) -> bool,
 ) -> Vec<Region> {
-    Runs::find(nx, ny, eight, |r, push| {
-        runs_where(nx, |c| is_set(r * nx + c), push);
-    })
-    .regions(nx)
+    Runs::where_set(nx, ny, eight, is_set).regions(nx)
 }
 
 /// Sizes (pixel counts) of the regions [`label_where`] finds, in the same
@@ -53,10 +50,7 @@ pub fn region_sizes_where(
     eight: bool,
     is_set: impl Fn(usize) -> bool,
 ) -> Vec<usize> {
-    Runs::find(nx, ny, eight, |r, push| {
-        runs_where(nx, |c| is_set(r * nx + c), push);
-    })
-    .sizes()
+    Runs::where_set(nx, ny, eight, is_set).sizes()
 }
 
 /// [`label`] of the pixels of a byte mask (`nx` × `ny`, row-major) that
@@ -152,6 +146,13 @@ impl Runs {
             region,
             count,
         }
+    }
+
+    /// The runs of the pixels `i` where `is_set(i)`.
+    fn where_set(nx: usize, ny: usize, eight: bool, is_set: impl Fn(usize) -> bool) -> Self {
+        Runs::find(nx, ny, eight, |r, push| {
+            runs_where(nx, |c| is_set(r * nx + c), push);
+        })
     }
 
     /// The runs of the pixels of `mask` with `bit` set.
