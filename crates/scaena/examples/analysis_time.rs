@@ -20,8 +20,7 @@ fn main() {
         rgb: &sr.rgb,
         exposure: 1.0,
     };
-    let y = sr.illuminance();
-    println!("tone+y {:?}", t.elapsed());
+    println!("tone {:?}", t.elapsed());
     let t = Instant::now();
     let per = scaena::analysis::shadows::per_source(&scene, surface, sr);
     println!("per_source {:?}", t.elapsed());
@@ -32,10 +31,10 @@ fn main() {
     let _ = scaena::analysis::mixing::measure(&scene, surface, sr, &tone);
     println!("mixing {:?}", t.elapsed());
     let t = Instant::now();
-    let _ = scaena::analysis::contrast::measure(&scene, sr, &y);
+    let _ = scaena::analysis::contrast::measure(&scene, sr);
     println!("contrast {:?}", t.elapsed());
     let t = Instant::now();
-    let _ = scaena::analysis::contrast::clipping(&sr.rgb, &tone, 1.0);
+    let _ = scaena::analysis::contrast::clipping(&tone);
     println!("clipping {:?}", t.elapsed());
     let t = Instant::now();
     let _ = scaena::analysis::note::measure(&scene.criteria, sr, &tone);

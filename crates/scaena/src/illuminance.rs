@@ -118,11 +118,17 @@ impl SurfaceRender {
     /// pixel (lux in photometric units).
     #[must_use]
     pub fn illuminance(&self) -> Vec<f32> {
-        self.rgb
-            .chunks_exact(3)
-            .map(|c| 0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2])
-            .collect()
+        self.rgb.chunks_exact(3).map(luma).collect()
     }
+}
+
+/// 0.2126 R + 0.7152 G + 0.0722 B of one pixel's three channels (the
+/// first three values of `c`), in f32: the illuminance Y of an RGB
+/// irradiance ([`SurfaceRender::illuminance`]), the luminance of a
+/// tonemapped colour.
+#[must_use]
+pub fn luma(c: &[f32]) -> f32 {
+    0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2]
 }
 
 /// A rendered scene: one [`SurfaceRender`] per surface.

@@ -74,7 +74,7 @@ impl Tonemapped<'_> {
     /// returns them), for callers that need both.
     #[must_use]
     pub fn luminance_of(t: [f32; 3]) -> f32 {
-        0.2126 * t[0] + 0.7152 * t[1] + 0.0722 * t[2]
+        crate::illuminance::luma(&t)
     }
 }
 

@@ -73,35 +73,14 @@ fn ratio(a: f64, b: f64) -> Option<f64> {
     (b > 0.0 && a.is_finite()).then(|| a / b)
 }
 
-/// Measure the contrast ratios.
+/// Measure the contrast ratios (on their own; the analysis shares the
+/// passes behind them with the other measures).
 #[must_use]
-pub fn measure(scene: &Scene, sr: &SurfaceRender, y: &[f32]) -> Contrast {
-    measure_in(scene, y, &super::shadows::shadow_union(scene, sr))
-}
-
-/// [`measure`] given the pixels in some source's shadow
-/// ([`super::shadows::shadow_union`]).
-#[must_use]
-pub fn measure_in(scene: &Scene, y: &[f32], in_shadow: &[bool]) -> Contrast {
-    let st = statistics(y);
-    // The extremes of the tonemapped luminance, without keeping the image.
-    let (mut tmin, mut tmax) = (f64::INFINITY, f64::NEG_INFINITY);
-    for &v in y {
-        let t = crate::tonemap::reinhard(f64::from(v) * scene.settings.exposure);
-        tmin = tmin.min(t);
-        tmax = tmax.max(t);
-    }
-    let mut split = Split::new();
-    for (&yv, &shadow) in y.iter().zip(in_shadow) {
-        split.add(yv, shadow);
-    }
-    split.contrast(&st, [tmin, tmax], y.len())
-}
-
-/// Illuminance Y of one RGB pixel, as `SurfaceRender::illuminance` computes
-/// it.
-fn illuminance_of(c: &[f32]) -> f32 {
-    0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2]
+pub fn measure(scene: &Scene, sr: &SurfaceRender) -> Contrast {
+    use super::shadows::{combine, scan_layers};
+    let light = Light::measure(&sr.rgb, scene.settings.exposure);
+    let all = combine(&scan_layers(&scene.criteria, sr), sr.nx * sr.ny);
+    measure_light(&light, &sr.rgb, &all)
 }
 
 /// What one pass over a surface's RGB irradiance finds: the total light,
@@ -123,8 +102,8 @@ pub struct Light {
 impl Light {
     /// One pass over `rgb` (3 values a pixel) with the scene's exposure:
     /// the same sums, in the same order, as `.sum()` over `rgb`,
-    /// [`statistics`] of `SurfaceRender::illuminance` and the extremes in
-    /// [`measure_in`].
+    /// [`statistics`] of `SurfaceRender::illuminance` and the extremes of
+    /// its tonemapped values.
     #[must_use]
     pub fn measure(rgb: &[f32], exposure: f64) -> Light {
         let pixels = rgb.chunks_exact(3);
@@ -138,7 +117,7 @@ impl Light {
             total += f64::from(c[0]);
             total += f64::from(c[1]);
             total += f64::from(c[2]);
-            let y = illuminance_of(c);
+            let y = crate::illuminance::luma(c);
             ysum += f64::from(y);
             ymin = ymin.min(y);
             ymax = ymax.max(y);
@@ -157,7 +136,7 @@ impl Light {
         } else {
             let (mut tmin, mut tmax) = (f64::INFINITY, f64::NEG_INFINITY);
             for c in pixels {
-                let t = tone(illuminance_of(c));
+                let t = tone(crate::illuminance::luma(c));
                 tmin = tmin.min(t);
                 tmax = tmax.max(t);
             }
@@ -186,14 +165,14 @@ impl Light {
     }
 }
 
-/// [`measure_in`] from the [`Light`] of `rgb` and the layers' classes
+/// The contrast ratios from the [`Light`] of `rgb` and the layers' classes
 /// combined ([`super::shadows::combine`]), whose
 /// [`super::shadows::SHADOW`] bit marks the union of shadows.
 #[must_use]
 pub fn measure_light(light: &Light, rgb: &[f32], all: &[u8]) -> Contrast {
     let mut split = Split::new();
     for (c, &k) in rgb.chunks_exact(3).zip(all) {
-        split.add(illuminance_of(c), k & super::shadows::SHADOW != 0);
+        split.add(crate::illuminance::luma(c), k & super::shadows::SHADOW != 0);
     }
     split.contrast(&light.statistics, light.tonemapped, light.pixels)
 }
@@ -279,16 +258,9 @@ pub struct Clipping {
 
 /// Measure clipping and compression of the display image.
 #[must_use]
-pub fn clipping(rgb: &[f32], tone: &crate::tonemap::Tonemapped, exposure: f64) -> Clipping {
-    let n = rgb.len() / 3;
-    let mut counts = ClippingCounts::new(exposure);
-    let mut t = vec![0.0f32; 3 * crate::tonemap::BLOCK];
-    for first in (0..n).step_by(crate::tonemap::BLOCK) {
-        let end = (first + crate::tonemap::BLOCK).min(n);
-        let t = &mut t[..3 * (end - first)];
-        tone.fill(first, t);
-        counts.add(&rgb[3 * first..3 * end], t);
-    }
+pub fn clipping(tone: &crate::tonemap::Tonemapped) -> Clipping {
+    let mut counts = ClippingCounts::new(tone.exposure);
+    tone.for_each_block(|_, rgb, t| counts.add(rgb, t));
     counts.finish()
 }
 

@@ -527,16 +527,6 @@ pub fn summarise(
     UnionMeasures::measure(scene, surface, sr, &all).summary(per)
 }
 
-/// Whether each pixel lies in some source's shadow (the union of the
-/// sources' shadow masks), one `bool` a pixel.
-#[must_use]
-pub fn shadow_union(scene: &Scene, sr: &SurfaceRender) -> Vec<bool> {
-    combine(&scan_layers(&scene.criteria, sr), sr.nx * sr.ny)
-        .iter()
-        .map(|&k| k & SHADOW != 0)
-        .collect()
-}
-
 /// What [`summarise`] measures on the whole image, apart from the
 /// per-source results it only gathers: so that it can run alongside
 /// [`per_source`].
