@@ -1,15 +1,14 @@
-//! Where the analysis spends its time (development aid):
-//! `cargo run --release -p scaena --example analysis_time`
+//! Where the analysis spends its time, measure by measure (development
+//! aid): `cargo run --release -p scaena --example analysis_time -- note-b 800 400 64`
+//! (preset, width, height, sub-sources; those are the defaults).
+// (Uses the scene of the shared arguments only, not their timing.)
+#[allow(dead_code)]
+mod common;
+
 use std::time::Instant;
+
 fn main() {
-    let Some(p) = scaena::presets::find("note-b") else {
-        return;
-    };
-    let Ok(mut file) = scaena::scene::parse_toml(p.toml) else {
-        return;
-    };
-    file.apply_overrides(Some((800, 400)), Some(64));
-    let Ok(scene) = scaena::scene::resolve_scene(&file, &scaena::scene::NoFiles) else {
+    let Some(scene) = common::Args::from_env().scene() else {
         return;
     };
     let r = scaena::illuminance::render(&scene, scaena::illuminance::Method::Fast, &|_| {});
