@@ -230,16 +230,17 @@ fn comparison(out: &mut String, b: &Budget) -> Result<()> {
     );
     let _ = writeln!(
         out,
-        "| case | pixel × source | undecided (penumbra) | cone verdicts | whole-disc classifications | their sub-source verdicts | clearance bounds | exact tests |"
+        "| case | pixel × source | undecided (penumbra) | cone verdicts | whole-disc classifications of a tile | of a pixel | their sub-source verdicts | clearance bounds | exact tests |"
     );
-    let _ = writeln!(out, "|---|---:|---:|---:|---:|---:|---:|---:|");
+    let _ = writeln!(out, "|---|---:|---:|---:|---:|---:|---:|---:|---:|");
     for (label, fs) in work {
         let _ = writeln!(
             out,
-            "| {label} | {} | {} | {} | {} | {} | {} | {} |",
+            "| {label} | {} | {} | {} | {} | {} | {} | {} | {} |",
             fs.pixel_sources,
             fs.undecided_pixels,
             fs.cone_tests,
+            fs.tile_batches,
             fs.disc_batches,
             fs.disc_verdicts,
             fs.clearance_tests,
@@ -316,7 +317,7 @@ fn scaling(out: &mut String, b: &Budget) -> Result<()> {
     );
     let _ = writeln!(
         out,
-        "| sub-sources | fast ms | whole-disc classifications | clearance bounds | exact tests |"
+        "| sub-sources | fast ms | whole-disc classifications (tiles + pixels) | clearance bounds | exact tests |"
     );
     let _ = writeln!(out, "|---:|---:|---:|---:|---:|");
     for n in [16u64, 64, 256] {
@@ -327,7 +328,7 @@ fn scaling(out: &mut String, b: &Budget) -> Result<()> {
             out,
             "| {n} | {:.2} | {} | {} | {} |",
             ms(t),
-            si(st.disc_batches as f64),
+            si((st.tile_batches + st.disc_batches) as f64),
             si(st.clearance_tests as f64),
             si(st.segment_tests as f64)
         );

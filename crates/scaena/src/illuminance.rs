@@ -169,6 +169,9 @@ pub struct RenderStats {
     pub disc_batches: u64,
     /// Sub-source verdicts those gave (disc_batches × sub-sources).
     pub disc_verdicts: u64,
+    /// Whole-disc classifications proved once for a tile of pixels
+    /// (Fast, soft discs: tile × solid in a penumbra).
+    pub tile_batches: u64,
 }
 
 impl RenderStats {
@@ -181,6 +184,7 @@ impl RenderStats {
             undecided_pixels: self.undecided_pixels + o.undecided_pixels,
             disc_batches: self.disc_batches + o.disc_batches,
             disc_verdicts: self.disc_verdicts + o.disc_verdicts,
+            tile_batches: self.tile_batches + o.tile_batches,
         }
     }
 }
@@ -194,6 +198,7 @@ trait Tally: Default + Send {
     fn clearance(&mut self) {}
     fn undecided(&mut self) {}
     fn batch(&mut self, _subsources: u64) {}
+    fn tile(&mut self) {}
     fn merge(self, other: Self) -> Self;
     fn stats(&self) -> RenderStats;
 }
@@ -235,6 +240,9 @@ impl Tally for Count {
     fn batch(&mut self, subsources: u64) {
         self.0.disc_batches += 1;
         self.0.disc_verdicts += subsources;
+    }
+    fn tile(&mut self) {
+        self.0.tile_batches += 1;
     }
     fn merge(self, o: Self) -> Self {
         Count(self.0.merge(o.0))
@@ -645,6 +653,7 @@ struct Bounds {
 /// point of the segment to the solid, is 1-Lipschitz: moving every point of
 /// the segment by at most D changes it by at most D, which is what lets a
 /// verdict be kept from one pixel to the next.
+#[inline]
 fn clearance(shape: &Shape, p: DVec3, q: DVec3) -> Option<Bounds> {
     let d = q - p;
     match *shape {
@@ -1143,6 +1152,7 @@ const NIL: u32 = u32::MAX;
 ///   again at the next pixel that needs it.
 struct Walker<'a> {
     plan: &'a Plan<'a>,
+    grid: &'a Grid<'a>,
     solids: &'a [Solid],
     steps: Vec<Step>,
     /// Per step, the sums of |Δp|: [xz, y].
@@ -1171,13 +1181,153 @@ struct Walker<'a> {
     /// Whole-disc verdicts of one solid: hidden, and to test exactly.
     batch_hidden: Vec<u64>,
     batch_unsure: Vec<u64>,
+    /// A soft disc's whole-disc verdicts per tile of pixels.
+    tiles: Option<Tiles>,
+}
+
+/// Rows and columns of a tile of whole-disc verdicts.
+const TILE_R: usize = 4;
+const TILE_C: usize = 4;
+
+/// A tile's verdicts: not tried yet, proved, or not to be had (the
+/// geometry is outside the whole-disc test's preconditions).
+const UNTRIED: u8 = 0;
+const PROVED: u8 = 1;
+const UNUSABLE: u8 = 2;
+
+/// The disc seen from a tile's centre.
+#[derive(Debug, Clone, Copy)]
+struct TileFrame {
+    frame: silhouette::Frame,
+    /// Farthest distance from the centre to a pixel of the tile,
+    /// horizontally (xz) and vertically (y).
+    reach_p: [f64; 2],
+    /// Bounds (with room) on A |Δe₁| + B |Δe₂| between the centre's basis
+    /// and a pixel's (A, B: the pattern's extent), horizontally and
+    /// vertically.
+    turn: [f64; 2],
+}
+
+/// Whole-disc verdicts proved once for each tile of TILE × TILE pixels of
+/// a strip, per solid.
+///
+/// Seen from a pixel p instead of the tile's centre c, the point at
+/// parameter t of the line of sight to sub-source i moves by
+/// (1 − t)|p − c| + t |q_i(p) − q_i(c)| ≤ (1 − t)|p − c| + t R (A |Δe₁| +
+/// B |Δe₂|): at most Δ for the parameters of the solid's t-range, the only
+/// ones where a line of sight comes near it. Verdicts proved at the centre
+/// with the margin widened by Δ (`silhouette::Context::widen_m`) hold at
+/// every such pixel: a point deeper than μ + Δ inside the solid stays
+/// deeper than μ, a line farther than μ + Δ from it stays farther than μ.
+/// Each pixel checks its own displacement against Δ before it takes the
+/// tile's verdicts (else it classifies its own disc); the sub-sources the
+/// tile leaves unsure it tests exactly.
+struct Tiles {
+    /// First tile row and column of the strip, tile columns in it.
+    tr0: usize,
+    tc0: usize,
+    ntc: usize,
+    /// Tiles in the strip.
+    count: usize,
+    /// Per tile, its frame once worked out (None inside: no frame there).
+    frames: Vec<Option<Option<TileFrame>>>,
+    /// Per solid slot × tile: state, widening Δ (horizontal, vertical),
+    /// then hidden and unsure words.
+    state: Vec<u8>,
+    widen: Vec<[f64; 2]>,
+    masks: Vec<u64>,
+    /// No sub-source known hidden (tiles are classified whole).
+    none: Vec<u64>,
+}
+
+impl Tiles {
+    fn new(r: (usize, usize), c: (usize, usize), slots: usize, words: usize) -> Tiles {
+        let (tr0, tc0) = (r.0 / TILE_R, c.0 / TILE_C);
+        let ntr = r.1.saturating_sub(1) / TILE_R + 1 - tr0;
+        let ntc = c.1.saturating_sub(1) / TILE_C + 1 - tc0;
+        let count = ntr * ntc;
+        Tiles {
+            tr0,
+            tc0,
+            ntc,
+            count,
+            frames: vec![None; count],
+            state: vec![UNTRIED; count * slots],
+            widen: vec![[0.0; 2]; count * slots],
+            masks: vec![0; count * slots * 2 * words],
+            none: vec![0; words],
+        }
+    }
+
+    fn index(&self, r: usize, c: usize) -> usize {
+        (r / TILE_R - self.tr0) * self.ntc + (c / TILE_C - self.tc0)
+    }
+}
+
+/// The disc seen from the centre of the tile holding pixel (r, c).
+fn tile_frame(plan: &Plan, grid: &Grid, r: usize, c: usize, extent: [f64; 2]) -> Option<TileFrame> {
+    let Pattern::Disc { radius_m, .. } = plan.pattern else {
+        return None;
+    };
+    let surface = grid.surface;
+    let (r0, c0) = (r / TILE_R * TILE_R, c / TILE_C * TILE_C);
+    let r1 = (r0 + TILE_R - 1).min(surface.ny - 1);
+    let c1 = (c0 + TILE_C - 1).min(surface.nx - 1);
+    let a = 0.5 * (grid.a[c0] + grid.a[c1]);
+    let b = 0.5 * (grid.b[r0] + grid.b[r1]);
+    let p = surface.centre_m + a * surface.u + b * surface.v;
+    let seen = see(plan.source, p, surface.normal)?;
+    let (e1, e2) = orthonormal_basis(seen.w);
+    let s = plan.source.position_m;
+    let (mut reach_p, mut turn) = ([0.0f64; 2], [0.0f64; 2]);
+    for (rr, cc) in [(r0, c0), (r0, c1), (r1, c0), (r1, c1)] {
+        let q = grid.point(rr, cc);
+        let (h, v) = xz_y(q - p);
+        reach_p = [reach_p[0].max(h), reach_p[1].max(v)];
+        let (f1, f2) = orthonormal_basis((q - s).normalize());
+        let t = turn_of(extent, f1 - e1, f2 - e2);
+        turn = [turn[0].max(t[0]), turn[1].max(t[1])];
+    }
+    let ok = reach_p.iter().chain(&turn).all(|x| x.is_finite());
+    ok.then_some(TileFrame {
+        frame: silhouette::Frame {
+            p,
+            s,
+            radius: radius_m,
+            e1,
+            e2,
+        },
+        reach_p,
+        // The basis turns smoothly: room for pixels inside the tile that
+        // turn a little more than its corners.
+        turn: turn.map(|t| 1.25 * t),
+    })
+}
+
+/// A |Δe₁| + B |Δe₂|, horizontally (xz) and vertically (y): bounds on how
+/// far a sub-source (a, b) with |a| ≤ A, |b| ≤ B moves, in units of R,
+/// when the basis changes by (Δe₁, Δe₂).
+fn turn_of(extent: [f64; 2], de1: DVec3, de2: DVec3) -> [f64; 2] {
+    let ((h1, v1), (h2, v2)) = (xz_y(de1), xz_y(de2));
+    [
+        extent[0] * h1 + extent[1] * h2,
+        extent[0] * v1 + extent[1] * v2,
+    ]
+}
+
+/// How far, horizontally and vertically, the points of the lines of sight
+/// at the parameters `t_range` move when the pixel moves by `dp` and the
+/// disc's basis turns by `turn` (both split the same way).
+fn tile_move(t_range: [f64; 2], dp: [f64; 2], radius: f64, turn: [f64; 2]) -> [f64; 2] {
+    let at = |t: f64, k: usize| (1.0 - t) * dp[k] + t * radius * turn[k];
+    [0, 1].map(|k| at(t_range[0], k).max(at(t_range[1], k)))
 }
 
 impl<'a> Walker<'a> {
     /// Plan the walk over lines `first..last` (columns if `columns`).
     fn new(
         plan: &'a Plan<'a>,
-        grid: &Grid,
+        grid: &'a Grid<'a>,
         solids: &'a [Solid],
         first: usize,
         last: usize,
@@ -1294,9 +1444,20 @@ impl<'a> Walker<'a> {
                 };
             }
         }
+        let tiles = plan.disc.as_ref().map(|_| {
+            let (ny, nx) = (grid.surface.ny, grid.surface.nx);
+            let (r, c) = if columns {
+                ((0, ny), (first, last))
+            } else {
+                ((first, last), (0, nx))
+            };
+            Tiles::new(r, c, slots, words)
+        });
         Walker {
             plan,
+            grid,
             solids,
+            tiles,
             steps,
             sums,
             lines,
@@ -1478,22 +1639,30 @@ impl<'a> Walker<'a> {
             let i = self.undecided[u] as usize;
             let so = &self.solids[i];
             if let (Some(fr), Some(pat)) = (frame.as_ref(), plan.disc.as_ref()) {
-                let ctx = silhouette::Context {
-                    margin_m: m,
-                    t_range: plan.t_range[i],
-                    vertical_plane: plan.vertical_plane,
-                    reach_m: plan.reach_m,
+                let by_tile = self.tile_batch(i, j, fr, pat, tally);
+                let done = by_tile || {
+                    let ctx = silhouette::Context {
+                        margin_m: m,
+                        t_range: plan.t_range[i],
+                        vertical_plane: plan.vertical_plane,
+                        reach_m: plan.reach_m,
+                        widen_m: [0.0; 2],
+                    };
+                    let ok = silhouette::classify(
+                        &so.shape,
+                        fr,
+                        &ctx,
+                        pat,
+                        &self.hidden,
+                        &mut self.batch_hidden,
+                        &mut self.batch_unsure,
+                    );
+                    if ok {
+                        tally.batch(n as u64);
+                    }
+                    ok
                 };
-                if silhouette::classify(
-                    &so.shape,
-                    fr,
-                    &ctx,
-                    pat,
-                    &self.hidden,
-                    &mut self.batch_hidden,
-                    &mut self.batch_unsure,
-                ) {
-                    tally.batch(n as u64);
+                if done {
                     for wi in 0..w {
                         // Sub-sources an earlier solid hides need no test.
                         let mut todo = self.batch_unsure[wi] & !self.hidden[wi];
@@ -1573,6 +1742,84 @@ impl<'a> Walker<'a> {
                 *h |= *b;
             }
         }
+    }
+
+    /// The whole-disc verdicts of solid i for step j's pixel (seen as
+    /// `fr`) from its tile, into `batch_hidden` and `batch_unsure`: proved
+    /// for the tile at its first pixel that needs them, taken when this
+    /// pixel's lines of sight stay within the tile's widening. False when
+    /// there are none to take (the caller classifies the pixel's own disc).
+    fn tile_batch<T: Tally>(
+        &mut self,
+        i: usize,
+        j: usize,
+        fr: &silhouette::Frame,
+        pat: &silhouette::DiscPattern,
+        tally: &mut T,
+    ) -> bool {
+        let plan = self.plan;
+        let Some(tiles) = self.tiles.as_mut() else {
+            return false;
+        };
+        let st = self.steps[j];
+        let tile = tiles.index(st.r as usize, st.c as usize);
+        let k = self.slot_of[i] as usize * tiles.count + tile;
+        let w = self.words;
+        let t_range = plan.t_range[i];
+        let slot = &mut tiles.frames[tile];
+        if slot.is_none() {
+            *slot = Some(tile_frame(
+                plan,
+                self.grid,
+                st.r as usize,
+                st.c as usize,
+                pat.extent(),
+            ));
+        }
+        let Some(Some(tf)) = tiles.frames[tile].as_ref() else {
+            return false;
+        };
+        if tiles.state[k] == UNTRIED {
+            let widen = tile_move(t_range, tf.reach_p, tf.frame.radius, tf.turn);
+            let ctx = silhouette::Context {
+                margin_m: plan.margin_m,
+                t_range,
+                vertical_plane: plan.vertical_plane,
+                reach_m: plan.reach_m,
+                widen_m: widen,
+            };
+            let (hid, uns) = tiles.masks[2 * w * k..2 * w * (k + 1)].split_at_mut(w);
+            let ok = silhouette::classify(
+                &self.solids[i].shape,
+                &tf.frame,
+                &ctx,
+                pat,
+                &tiles.none,
+                hid,
+                uns,
+            );
+            tiles.state[k] = if ok { PROVED } else { UNUSABLE };
+            tiles.widen[k] = widen;
+            if ok {
+                tally.tile();
+            }
+        }
+        if tiles.state[k] != PROVED {
+            return false;
+        }
+        let c = &tf.frame;
+        let (h, v) = xz_y(fr.p - c.p);
+        let turn = turn_of(pat.extent(), fr.e1 - c.e1, fr.e2 - c.e2);
+        let [mh, mv] = tile_move(t_range, [h, v], fr.radius, turn);
+        let [wh, wv] = tiles.widen[k];
+        let slack = 1.0 + 1.0e-9;
+        if !(mh * slack <= wh && mv * slack <= wv) {
+            return false;
+        }
+        let masks = &tiles.masks[2 * w * k..2 * w * (k + 1)];
+        self.batch_hidden.copy_from_slice(&masks[..w]);
+        self.batch_unsure.copy_from_slice(&masks[w..]);
+        true
     }
 
     /// Walk the strip; (pixel index, visibility) where it is not 1.

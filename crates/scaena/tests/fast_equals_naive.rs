@@ -396,7 +396,7 @@ proptest! {
 /// and the presets with a floor, side light and a follow spot.
 #[test]
 fn penumbra_heavy_scenes() {
-    let mut batches = 0;
+    let (mut batches, mut tiles) = (0, 0);
     for k in 0..8 {
         let mut f = preset_file("note-b");
         f.apply_overrides(Some((120, 60)), Some(64));
@@ -411,10 +411,18 @@ fn penumbra_heavy_scenes() {
         }
         let scene = scene_of(&f);
         check(&format!("note-b moved {k}"), &scene);
-        batches += render_counted(&scene, Method::Fast, true).1.disc_batches;
+        let st = render_counted(&scene, Method::Fast, true).1;
+        batches += st.disc_batches;
+        tiles += st.tile_batches;
     }
-    // The scenes do exercise the whole-disc verdicts.
-    assert!(batches > 2000, "{batches} whole-disc classifications");
+    // The scenes do exercise the whole-disc verdicts, for single pixels
+    // and for tiles.
+    eprintln!("{batches} whole-disc classifications of a pixel, {tiles} of a tile");
+    assert!(
+        batches > 500,
+        "{batches} whole-disc classifications of a pixel"
+    );
+    assert!(tiles > 500, "{tiles} whole-disc classifications of a tile");
     for name in ["note-a-floor", "cross-light", "followspot"] {
         let mut f = preset_file(name);
         f.apply_overrides(Some((100, 60)), Some(64));

@@ -99,6 +99,8 @@ pub(super) struct DiscPattern {
     /// Per vector of 8 slots: a, b, a², ab, b² (computed in f64, rounded
     /// to f32).
     m32: Vec<[f32x8; 5]>,
+    /// The largest |a| and the largest |b| of the offsets.
+    extent: [f64; 2],
 }
 
 impl DiscPattern {
@@ -115,7 +117,21 @@ impl DiscPattern {
             .chunks_exact(LANES)
             .map(|c| std::array::from_fn(|j| f32x8::new(std::array::from_fn(|l| c[l][j] as f32))))
             .collect();
-        DiscPattern { n, order, m32 }
+        let extent = offsets.iter().fold([0.0f64; 2], |[ea, eb], [a, b]| {
+            [ea.max(a.abs()), eb.max(b.abs())]
+        });
+        DiscPattern {
+            n,
+            order,
+            m32,
+            extent,
+        }
+    }
+
+    /// The largest |a| and the largest |b| of the offsets: a sub-source
+    /// moves by at most R (A |Δe₁| + B |Δe₂|) when the basis turns.
+    pub(super) fn extent(&self) -> [f64; 2] {
+        self.extent
     }
 
     /// The sub-source in slot `slot` (< the number of sub-sources).
@@ -197,6 +213,11 @@ pub(super) struct Context {
     pub vertical_plane: bool,
     /// Radius of a ball around `s` holding every sub-source.
     pub reach_m: f64,
+    /// Extra margins, metres, horizontal (xz) and vertical (y); zero for
+    /// one pixel. Verdicts proved with them still hold for lines of sight
+    /// whose points move by up to this much horizontally and vertically
+    /// (a tile's verdicts, see `Tiles`).
+    pub widen_m: [f64; 2],
 }
 
 /// Expansion of |d|² and d·w for d = d0 + a A + b B, as coefficients of
@@ -272,7 +293,14 @@ pub(super) fn classify(
     unsure: &mut [u64],
 ) -> bool {
     let m = ctx.margin_m;
-    let mu = MARGIN_FACTOR * m;
+    let [wh, wv] = ctx.widen_m;
+    if !(wh >= 0.0 && wv >= 0.0) {
+        return false;
+    }
+    // Margins across the axis (horizontal) and along it (vertical); a
+    // sphere's, every way.
+    let (mu_h, mu_v) = (MARGIN_FACTOR * m + wh, MARGIN_FACTOR * m + wv);
+    let mu = MARGIN_FACTOR * m + wh.hypot(wv);
     let (p, s, rr) = (frame.p, frame.s, frame.radius);
     let d0 = s - p;
     let (ax, bx) = (rr * frame.e1, rr * frame.e2);
@@ -316,10 +344,10 @@ pub(super) fn classify(
             let d0_xz = (d0.x * d0.x + d0.z * d0.z).sqrt();
             let w = [p.x - base_m.x, 0.0, p.z - base_m.z];
             let w2 = w[0] * w[0] + w[2] * w[2];
-            let well_posed = radius_m > 2.0 * mu
+            let well_posed = radius_m > 2.0 * mu_h
                 && d0_xz > 4.0 * reach
                 && 8.0 * d0_xz > d0.length()
-                && w2 > (radius_m + 2.0 * mu).powi(2);
+                && w2 > (radius_m + 2.0 * mu_h).powi(2);
             if !well_posed {
                 return false;
             }
@@ -330,8 +358,8 @@ pub(super) fn classify(
                 l,
                 g,
                 w2,
-                k_out: (radius_m + mu).powi(2),
-                k_in: (radius_m - mu).powi(2),
+                k_out: (radius_m + mu_h).powi(2),
+                k_in: (radius_m - mu_h).powi(2),
                 l_max: (d0_xz + 1.01 * ab_xz).powi(2),
             };
             let (y0, y1) = (base_m.y, base_m.y + height_m);
@@ -346,10 +374,10 @@ pub(super) fn classify(
             let hi = ys.iter().copied().fold(f64::NEG_INFINITY, f64::max);
             // Which of base and top may matter (on a vertical plane the
             // heights in the t-range bound them; elsewhere both may).
-            let base = !(ctx.vertical_plane && lo > y0 + 2.0 * mu);
-            let top = !(ctx.vertical_plane && hi < y1 - 2.0 * mu);
+            let base = !(ctx.vertical_plane && lo > y0 + 2.0 * mu_v);
+            let top = !(ctx.vertical_plane && hi < y1 - 2.0 * mu_v);
             let heights = Heights {
-                y: [p.y - y0 - mu, y1 - mu - p.y, 2.0 * mu],
+                y: [p.y - y0 - mu_v, y1 - mu_v - p.y, 2.0 * mu_v],
                 h: [d0.y, ax.y, bx.y],
             };
             match (base, top) {
@@ -679,6 +707,99 @@ mod tests {
         assert_eq!(unsure, [!0xff00u64, 0]);
     }
 
+    /// A random penumbra: a point of a wall (z = 0, or a floor y = 0), a
+    /// disc in front of it and a sphere or a cylinder placed across the
+    /// lines of sight, with the context the plan would give.
+    fn penumbra(rng: &mut Rng, case: usize) -> (Shape, Frame, Context) {
+        let floor = case % 3 == 2;
+        // The receiving plane: z = 0 (a wall) or y = 0 (a floor).
+        let (p, s) = if floor {
+            let p = DVec3::new(rng.range(-3.0, 3.0), 0.0, rng.range(-3.0, 3.0));
+            let s = DVec3::new(
+                rng.range(-4.0, 4.0),
+                rng.range(1.5, 6.0),
+                rng.range(-4.0, 4.0),
+            );
+            (p, s)
+        } else {
+            let p = DVec3::new(rng.range(-3.0, 3.0), rng.range(0.0, 3.0), 0.0);
+            let s = DVec3::new(
+                rng.range(-4.0, 4.0),
+                rng.range(0.0, 5.0),
+                rng.range(1.5, 6.0),
+            );
+            (p, s)
+        };
+        let radius = rng.range(0.02, 0.5);
+        let r = rng.range(0.05, 0.4);
+        let h = rng.range(0.3, 2.0);
+        // A solid near the line of sight to the centre, at 20–80 %.
+        let t = rng.range(0.2, 0.8);
+        let off = DVec3::new(
+            rng.range(-1.0, 1.0),
+            rng.range(-1.0, 1.0),
+            rng.range(-1.0, 1.0),
+        );
+        let c = p + t * (s - p) + (r + radius * t) * off;
+        let shape = if case.is_multiple_of(2) {
+            Shape::Sphere {
+                centre_m: c,
+                radius_m: r,
+            }
+        } else {
+            Shape::Cylinder {
+                base_m: c - DVec3::new(0.0, rng.range(0.0, h), 0.0),
+                radius_m: r,
+                height_m: h,
+            }
+        };
+        let (e1, e2) = orthonormal_basis((p - s).normalize());
+        let frame = Frame {
+            p,
+            s,
+            radius,
+            e1,
+            e2,
+        };
+        let m = 1.0e-6 * (1.0 + 10.0);
+        // The t-range from heights above the plane, as the plan does.
+        let normal = if floor { DVec3::Y } else { DVec3::Z };
+        let (lo, hi) = match shape {
+            Shape::Sphere { centre_m, radius_m } => {
+                let hc = centre_m.dot(normal);
+                (hc - radius_m, hc + radius_m)
+            }
+            Shape::Cylinder {
+                base_m,
+                radius_m,
+                height_m,
+            } => {
+                if floor {
+                    (base_m.y, base_m.y + height_m)
+                } else {
+                    (base_m.z - radius_m, base_m.z + radius_m)
+                }
+            }
+            Shape::Box { .. } => unreachable!(),
+        };
+        let hs = s.dot(normal);
+        let cc = 4.0 * m;
+        let t0 = ((lo - cc) / (hs + radius)).clamp(0.0, 1.0);
+        let t1 = if hs - radius > cc {
+            ((hi + cc) / (hs - radius)).clamp(0.0, 1.0)
+        } else {
+            1.0
+        };
+        let ctx = Context {
+            margin_m: m,
+            t_range: if t0 <= t1 { [t0, t1] } else { [0.0, 1.0] },
+            vertical_plane: !floor,
+            reach_m: radius,
+            widen_m: [0.0; 2],
+        };
+        (shape, frame, ctx)
+    }
+
     /// Every certain verdict is the exact test's verdict, on points of a
     /// wall (z = 0, or a floor y = 0), discs in front of it and spheres
     /// and cylinders placed across the lines of sight, so that most cases
@@ -689,91 +810,14 @@ mod tests {
         let (mut hidden_n, mut clear_n, mut unsure_n, mut batches) = (0u64, 0u64, 0u64, 0u64);
         let mut skipped_n = 0u64;
         for case in 0..6000 {
-            let floor = case % 3 == 2;
-            // The receiving plane: z = 0 (a wall) or y = 0 (a floor).
-            let (p, s) = if floor {
-                let p = DVec3::new(rng.range(-3.0, 3.0), 0.0, rng.range(-3.0, 3.0));
-                let s = DVec3::new(
-                    rng.range(-4.0, 4.0),
-                    rng.range(1.5, 6.0),
-                    rng.range(-4.0, 4.0),
-                );
-                (p, s)
-            } else {
-                let p = DVec3::new(rng.range(-3.0, 3.0), rng.range(0.0, 3.0), 0.0);
-                let s = DVec3::new(
-                    rng.range(-4.0, 4.0),
-                    rng.range(0.0, 5.0),
-                    rng.range(1.5, 6.0),
-                );
-                (p, s)
-            };
-            let radius = rng.range(0.02, 0.5);
-            let r = rng.range(0.05, 0.4);
-            let h = rng.range(0.3, 2.0);
-            // A solid near the line of sight to the centre, at 20–80 %.
-            let t = rng.range(0.2, 0.8);
-            let off = DVec3::new(
-                rng.range(-1.0, 1.0),
-                rng.range(-1.0, 1.0),
-                rng.range(-1.0, 1.0),
-            );
-            let c = p + t * (s - p) + (r + radius * t) * off;
-            let shape = if case % 2 == 0 {
-                Shape::Sphere {
-                    centre_m: c,
-                    radius_m: r,
-                }
-            } else {
-                Shape::Cylinder {
-                    base_m: c - DVec3::new(0.0, rng.range(0.0, h), 0.0),
-                    radius_m: r,
-                    height_m: h,
-                }
-            };
-            let (e1, e2) = orthonormal_basis((p - s).normalize());
-            let frame = Frame {
+            let (shape, frame, ctx) = penumbra(&mut rng, case);
+            let Frame {
                 p,
                 s,
                 radius,
                 e1,
                 e2,
-            };
-            let m = 1.0e-6 * (1.0 + 10.0);
-            // The t-range from heights above the plane, as the plan does.
-            let normal = if floor { DVec3::Y } else { DVec3::Z };
-            let (lo, hi) = match shape {
-                Shape::Sphere { centre_m, radius_m } => {
-                    let hc = centre_m.dot(normal);
-                    (hc - radius_m, hc + radius_m)
-                }
-                Shape::Cylinder {
-                    base_m,
-                    radius_m,
-                    height_m,
-                } => {
-                    if floor {
-                        (base_m.y, base_m.y + height_m)
-                    } else {
-                        (base_m.z - radius_m, base_m.z + radius_m)
-                    }
-                }
-                Shape::Box { .. } => unreachable!(),
-            };
-            let hs = s.dot(normal);
-            let cc = 4.0 * m;
-            let t0 = ((lo - cc) / (hs + radius)).clamp(0.0, 1.0);
-            let t1 = if hs - radius > cc {
-                ((hi + cc) / (hs - radius)).clamp(0.0, 1.0)
-            } else {
-                1.0
-            };
-            let ctx = Context {
-                margin_m: m,
-                t_range: if t0 <= t1 { [t0, t1] } else { [0.0, 1.0] },
-                vertical_plane: !floor,
-                reach_m: radius,
-            };
+            } = frame;
             let offsets = sunflower_disc(1 + case % 150);
             let pat = DiscPattern::new(&offsets);
             let mut hidden = vec![0u64; pat.words()];
@@ -843,5 +887,87 @@ mod tests {
         eprintln!(
             "{batches} batches: {hidden_n} hidden, {clear_n} clear, {unsure_n} unsure, {skipped_n} skipped"
         );
+    }
+    /// Verdicts proved with widened margins hold for lines of sight moved
+    /// by up to the widening: the disc seen from pixels near the one
+    /// classified (its basis turned with them), every certain verdict of
+    /// the widened classification is the exact test's verdict there. This
+    /// is what lets a tile of pixels share one classification.
+    #[test]
+    fn widened_verdicts_hold_for_moved_lines_of_sight() {
+        let mut rng = Rng(11);
+        let (mut certain, mut checked, mut batches) = (0u64, 0u64, 0u64);
+        for case in 0..4000 {
+            let (shape, centre, mut ctx) = penumbra(&mut rng, case);
+            let floor = !ctx.vertical_plane;
+            // Pixels up to 3 cm away in the receiving plane.
+            let (u, v) = if floor {
+                (DVec3::X, DVec3::Z)
+            } else {
+                (DVec3::X, DVec3::Y)
+            };
+            let moved: Vec<DVec3> = (0..6)
+                .map(|_| centre.p + rng.range(-0.03, 0.03) * u + rng.range(-0.03, 0.03) * v)
+                .collect();
+            let offsets = sunflower_disc(8 + case % 120);
+            let pat = DiscPattern::new(&offsets);
+            let frames: Vec<Frame> = moved
+                .iter()
+                .map(|&p| {
+                    let (e1, e2) = orthonormal_basis((p - centre.s).normalize());
+                    Frame {
+                        p,
+                        e1,
+                        e2,
+                        ..centre
+                    }
+                })
+                .collect();
+            // The largest move of a point of a line of sight in the t-range
+            // from the centre's, horizontally and vertically (linear in t:
+            // largest at an end), over every sub-source and pixel.
+            let mut widen = [0.0f64; 2];
+            for f in &frames {
+                for &[a, b] in &offsets {
+                    let q0 = centre.s + centre.radius * (a * centre.e1 + b * centre.e2);
+                    let q1 = f.s + f.radius * (a * f.e1 + b * f.e2);
+                    for t in ctx.t_range {
+                        let d = (1.0 - t) * (f.p - centre.p) + t * (q1 - q0);
+                        let (h, vv) = ((d.x * d.x + d.z * d.z).sqrt(), d.y.abs());
+                        widen = [widen[0].max(h), widen[1].max(vv)];
+                    }
+                }
+            }
+            ctx.widen_m = widen.map(|w| w * (1.0 + 1.0e-9));
+            let mut hidden = vec![0u64; pat.words()];
+            let mut unsure = vec![0u64; pat.words()];
+            let none = vec![0u64; pat.words()];
+            if !classify(&shape, &centre, &ctx, &pat, &none, &mut hidden, &mut unsure) {
+                continue;
+            }
+            batches += 1;
+            for slot in 0..offsets.len() {
+                let bit = |v: &[u64]| v[slot / 64] >> (slot % 64) & 1 == 1;
+                if bit(&unsure) {
+                    continue;
+                }
+                certain += 1;
+                let [a, b] = offsets[pat.index(slot)];
+                for f in &frames {
+                    let q = f.s + f.radius * (a * f.e1 + b * f.e2);
+                    let exact = segment_hits_shape(&shape, f.p, q);
+                    assert_eq!(
+                        bit(&hidden),
+                        exact,
+                        "case {case}, slot {slot}: {shape:?} p {} q {q}",
+                        f.p
+                    );
+                    checked += 1;
+                }
+            }
+        }
+        assert!(batches > 1000, "{batches} batches");
+        assert!(certain > 50_000, "{certain} certain verdicts");
+        eprintln!("{batches} batches, {certain} certain verdicts, {checked} checked");
     }
 }
