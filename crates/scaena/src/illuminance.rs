@@ -1569,6 +1569,12 @@ impl<'a> Walker<'a> {
             if (st.r as usize) < rc.r0 || st.r as usize > rc.r1 || st.c < rc.c0 || st.c > rc.c1 {
                 continue;
             }
+            // A tile of whole-disc verdicts already proved for this solid
+            // decides the pixel's sub-sources more cheaply than its cone.
+            if self.tile_proved(i, st) {
+                self.undecided.push(i as u32);
+                continue;
+            }
             let so = &self.solids[i];
             let tr = plan.t_range[i];
             let (dx, dy) = self.moved(j, 1.0 - tr[0]);
@@ -1742,6 +1748,16 @@ impl<'a> Walker<'a> {
                 *h |= *b;
             }
         }
+    }
+
+    /// Whether the tile holding `st`'s pixel has whole-disc verdicts
+    /// proved for solid i.
+    #[inline]
+    fn tile_proved(&self, i: usize, st: Step) -> bool {
+        self.tiles.as_ref().is_some_and(|t| {
+            let k = self.slot_of[i] as usize * t.count + t.index(st.r as usize, st.c as usize);
+            t.state[k] == PROVED
+        })
     }
 
     /// The whole-disc verdicts of solid i for step j's pixel (seen as
