@@ -956,6 +956,10 @@ struct Plan<'a> {
     disc: Option<silhouette::DiscPattern>,
     /// The surface is vertical (its normal has no y component).
     vertical_plane: bool,
+    /// Every pixel faces the source, which sends the same everywhere
+    /// (isotropic, and far above the surface's plane next to any rounding):
+    /// [`lit_factor`] is 1 everywhere.
+    all_lit: bool,
 }
 
 impl<'a> Plan<'a> {
@@ -1025,6 +1029,7 @@ impl<'a> Plan<'a> {
             t_range,
             disc,
             vertical_plane: surface.normal.y == 0.0,
+            all_lit: matches!(source.distribution, Distribution::Isotropic) && hs > margin_m,
         }
     }
 }
@@ -1195,6 +1200,11 @@ const UNTRIED: u8 = 0;
 const PROVED: u8 = 1;
 const UNUSABLE: u8 = 2;
 
+/// A tile whose frame is not worked out yet; one without a frame (the
+/// source sends nothing to its centre).
+const UNSEEN: u32 = u32::MAX;
+const NO_FRAME: u32 = u32::MAX - 1;
+
 /// The disc seen from a tile's centre.
 #[derive(Debug, Clone, Copy)]
 struct TileFrame {
@@ -1229,8 +1239,15 @@ struct Tiles {
     ntc: usize,
     /// Tiles in the strip.
     count: usize,
-    /// Per tile, its frame once worked out (None inside: no frame there).
-    frames: Vec<Option<Option<TileFrame>>>,
+    /// Per tile, its frame's index in `frames` once worked out (or
+    /// `NO_FRAME`, or `UNSEEN`).
+    frame_of: Vec<u32>,
+    frames: Vec<TileFrame>,
+    /// The last pixel (step) whose move from its tile's centre was worked
+    /// out, and that move: [horizontal, vertical] of the pixel and of the
+    /// basis's turn (the same for every solid).
+    move_step: usize,
+    moved: [[f64; 2]; 2],
     /// Per solid slot × tile: state, widening Δ (horizontal, vertical),
     /// then hidden and unsure words.
     state: Vec<u8>,
@@ -1251,7 +1268,10 @@ impl Tiles {
             tc0,
             ntc,
             count,
-            frames: vec![None; count],
+            frame_of: vec![UNSEEN; count],
+            frames: Vec::new(),
+            move_step: usize::MAX,
+            moved: [[0.0; 2]; 2],
             state: vec![UNTRIED; count * slots],
             widen: vec![[0.0; 2]; count * slots],
             masks: vec![0; count * slots * 2 * words],
@@ -1359,6 +1379,10 @@ impl<'a> Walker<'a> {
         sums.clear();
         head.clear();
         steps.reserve((last - first) * long);
+        sums.reserve((last - first) * long);
+        let slack = 1.0 + 1.0e-9;
+        let (mut sx, mut sy) = (0.0, 0.0);
+        let mut last_p: Option<DVec3> = None;
         let n = grid.surface.normal;
         for (k, line) in (first..last).enumerate() {
             let a = line_solids.len() as u32;
@@ -1393,40 +1417,33 @@ impl<'a> Walker<'a> {
                 let s = if k % 2 == 0 { lo + j } else { hi - j };
                 let (r, c) = if columns { (s, line) } else { (line, s) };
                 let p = grid.point(r, c);
-                let mut step = Step {
+                let lit = if plan.all_lit {
+                    Some(1.0)
+                } else {
+                    lit_factor(plan.source, p, n)
+                };
+                steps.push(Step {
                     r: r as u32,
                     c: c as u32,
                     line: li,
                     p,
-                    lit: false,
-                    f: 0.0,
-                };
-                if let Some(f) = lit_factor(plan.source, p, n) {
-                    step.lit = true;
-                    step.f = f;
+                    lit: lit.is_some(),
+                    f: lit.unwrap_or(0.0),
+                });
+                // Displacement sums along the walk. Sub-sources that move
+                // along the walk are a disc's, whose verdicts are proved
+                // with their own moves (tiles) or afresh at every pixel;
+                // a panel's sub-sources stay put. So only p moves here.
+                if let Some(lp) = last_p {
+                    let (h, v) = xz_y(p - lp);
+                    sx += h * slack;
+                    sy += v * slack;
                 }
-                steps.push(step);
+                last_p = Some(p);
+                sums.push([sx, sy]);
             }
         }
-        // Displacement sums along the walk.
         let len = steps.len();
-        sums.reserve(len);
-        let slack = 1.0 + 1.0e-9;
-        // Sub-sources that move along the walk are a disc's, and a disc's
-        // lines of sight are decided afresh at every pixel (whole-disc
-        // verdicts, else exact tests): no kept verdict needs their moves.
-        // A panel's sub-sources stay put. So only p moves.
-        let (mut sx, mut sy) = (0.0, 0.0);
-        let mut last_p: Option<DVec3> = None;
-        for st in &steps {
-            if let Some(lp) = last_p {
-                let (h, v) = xz_y(st.p - lp);
-                sx += h * slack;
-                sy += v * slack;
-            }
-            last_p = Some(st.p);
-            sums.push([sx, sy]);
-        }
         let slots = slots as usize;
         let nsub = plan.subsources;
         let words = nsub.div_ceil(64);
@@ -1782,17 +1799,17 @@ impl<'a> Walker<'a> {
         let k = self.slot_of[i] as usize * tiles.count + tile;
         let w = self.words;
         let t_range = plan.t_range[i];
-        let slot = &mut tiles.frames[tile];
-        if slot.is_none() {
-            *slot = Some(tile_frame(
-                plan,
-                self.grid,
-                st.r as usize,
-                st.c as usize,
-                pat.extent(),
-            ));
+        if tiles.frame_of[tile] == UNSEEN {
+            let tf = tile_frame(plan, self.grid, st.r as usize, st.c as usize, pat.extent());
+            tiles.frame_of[tile] = match tf {
+                Some(tf) => {
+                    tiles.frames.push(tf);
+                    (tiles.frames.len() - 1) as u32
+                }
+                None => NO_FRAME,
+            };
         }
-        let Some(Some(tf)) = tiles.frames[tile].as_ref() else {
+        let Some(tf) = tiles.frames.get(tiles.frame_of[tile] as usize) else {
             return false;
         };
         if tiles.state[k] == UNTRIED {
@@ -1823,10 +1840,14 @@ impl<'a> Walker<'a> {
         if tiles.state[k] != PROVED {
             return false;
         }
-        let c = &tf.frame;
-        let (h, v) = xz_y(fr.p - c.p);
-        let turn = turn_of(pat.extent(), fr.e1 - c.e1, fr.e2 - c.e2);
-        let [mh, mv] = tile_move(t_range, [h, v], fr.radius, turn);
+        if tiles.move_step != j {
+            let c = &tf.frame;
+            let (h, v) = xz_y(fr.p - c.p);
+            tiles.moved = [[h, v], turn_of(pat.extent(), fr.e1 - c.e1, fr.e2 - c.e2)];
+            tiles.move_step = j;
+        }
+        let [dp, turn] = tiles.moved;
+        let [mh, mv] = tile_move(t_range, dp, fr.radius, turn);
         let [wh, wv] = tiles.widen[k];
         let slack = 1.0 + 1.0e-9;
         if !(mh * slack <= wh && mv * slack <= wv) {
