@@ -1663,7 +1663,7 @@ impl<'a> Walker<'a> {
             let so = &self.solids[i];
             if let (Some(fr), Some(pat)) = (frame.as_ref(), plan.disc.as_ref()) {
                 let by_tile = self.tile_batch(i, j, fr, pat, tally);
-                let done = by_tile || {
+                let done = by_tile.is_some() || {
                     let ctx = silhouette::Context {
                         margin_m: m,
                         t_range: plan.t_range[i],
@@ -1686,10 +1686,15 @@ impl<'a> Walker<'a> {
                     ok
                 };
                 if done {
+                    // The verdicts: the tile's, or this pixel's own.
+                    let (hids, unss) = match (by_tile, self.tiles.as_ref()) {
+                        (Some(k), Some(t)) => t.masks[2 * w * k..2 * w * (k + 1)].split_at(w),
+                        _ => (&self.batch_hidden[..], &self.batch_unsure[..]),
+                    };
                     for wi in 0..w {
                         // Sub-sources an earlier solid hides need no test.
-                        let mut todo = self.batch_unsure[wi] & !self.hidden[wi];
-                        let mut hid = self.batch_hidden[wi];
+                        let mut todo = unss[wi] & !self.hidden[wi];
+                        let mut hid = hids[wi];
                         while todo != 0 {
                             let bit = todo.trailing_zeros() as usize;
                             todo &= todo - 1;
@@ -1778,10 +1783,11 @@ impl<'a> Walker<'a> {
     }
 
     /// The whole-disc verdicts of solid i for step j's pixel (seen as
-    /// `fr`) from its tile, into `batch_hidden` and `batch_unsure`: proved
-    /// for the tile at its first pixel that needs them, taken when this
-    /// pixel's lines of sight stay within the tile's widening. False when
-    /// there are none to take (the caller classifies the pixel's own disc).
+    /// `fr`) from its tile: the index of its entry in `Tiles` (hidden and
+    /// unsure words at `masks[2wk..]`), proved for the tile at its first
+    /// pixel that needs them, taken when this pixel's lines of sight stay
+    /// within the tile's widening. None when there are none to take (the
+    /// caller classifies the pixel's own disc).
     fn tile_batch<T: Tally>(
         &mut self,
         i: usize,
@@ -1789,11 +1795,9 @@ impl<'a> Walker<'a> {
         fr: &silhouette::Frame,
         pat: &silhouette::DiscPattern,
         tally: &mut T,
-    ) -> bool {
+    ) -> Option<usize> {
         let plan = self.plan;
-        let Some(tiles) = self.tiles.as_mut() else {
-            return false;
-        };
+        let tiles = self.tiles.as_mut()?;
         let st = self.steps[j];
         let tile = tiles.index(st.r as usize, st.c as usize);
         let k = self.slot_of[i] as usize * tiles.count + tile;
@@ -1809,9 +1813,7 @@ impl<'a> Walker<'a> {
                 None => NO_FRAME,
             };
         }
-        let Some(tf) = tiles.frames.get(tiles.frame_of[tile] as usize) else {
-            return false;
-        };
+        let tf = tiles.frames.get(tiles.frame_of[tile] as usize)?;
         if tiles.state[k] == UNTRIED {
             let widen = tile_move(t_range, tf.reach_p, tf.frame.radius, tf.turn);
             let ctx = silhouette::Context {
@@ -1838,7 +1840,7 @@ impl<'a> Walker<'a> {
             }
         }
         if tiles.state[k] != PROVED {
-            return false;
+            return None;
         }
         if tiles.move_step != j {
             let c = &tf.frame;
@@ -1850,13 +1852,7 @@ impl<'a> Walker<'a> {
         let [mh, mv] = tile_move(t_range, dp, fr.radius, turn);
         let [wh, wv] = tiles.widen[k];
         let slack = 1.0 + 1.0e-9;
-        if !(mh * slack <= wh && mv * slack <= wv) {
-            return false;
-        }
-        let masks = &tiles.masks[2 * w * k..2 * w * (k + 1)];
-        self.batch_hidden.copy_from_slice(&masks[..w]);
-        self.batch_unsure.copy_from_slice(&masks[w..]);
-        true
+        (mh * slack <= wh && mv * slack <= wv).then_some(k)
     }
 
     /// Walk the strip; (pixel index, visibility) where it is not 1.
