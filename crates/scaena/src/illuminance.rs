@@ -1188,6 +1188,9 @@ struct Walker<'a> {
     batch_unsure: Vec<u64>,
     /// A soft disc's whole-disc verdicts per tile of pixels.
     tiles: Option<Tiles>,
+    /// A soft disc's visibility with k sub-sources clear, at k:
+    /// (k / n) as f32, the naive method's expression.
+    fractions: Vec<f32>,
 }
 
 /// Rows and columns of a tile of whole-disc verdicts.
@@ -1470,11 +1473,19 @@ impl<'a> Walker<'a> {
             };
             Tiles::new(r, c, slots, words)
         });
+        let fractions = match &plan.pattern {
+            Pattern::Disc { offsets, .. } => {
+                let n = offsets.len();
+                (0..=n).map(|k| (k as f64 / n as f64) as f32).collect()
+            }
+            _ => Vec::new(),
+        };
         Walker {
             plan,
             grid,
             solids,
             tiles,
+            fractions,
             steps,
             sums,
             lines,
@@ -1868,7 +1879,9 @@ impl<'a> Walker<'a> {
         // At most one entry per step: no regrowth (and no copying) on the way.
         let mut out = Vec::with_capacity(self.steps.len());
         for j in 0..self.steps.len() {
-            self.drain(j);
+            if self.memo_on {
+                self.drain(j);
+            }
             let st = self.steps[j];
             if !st.lit {
                 continue;
@@ -1887,7 +1900,7 @@ impl<'a> Walker<'a> {
                             eps,
                             |i, _| blocked(i),
                         )
-                        .1
+                        .1 as f32
                     };
                     match v {
                         Verdict::Clear => shade(&|_| false),
@@ -1899,7 +1912,7 @@ impl<'a> Walker<'a> {
                         }
                     }
                 }
-                (_, Verdict::Clear) => 1.0,
+                (_, Verdict::Clear) => 1.0f32,
                 (_, Verdict::Blocked) => 0.0,
                 (Pattern::Point, Verdict::Undecided) => {
                     let solids = self.solids;
@@ -1929,10 +1942,9 @@ impl<'a> Walker<'a> {
                     };
                     self.mark_hidden(j, q, Some(frame), tally);
                     let clear = offsets.len() - self.hidden_count();
-                    clear as f64 / offsets.len() as f64
+                    self.fractions[clear]
                 }
             };
-            let v = v as f32;
             if v.to_bits() != 1.0f32.to_bits() {
                 out.push((st.r * nx as u32 + st.c, v));
             }
