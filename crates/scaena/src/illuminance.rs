@@ -1668,7 +1668,11 @@ impl<'a> Walker<'a> {
         let m = plan.margin_m;
         let w = self.words;
         let p = self.steps[j].p;
-        self.hidden.fill(0);
+        if let [h] = self.hidden.as_mut_slice() {
+            *h = 0;
+        } else {
+            self.hidden.fill(0);
+        }
         for u in 0..self.undecided.len() {
             let i = self.undecided[u] as usize;
             let so = &self.solids[i];
@@ -1998,12 +2002,12 @@ fn shade_row_isotropic(source: &Source, grid: &Grid, b: f64, eps: f64, urow: &mu
     }
 }
 
-/// The row pass: unoccluded light of every pixel of row r, and visibility
-/// 1 (panels: their visibility with nothing in the way).
+/// The row pass: unoccluded light of every pixel of row r, and for
+/// panels their visibility with nothing in the way (other sources leave
+/// the row's visibility at 1).
 fn shade_row(plan: &Plan, grid: &Grid, r: usize, eps: f64, urow: &mut [f32], vrow: &mut [f32]) {
     let source = plan.source;
     let n = grid.surface.normal;
-    vrow.fill(1.0);
     match &plan.pattern {
         Pattern::Panel { normal, points } => {
             for (c, (uo, vo)) in urow.iter_mut().zip(vrow.iter_mut()).enumerate() {
@@ -2099,13 +2103,14 @@ fn render_layer<T: Tally>(
 ) -> (SourceLayer, T) {
     let source = &scene.sources[source_index];
     let (nx, ny) = (surface.nx, surface.ny);
+    // Zeroed memory comes lazily from the system, and the rows write every
+    // value; the visibility starts at 1 (one pass, where zeroed memory
+    // reused from an earlier render would take two).
     let mut unoccluded = vec![0.0f32; nx * ny];
-    // Zeroed memory comes lazily from the system; the rows write every value.
-    let mut visibility = vec![0.0f32; nx * ny];
+    let mut visibility = vec![1.0f32; nx * ny];
     let eps = scene.settings.epsilon_m2;
     let tally = match method {
         Method::Naive => {
-            visibility.fill(1.0);
             let n = surface.normal;
             let pattern = Pattern::of(source);
             let mut tally = T::default();
