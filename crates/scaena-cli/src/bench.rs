@@ -101,11 +101,42 @@ fn fast_time(b: &Budget, scene: &Scene, parallel: bool) -> Duration {
     })
 }
 
-fn naive_time(b: &Budget, scene: &Scene) -> Duration {
-    let (lo, hi, d) = b.naive();
-    time(lo, hi, d, || {
-        render_with(scene, Method::Naive, false, &|_| {})
-    })
+/// Medians of the naive loop (when `naive`), the fast method on all
+/// threads and on one, timed *interleaved*: each round runs the naive loop
+/// once and the fast method `FAST_PER_ROUND` times each way, so that all
+/// three see the same moods of a shared, noisy host and their ratios are
+/// measured under the same conditions.
+fn interleaved(b: &Budget, scene: &Scene, naive: bool) -> (Option<Duration>, Duration, Duration) {
+    const FAST_PER_ROUND: usize = 5;
+    let (lo, hi, budget) = if naive { b.naive() } else { b.fast() };
+    let start = Instant::now();
+    let (mut tn, mut tf, mut tf1) = (Vec::new(), Vec::new(), Vec::new());
+    let mut rounds = 0;
+    let run = |method: Method, parallel: bool| {
+        let t = Instant::now();
+        std::hint::black_box(render_with(scene, method, parallel, &|_| {}));
+        t.elapsed()
+    };
+    while rounds < lo || (rounds < hi && start.elapsed() < budget) {
+        if naive {
+            tn.push(run(Method::Naive, false));
+        }
+        for _ in 0..FAST_PER_ROUND {
+            tf.push(run(Method::Fast, true));
+            tf1.push(run(Method::Fast, false));
+        }
+        rounds += 1;
+    }
+    let median = |mut v: Vec<Duration>| {
+        v.sort();
+        v.get(v.len() / 2).copied()
+    };
+    let zero = Duration::ZERO;
+    (
+        median(tn),
+        median(tf).unwrap_or(zero),
+        median(tf1).unwrap_or(zero),
+    )
 }
 
 /// Bit-identity of two renders (every layer value and every RGB value).
@@ -171,7 +202,7 @@ fn comparison(out: &mut String, b: &Budget) -> Result<()> {
     let threads = rayon::current_num_threads();
     let _ = writeln!(
         out,
-        "## Naive reference vs fast, same run (fast on {threads} threads)\n"
+        "## Naive reference vs fast, same run, timed interleaved (fast on {threads} threads; medians)\n"
     );
     let _ = writeln!(
         out,
@@ -186,14 +217,12 @@ fn comparison(out: &mut String, b: &Budget) -> Result<()> {
         let px = pixels(&c.scene) as f64;
         let (fast_r, fs): (Render, RenderStats) = render_counted(&c.scene, Method::Fast, true);
         work.push((c.label, fs));
-        let tf = fast_time(b, &c.scene, true);
-        let tf1 = fast_time(b, &c.scene, false);
+        let (tn, tf, tf1) = interleaved(b, &c.scene, c.naive);
         let fast_tests =
             (fs.segment_tests + fs.cone_tests + fs.clearance_tests + fs.disc_verdicts) as f64;
         let mpx = |t: Duration| px / t.as_secs_f64() / 1e6;
-        if c.naive {
+        if let Some(tn) = tn {
             let (naive_r, ns) = render_counted(&c.scene, Method::Naive, false);
-            let tn = naive_time(b, &c.scene);
             let n = ns.segment_tests as f64;
             let _ = writeln!(
                 out,
