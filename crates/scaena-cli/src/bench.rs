@@ -103,9 +103,9 @@ fn fast_time(b: &Budget, scene: &Scene, parallel: bool) -> Duration {
 
 /// Medians of the naive loop (when `naive`), the fast method on all
 /// threads and on one, timed *interleaved*: each round runs the naive loop
-/// once and the fast method `FAST_PER_ROUND` times each way, so that all
-/// three see the same moods of a shared, noisy host and their ratios are
-/// measured under the same conditions.
+/// once, then the fast method `FAST_PER_ROUND` times on all threads and as
+/// many on one, so that all three see the same moods of a shared, noisy
+/// host and their ratios are measured under the same conditions.
 fn interleaved(b: &Budget, scene: &Scene, naive: bool) -> (Option<Duration>, Duration, Duration) {
     const FAST_PER_ROUND: usize = 5;
     let (lo, hi, budget) = if naive { b.naive() } else { b.fast() };
@@ -121,8 +121,12 @@ fn interleaved(b: &Budget, scene: &Scene, naive: bool) -> (Option<Duration>, Dur
         if naive {
             tn.push(run(Method::Naive, false));
         }
+        // Runs of one kind follow each other (as renders do in the Lab),
+        // so that each finds the memory and threads its kind left.
         for _ in 0..FAST_PER_ROUND {
             tf.push(run(Method::Fast, true));
+        }
+        for _ in 0..FAST_PER_ROUND {
             tf1.push(run(Method::Fast, false));
         }
         rounds += 1;
