@@ -1121,6 +1121,15 @@ struct Step {
     f: f64,
 }
 
+/// A solid that may shadow pixels of a line of the walk: its index, its
+/// memo slot and its shadow rectangle.
+#[derive(Debug, Clone, Copy)]
+struct LineSolid {
+    i: u32,
+    slot: u32,
+    rect: Rect,
+}
+
 /// The solids of one line of the walk: `solids[a..b]` of the walker.
 #[derive(Debug, Clone, Copy)]
 struct Line {
@@ -1164,7 +1173,7 @@ struct Walker<'a> {
     sums: Vec<[f64; 2]>,
     lines: Vec<Line>,
     /// Solid indices, per line (see [`Line`]).
-    line_solids: Vec<u32>,
+    line_solids: Vec<LineSolid>,
     /// Memo slot of each solid (u32::MAX: none).
     slot_of: Vec<u32>,
     /// Solids undecided at this pixel.
@@ -1394,11 +1403,15 @@ impl<'a> Walker<'a> {
                 if let Some(rc) = rc
                     && meets(rc, line)
                 {
-                    line_solids.push(i as u32);
                     if slot_of[i] == u32::MAX {
                         slot_of[i] = slots;
                         slots += 1;
                     }
+                    line_solids.push(LineSolid {
+                        i: i as u32,
+                        slot: slot_of[i],
+                        rect: *rc,
+                    });
                     let (l, h) = if columns {
                         (rc.r0, rc.r1)
                     } else {
@@ -1591,22 +1604,26 @@ impl<'a> Walker<'a> {
         let st = self.steps[j];
         let (s, rad, m) = (plan.source.position_m, plan.reach_m, plan.margin_m);
         let line = self.lines[st.line as usize];
+        let (r, c) = (st.r as usize, st.c as usize);
+        let tile = self.tiles.as_ref().map(|t| t.index(r, c));
         for li in line.a..line.b {
-            let i = self.line_solids[li as usize] as usize;
-            let Some(rc) = plan.rects[i] else { continue };
-            if (st.r as usize) < rc.r0 || st.r as usize > rc.r1 || st.c < rc.c0 || st.c > rc.c1 {
+            let LineSolid { i, slot, rect: rc } = self.line_solids[li as usize];
+            let (i, slot) = (i as usize, slot as usize);
+            if r < rc.r0 || r > rc.r1 || st.c < rc.c0 || st.c > rc.c1 {
                 continue;
             }
             // A tile of whole-disc verdicts already proved for this solid
             // decides the pixel's sub-sources more cheaply than its cone.
-            if self.tile_proved(i, st) {
+            if let (Some(t), Some(tile)) = (self.tiles.as_ref(), tile)
+                && t.state[slot * t.count + tile] == PROVED
+            {
                 self.undecided.push(i as u32);
                 continue;
             }
             let so = &self.solids[i];
             let tr = plan.t_range[i];
             let (dx, dy) = self.moved(j, 1.0 - tr[0]);
-            let memo = &mut self.cone[self.slot_of[i] as usize];
+            let memo = &mut self.cone[slot];
             let verdict = if memo.holds(dx, dy) {
                 if memo.blocked {
                     Cone::Blocked
@@ -1785,16 +1802,6 @@ impl<'a> Walker<'a> {
                 *h |= *b;
             }
         }
-    }
-
-    /// Whether the tile holding `st`'s pixel has whole-disc verdicts
-    /// proved for solid i.
-    #[inline]
-    fn tile_proved(&self, i: usize, st: Step) -> bool {
-        self.tiles.as_ref().is_some_and(|t| {
-            let k = self.slot_of[i] as usize * t.count + t.index(st.r as usize, st.c as usize);
-            t.state[k] == PROVED
-        })
     }
 
     /// The whole-disc verdicts of solid i for step j's pixel (seen as
