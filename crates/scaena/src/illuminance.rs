@@ -43,7 +43,10 @@
 //!    vertical cylinder at once: the lines of sight it hides are those
 //!    within its radius of its centre or axis, a quadratic in the disc's
 //!    coordinates evaluated eight sub-sources at a time, with margins that
-//!    cover m and the rounding (the private `silhouette` module);
+//!    cover m and the rounding (the private `silhouette` module) — once
+//!    per tile of 4 × 4 pixels, with the margins widened by how far the
+//!    lines of sight move within the tile (the private `Tiles`): each pixel
+//!    checks its own move, and tests the tile's unsure sub-sources exactly;
 //! 6. layers, strips and rows in parallel (rayon); every pixel's value depends only
 //!    on the pixel, so the result does not depend on the number of threads.
 //!
@@ -1311,8 +1314,11 @@ fn tile_frame(plan: &Plan, grid: &Grid, r: usize, c: usize, extent: [f64; 2]) ->
     let seen = see(plan.source, p, surface.normal)?;
     let (e1, e2) = orthonormal_basis(seen.w);
     let s = plan.source.position_m;
+    // The centre is the middle of the tile, so opposite corners move
+    // alike (to first order, which the room below covers): two adjacent
+    // corners stand for all four.
     let (mut reach_p, mut turn) = ([0.0f64; 2], [0.0f64; 2]);
-    for (rr, cc) in [(r0, c0), (r0, c1), (r1, c0), (r1, c1)] {
+    for (rr, cc) in [(r0, c0), (r0, c1)] {
         let q = grid.point(rr, cc);
         let (h, v) = xz_y(q - p);
         reach_p = [reach_p[0].max(h), reach_p[1].max(v)];
