@@ -1258,10 +1258,9 @@ struct Tiles {
     /// `NO_FRAME`, or `UNSEEN`).
     frame_of: Vec<u32>,
     frames: Vec<TileFrame>,
-    /// The last pixel (step) whose move from its tile's centre was worked
-    /// out, and that move: [horizontal, vertical] of the pixel and of the
-    /// basis's turn (the same for every solid).
-    move_step: usize,
+    /// The current pixel's move from its tile's centre: [horizontal,
+    /// vertical] of the pixel and of the basis's turn (the same for every
+    /// solid; see `Walker::tile_move_of`).
     moved: [[f64; 2]; 2],
     /// Per solid slot × tile: state, widening Δ (horizontal, vertical),
     /// then hidden and unsure words.
@@ -1285,7 +1284,6 @@ impl Tiles {
             count,
             frame_of: vec![UNSEEN; count],
             frames: Vec::new(),
-            move_step: usize::MAX,
             moved: [[0.0; 2]; 2],
             state: vec![UNTRIED; count * slots],
             widen: vec![[0.0; 2]; count * slots],
@@ -1696,6 +1694,9 @@ impl<'a> Walker<'a> {
         } else {
             self.hidden.fill(0);
         }
+        if let (Some(fr), Some(pat)) = (frame.as_ref(), plan.disc.as_ref()) {
+            self.tile_move_of(j, fr, pat);
+        }
         for u in 0..self.undecided.len() {
             let i = self.undecided[u] as usize;
             let so = &self.solids[i];
@@ -1810,6 +1811,33 @@ impl<'a> Walker<'a> {
         }
     }
 
+    /// Work out the frame of the tile holding step j's pixel (once per
+    /// tile) and the pixel's move from the tile's centre (once per pixel,
+    /// for every solid): `Tiles::moved`.
+    fn tile_move_of(&mut self, j: usize, fr: &silhouette::Frame, pat: &silhouette::DiscPattern) {
+        let plan = self.plan;
+        let Some(tiles) = self.tiles.as_mut() else {
+            return;
+        };
+        let st = self.steps[j];
+        let tile = tiles.index(st.r as usize, st.c as usize);
+        if tiles.frame_of[tile] == UNSEEN {
+            let tf = tile_frame(plan, self.grid, st.r as usize, st.c as usize, pat.extent());
+            tiles.frame_of[tile] = match tf {
+                Some(tf) => {
+                    tiles.frames.push(tf);
+                    (tiles.frames.len() - 1) as u32
+                }
+                None => NO_FRAME,
+            };
+        }
+        if let Some(tf) = tiles.frames.get(tiles.frame_of[tile] as usize) {
+            let c = &tf.frame;
+            let (h, v) = xz_y(fr.p - c.p);
+            tiles.moved = [[h, v], turn_of(pat.extent(), fr.e1 - c.e1, fr.e2 - c.e2)];
+        }
+    }
+
     /// The whole-disc verdicts of solid i for step j's pixel (seen as
     /// `fr`) from its tile: the index of its entry in `Tiles` (hidden and
     /// unsure words at `masks[2wk..]`), proved for the tile at its first
@@ -1831,16 +1859,6 @@ impl<'a> Walker<'a> {
         let k = self.slot_of[i] as usize * tiles.count + tile;
         let w = self.words;
         let t_range = plan.t_range[i];
-        if tiles.frame_of[tile] == UNSEEN {
-            let tf = tile_frame(plan, self.grid, st.r as usize, st.c as usize, pat.extent());
-            tiles.frame_of[tile] = match tf {
-                Some(tf) => {
-                    tiles.frames.push(tf);
-                    (tiles.frames.len() - 1) as u32
-                }
-                None => NO_FRAME,
-            };
-        }
         let tf = tiles.frames.get(tiles.frame_of[tile] as usize)?;
         if tiles.state[k] == UNTRIED {
             let widen = tile_move(t_range, tf.reach_p, tf.frame.radius, tf.turn);
@@ -1869,12 +1887,6 @@ impl<'a> Walker<'a> {
         }
         if tiles.state[k] != PROVED {
             return None;
-        }
-        if tiles.move_step != j {
-            let c = &tf.frame;
-            let (h, v) = xz_y(fr.p - c.p);
-            tiles.moved = [[h, v], turn_of(pat.extent(), fr.e1 - c.e1, fr.e2 - c.e2)];
-            tiles.move_step = j;
         }
         let [dp, turn] = tiles.moved;
         let [mh, mv] = tile_move(t_range, dp, fr.radius, turn);
