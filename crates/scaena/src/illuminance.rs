@@ -1233,14 +1233,15 @@ struct TileFrame {
     turn: [f64; 2],
 }
 
-/// Whole-disc verdicts proved once for each tile of TILE × TILE pixels of
-/// a strip, per solid.
+/// Whole-disc verdicts proved once for each tile of `TILE_R` × `TILE_C`
+/// pixels of a strip, per solid.
 ///
 /// Seen from a pixel p instead of the tile's centre c, the point at
 /// parameter t of the line of sight to sub-source i moves by
 /// (1 − t)|p − c| + t |q_i(p) − q_i(c)| ≤ (1 − t)|p − c| + t R (A |Δe₁| +
-/// B |Δe₂|): at most Δ for the parameters of the solid's t-range, the only
-/// ones where a line of sight comes near it. Verdicts proved at the centre
+/// B |Δe₂|), and the same holds for its horizontal (xz) and vertical (y)
+/// parts on their own: at most Δ = (Δ_h, Δ_v) for the parameters of the
+/// solid's t-range, the only ones where a line of sight comes near it. Verdicts proved at the centre
 /// with the margin widened by Δ (`silhouette::Context::widen_m`) hold at
 /// every such pixel: a point deeper than μ + Δ inside the solid stays
 /// deeper than μ, a line farther than μ + Δ from it stays farther than μ.
