@@ -957,6 +957,9 @@ struct Plan<'a> {
     t_range: Vec<[f64; 2]>,
     /// A soft disc's pattern by coordinate, for whole-disc verdicts.
     disc: Option<silhouette::DiscPattern>,
+    /// A soft disc's visibility with k sub-sources clear, at k:
+    /// (k / n) as f32, the naive method's expression.
+    fractions: Vec<f32>,
     /// The surface is vertical (its normal has no y component).
     vertical_plane: bool,
     /// Every pixel faces the source, which sends the same everywhere
@@ -1018,6 +1021,13 @@ impl<'a> Plan<'a> {
                 if t0 <= t1 { [t0, t1] } else { [0.0, 1.0] }
             })
             .collect();
+        let fractions = match &pattern {
+            Pattern::Disc { offsets, .. } => {
+                let n = offsets.len();
+                (0..=n).map(|k| (k as f64 / n as f64) as f32).collect()
+            }
+            _ => Vec::new(),
+        };
         let disc = match &pattern {
             Pattern::Disc { offsets, .. } => Some(silhouette::DiscPattern::new(offsets)),
             _ => None,
@@ -1031,6 +1041,7 @@ impl<'a> Plan<'a> {
             subsources,
             t_range,
             disc,
+            fractions,
             vertical_plane: surface.normal.y == 0.0,
             all_lit: matches!(source.distribution, Distribution::Isotropic) && hs > margin_m,
         }
@@ -1200,9 +1211,6 @@ struct Walker<'a> {
     batch_unsure: Vec<u64>,
     /// A soft disc's whole-disc verdicts per tile of pixels.
     tiles: Option<Tiles>,
-    /// A soft disc's visibility with k sub-sources clear, at k:
-    /// (k / n) as f32, the naive method's expression.
-    fractions: Vec<f32>,
 }
 
 /// Rows and columns of a tile of whole-disc verdicts.
@@ -1241,9 +1249,9 @@ struct TileFrame {
 /// (1 − t)|p − c| + t |q_i(p) − q_i(c)| ≤ (1 − t)|p − c| + t R (A |Δe₁| +
 /// B |Δe₂|), and the same holds for its horizontal (xz) and vertical (y)
 /// parts on their own: at most Δ = (Δ_h, Δ_v) for the parameters of the
-/// solid's t-range, the only ones where a line of sight comes near it. Verdicts proved at the centre
-/// with the margin widened by Δ (`silhouette::Context::widen_m`) hold at
-/// every such pixel: a point deeper than μ + Δ inside the solid stays
+/// solid's t-range, the only ones where a line of sight comes near it.
+/// Verdicts proved at the centre with the margin widened by Δ
+/// (`silhouette::Context::widen_m`) hold at every such pixel: a point deeper than μ + Δ inside the solid stays
 /// deeper than μ, a line farther than μ + Δ from it stays farther than μ.
 /// Each pixel checks its own displacement against Δ before it takes the
 /// tile's verdicts (else it classifies its own disc); the sub-sources the
@@ -1259,9 +1267,11 @@ struct Tiles {
     /// `NO_FRAME`, or `UNSEEN`).
     frame_of: Vec<u32>,
     frames: Vec<TileFrame>,
-    /// The current pixel's move from its tile's centre: [horizontal,
-    /// vertical] of the pixel and of the basis's turn (the same for every
-    /// solid; see `Walker::tile_move_of`).
+    /// The current pixel's tile and the index of its frame, if it has one,
+    /// and the pixel's move from the tile's centre: [horizontal, vertical]
+    /// of the pixel and of the basis's turn (the same for every solid; see
+    /// `Walker::tile_move_of`).
+    here: Option<(usize, usize)>,
     moved: [[f64; 2]; 2],
     /// Per solid slot × tile: state, widening Δ (horizontal, vertical),
     /// then hidden and unsure words.
@@ -1285,6 +1295,7 @@ impl Tiles {
             count,
             frame_of: vec![UNSEEN; count],
             frames: Vec::new(),
+            here: None,
             moved: [[0.0; 2]; 2],
             state: vec![UNTRIED; count * slots],
             widen: vec![[0.0; 2]; count * slots],
@@ -1491,19 +1502,11 @@ impl<'a> Walker<'a> {
             };
             Tiles::new(r, c, slots, words)
         });
-        let fractions = match &plan.pattern {
-            Pattern::Disc { offsets, .. } => {
-                let n = offsets.len();
-                (0..=n).map(|k| (k as f64 / n as f64) as f32).collect()
-            }
-            _ => Vec::new(),
-        };
         Walker {
             plan,
             grid,
             solids,
             tiles,
-            fractions,
             steps,
             sums,
             lines,
@@ -1702,7 +1705,7 @@ impl<'a> Walker<'a> {
             let i = self.undecided[u] as usize;
             let so = &self.solids[i];
             if let (Some(fr), Some(pat)) = (frame.as_ref(), plan.disc.as_ref()) {
-                let by_tile = self.tile_batch(i, j, fr, pat, tally);
+                let by_tile = self.tile_batch(i, fr, pat, tally);
                 let done = by_tile.is_some() || {
                     let ctx = silhouette::Context {
                         margin_m: m,
@@ -1832,35 +1835,36 @@ impl<'a> Walker<'a> {
                 None => NO_FRAME,
             };
         }
-        if let Some(tf) = tiles.frames.get(tiles.frame_of[tile] as usize) {
+        let f = tiles.frame_of[tile] as usize;
+        tiles.here = tiles.frames.get(f).map(|tf| {
             let c = &tf.frame;
             let (h, v) = xz_y(fr.p - c.p);
             tiles.moved = [[h, v], turn_of(pat.extent(), fr.e1 - c.e1, fr.e2 - c.e2)];
-        }
+            (tile, f)
+        });
     }
 
-    /// The whole-disc verdicts of solid i for step j's pixel (seen as
-    /// `fr`) from its tile: the index of its entry in `Tiles` (hidden and
-    /// unsure words at `masks[2wk..]`), proved for the tile at its first
-    /// pixel that needs them, taken when this pixel's lines of sight stay
-    /// within the tile's widening. None when there are none to take (the
-    /// caller classifies the pixel's own disc).
+    /// The whole-disc verdicts of solid i for the current pixel (seen as
+    /// `fr`, its tile found by [`Self::tile_move_of`]) from its tile: the
+    /// index of its entry in `Tiles` (hidden and unsure words at
+    /// `masks[2wk..]`), proved for the tile at its first pixel that needs
+    /// them, taken when this pixel's lines of sight stay within the tile's
+    /// widening. None when there are none to take (the caller classifies
+    /// the pixel's own disc).
     fn tile_batch<T: Tally>(
         &mut self,
         i: usize,
-        j: usize,
         fr: &silhouette::Frame,
         pat: &silhouette::DiscPattern,
         tally: &mut T,
     ) -> Option<usize> {
         let plan = self.plan;
         let tiles = self.tiles.as_mut()?;
-        let st = self.steps[j];
-        let tile = tiles.index(st.r as usize, st.c as usize);
+        let (tile, f) = tiles.here?;
         let k = self.slot_of[i] as usize * tiles.count + tile;
         let w = self.words;
         let t_range = plan.t_range[i];
-        let tf = tiles.frames.get(tiles.frame_of[tile] as usize)?;
+        let tf = &tiles.frames[f];
         if tiles.state[k] == UNTRIED {
             let widen = tile_move(t_range, tf.reach_p, tf.frame.radius, tf.turn);
             let ctx = silhouette::Context {
@@ -1972,7 +1976,7 @@ impl<'a> Walker<'a> {
                     };
                     self.mark_hidden(j, q, Some(frame), tally);
                     let clear = offsets.len() - self.hidden_count();
-                    self.fractions[clear]
+                    plan.fractions[clear]
                 }
             };
             if v.to_bits() != 1.0f32.to_bits() {
