@@ -645,15 +645,14 @@ mod tests {
     use crate::occluder::segment_hits_shape;
     use crate::source::{orthonormal_basis, sunflower_disc};
 
-    /// SplitMix64: a small deterministic generator for the geometry.
-    struct Rng(u64);
+    /// Uniform numbers for the geometry, from the crate's test generator.
+    struct Rng(Box<dyn FnMut() -> u64>);
     impl Rng {
+        fn new(seed: u64) -> Rng {
+            Rng(Box::new(crate::testing::xorshift64(seed)))
+        }
         fn next(&mut self) -> f64 {
-            self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-            let mut z = self.0;
-            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-            (z ^ (z >> 31)) as f64 / u64::MAX as f64
+            (self.0)() as f64 / u64::MAX as f64
         }
         fn range(&mut self, lo: f64, hi: f64) -> f64 {
             lo + (hi - lo) * self.next()
@@ -806,7 +805,7 @@ mod tests {
     /// are penumbrae; and the verdicts are mostly certain.
     #[test]
     fn verdicts_agree_with_the_exact_test() {
-        let mut rng = Rng(7);
+        let mut rng = Rng::new(0x9e37_79b9_7f4a_7c15 ^ 7);
         let (mut hidden_n, mut clear_n, mut unsure_n, mut batches) = (0u64, 0u64, 0u64, 0u64);
         let mut skipped_n = 0u64;
         for case in 0..6000 {
@@ -895,7 +894,7 @@ mod tests {
     /// is what lets a tile of pixels share one classification.
     #[test]
     fn widened_verdicts_hold_for_moved_lines_of_sight() {
-        let mut rng = Rng(11);
+        let mut rng = Rng::new(0x9e37_79b9_7f4a_7c15 ^ 11);
         let (mut certain, mut checked, mut batches) = (0u64, 0u64, 0u64);
         for case in 0..4000 {
             let (shape, centre, mut ctx) = penumbra(&mut rng, case);
