@@ -1267,12 +1267,6 @@ struct Tiles {
     /// `NO_FRAME`, or `UNSEEN`).
     frame_of: Vec<u32>,
     frames: Vec<TileFrame>,
-    /// The current pixel's tile and the index of its frame, if it has one,
-    /// and the pixel's move from the tile's centre: [horizontal, vertical]
-    /// of the pixel and of the basis's turn (the same for every solid; see
-    /// `Walker::tile_move_of`).
-    here: Option<(usize, usize)>,
-    moved: [[f64; 2]; 2],
     /// Per solid slot × tile: state, widening Δ (horizontal, vertical),
     /// then hidden and unsure words.
     state: Vec<u8>,
@@ -1295,8 +1289,6 @@ impl Tiles {
             count,
             frame_of: vec![UNSEEN; count],
             frames: Vec::new(),
-            here: None,
-            moved: [[0.0; 2]; 2],
             state: vec![UNTRIED; count * slots],
             widen: vec![[0.0; 2]; count * slots],
             masks: vec![0; count * slots * 2 * words],
@@ -1307,6 +1299,18 @@ impl Tiles {
     fn index(&self, r: usize, c: usize) -> usize {
         (r / TILE_R - self.tr0) * self.ntc + (c / TILE_C - self.tc0)
     }
+}
+
+/// A pixel in its tile: the tile, the index of the tile's frame, and the
+/// pixel's move from the tile's centre, [horizontal, vertical] of the
+/// pixel and of the basis's turn (the same for every solid; see
+/// `Walker::tile_move_of`). A value, kept in registers: read back from
+/// memory right after it was written, it stalled the load.
+#[derive(Debug, Clone, Copy)]
+struct Here {
+    tile: usize,
+    frame: usize,
+    moved: [[f64; 2]; 2],
 }
 
 /// The disc seen from the centre of the tile holding pixel (r, c).
@@ -1445,35 +1449,64 @@ impl<'a> Walker<'a> {
             if lo > hi {
                 continue;
             }
-            for j in 0..=hi - lo {
-                let s = if k % 2 == 0 { lo + j } else { hi - j };
-                let (r, c) = if columns { (s, line) } else { (line, s) };
-                let p = grid.point(r, c);
-                let lit = if plan.all_lit {
-                    Some(1.0)
+            // The line's pixels in the walk's order (forth, then back),
+            // at `Grid::point`'s (centre + a u) + b v.
+            let start = steps.len();
+            let surface = grid.surface;
+            let (o, u, v) = (surface.centre_m, surface.u, surface.v);
+            // The part that stays along the line.
+            let fixed = if columns {
+                o + grid.a[line] * u
+            } else {
+                grid.b[line] * v
+            };
+            let step = |s: usize| {
+                if columns {
+                    Step {
+                        r: s as u32,
+                        c: line as u32,
+                        line: li,
+                        p: fixed + grid.b[s] * v,
+                        lit: true,
+                        f: 1.0,
+                    }
                 } else {
-                    lit_factor(plan.source, p, n)
-                };
-                steps.push(Step {
-                    r: r as u32,
-                    c: c as u32,
-                    line: li,
-                    p,
-                    lit: lit.is_some(),
-                    f: lit.unwrap_or(0.0),
-                });
-                // Displacement sums along the walk. Sub-sources that move
-                // along the walk are a disc's, whose verdicts are proved
-                // with their own moves (tiles) or afresh at every pixel;
-                // a panel's sub-sources stay put. So only p moves here.
-                if let Some(lp) = last_p {
-                    let (h, v) = xz_y(p - lp);
-                    sx += h * slack;
-                    sy += v * slack;
+                    Step {
+                        r: line as u32,
+                        c: s as u32,
+                        line: li,
+                        p: (o + grid.a[s] * u) + fixed,
+                        lit: true,
+                        f: 1.0,
+                    }
                 }
-                last_p = Some(p);
-                sums.push([sx, sy]);
+            };
+            if k % 2 == 0 {
+                steps.extend((lo..hi + 1).map(step));
+            } else {
+                steps.extend((lo..hi + 1).rev().map(step));
             }
+            let new = &mut steps[start..];
+            if !plan.all_lit {
+                for st in new.iter_mut() {
+                    let lit = lit_factor(plan.source, st.p, n);
+                    st.lit = lit.is_some();
+                    st.f = lit.unwrap_or(0.0);
+                }
+            }
+            // Displacement sums along the walk. Sub-sources that move along
+            // the walk are a disc's, whose verdicts are proved with their
+            // own moves (tiles) or afresh at every pixel; a panel's
+            // sub-sources stay put. So only p moves here.
+            let mut lp = last_p.unwrap_or(new[0].p);
+            sums.extend(new.iter().map(|st| {
+                let (h, v) = xz_y(st.p - lp);
+                lp = st.p;
+                sx += h * slack;
+                sy += v * slack;
+                [sx, sy]
+            }));
+            last_p = Some(lp);
         }
         let len = steps.len();
         let slots = slots as usize;
@@ -1698,14 +1731,15 @@ impl<'a> Walker<'a> {
         } else {
             self.hidden.fill(0);
         }
-        if let (Some(fr), Some(pat)) = (frame.as_ref(), plan.disc.as_ref()) {
-            self.tile_move_of(j, fr, pat);
-        }
+        let here = match (frame.as_ref(), plan.disc.as_ref()) {
+            (Some(fr), Some(pat)) => self.tile_move_of(j, fr, pat),
+            _ => None,
+        };
         for u in 0..self.undecided.len() {
             let i = self.undecided[u] as usize;
             let so = &self.solids[i];
             if let (Some(fr), Some(pat)) = (frame.as_ref(), plan.disc.as_ref()) {
-                let by_tile = self.tile_batch(i, fr, pat, tally);
+                let by_tile = self.tile_batch(i, here, fr, pat, tally);
                 let done = by_tile.is_some() || {
                     let ctx = silhouette::Context {
                         margin_m: m,
@@ -1817,12 +1851,16 @@ impl<'a> Walker<'a> {
 
     /// Work out the frame of the tile holding step j's pixel (once per
     /// tile) and the pixel's move from the tile's centre (once per pixel,
-    /// for every solid): `Tiles::moved`.
-    fn tile_move_of(&mut self, j: usize, fr: &silhouette::Frame, pat: &silhouette::DiscPattern) {
+    /// for every solid), if the tile has a frame.
+    #[inline(always)]
+    fn tile_move_of(
+        &mut self,
+        j: usize,
+        fr: &silhouette::Frame,
+        pat: &silhouette::DiscPattern,
+    ) -> Option<Here> {
         let plan = self.plan;
-        let Some(tiles) = self.tiles.as_mut() else {
-            return;
-        };
+        let tiles = self.tiles.as_mut()?;
         let st = self.steps[j];
         let tile = tiles.index(st.r as usize, st.c as usize);
         if tiles.frame_of[tile] == UNSEEN {
@@ -1836,16 +1874,19 @@ impl<'a> Walker<'a> {
             };
         }
         let f = tiles.frame_of[tile] as usize;
-        tiles.here = tiles.frames.get(f).map(|tf| {
+        tiles.frames.get(f).map(|tf| {
             let c = &tf.frame;
             let (h, v) = xz_y(fr.p - c.p);
-            tiles.moved = [[h, v], turn_of(pat.extent(), fr.e1 - c.e1, fr.e2 - c.e2)];
-            (tile, f)
-        });
+            Here {
+                tile,
+                frame: f,
+                moved: [[h, v], turn_of(pat.extent(), fr.e1 - c.e1, fr.e2 - c.e2)],
+            }
+        })
     }
 
     /// The whole-disc verdicts of solid i for the current pixel (seen as
-    /// `fr`, its tile found by [`Self::tile_move_of`]) from its tile: the
+    /// `fr`, in its tile `here` as [`Self::tile_move_of`] found it) from its tile: the
     /// index of its entry in `Tiles` (hidden and unsure words at
     /// `masks[2wk..]`), proved for the tile at its first pixel that needs
     /// them, taken when this pixel's lines of sight stay within the tile's
@@ -1854,13 +1895,18 @@ impl<'a> Walker<'a> {
     fn tile_batch<T: Tally>(
         &mut self,
         i: usize,
+        here: Option<Here>,
         fr: &silhouette::Frame,
         pat: &silhouette::DiscPattern,
         tally: &mut T,
     ) -> Option<usize> {
         let plan = self.plan;
         let tiles = self.tiles.as_mut()?;
-        let (tile, f) = tiles.here?;
+        let Here {
+            tile,
+            frame: f,
+            moved: [dp, turn],
+        } = here?;
         let k = self.slot_of[i] as usize * tiles.count + tile;
         let w = self.words;
         let t_range = plan.t_range[i];
@@ -1893,7 +1939,6 @@ impl<'a> Walker<'a> {
         if tiles.state[k] != PROVED {
             return None;
         }
-        let [dp, turn] = tiles.moved;
         let [mh, mv] = tile_move(t_range, dp, fr.radius, turn);
         let [wh, wv] = tiles.widen[k];
         let slack = 1.0 + 1.0e-9;
