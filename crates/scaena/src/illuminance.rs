@@ -52,7 +52,7 @@
 //!
 //! [`render_counted`] reports the work done ([`RenderStats`]).
 
-use crate::occluder::{bounding_sphere, segment_hits_shape};
+use crate::occluder::{bounding_sphere, hits, segment_hits_shape};
 use crate::scene::{Distribution, Emitter, Scene, Shape, Source, Surface};
 use crate::source::{Pattern, directional_factor, orthonormal_basis};
 use glam::DVec3;
@@ -1136,12 +1136,16 @@ struct Step {
 }
 
 /// A solid that may shadow pixels of a line of the walk: its index, its
-/// memo slot and its shadow rectangle.
+/// memo slot, the stretch `lo..=hi` of the line (rows of a column, columns
+/// of a row) in its shadow rectangle, and the weight 1 − t₀ of the pixel's
+/// displacement at the near end of its t-range (see [`Walker::moved`]).
 #[derive(Debug, Clone, Copy)]
 struct LineSolid {
     i: u32,
     slot: u32,
-    rect: Rect,
+    lo: u32,
+    hi: u32,
+    wp: f64,
 }
 
 /// The solids of one line of the walk: `solids[a..b]` of the walker.
@@ -1211,6 +1215,8 @@ struct Walker<'a> {
     batch_unsure: Vec<u64>,
     /// A soft disc's whole-disc verdicts per tile of pixels.
     tiles: Option<Tiles>,
+    /// The walk runs down columns (else along rows).
+    columns: bool,
 }
 
 /// Rows and columns of a tile of whole-disc verdicts.
@@ -1427,16 +1433,18 @@ impl<'a> Walker<'a> {
                         slot_of[i] = slots;
                         slots += 1;
                     }
-                    line_solids.push(LineSolid {
-                        i: i as u32,
-                        slot: slot_of[i],
-                        rect: *rc,
-                    });
                     let (l, h) = if columns {
                         (rc.r0, rc.r1)
                     } else {
                         (rc.c0 as usize, rc.c1 as usize)
                     };
+                    line_solids.push(LineSolid {
+                        i: i as u32,
+                        slot: slot_of[i],
+                        lo: l as u32,
+                        hi: h as u32,
+                        wp: 1.0 - plan.t_range[i][0],
+                    });
                     lo = lo.min(l);
                     hi = hi.max(h);
                 }
@@ -1540,6 +1548,7 @@ impl<'a> Walker<'a> {
             grid,
             solids,
             tiles,
+            columns,
             steps,
             sums,
             lines,
@@ -1642,15 +1651,25 @@ impl<'a> Walker<'a> {
     fn classify_cone<T: Tally>(&mut self, j: usize, tally: &mut T) -> Verdict {
         self.undecided.clear();
         let plan = self.plan;
-        let st = self.steps[j];
+        let st = &self.steps[j];
+        let p = st.p;
         let (s, rad, m) = (plan.source.position_m, plan.reach_m, plan.margin_m);
         let line = self.lines[st.line as usize];
         let (r, c) = (st.r as usize, st.c as usize);
+        // The step's place along its line.
+        let along = if self.columns { st.r } else { st.c };
         let tile = self.tiles.as_ref().map(|t| t.index(r, c));
-        for li in line.a..line.b {
-            let LineSolid { i, slot, rect: rc } = self.line_solids[li as usize];
+        let [px, py] = self.sums[j];
+        for ls in &self.line_solids[line.a as usize..line.b as usize] {
+            let LineSolid {
+                i,
+                slot,
+                lo,
+                hi,
+                wp,
+            } = *ls;
             let (i, slot) = (i as usize, slot as usize);
-            if r < rc.r0 || r > rc.r1 || st.c < rc.c0 || st.c > rc.c1 {
+            if along < lo || along > hi {
                 continue;
             }
             // A tile of whole-disc verdicts already proved for this solid
@@ -1663,7 +1682,7 @@ impl<'a> Walker<'a> {
             }
             let so = &self.solids[i];
             let tr = plan.t_range[i];
-            let (dx, dy) = self.moved(j, 1.0 - tr[0]);
+            let (dx, dy) = (wp * px, wp * py);
             let memo = &mut self.cone[slot];
             let verdict = if memo.holds(dx, dy) {
                 if memo.blocked {
@@ -1674,7 +1693,7 @@ impl<'a> Walker<'a> {
             } else {
                 tally.cone();
                 // Every segment of the cone stays within t·R of the axis.
-                match clearance(&so.shape, st.p, s) {
+                match clearance(&so.shape, p, s) {
                     Some(b) => {
                         match certify(&b, tr[1] * rad, b.t * rad * (1.0 + 1.0e-9), m, dx, dy) {
                             Some(cert) => {
@@ -1691,7 +1710,7 @@ impl<'a> Walker<'a> {
                             }
                         }
                     }
-                    None => classify(so, st.p, s, rad, m),
+                    None => classify(so, p, s, rad, m),
                 }
             };
             match verdict {
@@ -1707,20 +1726,95 @@ impl<'a> Walker<'a> {
         }
     }
 
-    /// Mark in `hidden` every sub-source i (at `q(i)`) that an undecided
-    /// solid hides from step j's pixel: by its kept verdict, or proved
-    /// again (clearance bound, else the exact test) if that expired.
-    ///
-    /// A soft disc (`frame`) is first classified whole against spheres and
-    /// cylinders (see [`silhouette`]); the walk's kept verdicts serve the
-    /// rest.
-    fn mark_hidden<T: Tally>(
+    /// Mark in `hidden` every sub-source of a soft disc (seen as `fr` from
+    /// step j's pixel) that an undecided solid hides: spheres and vertical
+    /// cylinders classified whole, by the pixel's tile or on their own
+    /// (see [`silhouette`]), then the unsure sub-sources tested exactly;
+    /// other solids test every sub-source exactly.
+    #[inline(always)]
+    fn mark_hidden_disc<T: Tally>(
         &mut self,
         j: usize,
-        q: impl Fn(usize) -> DVec3,
-        frame: Option<silhouette::Frame>,
+        fr: &silhouette::Frame,
+        pat: &silhouette::DiscPattern,
         tally: &mut T,
     ) {
+        let plan = self.plan;
+        let n = plan.subsources;
+        let w = self.words;
+        let p = fr.p;
+        let q = |slot: usize| {
+            let [a, b] = pat.offset(slot);
+            fr.s + fr.radius * (a * fr.e1 + b * fr.e2)
+        };
+        if let [h] = self.hidden.as_mut_slice() {
+            *h = 0;
+        } else {
+            self.hidden.fill(0);
+        }
+        let here = self.tile_move_of(j, fr, pat);
+        for u in 0..self.undecided.len() {
+            let i = self.undecided[u] as usize;
+            let shape = &self.solids[i].shape;
+            let by_tile = self.tile_batch(i, here, fr, pat, tally);
+            let done = by_tile.is_some() || {
+                let ctx = silhouette::Context {
+                    margin_m: plan.margin_m,
+                    t_range: plan.t_range[i],
+                    vertical_plane: plan.vertical_plane,
+                    reach_m: plan.reach_m,
+                    widen_m: [0.0; 2],
+                };
+                let ok = silhouette::classify(
+                    shape,
+                    fr,
+                    &ctx,
+                    pat,
+                    &self.hidden,
+                    &mut self.batch_hidden,
+                    &mut self.batch_unsure,
+                );
+                if ok {
+                    tally.batch(n as u64);
+                }
+                ok
+            };
+            if !done {
+                for k in 0..n {
+                    tally.segment();
+                    if hits(shape, p, q(k)) {
+                        self.hidden[k / 64] |= 1 << (k % 64);
+                    }
+                }
+                continue;
+            }
+            // The verdicts: the tile's, or this pixel's own.
+            let (hids, unss) = match (by_tile, self.tiles.as_ref()) {
+                (Some(k), Some(t)) => t.masks[2 * w * k..2 * w * (k + 1)].split_at(w),
+                _ => (&self.batch_hidden[..], &self.batch_unsure[..]),
+            };
+            for (wi, ((h, &hid), &uns)) in self.hidden.iter_mut().zip(hids).zip(unss).enumerate() {
+                // Sub-sources an earlier solid hides need no test.
+                let mut todo = uns & !*h;
+                let mut hid = hid;
+                while todo != 0 {
+                    let bit = todo.trailing_zeros() as usize;
+                    todo &= todo - 1;
+                    tally.segment();
+                    if hits(shape, p, q(wi * 64 + bit)) {
+                        hid |= 1 << bit;
+                    }
+                }
+                *h |= hid;
+            }
+        }
+    }
+
+    /// Mark in `hidden` every sub-source i (at `q(i)`) of a point or a
+    /// panel that an undecided solid hides from step j's pixel: by its
+    /// kept verdict, or proved again (clearance bound, else the exact
+    /// test) if that expired.
+    fn mark_hidden<T: Tally>(&mut self, j: usize, q: impl Fn(usize) -> DVec3, tally: &mut T) {
         let plan = self.plan;
         let n = plan.subsources;
         let m = plan.margin_m;
@@ -1731,60 +1825,9 @@ impl<'a> Walker<'a> {
         } else {
             self.hidden.fill(0);
         }
-        let here = match (frame.as_ref(), plan.disc.as_ref()) {
-            (Some(fr), Some(pat)) => self.tile_move_of(j, fr, pat),
-            _ => None,
-        };
         for u in 0..self.undecided.len() {
             let i = self.undecided[u] as usize;
             let so = &self.solids[i];
-            if let (Some(fr), Some(pat)) = (frame.as_ref(), plan.disc.as_ref()) {
-                let by_tile = self.tile_batch(i, here, fr, pat, tally);
-                let done = by_tile.is_some() || {
-                    let ctx = silhouette::Context {
-                        margin_m: m,
-                        t_range: plan.t_range[i],
-                        vertical_plane: plan.vertical_plane,
-                        reach_m: plan.reach_m,
-                        widen_m: [0.0; 2],
-                    };
-                    let ok = silhouette::classify(
-                        &so.shape,
-                        fr,
-                        &ctx,
-                        pat,
-                        &self.hidden,
-                        &mut self.batch_hidden,
-                        &mut self.batch_unsure,
-                    );
-                    if ok {
-                        tally.batch(n as u64);
-                    }
-                    ok
-                };
-                if done {
-                    // The verdicts: the tile's, or this pixel's own.
-                    let (hids, unss) = match (by_tile, self.tiles.as_ref()) {
-                        (Some(k), Some(t)) => t.masks[2 * w * k..2 * w * (k + 1)].split_at(w),
-                        _ => (&self.batch_hidden[..], &self.batch_unsure[..]),
-                    };
-                    for wi in 0..w {
-                        // Sub-sources an earlier solid hides need no test.
-                        let mut todo = unss[wi] & !self.hidden[wi];
-                        let mut hid = hids[wi];
-                        while todo != 0 {
-                            let bit = todo.trailing_zeros() as usize;
-                            todo &= todo - 1;
-                            tally.segment();
-                            if segment_hits_shape(&so.shape, p, q(wi * 64 + bit)) {
-                                hid |= 1 << bit;
-                            }
-                        }
-                        self.hidden[wi] |= hid;
-                    }
-                    continue;
-                }
-            }
             if !self.memo_on || matches!(so.shape, Shape::Box { .. }) {
                 for k in 0..n {
                     tally.segment();
@@ -1986,7 +2029,7 @@ impl<'a> Walker<'a> {
                         Verdict::Blocked => shade(&|_| true),
                         Verdict::Undecided => {
                             tally.undecided();
-                            self.mark_hidden(j, |i| points[i], None, tally);
+                            self.mark_hidden(j, |i| points[i], tally);
                             shade(&|i| self.is_hidden(i))
                         }
                     }
@@ -2006,12 +2049,6 @@ impl<'a> Walker<'a> {
                     // The disc's basis here (`see` succeeded: the step is lit).
                     let (e1, e2) = see(plan.source, st.p, normal)
                         .map_or((DVec3::X, DVec3::Y), |seen| orthonormal_basis(seen.w));
-                    // Sub-sources by slot (see `silhouette::DiscPattern`).
-                    let pat = plan.disc.as_ref();
-                    let q = |slot: usize| {
-                        let [a, b] = offsets[pat.map_or(slot, |d| d.index(slot))];
-                        s + *radius_m * (a * e1 + b * e2)
-                    };
                     let frame = silhouette::Frame {
                         p: st.p,
                         s,
@@ -2019,7 +2056,17 @@ impl<'a> Walker<'a> {
                         e1,
                         e2,
                     };
-                    self.mark_hidden(j, q, Some(frame), tally);
+                    match plan.disc.as_ref() {
+                        Some(pat) => self.mark_hidden_disc(j, &frame, pat, tally),
+                        None => self.mark_hidden(
+                            j,
+                            |k| {
+                                let [a, b] = offsets[k];
+                                s + *radius_m * (a * e1 + b * e2)
+                            },
+                            tally,
+                        ),
+                    }
                     let clear = offsets.len() - self.hidden_count();
                     plan.fractions[clear]
                 }

@@ -95,6 +95,15 @@ fn box_interval(o: DVec3, d: DVec3, lo: DVec3, hi: DVec3) -> Option<Interval> {
 /// Does the open segment from `p` to `q` pass through the interior of `shape`?
 #[must_use]
 pub fn segment_hits_shape(shape: &Shape, p: DVec3, q: DVec3) -> bool {
+    hits(shape, p, q)
+}
+
+/// [`segment_hits_shape`] written into its caller: the same code, so the
+/// same verdict, without a call (for the fast method's innermost loop; the
+/// naive method keeps calling the function).
+#[inline(always)]
+#[must_use]
+pub(crate) fn hits(shape: &Shape, p: DVec3, q: DVec3) -> bool {
     let d = q - p;
     let iv = match *shape {
         Shape::Sphere { centre_m, radius_m } => sphere_interval(p, d, centre_m, radius_m),

@@ -88,14 +88,14 @@ const PER_WORD: usize = 64 / LANES;
 /// eight is a compact cell of the disc ([`cells_of_eight`]): where a
 /// silhouette crosses the disc, most vectors then lie wholly on one side
 /// of it, and a vector whose sub-sources an earlier solid already hides is
-/// skipped whole. Verdicts are per slot; [`DiscPattern::index`] gives the
-/// sub-source of a slot (the visibility is a count, so the order changes
-/// nothing else).
+/// skipped whole. Verdicts are per slot; [`DiscPattern::offset`] gives
+/// the offsets of a slot's sub-source (the visibility is a count, so the
+/// order changes nothing else).
 #[derive(Debug, Clone)]
 pub(super) struct DiscPattern {
     n: usize,
-    /// The sub-source (index into the source's offsets) of each slot.
-    order: Vec<usize>,
+    /// The offsets (a, b) of each slot's sub-source.
+    by_slot: Vec<[f64; 2]>,
     /// Per vector of 8 slots: a, b, a², ab, b² (computed in f64, rounded
     /// to f32).
     m32: Vec<[f32x8; 5]>,
@@ -120,9 +120,10 @@ impl DiscPattern {
         let extent = offsets.iter().fold([0.0f64; 2], |[ea, eb], [a, b]| {
             [ea.max(a.abs()), eb.max(b.abs())]
         });
+        let by_slot = order.iter().map(|&i| offsets[i]).collect();
         DiscPattern {
             n,
-            order,
+            by_slot,
             m32,
             extent,
         }
@@ -134,9 +135,11 @@ impl DiscPattern {
         self.extent
     }
 
-    /// The sub-source in slot `slot` (< the number of sub-sources).
-    pub(super) fn index(&self, slot: usize) -> usize {
-        self.order[slot]
+    /// The offsets (a, b) of the sub-source in slot `slot` (< the number
+    /// of sub-sources): those of sub-source [`cells_of_eight`]`[slot]`.
+    #[inline]
+    pub(super) fn offset(&self, slot: usize) -> [f64; 2] {
+        self.by_slot[slot]
     }
 
     /// Words of 64 sub-sources.
@@ -669,6 +672,10 @@ mod tests {
             let mut seen = order.clone();
             seen.sort_unstable();
             assert_eq!(seen, (0..n).collect::<Vec<_>>(), "n = {n}");
+            let pat = DiscPattern::new(&offsets);
+            for (slot, &i) in order.iter().enumerate() {
+                assert_eq!(pat.offset(slot), offsets[i], "n = {n}, slot {slot}");
+            }
             if n >= 64 {
                 // Mean squared radius of a cell about its centre: a whole
                 // disc's is 1/2; a compact cell of 8 in n is about 4/n.
@@ -843,7 +850,7 @@ mod tests {
             }
             batches += 1;
             for slot in 0..offsets.len() {
-                let [a, b] = offsets[pat.index(slot)];
+                let [a, b] = pat.offset(slot);
                 let q = s + radius * (a * e1 + b * e2);
                 let bit = |v: &[u64]| v[slot / 64] >> (slot % 64) & 1 == 1;
                 if known_vector(known[slot / 64], slot % 64 / LANES) {
@@ -951,7 +958,7 @@ mod tests {
                     continue;
                 }
                 certain += 1;
-                let [a, b] = offsets[pat.index(slot)];
+                let [a, b] = pat.offset(slot);
                 for f in &frames {
                     let q = f.s + f.radius * (a * f.e1 + b * f.e2);
                     let exact = segment_hits_shape(&shape, f.p, q);
