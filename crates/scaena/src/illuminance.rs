@@ -38,7 +38,9 @@
 //!    lines of sight move less than its room: each strip of the surface is
 //!    walked in one continuous path with the displacement sums known ahead,
 //!    and each verdict is proved again only when it may have expired
-//!    (the private `Walker`);
+//!    (the private `Walker`); tiles of 4 × 4 pixels whose cones a verdict
+//!    at the tile's centre decides with room for the corners are left out
+//!    of the walk (clear, or hidden by one solid: the private `tile_cone`);
 //! 5. in a soft disc's penumbra, every sub-source against a sphere or a
 //!    vertical cylinder at once: the lines of sight it hides are those
 //!    within its radius of its centre or axis, a quadratic in the disc's
@@ -1217,6 +1219,9 @@ struct Walker<'a> {
     tiles: Option<Tiles>,
     /// The walk runs down columns (else along rows).
     columns: bool,
+    /// Pixels of the strip decided with their whole tile, with their
+    /// visibility other than 1 (see [`tile_cone`]): not walked.
+    decided: Vec<(u32, f32)>,
 }
 
 /// Rows and columns of a tile of whole-disc verdicts.
@@ -1307,6 +1312,110 @@ impl Tiles {
     }
 }
 
+/// The tiles of `TILE_R` × `TILE_C` pixels that cover a strip: rows
+/// `r.0..r.1` and columns `c.0..c.1`.
+struct TileGrid {
+    /// First tile row and column, tile columns, tiles.
+    tr0: usize,
+    tc0: usize,
+    ntc: usize,
+    count: usize,
+}
+
+impl TileGrid {
+    fn new(r: (usize, usize), c: (usize, usize)) -> TileGrid {
+        let (tr0, tc0) = (r.0 / TILE_R, c.0 / TILE_C);
+        let ntr = r.1.saturating_sub(1) / TILE_R + 1 - tr0;
+        let ntc = c.1.saturating_sub(1) / TILE_C + 1 - tc0;
+        TileGrid {
+            tr0,
+            tc0,
+            ntc,
+            count: ntr * ntc,
+        }
+    }
+
+    /// The tile holding pixel (r, c) of the strip.
+    #[inline]
+    fn index(&self, r: usize, c: usize) -> usize {
+        (r / TILE_R - self.tr0) * self.ntc + (c / TILE_C - self.tc0)
+    }
+}
+
+/// What a whole tile's cones do (see [`tile_cone`]): not worked out yet,
+/// every line of sight clear, every one hidden, or to be walked pixel by
+/// pixel.
+const TILE_UNSEEN: u8 = 0;
+const TILE_CLEAR: u8 = 1;
+const TILE_BLOCKED: u8 = 2;
+const TILE_WALK: u8 = 3;
+
+/// The verdict of the tile holding pixel (r, c) on the cones from all its
+/// pixels to the whole source, against every solid whose shadow rectangle
+/// meets it: proved once at the tile's centre c with room for the pixels'
+/// distance from it.
+///
+/// A point at parameter t of a line of sight from pixel p to a point q'
+/// of the source lies within (1 − t)|p − c| + t R of the point at t of the
+/// axis from c to the source's centre, horizontally and vertically apart;
+/// the axis's clearance bound covers t R (as the walk's cone verdicts do)
+/// and must keep room for (1 − t₀)|p − c| (the walk's displacement, here
+/// from the centre to the farthest corner). So a tile clear of every such
+/// solid needs no walk (its visibility is 1); a tile one solid hides
+/// wholly has visibility 0 at every pixel (a point or a disc, every pixel
+/// lit; else it is walked). Clearance bounds need a sphere or a cylinder:
+/// a box sends its tiles to the walk.
+fn tile_cone(
+    plan: &Plan,
+    grid: &Grid,
+    solids: &[Solid],
+    r: usize,
+    c: usize,
+    tally: &mut impl Tally,
+) -> u8 {
+    let surface = grid.surface;
+    let (r0, c0) = (r / TILE_R * TILE_R, c / TILE_C * TILE_C);
+    let r1 = (r0 + TILE_R - 1).min(surface.ny - 1);
+    let c1 = (c0 + TILE_C - 1).min(surface.nx - 1);
+    let a = 0.5 * (grid.a[c0] + grid.a[c1]);
+    let b = 0.5 * (grid.b[r0] + grid.b[r1]);
+    let centre = surface.centre_m + a * surface.u + b * surface.v;
+    // Pixel centres are affine in (row, column): the farthest from the
+    // centre, either way, are corners.
+    let mut reach = [0.0f64; 2];
+    for (rr, cc) in [(r0, c0), (r0, c1), (r1, c0), (r1, c1)] {
+        let (h, v) = xz_y(grid.point(rr, cc) - centre);
+        reach = [reach[0].max(h), reach[1].max(v)];
+    }
+    let slack = 1.0 + 1.0e-9;
+    let (s, rad, m) = (plan.source.position_m, plan.reach_m, plan.margin_m);
+    let may_block = plan.all_lit && matches!(plan.pattern, Pattern::Point | Pattern::Disc { .. });
+    let mut verdict = TILE_CLEAR;
+    for (i, rc) in plan.rects.iter().enumerate() {
+        let Some(rc) = rc else {
+            continue;
+        };
+        let meets = rc.r0 <= r1 && r0 <= rc.r1 && rc.c0 as usize <= c1 && c0 <= rc.c1 as usize;
+        if !meets {
+            continue;
+        }
+        let tr = plan.t_range[i];
+        let wp = 1.0 - tr[0];
+        tally.cone();
+        let cert = clearance(&solids[i].shape, centre, s)
+            .and_then(|bd| certify(&bd, tr[1] * rad, bd.t * rad * (1.0 + 1.0e-9), m, 0.0, 0.0));
+        match cert {
+            Some(cert) if cert.holds(wp * reach[0] * slack, wp * reach[1] * slack) => {
+                if cert.blocked {
+                    return if may_block { TILE_BLOCKED } else { TILE_WALK };
+                }
+            }
+            _ => verdict = TILE_WALK,
+        }
+    }
+    verdict
+}
+
 /// A pixel in its tile: the tile, the index of the tile's frame, and the
 /// pixel's move from the tile's centre, [horizontal, vertical] of the
 /// pixel and of the basis's turn (the same for every solid; see
@@ -1382,15 +1491,17 @@ fn tile_move(t_range: [f64; 2], dp: [f64; 2], radius: f64, turn: [f64; 2]) -> [f
 }
 
 impl<'a> Walker<'a> {
-    /// Plan the walk over lines `first..last` (columns if `columns`).
+    /// Plan the walk over lines `first..last` (columns if `columns`),
+    /// leaving out the pixels of tiles decided whole ([`tile_cone`], whose
+    /// verdicts `tally` counts as cone verdicts).
     fn new(
         plan: &'a Plan<'a>,
         grid: &'a Grid<'a>,
         solids: &'a [Solid],
-        first: usize,
-        last: usize,
+        (first, last): (usize, usize),
         columns: bool,
         scratch: Scratch,
+        tally: &mut impl Tally,
     ) -> Walker<'a> {
         let meets = |rc: &Rect, line: usize| {
             if columns {
@@ -1422,6 +1533,16 @@ impl<'a> Walker<'a> {
         let (mut sx, mut sy) = (0.0, 0.0);
         let mut last_p: Option<DVec3> = None;
         let n = grid.surface.normal;
+        let (ny, nx) = (grid.surface.ny, grid.surface.nx);
+        let (tile_rows, tile_cols) = if columns {
+            ((0, ny), (first, last))
+        } else {
+            ((first, last), (0, nx))
+        };
+        // Whole tiles of pixels decided at once (see `tile_cone`).
+        let cone_grid = TileGrid::new(tile_rows, tile_cols);
+        let mut cone_of = vec![TILE_UNSEEN; cone_grid.count];
+        let mut decided = Vec::new();
         for (k, line) in (first..last).enumerate() {
             let a = line_solids.len() as u32;
             let (mut lo, mut hi) = (usize::MAX, 0usize);
@@ -1489,10 +1610,25 @@ impl<'a> Walker<'a> {
                     }
                 }
             };
+            let mut visit = |s: usize| {
+                let (r, c) = if columns { (s, line) } else { (line, s) };
+                let t = cone_grid.index(r, c);
+                if cone_of[t] == TILE_UNSEEN {
+                    cone_of[t] = tile_cone(plan, grid, solids, r, c, tally);
+                }
+                match cone_of[t] {
+                    TILE_CLEAR => {}
+                    TILE_BLOCKED => decided.push(((r * nx + c) as u32, 0.0f32)),
+                    _ => steps.push(step(s)),
+                }
+            };
             if k % 2 == 0 {
-                steps.extend((lo..hi + 1).map(step));
+                (lo..hi + 1).for_each(&mut visit);
             } else {
-                steps.extend((lo..hi + 1).rev().map(step));
+                (lo..hi + 1).rev().for_each(&mut visit);
+            }
+            if steps.len() == start {
+                continue;
             }
             let new = &mut steps[start..];
             if !plan.all_lit {
@@ -1534,21 +1670,17 @@ impl<'a> Walker<'a> {
                 };
             }
         }
-        let tiles = plan.disc.as_ref().map(|_| {
-            let (ny, nx) = (grid.surface.ny, grid.surface.nx);
-            let (r, c) = if columns {
-                ((0, ny), (first, last))
-            } else {
-                ((first, last), (0, nx))
-            };
-            Tiles::new(r, c, slots, words)
-        });
+        let tiles = plan
+            .disc
+            .as_ref()
+            .map(|_| Tiles::new(tile_rows, tile_cols, slots, words));
         Walker {
             plan,
             grid,
             solids,
             tiles,
             columns,
+            decided,
             steps,
             sums,
             lines,
@@ -1999,7 +2131,8 @@ impl<'a> Walker<'a> {
         let plan = self.plan;
         let s = plan.source.position_m;
         // At most one entry per step: no regrowth (and no copying) on the way.
-        let mut out = Vec::with_capacity(self.steps.len());
+        let mut out = Vec::with_capacity(self.steps.len() + self.decided.len());
+        out.append(&mut self.decided);
         for j in 0..self.steps.len() {
             if self.memo_on {
                 self.drain(j);
@@ -2200,7 +2333,15 @@ fn walk_strip<T: Tally>(
     let mut tally = T::default();
     let scratch = SCRATCH.take();
     let columns = walk_columns(grid.surface);
-    let mut walker = Walker::new(plan, grid, solids, first, last, columns, scratch);
+    let mut walker = Walker::new(
+        plan,
+        grid,
+        solids,
+        (first, last),
+        columns,
+        scratch,
+        &mut tally,
+    );
     let out = walker.run(grid.surface.nx, grid.surface.normal, eps, &mut tally);
     SCRATCH.set(Scratch {
         steps: walker.steps,
@@ -2662,6 +2803,146 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// How far from the exact test a tile's verdicts were found: `Err` on
+    /// the first pixel and sub-source where they disagree.
+    fn check_tile_cones(
+        sh: Shape,
+        s: DVec3,
+        diameter: f64,
+        offs: &[DVec3],
+        surface: &Surface,
+        room: f64,
+    ) -> Result<[usize; 2], String> {
+        let emitter = if diameter > 0.0 {
+            Emitter::SoftDisc {
+                diameter_m: diameter,
+                subsources: 16,
+            }
+        } else {
+            Emitter::Point
+        };
+        let source = Source {
+            label: "s".into(),
+            position_m: s,
+            intensity: 1.0,
+            colour: [1.0; 3],
+            colour_description: String::new(),
+            emitter,
+            distribution: Distribution::Isotropic,
+            enabled: true,
+        };
+        let solids = [Solid::of(&sh)];
+        let mut plan = Plan::new(surface, &source, &solids);
+        let grid = Grid::new(surface);
+        let rad = plan.reach_m;
+        // The tile's room, scaled (1: as rendered; less: a test of the test).
+        plan.t_range = plan
+            .t_range
+            .iter()
+            .map(|&[t0, t1]| [1.0 - (1.0 - t0) * room, t1])
+            .collect();
+        let mut decided = [0usize; 2];
+        for r in (0..surface.ny).step_by(TILE_R) {
+            for c in (0..surface.nx).step_by(TILE_C) {
+                let verdict = tile_cone(&plan, &grid, &solids, r, c, &mut NoCount);
+                if verdict == TILE_WALK {
+                    continue;
+                }
+                decided[usize::from(verdict == TILE_BLOCKED)] += 1;
+                let r1 = (r + TILE_R).min(surface.ny);
+                let c1 = (c + TILE_C).min(surface.nx);
+                for (rr, cc) in (r..r1).flat_map(|rr| (c..c1).map(move |cc| (rr, cc))) {
+                    let p = surface.pixel_centre(rr, cc);
+                    for o in offs {
+                        let hit = segment_hits_shape(&sh, p, s + *o * rad);
+                        if hit != (verdict == TILE_BLOCKED) {
+                            return Err(format!("tile ({r}, {c}) pixel ({rr}, {cc}): {verdict}"));
+                        }
+                    }
+                }
+            }
+        }
+        Ok(decided)
+    }
+
+    /// A wall whose pixels are far apart (tiles a metre or more across), or
+    /// a floor.
+    fn coarse_surface(floor: bool, nx: usize, ny: usize, tilt: f64) -> Surface {
+        let (centre_m, normal) = if floor {
+            (
+                DVec3::new(0.0, -0.6, 2.5),
+                DVec3::new(tilt, 1.0, 0.0).normalize(),
+            )
+        } else {
+            (
+                DVec3::new(0.0, 1.5, 5.0),
+                DVec3::new(tilt, 0.0, -1.0).normalize(),
+            )
+        };
+        let up = if floor { DVec3::Z } else { DVec3::Y };
+        let u = up.cross(normal).normalize();
+        Surface {
+            label: "s".into(),
+            centre_m,
+            normal,
+            u,
+            v: u.cross(normal),
+            width_m: 6.0,
+            height_m: 3.0,
+            nx,
+            ny,
+            reflectance: 1.0,
+        }
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 600, ..ProptestConfig::default() })]
+
+        /// A tile decided whole (clear, or hidden by one solid) is decided
+        /// the same way by the exact test at every one of its pixels and
+        /// every point of the source.
+        #[test]
+        fn tile_cones_hold_at_every_pixel(
+            sh in shape(), s in v3(), diameter in 0.0f64..1.2, offs in prop::collection::vec(offset(), 12),
+            floor in proptest::bool::ANY, nx in 4usize..40, ny in 4usize..24, tilt in -0.4f64..0.4,
+        ) {
+            let surface = coarse_surface(floor, nx, ny, tilt);
+            // The source in front of the surface.
+            let s = if floor { DVec3::new(s.x, s.y.abs() + 0.5, s.z) } else { DVec3::new(s.x, s.y, s.z.min(1.0) - 0.5) };
+            let result = check_tile_cones(sh, s, diameter, &offs, &surface, 1.0);
+            prop_assert!(result.is_ok(), "{:?}", result);
+        }
+    }
+
+    /// The tiles' verdicts are tested where it matters: on the note's
+    /// person under its key light, tiles are decided both ways, and
+    /// without the room for the pixels' distance from the tile's centre
+    /// some verdicts are wrong (so the test above can fail).
+    #[test]
+    fn tile_cones_need_their_room() {
+        let body = Shape::Cylinder {
+            base_m: DVec3::new(0.0, 0.0, 2.5),
+            radius_m: 0.25,
+            height_m: 1.8,
+        };
+        let key = DVec3::new(-1.5, 2.8, 0.5);
+        let offs: Vec<DVec3> = (0..40)
+            .map(|k| {
+                let a = k as f64 * 2.399_963;
+                let r = ((k as f64 + 0.5) / 40.0).sqrt();
+                DVec3::new(r * a.cos(), r * a.sin(), 0.3 * (k as f64 / 40.0 - 0.5))
+            })
+            .collect();
+        let fine = coarse_surface(false, 200, 100, 0.0);
+        let decided = check_tile_cones(body, key, 0.3, &offs, &fine, 1.0).expect("verdicts hold");
+        assert!(decided[0] > 0 && decided[1] > 0, "{decided:?}");
+        // Tiles half a metre across.
+        let coarse = coarse_surface(false, 48, 24, 0.0);
+        assert!(check_tile_cones(body, key, 0.3, &offs, &coarse, 1.0).is_ok());
+        let wrong = check_tile_cones(body, key, 0.3, &offs, &coarse, 0.0);
+        assert!(wrong.is_err(), "{wrong:?}");
     }
 
     #[test]
