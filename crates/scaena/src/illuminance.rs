@@ -2544,47 +2544,59 @@ fn render_impl<T: Tally>(
 
 /// E_RGB = Σ_k v_k E_k c_k, per pixel, in the order of the layers (in
 /// parallel over blocks of pixels; each pixel sums in layer order).
+///
+/// Runs of `RUN` pixels are collected straight into the result (rayon
+/// writes an indexed iterator's items into the vector's spare capacity):
+/// no pass zeroes it first, as `vec![0.0; n]` on reused memory would, on
+/// one thread, before the parallel part starts.
 #[must_use]
 pub fn composite(scene: &Scene, npix: usize, layers: &[SourceLayer]) -> Vec<f32> {
-    const BLOCK: usize = 8192;
-    let mut rgb = vec![0.0f32; npix * 3];
+    const RUN: usize = 64;
     let colours: Vec<[f32; 3]> = layers
         .iter()
         .map(|l| scene.sources[l.source].colour.map(|x| x as f32))
         .collect();
-    let block = |(k, out): (usize, &mut [f32])| {
-        let start = k * BLOCK;
+    // Pixels start..start + out.len() (a layer shorter than the surface,
+    // which none is, adds nothing past its end).
+    let run = |start: usize, out: &mut [[f32; 3]]| {
         for (i, (l, c)) in layers.iter().zip(&colours).enumerate() {
-            let v = l.visibility.get(start..).unwrap_or_default();
-            let u = l.unoccluded.get(start..).unwrap_or_default();
-            if i == 0 {
-                // The first layer writes without reading (0 + x, the same
-                // bits as adding to 0): the zeroed memory is then touched
-                // by a write first, not read from the shared zero page and
-                // copied on the next write, which needs a TLB flush on
-                // every core.
-                for ((px, &v), &u) in out.chunks_exact_mut(3).zip(v).zip(u) {
-                    let e = v * u;
-                    px[0] = 0.0 + e * c[0];
-                    px[1] = 0.0 + e * c[1];
-                    px[2] = 0.0 + e * c[2];
-                }
-                continue;
-            }
-            for ((px, &v), &u) in out.chunks_exact_mut(3).zip(v).zip(u) {
+            let end = start + out.len();
+            let v = l.visibility.get(start..end).unwrap_or_default();
+            let u = l.unoccluded.get(start..end).unwrap_or_default();
+            for ((px, &v), &u) in out.iter_mut().zip(v).zip(u) {
                 let e = v * u;
-                px[0] += e * c[0];
-                px[1] += e * c[1];
-                px[2] += e * c[2];
+                if i == 0 {
+                    // 0 + x: the same bits as adding to 0.
+                    *px = [0.0 + e * c[0], 0.0 + e * c[1], 0.0 + e * c[2]];
+                } else {
+                    px[0] += e * c[0];
+                    px[1] += e * c[1];
+                    px[2] += e * c[2];
+                }
             }
         }
     };
+    let full = npix / RUN;
+    let block = |k: usize| {
+        let mut out = [[0.0f32; 3]; RUN];
+        run(k * RUN, &mut out);
+        out
+    };
+    let mut runs: Vec<[[f32; 3]; RUN]> = Vec::with_capacity(full + 1);
     if npix >= PARALLEL_PIXELS {
-        rgb.par_chunks_mut(3 * BLOCK).enumerate().for_each(block);
+        (0..full)
+            .into_par_iter()
+            .with_min_len(128)
+            .map(block)
+            .collect_into_vec(&mut runs);
     } else {
-        rgb.chunks_mut(3 * BLOCK).enumerate().for_each(block);
+        runs.extend((0..full).map(block));
     }
-    rgb
+    let mut rgb = runs.into_flattened();
+    let mut rest = vec![[0.0f32; 3]; npix - full * RUN];
+    run(full * RUN, &mut rest);
+    rgb.extend(rest);
+    rgb.into_flattened()
 }
 
 /// Below this many pixels a layer is rendered on one thread: starting the
