@@ -54,12 +54,13 @@
 //!
 //! [`render_counted`] reports the work done ([`RenderStats`]).
 
-use crate::occluder::{bounding_sphere, hits, segment_hits_shape};
+use crate::occluder::{bounding_sphere, segment_hits_shape};
 use crate::scene::{Distribution, Emitter, Scene, Shape, Source, Surface};
 use crate::source::{Pattern, directional_factor, orthonormal_basis};
 use glam::DVec3;
 use rayon::prelude::*;
 
+mod discs;
 mod silhouette;
 
 /// One source's light on one surface, per pixel (row-major, row 0 at the top).
@@ -1186,7 +1187,6 @@ const NIL: u32 = u32::MAX;
 ///   again at the next pixel that needs it.
 struct Walker<'a> {
     plan: &'a Plan<'a>,
-    grid: &'a Grid<'a>,
     solids: &'a [Solid],
     steps: Vec<Step>,
     /// Per step, the sums of |Δp|: [xz, y].
@@ -1212,11 +1212,6 @@ struct Walker<'a> {
 
     /// Sub-sources hidden at this pixel, one bit each.
     hidden: Vec<u64>,
-    /// Whole-disc verdicts of one solid: hidden, and to test exactly.
-    batch_hidden: Vec<u64>,
-    batch_unsure: Vec<u64>,
-    /// A soft disc's whole-disc verdicts per tile of pixels.
-    tiles: Option<Tiles>,
     /// The walk runs down columns (else along rows).
     columns: bool,
     /// Pixels of the strip decided with their whole tile, with their
@@ -1224,93 +1219,10 @@ struct Walker<'a> {
     decided: Vec<(u32, f32)>,
 }
 
-/// Rows and columns of a tile of whole-disc verdicts.
+/// Rows and columns of a tile of pixels (see [`tile_cone`] and the
+/// private `discs` module).
 const TILE_R: usize = 4;
 const TILE_C: usize = 4;
-
-/// A tile's verdicts: not tried yet, proved, or not to be had (the
-/// geometry is outside the whole-disc test's preconditions).
-const UNTRIED: u8 = 0;
-const PROVED: u8 = 1;
-const UNUSABLE: u8 = 2;
-
-/// A tile whose frame is not worked out yet; one without a frame (the
-/// source sends nothing to its centre).
-const UNSEEN: u32 = u32::MAX;
-const NO_FRAME: u32 = u32::MAX - 1;
-
-/// The disc seen from a tile's centre.
-#[derive(Debug, Clone, Copy)]
-struct TileFrame {
-    frame: silhouette::Frame,
-    /// Farthest distance from the centre to a pixel of the tile,
-    /// horizontally (xz) and vertically (y).
-    reach_p: [f64; 2],
-    /// Bounds (with room) on A |Δe₁| + B |Δe₂| between the centre's basis
-    /// and a pixel's (A, B: the pattern's extent), horizontally and
-    /// vertically.
-    turn: [f64; 2],
-}
-
-/// Whole-disc verdicts proved once for each tile of `TILE_R` × `TILE_C`
-/// pixels of a strip, per solid.
-///
-/// Seen from a pixel p instead of the tile's centre c, the point at
-/// parameter t of the line of sight to sub-source i moves by
-/// (1 − t)|p − c| + t |q_i(p) − q_i(c)| ≤ (1 − t)|p − c| + t R (A |Δe₁| +
-/// B |Δe₂|), and the same holds for its horizontal (xz) and vertical (y)
-/// parts on their own: at most Δ = (Δ_h, Δ_v) for the parameters of the
-/// solid's t-range, the only ones where a line of sight comes near it.
-/// Verdicts proved at the centre with the margin widened by Δ
-/// (`silhouette::Context::widen_m`) hold at every such pixel: a point deeper than μ + Δ inside the solid stays
-/// deeper than μ, a line farther than μ + Δ from it stays farther than μ.
-/// Each pixel checks its own displacement against Δ before it takes the
-/// tile's verdicts (else it classifies its own disc); the sub-sources the
-/// tile leaves unsure it tests exactly.
-struct Tiles {
-    /// First tile row and column of the strip, tile columns in it.
-    tr0: usize,
-    tc0: usize,
-    ntc: usize,
-    /// Tiles in the strip.
-    count: usize,
-    /// Per tile, its frame's index in `frames` once worked out (or
-    /// `NO_FRAME`, or `UNSEEN`).
-    frame_of: Vec<u32>,
-    frames: Vec<TileFrame>,
-    /// Per solid slot × tile: state, widening Δ (horizontal, vertical),
-    /// then hidden and unsure words.
-    state: Vec<u8>,
-    widen: Vec<[f64; 2]>,
-    masks: Vec<u64>,
-    /// No sub-source known hidden (tiles are classified whole).
-    none: Vec<u64>,
-}
-
-impl Tiles {
-    fn new(r: (usize, usize), c: (usize, usize), slots: usize, words: usize) -> Tiles {
-        let (tr0, tc0) = (r.0 / TILE_R, c.0 / TILE_C);
-        let ntr = r.1.saturating_sub(1) / TILE_R + 1 - tr0;
-        let ntc = c.1.saturating_sub(1) / TILE_C + 1 - tc0;
-        let count = ntr * ntc;
-        Tiles {
-            tr0,
-            tc0,
-            ntc,
-            count,
-            frame_of: vec![UNSEEN; count],
-            frames: Vec::new(),
-            state: vec![UNTRIED; count * slots],
-            widen: vec![[0.0; 2]; count * slots],
-            masks: vec![0; count * slots * 2 * words],
-            none: vec![0; words],
-        }
-    }
-
-    fn index(&self, r: usize, c: usize) -> usize {
-        (r / TILE_R - self.tr0) * self.ntc + (c / TILE_C - self.tc0)
-    }
-}
 
 /// The tiles of `TILE_R` × `TILE_C` pixels that cover a strip: rows
 /// `r.0..r.1` and columns `c.0..c.1`.
@@ -1416,61 +1328,6 @@ fn tile_cone(
     verdict
 }
 
-/// A pixel in its tile: the tile, the index of the tile's frame, and the
-/// pixel's move from the tile's centre, [horizontal, vertical] of the
-/// pixel and of the basis's turn (the same for every solid; see
-/// `Walker::tile_move_of`). A value, kept in registers: read back from
-/// memory right after it was written, it stalled the load.
-#[derive(Debug, Clone, Copy)]
-struct Here {
-    tile: usize,
-    frame: usize,
-    moved: [[f64; 2]; 2],
-}
-
-/// The disc seen from the centre of the tile holding pixel (r, c).
-fn tile_frame(plan: &Plan, grid: &Grid, r: usize, c: usize, extent: [f64; 2]) -> Option<TileFrame> {
-    let Pattern::Disc { radius_m, .. } = plan.pattern else {
-        return None;
-    };
-    let surface = grid.surface;
-    let (r0, c0) = (r / TILE_R * TILE_R, c / TILE_C * TILE_C);
-    let r1 = (r0 + TILE_R - 1).min(surface.ny - 1);
-    let c1 = (c0 + TILE_C - 1).min(surface.nx - 1);
-    let a = 0.5 * (grid.a[c0] + grid.a[c1]);
-    let b = 0.5 * (grid.b[r0] + grid.b[r1]);
-    let p = surface.centre_m + a * surface.u + b * surface.v;
-    let seen = see(plan.source, p, surface.normal)?;
-    let (e1, e2) = orthonormal_basis(seen.w);
-    let s = plan.source.position_m;
-    // The centre is the middle of the tile, so opposite corners move
-    // alike (to first order, which the room below covers): two adjacent
-    // corners stand for all four.
-    let (mut reach_p, mut turn) = ([0.0f64; 2], [0.0f64; 2]);
-    for (rr, cc) in [(r0, c0), (r0, c1)] {
-        let q = grid.point(rr, cc);
-        let (h, v) = xz_y(q - p);
-        reach_p = [reach_p[0].max(h), reach_p[1].max(v)];
-        let (f1, f2) = orthonormal_basis((q - s).normalize());
-        let t = turn_of(extent, f1 - e1, f2 - e2);
-        turn = [turn[0].max(t[0]), turn[1].max(t[1])];
-    }
-    let ok = reach_p.iter().chain(&turn).all(|x| x.is_finite());
-    ok.then_some(TileFrame {
-        frame: silhouette::Frame {
-            p,
-            s,
-            radius: radius_m,
-            e1,
-            e2,
-        },
-        reach_p,
-        // The basis turns smoothly: room for pixels inside the tile that
-        // turn a little more than its corners.
-        turn: turn.map(|t| 1.25 * t),
-    })
-}
-
 /// A |Δe₁| + B |Δe₂|, horizontally (xz) and vertically (y): bounds on how
 /// far a sub-source (a, b) with |a| ≤ A, |b| ≤ B moves, in units of R,
 /// when the basis changes by (Δe₁, Δe₂).
@@ -1480,14 +1337,6 @@ fn turn_of(extent: [f64; 2], de1: DVec3, de2: DVec3) -> [f64; 2] {
         extent[0] * h1 + extent[1] * h2,
         extent[0] * v1 + extent[1] * v2,
     ]
-}
-
-/// How far, horizontally and vertically, the points of the lines of sight
-/// at the parameters `t_range` move when the pixel moves by `dp` and the
-/// disc's basis turns by `turn` (both split the same way).
-fn tile_move(t_range: [f64; 2], dp: [f64; 2], radius: f64, turn: [f64; 2]) -> [f64; 2] {
-    let at = |t: f64, k: usize| (1.0 - t) * dp[k] + t * radius * turn[k];
-    [0, 1].map(|k| at(t_range[0], k).max(at(t_range[1], k)))
 }
 
 impl<'a> Walker<'a> {
@@ -1670,15 +1519,9 @@ impl<'a> Walker<'a> {
                 };
             }
         }
-        let tiles = plan
-            .disc
-            .as_ref()
-            .map(|_| Tiles::new(tile_rows, tile_cols, slots, words));
         Walker {
             plan,
-            grid,
             solids,
-            tiles,
             columns,
             decided,
             steps,
@@ -1699,8 +1542,6 @@ impl<'a> Walker<'a> {
             next: vec![NIL; entries],
 
             hidden: vec![0; words],
-            batch_hidden: vec![0; words],
-            batch_unsure: vec![0; words],
         }
     }
 
@@ -1787,10 +1628,8 @@ impl<'a> Walker<'a> {
         let p = st.p;
         let (s, rad, m) = (plan.source.position_m, plan.reach_m, plan.margin_m);
         let line = self.lines[st.line as usize];
-        let (r, c) = (st.r as usize, st.c as usize);
         // The step's place along its line.
         let along = if self.columns { st.r } else { st.c };
-        let tile = self.tiles.as_ref().map(|t| t.index(r, c));
         let [px, py] = self.sums[j];
         for ls in &self.line_solids[line.a as usize..line.b as usize] {
             let LineSolid {
@@ -1802,14 +1641,6 @@ impl<'a> Walker<'a> {
             } = *ls;
             let (i, slot) = (i as usize, slot as usize);
             if along < lo || along > hi {
-                continue;
-            }
-            // A tile of whole-disc verdicts already proved for this solid
-            // decides the pixel's sub-sources more cheaply than its cone.
-            if let (Some(t), Some(tile)) = (self.tiles.as_ref(), tile)
-                && t.state[slot * t.count + tile] == PROVED
-            {
-                self.undecided.push(i as u32);
                 continue;
             }
             let so = &self.solids[i];
@@ -1855,90 +1686,6 @@ impl<'a> Walker<'a> {
             Verdict::Clear
         } else {
             Verdict::Undecided
-        }
-    }
-
-    /// Mark in `hidden` every sub-source of a soft disc (seen as `fr` from
-    /// step j's pixel) that an undecided solid hides: spheres and vertical
-    /// cylinders classified whole, by the pixel's tile or on their own
-    /// (see [`silhouette`]), then the unsure sub-sources tested exactly;
-    /// other solids test every sub-source exactly.
-    #[inline(always)]
-    fn mark_hidden_disc<T: Tally>(
-        &mut self,
-        j: usize,
-        fr: &silhouette::Frame,
-        pat: &silhouette::DiscPattern,
-        tally: &mut T,
-    ) {
-        let plan = self.plan;
-        let n = plan.subsources;
-        let w = self.words;
-        let p = fr.p;
-        let q = |slot: usize| {
-            let [a, b] = pat.offset(slot);
-            fr.s + fr.radius * (a * fr.e1 + b * fr.e2)
-        };
-        if let [h] = self.hidden.as_mut_slice() {
-            *h = 0;
-        } else {
-            self.hidden.fill(0);
-        }
-        let here = self.tile_move_of(j, fr, pat);
-        for u in 0..self.undecided.len() {
-            let i = self.undecided[u] as usize;
-            let shape = &self.solids[i].shape;
-            let by_tile = self.tile_batch(i, here, fr, pat, tally);
-            let done = by_tile.is_some() || {
-                let ctx = silhouette::Context {
-                    margin_m: plan.margin_m,
-                    t_range: plan.t_range[i],
-                    vertical_plane: plan.vertical_plane,
-                    reach_m: plan.reach_m,
-                    widen_m: [0.0; 2],
-                };
-                let ok = silhouette::classify(
-                    shape,
-                    fr,
-                    &ctx,
-                    pat,
-                    &self.hidden,
-                    &mut self.batch_hidden,
-                    &mut self.batch_unsure,
-                );
-                if ok {
-                    tally.batch(n as u64);
-                }
-                ok
-            };
-            if !done {
-                for k in 0..n {
-                    tally.segment();
-                    if hits(shape, p, q(k)) {
-                        self.hidden[k / 64] |= 1 << (k % 64);
-                    }
-                }
-                continue;
-            }
-            // The verdicts: the tile's, or this pixel's own.
-            let (hids, unss) = match (by_tile, self.tiles.as_ref()) {
-                (Some(k), Some(t)) => t.masks[2 * w * k..2 * w * (k + 1)].split_at(w),
-                _ => (&self.batch_hidden[..], &self.batch_unsure[..]),
-            };
-            for (wi, ((h, &hid), &uns)) in self.hidden.iter_mut().zip(hids).zip(unss).enumerate() {
-                // Sub-sources an earlier solid hides need no test.
-                let mut todo = uns & !*h;
-                let mut hid = hid;
-                while todo != 0 {
-                    let bit = todo.trailing_zeros() as usize;
-                    todo &= todo - 1;
-                    tally.segment();
-                    if hits(shape, p, q(wi * 64 + bit)) {
-                        hid |= 1 << bit;
-                    }
-                }
-                *h |= hid;
-            }
         }
     }
 
@@ -2024,102 +1771,6 @@ impl<'a> Walker<'a> {
         }
     }
 
-    /// Work out the frame of the tile holding step j's pixel (once per
-    /// tile) and the pixel's move from the tile's centre (once per pixel,
-    /// for every solid), if the tile has a frame.
-    #[inline(always)]
-    fn tile_move_of(
-        &mut self,
-        j: usize,
-        fr: &silhouette::Frame,
-        pat: &silhouette::DiscPattern,
-    ) -> Option<Here> {
-        let plan = self.plan;
-        let tiles = self.tiles.as_mut()?;
-        let st = self.steps[j];
-        let tile = tiles.index(st.r as usize, st.c as usize);
-        if tiles.frame_of[tile] == UNSEEN {
-            let tf = tile_frame(plan, self.grid, st.r as usize, st.c as usize, pat.extent());
-            tiles.frame_of[tile] = match tf {
-                Some(tf) => {
-                    tiles.frames.push(tf);
-                    (tiles.frames.len() - 1) as u32
-                }
-                None => NO_FRAME,
-            };
-        }
-        let f = tiles.frame_of[tile] as usize;
-        tiles.frames.get(f).map(|tf| {
-            let c = &tf.frame;
-            let (h, v) = xz_y(fr.p - c.p);
-            Here {
-                tile,
-                frame: f,
-                moved: [[h, v], turn_of(pat.extent(), fr.e1 - c.e1, fr.e2 - c.e2)],
-            }
-        })
-    }
-
-    /// The whole-disc verdicts of solid i for the current pixel (seen as
-    /// `fr`, in its tile `here` as [`Self::tile_move_of`] found it) from its tile: the
-    /// index of its entry in `Tiles` (hidden and unsure words at
-    /// `masks[2wk..]`), proved for the tile at its first pixel that needs
-    /// them, taken when this pixel's lines of sight stay within the tile's
-    /// widening. None when there are none to take (the caller classifies
-    /// the pixel's own disc).
-    fn tile_batch<T: Tally>(
-        &mut self,
-        i: usize,
-        here: Option<Here>,
-        fr: &silhouette::Frame,
-        pat: &silhouette::DiscPattern,
-        tally: &mut T,
-    ) -> Option<usize> {
-        let plan = self.plan;
-        let tiles = self.tiles.as_mut()?;
-        let Here {
-            tile,
-            frame: f,
-            moved: [dp, turn],
-        } = here?;
-        let k = self.slot_of[i] as usize * tiles.count + tile;
-        let w = self.words;
-        let t_range = plan.t_range[i];
-        let tf = &tiles.frames[f];
-        if tiles.state[k] == UNTRIED {
-            let widen = tile_move(t_range, tf.reach_p, tf.frame.radius, tf.turn);
-            let ctx = silhouette::Context {
-                margin_m: plan.margin_m,
-                t_range,
-                vertical_plane: plan.vertical_plane,
-                reach_m: plan.reach_m,
-                widen_m: widen,
-            };
-            let (hid, uns) = tiles.masks[2 * w * k..2 * w * (k + 1)].split_at_mut(w);
-            let ok = silhouette::classify(
-                &self.solids[i].shape,
-                &tf.frame,
-                &ctx,
-                pat,
-                &tiles.none,
-                hid,
-                uns,
-            );
-            tiles.state[k] = if ok { PROVED } else { UNUSABLE };
-            tiles.widen[k] = widen;
-            if ok {
-                tally.tile();
-            }
-        }
-        if tiles.state[k] != PROVED {
-            return None;
-        }
-        let [mh, mv] = tile_move(t_range, dp, fr.radius, turn);
-        let [wh, wv] = tiles.widen[k];
-        let slack = 1.0 + 1.0e-9;
-        (mh * slack <= wh && mv * slack <= wv).then_some(k)
-    }
-
     /// Walk the strip; (pixel index, visibility) where it is not 1.
     fn run<T: Tally>(
         &mut self,
@@ -2178,28 +1829,17 @@ impl<'a> Walker<'a> {
                     if hit { 0.0 } else { 1.0 }
                 }
                 (Pattern::Disc { radius_m, offsets }, Verdict::Undecided) => {
+                    // (A disc's strips take the tile pass of `discs`; this
+                    // walk tests its sub-sources exactly.)
                     tally.undecided();
                     // The disc's basis here (`see` succeeded: the step is lit).
                     let (e1, e2) = see(plan.source, st.p, normal)
                         .map_or((DVec3::X, DVec3::Y), |seen| orthonormal_basis(seen.w));
-                    let frame = silhouette::Frame {
-                        p: st.p,
-                        s,
-                        radius: *radius_m,
-                        e1,
-                        e2,
+                    let q = |k: usize| {
+                        let [a, b] = offsets[k];
+                        s + *radius_m * (a * e1 + b * e2)
                     };
-                    match plan.disc.as_ref() {
-                        Some(pat) => self.mark_hidden_disc(j, &frame, pat, tally),
-                        None => self.mark_hidden(
-                            j,
-                            |k| {
-                                let [a, b] = offsets[k];
-                                s + *radius_m * (a * e1 + b * e2)
-                            },
-                            tally,
-                        ),
-                    }
+                    self.mark_hidden(j, q, tally);
                     let clear = offsets.len() - self.hidden_count();
                     plan.fractions[clear]
                 }
@@ -2331,8 +1971,18 @@ fn walk_strip<T: Tally>(
     eps: f64,
 ) -> (Vec<(u32, f32)>, T) {
     let mut tally = T::default();
-    let scratch = SCRATCH.take();
     let columns = walk_columns(grid.surface);
+    if plan.disc.is_some() {
+        let (ny, nx) = (grid.surface.ny, grid.surface.nx);
+        let (rows, cols) = if columns {
+            ((0, ny), (first, last))
+        } else {
+            ((first, last), (0, nx))
+        };
+        let out = discs::disc_strip(plan, grid, solids, rows, cols, &mut tally);
+        return (out, tally);
+    }
+    let scratch = SCRATCH.take();
     let mut walker = Walker::new(
         plan,
         grid,
@@ -2411,7 +2061,11 @@ fn render_layer<T: Tally>(
             let width = if parallel {
                 STRIP
             } else {
-                (WALK_STEPS / long.max(1)).max(STRIP).min(lines.max(1))
+                // (A multiple of the tiles' size, 4 either way, so that no tile of a
+                // disc's pass straddles two strips.)
+                (WALK_STEPS / long.max(1) / TILE_C * TILE_C)
+                    .max(STRIP)
+                    .min(lines.max(1))
             };
             let strips: Vec<(usize, usize)> = (0..lines)
                 .step_by(width)

@@ -1,0 +1,455 @@
+//! A soft disc's visibility over one strip of the surface, a tile of
+//! `TILE_R` × `TILE_C` pixels at a time.
+//!
+//! A disc turns to face every pixel, so its sub-sources move with the
+//! pixel and keep no verdicts from one pixel to the next; what a tile's
+//! pixels share is proved once for the tile instead:
+//!
+//! 1. per solid whose shadow rectangle meets the tile, the cones from all
+//!    its pixels to the whole source, at the tile's centre with room for
+//!    the corners (as [`super::tile_cone`] does): a solid clear of the
+//!    whole tile is left out of it, one that hides the whole tile makes
+//!    its visibility 0;
+//! 2. per remaining sphere or vertical cylinder, every sub-source at once
+//!    (see [`silhouette`]) for the disc seen from the tile's centre, with
+//!    the margins widened by how far the lines of sight near the solid
+//!    may move when the pixel moves within the tile: (1 − t)|p − c| +
+//!    t R (A |Δe₁| + B |Δe₂|) over the solid's t-range, horizontally and
+//!    vertically apart. A point deeper than μ + Δ stays deeper than μ; a
+//!    line μ + Δ clear stays μ clear;
+//! 3. per pixel, its own basis and move: where the move is within the
+//!    widening it takes the tile's verdicts and tests the tile's unsure
+//!    sub-sources exactly; elsewhere (or where the tile has no verdicts)
+//!    it decides its own cone, then classifies its own disc, else tests
+//!    every sub-source exactly.
+//!
+//! Every certain verdict is the exact test's, so the visibility, a count
+//! of clear sub-sources, is the naive method's to the bit.
+
+use super::silhouette::{self, DiscPattern, Frame};
+use super::{
+    Cone, Grid, Plan, Solid, TILE_C, TILE_R, Tally, certify, classify, clearance, lit_factor, see,
+    turn_of, xz_y,
+};
+use crate::occluder::hits;
+use crate::source::{Pattern, orthonormal_basis};
+use glam::DVec3;
+
+/// Room for rounding in sums of distances (as the walk's).
+const SLACK: f64 = 1.0 + 1.0e-9;
+
+/// The pixels `r0..=r1` × `c0..=c1` of a tile (clipped to the strip),
+/// their centre, and the farthest distance from it to a pixel,
+/// horizontally (xz) and vertically (y).
+#[derive(Debug, Clone, Copy)]
+struct TileSpan {
+    r0: usize,
+    r1: usize,
+    c0: usize,
+    c1: usize,
+    centre: DVec3,
+    reach: [f64; 2],
+}
+
+impl TileSpan {
+    fn new(grid: &Grid, (r0, r1): (usize, usize), (c0, c1): (usize, usize)) -> TileSpan {
+        let surface = grid.surface;
+        let a = 0.5 * (grid.a[c0] + grid.a[c1]);
+        let b = 0.5 * (grid.b[r0] + grid.b[r1]);
+        let centre = surface.centre_m + a * surface.u + b * surface.v;
+        // Pixel centres are affine in (row, column): the farthest from the
+        // centre, either way, are corners.
+        let mut reach = [0.0f64; 2];
+        for (r, c) in [(r0, c0), (r0, c1), (r1, c0), (r1, c1)] {
+            let (h, v) = xz_y(grid.point(r, c) - centre);
+            reach = [reach[0].max(h), reach[1].max(v)];
+        }
+        TileSpan {
+            r0,
+            r1,
+            c0,
+            c1,
+            centre,
+            reach,
+        }
+    }
+}
+
+/// A solid that may shadow pixels of the current tile.
+#[derive(Debug, Clone, Copy)]
+struct Active {
+    /// Index of the solid.
+    i: usize,
+    /// Its shadow rectangle.
+    rect: super::Rect,
+    /// The tile's whole-disc verdicts were proved (hidden and unsure words
+    /// at `masks[2w·k..]`, k this solid's place in the tile's list), with
+    /// this widening.
+    proved: bool,
+    widen: [f64; 2],
+}
+
+/// The disc seen from the tile's centre: its frame, and bounds (with room)
+/// on how far its basis turns between the centre and the tile's pixels,
+/// A |Δe₁| + B |Δe₂| horizontally and vertically (A, B: the pattern's
+/// extent). The room only makes the tile's verdicts serve more pixels:
+/// each pixel checks its own turn.
+fn tile_frame(plan: &Plan, grid: &Grid, span: &TileSpan) -> Option<Frame> {
+    let Pattern::Disc { radius_m, .. } = plan.pattern else {
+        return None;
+    };
+    let seen = see(plan.source, span.centre, grid.surface.normal)?;
+    let (e1, e2) = orthonormal_basis(seen.w);
+    Some(Frame {
+        p: span.centre,
+        s: plan.source.position_m,
+        radius: radius_m,
+        e1,
+        e2,
+    })
+}
+
+/// The largest turn of the basis, from the centre's to a corner's, with
+/// 25 % room for pixels inside the tile that turn a little more.
+fn tile_turn(plan: &Plan, grid: &Grid, span: &TileSpan, fr: &Frame, extent: [f64; 2]) -> [f64; 2] {
+    let mut turn = [0.0f64; 2];
+    for (r, c) in [
+        (span.r0, span.c0),
+        (span.r0, span.c1),
+        (span.r1, span.c0),
+        (span.r1, span.c1),
+    ] {
+        let q = grid.point(r, c);
+        let (f1, f2) = orthonormal_basis((q - plan.source.position_m).normalize());
+        let t = turn_of(extent, f1 - fr.e1, f2 - fr.e2);
+        turn = [turn[0].max(t[0]), turn[1].max(t[1])];
+    }
+    turn.map(|t| 1.25 * t)
+}
+
+/// How far, horizontally and vertically, the points of the lines of sight
+/// at the parameters `t_range` move when the pixel moves by `dp` and the
+/// disc's basis turns by `turn` (both split the same way).
+fn move_of(t_range: [f64; 2], dp: [f64; 2], radius: f64, turn: [f64; 2]) -> [f64; 2] {
+    let at = |t: f64, k: usize| (1.0 - t) * dp[k] + t * radius * turn[k];
+    [0, 1].map(|k| at(t_range[0], k).max(at(t_range[1], k)))
+}
+
+/// Buffers of a strip's pass, kept from tile to tile.
+struct Scratch {
+    active: Vec<Active>,
+    /// The tile's whole-disc verdicts, per active solid: hidden, unsure.
+    masks: Vec<u64>,
+    /// No sub-source known hidden (tiles are classified whole).
+    none: Vec<u64>,
+    /// The pixel's hidden sub-sources, and its own verdicts of one solid.
+    hidden: Vec<u64>,
+    own_hidden: Vec<u64>,
+    own_unsure: Vec<u64>,
+}
+
+/// The visibility of a soft disc over one strip (rows `rows.0..rows.1` ×
+/// columns `cols.0..cols.1`): (pixel index, visibility) where it is not 1.
+pub(super) fn disc_strip<T: Tally>(
+    plan: &Plan,
+    grid: &Grid,
+    solids: &[Solid],
+    rows: (usize, usize),
+    cols: (usize, usize),
+    tally: &mut T,
+) -> Vec<(u32, f32)> {
+    let mut out = Vec::new();
+    let Some(pat) = plan.disc.as_ref() else {
+        return out;
+    };
+    if rows.0 >= rows.1 || cols.0 >= cols.1 {
+        return out;
+    }
+    let w = plan.subsources.div_ceil(64);
+    let mut scratch = Scratch {
+        active: Vec::new(),
+        masks: Vec::new(),
+        none: vec![0; w],
+        hidden: vec![0; w],
+        own_hidden: vec![0; w],
+        own_unsure: vec![0; w],
+    };
+    for tr in rows.0 / TILE_R..=(rows.1 - 1) / TILE_R {
+        let r0 = (tr * TILE_R).max(rows.0);
+        let r1 = (tr * TILE_R + TILE_R).min(rows.1) - 1;
+        for tc in cols.0 / TILE_C..=(cols.1 - 1) / TILE_C {
+            let c0 = (tc * TILE_C).max(cols.0);
+            let c1 = (tc * TILE_C + TILE_C).min(cols.1) - 1;
+            tile(
+                plan,
+                grid,
+                solids,
+                pat,
+                (r0, r1),
+                (c0, c1),
+                &mut scratch,
+                &mut out,
+                tally,
+            );
+        }
+    }
+    out
+}
+
+/// One tile of a strip (see the module docs); appends to `out`.
+#[allow(clippy::too_many_arguments)]
+fn tile<T: Tally>(
+    plan: &Plan,
+    grid: &Grid,
+    solids: &[Solid],
+    pat: &DiscPattern,
+    rows: (usize, usize),
+    cols: (usize, usize),
+    scratch: &mut Scratch,
+    out: &mut Vec<(u32, f32)>,
+    tally: &mut T,
+) {
+    let ((r0, r1), (c0, c1)) = (rows, cols);
+    let meets = |rc: &super::Rect, (ra, rb): (usize, usize), (ca, cb): (usize, usize)| {
+        rc.r0 <= rb && ra <= rc.r1 && rc.c0 as usize <= cb && ca <= rc.c1 as usize
+    };
+    if !plan.rects.iter().flatten().any(|rc| meets(rc, rows, cols)) {
+        return;
+    }
+    let surface = grid.surface;
+    let nx = surface.nx;
+    let normal = surface.normal;
+    let span = TileSpan::new(grid, rows, cols);
+    let (s, rad, m) = (plan.source.position_m, plan.reach_m, plan.margin_m);
+    // 1. The tile's cones.
+    scratch.active.clear();
+    for (i, rc) in plan.rects.iter().enumerate() {
+        let Some(rc) = rc else {
+            continue;
+        };
+        if !meets(rc, rows, cols) {
+            continue;
+        }
+        let tr = plan.t_range[i];
+        let wp = 1.0 - tr[0];
+        tally.cone();
+        let cert = clearance(&solids[i].shape, span.centre, s)
+            .and_then(|bd| certify(&bd, tr[1] * rad, bd.t * rad * (1.0 + 1.0e-9), m, 0.0, 0.0));
+        match cert {
+            Some(cert) if cert.holds(wp * span.reach[0] * SLACK, wp * span.reach[1] * SLACK) => {
+                if cert.blocked && plan.all_lit {
+                    // Every pixel lit, every line of sight hidden.
+                    for r in r0..=r1 {
+                        out.extend((c0..=c1).map(|c| ((r * nx + c) as u32, 0.0f32)));
+                    }
+                    return;
+                }
+                if cert.blocked {
+                    scratch.active.push(Active {
+                        i,
+                        rect: *rc,
+                        proved: false,
+                        widen: [0.0; 2],
+                    });
+                }
+            }
+            _ => scratch.active.push(Active {
+                i,
+                rect: *rc,
+                proved: false,
+                widen: [0.0; 2],
+            }),
+        }
+    }
+    if scratch.active.is_empty() {
+        return;
+    }
+    // 2. The tile's whole-disc verdicts.
+    let w = scratch.none.len();
+    let extent = pat.extent();
+    let frame = tile_frame(plan, grid, &span);
+    let turn = frame.map(|fr| tile_turn(plan, grid, &span, &fr, extent));
+    scratch.masks.resize(2 * w * scratch.active.len(), 0);
+    if let (Some(fr), Some(turn)) = (frame.as_ref(), turn)
+        && turn.iter().chain(&span.reach).all(|x| x.is_finite())
+    {
+        for (k, a) in scratch.active.iter_mut().enumerate() {
+            let t_range = plan.t_range[a.i];
+            let widen = move_of(t_range, span.reach, fr.radius, turn);
+            let ctx = silhouette::Context {
+                margin_m: m,
+                t_range,
+                vertical_plane: plan.vertical_plane,
+                reach_m: plan.reach_m,
+                widen_m: widen,
+            };
+            let (hid, uns) = scratch.masks[2 * w * k..2 * w * (k + 1)].split_at_mut(w);
+            a.proved =
+                silhouette::classify(&solids[a.i].shape, fr, &ctx, pat, &scratch.none, hid, uns);
+            a.widen = widen;
+            if a.proved {
+                tally.tile();
+            }
+        }
+    }
+    // 3. The pixels.
+    let Pattern::Disc { radius_m, .. } = plan.pattern else {
+        return;
+    };
+    for r in r0..=r1 {
+        for c in c0..=c1 {
+            let covers = |a: &Active| {
+                a.rect.r0 <= r
+                    && r <= a.rect.r1
+                    && a.rect.c0 as usize <= c
+                    && c <= a.rect.c1 as usize
+            };
+            if !scratch.active.iter().any(covers) {
+                continue;
+            }
+            let p = grid.point(r, c);
+            if !plan.all_lit && lit_factor(plan.source, p, normal).is_none() {
+                continue;
+            }
+            let Some(seen) = see(plan.source, p, normal) else {
+                continue;
+            };
+            tally.undecided();
+            let (e1, e2) = orthonormal_basis(seen.w);
+            let fr = Frame {
+                p,
+                s,
+                radius: radius_m,
+                e1,
+                e2,
+            };
+            let v = pixel(
+                plan,
+                solids,
+                pat,
+                &fr,
+                frame.as_ref(),
+                scratch,
+                covers,
+                tally,
+            );
+            if v.to_bits() != 1.0f32.to_bits() {
+                out.push(((r * nx + c) as u32, v));
+            }
+        }
+    }
+}
+
+/// The visibility of the disc at one pixel of the tile (seen as `fr`;
+/// `tile_fr`: as seen from the tile's centre), from the solids of the
+/// tile that `covers` says may shadow it.
+#[allow(clippy::too_many_arguments)]
+fn pixel<T: Tally>(
+    plan: &Plan,
+    solids: &[Solid],
+    pat: &DiscPattern,
+    fr: &Frame,
+    tile_fr: Option<&Frame>,
+    scratch: &mut Scratch,
+    covers: impl Fn(&Active) -> bool,
+    tally: &mut T,
+) -> f32 {
+    let n = plan.subsources;
+    let w = scratch.none.len();
+    let (s, rad, m) = (fr.s, plan.reach_m, plan.margin_m);
+    let p = fr.p;
+    let q = |slot: usize| {
+        let [a, b] = pat.offset(slot);
+        s + fr.radius * (a * fr.e1 + b * fr.e2)
+    };
+    // The pixel's move from the tile's centre: of the point, and of the
+    // basis.
+    let moved = tile_fr.map(|c| {
+        let (h, v) = xz_y(p - c.p);
+        ([h, v], turn_of(pat.extent(), fr.e1 - c.e1, fr.e2 - c.e2))
+    });
+    scratch.hidden.fill(0);
+    for (k, a) in scratch.active.iter().enumerate() {
+        if !covers(a) {
+            continue;
+        }
+        let shape = &solids[a.i].shape;
+        let t_range = plan.t_range[a.i];
+        let by_tile = a.proved
+            && moved.is_some_and(|(dp, turn)| {
+                let [mh, mv] = move_of(t_range, dp, fr.radius, turn);
+                mh * SLACK <= a.widen[0] && mv * SLACK <= a.widen[1]
+            });
+        let (hids, unss) = if by_tile {
+            scratch.masks[2 * w * k..2 * w * (k + 1)].split_at(w)
+        } else {
+            // The pixel's own cone, then its own disc.
+            tally.cone();
+            let cone = match clearance(shape, p, s) {
+                Some(b) => match certify(
+                    &b,
+                    t_range[1] * rad,
+                    b.t * rad * (1.0 + 1.0e-9),
+                    m,
+                    0.0,
+                    0.0,
+                ) {
+                    Some(c) if c.blocked => Cone::Blocked,
+                    Some(_) => Cone::Clear,
+                    None => Cone::Undecided,
+                },
+                None => classify(&solids[a.i], p, s, rad, m),
+            };
+            match cone {
+                Cone::Clear => continue,
+                Cone::Blocked => return 0.0,
+                Cone::Undecided => {}
+            }
+            let ctx = silhouette::Context {
+                margin_m: m,
+                t_range,
+                vertical_plane: plan.vertical_plane,
+                reach_m: plan.reach_m,
+                widen_m: [0.0; 2],
+            };
+            let ok = silhouette::classify(
+                shape,
+                fr,
+                &ctx,
+                pat,
+                &scratch.hidden,
+                &mut scratch.own_hidden,
+                &mut scratch.own_unsure,
+            );
+            if !ok {
+                for k in 0..n {
+                    if scratch.hidden[k / 64] >> (k % 64) & 1 == 0 {
+                        tally.segment();
+                        if hits(shape, p, q(k)) {
+                            scratch.hidden[k / 64] |= 1 << (k % 64);
+                        }
+                    }
+                }
+                continue;
+            }
+            tally.batch(n as u64);
+            (&scratch.own_hidden[..], &scratch.own_unsure[..])
+        };
+        for (wi, ((h, &hid), &uns)) in scratch.hidden.iter_mut().zip(hids).zip(unss).enumerate() {
+            // Sub-sources an earlier solid hides need no test.
+            let mut todo = uns & !*h;
+            let mut hid = hid;
+            while todo != 0 {
+                let bit = todo.trailing_zeros() as usize;
+                todo &= todo - 1;
+                tally.segment();
+                if hits(shape, p, q(wi * 64 + bit)) {
+                    hid |= 1 << bit;
+                }
+            }
+            *h |= hid;
+        }
+    }
+    let hidden: usize = scratch.hidden.iter().map(|x| x.count_ones() as usize).sum();
+    plan.fractions[n - hidden]
+}
