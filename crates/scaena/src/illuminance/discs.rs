@@ -28,8 +28,8 @@
 
 use super::silhouette::{self, DiscPattern, Frame};
 use super::{
-    Cone, Grid, Plan, Solid, TILE_C, TILE_R, Tally, certify, classify, clearance, lit_factor, see,
-    turn_of, xz_y,
+    Cone, Grid, Plan, Solid, TILE_C, TILE_R, Tally, certify, classify, clearance, see, turn_of,
+    xz_y,
 };
 use crate::occluder::hits;
 use crate::source::{Pattern, orthonormal_basis};
@@ -87,6 +87,23 @@ struct Active {
     /// this widening.
     proved: bool,
     widen: [f64; 2],
+    /// [1 − t₀, t₀ R, 1 − t₁, t₁ R] of the solid's t-range: a pixel that
+    /// moved by dp, its basis by turn, moves the lines of sight near the
+    /// solid by at most the larger of (1 − t) dp + t R turn at t₀ and t₁
+    /// (see [`move_of`]).
+    weights: [f64; 4],
+}
+
+impl Active {
+    fn new(i: usize, rect: &super::Rect, [t0, t1]: [f64; 2], radius: f64) -> Active {
+        Active {
+            i,
+            rect: *rect,
+            proved: false,
+            widen: [0.0; 2],
+            weights: [1.0 - t0, t0 * radius, 1.0 - t1, t1 * radius],
+        }
+    }
 }
 
 /// The disc seen from the tile's centre: its frame, and bounds (with room)
@@ -221,6 +238,9 @@ fn tile<T: Tally>(
     let normal = surface.normal;
     let span = TileSpan::new(grid, rows, cols);
     let (s, rad, m) = (plan.source.position_m, plan.reach_m, plan.margin_m);
+    let Pattern::Disc { radius_m, .. } = plan.pattern else {
+        return;
+    };
     // 1. The tile's cones.
     scratch.active.clear();
     for (i, rc) in plan.rects.iter().enumerate() {
@@ -245,20 +265,10 @@ fn tile<T: Tally>(
                     return;
                 }
                 if cert.blocked {
-                    scratch.active.push(Active {
-                        i,
-                        rect: *rc,
-                        proved: false,
-                        widen: [0.0; 2],
-                    });
+                    scratch.active.push(Active::new(i, rc, tr, radius_m));
                 }
             }
-            _ => scratch.active.push(Active {
-                i,
-                rect: *rc,
-                proved: false,
-                widen: [0.0; 2],
-            }),
+            _ => scratch.active.push(Active::new(i, rc, tr, radius_m)),
         }
     }
     if scratch.active.is_empty() {
@@ -293,9 +303,6 @@ fn tile<T: Tally>(
         }
     }
     // 3. The pixels.
-    let Pattern::Disc { radius_m, .. } = plan.pattern else {
-        return;
-    };
     for r in r0..=r1 {
         for c in c0..=c1 {
             let covers = |a: &Active| {
@@ -308,14 +315,20 @@ fn tile<T: Tally>(
                 continue;
             }
             let p = grid.point(r, c);
-            if !plan.all_lit && lit_factor(plan.source, p, normal).is_none() {
-                continue;
-            }
-            let Some(seen) = see(plan.source, p, normal) else {
-                continue;
+            // The direction from the source, as `see` finds it (the same
+            // bits): every pixel is lit, the source isotropic, when
+            // `all_lit`.
+            let w = if plan.all_lit {
+                let to_src = s - p;
+                -to_src / to_src.length_squared().sqrt()
+            } else {
+                match see(plan.source, p, normal) {
+                    Some(seen) => seen.w,
+                    None => continue,
+                }
             };
             tally.undecided();
-            let (e1, e2) = orthonormal_basis(seen.w);
+            let (e1, e2) = orthonormal_basis(w);
             let fr = Frame {
                 p,
                 s,
@@ -344,6 +357,7 @@ fn tile<T: Tally>(
 /// `tile_fr`: as seen from the tile's centre), from the solids of the
 /// tile that `covers` says may shadow it.
 #[allow(clippy::too_many_arguments)]
+#[inline(always)]
 fn pixel<T: Tally>(
     plan: &Plan,
     solids: &[Solid],
@@ -368,7 +382,11 @@ fn pixel<T: Tally>(
         let (h, v) = xz_y(p - c.p);
         ([h, v], turn_of(pat.extent(), fr.e1 - c.e1, fr.e2 - c.e2))
     });
-    scratch.hidden.fill(0);
+    if let [h] = scratch.hidden.as_mut_slice() {
+        *h = 0;
+    } else {
+        scratch.hidden.fill(0);
+    }
     for (k, a) in scratch.active.iter().enumerate() {
         if !covers(a) {
             continue;
@@ -377,7 +395,9 @@ fn pixel<T: Tally>(
         let t_range = plan.t_range[a.i];
         let by_tile = a.proved
             && moved.is_some_and(|(dp, turn)| {
-                let [mh, mv] = move_of(t_range, dp, fr.radius, turn);
+                let [a0, b0, a1, b1] = a.weights;
+                let mh = (a0 * dp[0] + b0 * turn[0]).max(a1 * dp[0] + b1 * turn[0]);
+                let mv = (a0 * dp[1] + b0 * turn[1]).max(a1 * dp[1] + b1 * turn[1]);
                 mh * SLACK <= a.widen[0] && mv * SLACK <= a.widen[1]
             });
         let (hids, unss) = if by_tile {
@@ -450,6 +470,9 @@ fn pixel<T: Tally>(
             *h |= hid;
         }
     }
-    let hidden: usize = scratch.hidden.iter().map(|x| x.count_ones() as usize).sum();
+    let hidden = match scratch.hidden.as_slice() {
+        [h] => h.count_ones() as usize,
+        words => words.iter().map(|x| x.count_ones() as usize).sum(),
+    };
     plan.fractions[n - hidden]
 }
