@@ -106,6 +106,12 @@ impl Active {
     }
 }
 
+/// Whether solid `a`'s shadow rectangle holds pixel (r, c).
+#[inline]
+fn covers(a: &Active, r: usize, c: usize) -> bool {
+    a.rect.r0 <= r && r <= a.rect.r1 && a.rect.c0 as usize <= c && c <= a.rect.c1 as usize
+}
+
 /// The disc seen from the tile's centre: its frame, and bounds (with room)
 /// on how far its basis turns between the centre and the tile's pixels,
 /// A |Δe₁| + B |Δe₂| horizontally and vertically (A, B: the pattern's
@@ -302,16 +308,23 @@ fn tile<T: Tally>(
             }
         }
     }
-    // 3. The pixels.
+    // 3. The pixels: first every pixel's frame (independent chains of
+    // roots and divisions, which the processor overlaps), then each
+    // pixel's verdicts.
+    let mut frames = [(
+        (0usize, 0usize),
+        Frame {
+            p: DVec3::ZERO,
+            s,
+            radius: radius_m,
+            e1: DVec3::X,
+            e2: DVec3::Y,
+        },
+    ); TILE_R * TILE_C];
+    let mut count = 0;
     for r in r0..=r1 {
         for c in c0..=c1 {
-            let covers = |a: &Active| {
-                a.rect.r0 <= r
-                    && r <= a.rect.r1
-                    && a.rect.c0 as usize <= c
-                    && c <= a.rect.c1 as usize
-            };
-            if !scratch.active.iter().any(covers) {
+            if !scratch.active.iter().any(|a| covers(a, r, c)) {
                 continue;
             }
             let p = grid.point(r, c);
@@ -327,28 +340,34 @@ fn tile<T: Tally>(
                     None => continue,
                 }
             };
-            tally.undecided();
             let (e1, e2) = orthonormal_basis(w);
-            let fr = Frame {
-                p,
-                s,
-                radius: radius_m,
-                e1,
-                e2,
-            };
-            let v = pixel(
-                plan,
-                solids,
-                pat,
-                &fr,
-                frame.as_ref(),
-                scratch,
-                covers,
-                tally,
+            frames[count] = (
+                (r, c),
+                Frame {
+                    p,
+                    s,
+                    radius: radius_m,
+                    e1,
+                    e2,
+                },
             );
-            if v.to_bits() != 1.0f32.to_bits() {
-                out.push(((r * nx + c) as u32, v));
-            }
+            count += 1;
+        }
+    }
+    for &((r, c), ref fr) in &frames[..count] {
+        tally.undecided();
+        let v = pixel(
+            plan,
+            solids,
+            pat,
+            fr,
+            frame.as_ref(),
+            scratch,
+            |a| covers(a, r, c),
+            tally,
+        );
+        if v.to_bits() != 1.0f32.to_bits() {
+            out.push(((r * nx + c) as u32, v));
         }
     }
 }
