@@ -41,14 +41,16 @@
 //!    (the private `Walker`); tiles of 4 × 4 pixels whose cones a verdict
 //!    at the tile's centre decides with room for the corners are left out
 //!    of the walk (clear, or hidden by one solid: the private `tile_cone`);
-//! 5. in a soft disc's penumbra, every sub-source against a sphere or a
-//!    vertical cylinder at once: the lines of sight it hides are those
-//!    within its radius of its centre or axis, a quadratic in the disc's
-//!    coordinates evaluated eight sub-sources at a time, with margins that
-//!    cover m and the rounding (the private `silhouette` module) — once
-//!    per tile of 4 × 4 pixels, with the margins widened by how far the
-//!    lines of sight move within the tile (the private `Tiles`): each pixel
-//!    checks its own move, and tests the tile's unsure sub-sources exactly;
+//! 5. a soft disc turns to face every pixel, so its verdicts are proved a
+//!    tile of 4 × 4 pixels at a time instead of along a walk (the private
+//!    `discs` module): the tile's cones per solid, then every sub-source
+//!    against a sphere or a vertical cylinder at once — the lines of sight
+//!    it hides are those within its radius of its centre or axis, a
+//!    quadratic in the disc's coordinates evaluated eight sub-sources at a
+//!    time, with margins that cover m and the rounding (the private
+//!    `silhouette` module), widened by how far the lines of sight move
+//!    within the tile; each pixel checks its own move, and tests the
+//!    tile's unsure sub-sources exactly;
 //! 6. layers, strips and rows in parallel (rayon); every pixel's value depends only
 //!    on the pixel, so the result does not depend on the number of threads.
 //!
