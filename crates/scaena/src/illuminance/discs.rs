@@ -38,13 +38,13 @@ use glam::DVec3;
 /// Room for rounding in sums of distances (as the walk's).
 const SLACK: f64 = 1.0 + 1.0e-9;
 
-/// The pixels `r0..=r1` × `c0..=c1` of a tile (clipped to the strip),
-/// their centre, and the farthest distance from it to a pixel,
-/// horizontally (xz) and vertically (y).
+/// A tile's pixels `r0..=r1` × `c0..=c1` (clipped to the strip): its
+/// first row, first and last columns (a row of corners), their centre, and
+/// the farthest distance from it to a pixel, horizontally (xz) and
+/// vertically (y).
 #[derive(Debug, Clone, Copy)]
 struct TileSpan {
     r0: usize,
-    r1: usize,
     c0: usize,
     c1: usize,
     centre: DVec3,
@@ -66,7 +66,6 @@ impl TileSpan {
         }
         TileSpan {
             r0,
-            r1,
             c0,
             c1,
             centre,
@@ -133,15 +132,13 @@ fn tile_frame(plan: &Plan, grid: &Grid, span: &TileSpan) -> Option<Frame> {
 }
 
 /// The largest turn of the basis, from the centre's to a corner's, with
-/// 25 % room for pixels inside the tile that turn a little more.
+/// 25 % room for pixels inside the tile that turn a little more. The
+/// centre is the middle of the tile, so opposite corners turn alike (to
+/// first order, which the room covers): two adjacent corners stand for
+/// all four.
 fn tile_turn(plan: &Plan, grid: &Grid, span: &TileSpan, fr: &Frame, extent: [f64; 2]) -> [f64; 2] {
     let mut turn = [0.0f64; 2];
-    for (r, c) in [
-        (span.r0, span.c0),
-        (span.r0, span.c1),
-        (span.r1, span.c0),
-        (span.r1, span.c1),
-    ] {
+    for (r, c) in [(span.r0, span.c0), (span.r0, span.c1)] {
         let q = grid.point(r, c);
         let (f1, f2) = orthonormal_basis((q - plan.source.position_m).normalize());
         let t = turn_of(extent, f1 - fr.e1, f2 - fr.e2);
