@@ -106,6 +106,13 @@ fn fast_time(b: &Budget, scene: &Scene, parallel: bool) -> Duration {
 /// once, then the fast method `FAST_PER_ROUND` times on all threads and as
 /// many on one, so that all three see the same moods of a shared, noisy
 /// host and their ratios are measured under the same conditions.
+///
+/// Each kind of run starts with one untimed run: the first fast render
+/// after the naive loop's half second on one core finds the second core
+/// asleep, cold caches and its result's memory handed back to the system
+/// (≈ 940 page faults for the RGB image alone), which costs it 2–5 ms that
+/// a render following a render (the Lab, a sweep) does not pay. The naive
+/// loop's own start is a fraction of a per cent of its time.
 fn interleaved(b: &Budget, scene: &Scene, naive: bool) -> (Option<Duration>, Duration, Duration) {
     const FAST_PER_ROUND: usize = 5;
     let (lo, hi, budget) = if naive { b.naive() } else { b.fast() };
@@ -123,9 +130,11 @@ fn interleaved(b: &Budget, scene: &Scene, naive: bool) -> (Option<Duration>, Dur
         }
         // Runs of one kind follow each other (as renders do in the Lab),
         // so that each finds the memory and threads its kind left.
+        run(Method::Fast, true);
         for _ in 0..FAST_PER_ROUND {
             tf.push(run(Method::Fast, true));
         }
+        run(Method::Fast, false);
         for _ in 0..FAST_PER_ROUND {
             tf1.push(run(Method::Fast, false));
         }
