@@ -1291,18 +1291,7 @@ fn tile_cone(
     let (r0, c0) = (r / TILE_R * TILE_R, c / TILE_C * TILE_C);
     let r1 = (r0 + TILE_R - 1).min(surface.ny - 1);
     let c1 = (c0 + TILE_C - 1).min(surface.nx - 1);
-    let a = 0.5 * (grid.a[c0] + grid.a[c1]);
-    let b = 0.5 * (grid.b[r0] + grid.b[r1]);
-    let centre = surface.centre_m + a * surface.u + b * surface.v;
-    // Pixel centres are affine in (row, column): the farthest from the
-    // centre, either way, are corners.
-    let mut reach = [0.0f64; 2];
-    for (rr, cc) in [(r0, c0), (r0, c1), (r1, c0), (r1, c1)] {
-        let (h, v) = xz_y(grid.point(rr, cc) - centre);
-        reach = [reach[0].max(h), reach[1].max(v)];
-    }
-    let slack = 1.0 + 1.0e-9;
-    let (s, rad, m) = (plan.source.position_m, plan.reach_m, plan.margin_m);
+    let span = discs::TileSpan::new(grid, (r0, r1), (c0, c1));
     let may_block = plan.all_lit && matches!(plan.pattern, Pattern::Point | Pattern::Disc { .. });
     let mut verdict = TILE_CLEAR;
     for (i, rc) in plan.rects.iter().enumerate() {
@@ -1313,21 +1302,37 @@ fn tile_cone(
         if !meets {
             continue;
         }
-        let tr = plan.t_range[i];
-        let wp = 1.0 - tr[0];
         tally.cone();
-        let cert = clearance(&solids[i].shape, centre, s)
-            .and_then(|bd| certify(&bd, tr[1] * rad, bd.t * rad * (1.0 + 1.0e-9), m, 0.0, 0.0));
-        match cert {
-            Some(cert) if cert.holds(wp * reach[0] * slack, wp * reach[1] * slack) => {
-                if cert.blocked {
-                    return if may_block { TILE_BLOCKED } else { TILE_WALK };
-                }
-            }
-            _ => verdict = TILE_WALK,
+        match whole_tile_cone(plan, &solids[i].shape, i, span.centre, span.reach) {
+            Some(true) => return if may_block { TILE_BLOCKED } else { TILE_WALK },
+            Some(false) => {}
+            None => verdict = TILE_WALK,
         }
     }
     verdict
+}
+
+/// Solid i's verdict on the cones from every pixel of a tile (its
+/// `centre`, and the farthest distance from it to a pixel horizontally and
+/// vertically, `reach`) to the whole source, when one verdict holds for
+/// all: `Some(true)` if every line of sight is hidden, `Some(false)` if
+/// every one is clear (see [`tile_cone`] for why the room suffices).
+#[inline]
+fn whole_tile_cone(
+    plan: &Plan,
+    shape: &Shape,
+    i: usize,
+    centre: DVec3,
+    reach: [f64; 2],
+) -> Option<bool> {
+    let slack = 1.0 + 1.0e-9;
+    let (s, rad, m) = (plan.source.position_m, plan.reach_m, plan.margin_m);
+    let tr = plan.t_range[i];
+    let wp = 1.0 - tr[0];
+    let cert = clearance(shape, centre, s)
+        .and_then(|bd| certify(&bd, tr[1] * rad, bd.t * rad * (1.0 + 1.0e-9), m, 0.0, 0.0))?;
+    cert.holds(wp * reach[0] * slack, wp * reach[1] * slack)
+        .then_some(cert.blocked)
 }
 
 /// A |Δe₁| + B |Δe₂|, horizontally (xz) and vertically (y): bounds on how

@@ -29,7 +29,7 @@
 use super::silhouette::{self, DiscPattern, Frame};
 use super::{
     Cone, Grid, Plan, Solid, TILE_C, TILE_R, Tally, certify, classify, clearance, see, turn_of,
-    xz_y,
+    whole_tile_cone, xz_y,
 };
 use crate::occluder::hits;
 use crate::source::{Pattern, orthonormal_basis};
@@ -43,16 +43,16 @@ const SLACK: f64 = 1.0 + 1.0e-9;
 /// the farthest distance from it to a pixel, horizontally (xz) and
 /// vertically (y).
 #[derive(Debug, Clone, Copy)]
-struct TileSpan {
+pub(super) struct TileSpan {
     r0: usize,
     c0: usize,
     c1: usize,
-    centre: DVec3,
-    reach: [f64; 2],
+    pub(super) centre: DVec3,
+    pub(super) reach: [f64; 2],
 }
 
 impl TileSpan {
-    fn new(grid: &Grid, (r0, r1): (usize, usize), (c0, c1): (usize, usize)) -> TileSpan {
+    pub(super) fn new(grid: &Grid, (r0, r1): (usize, usize), (c0, c1): (usize, usize)) -> TileSpan {
         let surface = grid.surface;
         let a = 0.5 * (grid.a[c0] + grid.a[c1]);
         let b = 0.5 * (grid.b[r0] + grid.b[r1]);
@@ -240,7 +240,7 @@ fn tile<T: Tally>(
     let nx = surface.nx;
     let normal = surface.normal;
     let span = TileSpan::new(grid, rows, cols);
-    let (s, rad, m) = (plan.source.position_m, plan.reach_m, plan.margin_m);
+    let (s, m) = (plan.source.position_m, plan.margin_m);
     let Pattern::Disc { radius_m, .. } = plan.pattern else {
         return;
     };
@@ -253,25 +253,19 @@ fn tile<T: Tally>(
         if !meets(rc, rows, cols) {
             continue;
         }
-        let tr = plan.t_range[i];
-        let wp = 1.0 - tr[0];
         tally.cone();
-        let cert = clearance(&solids[i].shape, span.centre, s)
-            .and_then(|bd| certify(&bd, tr[1] * rad, bd.t * rad * (1.0 + 1.0e-9), m, 0.0, 0.0));
-        match cert {
-            Some(cert) if cert.holds(wp * span.reach[0] * SLACK, wp * span.reach[1] * SLACK) => {
-                if cert.blocked && plan.all_lit {
-                    // Every pixel lit, every line of sight hidden.
-                    for r in r0..=r1 {
-                        out.extend((c0..=c1).map(|c| ((r * nx + c) as u32, 0.0f32)));
-                    }
-                    return;
+        match whole_tile_cone(plan, &solids[i].shape, i, span.centre, span.reach) {
+            // Every pixel lit, every line of sight hidden.
+            Some(true) if plan.all_lit => {
+                for r in r0..=r1 {
+                    out.extend((c0..=c1).map(|c| ((r * nx + c) as u32, 0.0f32)));
                 }
-                if cert.blocked {
-                    scratch.active.push(Active::new(i, rc, tr, radius_m));
-                }
+                return;
             }
-            _ => scratch.active.push(Active::new(i, rc, tr, radius_m)),
+            Some(false) => {}
+            _ => scratch
+                .active
+                .push(Active::new(i, rc, plan.t_range[i], radius_m)),
         }
     }
     if scratch.active.is_empty() {
