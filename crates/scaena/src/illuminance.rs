@@ -2436,20 +2436,7 @@ mod tests {
             near in proptest::bool::ANY,
             nx in 4usize..24, ny in 4usize..16, tilt in -0.5f64..0.5,
         ) {
-            let normal = DVec3::new(tilt, 0.0, -1.0).normalize();
-            let u = DVec3::Y.cross(normal).normalize();
-            let surface = Surface {
-                label: "s".into(),
-                centre_m: DVec3::new(0.0, 1.5, 5.0),
-                normal,
-                u,
-                v: u.cross(normal),
-                width_m: 6.0,
-                height_m: 3.0,
-                nx,
-                ny,
-                reflectance: 1.0,
-            };
+            let surface = test_surface(false, nx, ny, tilt);
             // Half the cases: source in front, solid between it and the wall.
             let (sh, s) = if near {
                 let sh = match sh {
@@ -2540,9 +2527,9 @@ mod tests {
         Ok(decided)
     }
 
-    /// A wall whose pixels are far apart (tiles a metre or more across), or
-    /// a floor.
-    fn coarse_surface(floor: bool, nx: usize, ny: usize, tilt: f64) -> Surface {
+    /// A 6 × 3 m wall 5 m from the origin, its normal tilted by `tilt`
+    /// about the vertical, or a floor below the stage tilted the same way.
+    fn test_surface(floor: bool, nx: usize, ny: usize, tilt: f64) -> Surface {
         let (centre_m, normal) = if floor {
             (
                 DVec3::new(0.0, -0.6, 2.5),
@@ -2581,7 +2568,7 @@ mod tests {
             sh in shape(), s in v3(), diameter in 0.0f64..1.2, offs in prop::collection::vec(offset(), 12),
             floor in proptest::bool::ANY, nx in 4usize..40, ny in 4usize..24, tilt in -0.4f64..0.4,
         ) {
-            let surface = coarse_surface(floor, nx, ny, tilt);
+            let surface = test_surface(floor, nx, ny, tilt);
             // The source in front of the surface.
             let s = if floor { DVec3::new(s.x, s.y.abs() + 0.5, s.z) } else { DVec3::new(s.x, s.y, s.z.min(1.0) - 0.5) };
             let result = check_tile_cones(sh, s, diameter, &offs, &surface, 1.0);
@@ -2608,11 +2595,11 @@ mod tests {
                 DVec3::new(r * a.cos(), r * a.sin(), 0.3 * (k as f64 / 40.0 - 0.5))
             })
             .collect();
-        let fine = coarse_surface(false, 200, 100, 0.0);
+        let fine = test_surface(false, 200, 100, 0.0);
         let decided = check_tile_cones(body, key, 0.3, &offs, &fine, 1.0).expect("verdicts hold");
         assert!(decided[0] > 0 && decided[1] > 0, "{decided:?}");
         // Tiles half a metre across.
-        let coarse = coarse_surface(false, 48, 24, 0.0);
+        let coarse = test_surface(false, 48, 24, 0.0);
         assert!(check_tile_cones(body, key, 0.3, &offs, &coarse, 1.0).is_ok());
         let wrong = check_tile_cones(body, key, 0.3, &offs, &coarse, 0.0);
         assert!(wrong.is_err(), "{wrong:?}");
