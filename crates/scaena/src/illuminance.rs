@@ -625,6 +625,22 @@ fn classify(so: &Solid, p: DVec3, q: DVec3, rad: f64, m: f64) -> Cone {
     Cone::Undecided
 }
 
+/// The verdict on the cone from `p` to every point within `rad` of `s`
+/// against one solid: by the clearance bound of the axis widened by t·R
+/// (`t1`: the far end of the solid's t-range), or for a box by
+/// [`classify`]. (The walk's `classify_cone` keeps the bound's
+/// certificate to reuse it along the strip.)
+fn pixel_cone(so: &Solid, t1: f64, p: DVec3, s: DVec3, rad: f64, m: f64) -> Cone {
+    match clearance(&so.shape, p, s) {
+        Some(b) => match certify(&b, t1 * rad, b.t * rad * (1.0 + 1.0e-9), m, 0.0, 0.0) {
+            Some(c) if c.blocked => Cone::Blocked,
+            Some(_) => Cone::Clear,
+            None => Cone::Undecided,
+        },
+        None => classify(so, p, s, rad, m),
+    }
+}
+
 /// What a clearance bound rests on (see [`Bounds`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Kind {
@@ -2361,14 +2377,7 @@ mod tests {
             sh in shape(), p in v3(), s in v3(), rad in 0.0f64..0.8, offs in prop::collection::vec(offset(), 24),
         ) {
             let so = Solid::of(&sh);
-            let verdict = match clearance(&sh, p, s) {
-                Some(b) => match certify(&b, rad, b.t * rad * (1.0 + 1.0e-9), M, 0.0, 0.0) {
-                    Some(c) if c.blocked => Cone::Blocked,
-                    Some(_) => Cone::Clear,
-                    None => Cone::Undecided,
-                },
-                None => classify(&so, p, s, rad, M),
-            };
+            let verdict = pixel_cone(&so, 1.0, p, s, rad, M);
             for o in &offs {
                 let q = s + *o * rad;
                 match verdict {

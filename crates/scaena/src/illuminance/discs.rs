@@ -28,8 +28,7 @@
 
 use super::silhouette::{self, DiscPattern, Frame};
 use super::{
-    Cone, Grid, Plan, Solid, TILE_C, TILE_R, Tally, certify, classify, clearance, see, turn_of,
-    whole_tile_cone, xz_y,
+    Cone, Grid, Plan, Solid, TILE_C, TILE_R, Tally, pixel_cone, see, turn_of, whole_tile_cone, xz_y,
 };
 use crate::occluder::hits;
 use crate::source::{Pattern, orthonormal_basis};
@@ -86,10 +85,8 @@ struct Active {
     /// this widening.
     proved: bool,
     widen: [f64; 2],
-    /// [1 − t₀, t₀ R, 1 − t₁, t₁ R] of the solid's t-range: a pixel that
-    /// moved by dp, its basis by turn, moves the lines of sight near the
-    /// solid by at most the larger of (1 − t) dp + t R turn at t₀ and t₁
-    /// (see [`move_of`]).
+    /// [1 − t₀, t₀ R, 1 − t₁, t₁ R] of the solid's t-range (see
+    /// [`Active::move_of`]).
     weights: [f64; 4],
 }
 
@@ -103,6 +100,16 @@ impl Active {
             weights: [1.0 - t0, t0 * radius, 1.0 - t1, t1 * radius],
         }
     }
+
+    /// How far, horizontally and vertically, the points of the lines of
+    /// sight near the solid (parameters in its t-range) move when the
+    /// pixel moves by `dp` and the disc's basis turns by `turn` (both split
+    /// the same way): the larger of (1 − t) dp + t R turn at t₀ and t₁.
+    #[inline]
+    fn move_of(&self, dp: [f64; 2], turn: [f64; 2]) -> [f64; 2] {
+        let [a0, b0, a1, b1] = self.weights;
+        [0, 1].map(|k| (a0 * dp[k] + b0 * turn[k]).max(a1 * dp[k] + b1 * turn[k]))
+    }
 }
 
 /// Whether solid `a`'s shadow rectangle holds pixel (r, c).
@@ -111,15 +118,9 @@ fn covers(a: &Active, r: usize, c: usize) -> bool {
     a.rect.r0 <= r && r <= a.rect.r1 && a.rect.c0 as usize <= c && c <= a.rect.c1 as usize
 }
 
-/// The disc seen from the tile's centre: its frame, and bounds (with room)
-/// on how far its basis turns between the centre and the tile's pixels,
-/// A |Δe₁| + B |Δe₂| horizontally and vertically (A, B: the pattern's
-/// extent). The room only makes the tile's verdicts serve more pixels:
-/// each pixel checks its own turn.
-fn tile_frame(plan: &Plan, grid: &Grid, span: &TileSpan) -> Option<Frame> {
-    let Pattern::Disc { radius_m, .. } = plan.pattern else {
-        return None;
-    };
+/// The disc (of radius `radius_m`) seen from the tile's centre, if the
+/// source sends light there.
+fn tile_frame(plan: &Plan, grid: &Grid, span: &TileSpan, radius_m: f64) -> Option<Frame> {
     let seen = see(plan.source, span.centre, grid.surface.normal)?;
     let (e1, e2) = orthonormal_basis(seen.w);
     Some(Frame {
@@ -131,8 +132,12 @@ fn tile_frame(plan: &Plan, grid: &Grid, span: &TileSpan) -> Option<Frame> {
     })
 }
 
-/// The largest turn of the basis, from the centre's to a corner's, with
-/// 25 % room for pixels inside the tile that turn a little more. The
+/// Bounds on how far the disc's basis turns between the tile's centre and
+/// its pixels, A |Δe₁| + B |Δe₂| horizontally and vertically (A, B: the
+/// pattern's `extent`): the largest turn from the centre's to a corner's,
+/// with 25 % room for pixels inside the tile that turn a little more (the
+/// room only makes the tile's verdicts serve more pixels: each pixel
+/// checks its own turn). The
 /// centre is the middle of the tile, so opposite corners turn alike (to
 /// first order, which the room covers): two adjacent corners stand for
 /// all four.
@@ -145,14 +150,6 @@ fn tile_turn(plan: &Plan, grid: &Grid, span: &TileSpan, fr: &Frame, extent: [f64
         turn = [turn[0].max(t[0]), turn[1].max(t[1])];
     }
     turn.map(|t| 1.25 * t)
-}
-
-/// How far, horizontally and vertically, the points of the lines of sight
-/// at the parameters `t_range` move when the pixel moves by `dp` and the
-/// disc's basis turns by `turn` (both split the same way).
-fn move_of(t_range: [f64; 2], dp: [f64; 2], radius: f64, turn: [f64; 2]) -> [f64; 2] {
-    let at = |t: f64, k: usize| (1.0 - t) * dp[k] + t * radius * turn[k];
-    [0, 1].map(|k| at(t_range[0], k).max(at(t_range[1], k)))
 }
 
 /// Buffers of a strip's pass, kept from tile to tile.
@@ -274,7 +271,7 @@ fn tile<T: Tally>(
     // 2. The tile's whole-disc verdicts.
     let w = scratch.none.len();
     let extent = pat.extent();
-    let frame = tile_frame(plan, grid, &span);
+    let frame = tile_frame(plan, grid, &span, radius_m);
     let turn = frame.map(|fr| tile_turn(plan, grid, &span, &fr, extent));
     scratch.masks.resize(2 * w * scratch.active.len(), 0);
     if let (Some(fr), Some(turn)) = (frame.as_ref(), turn)
@@ -282,7 +279,7 @@ fn tile<T: Tally>(
     {
         for (k, a) in scratch.active.iter_mut().enumerate() {
             let t_range = plan.t_range[a.i];
-            let widen = move_of(t_range, span.reach, fr.radius, turn);
+            let widen = a.move_of(span.reach, turn);
             let ctx = silhouette::Context {
                 margin_m: m,
                 t_range,
@@ -405,9 +402,7 @@ fn pixel<T: Tally>(
         let t_range = plan.t_range[a.i];
         let by_tile = a.proved
             && moved.is_some_and(|(dp, turn)| {
-                let [a0, b0, a1, b1] = a.weights;
-                let mh = (a0 * dp[0] + b0 * turn[0]).max(a1 * dp[0] + b1 * turn[0]);
-                let mv = (a0 * dp[1] + b0 * turn[1]).max(a1 * dp[1] + b1 * turn[1]);
+                let [mh, mv] = a.move_of(dp, turn);
                 mh * SLACK <= a.widen[0] && mv * SLACK <= a.widen[1]
             });
         let (hids, unss) = if by_tile {
@@ -415,21 +410,7 @@ fn pixel<T: Tally>(
         } else {
             // The pixel's own cone, then its own disc.
             tally.cone();
-            let cone = match clearance(shape, p, s) {
-                Some(b) => match certify(
-                    &b,
-                    t_range[1] * rad,
-                    b.t * rad * (1.0 + 1.0e-9),
-                    m,
-                    0.0,
-                    0.0,
-                ) {
-                    Some(c) if c.blocked => Cone::Blocked,
-                    Some(_) => Cone::Clear,
-                    None => Cone::Undecided,
-                },
-                None => classify(&solids[a.i], p, s, rad, m),
-            };
+            let cone = pixel_cone(&solids[a.i], t_range[1], p, s, rad, m);
             match cone {
                 Cone::Clear => continue,
                 Cone::Blocked => return 0.0,
