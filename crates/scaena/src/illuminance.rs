@@ -1405,12 +1405,8 @@ impl<'a> Walker<'a> {
         let (mut sx, mut sy) = (0.0, 0.0);
         let mut last_p: Option<DVec3> = None;
         let n = grid.surface.normal;
-        let (ny, nx) = (grid.surface.ny, grid.surface.nx);
-        let (tile_rows, tile_cols) = if columns {
-            ((0, ny), (first, last))
-        } else {
-            ((first, last), (0, nx))
-        };
+        let nx = grid.surface.nx;
+        let (tile_rows, tile_cols) = strip_span(grid.surface, columns, (first, last));
         // Whole tiles of pixels decided at once (see `tile_cone`).
         let cone_grid = TileGrid::new(tile_rows, tile_cols);
         let mut cone_of = vec![TILE_UNSEEN; cone_grid.count];
@@ -1983,6 +1979,20 @@ thread_local! {
     static SCRATCH: std::cell::Cell<Scratch> = std::cell::Cell::new(Scratch::default());
 }
 
+/// The pixels of the strip of lines `first..last` (columns if `columns`):
+/// its rows `r.0..r.1` and columns `c.0..c.1`.
+fn strip_span(
+    surface: &Surface,
+    columns: bool,
+    (first, last): (usize, usize),
+) -> ((usize, usize), (usize, usize)) {
+    if columns {
+        ((0, surface.ny), (first, last))
+    } else {
+        ((first, last), (0, surface.nx))
+    }
+}
+
 /// The visibility pass over one strip (lines `first..last`): (pixel index,
 /// visibility) where it differs from 1.
 fn walk_strip<T: Tally>(
@@ -1996,12 +2006,7 @@ fn walk_strip<T: Tally>(
     let mut tally = T::default();
     let columns = walk_columns(grid.surface);
     if plan.disc.is_some() {
-        let (ny, nx) = (grid.surface.ny, grid.surface.nx);
-        let (rows, cols) = if columns {
-            ((0, ny), (first, last))
-        } else {
-            ((first, last), (0, nx))
-        };
+        let (rows, cols) = strip_span(grid.surface, columns, (first, last));
         let out = discs::disc_strip(plan, grid, solids, rows, cols, &mut tally);
         return (out, tally);
     }
