@@ -796,6 +796,20 @@ struct Rect {
     c1: u32,
 }
 
+impl Rect {
+    /// Whether it holds pixel (r, c).
+    #[inline]
+    fn holds(&self, r: usize, c: usize) -> bool {
+        self.r0 <= r && r <= self.r1 && self.c0 as usize <= c && c <= self.c1 as usize
+    }
+
+    /// Whether it meets the pixels of rows `r0..=r1` and columns `c0..=c1`.
+    #[inline]
+    fn meets(&self, (r0, r1): (usize, usize), (c0, c1): (usize, usize)) -> bool {
+        self.r0 <= r1 && r0 <= self.r1 && self.c0 as usize <= c1 && c0 <= self.c1 as usize
+    }
+}
+
 /// Range of (x − o)·dir over the box [lo, hi].
 fn box_range(lo: DVec3, hi: DVec3, o: DVec3, dir: DVec3) -> (f64, f64) {
     let c = (lo + hi) * 0.5 - o;
@@ -1314,8 +1328,7 @@ fn tile_cone(
         let Some(rc) = rc else {
             continue;
         };
-        let meets = rc.r0 <= r1 && r0 <= rc.r1 && rc.c0 as usize <= c1 && c0 <= rc.c1 as usize;
-        if !meets {
+        if !rc.meets((r0, r1), (c0, c1)) {
             continue;
         }
         tally.cone();
@@ -2466,7 +2479,7 @@ mod tests {
             let rect = shadow_rect(&surface, s, rad, so.lo, so.hi, M);
             for r in 0..ny {
                 for c in 0..nx {
-                    let inside = rect.is_some_and(|rc| rc.r0 <= r && r <= rc.r1 && rc.c0 as usize <= c && c <= rc.c1 as usize);
+                    let inside = rect.is_some_and(|rc| rc.holds(r, c));
                     if inside {
                         continue;
                     }

@@ -115,7 +115,7 @@ impl Active {
 /// Whether solid `a`'s shadow rectangle holds pixel (r, c).
 #[inline]
 fn covers(a: &Active, r: usize, c: usize) -> bool {
-    a.rect.r0 <= r && r <= a.rect.r1 && a.rect.c0 as usize <= c && c <= a.rect.c1 as usize
+    a.rect.holds(r, c)
 }
 
 /// The disc (of radius `radius_m`) seen from the tile's centre, if the
@@ -227,10 +227,7 @@ fn tile<T: Tally>(
     tally: &mut T,
 ) {
     let ((r0, r1), (c0, c1)) = (rows, cols);
-    let meets = |rc: &super::Rect, (ra, rb): (usize, usize), (ca, cb): (usize, usize)| {
-        rc.r0 <= rb && ra <= rc.r1 && rc.c0 as usize <= cb && ca <= rc.c1 as usize
-    };
-    if !plan.rects.iter().flatten().any(|rc| meets(rc, rows, cols)) {
+    if !plan.rects.iter().flatten().any(|rc| rc.meets(rows, cols)) {
         return;
     }
     let surface = grid.surface;
@@ -247,7 +244,7 @@ fn tile<T: Tally>(
         let Some(rc) = rc else {
             continue;
         };
-        if !meets(rc, rows, cols) {
+        if !rc.meets(rows, cols) {
             continue;
         }
         tally.cone();
