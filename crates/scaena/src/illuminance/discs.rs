@@ -7,7 +7,7 @@
 //!
 //! 1. per solid whose shadow rectangle meets the tile, the cones from all
 //!    its pixels to the whole source, at the tile's centre with room for
-//!    the corners (as [`super::tile_cone`] does): a solid clear of the
+//!    the corners (as [`super::tiles::tile_cone`] does): a solid clear of the
 //!    whole tile is left out of it, one that hides the whole tile makes
 //!    its visibility 0;
 //! 2. per remaining sphere or vertical cylinder, every sub-source at once
@@ -25,11 +25,22 @@
 //!
 //! Every certain verdict is the exact test's, so the visibility, a count
 //! of clear sub-sources, is the naive method's to the bit.
+//!
+//! **Invariant:** a pixel takes a tile's verdict only while its own move
+//! (and the disc's turn) stays within the tile's widening. **Tests:**
+//! `tests/fast_equals_naive.rs` (`penumbra_heavy_scenes`,
+//! `every_preset_with_many_subsources`, `random_scenes`), bit for bit
+//! against the naive method; the widening itself by
+//! `silhouette::tests::widened_verdicts_hold_for_moved_lines_of_sight`.
 
+use super::clearance::{Cone, pixel_cone, xz_y};
+use super::naive::see;
+use super::plan::{Grid, Plan};
+use super::shadow_rect::Rect;
 use super::silhouette::{self, DiscPattern, Frame};
-use super::{
-    Cone, Grid, Plan, Solid, TILE_C, TILE_R, Tally, pixel_cone, see, turn_of, whole_tile_cone, xz_y,
-};
+use super::solids::Solid;
+use super::tally::Tally;
+use super::tiles::{TILE_C, TILE_R, TileSpan, whole_tile_cone};
 use crate::occluder::hits;
 use crate::source::{Pattern, orthonormal_basis};
 use glam::DVec3;
@@ -37,40 +48,15 @@ use glam::DVec3;
 /// Room for rounding in sums of distances (as the walk's).
 const SLACK: f64 = 1.0 + 1.0e-9;
 
-/// A tile's pixels `r0..=r1` × `c0..=c1` (clipped to the strip): its
-/// first row, first and last columns (a row of corners), their centre, and
-/// the farthest distance from it to a pixel, horizontally (xz) and
-/// vertically (y).
-#[derive(Debug, Clone, Copy)]
-pub(super) struct TileSpan {
-    r0: usize,
-    c0: usize,
-    c1: usize,
-    pub(super) centre: DVec3,
-    pub(super) reach: [f64; 2],
-}
-
-impl TileSpan {
-    pub(super) fn new(grid: &Grid, (r0, r1): (usize, usize), (c0, c1): (usize, usize)) -> TileSpan {
-        let surface = grid.surface;
-        let a = 0.5 * (grid.a[c0] + grid.a[c1]);
-        let b = 0.5 * (grid.b[r0] + grid.b[r1]);
-        let centre = surface.centre_m + a * surface.u + b * surface.v;
-        // Pixel centres are affine in (row, column): the farthest from the
-        // centre, either way, are corners.
-        let mut reach = [0.0f64; 2];
-        for (r, c) in [(r0, c0), (r0, c1), (r1, c0), (r1, c1)] {
-            let (h, v) = xz_y(grid.point(r, c) - centre);
-            reach = [reach[0].max(h), reach[1].max(v)];
-        }
-        TileSpan {
-            r0,
-            c0,
-            c1,
-            centre,
-            reach,
-        }
-    }
+/// A |Δe₁| + B |Δe₂|, horizontally (xz) and vertically (y): bounds on how
+/// far a sub-source (a, b) with |a| ≤ A, |b| ≤ B moves, in units of R,
+/// when the basis changes by (Δe₁, Δe₂).
+fn turn_of(extent: [f64; 2], de1: DVec3, de2: DVec3) -> [f64; 2] {
+    let ((h1, v1), (h2, v2)) = (xz_y(de1), xz_y(de2));
+    [
+        extent[0] * h1 + extent[1] * h2,
+        extent[0] * v1 + extent[1] * v2,
+    ]
 }
 
 /// A solid that may shadow pixels of the current tile.
@@ -79,7 +65,7 @@ struct Active {
     /// Index of the solid.
     i: usize,
     /// Its shadow rectangle.
-    rect: super::Rect,
+    rect: Rect,
     /// The tile's whole-disc verdicts were proved (hidden and unsure words
     /// at `masks[2w·k..]`, k this solid's place in the tile's list), with
     /// this widening.
@@ -91,7 +77,7 @@ struct Active {
 }
 
 impl Active {
-    fn new(i: usize, rect: &super::Rect, [t0, t1]: [f64; 2], radius: f64) -> Active {
+    fn new(i: usize, rect: &Rect, [t0, t1]: [f64; 2], radius: f64) -> Active {
         Active {
             i,
             rect: *rect,

@@ -1,0 +1,138 @@
+//! The fast method's layer: the row pass (`rows.rs`), then the visibility
+//! pass over strips of the surface — the walk (`walk.rs`) for point
+//! sources and panels, the tile pass (`discs.rs`) for soft discs — both in
+//! parallel, the strips' changes written into the layer at the end.
+//!
+//! **Invariant:** every pixel's value depends only on the pixel, so the
+//! layer does not depend on the strips' widths or the number of threads.
+//! **Tests:** `tests/fast_equals_naive.rs` —
+//! `result_does_not_depend_on_thread_count`,
+//! `parallel_render_of_a_larger_wall`, and the bit-for-bit comparisons.
+
+use super::PARALLEL_PIXELS;
+use super::discs;
+use super::plan::{Grid, Plan, strip_span};
+use super::rows::shade_row;
+use super::solids::Solid;
+use super::tally::Tally;
+use super::tiles::TILE_C;
+use super::walk;
+use crate::scene::{Source, Surface};
+use rayon::prelude::*;
+
+/// Columns (or rows) per strip of the visibility pass when the strips run
+/// in parallel. Shadows cover a few strips only, so narrow strips balance
+/// the threads: 16 instead of 32 took one render of note-b at 800 × 400 ×
+/// 64 on 2 threads from 29–31 to 20–21 ms (fastest of 15 interleaved runs);
+/// 8 gains nothing more, and each strip starts its walk cold.
+pub(super) const STRIP: usize = 16;
+
+/// Most pixels per strip when one thread walks (the walk keeps ~100 bytes
+/// per pixel).
+pub(super) const WALK_STEPS: usize = 1 << 16;
+
+/// Which way the visibility pass walks: down the columns when the
+/// surface's v axis is the more vertical one (a wall: the shadows of
+/// vertical cylinders keep their radial margins along a column), else
+/// along the rows. Either way is exact; this only decides how long kept
+/// verdicts last.
+pub(super) fn walk_columns(surface: &Surface) -> bool {
+    surface.v.y.abs() >= surface.u.y.abs()
+}
+
+/// The visibility pass over one strip (lines `first..last`): (pixel index,
+/// visibility) where it differs from 1.
+pub(super) fn walk_strip<T: Tally>(
+    plan: &Plan,
+    grid: &Grid,
+    solids: &[Solid],
+    first: usize,
+    last: usize,
+    eps: f64,
+) -> (Vec<(u32, f32)>, T) {
+    let mut tally = T::default();
+    let columns = walk_columns(grid.surface);
+    if plan.disc.is_some() {
+        let (rows, cols) = strip_span(grid.surface, columns, (first, last));
+        let out = discs::disc_strip(plan, grid, solids, rows, cols, &mut tally);
+        return (out, tally);
+    }
+    let out = walk::walk_strip(plan, grid, solids, (first, last), columns, eps, &mut tally);
+    (out, tally)
+}
+
+/// The fast layer: the row pass over every row, then the visibility pass
+/// over the strips (both in parallel when `parallel` and the surface is
+/// large enough); `progress(1)` after each row of the row pass.
+pub(super) fn layer<T: Tally>(
+    surface: &Surface,
+    source: &Source,
+    solids: &[Solid],
+    eps: f64,
+    parallel: bool,
+    (unoccluded, visibility): (&mut [f32], &mut [f32]),
+    progress: &(dyn Fn(usize) + Sync),
+) -> T {
+    let (nx, ny) = (surface.nx, surface.ny);
+    let parallel = parallel && nx * ny >= PARALLEL_PIXELS;
+    let plan = Plan::new(surface, source, solids);
+    let grid = Grid::new(surface);
+    let row = |(r, (urow, vrow)): (usize, (&mut [f32], &mut [f32]))| {
+        shade_row(&plan, &grid, r, eps, urow, vrow);
+        progress(1);
+    };
+    let (lines, long) = if walk_columns(surface) {
+        (nx, ny)
+    } else {
+        (ny, nx)
+    };
+    // Narrow strips balance the threads; on one thread, wide ones
+    // start cold less often (within a bound on the walk's memory).
+    let width = if parallel {
+        STRIP
+    } else {
+        // (A multiple of the tiles' size, 4 either way, so that no tile of a
+        // disc's pass straddles two strips.)
+        (WALK_STEPS / long.max(1) / TILE_C * TILE_C)
+            .max(STRIP)
+            .min(lines.max(1))
+    };
+    let strips: Vec<(usize, usize)> = (0..lines)
+        .step_by(width)
+        .map(|a| (a, (a + width).min(lines)))
+        .collect();
+    let any = plan.rects.iter().any(Option::is_some);
+    let walk = |&(a, b): &(usize, usize)| walk_strip::<T>(&plan, &grid, solids, a, b, eps);
+    let results: Vec<(Vec<(u32, f32)>, T)> = if parallel {
+        unoccluded
+            .par_chunks_mut(nx)
+            .zip(visibility.par_chunks_mut(nx))
+            .enumerate()
+            .for_each(row);
+        if any {
+            strips.par_iter().map(walk).collect()
+        } else {
+            Vec::new()
+        }
+    } else {
+        unoccluded
+            .chunks_mut(nx)
+            .zip(visibility.chunks_mut(nx))
+            .enumerate()
+            .for_each(row);
+        if any {
+            strips.iter().map(walk).collect()
+        } else {
+            Vec::new()
+        }
+    };
+    let mut tally = T::default();
+    tally.pixels((nx * ny) as u64);
+    for (changes, t) in results {
+        for (i, v) in changes {
+            visibility[i as usize] = v;
+        }
+        tally = tally.merge(t);
+    }
+    tally
+}
