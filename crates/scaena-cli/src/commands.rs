@@ -2,7 +2,7 @@
 
 use crate::io::{self, Outputs};
 use crate::progress;
-use anyhow::{Context, Result, anyhow};
+use anyhow::{Context, Result, anyhow, bail};
 use scaena::illuminance::{Method, render};
 use std::path::Path;
 
@@ -38,9 +38,28 @@ pub fn reproduce(out: &Path, json: bool) -> Result<()> {
     for line in &repro.summary {
         eprintln!("{line}");
     }
-    eprintln!("wrote {} files to {}", written.len(), out.display());
+    eprintln!("{}", wrote(out, &written));
     Ok(())
 }
+
+/// An output format of `scaena render`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Format {
+    /// The display image of every surface (tonemapped, sRGB).
+    Png,
+    /// Linear irradiance of every surface, float32, H × W × 3.
+    Npy,
+    /// One line per pixel of every surface (large: 50 bytes a pixel).
+    Csv,
+    /// The results: statistics, shadows, mixing, verdicts.
+    Json,
+    /// A figure of the scene with every surface's image.
+    Svg,
+}
+
+/// What `render` writes unless told otherwise (no CSV: 382 MB at
+/// 4000 × 2000).
+pub const DEFAULT_FORMATS: &str = "png,npy,json,svg";
 
 /// `scaena render`.
 pub fn render_cmd(
@@ -49,14 +68,24 @@ pub fn render_cmd(
     size: Option<(u64, u64)>,
     subsources: Option<u64>,
     json: bool,
+    formats: &[Format],
 ) -> Result<()> {
+    if formats.is_empty() {
+        bail!("--formats: choose at least one of png, npy, csv, json, svg");
+    }
+    let wants = |f: Format| formats.contains(&f);
     let mut loaded = io::load_scene_file(scene_arg)?;
     loaded.file.apply_overrides(size, subsources);
     let scene = io::resolve(&loaded)?;
+    // The output folder is looked at (and a file in its place refused)
+    // before the work.
+    let mut staging = io::Staging::new(out)?;
+    let started = std::time::Instant::now();
     let rows = scaena::illuminance::work_rows(&scene);
     let pb = progress::bar(rows, 2000);
     let r = render(&scene, Method::Fast, &|n| pb.inc(n as u64));
-    pb.finish_and_clear();
+    progress::finish(&pb);
+    let rendered_in = started.elapsed();
     let stem = file_stem(&scene.name);
     let base_of =
         |surface: &scaena::scene::Surface| format!("{stem}_{}", file_stem(&surface.label));
@@ -64,14 +93,16 @@ pub fn render_cmd(
     // (the analysis leaves a core free part of the time), then writes the
     // results and the figure, which embeds the same PNG bytes. The other
     // streams the float data (.npy) and the CSV, which need only the
-    // render, under temporary names.
-    let mut staging = io::Staging::new(out)?;
+    // render, into the output's temporary folder.
     let (made, staged) = rayon::join(
         || -> Result<_> {
             let (analysis, pngs) = rayon::join(
                 || scaena::analysis::analyse(&scene, &r),
                 || {
                     use rayon::prelude::*;
+                    if !wants(Format::Png) && !wants(Format::Svg) {
+                        return Ok(Vec::new());
+                    }
                     r.surfaces
                         .par_iter()
                         .map(|sr| scaena::encode::surface_png(sr, scene.settings.exposure))
@@ -80,57 +111,126 @@ pub fn render_cmd(
             );
             let pngs = pngs.map_err(|e| anyhow!(e))?;
             let results = scaena::report::results::results(&scene, analysis);
-            let texts = rayon::join(
-                || serde_json::to_string_pretty(&results),
+            let (results_json, figure) = rayon::join(
                 || {
-                    scaena::figures::scene_figure_with_pngs(
-                        &scene,
-                        &r,
-                        &results.analysis,
-                        &scene.name,
-                        &pngs,
-                    )
+                    (json || wants(Format::Json))
+                        .then(|| serde_json::to_string_pretty(&results))
+                        .transpose()
+                },
+                || {
+                    wants(Format::Svg).then(|| {
+                        scaena::figures::scene_figure_with_pngs(
+                            &scene,
+                            &r,
+                            &results.analysis,
+                            &scene.name,
+                            &pngs,
+                        )
+                    })
                 },
             );
-            Ok((results, pngs, texts))
+            Ok((results, pngs, results_json, figure))
         },
         || -> Result<()> {
             for sr in &r.surfaces {
                 let surface = &scene.surfaces[sr.surface];
                 let base = base_of(surface);
-                // Straight from the render into the file.
-                staging.write_with(&format!("{base}.npy"), |w| {
-                    scaena::encode::write_surface_npy(sr, w)
-                })?;
-                // Large (50 bytes a pixel): streamed, never held whole.
-                staging.write_with(&format!("{base}.csv"), |w| {
-                    scaena::encode::write_surface_csv(surface, sr, w)
-                })?;
+                if wants(Format::Npy) {
+                    // Straight from the render into the file.
+                    staging.write_with(&format!("{base}.npy"), |w| {
+                        scaena::encode::write_surface_npy(sr, w)
+                    })?;
+                }
+                if wants(Format::Csv) {
+                    // Large (50 bytes a pixel): streamed, never held whole.
+                    staging.write_with(&format!("{base}.csv"), |w| {
+                        scaena::encode::write_surface_csv(surface, sr, w)
+                    })?;
+                }
             }
             Ok(())
         },
     );
     staged?;
-    let (results, pngs, (results_json, figure)) = made?;
+    let (results, pngs, results_json, figure) = made?;
     let results_json = results_json.context("results JSON")?;
     let mut files = Outputs::default();
-    for (sr, png) in r.surfaces.iter().zip(pngs) {
-        files.add(format!("{}.png", base_of(&scene.surfaces[sr.surface])), png);
+    if wants(Format::Png) {
+        for (sr, png) in r.surfaces.iter().zip(pngs) {
+            files.add(format!("{}.png", base_of(&scene.surfaces[sr.surface])), png);
+        }
     }
-    files.add(format!("{stem}_results.json"), results_json.clone());
-    files.add(format!("{stem}.svg"), figure);
+    if let (true, Some(text)) = (wants(Format::Json), &results_json) {
+        files.add(format!("{stem}_results.json"), text.clone());
+    }
+    if let Some(figure) = figure {
+        files.add(format!("{stem}.svg"), figure);
+    }
     files.stage(&mut staging)?;
     let written = staging.commit()?;
-    if json {
-        println!("{results_json}");
+    if let (true, Some(text)) = (json, &results_json) {
+        println!("{text}");
     }
-    let v = &results.analysis.verdict;
-    eprintln!(
-        "M1 (one ideal point source): physical: {} {:?}; note-v0.1: {} {:?}",
-        v.physical.m1, v.physical.paths, v.note_v0_1.m1, v.note_v0_1.paths
-    );
-    eprintln!("wrote {} files to {}", written.len(), out.display());
+    for line in summary(&scene, &results.analysis.verdict, rendered_in) {
+        eprintln!("{line}");
+    }
+    eprintln!("{}", wrote(out, &written));
     Ok(())
+}
+
+/// A few lines a person reads after a render.
+fn summary(
+    scene: &scaena::scene::Scene,
+    v: &scaena::analysis::verdict::BothVerdicts,
+    took: std::time::Duration,
+) -> Vec<String> {
+    let count =
+        |n: usize, one: &str, many: &str| format!("{n} {}", if n == 1 { one } else { many });
+    let surfaces: Vec<String> = scene
+        .surfaces
+        .iter()
+        .map(|s| format!("{} {} × {} px", s.label, s.nx, s.ny))
+        .collect();
+    let verdict = |v: &scaena::analysis::verdict::Verdict| {
+        if v.paths.is_empty() {
+            v.m1.clone()
+        } else {
+            let paths: Vec<String> = v.paths.iter().map(|p| p.replace('_', " ")).collect();
+            format!("{} ({})", v.m1, paths.join(", "))
+        }
+    };
+    vec![
+        format!(
+            "{}: {}, {}; {} rendered in {}",
+            scene.name,
+            count(scene.sources.len(), "source", "sources"),
+            count(scene.occluders.len(), "occluder", "occluders"),
+            surfaces.join(", "),
+            progress::duration(took.as_secs_f64())
+        ),
+        format!(
+            "M1, one ideal point source: {} by the physical criteria, {} by the note's rules (v0.1)",
+            verdict(&v.physical),
+            verdict(&v.note_v0_1)
+        ),
+    ]
+}
+
+/// "wrote 4 files to DIR: a, b, c, d".
+fn wrote(out: &Path, written: &[std::path::PathBuf]) -> String {
+    let mut names: Vec<String> = written
+        .iter()
+        .filter_map(|p| p.file_name())
+        .map(|n| n.to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    format!(
+        "wrote {} file{} to {}: {}",
+        names.len(),
+        if names.len() == 1 { "" } else { "s" },
+        out.display(),
+        names.join(", ")
+    )
 }
 
 /// `scaena check`.

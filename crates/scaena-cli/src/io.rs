@@ -1,11 +1,119 @@
-//! Files: reading scenes, writing outputs atomically.
+//! Files: reading scenes and the files they refer to (only regular files,
+//! never more than a cap), and writing outputs all or nothing
+//! ([`outputs`]).
 
-use anyhow::{Context, Result, anyhow, bail};
+mod outputs;
+
+pub use outputs::{Outputs, Staging};
+
+use anyhow::{Result, anyhow, bail};
 use scaena::scene::{FileLoader, Scene, SceneFile, parse_json, parse_toml, resolve_scene};
+use std::io::Read;
 use std::path::{Path, PathBuf};
 
 /// Largest scene file read, bytes.
 const MAX_SCENE_BYTES: u64 = 16 << 20;
+
+/// Largest file a scene may refer to (an IES profile), bytes.
+const MAX_REFERENCED_BYTES: u64 = 4 << 20;
+
+/// Why a file could not be read.
+#[derive(Debug)]
+pub enum ReadError {
+    NotFound,
+    /// Something other than a regular file: what it is ("a folder", …).
+    NotRegular(&'static str),
+    /// Longer than the cap (bytes).
+    TooLarge(u64),
+    Io(std::io::Error),
+}
+
+impl ReadError {
+    /// A sentence about `path`.
+    pub fn describe(&self, path: &Path) -> String {
+        let p = path.display();
+        match self {
+            ReadError::NotFound => format!("file not found: {p}"),
+            ReadError::NotRegular(kind) => {
+                format!("{p} is {kind}, not a regular file; only regular files are read")
+            }
+            ReadError::TooLarge(cap) => format!(
+                "{p} is larger than {}, the most SCAENA reads of a file a scene refers to",
+                mib(*cap)
+            ),
+            ReadError::Io(e) => format!("cannot read {p}: {e}"),
+        }
+    }
+}
+
+fn mib(bytes: u64) -> String {
+    format!("{} MiB", bytes >> 20)
+}
+
+/// What a file that is not a regular file is.
+fn kind(t: std::fs::FileType) -> &'static str {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        if t.is_fifo() {
+            return "a named pipe (FIFO)";
+        }
+        if t.is_char_device() {
+            return "a character device";
+        }
+        if t.is_block_device() {
+            return "a block device";
+        }
+        if t.is_socket() {
+            return "a socket";
+        }
+    }
+    if t.is_dir() { "a folder" } else { "not a file" }
+}
+
+/// The bytes of the regular file at `path` (symbolic links followed), at
+/// most `cap` of them. Devices, pipes, sockets and folders are refused:
+/// the file is opened without blocking (a FIFO with no writer cannot hang
+/// the open), and what was opened is checked, not the path (a link swapped
+/// between a check and the open changes nothing). The cap holds while
+/// reading, whatever size the file reports.
+pub fn read_regular(path: &Path, cap: u64) -> Result<Vec<u8>, ReadError> {
+    let io = |e: std::io::Error| {
+        if e.kind() == std::io::ErrorKind::NotFound {
+            ReadError::NotFound
+        } else {
+            ReadError::Io(e)
+        }
+    };
+    // A first look, for a clear message about a socket (which cannot be
+    // opened) and to leave devices unopened.
+    let meta = std::fs::metadata(path).map_err(io)?;
+    if !meta.is_file() {
+        return Err(ReadError::NotRegular(kind(meta.file_type())));
+    }
+    let mut options = std::fs::OpenOptions::new();
+    options.read(true);
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::OpenOptionsExt;
+        let flags = rustix::fs::OFlags::NONBLOCK | rustix::fs::OFlags::NOCTTY;
+        options.custom_flags(flags.bits() as i32);
+    }
+    let file = options.open(path).map_err(io)?;
+    // What was opened is what counts.
+    let meta = file.metadata().map_err(ReadError::Io)?;
+    if !meta.is_file() {
+        return Err(ReadError::NotRegular(kind(meta.file_type())));
+    }
+    let mut bytes = Vec::with_capacity(meta.len().min(cap) as usize);
+    file.take(cap + 1)
+        .read_to_end(&mut bytes)
+        .map_err(ReadError::Io)?;
+    if bytes.len() as u64 > cap {
+        return Err(ReadError::TooLarge(cap));
+    }
+    Ok(bytes)
+}
 
 /// Reads files referenced by a scene relative to the scene's folder.
 pub struct DirLoader(pub PathBuf);
@@ -13,12 +121,14 @@ pub struct DirLoader(pub PathBuf);
 impl FileLoader for DirLoader {
     fn load(&self, path: &str) -> Result<String, String> {
         let p = self.0.join(path);
-        let meta =
-            std::fs::metadata(&p).map_err(|e| format!("cannot read {}: {e}", p.display()))?;
-        if meta.len() > 4 << 20 {
-            return Err(format!("{} is larger than 4 MiB", p.display()));
-        }
-        std::fs::read_to_string(&p).map_err(|e| format!("cannot read {}: {e}", p.display()))
+        let bytes = read_regular(&p, MAX_REFERENCED_BYTES).map_err(|e| e.describe(&p))?;
+        String::from_utf8(bytes).map_err(|e| {
+            format!(
+                "{} is not UTF-8 text (byte {})",
+                p.display(),
+                e.utf8_error().valid_up_to()
+            )
+        })
     }
 }
 
@@ -40,23 +150,17 @@ pub fn load_scene_file(arg: &str) -> Result<Loaded> {
         });
     }
     let path = Path::new(arg);
-    if !path.exists() {
-        bail!(
+    let bytes = read_regular(path, MAX_SCENE_BYTES).map_err(|e| match e {
+        ReadError::NotFound if !looks_like_a_path(arg) => anyhow!(
             "\"{arg}\" is neither a scene file nor a preset (presets: {})",
             scaena::presets::names()
-        );
-    }
-    let meta = std::fs::metadata(path).with_context(|| format!("cannot read {arg}"))?;
-    if !meta.is_file() {
-        bail!("{arg} is not a file");
-    }
-    if meta.len() > MAX_SCENE_BYTES {
-        bail!(
-            "{arg}: a scene file may be at most {} MiB",
-            MAX_SCENE_BYTES >> 20
-        );
-    }
-    let bytes = std::fs::read(path).with_context(|| format!("cannot read {arg}"))?;
+        ),
+        ReadError::NotRegular(kind) => {
+            anyhow!("{arg} is {kind}, not a regular file; a scene must be a .toml or .json file")
+        }
+        ReadError::TooLarge(cap) => anyhow!("{arg}: a scene file may be at most {}", mib(cap)),
+        e => anyhow!(e.describe(path)),
+    })?;
     let text = String::from_utf8(bytes).map_err(|e| {
         anyhow!(
             "{arg}: not UTF-8 text (byte {})",
@@ -85,6 +189,16 @@ pub fn load_scene_file(arg: &str) -> Result<Loaded> {
     })
 }
 
+/// A name the user meant as a file (a folder part or a scene extension),
+/// rather than a mistyped preset.
+fn looks_like_a_path(arg: &str) -> bool {
+    let p = Path::new(arg);
+    p.components().count() > 1
+        || p.extension()
+            .and_then(|e| e.to_str())
+            .is_some_and(|e| e.eq_ignore_ascii_case("toml") || e.eq_ignore_ascii_case("json"))
+}
+
 fn prefix_location(e: &scaena::SceneError) -> String {
     match &e.location {
         scaena::Location::Text { line, column } => format!("{line}:{column}: {}", e.message),
@@ -96,204 +210,4 @@ fn prefix_location(e: &scaena::SceneError) -> String {
 pub fn resolve(l: &Loaded) -> Result<Scene> {
     resolve_scene(&l.file, &DirLoader(l.base.clone()))
         .map_err(|e| anyhow!("{}:{}", l.origin, prefix_location(&e)))
-}
-
-/// Streams the content of one output file, unbuffered: it should write in
-/// large pieces.
-type WriteFn<'a> = Box<dyn FnOnce(&mut dyn std::io::Write) -> std::io::Result<()> + 'a>;
-
-/// What goes into one output file.
-enum Content<'a> {
-    Bytes(Vec<u8>),
-    /// Streamed into the file (large text outputs such as the CSV).
-    Writer(WriteFn<'a>),
-}
-
-/// Files to write, all or nothing: every file is written to a temporary
-/// name in the output folder first, then renamed into place.
-#[derive(Default)]
-pub struct Outputs<'a> {
-    files: Vec<(String, Content<'a>)>,
-}
-
-impl<'a> Outputs<'a> {
-    pub fn add(&mut self, name: impl Into<String>, bytes: impl Into<Vec<u8>>) {
-        self.files.push((name.into(), Content::Bytes(bytes.into())));
-    }
-
-    /// Write every file under its temporary name in `staging`.
-    pub fn stage(self, staging: &mut Staging) -> Result<()> {
-        for (name, content) in self.files {
-            staging.write(&name, content)?;
-        }
-        Ok(())
-    }
-
-    pub fn commit(self, dir: &Path) -> Result<Vec<PathBuf>> {
-        let mut staging = Staging::new(dir)?;
-        self.stage(&mut staging)?;
-        staging.commit()
-    }
-}
-
-/// Output files on their way into a folder, all or nothing: each is written
-/// to a temporary name in the folder as soon as it is ready (so that large
-/// files can be written while other work goes on), and all are renamed
-/// into place by [`Staging::commit`]. Dropped without a commit — an error
-/// anywhere on the way — it removes its temporary files, and the folder if
-/// it made it.
-pub struct Staging {
-    dir: PathBuf,
-    made_dir: bool,
-    /// (temporary, final) paths.
-    temps: Vec<(PathBuf, PathBuf)>,
-    committed: bool,
-}
-
-impl Staging {
-    pub fn new(dir: &Path) -> Result<Staging> {
-        let existed = dir.exists();
-        std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
-        Ok(Staging {
-            dir: dir.to_path_buf(),
-            made_dir: !existed,
-            temps: Vec::new(),
-            committed: false,
-        })
-    }
-
-    fn write(&mut self, name: &str, content: Content) -> Result<()> {
-        let tmp = self.dir.join(format!(".{name}.{}.tmp", std::process::id()));
-        // Registered first, so that a failed write is removed too.
-        self.temps.push((tmp.clone(), self.dir.join(name)));
-        let written = match content {
-            Content::Bytes(bytes) => std::fs::write(&tmp, bytes),
-            // Straight into the file: the streamed outputs (.npy, CSV) come
-            // in pieces of tens of kilobytes, which a buffer would only copy.
-            Content::Writer(write) => std::fs::File::create(&tmp).and_then(|mut f| write(&mut f)),
-        };
-        written.map_err(|e| anyhow!("cannot write {}: {e}", tmp.display()))
-    }
-
-    /// A file streamed by `write`, written now under its temporary name
-    /// (into the file itself, unbuffered: `write` should write large pieces,
-    /// as the .npy and CSV encoders do).
-    pub fn write_with(
-        &mut self,
-        name: &str,
-        write: impl FnOnce(&mut dyn std::io::Write) -> std::io::Result<()>,
-    ) -> Result<()> {
-        self.write(name, Content::Writer(Box::new(write)))
-    }
-
-    /// Rename every staged file into place.
-    pub fn commit(mut self) -> Result<Vec<PathBuf>> {
-        let mut done = Vec::new();
-        let temps = std::mem::take(&mut self.temps);
-        for (i, (tmp, fin)) in temps.iter().enumerate() {
-            // An older file of the same name goes first. Renaming over it
-            // would make ext4 write the new file's data out there and then
-            // (its guard for programs that replace files without fsync):
-            // 20–25 ms for a render's 19 MB, a quarter of the whole run.
-            // No reader ever sees a partial file either way; for a moment
-            // there is none.
-            let _ = std::fs::remove_file(fin);
-            if let Err(e) = std::fs::rename(tmp, fin) {
-                // The rest are removed by `drop`.
-                self.temps = temps[i..].to_vec();
-                return Err(anyhow!("cannot move {} into place: {e}", fin.display()));
-            }
-            done.push(fin.clone());
-        }
-        self.committed = true;
-        Ok(done)
-    }
-}
-
-impl Drop for Staging {
-    fn drop(&mut self) {
-        if self.committed {
-            return;
-        }
-        for (tmp, _) in &self.temps {
-            let _ = std::fs::remove_file(tmp);
-        }
-        if self.made_dir {
-            // Leave nothing behind: not even the folder we made.
-            let _ = std::fs::remove_dir(&self.dir);
-        }
-    }
-}
-
-#[cfg(test)]
-#[path = "../tests/support/mod.rs"]
-mod test_support;
-
-#[cfg(test)]
-mod tests {
-    use super::test_support::files as listing;
-    use super::*;
-
-    #[test]
-    fn staged_files_appear_only_on_commit() -> Result<()> {
-        let root = tempfile::tempdir()?;
-        let dir = root.path().join("out");
-        let mut staging = Staging::new(&dir)?;
-        staging.write_with("a.csv", |w| w.write_all(b"x,y\n"))?;
-        let mut files = Outputs::default();
-        files.add("b.json", "{}");
-        files.stage(&mut staging)?;
-        // Written, but only under temporary (hidden) names.
-        assert!(
-            listing(&dir)
-                .iter()
-                .all(|n| n.starts_with('.') && n.ends_with(".tmp"))
-        );
-        let done = staging.commit()?;
-        assert_eq!(done.len(), 2);
-        assert_eq!(listing(&dir), ["a.csv", "b.json"]);
-        assert_eq!(std::fs::read_to_string(dir.join("a.csv"))?, "x,y\n");
-        Ok(())
-    }
-
-    #[test]
-    fn a_commit_replaces_older_files_of_the_same_name() -> Result<()> {
-        let root = tempfile::tempdir()?;
-        let dir = root.path().join("out");
-        std::fs::create_dir_all(&dir)?;
-        std::fs::write(dir.join("a.csv"), "old, and longer than the new one\n")?;
-        std::fs::write(dir.join("keep.txt"), "mine")?;
-        let mut staging = Staging::new(&dir)?;
-        staging.write_with("a.csv", |w| w.write_all(b"new\n"))?;
-        staging.commit()?;
-        assert_eq!(std::fs::read_to_string(dir.join("a.csv"))?, "new\n");
-        assert_eq!(listing(&dir), ["a.csv", "keep.txt"]);
-        Ok(())
-    }
-
-    #[test]
-    fn a_staging_dropped_without_commit_leaves_nothing() -> Result<()> {
-        let root = tempfile::tempdir()?;
-        let dir = root.path().join("out");
-        {
-            let mut staging = Staging::new(&dir)?;
-            staging.write_with("a.csv", |w| w.write_all(b"x\n"))?;
-            // A writer that fails half-way.
-            let failed = staging.write_with("b.csv", |w| {
-                w.write_all(b"partial")?;
-                Err(std::io::Error::other("disk full"))
-            });
-            assert!(failed.is_err());
-        }
-        assert!(!dir.exists(), "left {:?}", listing(&dir));
-        // In a folder that existed before, only its own files go.
-        std::fs::create_dir_all(&dir)?;
-        std::fs::write(dir.join("keep.txt"), "mine")?;
-        {
-            let mut staging = Staging::new(&dir)?;
-            staging.write_with("a.csv", |w| w.write_all(b"x\n"))?;
-        }
-        assert_eq!(listing(&dir), ["keep.txt"]);
-        Ok(())
-    }
 }

@@ -41,9 +41,9 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
-    /// Render a scene: PNG, .npy, CSV, results JSON and an SVG figure.
+    /// Render a scene: PNG, .npy, results JSON and an SVG figure (CSV on request).
     #[command(
-        after_help = "Examples:\n  scaena render note-a\n  scaena render scenes/note_b.toml --size 200x100 --subsources 64 --out out/b\n  scaena render my.json --json > results.json"
+        after_help = "Examples:\n  scaena render note-a\n  scaena render scenes/note_b.toml --size 200x100 --subsources 64 --out out/b\n  scaena render note-c --formats png,csv\n  scaena render my.json --json > results.json"
     )]
     Render {
         /// A scene file (.toml or .json) or a preset name (see `scaena presets`).
@@ -60,6 +60,9 @@ enum Command {
         /// Print the results JSON to stdout.
         #[arg(long)]
         json: bool,
+        /// The outputs to write, comma-separated.
+        #[arg(long, value_enum, value_delimiter = ',', default_value = commands::DEFAULT_FORMATS)]
+        formats: Vec<commands::Format>,
     },
     /// Validate a scene file and say what is wrong.
     #[command(after_help = "Example:\n  scaena check scenes/note_b.toml")]
@@ -136,9 +139,10 @@ fn run(cli: Cli) -> Result<()> {
             size,
             subsources,
             json,
+            formats,
         } => {
             let size = size.as_deref().map(parse_size).transpose()?;
-            commands::render_cmd(&scene, &out, size, subsources, json)
+            commands::render_cmd(&scene, &out, size, subsources, json, &formats)
         }
         Command::Check { scene } => commands::check(&scene),
         Command::Bench { quick } => {

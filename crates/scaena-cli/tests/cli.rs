@@ -60,7 +60,15 @@ fn render_writes_png_npy_csv_json_svg_with_the_documented_layout() {
     let o = scaena(
         t.path(),
         &[
-            "render", "note-a", "--out", "o", "--size", "40x20", "--json",
+            "render",
+            "note-a",
+            "--out",
+            "o",
+            "--size",
+            "40x20",
+            "--json",
+            "--formats",
+            "png,npy,csv,json,svg",
         ],
     );
     assert!(o.status.success(), "{}", text(&o.stderr));
@@ -282,4 +290,344 @@ fn hostile_names_and_paths_leave_nothing_behind() {
     std::fs::write(t.path().join("deep.json"), deep).unwrap();
     let o = scaena(t.path(), &["check", "deep.json"]);
     assert_eq!(o.status.code(), Some(2), "{}", text(&o.stderr));
+}
+
+/// Run scaena, killing it (and failing) if it takes longer than a minute:
+/// for inputs that used to hang.
+fn scaena_bounded(dir: &Path, args: &[&str]) -> Output {
+    use std::process::Stdio;
+    let mut child = Command::new(env!("CARGO_BIN_EXE_scaena"))
+        .args(args)
+        .current_dir(dir)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("run scaena");
+    let start = std::time::Instant::now();
+    while child.try_wait().unwrap().is_none() {
+        if start.elapsed() > std::time::Duration::from_secs(60) {
+            let _ = child.kill();
+            panic!("scaena {args:?} hung");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    child.wait_with_output().unwrap()
+}
+
+fn mkfifo(path: &Path) {
+    let ok = Command::new("mkfifo").arg(path).status().unwrap();
+    assert!(ok.success(), "mkfifo");
+}
+
+#[cfg(unix)]
+#[test]
+fn ies_paths_to_devices_pipes_and_folders_are_refused_naming_the_field() {
+    let t = tempfile::tempdir().unwrap();
+    let d = t.path();
+    mkfifo(&d.join("pipe.ies"));
+    std::os::unix::fs::symlink("/dev/zero", d.join("zero.ies")).unwrap();
+    std::os::unix::fs::symlink("/dev/urandom", d.join("random.ies")).unwrap();
+    std::fs::create_dir(d.join("folder.ies")).unwrap();
+    // A regular file over the cap (sparse: costs no disk).
+    let big = std::fs::File::create(d.join("big.ies")).unwrap();
+    big.set_len(5 << 20).unwrap();
+    let cases = [
+        ("/dev/zero", "a character device"),
+        ("/dev/urandom", "a character device"),
+        ("zero.ies", "a character device"),
+        ("random.ies", "a character device"),
+        ("pipe.ies", "a named pipe"),
+        ("folder.ies", "a folder"),
+        ("big.ies", "larger than 4 MiB"),
+    ];
+    for (path, expect) in cases {
+        std::fs::write(
+            d.join("s.toml"),
+            format!(
+                "schema = 1\n[[source]]\ntype = \"spot\"\nposition_m = [0, 2, 1]\naim_at_m = [0, 1.5, 5]\nies = \"{path}\"\n"
+            ),
+        )
+        .unwrap();
+        for cmd in ["check", "render"] {
+            let o = scaena_bounded(
+                d,
+                &[cmd, "s.toml", "--out", "o"][..if cmd == "check" { 2 } else { 4 }],
+            );
+            assert_eq!(o.status.code(), Some(2), "{cmd} {path}");
+            let e = text(&o.stderr);
+            assert!(
+                e.contains("source[0].ies") && e.contains(expect),
+                "{cmd} {path}: {e}"
+            );
+            assert!(!d.join("o").exists());
+        }
+    }
+}
+
+#[cfg(unix)]
+#[test]
+fn scene_paths_to_devices_pipes_and_folders_are_refused() {
+    let t = tempfile::tempdir().unwrap();
+    let d = t.path();
+    mkfifo(&d.join("pipe.toml"));
+    std::os::unix::fs::symlink("/dev/zero", d.join("zero.toml")).unwrap();
+    std::fs::create_dir(d.join("folder.toml")).unwrap();
+    for (arg, expect) in [
+        ("pipe.toml", "a named pipe"),
+        ("zero.toml", "a character device"),
+        ("/dev/zero", "a character device"),
+        ("folder.toml", "a folder"),
+    ] {
+        let o = scaena_bounded(d, &["check", arg]);
+        assert_eq!(o.status.code(), Some(2), "{arg}");
+        let e = text(&o.stderr);
+        assert!(e.contains(arg) && e.contains(expect), "{arg}: {e}");
+    }
+}
+
+#[test]
+fn a_missing_file_and_an_out_that_is_a_file_are_said_in_words() {
+    let t = tempfile::tempdir().unwrap();
+    let o = scaena(t.path(), &["check", "nonexist.toml"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        text(&o.stderr).contains("file not found: nonexist.toml"),
+        "{}",
+        text(&o.stderr)
+    );
+    let o = scaena(t.path(), &["render", "scenes/nonexist.json"]);
+    assert!(text(&o.stderr).contains("file not found: scenes/nonexist.json"));
+    std::fs::write(t.path().join("taken"), "x").unwrap();
+    let o = scaena(t.path(), &["render", "note-a", "--out", "taken"]);
+    assert_eq!(o.status.code(), Some(2));
+    let e = text(&o.stderr);
+    assert!(e.contains("--out taken: a file of that name exists"), "{e}");
+    assert!(!e.contains("os error"), "{e}");
+    assert_eq!(
+        std::fs::read_to_string(t.path().join("taken")).unwrap(),
+        "x"
+    );
+}
+
+#[test]
+fn render_writes_the_chosen_formats_and_a_summary_a_person_reads() {
+    let t = tempfile::tempdir().unwrap();
+    let o = scaena(t.path(), &["render", "note-a", "--size", "40x20"]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    // The default folder; no CSV unless asked for.
+    assert_eq!(
+        files(&t.path().join("scaena-out")),
+        [
+            "note-a.svg",
+            "note-a_results.json",
+            "note-a_wall.npy",
+            "note-a_wall.png"
+        ]
+    );
+    let e = text(&o.stderr);
+    assert!(
+        !e.contains("[]") && !e.contains("[\""),
+        "no debug lists: {e}"
+    );
+    assert!(
+        e.contains("M1") && e.contains("supported by the physical criteria"),
+        "{e}"
+    );
+    assert!(e.contains("wall 40 × 20 px"), "{e}");
+    assert!(e.contains("wrote 4 files to scaena-out: note-a.svg"), "{e}");
+    let o = scaena(
+        t.path(),
+        &[
+            "render",
+            "note-b",
+            "--size",
+            "40x20",
+            "--out",
+            "c",
+            "--formats",
+            "csv,json",
+        ],
+    );
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    assert_eq!(
+        files(&t.path().join("c")),
+        ["note-b_results.json", "note-b_wall.csv"]
+    );
+    let o = scaena(t.path(), &["render", "note-b", "--formats", "png,gif"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(text(&o.stderr).contains("gif"));
+}
+
+/// The names and contents of the files of `dir` (but for the marker).
+fn snapshot(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    files(dir)
+        .into_iter()
+        .map(|n| {
+            let b = std::fs::read(dir.join(&n)).unwrap_or_default();
+            (n, b)
+        })
+        .collect()
+}
+
+#[test]
+fn a_folder_where_an_output_goes_fails_and_keeps_the_old_set() {
+    let t = tempfile::tempdir().unwrap();
+    let args = [
+        "render",
+        "note-a",
+        "--size",
+        "40x20",
+        "--out",
+        "o",
+        "--formats",
+        "png,npy,csv,json,svg",
+    ];
+    assert!(scaena(t.path(), &args).status.success());
+    let out = t.path().join("o");
+    std::fs::remove_file(out.join("note-a_wall.png")).unwrap();
+    std::fs::create_dir(out.join("note-a_wall.png")).unwrap();
+    let before = snapshot(&out);
+    let mut other = args.to_vec();
+    other[3] = "50x25";
+    let o = scaena(t.path(), &other);
+    assert_eq!(o.status.code(), Some(2));
+    let e = text(&o.stderr);
+    assert!(e.contains("note-a_wall.png") && e.contains("folder"), "{e}");
+    assert_eq!(snapshot(&out), before, "the old set is intact");
+    assert_eq!(files(t.path()), ["o"], "no temporaries");
+}
+
+#[cfg(unix)]
+#[test]
+fn planted_links_at_predictable_names_are_never_followed() {
+    let t = tempfile::tempdir().unwrap();
+    let d = t.path();
+    let victim = d.join("victim.txt");
+    std::fs::write(&victim, "precious").unwrap();
+    let out = d.join("o");
+    std::fs::create_dir(&out).unwrap();
+    // The names an attacker can guess: the outputs, the marker, and the
+    // temporary names of earlier versions for the next process ids.
+    let pid = Command::new("true").spawn().unwrap().id();
+    let names = [
+        "note-a.svg",
+        "note-a_results.json",
+        "note-a_wall.csv",
+        "note-a_wall.npy",
+        "note-a_wall.png",
+    ];
+    let mut planted = vec![out.join(".scaena-outputs")];
+    for n in names {
+        planted.push(out.join(n));
+        planted.extend((pid..pid + 200).map(|p| out.join(format!(".{n}.{p}.tmp"))));
+    }
+    for p in &planted {
+        std::os::unix::fs::symlink(&victim, p).unwrap();
+    }
+    let o = scaena(
+        d,
+        &[
+            "render",
+            "note-a",
+            "--size",
+            "40x20",
+            "--out",
+            "o",
+            "--formats",
+            "png,npy,csv,json,svg",
+        ],
+    );
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    assert_eq!(std::fs::read_to_string(&victim).unwrap(), "precious");
+    for n in names {
+        let m = std::fs::symlink_metadata(out.join(n)).unwrap();
+        assert!(m.is_file(), "{n} is the new file");
+    }
+}
+
+/// Kill renders at moments spread over their run: the folder always holds
+/// the old set or the new set, whole, and the next run clears what the
+/// killed ones left.
+#[cfg(unix)]
+#[test]
+fn a_render_killed_at_any_moment_leaves_a_whole_set() {
+    let t = tempfile::tempdir().unwrap();
+    let d = t.path();
+    let render = |size: &str| {
+        let mut c = Command::new(env!("CARGO_BIN_EXE_scaena"));
+        c.args([
+            "render",
+            "note-b",
+            "--size",
+            size,
+            "--out",
+            "o",
+            "--formats",
+            "png,npy,csv,json,svg",
+        ])
+        .current_dir(d)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null());
+        c
+    };
+    // Which size the set in the folder has, checking that it is whole.
+    let set_size = || -> (u64, u64) {
+        let out = d.join("o");
+        assert_eq!(
+            files(&out),
+            [
+                "note-b.svg",
+                "note-b_results.json",
+                "note-b_wall.csv",
+                "note-b_wall.npy",
+                "note-b_wall.png"
+            ]
+        );
+        let json: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(out.join("note-b_results.json")).unwrap())
+                .unwrap();
+        let res = &json["surfaces"][0]["resolution"];
+        let (w, h) = (res[0].as_u64().unwrap(), res[1].as_u64().unwrap());
+        let npy = std::fs::read(out.join("note-b_wall.npy")).unwrap();
+        let hl = u16::from_le_bytes([npy[8], npy[9]]) as usize;
+        assert_eq!(
+            npy.len() as u64,
+            10 + hl as u64 + w * h * 12,
+            "npy whole and of the same set"
+        );
+        let csv = std::fs::read(out.join("note-b_wall.csv")).unwrap();
+        assert_eq!(
+            csv.iter().filter(|&&b| b == b'\n').count() as u64,
+            1 + w * h,
+            "csv whole"
+        );
+        (w, h)
+    };
+    assert!(render("40x20").status().unwrap().success());
+    assert_eq!(set_size(), (40, 20));
+    // How long a full render of the new set takes.
+    let start = std::time::Instant::now();
+    assert!(render("400x200").status().unwrap().success());
+    let full = start.elapsed();
+    assert_eq!(set_size(), (400, 200));
+    let mut sizes = std::collections::BTreeSet::new();
+    for (i, size) in ["40x20", "400x200"].iter().cycle().take(10).enumerate() {
+        let before = set_size();
+        let mut child = render(size).spawn().unwrap();
+        std::thread::sleep(full.mul_f64(i as f64 / 9.0 * 1.1));
+        let _ = child.kill();
+        let _ = child.wait();
+        let after = set_size();
+        let wanted = if *size == "40x20" {
+            (40, 20)
+        } else {
+            (400, 200)
+        };
+        assert!(after == before || after == wanted, "{after:?}");
+        sizes.insert(after);
+    }
+    // The next run leaves no temporaries of the killed ones.
+    assert!(render("40x20").status().unwrap().success());
+    assert_eq!(files(d), ["o"]);
+    assert!(files(&d.join("o")).iter().all(|n| !n.contains("tmp")));
 }
