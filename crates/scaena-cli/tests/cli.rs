@@ -631,3 +631,32 @@ fn a_render_killed_at_any_moment_leaves_a_whole_set() {
     assert_eq!(files(d), ["o"]);
     assert!(files(&d.join("o")).iter().all(|n| !n.contains("tmp")));
 }
+
+#[test]
+fn the_readme_lists_every_command_and_the_default_folder_is_ignored() {
+    let t = tempfile::tempdir().unwrap();
+    let help = text(&scaena(t.path(), &["--help"]).stdout);
+    let commands: Vec<&str> = help
+        .lines()
+        .skip_while(|l| !l.starts_with("Commands:"))
+        .skip(1)
+        .take_while(|l| !l.trim().is_empty())
+        .filter_map(|l| l.split_whitespace().next())
+        .filter(|c| *c != "help")
+        .collect();
+    assert!(commands.contains(&"bench"), "{help}");
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let readme = std::fs::read_to_string(root.join("README.md")).unwrap();
+    let section = &readme[readme.find("## Commands").unwrap()..];
+    for c in commands {
+        assert!(
+            section.contains(&format!("scaena {c}")),
+            "README: scaena {c}"
+        );
+    }
+    assert!(readme.starts_with(
+        "# SCAENA\n\n```sh\ncargo run --release -- reproduce\ncargo test --workspace\n```\n"
+    ));
+    let ignored = std::fs::read_to_string(root.join(".gitignore")).unwrap();
+    assert!(ignored.lines().any(|l| l.trim_matches('/') == "scaena-out"));
+}

@@ -216,8 +216,9 @@ impl Staging {
             .map_err(|e| anyhow!("cannot write into {}: {e}", place.display()))?;
         let lock = File::open(stage.path())
             .map_err(|e| anyhow!("cannot open {}: {e}", stage.path().display()))?;
-        lock.try_lock()
-            .map_err(|e| anyhow!("cannot lock {}: {e}", stage.path().display()))?;
+        if !try_lock(&lock) {
+            bail!("cannot lock {}", stage.path().display());
+        }
         Ok(Staging {
             out: out.to_path_buf(),
             mode,
@@ -671,9 +672,24 @@ fn remove_stale(dir: &Path, prefix: &str) {
         }
         let path = e.path();
         let Ok(f) = File::open(&path) else { continue };
-        if f.try_lock().is_ok() {
+        if cfg!(unix) && try_lock(&f) {
             clear_stale(&path);
         }
+    }
+}
+
+/// Take the lock on an open temporary folder, without waiting: whether it
+/// was free. (Released when the file closes, when the process ends too.)
+fn try_lock(f: &File) -> bool {
+    #[cfg(unix)]
+    {
+        use rustix::fs::{FlockOperation, flock};
+        flock(f, FlockOperation::NonBlockingLockExclusive).is_ok()
+    }
+    #[cfg(not(unix))]
+    {
+        let _ = f;
+        true
     }
 }
 
