@@ -44,13 +44,13 @@ pub fn finish(pb: &ProgressBar) {
 
 /// The time left, from the mean rate so far (steady for a render, whose
 /// rows cost about the same): "about 12 s left", or "estimating" until a
-/// few per cent and half a second are done.
+/// few per cent and a fifth of a second are done.
 pub fn time_left(elapsed: Duration, done: u64, total: u64) -> String {
     if total == 0 || done >= total {
         return "done".to_string();
     }
     let t = elapsed.as_secs_f64();
-    if done == 0 || t < 0.5 || (done as f64) < 0.02 * total as f64 {
+    if done == 0 || t < 0.2 || (done as f64) < 0.02 * total as f64 {
         return "estimating the time left".to_string();
     }
     let left = t * (total - done) as f64 / done as f64;
@@ -81,6 +81,10 @@ mod tests {
     fn the_time_left_follows_the_rate_so_far() {
         let s = Duration::from_secs;
         assert_eq!(time_left(s(0), 0, 1000), "estimating the time left");
+        assert_eq!(
+            time_left(Duration::from_millis(100), 600, 1000),
+            "estimating the time left"
+        );
         assert_eq!(time_left(s(10), 10, 1000), "estimating the time left");
         assert_eq!(time_left(s(10), 500, 1000), "about 10 s left");
         assert_eq!(time_left(s(60), 250, 1000), "about 3 min 00 s left");

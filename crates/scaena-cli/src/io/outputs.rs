@@ -201,19 +201,25 @@ impl Staging {
             }
             Ok(_) => return Err(not_a_folder(out, "a file of that name exists")),
         };
-        let (place, prefix) = match mode {
+        let in_place = || {
+            remove_stale(out, TMP_TAG);
+            temp_dir(out, TMP_TAG)
+        };
+        let (mode, stage) = match mode {
             Mode::Swap => {
                 let name = own_name(out).unwrap_or_default().to_string_lossy();
-                (parent.clone(), format!(".{name}{TMP_TAG}"))
+                let prefix = format!(".{name}{TMP_TAG}");
+                remove_stale(&parent, &prefix);
+                match temp_dir(&parent, &prefix) {
+                    Ok(stage) => (Mode::Swap, stage),
+                    // A folder SCAENA made in a parent no longer writable:
+                    // written into, file by file.
+                    Err(_) if out.is_dir() => (Mode::InPlace, in_place()?),
+                    Err(e) => return Err(e),
+                }
             }
-            Mode::InPlace => (out.to_path_buf(), TMP_TAG.to_string()),
+            Mode::InPlace => (Mode::InPlace, in_place()?),
         };
-        remove_stale(&place, &prefix);
-        let stage = tempfile::Builder::new()
-            .prefix(&prefix)
-            .rand_bytes(12)
-            .tempdir_in(&place)
-            .map_err(|e| anyhow!("cannot write into {}: {e}", place.display()))?;
         let lock = File::open(stage.path())
             .map_err(|e| anyhow!("cannot open {}: {e}", stage.path().display()))?;
         if !try_lock(&lock) {
@@ -459,6 +465,16 @@ impl Drop for Staging {
             }
         }
     }
+}
+
+/// A fresh temporary folder `prefix` + 12 random characters in `place`,
+/// made exclusively, readable by its owner only.
+fn temp_dir(place: &Path, prefix: &str) -> Result<tempfile::TempDir> {
+    tempfile::Builder::new()
+        .prefix(prefix)
+        .rand_bytes(12)
+        .tempdir_in(place)
+        .map_err(|e| anyhow!("cannot write into {}: {e}", place.display()))
 }
 
 /// An output's name must be a plain file name.
