@@ -387,12 +387,16 @@ impl Staging {
             fs::set_permissions(stage, mode).map_err(|e| io("set the folder's permissions", e))?;
         }
         self.act(hook(Step::Swap))?;
-        if existed {
+        match if existed {
             exchange(stage, &out)
         } else {
             rename_new(stage, &out)
+        } {
+            Ok(()) => {}
+            // A file system that cannot exchange folders: file by file.
+            Err(e) if existed && unsupported(&e) => return self.replace(stage, hook),
+            Err(e) => bail!("cannot put the outputs in place at {}: {e}", out.display()),
         }
-        .map_err(|e| anyhow!("cannot put the outputs in place at {}: {e}", out.display()))?;
         // From here the new set is in place; the temporary name holds the
         // old folder (or nothing), which this run now clears itself.
         self.disarm();
@@ -588,6 +592,19 @@ fn exchange(a: &Path, b: &Path) -> std::io::Result<()> {
         let _ = (a, b);
         Err(std::io::Error::other("folders cannot be exchanged here"))
     }
+}
+
+/// Whether an error says the file system cannot do what was asked.
+fn unsupported(e: &std::io::Error) -> bool {
+    #[cfg(unix)]
+    {
+        use rustix::io::Errno;
+        let codes = [Errno::INVAL, Errno::NOSYS, Errno::OPNOTSUPP].map(|c| c.raw_os_error());
+        if e.raw_os_error().is_some_and(|c| codes.contains(&c)) {
+            return true;
+        }
+    }
+    e.kind() == std::io::ErrorKind::Unsupported
 }
 
 /// Rename `a` to `b`, which must not exist.
