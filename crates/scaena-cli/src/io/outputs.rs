@@ -128,6 +128,9 @@ pub struct Staging {
     /// run does not take it for a stale one.
     _lock: File,
     names: Vec<String>,
+    /// Files written but not yet synced (each with its final path), synced
+    /// together (in parallel) before the commit.
+    unsynced: Vec<(File, PathBuf)>,
     /// Parent folders of `out` that this run created, deepest last.
     made: Vec<PathBuf>,
     committed: bool,
@@ -231,6 +234,7 @@ impl Staging {
             stage: Some(stage),
             _lock: lock,
             names: Vec::new(),
+            unsynced: Vec::new(),
             made,
             committed: false,
         })
@@ -259,14 +263,20 @@ impl Staging {
             .map_err(fail)?;
         self.names.push(name.to_string());
         match content {
-            Content::Bytes(bytes) => f.write_all(&bytes),
+            Content::Bytes(bytes) => {
+                f.write_all(&bytes).map_err(fail)?;
+                // Synced with the others at the commit.
+                self.unsynced.push((f, fin));
+                Ok(())
+            }
             // Straight into the file: the streamed outputs (.npy, CSV) come
             // in pieces of tens of kilobytes, which a buffer would only copy.
-            Content::Writer(write) => write(&mut f),
+            // Large, so synced now (while other work goes on).
+            Content::Writer(write) => {
+                write(&mut f).map_err(fail)?;
+                f.sync_all().map_err(fail)
+            }
         }
-        .map_err(fail)?;
-        // On disk before it can replace anything.
-        f.sync_all().map_err(fail)
     }
 
     /// A file streamed by `write`, written now into the temporary folder
@@ -298,6 +308,17 @@ impl Staging {
                     fin.display()
                 );
             }
+        }
+        // Every file on disk before it can replace anything (the journal
+        // commits of parallel syncs are shared).
+        {
+            use rayon::prelude::*;
+            std::mem::take(&mut self.unsynced)
+                .par_iter()
+                .try_for_each(|(f, fin)| {
+                    f.sync_all()
+                        .map_err(|e| anyhow!("cannot write {}: {e}", fin.display()))
+                })?;
         }
         self.act(hook(Step::Prepare))?;
         match self.mode {
