@@ -7,7 +7,8 @@
 //! Then the set is committed:
 //!
 //! - **Swap**, when the output folder is missing or is a folder SCAENA made
-//!   (it holds [`MARKER`] and no sub-folder): the temporary folder is its
+//!   (it holds [`MARKER`], or only an earlier version's outputs, and no
+//!   sub-folder): the temporary folder is its
 //!   sibling (`.{out}.scaena-tmp-XXXXXXXXXXXX`). The files of the old folder
 //!   that the new set does not replace (other scenes' outputs, a file the
 //!   user put there) are hard-linked into it, and the two folders are
@@ -196,6 +197,7 @@ impl Staging {
                 Err(_) => return Err(not_a_folder(out, "a link of that name leads nowhere")),
             },
             Ok(m) if m.is_dir() => {
+                remove_earlier_temporaries(out);
                 if swappable(out, &parent) {
                     Mode::Swap
                 } else {
@@ -529,7 +531,7 @@ fn swappable(out: &Path, parent: &Path) -> bool {
     if !cfg!(target_os = "linux") || own_name(out).is_none() {
         return false;
     }
-    if !fs::symlink_metadata(out.join(MARKER)).is_ok_and(|m| m.is_file()) {
+    if !fs::symlink_metadata(out.join(MARKER)).is_ok_and(|m| m.is_file()) && !earlier_outputs(out) {
         return false;
     }
     if let (Ok(a), Ok(b)) = (fs::canonicalize(out), std::env::current_dir())
@@ -546,6 +548,68 @@ fn swappable(out: &Path, parent: &Path) -> bool {
             .all(|e| e.file_type().is_ok_and(|t| !t.is_dir()))
     });
     same_fs && no_folders
+}
+
+/// The extensions of SCAENA's outputs.
+const EXTENSIONS: [&str; 7] = ["png", "npy", "csv", "json", "svg", "md", "html"];
+
+fn output_like(name: &str) -> bool {
+    !name.starts_with('.')
+        && name
+            .rsplit_once('.')
+            .is_some_and(|(_, ext)| EXTENSIONS.contains(&ext))
+}
+
+/// Whether `dir` holds the outputs of an earlier SCAENA (which did not
+/// mark its folders) and nothing else: regular files with the outputs'
+/// extensions, a results JSON among them, and that version's temporaries.
+fn earlier_outputs(dir: &Path) -> bool {
+    let Ok(entries) = fs::read_dir(dir) else {
+        return false;
+    };
+    let mut results = false;
+    for e in entries.flatten() {
+        let name = e.file_name().to_string_lossy().into_owned();
+        if !e.file_type().is_ok_and(|t| t.is_file()) {
+            return false;
+        }
+        if earlier_temporary(&name).is_some() {
+            continue;
+        }
+        if !output_like(&name) {
+            return false;
+        }
+        results |= name.ends_with("_results.json");
+    }
+    results
+}
+
+/// The process id in the name of an earlier SCAENA's temporary,
+/// `.{output}.{pid}.tmp`.
+fn earlier_temporary(name: &str) -> Option<u32> {
+    let rest = name.strip_prefix('.')?.strip_suffix(".tmp")?;
+    let (output, pid) = rest.rsplit_once('.')?;
+    output_like(output).then(|| pid.parse().ok())?
+}
+
+/// Remove the temporaries an earlier SCAENA left in `dir` when it was
+/// killed (regular files named `.{output}.{pid}.tmp` whose process is no
+/// longer a running `scaena`).
+fn remove_earlier_temporaries(dir: &Path) {
+    let Ok(entries) = fs::read_dir(dir) else {
+        return;
+    };
+    for e in entries.flatten() {
+        let name = e.file_name().to_string_lossy().into_owned();
+        let Some(pid) = earlier_temporary(&name) else {
+            continue;
+        };
+        let running = fs::read_to_string(format!("/proc/{pid}/comm"))
+            .map_or(!cfg!(target_os = "linux"), |c| c.trim() == "scaena");
+        if !running && e.file_type().is_ok_and(|t| t.is_file()) {
+            let _ = fs::remove_file(e.path());
+        }
+    }
 }
 
 /// (device, inode) of a file.

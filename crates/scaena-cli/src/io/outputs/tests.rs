@@ -340,3 +340,37 @@ fn stale_folders_keep_files_scaena_did_not_write() -> Result<()> {
     assert_eq!(listing(&other), ["x"]);
     Ok(())
 }
+
+#[test]
+fn an_earlier_versions_folder_is_taken_over_and_its_temporaries_removed() -> Result<()> {
+    let root = tempfile::tempdir()?;
+    let dir = root.path().join("out");
+    fs::create_dir(&dir)?;
+    fs::write(dir.join("note-a_results.json"), "{}")?;
+    fs::write(dir.join("note-a_wall.png"), "png")?;
+    // Left by a killed run of the earlier version (no such process now).
+    fs::write(dir.join(".note-a_wall.npy.4000000.tmp"), "partial")?;
+    write_set(&dir, "new")?;
+    assert!(dir.join(MARKER).is_file(), "now SCAENA's, swapped whole");
+    assert_eq!(
+        listing(&dir),
+        [
+            "a.npy",
+            "b.csv",
+            "c.json",
+            "note-a_results.json",
+            "note-a_wall.png"
+        ]
+    );
+    // A folder with anything else in it stays the user's.
+    let mine = root.path().join("mine");
+    fs::create_dir(&mine)?;
+    fs::write(mine.join("x_results.json"), "{}")?;
+    fs::write(mine.join("notes.txt"), "mine")?;
+    // Named like a temporary, but not of an output.
+    fs::write(mine.join(".notes.txt.4000000.tmp"), "mine")?;
+    write_set(&mine, "new")?;
+    assert!(!mine.join(MARKER).exists());
+    assert!(mine.join(".notes.txt.4000000.tmp").exists());
+    Ok(())
+}
