@@ -113,6 +113,9 @@ pub enum Act {
     Fail,
     /// Stop dead, leaving everything as it is, as `kill -9` would.
     Kill,
+    /// (At [`Step::Swap`]) Find that the file system cannot exchange
+    /// folders.
+    Unsupported,
 }
 
 /// Output files on their way into a folder, all or nothing: each is
@@ -335,7 +338,7 @@ impl Staging {
     fn act(&mut self, act: Act) -> Result<()> {
         match act {
             Act::Go => Ok(()),
-            Act::Fail => bail!("a step of the commit failed (test)"),
+            Act::Fail | Act::Unsupported => bail!("a step of the commit failed (test)"),
             Act::Kill => {
                 // Leave everything where it is, as a killed process would.
                 self.disarm();
@@ -409,12 +412,18 @@ impl Staging {
         if let Some(mode) = mode {
             fs::set_permissions(stage, mode).map_err(|e| io("set the folder's permissions", e))?;
         }
-        self.act(hook(Step::Swap))?;
-        match if existed {
-            exchange(stage, &out)
-        } else {
-            rename_new(stage, &out)
-        } {
+        let swapped = match hook(Step::Swap) {
+            Act::Unsupported => Err(std::io::ErrorKind::Unsupported.into()),
+            act => {
+                self.act(act)?;
+                if existed {
+                    exchange(stage, &out)
+                } else {
+                    rename_new(stage, &out)
+                }
+            }
+        };
+        match swapped {
             Ok(()) => {}
             // A file system that cannot exchange folders: file by file.
             Err(e) if existed && unsupported(&e) => return self.replace(stage, hook),

@@ -285,7 +285,7 @@ fn a_failure_or_kill_at_any_step_leaves_a_whole_set() -> Result<()> {
                         }
                     }
                     (Act::Kill, _) => assert_eq!(set_in(&dir), old, "{what}"),
-                    (Act::Go, _) => unreachable!(),
+                    (Act::Go | Act::Unsupported, _) => unreachable!(),
                 }
                 if in_place {
                     assert_eq!(fs::read_to_string(dir.join("keep.txt"))?, "mine", "{what}");
@@ -372,5 +372,25 @@ fn an_earlier_versions_folder_is_taken_over_and_its_temporaries_removed() -> Res
     write_set(&mine, "new")?;
     assert!(!mine.join(MARKER).exists());
     assert!(mine.join(".notes.txt.4000000.tmp").exists());
+    Ok(())
+}
+
+#[test]
+fn where_folders_cannot_be_exchanged_the_files_go_one_by_one() -> Result<()> {
+    let root = tempfile::tempdir()?;
+    let dir = root.path().join("out");
+    write_set(&dir, "old")?;
+    fs::write(dir.join("keep.txt"), "mine")?;
+    let staging = stage_set(&dir, "new")?;
+    staging.commit_with(&|s| {
+        if s == Step::Swap {
+            Act::Unsupported
+        } else {
+            Act::Go
+        }
+    })?;
+    assert_eq!(set_in(&dir), "new");
+    assert_eq!(fs::read_to_string(dir.join("keep.txt"))?, "mine");
+    assert!(temporaries(root.path()).is_empty());
     Ok(())
 }
