@@ -4,6 +4,7 @@
 mod bench;
 mod io;
 mod progress;
+mod sweep;
 
 use anyhow::{Context, Result, bail};
 use clap::{Parser, Subcommand};
@@ -76,6 +77,32 @@ enum Command {
         #[arg(long)]
         quick: bool,
     },
+    /// Vary fields of a scene, measure each run, plot against the law.
+    #[command(
+        after_help = "Examples:\n  scaena sweep note-a --vary source.lamp.position_m.z=1:4:7 --measure E:wall:0,1.5\n  scaena sweep note-b --vary source.key.diameter_m=0.05:0.6:8 --measure penumbra_width:key,shadow_area:key\n  scaena sweep experiments/inverse_square.toml\n\nPATH names a field by the item's label or index (source.key.diameter_m,\nsource[0].position_m.z, occluder.person.position_m.x, settings.epsilon_m2).\nWrites sweep.csv, sweep.svg, sweep.png and sweep.md into the output folder."
+    )]
+    Sweep {
+        /// A scene file or preset, or a sweep file (TOML with [[vary]]).
+        target: String,
+        /// PATH=START:END:STEPS (repeat for a grid).
+        #[arg(long)]
+        vary: Vec<String>,
+        /// Vary the fields together instead of over their grid.
+        #[arg(long)]
+        zip: bool,
+        /// Measures, comma separated (E:wall:0,1.5, penumbra_width:key, U0, verdict, ...).
+        #[arg(long)]
+        measure: Vec<String>,
+        /// Output folder.
+        #[arg(long, default_value = "scaena-out")]
+        out: PathBuf,
+        /// Resolution WxH of the first surface in every run.
+        #[arg(long)]
+        size: Option<String>,
+        /// Number of sub-sources of every soft source and panel.
+        #[arg(long)]
+        subsources: Option<u64>,
+    },
     /// List the built-in scenes.
     Presets,
     /// List the named gels.
@@ -141,6 +168,23 @@ fn run(cli: Cli) -> Result<()> {
             commands::render_cmd(&scene, &out, size, subsources, json)
         }
         Command::Check { scene } => commands::check(&scene),
+        Command::Sweep {
+            target,
+            vary,
+            zip,
+            measure,
+            out,
+            size,
+            subsources,
+        } => sweep::run(sweep::Args {
+            target,
+            vary,
+            zip,
+            measure,
+            out,
+            size: size.as_deref().map(parse_size).transpose()?,
+            subsources,
+        }),
         Command::Bench { quick } => {
             print!("{}", bench::run(quick)?);
             Ok(())

@@ -18,7 +18,7 @@ pub mod file;
 mod resolve;
 
 pub use file::SceneFile;
-pub use resolve::{FileLoader, NoFiles, parse_json, parse_toml, resolve_scene};
+pub use resolve::{FileLoader, NoFiles, note_wall_file, parse_json, parse_toml, resolve_scene};
 
 use crate::colour::Rgb;
 use crate::photometry::beam::BeamProfile;
