@@ -46,7 +46,10 @@ pub fn run(a: Args) -> Result<()> {
         } else {
             base.join(&file.scene).to_string_lossy().into_owned()
         };
-        let loaded = io::load_scene_file(&scene_arg)?;
+        let mut loaded = io::load_scene_file(&scene_arg)?;
+        loaded.file = file
+            .apply_set(&loaded.file)
+            .map_err(|e| anyhow!("{}: set: {e}", a.target))?;
         let size = a.size.or(file.size.map(|[w, h]| (w, h)));
         (loaded, spec, size, a.subsources.or(file.subsources))
     } else {

@@ -327,7 +327,7 @@ fn the_lesson_files_parse_and_name_real_fields() {
         let f = SweepFile::parse(&text).unwrap();
         let spec = f.spec().unwrap();
         assert!(!f.description.clone().unwrap_or_default().is_empty());
-        let mut scene = preset_file(&f.scene);
+        let mut scene = f.apply_set(&preset_file(&f.scene)).unwrap();
         scene.apply_overrides(f.size.map(|[w, h]| (w, h)), f.subsources);
         sweep::plan(&scene, &NoFiles, &spec).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
         n += 1;

@@ -6,9 +6,10 @@
 //! | `E:SURFACE:A,B` | illuminance at a point of a surface (its units) | inverse square and cosine law, I cos θ / r², no occluder |
 //! | `E:SURFACE:A,B:SOURCE` | the same, from one source | the same, that source |
 //! | `ratio:SURFACE:A,B:KEY/FILL` | lighting ratio (E_key + E_fill) / E_fill at the point | from the law |
-//! | `shadow_area:SOURCE` | area where the source is in shadow (v < 0.5), m² | the projected silhouette from the source's centre |
+//! | `shadow_area:SOURCE` | area where the source is in shadow (v < 0.5), m² | an extended source: the projected silhouette from its centre; a point source before spheres: the tangent cones' ellipses |
 //! | `umbra_area:SOURCE`, `penumbra_area:SOURCE` | umbra and penumbra areas, m² | — |
 //! | `penumbra_width:SOURCE` | measured penumbra band, m | similar triangles |
+//! | `shadow_width:SOURCE:B` | the shadow's width along the row at height B, m | similar triangles for a vertical cylinder: 2 r D / √(d² − r²) |
 //! | `Emin`, `Eavg`, `Emax`, `U0` (`:SURFACE`) | statistics of the surface | — |
 //! | `contrast:NAME` (`:SURFACE`) | a named contrast ratio | — |
 //! | `shadows` (`:SURFACE`), `note_shadows` | number of shadow regions (physical; the note's rule) | — |
@@ -47,6 +48,7 @@ impl std::error::Error for MeasureError {}
 /// The measures a sweep knows, for messages.
 pub const KNOWN: &str = "E:SURFACE:A,B[:SOURCE], ratio:SURFACE:A,B:KEY/FILL, \
      shadow_area:SOURCE, umbra_area:SOURCE, penumbra_area:SOURCE, penumbra_width:SOURCE, \
+     shadow_width:SOURCE:HEIGHT, \
      Emin, Eavg, Emax, U0, contrast:NAME, shadows, note_shadows, verdict, note_verdict \
      (add :SURFACE to the statistics, contrasts and counts)";
 
@@ -142,6 +144,9 @@ pub enum Kind {
     UmbraArea(Target),
     PenumbraArea(Target),
     PenumbraWidth(Target),
+    /// The width of a source's shadow along the row at height B of the
+    /// first surface.
+    ShadowWidth(Target, f64),
     Stat(Stat, Option<Target>),
     Contrast(String, Option<Target>),
     Shadows(Option<Target>),
@@ -296,6 +301,20 @@ impl Measure {
                 max_parts(2)?;
                 Kind::PenumbraWidth(need(1, "source")?)
             }
+            "shadow_width" => {
+                max_parts(3)?;
+                let src = need(1, "source")?;
+                let b: f64 = parts
+                    .get(2)
+                    .and_then(|s| s.trim().parse().ok())
+                    .filter(|x: &f64| x.is_finite())
+                    .ok_or_else(|| {
+                        MeasureError(format!(
+                            "`{t}`: shadow_width takes a source and the height of the row, e.g. shadow_width:lamp:1.0"
+                        ))
+                    })?;
+                Kind::ShadowWidth(src, b)
+            }
             "Emin" | "Eavg" | "Emax" | "U0" => {
                 max_parts(2)?;
                 let s = match parts[0] {
@@ -382,7 +401,7 @@ impl Measure {
         match &self.kind {
             Kind::PointE { .. } | Kind::Stat(Stat::Min | Stat::Avg | Stat::Max, _) => e,
             Kind::ShadowArea(_) | Kind::UmbraArea(_) | Kind::PenumbraArea(_) => "m²",
-            Kind::PenumbraWidth(_) => "m",
+            Kind::PenumbraWidth(_) | Kind::ShadowWidth(..) => "m",
             _ => "",
         }
     }
@@ -392,7 +411,11 @@ impl Measure {
     pub fn has_prediction(&self) -> bool {
         matches!(
             self.kind,
-            Kind::PointE { .. } | Kind::Ratio { .. } | Kind::ShadowArea(_) | Kind::PenumbraWidth(_)
+            Kind::PointE { .. }
+                | Kind::Ratio { .. }
+                | Kind::ShadowArea(_)
+                | Kind::PenumbraWidth(_)
+                | Kind::ShadowWidth(..)
         )
     }
 
@@ -423,7 +446,8 @@ impl Measure {
             Kind::ShadowArea(s)
             | Kind::UmbraArea(s)
             | Kind::PenumbraArea(s)
-            | Kind::PenumbraWidth(s) => {
+            | Kind::PenumbraWidth(s)
+            | Kind::ShadowWidth(s, _) => {
                 s.find(sources(), "source").map_err(with)?;
             }
             Kind::Stat(_, s) | Kind::Contrast(_, s) | Kind::Shadows(s) | Kind::NoteShadows(s) => {
@@ -463,7 +487,6 @@ impl Measure {
             let k = t.find(sources(), "source")?;
             Ok(sa(0).and_then(|s| s.sources.iter().find(|x| x.source_index == k)))
         };
-        let _ = render;
         let plain = |value: Cell| Reading {
             value,
             predicted: None,
@@ -518,7 +541,15 @@ impl Measure {
                 let k = t.find(sources(), "source")?;
                 Reading {
                     value: area,
-                    predicted: Some(silhouette_area(scene, k)),
+                    predicted: shadow_area_law(scene, k),
+                }
+            }
+            Kind::ShadowWidth(t, b) => {
+                let k = t.find(sources(), "source")?;
+                let (value, predicted) = shadow_width(scene, render, k, *b);
+                Reading {
+                    value,
+                    predicted: Some(predicted),
                 }
             }
             Kind::UmbraArea(t) => {
@@ -636,6 +667,175 @@ pub fn illuminance_at(scene: &Scene, si: usize, p: DVec3, only: Option<usize>) -
             * crate::colour::luminance(src.colour);
     }
     (e, law)
+}
+
+/// The law for a source's shadow area: for an extended source, the
+/// shadow of an ideal point source at its centre (the projected
+/// silhouette; M1's prediction); for a point source in front of spheres,
+/// the exact conic sections of their tangent cones (similar triangles). A
+/// point source's shadow is its projected silhouette by definition, so
+/// other point-source scenes get no separate prediction.
+fn shadow_area_law(scene: &Scene, k: usize) -> Option<Cell> {
+    let src = scene.sources.get(k)?;
+    if !matches!(src.emitter, Emitter::Point) {
+        return Some(silhouette_area(scene, k));
+    }
+    let surface = scene.surfaces.first()?;
+    let mut total = 0.0;
+    for o in &scene.occluders {
+        for shape in &o.shapes {
+            match shape {
+                crate::scene::Shape::Sphere { centre_m, radius_m } => {
+                    total += sphere_shadow_area(src.position_m, *centre_m, *radius_m, surface)?;
+                }
+                _ => return None,
+            }
+        }
+    }
+    Some(Cell::Number(total))
+}
+
+/// The area of the shadow of a sphere (centre c, radius r) cast by a point
+/// source at s on the plane of `surface`: the tangent cone (apex s,
+/// half-angle α = asin(r/|c − s|)) cut by the plane at distance h from s,
+/// with angle β between the cone's axis and the plane's normal, is an
+/// ellipse of area π h² sin²α cos α / (cos²β − sin²α)^{3/2}. None when the
+/// cut is not an ellipse or the source is inside the sphere.
+#[must_use]
+pub fn sphere_shadow_area(s: DVec3, c: DVec3, r: f64, surface: &Surface) -> Option<f64> {
+    let axis = c - s;
+    let d = axis.length();
+    if d <= r {
+        return None;
+    }
+    let h = surface.signed_distance_m(s);
+    if h <= 0.0 {
+        return None;
+    }
+    let sin_a = r / d;
+    let cos_a = (1.0 - sin_a * sin_a).sqrt();
+    let cos_b = -axis.dot(surface.normal) / d;
+    let k = cos_b * cos_b - sin_a * sin_a;
+    if cos_b <= 0.0 || k <= 0.0 {
+        return None;
+    }
+    Some(std::f64::consts::PI * h * h * sin_a * sin_a * cos_a / k.powf(1.5))
+}
+
+/// The measured width of source `k`'s shadow along the row of the first
+/// surface nearest to height `b` (pixels in shadow × pitch), and the law:
+/// for a vertical cylinder before a vertical surface, the two tangent
+/// lines from the source to the cylinder (seen from above) meet the
+/// surface a distance w apart — similar triangles, w = 2 r D / √(d² − r²)
+/// when the surface faces the source squarely, D and d the horizontal
+/// distances from the source to the surface and to the axis. Exact where
+/// the row's line of sight passes the cylinder's side (not its caps).
+fn shadow_width(scene: &Scene, r: &Render, k: usize, b: f64) -> (Cell, Cell) {
+    let Some(surface) = scene.surfaces.first() else {
+        return (Cell::Empty, Cell::Empty);
+    };
+    let Some(sr) = r.surfaces.first() else {
+        return (Cell::Empty, Cell::Empty);
+    };
+    let Some(li) = scene.enabled_sources().position(|(i, _)| i == k) else {
+        return (Cell::Empty, Cell::Empty);
+    };
+    let layer = &sr.layers[li];
+    let c = &scene.criteria;
+    let t = layer.lit_threshold(c.lit_fraction);
+    // The row whose centre is nearest to height b.
+    let p0 = point_on(surface, 0.0, b);
+    let (_, vb) = surface.to_uv(p0);
+    let row = ((surface.height_m / 2.0 - vb) / surface.pitch_m().1 - 0.5).round();
+    if !(0.0..sr.ny as f64).contains(&row) {
+        return (Cell::Empty, Cell::Empty);
+    }
+    let row = row as usize;
+    let n = (0..sr.nx)
+        .filter(|&col| layer.shadows(row * sr.nx + col, t, c.shadow_visibility))
+        .count();
+    let measured = Cell::Number(n as f64 * surface.pitch_m().0);
+    let y_row = surface.pixel_centre(row, 0);
+    (measured, cylinder_shadow_width(scene, k, y_row.y, surface))
+}
+
+/// Similar triangles for the width of a vertical cylinder's shadow on a
+/// vertical surface at height `y` (see [`shadow_width`]).
+fn cylinder_shadow_width(scene: &Scene, k: usize, y: f64, surface: &Surface) -> Cell {
+    let s = scene.sources[k].position_m;
+    if surface.normal.y.abs() > 1e-9 {
+        return Cell::Empty;
+    }
+    let n = DVec3::new(surface.normal.x, 0.0, surface.normal.z).normalize();
+    let hs = surface.signed_distance_m(s);
+    if hs <= 0.0 {
+        return Cell::Empty;
+    }
+    let mut width = 0.0;
+    let mut found = false;
+    for o in &scene.occluders {
+        for shape in &o.shapes {
+            let crate::scene::Shape::Cylinder {
+                base_m,
+                radius_m,
+                height_m,
+            } = shape
+            else {
+                continue;
+            };
+            // Horizontal picture: source S, axis C, both in the xz plane.
+            let sh = DVec3::new(s.x, 0.0, s.z);
+            let ch = DVec3::new(base_m.x, 0.0, base_m.z);
+            let to_c = ch - sh;
+            let d = to_c.length();
+            if d <= *radius_m {
+                return Cell::Empty;
+            }
+            // Where along the line of sight to the row the axis is passed:
+            // the cylinder's side must be there at that height.
+            let hc = surface.signed_distance_m(DVec3::new(base_m.x, s.y, base_m.z));
+            let frac = (hs - hc) / hs; // 0 at the source, 1 at the surface
+            let y_at = s.y + (y - s.y) * frac;
+            if y_at <= base_m.y || y_at >= base_m.y + height_m {
+                continue;
+            }
+            let half = (radius_m / d).asin();
+            let u = to_c / d;
+            let perp = DVec3::new(-u.z, 0.0, u.x);
+            let hit = |dir: DVec3| -> Option<DVec3> {
+                // S + t dir on the plane (horizontal normal n).
+                let den = dir.dot(n);
+                if den >= 0.0 {
+                    return None;
+                }
+                let t = hs / -den;
+                Some(sh + dir * t)
+            };
+            let (Some(a), Some(b)) = (
+                hit(u * half.cos() + perp * half.sin()),
+                hit(u * half.cos() - perp * half.sin()),
+            ) else {
+                return Cell::Empty;
+            };
+            // Clipped to the surface's window along u.
+            let half_w = surface.width_m / 2.0;
+            let ua = surface
+                .to_uv(DVec3::new(a.x, y, a.z))
+                .0
+                .clamp(-half_w, half_w);
+            let ub = surface
+                .to_uv(DVec3::new(b.x, y, b.z))
+                .0
+                .clamp(-half_w, half_w);
+            width += (ua - ub).abs();
+            found = true;
+        }
+    }
+    if found {
+        Cell::Number(width)
+    } else {
+        Cell::Empty
+    }
 }
 
 /// The area of the shadow that source `k` would cast as an ideal point

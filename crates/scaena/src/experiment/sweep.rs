@@ -184,6 +184,10 @@ pub struct SweepFile {
     pub size: Option<[u64; 2]>,
     #[serde(default)]
     pub subsources: Option<u64>,
+    /// Fields set before the sweep, as PATH = value (for example
+    /// `"occluder.person.position_m.z" = 4.0`).
+    #[serde(default)]
+    pub set: std::collections::BTreeMap<String, f64>,
     pub vary: Vec<VaryFile>,
 }
 
@@ -228,6 +232,18 @@ impl SweepFile {
                 .unwrap_or_default();
             SweepError(format!("{at}{}", e.message()))
         })
+    }
+
+    /// `file` with the sweep file's `[set]` fields applied.
+    ///
+    /// # Errors
+    /// A path that does not exist.
+    pub fn apply_set(&self, file: &SceneFile) -> Result<SceneFile, SweepError> {
+        let mut f = file.clone();
+        for (path, value) in &self.set {
+            f = FieldPath::parse(path)?.set(&f, *value)?;
+        }
+        Ok(f)
     }
 
     /// The spec it describes.
@@ -635,7 +651,15 @@ impl SweepResult {
                 .filter_map(|r| Some((r.distance_m[i]?, number_of(&r.readings[i].value)?)))
                 .collect();
             if matches!(m.kind, Kind::PointE { .. }) && by_r.len() >= 3 {
-                if let Some(f) = fit_power(&by_r) {
+                if let Some(f) = fit_power(&by_r).filter(|f| f.slope_stderr > 0.05) {
+                    out.push(format!(
+                        "`{}` does not follow one power of the distance r here (log-log slope {} ± {}): \
+                         the angle of incidence changes as the source moves, and the cosine law with it.",
+                        m.text,
+                        fmt_sig(f.slope, 3),
+                        fmt_sig(f.slope_stderr, 2)
+                    ));
+                } else if let Some(f) = fit_power(&by_r) {
                     out.push(format!(
                         "`{}` against the distance r from the moved source: E ∝ r^k with \
                          k = {} ± {} (log-log fit over {} runs; the inverse-square law says −2 \
@@ -667,14 +691,14 @@ impl SweepResult {
                         f64::INFINITY
                     }
                 };
-                let worst = both
-                    .iter()
-                    .map(|(x, a, p)| (*x, rel(*a, *p)))
-                    .fold((0.0, 0.0), |acc, v| if v.1 > acc.1 { v } else { acc });
+                let worst = both.iter().map(|(x, a, p)| (*x, rel(*a, *p))).fold(
+                    (both[0].0, -1.0),
+                    |acc, v| if v.1 > acc.1 { v } else { acc },
+                );
                 let parted: Vec<String> = both
                     .iter()
                     .filter(|(_, a, p)| rel(*a, *p) > 0.05)
-                    .map(|(x, _, _)| num(*x))
+                    .map(|(x, _, _)| fmt_sig(*x, 4))
                     .collect();
                 let law = law_name(m);
                 if parted.is_empty() {
@@ -683,7 +707,7 @@ impl SweepResult {
                         m.text,
                         percent(worst.1),
                         self.spec.varies[0].path.text,
-                        num(worst.0)
+                        fmt_sig(worst.0, 4)
                     ));
                 } else {
                     out.push(format!(
@@ -692,12 +716,12 @@ impl SweepResult {
                         self.spec.varies[0].path.text,
                         parted.join(", "),
                         percent(worst.1),
-                        num(worst.0)
+                        fmt_sig(worst.0, 4)
                     ));
                 }
             }
             let pts: Vec<(f64, f64)> = s.iter().filter_map(|(x, a, _)| Some((*x, (*a)?))).collect();
-            if pts.len() >= 3 && matches!(m.kind, Kind::PenumbraWidth(_) | Kind::ShadowArea(_)) {
+            if pts.len() >= 3 && matches!(m.kind, Kind::PenumbraWidth(_) | Kind::ShadowWidth(..)) {
                 if let Some(f) = fit_line(&pts) {
                     out.push(format!(
                         "`{}` against {}: a straight line of slope {} ± {} (intercept {}).",
@@ -809,10 +833,16 @@ pub fn law_name(m: &Measure) -> &'static str {
         Kind::PointE { .. } => "the inverse-square and cosine law (I cos θ / r², no occluder)",
         Kind::Ratio { .. } => "the ratio of the two sources' I cos θ / r²",
         Kind::ShadowArea(_) => {
-            "the projected silhouette (the shadow of an ideal point source at the source's centre)"
+            "the projected silhouette (an extended source: the shadow of an ideal point source at its \
+             centre; a point source before spheres: the ellipses of their tangent cones)"
         }
         Kind::PenumbraWidth(_) => {
-            "similar triangles (the band of the penumbra w = s (d_surface − d_occluder) / d_occluder)"
+            "similar triangles (the band of the penumbra w = s (d_surface − d_occluder) / d_occluder, \
+             across the ray; an oblique surface stretches it by up to 1 / cos θ)"
+        }
+        Kind::ShadowWidth(..) => {
+            "similar triangles for a vertical cylinder (w = 2 r D / √(d² − r²) on a surface facing \
+             the source)"
         }
         _ => "the law",
     }
@@ -833,6 +863,9 @@ pub fn fmt_sig(x: f64, sig: usize) -> String {
         return num(x);
     }
     let mag = x.abs().log10().floor() as i32;
+    if !(-3..6).contains(&mag) {
+        return format!("{:.*e}", sig.saturating_sub(1), x);
+    }
     let decimals = (sig as i32 - 1 - mag).max(0) as usize;
     let s = format!("{x:.decimals$}");
     if s.starts_with("-0") && s.trim_start_matches(['-', '0', '.']).is_empty() {
