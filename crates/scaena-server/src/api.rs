@@ -434,6 +434,109 @@ pub async fn png(
     }
 }
 
+/// `POST /api/figure?format=svg|md|html`: the scene's figure, the same SVG
+/// as `scaena render` writes (library code, `scaena::figures`), or a short
+/// report of the scene around it (Markdown, or one HTML file with the
+/// figure inline), from the library's report blocks.
+pub async fn figure(
+    State(state): State<Shared>,
+    RawQuery(q): RawQuery,
+    body: Result<Bytes, BytesRejection>,
+) -> Response {
+    use scaena::report::doc::{Block, to_html, to_markdown};
+    let format = match q.as_deref().unwrap_or("format=svg") {
+        "format=svg" | "" => "svg",
+        "format=md" => "md",
+        "format=html" => "html",
+        other => {
+            return ApiError::bad_request(format!(
+                "query \"{other}\" is not understood; allowed: format=svg, format=md, format=html"
+            ))
+            .into_response();
+        }
+    };
+    let result = async {
+        let scene = checked_scene(&state, body)?;
+        run_render(&state, move || {
+            let render = scaena::illuminance::render(&scene, Method::Fast, &|_| {});
+            let analysis = scaena::analysis::analyse(&scene, &render);
+            let svg = scaena::figures::scene_figure(&scene, &render, &analysis, &scene.name);
+            if format == "svg" {
+                return Ok(svg);
+            }
+            let v = &analysis.verdict;
+            let verdict = |x: &scaena::analysis::verdict::Verdict| {
+                if x.paths.is_empty() {
+                    format!("M1 {} (no rule fired)", x.m1)
+                } else {
+                    format!("M1 {} by {}", x.m1, x.paths.join(", ").replace('_', " "))
+                }
+            };
+            let mut blocks = vec![
+                Block::Heading(1, format!("SCAENA — {}", scene.name)),
+                Block::Para(scene.description.clone()),
+                Block::List(vec![
+                    format!("Physical criteria: {}.", verdict(&v.physical)),
+                    format!(
+                        "note-v0.1 (the note's rules as written): {}.",
+                        verdict(&v.note_v0_1)
+                    ),
+                ]),
+            ];
+            for sa in &analysis.surfaces {
+                let rows = sa
+                    .sources
+                    .iter()
+                    .map(|x| {
+                        vec![
+                            x.label.clone(),
+                            format!("{:.1} %", x.share_of_light * 100.0),
+                            x.shadow_regions.len().to_string(),
+                            scaena::figures::fmt_num(x.shadow_area_m2),
+                        ]
+                    })
+                    .collect();
+                blocks.push(Block::Heading(2, format!("Surface “{}”", sa.surface)));
+                blocks.push(Block::Para(format!(
+                    "E min / avg / max: {} / {} / {} {}; {} shadow region(s).",
+                    scaena::figures::fmt_num(sa.illuminance.min),
+                    scaena::figures::fmt_num(sa.illuminance.avg),
+                    scaena::figures::fmt_num(sa.illuminance.max),
+                    sa.illuminance_unit,
+                    sa.shadows.shadow_count
+                )));
+                blocks.push(Block::Table {
+                    head: ["Light", "Share of light", "Shadow regions", "Shadow (m²)"]
+                        .map(String::from)
+                        .to_vec(),
+                    rows,
+                });
+            }
+            blocks.push(Block::Figure {
+                file: format!("{}.svg", scene.name),
+                caption: "The figure of the scene (as scaena render writes it).".into(),
+                svg,
+            });
+            Ok(if format == "md" {
+                to_markdown(&blocks)
+            } else {
+                to_html(&format!("SCAENA — {}", scene.name), &blocks)
+            })
+        })
+        .await
+    }
+    .await;
+    let mime = match format {
+        "svg" => "image/svg+xml; charset=utf-8",
+        "md" => "text/markdown; charset=utf-8",
+        _ => "text/html; charset=utf-8",
+    };
+    match result {
+        Ok(text) => ([(header::CONTENT_TYPE, mime)], text).into_response(),
+        Err(e) => e.into_response(),
+    }
+}
+
 /// `POST /api/export/toml`: the scene (JSON) as a TOML scene file.
 pub async fn export_toml(body: Result<Bytes, BytesRejection>) -> Response {
     let result = (|| {

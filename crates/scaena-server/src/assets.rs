@@ -39,6 +39,21 @@ const FILES: &[(&str, &str, &str)] = &[
         include_str!("../web/scene.js"),
     ),
     (
+        "history.js",
+        "text/javascript; charset=utf-8",
+        include_str!("../web/history.js"),
+    ),
+    (
+        "explain.js",
+        "text/javascript; charset=utf-8",
+        include_str!("../web/explain.js"),
+    ),
+    (
+        "export.js",
+        "text/javascript; charset=utf-8",
+        include_str!("../web/export.js"),
+    ),
+    (
         "palettes.js",
         "text/javascript; charset=utf-8",
         include_str!("../web/palettes.js"),

@@ -72,6 +72,7 @@ pub fn router_with(initial_scene: SceneFile, limits: Limits, hosts: HostPolicy) 
         .route("/api/colours", get(api::colours))
         .route("/api/render", post(api::render))
         .route("/api/png", post(api::png))
+        .route("/api/figure", post(api::figure))
         .route("/api/export/toml", post(api::export_toml))
         .route("/api/import", post(api::import))
         .route(

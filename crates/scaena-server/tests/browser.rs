@@ -255,6 +255,18 @@ async fn drag(
     Ok(())
 }
 
+/// Answer the page's "your edits are not saved" question with "Go ahead",
+/// when it asks (opening a preset, a file or resetting an edited scene).
+async fn confirm_if_asked(c: &Client) -> R<()> {
+    tokio::time::sleep(Duration::from_millis(50)).await;
+    js(
+        c,
+        "const d = document.getElementById('confirm'); if (d.open) document.getElementById('confirm-ok').click(); return 1",
+    )
+    .await?;
+    Ok(())
+}
+
 async fn set_select(c: &Client, id: &str, value: &str) -> R<()> {
     js(c, &format!("const e = document.getElementById('{id}'); e.value = '{value}'; e.dispatchEvent(new Event('change', {{bubbles: true}})); return e.value")).await?;
     Ok(())
@@ -409,14 +421,15 @@ async fn spots_gels_surfaces_units(c: &Client) -> R<()> {
         .find(Locator::Css("#plan g[data-key='a0']"))
         .await
         .map_err(|e| e.to_string())?;
-    a0.send_keys("\u{E014}\u{E014}")
+    // the plan shows +x (stage right) to the left: ← moves towards +x
+    a0.send_keys("\u{E012}\u{E012}")
         .await
         .map_err(|e| e.to_string())?;
     idle(c).await?;
     let aim = lab(c, "lab.scene.source[0].aim_at_m").await?;
     ensure!(
         aim == json!([0.2, 0.6, 2.8]),
-        "warm SL's aim after → →: {aim}"
+        "warm SL's aim after ← ←: {aim}"
     );
 
     // Surfaces: remove the floor, then add the stage floor back.
@@ -459,7 +472,7 @@ async fn spots_gels_surfaces_units(c: &Client) -> R<()> {
     );
     js(
         c,
-        "document.getElementById('surfaces-h').scrollIntoView(); return 1",
+        "document.querySelector('[data-select=\"f1\"]').click(); document.getElementById('inspector-h').scrollIntoView(); return 1",
     )
     .await?;
     shot(c, "11c-floor-added-surfaces.png").await?;
@@ -691,14 +704,15 @@ async fn scenarios(c: &Client, url: &str) -> R<()> {
         "document.querySelector(\"#plan g[data-key='s1']\").focus(); return 1",
     )
     .await?;
-    fill.send_keys("\u{E014}\u{E014}")
+    // ← moves towards +x: the plan is seen from above, +x to the left
+    fill.send_keys("\u{E012}\u{E012}")
         .await
         .map_err(|e| e.to_string())?;
     idle(c).await?;
     let fx = js(c, "return window.scaenaLab.scene.source[1].position_m[0]").await?;
     ensure!(
         (fx.as_f64().unwrap_or(0.0) - 1.7).abs() < 1e-6,
-        "two → presses should move fill from 1.5 to 1.7, got {fx}"
+        "two ← presses should move fill from 1.5 to 1.7, got {fx}"
     );
     let focused = js(c, "return document.activeElement.getAttribute('data-key')").await?;
     ensure!(
@@ -710,6 +724,7 @@ async fn scenarios(c: &Client, url: &str) -> R<()> {
     shot(c, "03-keyboard-focus-on-fill.png").await?;
     // Reset returns to the scene last loaded (here: the link).
     js(c, "document.getElementById('reset').click(); return 1").await?;
+    confirm_if_asked(c).await?;
     idle(c).await?;
     let fx = js(c, "return window.scaenaLab.scene.source[1].position_m[0]").await?;
     ensure!(
@@ -765,6 +780,7 @@ async fn scenarios(c: &Client, url: &str) -> R<()> {
         serde_json::to_string(toml).unwrap()
     );
     js(c, &drop).await?;
+    confirm_if_asked(c).await?;
     let t0 = Instant::now();
     while js(c, "return window.scaenaLab.scene.name").await? != json!("note-c") {
         ensure!(
@@ -849,11 +865,8 @@ async fn scenarios(c: &Client, url: &str) -> R<()> {
 
     // Several surfaces: a selector appears; show the floor.
     set_select(c, "preset", "note-a-floor").await?;
-    js(
-        c,
-        "document.getElementById('load-preset').click(); return 1",
-    )
-    .await?;
+    // choosing a preset opens it
+    confirm_if_asked(c).await?;
     idle(c).await?;
     let s = js(c, "const p = document.getElementById('surface-pick'); return [p.hidden, [...document.querySelectorAll('#surface option')].map(o => o.textContent)]").await?;
     ensure!(
@@ -871,11 +884,8 @@ async fn scenarios(c: &Client, url: &str) -> R<()> {
     shot(c, "10-note-a-floor-illuminance.png").await?;
     set_select(c, "view-mode", "colour").await?;
     set_select(c, "preset", "cross-light").await?;
-    js(
-        c,
-        "document.getElementById('load-preset').click(); return 1",
-    )
-    .await?;
+    // choosing a preset opens it
+    confirm_if_asked(c).await?;
     idle(c).await?;
     shot(c, "11-cross-light.png").await?;
     spots_gels_surfaces_units(c).await?;

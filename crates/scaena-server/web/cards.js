@@ -72,7 +72,7 @@ export function sourceCard(scene, s, i, limits) {
         <input type="number" data-f="tilt_deg" min="-90" max="90" step="1" aria-label="Tilt of ${name} (degrees below the horizontal)"><span class="unit">° pan, ° tilt down</span></span>
       ${field("Give", id("imode"), `<span class="inline" ${SHOW("spot")}><select id="${id("imode")}" data-f="intensity-mode"><option value="intensity">peak intensity</option><option value="flux">luminous flux (lm)</option></select>
         <span class="unit" data-flux-note>flux needs photometric units</span></span>`, SHOW("spot"))}
-      <label for="${id("int")}" data-int>Intensity</label><span class="inline" data-int><input type="number" id="${id("int")}" data-f="intensity" min="0" step="0.1">
+      <label for="${id("int")}" data-int>Intensity</label><span class="inline" data-int><input type="number" id="${id("int")}" data-f="intensity" min="0" max="1000000000" step="0.1">
         <input type="range" data-f="intensity-range" min="0" max="30" step="0.1" aria-label="Intensity of ${name} (slider)"><span class="unit" data-unit="intensity"></span></span>
       <label for="${id("flux")}" data-flux>Flux</label><span class="inline" data-flux><input type="number" id="${id("flux")}" data-f="flux_lm" min="0" step="10">
         <input type="range" data-f="flux-range" min="0" max="20000" step="10" aria-label="Flux of ${name} (slider)"><span class="unit">lm</span></span>
@@ -195,7 +195,7 @@ export function syncSourceResult(card, scene, s, res) {
  * rebuilt) or null when nothing changed. `res` is what the last render says
  * about the light (for conversions that keep the light as it is).
  */
-export function editSource(scene, i, f, input, res) {
+export function editSource(scene, i, f, input, res, limits = null) {
   const s = scene.source[i];
   const num = (fallback) => {
     const v = Number(input.value);
@@ -208,7 +208,16 @@ export function editSource(scene, i, f, input, res) {
     case "type": structure = setKind(scene, s, input.value, res); break;
     case "x": case "y": case "z": { const k = "xyz".indexOf(f); s.position_m[k] = num(s.position_m[k]); break; }
     case "diameter_m": s.diameter_m = num(s.diameter_m ?? 0.3); break;
-    case "subsources": s.subsources = Math.round(num(s.subsources ?? 16)); break;
+    case "subsources": {
+      // the Lab's own cap, from the server (GET /api/info): one limit for the field and its message
+      const n = Math.round(num(s.subsources ?? 16));
+      const cap = limits?.max_subsources ?? 1024;
+      if (!(n >= 1 && n <= cap)) {
+        return { structure: false, error: { path: `source[${i}].subsources`, text: `${n} sub-sources: the Lab renders 1 to ${cap} (the command line takes more). The image keeps ${s.subsources ?? 16}.` } };
+      }
+      s.subsources = n;
+      break;
+    }
     case "panel-w": case "panel-h": {
       const p = s.panel_size_m ? s.panel_size_m.slice() : [0.6, 0.6];
       const k = f === "panel-w" ? 0 : 1;
@@ -237,8 +246,8 @@ export function editSource(scene, i, f, input, res) {
       s[f] = num(s[f] ?? 0);
       break;
     case "intensity-mode": setIntensityMode(s, input.value, res); break;
-    case "intensity": case "intensity-range": s.intensity = Math.max(0, num(s.intensity ?? 0)); break;
-    case "flux_lm": case "flux-range": s.flux_lm = Math.max(0, num(s.flux_lm ?? 0)); break;
+    case "intensity": case "intensity-range": s.intensity = num(s.intensity ?? 0); break; // a negative value goes to the library, which refuses it at the field
+    case "flux_lm": case "flux-range": s.flux_lm = num(s.flux_lm ?? 0); break;
     case "ies_multiplier": { const m = num(1); if (m === 1) delete s.ies_multiplier; else s.ies_multiplier = m; break; }
     case "colour-mode": setColourMode(s, input.value, res); break;
     case "colour-pick": s.colour = linearOf(input.value); break;
@@ -555,3 +564,129 @@ export function setUnits(scene, units, resultsSources) {
   }
   return converted;
 }
+
+// ---------------------------------------------------------------- inspector: item list and messages at the fields
+
+/** The buttons of the inspector's item list (lights, people and objects, surfaces). */
+export function itemListHtml(scene, selected, swatchOf) {
+  const sel = selected ? `${{ source: "s", aim: "s", occluder: "o", surface: "f" }[selected.type]}${selected.index}` : "";
+  const chip = (key, label, kind, extra = "") =>
+    `<button type="button" class="item-chip" role="option" data-select="${key}" aria-selected="${key === sel}">${extra}${esc(label)} <span class="kind">${esc(kind)}</span></button>`;
+  const out = [];
+  (scene.source || []).forEach((s, i) => out.push(chip(`s${i}`, s.label || `light ${i + 1}`, s.enabled === false ? `${kindOf(s)}, off` : kindOf(s),
+    `<span class="swatch" data-bg="${swatchOf(i)}"></span>`)));
+  (scene.occluder || []).forEach((o, i) => out.push(chip(`o${i}`, o.label || o.kind, o.label && o.label !== o.kind ? o.kind : "")));
+  (scene.surface && scene.surface.length ? scene.surface : [NOTE_WALL]).forEach((f, i) => out.push(chip(`f${i}`, f.label || `surface ${i + 1}`, "")));
+  return out.join("");
+}
+
+const XYZ = ["x", "y", "z"];
+/** The `data-f` of an input for a field path below an item ("position_m[1]" → "y"), or null. */
+function fieldOf(kind, rest) {
+  const m = /^([a-z_]+)(?:\[(\d+)\])?/.exec(rest || "");
+  if (!m) return null;
+  const [, name, k] = m;
+  const idx = k == null ? null : Number(k);
+  const axis = idx != null && idx < 3 ? XYZ[idx] : "x";
+  if (kind === "s") {
+    if (name === "position_m") return axis;
+    if (name === "aim_at_m") return `aim-${axis}`;
+    if (name === "panel_size_m") return idx === 1 ? "panel-h" : "panel-w";
+    if (name === "colour") return "colour-mode";
+    if (["intensity", "subsources", "diameter_m", "beam_angle_deg", "field_angle_deg", "pan_deg", "tilt_deg", "flux_lm", "ies_multiplier", "gel", "label", "type"].includes(name)) return name;
+    return null;
+  }
+  if (kind === "o") {
+    if (["position_m", "base_m", "centre_m"].includes(name)) return axis;
+    if (name === "min_m" || name === "max_m") return `${name.slice(0, 3)}-${axis}`;
+    return ["height_m", "body_radius_m", "head_radius_m", "radius_m", "label"].includes(name) ? name : null;
+  }
+  if (name === "centre_m") return axis;
+  if (name === "size_m") return idx === 1 ? "h" : "w";
+  if (name === "resolution") return idx === 1 ? "ny" : "nx";
+  return ["reflectance", "normal", "label"].includes(name) ? name : null;
+}
+
+/**
+ * Where a message about the scene field `path` ("source[1].subsources",
+ * "settings.epsilon_m2", …) goes: { item: "s1" | null, input } (input may
+ * be null: then the item's card as a whole).
+ */
+export function locateField(path) {
+  if (!path) return null;
+  const m = /^(source|occluder|surface)\[(\d+)\](?:\.(.*))?$/.exec(path);
+  if (m) {
+    const item = `${{ source: "s", occluder: "o", surface: "f" }[m[1]]}${m[2]}`;
+    const f = fieldOf(item[0], m[3]);
+    const card = document.querySelector(`[data-item="${item}"]`);
+    const input = card && f ? card.querySelector(`[data-f="${f}"]`) : null;
+    return { item, card, input };
+  }
+  const id = { "settings.epsilon_m2": "epsilon", "settings.exposure": "exposure-num", "settings.units": "units" }[path];
+  return id ? { item: null, card: document.getElementById("settings-card"), input: document.getElementById(id) } : null;
+}
+
+/** Remove every message at a field (or those of one kind: "error" or "warning"). */
+export function clearFieldMessages(kind = null) {
+  document.querySelectorAll(`.field-msg${kind ? `.${kind}` : ""}`).forEach((e) => {
+    const input = e.previousInput;
+    if (input && kind !== "warning") input.removeAttribute("aria-invalid");
+    e.remove();
+  });
+  if (kind !== "warning") document.querySelectorAll('[aria-invalid="true"]').forEach((e) => e.removeAttribute("aria-invalid"));
+}
+
+/**
+ * Show `text` next to the input of scene field `path` (kind "error" marks
+ * the input invalid; "warning" only explains). Returns the located item
+ * key ("s0", …) or null when the field has no input on the page.
+ */
+export function showFieldMessage(path, text, kind = "error") {
+  const at = locateField(path);
+  if (!at || !at.card) return null;
+  const msg = document.createElement("span");
+  msg.className = `field-msg ${kind}`;
+  msg.setAttribute("role", kind === "error" ? "alert" : "note");
+  msg.dataset.field = path;
+  msg.textContent = text;
+  const input = at.input;
+  if (input) {
+    if (kind === "error") input.setAttribute("aria-invalid", "true");
+    msg.previousInput = input;
+    // after the row that holds the input (a grid cell of the card's fields)
+    let row = input;
+    while (row.parentElement && !row.parentElement.classList.contains("fields")) row = row.parentElement;
+    if (row.parentElement) row.after(msg); else at.card.appendChild(msg);
+  } else {
+    const fields = at.card.querySelector(".fields") || at.card;
+    fields.prepend(msg);
+  }
+  return at.item;
+}
+
+/**
+ * Warnings the page can see before any render: a light that is behind a
+ * surface (it sends that surface no light) or below the stage floor.
+ * [{ path, text }].
+ */
+export function sceneWarnings(scene) {
+  const out = [];
+  const surfaces = scene.surface && scene.surface.length ? scene.surface : [NOTE_WALL];
+  (scene.source || []).forEach((s, i) => {
+    if (s.enabled === false) return;
+    const p = s.position_m;
+    const behind = surfaces.filter((f) => {
+      const n = unit(f.normal) || [0, 0, -1];
+      return (p[0] - f.centre_m[0]) * n[0] + (p[1] - f.centre_m[1]) * n[1] + (p[2] - f.centre_m[2]) * n[2] <= 0;
+    }).map((f) => f.label || "surface");
+    const name = s.label || `light ${i + 1}`;
+    if (behind.length) {
+      out.push({ path: `source[${i}].position_m[${behind.length && surfaces.find((f) => (f.label || "surface") === behind[0] && Math.abs((unit(f.normal) || [0, 0, -1])[1]) > 0.9) ? 1 : 2}]`,
+        text: `${name} sends no light to the ${list(behind)}: it is behind ${behind.length > 1 ? "them" : "it"}.` });
+    } else if (p[1] < 0) {
+      out.push({ path: `source[${i}].position_m[1]`, text: `${name} is below the stage floor (y < 0).` });
+    }
+  });
+  return out;
+}
+const list = (xs) => (xs.length <= 1 ? xs.join("") : `${xs.slice(0, -1).join(", ")} and ${xs[xs.length - 1]}`);

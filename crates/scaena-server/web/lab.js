@@ -6,14 +6,18 @@
 // when it returns the latest scene is sent next, so intermediate states
 // during a drag are skipped, never queued.
 
-import { StageView, moveOccluder, round, esc } from "./stage.js";
+import { StageView, moveOccluder, round, esc, mirrorSurface, seenFrom } from "./stage.js";
 import { WallView, lum, fmt } from "./wall.js";
 import { setAimHandle } from "./scene.js";
 import {
   lookups, sourceCard, syncSourceCard, syncSourceResult, editSource, setIesProfile, hexOf, guessColour,
   occluderCard, syncOccluderCard, editOccluder, newOccluder, surfaceCard, syncSurfaceCard, editSurface,
   addStageFloor, hasFloor, setUnits, intensityUnit,
+  itemListHtml, showFieldMessage, clearFieldMessages, sceneWarnings,
 } from "./cards.js";
+import { History, askDiscard } from "./history.js";
+import { physicalReasons, noteReasons, verdictHtml, HELP, TRY, helpMark } from "./explain.js";
+import { wireExports } from "./export.js";
 
 const $ = (id) => document.getElementById(id);
 
@@ -31,12 +35,17 @@ const lab = {
   presets: [],
   limits: null,
   selected: null,
-  view: { mode: "colour", source: 0, surface: 0, lockScale: false, contours: true, markSaturation: true },
+  view: { mode: "colour", source: 0, surface: 0, lockScale: false, contours: true, markSaturation: true, range: "max", rangeMax: null },
+  snap: false,
+  dragging: false,
   cursor: null,
   stats: { requests: 0, updates: 0, errors: 0, lastRoundTripMs: 0, lastServerMs: 0, lastApplyMs: 0, updateTimes: [], timings: [] },
   ready: false,
 };
 window.scaenaLab = lab;
+/** Undo and redo: snapshots of lab.scene (history.js). */
+const hist = new History(200);
+lab.history = hist;
 // Script errors, for the tests (and for curious people in the console).
 lab.jsErrors = [];
 window.addEventListener("error", (e) => lab.jsErrors.push(String(e.message)));
@@ -59,11 +68,21 @@ const clone = (x) => JSON.parse(JSON.stringify(x));
 
 // ---------------------------------------------------------------- status
 
-function status(text, kind = "info") {
+let statusTimer = null;
+/** A message over the page (it never moves the layout); information fades after a few seconds, errors stay while they hold. */
+function status(text, kind = "info", fade = kind === "info") {
   const s = $("status");
+  clearTimeout(statusTimer);
   s.textContent = text || "";
   s.className = "status" + (text ? ` ${kind}` : "");
+  if (text && fade) {
+    statusTimer = setTimeout(() => {
+      s.classList.add("faded");
+      statusTimer = setTimeout(() => { if (s.classList.contains("faded")) { s.textContent = ""; s.className = "status"; } }, 700);
+    }, 5000);
+  }
 }
+lab.status = status;
 
 // ---------------------------------------------------------------- URL hash
 
@@ -81,12 +100,19 @@ function fromBase64Url(s) {
 }
 let hashTimer = null;
 let lastHash = "";
-function scheduleHash() {
+/**
+ * The URL keeps the scene: edits replace the current browser-history
+ * entry (no entry per pointer move); loading another scene pushes one, so
+ * Back returns to the scene before it, with its edits.
+ */
+function scheduleHash(push = false) {
   clearTimeout(hashTimer);
-  hashTimer = setTimeout(() => {
+  const write = () => {
     lastHash = "#scene=" + toBase64Url(JSON.stringify(lab.scene));
-    history.replaceState(null, "", lastHash);
-  }, 250);
+    if (push && location.hash && location.hash !== lastHash) history.pushState(null, "", lastHash);
+    else history.replaceState(null, "", lastHash);
+  };
+  if (push) write(); else hashTimer = setTimeout(write, 250);
 }
 function sceneFromHash() {
   const h = location.hash;
@@ -183,7 +209,9 @@ async function sendRender() {
     } else if (v > lab.renderedVersion) {
       const t1 = performance.now();
       lab.stats.lastRoundTripMs = t1 - t0;
-      applyRender(decode(j, block), v, body);
+      const resp = decode(j, block);
+      resp.surfaces = resp.surfaces.map(mirrorSurface); // the views show each surface from its lit side
+      applyRender(resp, v, body);
       lab.stats.lastApplyMs = performance.now() - t1;
       lab.stats.timings.push([t1 - t0, j.timing.total_ms, lab.stats.lastApplyMs, lab.stats.lastHeadersMs, lab.stats.lastBodyMs]);
       if (lab.stats.timings.length > 500) lab.stats.timings.splice(0, 250);
@@ -203,6 +231,7 @@ async function sendRender() {
 
 function showSceneError(j, code) {
   document.querySelectorAll(".card.invalid").forEach((c) => c.classList.remove("invalid"));
+  clearFieldMessages("error");
   const f = j.location && j.location.field;
   const m = f && /^(source|occluder|surface)\[(\d+)\]/.exec(f);
   if (m) {
@@ -211,6 +240,10 @@ function showSceneError(j, code) {
   } else if (f && f.startsWith("settings")) {
     $("settings-card").classList.add("invalid");
   }
+  // the message at the field itself, in the inspector (the item is selected so that it shows)
+  const text = String(j.error || "").replace(/^[^:]*\]\S*: /, "").replace(/^settings\.\S+: /, "");
+  const at = f ? showFieldMessage(f, text) : null;
+  if (at && !(lab.selected && cardKey(lab.selected) === at)) select({ type: { s: "source", o: "occluder", f: "surface" }[at[0]], index: Number(at.slice(1)) });
   const what = code === 413 ? "Too large for the Lab" : code === 503 ? "Server busy" : "Not a valid scene";
   const ies = f && /^source\[(\d+)\]\.ies$/.exec(f);
   const src = ies && lab.scene.source[Number(ies[1])];
@@ -218,7 +251,8 @@ function showSceneError(j, code) {
     // a scene file that refers to an IES profile by path: the server reads no files
     status(`${src.label || `source ${Number(ies[1]) + 1}`}: the IES file “${src.ies}” is not available to the Lab; load it with “Load .ies…” on the light's card.`, "error");
   } else {
-    status(`${what}: ${j.error}. The image shows the last valid scene.`, "error");
+    // shown at its field too: the message over the page fades then
+    status(`${what}: ${j.error}. The image shows the last valid scene.`, "error", !!at);
   }
   $("wall-canvas").style.opacity = "0.55";
 }
@@ -235,6 +269,7 @@ function applyRender(resp, v, body) {
   lab.stats.lastServerMs = resp.timing.total_ms;
   if ($("status").classList.contains("error")) status("");
   document.querySelectorAll(".card.invalid").forEach((c) => c.classList.remove("invalid"));
+  clearFieldMessages("error");
   $("wall-canvas").style.opacity = "1";
   if (lab.view.surface >= resp.surfaces.length) lab.view.surface = 0;
   drawWall();
@@ -261,17 +296,63 @@ function scheduleFrame(now = false) {
 }
 
 /** The scene changed: redraw what the page draws itself, ask for a render. */
-function changed({ structure = false, refit = false } = {}) {
+function changed({ structure = false, refit = false, push = false } = {}) {
   lab.version++;
   if (structure) buildCards();
   if (refit) { plan.fit(lab.scene, true); side.fit(lab.scene, true); }
   scheduleFrame(structure);
-  scheduleHash();
-  $("scene-name").textContent = lab.scene.name ? `— ${lab.scene.name}` : "";
+  scheduleHash(push);
+  $("scene-name").textContent = lab.scene.name && !lab.presets.some((p) => p.name === lab.scene.name) ? lab.scene.name : "";
+  if (!lab.restoring) hist.touch(lab.scene);
+  syncEdited();
   requestRender();
 }
 
-function setScene(scene, { asBase = true } = {}) {
+/** The undo and redo buttons and the "edited" marker. */
+function syncEdited() {
+  $("undo").disabled = !hist.canUndo() && !hist.timer;
+  $("redo").disabled = !hist.canRedo();
+  $("undo").title = `Undo${hist.undoLabel() ? ` ${hist.undoLabel()}` : ""} (Ctrl+Z)`;
+  $("redo").title = `Redo${hist.redoLabel() ? ` ${hist.redoLabel()}` : ""} (Ctrl+Shift+Z or Ctrl+Y)`;
+  if (lab.scene) $("edited").hidden = !hist.edited(lab.scene);
+}
+hist.onChange = () => { if (lab.scene) syncEdited(); };
+
+/** Undo (-1) or redo (+1): the scene of that step, the view and the selection kept where they still make sense. */
+function stepHistory(dir) {
+  const s = dir < 0 ? hist.undo(lab.scene) : hist.redo(lab.scene);
+  if (!s) return;
+  const sel = lab.selected;
+  lab.restoring = true;
+  lab.scene = s;
+  lab.scene.source = lab.scene.source || [];
+  lab.scene.occluder = lab.scene.occluder || [];
+  const list = sel && { source: s.source, aim: s.source, occluder: s.occluder, surface: s.surface || [{}] }[sel.type];
+  lab.selected = sel && list && sel.index < list.length ? sel : null;
+  if (lab.view.source >= s.source.length) lab.view.source = 0;
+  if (lab.view.surface >= (s.surface || [{}]).length) lab.view.surface = 0;
+  syncExposure();
+  changed({ structure: true });
+  lab.restoring = false;
+  $("move-announce").textContent = dir < 0 ? "Undone" : "Redone";
+}
+lab.undo = () => stepHistory(-1);
+lab.redo = () => stepHistory(1);
+
+function syncExposure() {
+  const stops = Math.log2(lab.scene.settings?.exposure ?? 1);
+  $("exposure").min = String(Math.min(-4, Math.floor(stops) - 4));
+  $("exposure").max = String(Math.max(4, Math.ceil(stops) + 4));
+  $("exposure").value = String(stops);
+  $("exposure-out").textContent = `×${fmt(lab.scene.settings?.exposure ?? 1)}`;
+}
+
+/**
+ * Open a scene (preset, file, link, reset): one undoable step, a new
+ * browser-history entry, and the new "saved" state. `label` names the step.
+ */
+function setScene(scene, { asBase = true, label = "open a scene", push = true } = {}) {
+  if (lab.scene) hist.flush(lab.scene);
   lab.scene = clone(scene);
   lab.scene.source = lab.scene.source || [];
   lab.scene.occluder = lab.scene.occluder || [];
@@ -279,14 +360,23 @@ function setScene(scene, { asBase = true } = {}) {
   lab.selected = null;
   lab.view.source = 0;
   lab.view.surface = 0;
+  $("try").textContent = TRY[lab.scene.name] || "Try: drag a light in the plan or the side view and watch the shadows on the image move.";
   if (lab.presets.some((p) => p.name === lab.scene.name)) $("preset").value = lab.scene.name;
-  const stops = Math.log2(lab.scene.settings?.exposure ?? 1);
-  $("exposure").min = String(Math.min(-4, Math.floor(stops) - 4));
-  $("exposure").max = String(Math.max(4, Math.ceil(stops) + 4));
-  $("exposure").value = String(stops);
-  $("exposure-out").textContent = `×${fmt(lab.scene.settings?.exposure ?? 1)}`;
-  changed({ structure: true, refit: true });
+  syncExposure();
+  lab.restoring = true;
+  changed({ structure: true, refit: true, push });
+  lab.restoring = false;
+  hist.commit(lab.scene, label);
+  hist.markSaved(lab.scene);
 }
+
+/** Ask first when the scene has edits that are in no file or link (the load can be undone anyway). */
+async function confirmReplace(what) {
+  hist.flush(lab.scene);
+  if (!hist.edited(lab.scene)) return true;
+  return askDiscard(`Your scene has edits that are not in any exported file or copied link. ${what}?`);
+}
+lab.confirmReplace = confirmReplace;
 
 // ---------------------------------------------------------------- colours
 
@@ -324,6 +414,8 @@ const stageHooks = (view) => ({
   selected: () => lab.selected,
   select: (item) => select(item),
   move: (item, p, done) => moveItem(item, p, done, view),
+  snap: () => lab.snap,
+  dragging: (on) => { lab.dragging = on; hist.paused = on; },
 });
 const plan = new StageView($("plan"), "plan", stageHooks("plan"));
 const side = new StageView($("side"), "side", stageHooks("side"));
@@ -352,6 +444,8 @@ function moveItem(item, p, done) {
   }
   if (done) $("move-announce").textContent = `${name}: x ${p[0].toFixed(2)}, y ${p[1].toFixed(2)}, z ${p[2].toFixed(2)} m`;
   changed();
+  // a whole drag (or one arrow-key move) is one step of the undo history
+  if (done) hist.commit(lab.scene, `move ${name}`);
 }
 
 const cardKey = (item) => (item ? `${{ source: "s", aim: "s", occluder: "o", surface: "f" }[item.type]}${item.index}` : "");
@@ -372,7 +466,17 @@ function select(item) {
   }
   const key = cardKey(item);
   document.querySelectorAll(".card").forEach((c) => c.classList.toggle("selected", !!item && c.dataset.item === key));
+  document.querySelectorAll("#item-list [data-select]").forEach((b) => b.setAttribute("aria-selected", String(b.dataset.select === key)));
+  $("inspector-empty").hidden = !!item && !!document.querySelector(`.inspector [data-item="${key}"]`);
   if (!same) drawStage();
+}
+lab.select = select;
+
+/** The inspector's list of items (a click selects; the stage views show the selection). */
+function buildItemList() {
+  const el = $("item-list");
+  el.innerHTML = itemListHtml(lab.scene, lab.selected, (i) => hexOf(colourOf(i)));
+  el.querySelectorAll("[data-bg]").forEach((e) => { e.style.background = e.dataset.bg; });
 }
 
 // ---------------------------------------------------------------- cards
@@ -389,7 +493,8 @@ function buildCards() {
     '<p class="muted">No occluders: nothing casts a shadow.</p>';
   const surfaces = lab.scene.surface && lab.scene.surface.length ? lab.scene.surface : null;
   $("surfaces").innerHTML = surfaces ? surfaces.map((sf, i) => surfaceCard(sf, i, surfaces.length)).join("")
-    : '<p class="muted">No surfaces given: the scene receives on the note\'s wall (6 × 3 m at z = 5 m).</p>';
+    : '<fieldset class="card" data-item="f0"><legend>wall <span class="unit">surface</span></legend><p class="muted small">No surfaces given: the scene receives on the note\'s wall (6 × 3 m at z = 5 m, 100 × 50 px). “+ Floor” adds the stage floor.</p></fieldset>';
+  buildItemList();
   const vs = $("view-source");
   vs.innerHTML = lab.scene.source.map((s, i) => `<option value="${i}">${esc(s.label || `source ${i + 1}`)}</option>`).join("");
   if (lab.view.source >= lab.scene.source.length) lab.view.source = 0;
@@ -410,6 +515,17 @@ function syncCards() {
   syncSurfaceCards();
   syncSettings();
   syncSwatches();
+  syncWarnings();
+}
+
+/** Warnings at the position fields: a light behind a surface or below the floor. */
+function syncWarnings() {
+  const key = JSON.stringify(sceneWarnings(lab.scene));
+  if (key === lab.warningKey && document.querySelector(".field-msg.warning") || (key === "[]" && key === lab.warningKey)) return;
+  lab.warningKey = key;
+  clearFieldMessages("warning");
+  lab.warnings = JSON.parse(key);
+  for (const w of lab.warnings) showFieldMessage(w.path, `⚠ ${w.text}`, "warning");
 }
 
 function syncSurfaceCards() {
@@ -484,7 +600,10 @@ async function onSourceInput(i, f, input) {
     changed({ structure: true });
     return;
   }
-  after(editSource(lab.scene, i, f, input, resultOf(i)), "s");
+  const r = editSource(lab.scene, i, f, input, resultOf(i), lab.limits);
+  clearFieldMessages("error");
+  if (r && r.error) { showFieldMessage(r.error.path, r.error.text); return; }
+  after(r, "s");
 }
 
 function onOccluderInput(i, f, input) {
@@ -584,6 +703,16 @@ function drawWall() {
   $("surface-name").textContent = surf.label;
   const needsSource = !["colour", "illuminance"].includes(lab.view.mode);
   $("view-source-pick").hidden = !needsSource;
+  // each control only where it acts
+  const colourView = lab.view.mode.endsWith("colour");
+  const falseColour = lab.view.mode.endsWith("illuminance");
+  $("exposure-wrap").hidden = !colourView;
+  $("saturation-wrap").hidden = !colourView;
+  $("lock-wrap").hidden = !falseColour;
+  $("range-wrap").hidden = !falseColour;
+  $("contours-wrap").hidden = colourView;
+  const sf = (lab.scene.surface && lab.scene.surface[lab.view.surface]) || { normal: [0, 0, -1] };
+  $("wall-seen").textContent = seenFrom(sf);
   const sa = lab.lastResults.surfaces[lab.view.surface];
   const src = lab.scene.source[lab.view.source];
   wall.set(surf, {
@@ -597,6 +726,8 @@ function drawWall() {
     criteria: lab.lastResults.criteria,
     clipping: sa ? sa.clipping : null,
     markSaturation: lab.view.markSaturation,
+    range: lab.view.range,
+    rangeMax: lab.view.rangeMax,
   });
 }
 
@@ -615,11 +746,11 @@ function updateReadout() {
   const w = surf.centre_m.map((c, k) => c + a * surf.u[k] + b * surf.v[k]);
   const [R, G, B] = [surf.rgb[3 * i], surf.rgb[3 * i + 1], surf.rgb[3 * i + 2]];
   const unit = lab.lastResponse.units;
-  const total = R + G + B;
+  const total = lum(R, G, B);
   const rows = surf.layers.map((l) => {
     const u = l.unoccluded[i], v = l.visibility[i];
     const e = u * v;
-    const light = e * (l.colour[0] + l.colour[1] + l.colour[2]);
+    const light = e * lum(...l.colour);
     const reach = u <= 0 ? "sends nothing here" : v >= 0.98 ? "reaches (fully)" : v <= 0.02 ? "blocked (umbra)" : v < 0.5 ? "mostly blocked (penumbra)" : "partly (penumbra)";
     return `<tr><td>${esc(l.label)}</td><td>${reach}</td><td>${u > 0 ? (v * 100).toFixed(0) + " %" : "–"}</td>
       <td>${fmt(e * lum(...l.colour))}</td><td>${total > 0 ? ((light / total) * 100).toFixed(1) + " %" : "–"}</td></tr>`;
@@ -636,7 +767,7 @@ function updateReadout() {
     <div class="table-wrap"><table><thead><tr><th>Light</th><th>Line of sight</th><th>Visible</th><th>E (${unit})</th><th>Share of light</th></tr></thead>
     <tbody>${rows.join("")}</tbody></table></div>
     ${off.length ? `<p class="muted small">Off: ${off.map(esc).join(", ")}.</p>` : ""}
-    <p class="muted small">Share = the light's R+G+B here over the total, as the colour-mixing analysis counts it.</p>`;
+    <p class="muted small">Share = the light's illuminance E here over the total E (luminance-weighted, like E).</p>`;
 }
 
 function setCursor(p) {
@@ -663,6 +794,17 @@ function wireWall() {
   $("view-source").addEventListener("change", (e) => { lab.view.source = Number(e.target.value); drawWall(); });
   $("surface").addEventListener("change", (e) => { lab.view.surface = Number(e.target.value); setCursor(null); drawWall(); drawAnalysis(); drawStage(); });
   $("lock-scale").addEventListener("change", (e) => { lab.view.lockScale = e.target.checked; drawWall(); });
+  $("range-mode").addEventListener("change", (e) => {
+    lab.view.range = e.target.value;
+    $("range-max").hidden = e.target.value !== "manual";
+    if (e.target.value === "manual" && !(lab.view.rangeMax > 0)) {
+      const s = lab.lastResults && lab.lastResults.surfaces[lab.view.surface];
+      lab.view.rangeMax = s ? Number(s.illuminance.avg.toPrecision(2)) : 1;
+      $("range-max").value = String(lab.view.rangeMax);
+    }
+    drawWall();
+  });
+  $("range-max").addEventListener("input", (e) => { const v = Number(e.target.value); if (v > 0) { lab.view.rangeMax = v; drawWall(); } });
   $("contours").addEventListener("change", (e) => { lab.view.contours = e.target.checked; drawWall(); });
   $("mark-saturation").addEventListener("change", (e) => { lab.view.markSaturation = e.target.checked; drawWall(); });
   $("exposure").addEventListener("input", (e) => {
@@ -676,16 +818,6 @@ function wireWall() {
 
 // ---------------------------------------------------------------- analysis
 
-const PATHS = { multiple_shadows: "multiple shadows", penumbra: "penumbra", colour_mixing: "colour mixing" };
-
-function verdictBox(title, v, explain) {
-  const refuted = v.m1 === "refuted";
-  return `<div class="verdict ${v.m1}" data-verdict="${esc(title)}">
-    <div class="muted small">${esc(title)}</div>
-    <div class="big">${refuted ? "✗ M1 refuted" : "✓ M1 supported"}</div>
-    <div>${refuted ? "by " + v.paths.map((p) => PATHS[p] || p).join(", ") : "no falsification path holds"}</div>
-    <div class="small muted">${explain} · shadow count ${v.shadow_count}</div></div>`;
-}
 
 const m2 = (x) => (x == null ? "–" : `${fmt(x)} m²`);
 const m = (x) => (x == null ? "–" : `${fmt(x)} m`);
@@ -707,9 +839,9 @@ function drawAnalysis() {
   if (!r) return;
   const unit = r.conventions.units;
   $("verdicts").innerHTML =
-    `<p class="small span-all">M1: “the light comes from one ideal point source”. Judged under both criteria sets${r.surfaces.length > 1 ? " over all surfaces" : ""}:</p>` +
-    verdictBox("physical criteria", r.verdict.physical, "linear visibility and illuminance") +
-    verdictBox("note-v0.1 (rules as written)", r.verdict["note-v0.1"], "tonemapped image");
+
+    verdictHtml(`physical criteria${r.surfaces.length > 1 ? ", all surfaces" : ""}`, r.verdict.physical, physicalReasons(r), `${HELP.m1} ${HELP.physical}`) +
+    verdictHtml("note-v0.1 (rules as written)", r.verdict["note-v0.1"], noteReasons(r), `${HELP.m1} ${HELP.note}`);
   const s = r.surfaces[lab.view.surface] || r.surfaces[0];
   if (!s) return;
   const st = s.illuminance;
@@ -741,7 +873,7 @@ function drawAnalysis() {
     <td>${esc(x.distribution)}</td><td>${fmt(x.intensity, 4)} ${esc(x.intensity_unit)}</td><td class="wrap">${esc(x.colour)}</td></tr>`);
   $("analysis").innerHTML = `
     <h3>Surfaces</h3>
-    <div class="table-wrap"><table id="surface-table"><thead><tr><th>Surface</th><th>Pixels</th><th>ρ</th><th>E min</th><th>E avg</th><th>E max (${esc(unit)})</th><th>U0</th>
+    <div class="table-wrap"><table id="surface-table"><thead><tr><th>Surface</th><th>Pixels</th><th>ρ</th><th>E min</th><th>E avg</th><th>E max (${esc(unit)})</th><th>U0 ${helpMark(HELP.u0)}</th>
       <th>L avg</th><th>L max (${esc(lu)})</th><th>Display</th></tr></thead><tbody>${surfRows.join("")}</tbody></table></div>
     <p class="muted small">E: illuminance; U0 = Emin/Eavg; L = ρE/π: luminance of the diffuse surface. “Display”: whether the tonemapped image saturates (a channel ≥ 0.98).</p>
     <h3>Lights</h3>
@@ -752,7 +884,7 @@ function drawAnalysis() {
       <dt>Luminance L min / avg / max</dt><dd>${fmt(s.luminance.min)} / ${fmt(s.luminance.avg)} / ${fmt(s.luminance.max)} ${esc(lu)} (ρ = ${fmt(s.reflectance)})</dd></dl>
     <h3>Shadows and penumbra (physical)</h3>
     <p class="small">${s.shadows.shadow_count} shadow region(s), cast by ${s.shadows.sources_casting_shadows.map(esc).join(", ") || "no light"}; union ${m2(s.shadows.union_area_m2)}, unlit ${m2(s.shadows.unlit_area_m2)}.</p>
-    <div class="table-wrap"><table id="shadow-table"><thead><tr><th>Light</th><th>Type</th><th>Share</th><th>Regions</th><th>Shadow</th><th>Umbra</th><th>Penumbra</th><th>Penumbra width</th><th>Shadow centre (m)</th></tr></thead>
+    <div class="table-wrap"><table id="shadow-table"><thead><tr><th>Light</th><th>Type</th><th>Share</th><th>Regions</th><th>Shadow</th><th>Umbra</th><th>Penumbra</th><th>Penumbra width ${helpMark(HELP.penumbra)}</th><th>Shadow centre (m)</th></tr></thead>
     <tbody>${srcRows.join("")}</tbody></table></div>
     ${geo.length ? `<ul class="small">${geo.join("")}</ul>` : ""}
     <h3>Colour mixing</h3>
@@ -784,10 +916,11 @@ function download(name, blob) {
 const baseName = () => (lab.scene.name || "scene").replace(/[^A-Za-z0-9._-]+/g, "_");
 
 async function importText(text, filename = "") {
+  if (!(await confirmReplace(`Open ${filename || "the file"}`))) return;
   try {
     const fmtQ = /\.json$/i.test(filename) ? "?format=json" : /\.toml$/i.test(filename) ? "?format=toml" : "";
     const j = await api("/api/import" + fmtQ, { method: "POST", body: text });
-    setScene(j.scene);
+    setScene(j.scene, { label: `open ${filename || "a file"}` });
     const missing = j.missing_files || [];
     if (missing.length) {
       const list = missing.map((m) => `${lab.scene.source[Number(/\d+/.exec(m.field))]?.label ?? m.field}: ${m.path}`).join("; ");
@@ -845,11 +978,57 @@ function wireImportExport() {
 // ---------------------------------------------------------------- boot
 
 function wireHeader() {
-  $("load-preset").addEventListener("click", () => {
+  // choosing a preset opens it (after asking, when there are edits; undo brings them back)
+  $("preset").addEventListener("change", async () => {
     const p = lab.presets.find((x) => x.name === $("preset").value);
-    if (p) { setScene(p.scene); status(`Loaded preset ${p.name}: ${p.summary}.`, "info"); }
+    if (!p) return;
+    if (!(await confirmReplace(`Open the preset ${p.name}`))) { $("preset").value = lab.scene.name || ""; return; }
+    setScene(p.scene, { label: `open ${p.name}` });
+    status(`Opened preset ${p.name}: ${p.summary}.`, "info");
   });
-  $("reset").addEventListener("click", () => { if (lab.baseScene) { setScene(lab.baseScene); status("Reset to the scene last loaded.", "info"); } });
+  $("reset").addEventListener("click", async () => {
+    if (!lab.baseScene) return;
+    if (!(await confirmReplace("Reset to the scene last loaded"))) return;
+    setScene(lab.baseScene, { label: "reset" });
+    status("Reset to the scene last loaded (Undo brings your edits back).", "info");
+  });
+  $("undo").addEventListener("click", () => stepHistory(-1));
+  $("redo").addEventListener("click", () => stepHistory(1));
+  window.addEventListener("keydown", (ev) => {
+    if (!(ev.ctrlKey || ev.metaKey) || ev.altKey) return;
+    const k = ev.key.toLowerCase();
+    const inText = ev.target instanceof HTMLInputElement && ["text", "number"].includes(ev.target.type);
+    if (inText && !hist.timer && k === "z") { /* let the field undo its own typing first */ }
+    if (k === "z" && !ev.shiftKey) { ev.preventDefault(); stepHistory(-1); }
+    else if ((k === "z" && ev.shiftKey) || k === "y") { ev.preventDefault(); stepHistory(1); }
+  });
+  $("help-button").addEventListener("click", () => {
+    const names = { m1: "M1", physical: "physical criteria", note: "note-v0.1", u0: "U0", epsilon: "ε", subsources: "sub-sources", penumbra: "penumbra", reinhard: "Reinhard", exposure: "exposure", lock: "lock scale", range: "scale top" };
+    $("help-list").innerHTML = Object.entries(names).map(([k, n]) => `<dt>${esc(n)}</dt><dd>${esc(HELP[k])}</dd>`).join("");
+    $("help").showModal();
+  });
+  document.querySelectorAll("[data-zoom]").forEach((b) => b.addEventListener("click", () => {
+    const v = lab.views[b.dataset.zoom];
+    if (b.dataset.by === "fit") v.fitNow(); else v.zoomBy(Number(b.dataset.by));
+  }));
+  $("snap").addEventListener("change", (e) => { lab.snap = e.target.checked; });
+  $("item-list").addEventListener("click", (ev) => {
+    const b = ev.target.closest("[data-select]");
+    if (!b) return;
+    const k = b.dataset.select;
+    select({ type: { s: "source", o: "occluder", f: "surface" }[k[0]], index: Number(k.slice(1)) });
+  });
+  const sizeRow = () => {
+    const top = document.querySelector(".layout").getBoundingClientRect().top + window.scrollY;
+    const row = Math.max(420, window.innerHeight - top - 10);
+    document.querySelector(".layout").style.setProperty("--row", `${row}px`);
+    // the image leaves room for the verdicts below it, in the same screen
+    const h = Math.max(140, row * 0.33);
+    if (wall.maxHeight !== h) { wall.maxHeight = h; wall.draw(); }
+  };
+  sizeRow();
+  new ResizeObserver(sizeRow).observe(document.querySelector(".bar"));
+  window.addEventListener("resize", sizeRow);
   $("large-text").addEventListener("change", (e) => {
     document.documentElement.classList.toggle("large", e.target.checked);
     drawStage();
@@ -870,10 +1049,22 @@ function wireHeader() {
       changed({ structure: true });
     });
   }
-  window.addEventListener("hashchange", () => {
+  // Back and Forward: the entry's scene opens as an undoable step (nothing is lost: Forward, or Undo, brings the other back)
+  const fromHistory = () => {
     if (location.hash === lastHash) return;
-    try { const s = sceneFromHash(); if (s) setScene(s); } catch (e) { status(`The link does not hold a scene: ${e.message}`, "error"); }
-  });
+    try {
+      const s = sceneFromHash();
+      if (s && JSON.stringify(s) !== JSON.stringify(lab.scene)) {
+        hist.flush(lab.scene);
+        const was = hist.edited(lab.scene);
+        lastHash = location.hash;
+        setScene(s, { label: "go back", push: false });
+        if (was) status("Opened the scene of this page in your browser history; Undo (Ctrl+Z) or Forward brings back the one you were editing.", "info");
+      }
+    } catch (e) { status(`The link does not hold a scene: ${e.message}`, "error"); }
+  };
+  window.addEventListener("popstate", fromHistory);
+  window.addEventListener("hashchange", fromHistory);
   window.addEventListener("resize", () => wall.draw());
 }
 
@@ -897,7 +1088,12 @@ async function boot() {
     try { scene = sceneFromHash(); } catch (e) { status(`The link does not hold a readable scene (${e.message}); opening the server's scene.`, "error"); }
     if (!scene) scene = await api("/api/initial");
     if (scene.name && presets.some((p) => p.name === scene.name)) $("preset").value = scene.name;
-    setScene(scene);
+    // a reload, Back or Forward to this page: its undo history comes back with it
+    const restored = hist.restore(scene);
+    const saved = hist.savedJson;
+    setScene(scene, { push: false, label: "open" });
+    if (restored && saved) { hist.savedJson = saved; hist.save(); syncEdited(); }
+    wireExports({ lab, status, download, baseName, post, hist });
     await lab.whenIdle();
     lab.ready = true;
   } catch (e) {

@@ -159,6 +159,19 @@ function axisName(vec) {
   return null;
 }
 
+/**
+ * Top of the false-colour scale: the largest value `m`, a percentile of the
+ * field (`o.range` "p99", "p95": a small hot spot is left out, so the
+ * shadows get colours), or `o.rangeMax` ("manual").
+ */
+export function scaleTop(field, m, o) {
+  if (o.range === "manual" && o.rangeMax > 0) return o.rangeMax;
+  const q = { p99: 0.99, p95: 0.95 }[o.range];
+  if (!q || !field.length) return m;
+  const sorted = Float32Array.from(field).sort();
+  return sorted[Math.min(sorted.length - 1, Math.floor(q * sorted.length))] || m;
+}
+
 export class WallView {
   constructor(canvas, legend) {
     this.canvas = canvas;
@@ -235,7 +248,7 @@ export class WallView {
       let m = 0;
       for (let i = 0; i < n; i++) if (field[i] > m) m = field[i];
       if (o.lockScale && this.lockedMax) max = this.lockedMax;
-      else max = niceCeil(m);
+      else max = niceCeil(scaleTop(field, m, o));
       if (o.lockScale && !this.lockedMax) this.lockedMax = max;
       if (!o.lockScale) this.lockedMax = null;
       const lut = PALETTES.viridis;
@@ -245,7 +258,7 @@ export class WallView {
       }
       const step = niceStep(max, 6);
       for (let v = step; v < max - 1e-9 * max; v += step) levels.push(Number(v.toPrecision(6)));
-      if (m > max) note = "Values above the locked scale are shown in the top colour.";
+      if (m > max) note = `Values above ${fmt(max)} (up to ${fmt(m)}) are shown in the top colour.`;
     } else if (mode === "visibility") {
       palette = "cividis";
       field = new Float32Array(n);
@@ -281,7 +294,7 @@ export class WallView {
     let w = Math.max(50, this.canvas.clientWidth - M.left - M.right);
     const s = this.surf;
     const aspect = s ? s.height_m / s.width_m : 0.5;
-    const maxH = Math.max(200, 0.62 * window.innerHeight);
+    const maxH = this.maxHeight || Math.max(200, 0.62 * window.innerHeight);
     if (w * aspect > maxH) w = maxH / aspect; // a deep floor should not push everything off screen
     return { x: M.left, y: M.top, w, h: w * aspect };
   }
@@ -417,8 +430,7 @@ export class WallView {
     const p = document.createElement("p");
     p.className = "small";
     if (info.mode === "colour" || info.mode === "source-colour") {
-      p.textContent = `Tonemapped colour: Reinhard x/(1+x) per channel after exposure ×${fmt(o.exposure)}, sRGB — as in the PNG. ` +
-        "Switch to a false-colour view to read values.";
+      p.textContent = `Tonemapped colour (Reinhard x/(1+x) after exposure ×${fmt(o.exposure)}, sRGB, as in the PNG); false colour shows values.`;
       el.appendChild(p);
       const n = this.surf.nx * this.surf.ny;
       if (info.satCount && o.markSaturation) {
@@ -486,7 +498,7 @@ export class WallView {
     } else {
       const what = info.mode === "illuminance" ? "Illuminance E" : `Illuminance E of “${o.sourceLabel}” alone`;
       p.textContent = `${what}, ${unit} (viridis, 0 to ${fmt(info.max)} ${unit}${o.lockScale ? ", locked" : ""}). ` +
-        (o.contours ? `Isolux lines every ${fmt(info.levels.length ? info.levels[0] : info.max)} ${unit}.` : "") + (info.note ? ` ${info.note}` : "");
+        (o.contours ? `Isolux lines every ${fmt(info.levels.length ? info.levels[0] : info.max)} ${unit}${unit.endsWith(".") ? "" : "."}` : "") + (info.note ? ` ${info.note}` : "");
       cv.setAttribute("aria-label", `Colour scale from 0 to ${fmt(info.max)} ${unit}`);
     }
     el.appendChild(p);

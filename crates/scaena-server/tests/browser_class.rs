@@ -1,0 +1,1103 @@
+//! The Lab as a tool for a class, in real headless Chromium (issue 17):
+//! one screen for cause and effect, drags that stay put, undo, picking
+//! stacked items, reasons, messages at the fields, exports, and the
+//! viewpoint convention. Same harness as `browser.rs` (chromedriver on a
+//! free port; runs when Chromium and ChromeDriver are installed, or
+//! `SCAENA_BROWSER_TESTS=1` makes a missing browser a failure).
+//! Screenshots go to `target/lab-screenshots/class-*.png`.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use fantoccini::actions::{InputSource, MOUSE_BUTTON_LEFT, MouseActions, PointerAction};
+use fantoccini::{Client, ClientBuilder, Locator};
+use serde_json::{Value, json};
+use std::path::PathBuf;
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+const CHROMIUM: &str = "/usr/bin/chromium";
+const CHROMEDRIVER: &str = "/usr/bin/chromedriver";
+/// Whole test, including browser start-up.
+const DEADLINE: Duration = Duration::from_secs(420);
+
+type R<T> = Result<T, String>;
+
+macro_rules! ensure {
+    ($cond:expr, $($msg:tt)+) => {
+        let ok: bool = $cond;
+        if !ok {
+            return Err(format!($($msg)+));
+        }
+    };
+}
+
+/// Run when `SCAENA_BROWSER_TESTS=1` (then a missing browser is a failure),
+/// or when it is unset and Chromium and ChromeDriver are installed; skip when
+/// it is `0` or the browser is missing.
+fn enabled() -> bool {
+    match std::env::var("SCAENA_BROWSER_TESTS").as_deref() {
+        Ok("1") => true,
+        Ok(_) => false,
+        Err(_) => {
+            std::path::Path::new(CHROMIUM).exists() && std::path::Path::new(CHROMEDRIVER).exists()
+        }
+    }
+}
+
+fn free_port() -> u16 {
+    std::net::TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port()
+}
+
+fn screenshot_dir() -> PathBuf {
+    let target = std::env::var_os("CARGO_TARGET_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../target"));
+    let d = target.join("lab-screenshots");
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// chromedriver in a process group of its own; dropping it kills the group
+/// (chromedriver and any browser it started).
+struct Driver {
+    child: Child,
+    port: u16,
+}
+
+impl Driver {
+    fn start() -> Driver {
+        use std::os::unix::process::CommandExt;
+        let port = free_port();
+        let child = Command::new(CHROMEDRIVER)
+            .arg(format!("--port={port}"))
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .process_group(0)
+            .spawn()
+            .unwrap_or_else(|e| panic!("cannot start {CHROMEDRIVER}: {e}"));
+        let d = Driver { child, port };
+        let t0 = Instant::now();
+        let http = reqwest::blocking::Client::builder()
+            .timeout(Duration::from_secs(2))
+            .build()
+            .unwrap();
+        loop {
+            let ok = http
+                .get(format!("http://127.0.0.1:{port}/status"))
+                .send()
+                .ok()
+                .and_then(|r| r.json::<Value>().ok())
+                .is_some_and(|v| v["value"]["ready"] == json!(true));
+            if ok {
+                break;
+            }
+            assert!(
+                t0.elapsed() < Duration::from_secs(20),
+                "chromedriver did not become ready"
+            );
+            std::thread::sleep(Duration::from_millis(100));
+        }
+        d
+    }
+}
+
+impl Drop for Driver {
+    fn drop(&mut self) {
+        // Ask chromedriver to quit (it closes its browsers), then make sure
+        // nothing of the group is left.
+        let pid = self.child.id();
+        let _ = Command::new("kill")
+            .args(["-TERM", &pid.to_string()])
+            .status();
+        let t0 = Instant::now();
+        while t0.elapsed() < Duration::from_secs(3) && matches!(self.child.try_wait(), Ok(None)) {
+            std::thread::sleep(Duration::from_millis(50));
+        }
+        let _ = Command::new("kill")
+            .args(["-KILL", "--", &format!("-{pid}")])
+            .status();
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+async fn connect(driver: &Driver, profile: &std::path::Path) -> Client {
+    let mut caps = serde_json::Map::new();
+    caps.insert(
+        "goog:chromeOptions".into(),
+        json!({
+            "binary": CHROMIUM,
+            "args": [
+                "--headless=new", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
+                "--disable-component-update", "--disable-sync", "--no-first-run", "--disable-dev-shm-usage",
+                "--window-size=1280,720", "--force-device-scale-factor=1",
+                format!("--user-data-dir={}", profile.display()),
+            ],
+        }),
+    );
+    ClientBuilder::new(hyper_util::client::legacy::connect::HttpConnector::new())
+        .capabilities(caps)
+        .connect(&format!("http://127.0.0.1:{}", driver.port))
+        .await
+        .expect("cannot open a chromedriver session")
+}
+
+async fn js(c: &Client, script: &str) -> R<Value> {
+    c.execute(script, vec![])
+        .await
+        .map_err(|e| format!("script failed: {e}\n{script}"))
+}
+
+/// Wait until the page has rendered the latest scene.
+async fn idle(c: &Client) -> R<()> {
+    let v = c
+        .execute_async(
+            "const done = arguments[0]; window.scaenaLab.whenIdle().then(done);",
+            vec![],
+        )
+        .await
+        .map_err(|e| e.to_string())?;
+    ensure!(v == json!(true), "the page did not finish rendering");
+    Ok(())
+}
+
+async fn wait_ready(c: &Client) -> R<()> {
+    let t0 = Instant::now();
+    loop {
+        if js(c, "return !!(window.scaenaLab && window.scaenaLab.ready)").await? == json!(true) {
+            return Ok(());
+        }
+        ensure!(
+            t0.elapsed() < Duration::from_secs(30),
+            "the Lab page did not become ready"
+        );
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    }
+}
+
+async fn shot(c: &Client, name: &str) -> R<()> {
+    let png = c.screenshot().await.map_err(|e| e.to_string())?;
+    let p = screenshot_dir().join(name);
+    std::fs::write(&p, png).map_err(|e| e.to_string())?;
+    println!("screenshot: {}", p.display());
+    Ok(())
+}
+
+/// `window.scaenaLab` expression → JSON.
+async fn lab(c: &Client, expr: &str) -> R<Value> {
+    js(c, &format!("const lab = window.scaenaLab; return {expr}")).await
+}
+
+async fn num(c: &Client, expr: &str) -> R<f64> {
+    let v = lab(c, expr).await?;
+    v.as_f64()
+        .ok_or_else(|| format!("{expr} is not a number: {v}"))
+}
+
+/// Set the viewport (not the window) to `w` × `h` CSS pixels.
+async fn viewport(c: &Client, w: u32, h: u32) -> R<()> {
+    c.set_window_size(w, h).await.map_err(|e| e.to_string())?;
+    let inner = js(c, "return [innerWidth, innerHeight]").await?;
+    let (iw, ih) = (
+        inner[0].as_u64().unwrap_or(0) as u32,
+        inner[1].as_u64().unwrap_or(0) as u32,
+    );
+    c.set_window_size(2 * w - iw, 2 * h - ih)
+        .await
+        .map_err(|e| e.to_string())?;
+    tokio::time::sleep(Duration::from_millis(300)).await;
+    let inner = js(c, "return [innerWidth, innerHeight]").await?;
+    ensure!(inner == json!([w, h]), "viewport {inner}, wanted {w} × {h}");
+    Ok(())
+}
+
+/// Client coordinates of the world point (h, v) in a stage view.
+async fn view_point(c: &Client, view: &str, h: f64, v: f64) -> R<(f64, f64)> {
+    let p = lab(c, &format!("lab.views.{view}.clientOf([{h}, {v}])")).await?;
+    Ok((p[0].as_f64().ok_or("x")?, p[1].as_f64().ok_or("y")?))
+}
+
+fn mouse() -> MouseActions {
+    MouseActions::new("mouse".into())
+}
+fn to(m: MouseActions, p: (f64, f64), ms: u64) -> MouseActions {
+    m.then(PointerAction::MoveTo {
+        duration: Some(Duration::from_millis(ms)),
+        x: p.0.round(),
+        y: p.1.round(),
+    })
+}
+
+/// Press at `from` and move in `steps` steps to `dest`, keeping the button down.
+async fn press_and_move(c: &Client, from: (f64, f64), dest: (f64, f64), steps: usize) -> R<()> {
+    let mut m = to(mouse(), from, 0).then(PointerAction::Down {
+        button: MOUSE_BUTTON_LEFT,
+    });
+    for i in 1..=steps {
+        let t = i as f64 / steps as f64;
+        m = to(
+            m,
+            (
+                from.0 + (dest.0 - from.0) * t,
+                from.1 + (dest.1 - from.1) * t,
+            ),
+            16,
+        );
+    }
+    c.perform_actions(m).await.map_err(|e| e.to_string())
+}
+
+async fn release(c: &Client) -> R<()> {
+    c.perform_actions(mouse().then(PointerAction::Up {
+        button: MOUSE_BUTTON_LEFT,
+    }))
+    .await
+    .map_err(|e| e.to_string())?;
+    c.release_actions().await.map_err(|e| e.to_string())
+}
+
+async fn drag(c: &Client, from: (f64, f64), dest: (f64, f64)) -> R<()> {
+    press_and_move(c, from, dest, 12).await?;
+    release(c).await
+}
+
+async fn click_at(c: &Client, p: (f64, f64)) -> R<()> {
+    let m = to(mouse(), p, 0)
+        .then(PointerAction::Down {
+            button: MOUSE_BUTTON_LEFT,
+        })
+        .then(PointerAction::Up {
+            button: MOUSE_BUTTON_LEFT,
+        });
+    c.perform_actions(m).await.map_err(|e| e.to_string())?;
+    c.release_actions().await.map_err(|e| e.to_string())
+}
+
+/// Open preset `name` by choosing it (answering the page's question when it asks).
+async fn open_preset(c: &Client, name: &str) -> R<()> {
+    js(c, &format!("const e = document.getElementById('preset'); e.value = '{name}'; e.dispatchEvent(new Event('change', {{bubbles: true}})); return 1")).await?;
+    tokio::time::sleep(Duration::from_millis(80)).await;
+    js(c, "const d = document.getElementById('confirm'); if (d.open) document.getElementById('confirm-ok').click(); return 1").await?;
+    let t0 = Instant::now();
+    while lab(c, "lab.scene.name").await? != json!(name) {
+        ensure!(
+            t0.elapsed() < Duration::from_secs(10),
+            "preset {name} did not open"
+        );
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
+    idle(c).await
+}
+
+/// The boxes of the elements named by CSS selectors that are not wholly inside the viewport.
+async fn outside(c: &Client, selectors: &[&str]) -> R<Vec<String>> {
+    let v = js(
+        c,
+        &format!(
+            "return {}.flatMap(s => {{ const e = document.querySelector(s); if (!e) return [s + ': missing'];
+               const r = e.getBoundingClientRect();
+               const ok = r.width > 20 && r.height > 20 && r.left >= -1 && r.top >= -1 && r.right <= innerWidth + 1 && r.bottom <= innerHeight + 1;
+               return ok ? [] : [`${{s}}: ${{Math.round(r.left)}},${{Math.round(r.top)}} – ${{Math.round(r.right)}},${{Math.round(r.bottom)}} in ${{innerWidth}} × ${{innerHeight}}`]; }})",
+            serde_json::to_string(selectors).unwrap()
+        ),
+    )
+    .await?;
+    Ok(v.as_array()
+        .map(|a| {
+            a.iter()
+                .filter_map(|x| x.as_str().map(String::from))
+                .collect()
+        })
+        .unwrap_or_default())
+}
+
+const ONE_SCREEN: &[&str] = &[
+    "#wall-canvas",
+    "#plan",
+    "#side",
+    "#verdicts .verdict:first-child",
+    "#verdicts .verdict:last-child",
+];
+
+/// 17.1: the image, both stage views and the verdicts in one 1280 × 720 screen, also during a drag.
+async fn one_screen(c: &Client) -> R<()> {
+    viewport(c, 1280, 720).await?;
+    open_preset(c, "note-b").await?;
+    let out = outside(c, ONE_SCREEN).await?;
+    ensure!(out.is_empty(), "not in the 1280 × 720 screen: {out:?}");
+    let from = view_point(c, "plan", -1.5, 0.5).await?;
+    let dest = view_point(c, "plan", 0.5, 0.5).await?;
+    press_and_move(c, from, dest, 10).await?;
+    let out = outside(c, ONE_SCREEN).await?;
+    shot(c, "class-01-drag-1280x720.png").await?;
+    release(c).await?;
+    ensure!(out.is_empty(), "during a drag, not in the screen: {out:?}");
+    // the inspector beside the stage shows the dragged light, with numeric fields
+    let insp = js(c, "const card = document.querySelector('.inspector .card.selected'); const r = card.getBoundingClientRect(); return [card.dataset.item, r.top < innerHeight, r.left > document.getElementById('plan').getBoundingClientRect().right, card.querySelectorAll('input[type=number]').length]").await?;
+    ensure!(
+        insp[0] == json!("s0")
+            && insp[1] == json!(true)
+            && insp[2] == json!(true)
+            && insp[3].as_u64().unwrap_or(0) >= 5,
+        "inspector: {insp}"
+    );
+    // 900 px wide: the image stays in view during a plan drag
+    viewport(c, 900, 720).await?;
+    let from = view_point(c, "plan", 0.5, 0.5).await?;
+    let dest = view_point(c, "plan", -1.5, 0.5).await?;
+    press_and_move(c, from, dest, 10).await?;
+    let out = outside(c, &["#wall-canvas", "#plan"]).await?;
+    shot(c, "class-02-drag-900.png").await?;
+    release(c).await?;
+    ensure!(out.is_empty(), "at 900 px, during a drag: {out:?}");
+    viewport(c, 1280, 720).await?;
+    idle(c).await
+}
+
+/// 17.2: a drag past the edge stays at the edge; the camera does not move; zoom and fit.
+async fn drags_stay_put(c: &Client) -> R<()> {
+    open_preset(c, "note-b").await?;
+    let cam0 = lab(c, "JSON.stringify(lab.views.plan.cam)").await?;
+    let from = view_point(c, "plan", -1.5, 0.5).await?;
+    let rect = js(c, "const r = document.getElementById('plan').getBoundingClientRect(); return [r.left, r.right]").await?;
+    // 200 px past the plan's right edge, moving horizontally only
+    let dest = ((rect[1].as_f64().unwrap() + 200.0f64).min(1270.0), from.1);
+    drag(c, from, dest).await?;
+    idle(c).await?;
+    let p = lab(c, "lab.scene.source[0].position_m").await?;
+    let vis = lab(c, "lab.views.plan.visible()").await?;
+    let x = p[0].as_f64().unwrap();
+    println!(
+        "key dragged past the right edge: {p}, plan shows x {} … {}",
+        vis["h0"], vis["h1"]
+    );
+    ensure!(
+        x < -1.5 && x >= vis["h0"].as_f64().unwrap() - 1e-9,
+        "the key ran away: {p} (view {vis})"
+    );
+    ensure!(
+        p[2] == json!(0.5),
+        "z moved though the pointer moved only horizontally: {p}"
+    );
+    ensure!(
+        lab(c, "JSON.stringify(lab.views.plan.cam)").await? == cam0,
+        "the view changed during the drag"
+    );
+    // followspot: the whole scene fits when it loads (the spot is at z = −12 m)
+    open_preset(c, "followspot").await?;
+    let out = js(c, "const s = window.scaenaLab.scene; const v = window.scaenaLab.views; return s.source.flatMap(q => ['plan', 'side'].map(k => { const vis = v[k].visible(); const [h, w] = v[k].hv(q.position_m); return h >= vis.h0 && h <= vis.h1 && w >= vis.v0 && w <= vis.v1; }))").await?;
+    ensure!(
+        out.as_array()
+            .is_some_and(|a| a.iter().all(|x| x == &json!(true))),
+        "followspot's lights are not all in view: {out}"
+    );
+    shot(c, "class-03-followspot-fit.png").await?;
+    // zoom buttons and fit
+    let s0 = num(c, "lab.views.plan.cam.s").await?;
+    js(
+        c,
+        "document.querySelector('[data-zoom=plan][data-by=\"1.25\"]').click(); return 1",
+    )
+    .await?;
+    let s1 = num(c, "lab.views.plan.cam.s").await?;
+    ensure!((s1 / s0 - 1.25).abs() < 1e-6, "zoom in: {s0} → {s1}");
+    js(
+        c,
+        "document.querySelector('[data-zoom=plan][data-by=fit]').click(); return 1",
+    )
+    .await?;
+    ensure!(
+        (num(c, "lab.views.plan.cam.s").await? - s0).abs() < 1e-6,
+        "fit did not restore the view"
+    );
+    // snapping to 0.1 m
+    open_preset(c, "note-b").await?;
+    js(c, "document.getElementById('snap').click(); return 1").await?;
+    let from = view_point(c, "plan", -1.5, 0.5).await?;
+    let dest = view_point(c, "plan", -0.737, 1.263).await?;
+    drag(c, from, dest).await?;
+    idle(c).await?;
+    js(c, "document.getElementById('snap').click(); return 1").await?;
+    let p = lab(c, "lab.scene.source[0].position_m").await?;
+    let on_grid = |v: &Value| {
+        v.as_f64()
+            .is_some_and(|x| ((x * 10.0).round() - x * 10.0).abs() < 1e-9)
+    };
+    ensure!(
+        on_grid(&p[0]) && on_grid(&p[2]),
+        "snapped drag ended off the 0.1 m grid: {p}"
+    );
+    Ok(())
+}
+
+/// 17.3: undo and redo, a drag is one step, reset asks and is undoable, the edited marker, Back.
+async fn nothing_lost(c: &Client) -> R<()> {
+    open_preset(c, "note-b").await?;
+    let loaded = lab(c, "JSON.stringify(lab.scene)").await?;
+    ensure!(
+        lab(c, "document.getElementById('edited').hidden").await? == json!(true),
+        "edited right after loading"
+    );
+    let steps0 = num(c, "lab.history.steps.length").await?;
+    let from = view_point(c, "plan", -1.5, 0.5).await?;
+    let dest = view_point(c, "plan", 1.0, 1.5).await?;
+    drag(c, from, dest).await?;
+    idle(c).await?;
+    let dragged = lab(c, "JSON.stringify(lab.scene)").await?;
+    ensure!(dragged != loaded, "the drag changed nothing");
+    ensure!(
+        num(c, "lab.history.steps.length").await? == steps0 + 1.0,
+        "a drag is not one step"
+    );
+    ensure!(
+        lab(c, "document.getElementById('edited').hidden").await? == json!(false),
+        "no edited marker after a drag"
+    );
+    // Ctrl+Z restores the exact scene, Ctrl+Shift+Z (and Ctrl+Y) redoes
+    js(c, "document.body.dispatchEvent(new KeyboardEvent('keydown', {key: 'z', ctrlKey: true, bubbles: true})); return 1").await?;
+    idle(c).await?;
+    ensure!(
+        lab(c, "JSON.stringify(lab.scene)").await? == loaded,
+        "undo after a drag did not restore the scene"
+    );
+    js(c, "document.body.dispatchEvent(new KeyboardEvent('keydown', {key: 'Z', ctrlKey: true, shiftKey: true, bubbles: true})); return 1").await?;
+    idle(c).await?;
+    ensure!(
+        lab(c, "JSON.stringify(lab.scene)").await? == dragged,
+        "redo did not bring the drag back"
+    );
+    // reset asks first; "keep editing" keeps the scene; "go ahead" resets; undo brings the edits back
+    js(c, "document.getElementById('reset').click(); return 1").await?;
+    tokio::time::sleep(Duration::from_millis(100)).await;
+    ensure!(
+        js(c, "return document.getElementById('confirm').open").await? == json!(true),
+        "reset did not ask"
+    );
+    shot(c, "class-04-reset-asks.png").await?;
+    js(
+        c,
+        "document.getElementById('confirm-cancel').click(); return 1",
+    )
+    .await?;
+    tokio::time::sleep(Duration::from_millis(100)).await;
+    ensure!(
+        lab(c, "JSON.stringify(lab.scene)").await? == dragged,
+        "cancelled reset changed the scene"
+    );
+    js(c, "document.getElementById('reset').click(); return 1").await?;
+    tokio::time::sleep(Duration::from_millis(100)).await;
+    js(c, "document.getElementById('confirm-ok').click(); return 1").await?;
+    idle(c).await?;
+    ensure!(
+        lab(c, "JSON.stringify(lab.scene)").await? == loaded,
+        "reset did not reset"
+    );
+    js(c, "document.getElementById('undo').click(); return 1").await?;
+    idle(c).await?;
+    ensure!(
+        lab(c, "JSON.stringify(lab.scene)").await? == dragged,
+        "undo after a reset did not restore the edited scene"
+    );
+    // at least 100 steps
+    let edited_before = lab(c, "JSON.stringify(lab.scene)").await?;
+    js(c, "const l = window.scaenaLab; for (let k = 0; k < 120; k++) { l.scene.source[1].position_m[0] = 1 + k / 100; l.history.commit(l.scene, 'test'); } return 1").await?;
+    ensure!(
+        num(c, "lab.history.steps.length").await? >= 100.0,
+        "fewer than 100 steps kept"
+    );
+    for _ in 0..120 {
+        js(c, "window.scaenaLab.undo(); return 1").await?;
+    }
+    idle(c).await?;
+    ensure!(
+        lab(c, "JSON.stringify(lab.scene)").await? == edited_before,
+        "120 undos did not go back over 120 steps"
+    );
+    // the URL holds the scene with one browser-history entry per opened scene, not per move
+    let len0 = num(c, "history.length").await?;
+    let from = view_point(c, "plan", 1.5, 0.8).await?;
+    let dest = view_point(c, "plan", 2.0, 1.0).await?;
+    drag(c, from, dest).await?;
+    idle(c).await?;
+    tokio::time::sleep(Duration::from_millis(400)).await;
+    ensure!(
+        num(c, "history.length").await? == len0,
+        "a drag pushed browser-history entries"
+    );
+    let edited = lab(c, "JSON.stringify(lab.scene)").await?;
+    open_preset(c, "note-a").await?;
+    c.back().await.map_err(|e| e.to_string())?;
+    let t0 = Instant::now();
+    while lab(c, "JSON.stringify(lab.scene)").await? != edited {
+        ensure!(
+            t0.elapsed() < Duration::from_secs(10),
+            "Back did not bring the edited scene back"
+        );
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    }
+    idle(c).await
+}
+
+/// 17.4: stacked items can each be picked and dragged.
+async fn picking(c: &Client) -> R<()> {
+    // cross-light: both aim points at the same spot
+    open_preset(c, "cross-light").await?;
+    js(c, "window.scaenaLab.select(null); return 1").await?;
+    let a = lab(c, "lab.scene.source.map(s => s.aim_at_m)").await?;
+    ensure!(a[0] == a[1], "cross-light's aims no longer coincide: {a}");
+    let (ax, az) = (a[0][0].as_f64().unwrap(), a[0][2].as_f64().unwrap());
+    let p = view_point(c, "plan", ax, az).await?;
+    // hover: the item a press would take is highlighted with its name
+    c.perform_actions(to(mouse(), p, 0))
+        .await
+        .map_err(|e| e.to_string())?;
+    let tip = js(
+        c,
+        "return document.querySelector('#plan .hover-tip').textContent",
+    )
+    .await?;
+    ensure!(
+        tip.as_str()
+            .is_some_and(|t| t.contains("aim of") && t.contains("click again")),
+        "hover label: {tip}"
+    );
+    shot(c, "class-05-hover-stacked.png").await?;
+    click_at(c, p).await?;
+    let first = lab(c, "lab.selected").await?;
+    click_at(c, p).await?;
+    let second = lab(c, "lab.selected").await?;
+    ensure!(
+        first["type"] == json!("aim")
+            && second["type"] == json!("aim")
+            && first["index"] != second["index"],
+        "clicking again did not cycle: {first} then {second}"
+    );
+    let k = second["index"].as_u64().unwrap();
+    drag(c, p, view_point(c, "plan", ax - 1.0, az).await?).await?;
+    idle(c).await?;
+    let a = lab(c, "lab.scene.source.map(s => s.aim_at_m)").await?;
+    ensure!(
+        (a[k as usize][0].as_f64().unwrap() - (ax - 1.0)).abs() < 0.05
+            && a[1 - k as usize][0].as_f64() == Some(ax),
+        "the second aim did not move alone: {a}"
+    );
+    // note-c: red and green coincide in the side view; pick green from the list, drag it
+    open_preset(c, "note-c").await?;
+    let s = lab(c, "lab.scene.source.map(s => s.position_m)").await?;
+    ensure!(
+        s[0][1] == s[1][1] && s[0][2] == s[1][2],
+        "note-c: red and green no longer coincide in the side view: {s}"
+    );
+    js(
+        c,
+        "document.querySelector('[data-select=\"s1\"]').click(); return 1",
+    )
+    .await?;
+    let (z, y) = (s[1][2].as_f64().unwrap(), s[1][1].as_f64().unwrap());
+    drag(
+        c,
+        view_point(c, "side", z, y).await?,
+        view_point(c, "side", z, y - 1.0).await?,
+    )
+    .await?;
+    idle(c).await?;
+    let s2 = lab(c, "lab.scene.source.map(s => s.position_m)").await?;
+    ensure!(
+        s2[0] == s[0] && (s2[1][1].as_f64().unwrap() - (y - 1.0)).abs() < 0.05,
+        "dragging green moved the wrong light: {s} → {s2}"
+    );
+    // followspot: the singer's body under the spot's aim: click again takes the body
+    open_preset(c, "followspot").await?;
+    js(c, "window.scaenaLab.select(null); return 1").await?;
+    let o = lab(c, "lab.scene.occluder[0].position_m").await?;
+    let (ox, oz) = (o[0].as_f64().unwrap(), o[2].as_f64().unwrap());
+    let hits = lab(c, &format!("lab.views.plan.itemsAt(...(() => {{ const [x, y] = lab.views.plan.toSvg([{ox}, {oz}]); return [x, y]; }})()).map(h => h.key)")).await?;
+    println!("followspot, items at the singer: {hits}");
+    let p = view_point(c, "plan", ox, oz).await?;
+    let n = hits.as_array().map_or(0, Vec::len);
+    for _ in 0..n {
+        if lab(c, "lab.selected && lab.selected.type").await? == json!("occluder") {
+            break;
+        }
+        click_at(c, p).await?;
+    }
+    ensure!(
+        lab(c, "lab.selected && lab.selected.type").await? == json!("occluder"),
+        "the singer cannot be picked: {hits}"
+    );
+    let aim0 = lab(
+        c,
+        "JSON.stringify(lab.scene.source.map(s => s.aim_at_m || null))",
+    )
+    .await?;
+    drag(c, p, view_point(c, "plan", ox - 0.8, oz).await?).await?;
+    idle(c).await?;
+    let o2 = lab(c, "lab.scene.occluder[0].position_m").await?;
+    ensure!(
+        (o2[0].as_f64().unwrap() - (ox - 0.8)).abs() < 0.05,
+        "the singer did not move: {o2}"
+    );
+    ensure!(
+        lab(
+            c,
+            "JSON.stringify(lab.scene.source.map(s => s.aim_at_m || null))"
+        )
+        .await?
+            == aim0,
+        "dragging the singer moved an aim"
+    );
+    Ok(())
+}
+
+/// 17.5: reasons in plain words, tooltips, help, "what to try".
+async fn reasons(c: &Client) -> R<()> {
+    open_preset(c, "note-a").await?;
+    let t = js(c, "return document.getElementById('verdicts').textContent").await?;
+    let t = t.as_str().unwrap_or("");
+    ensure!(
+        t.contains("shadows ≥ 1") && t.contains("White light"),
+        "note-a's note-v0.1 reasons: {t}"
+    );
+    ensure!(
+        js(
+            c,
+            "return document.querySelectorAll('#verdicts .help-mark[title]').length"
+        )
+        .await?
+        .as_u64()
+        .unwrap_or(0)
+            >= 2,
+        "no tooltips on the verdicts"
+    );
+    js(
+        c,
+        "document.getElementById('help-button').click(); return 1",
+    )
+    .await?;
+    let help = js(c, "return document.getElementById('help').open && document.getElementById('help-list').textContent").await?;
+    ensure!(
+        help.as_str().is_some_and(|h| [
+            "U0",
+            "ε",
+            "sub-sources",
+            "penumbra",
+            "Reinhard",
+            "note-v0.1",
+            "physical"
+        ]
+        .iter()
+        .all(|w| h.contains(w))),
+        "help panel: {help}"
+    );
+    shot(c, "class-06-help.png").await?;
+    js(c, "document.getElementById('help').close(); return 1").await?;
+    for p in scaena::presets::PRESETS {
+        open_preset(c, p.name).await?;
+        let t = js(c, "return document.getElementById('try').textContent").await?;
+        ensure!(
+            t.as_str()
+                .is_some_and(|s| s.starts_with("Try:") && s.len() > 30),
+            "{}: what to try: {t}",
+            p.name
+        );
+    }
+    let t = js(c, "return document.getElementById('try').textContent").await?;
+    println!("cross-light, what to try: {t}");
+    open_preset(c, "note-c").await?;
+    let t = js(c, "return document.getElementById('try').textContent").await?;
+    ensure!(
+        t.as_str()
+            .is_some_and(|s| s.contains("lower") && s.contains("floor")),
+        "note-c: {t}"
+    );
+    Ok(())
+}
+
+/// 17.6: a bad value is marked at its field with its message; one set of limits; warnings.
+async fn field_feedback(c: &Client) -> R<()> {
+    open_preset(c, "note-b").await?;
+    js(
+        c,
+        "document.querySelector('[data-select=\"s0\"]').click(); return 1",
+    )
+    .await?;
+    let set = |f: &str, v: &str| {
+        format!(
+            "const e = document.querySelector('[data-item=\"s0\"] [data-f=\"{f}\"]'); e.value = '{v}'; e.dispatchEvent(new Event('input', {{bubbles: true}})); return 1"
+        )
+    };
+    // the message sits right below its field, inside the inspector
+    let at_field = "const m = document.querySelector('.field-msg.error'); if (!m) return null; const i = m.previousInput; const a = i.getBoundingClientRect(), b = m.getBoundingClientRect(); return [m.textContent, i.dataset.f, i.getAttribute('aria-invalid'), b.top - a.bottom, b.top < innerHeight, !!m.closest('.inspector')]";
+    let cap = num(c, "lab.limits.max_subsources").await?;
+    for n in ["5000", "2000"] {
+        js(c, &set("subsources", n)).await?;
+        idle(c).await?;
+        let m = js(c, at_field).await?;
+        println!("sub-sources {n}: {m}");
+        ensure!(
+            m[0].as_str()
+                .is_some_and(|t| t.contains(&format!("1 to {cap}")))
+                && m[1] == json!("subsources")
+                && m[2] == json!("true")
+                && m[3].as_f64().is_some_and(|d| (-2.0..40.0).contains(&d))
+                && m[4] == json!(true)
+                && m[5] == json!(true),
+            "sub-sources {n}: {m}"
+        );
+    }
+    ensure!(
+        num(c, "lab.scene.source[0].subsources").await? == 16.0,
+        "a refused value reached the scene"
+    );
+    let max = js(
+        c,
+        "return document.querySelector('[data-item=\"s0\"] [data-f=\"subsources\"]').max",
+    )
+    .await?;
+    ensure!(
+        max == json!(format!("{cap}")),
+        "the field's max {max} is not the server's {cap}"
+    );
+    js(c, &set("subsources", "16")).await?;
+    // a negative intensity is refused by the library, at the field
+    js(c, &set("intensity", "-3")).await?;
+    idle(c).await?;
+    let m = js(c, at_field).await?;
+    println!("intensity -3: {m}");
+    ensure!(
+        m[1] == json!("intensity") && m[0].as_str().is_some_and(|t| t.contains("between 0")),
+        "negative intensity: {m}"
+    );
+    shot(c, "class-07-field-error.png").await?;
+    js(c, &set("intensity", "8")).await?;
+    idle(c).await?;
+    ensure!(
+        js(
+            c,
+            "return document.querySelectorAll('.field-msg.error').length"
+        )
+        .await?
+            == json!(0),
+        "the message stayed after the fix"
+    );
+    // behind the wall: accepted, with a visible warning
+    js(c, &set("z", "6")).await?;
+    idle(c).await?;
+    let w = js(c, "const m = document.querySelector('.field-msg.warning'); return m && [m.textContent, m.getBoundingClientRect().top < innerHeight]").await?;
+    ensure!(
+        w[0].as_str().is_some_and(|t| t.contains("behind")) && w[1] == json!(true),
+        "no warning for a light behind the wall: {w}"
+    );
+    ensure!(
+        lab(c, "lab.lastError").await? == json!(null),
+        "a light behind the wall was refused"
+    );
+    shot(c, "class-08-behind-wall.png").await?;
+    js(c, &set("z", "0.5")).await?;
+    idle(c).await
+}
+
+/// 17.7: exports of what is seen: view PNG, figure SVG/PNG, report Markdown/HTML.
+async fn exports(c: &Client) -> R<()> {
+    open_preset(c, "note-b").await?;
+    js(c, "const e = document.getElementById('view-mode'); e.value = 'illuminance'; e.dispatchEvent(new Event('change')); return 1").await?;
+    let v = c
+        .execute_async(
+            "const done = arguments[0]; const x = window.scaenaLab.exports; (async () => {
+               const png = await x.viewPng('test'); const svg = await x.figure('svg'); const md = await x.figure('md'); const html = await x.figure('html');
+               const text = typeof svg === 'string' ? svg : await svg.text();
+               const fig = await x.svgToPng(text, 1);
+               done([png.type, png.size, text.startsWith('<svg') && text.includes('Plan'), md.includes('# SCAENA'), html.includes('<svg'), fig.size]);
+             })().catch(e => done(String(e)));",
+            vec![],
+        )
+        .await
+        .map_err(|e| e.to_string())?;
+    println!("exports: {v}");
+    ensure!(
+        v[0] == json!("image/png")
+            && v[1].as_u64().unwrap_or(0) > 5000
+            && v[2] == json!(true)
+            && v[3] == json!(true)
+            && v[4] == json!(true)
+            && v[5].as_u64().unwrap_or(0) > 5000,
+        "exports: {v}"
+    );
+    js(c, "const e = document.getElementById('view-mode'); e.value = 'colour'; e.dispatchEvent(new Event('change')); return 1").await?;
+    Ok(())
+}
+
+/// 17.8: readable views: the scale excludes a hot spot, controls only where they act, status messages over the layout.
+async fn readable(c: &Client) -> R<()> {
+    open_preset(c, "note-a-floor").await?;
+    let shown = |id: &str| format!("!document.getElementById('{id}').hidden");
+    js(c, "const e = document.getElementById('view-mode'); e.value = 'colour'; e.dispatchEvent(new Event('change')); return 1").await?;
+    ensure!(
+        js(
+            c,
+            &format!(
+                "return [{}, {}]",
+                shown("exposure-wrap"),
+                shown("lock-wrap")
+            )
+        )
+        .await?
+            == json!([true, false]),
+        "colour view controls"
+    );
+    js(c, "const e = document.getElementById('view-mode'); e.value = 'illuminance'; e.dispatchEvent(new Event('change')); return 1").await?;
+    ensure!(
+        js(
+            c,
+            &format!(
+                "return [{}, {}]",
+                shown("exposure-wrap"),
+                shown("lock-wrap")
+            )
+        )
+        .await?
+            == json!([false, true]),
+        "false-colour view controls"
+    );
+    let m0 = lab(c, "document.getElementById('legend').textContent").await?;
+    js(c, "const e = document.getElementById('range-mode'); e.value = 'p95'; e.dispatchEvent(new Event('change')); return 1").await?;
+    let m1 = lab(c, "document.getElementById('legend').textContent").await?;
+    println!("scale: {m0}\n  → {m1}");
+    ensure!(
+        m1.as_str().is_some_and(|t| t.contains("top colour")),
+        "the 95th percentile left no values above the scale: {m1}"
+    );
+    ensure!(
+        !m1.as_str().unwrap_or("").contains("rel.."),
+        "doubled unit: {m1}"
+    );
+    shot(c, "class-09-percentile-scale.png").await?;
+    js(c, "const e = document.getElementById('range-mode'); e.value = 'max'; e.dispatchEvent(new Event('change')); return 1").await?;
+    js(c, "const e = document.getElementById('view-mode'); e.value = 'colour'; e.dispatchEvent(new Event('change')); return 1").await?;
+    // a status message does not move the layout
+    let y0 = num(
+        c,
+        "document.getElementById('plan').getBoundingClientRect().top",
+    )
+    .await?;
+    js(c, "window.scaenaLab.status('A message', 'info'); return 1").await?;
+    ensure!(
+        num(
+            c,
+            "document.getElementById('plan').getBoundingClientRect().top"
+        )
+        .await?
+            == y0,
+        "a status message moved the stage"
+    );
+    Ok(())
+}
+
+/// 17.9: the share of light is luminance-weighted; exported TOML is compact and reads back to the same scene.
+async fn small_things(c: &Client) -> R<()> {
+    open_preset(c, "note-c").await?;
+    let toml = lab(c, "lab.exports.sceneToml(lab.scene)").await?;
+    let toml = toml.as_str().unwrap_or("");
+    println!("note-c as exported TOML ({} lines)", toml.lines().count());
+    ensure!(
+        !toml.contains("epsilon_m2")
+            && !toml.contains("units = \"relative\"")
+            && toml.contains("position_m = ["),
+        "TOML not compact:\n{toml}"
+    );
+    let back = scaena::scene::parse_toml(toml)
+        .map_err(|e| format!("the exported TOML does not read back: {e}\n{toml}"))?;
+    let a =
+        scaena::scene::resolve_scene(&back, &scaena::scene::NoFiles).map_err(|e| e.to_string())?;
+    let orig = scaena::scene::parse_toml(scaena::presets::find("note-c").unwrap().toml).unwrap();
+    let b =
+        scaena::scene::resolve_scene(&orig, &scaena::scene::NoFiles).map_err(|e| e.to_string())?;
+    ensure!(
+        format!("{a:?}") == format!("{b:?}"),
+        "the compact TOML resolves to another scene"
+    );
+    // read-out shares: E-weighted (0.2126 R + 0.7152 G + 0.0722 B), summing to 100 %
+    let canvas = c
+        .find(Locator::Id("wall-canvas"))
+        .await
+        .map_err(|e| e.to_string())?;
+    c.perform_actions(mouse().then(PointerAction::MoveToElement {
+        element: canvas,
+        duration: None,
+        x: 0.0,
+        y: 0.0,
+    }))
+    .await
+    .map_err(|e| e.to_string())?;
+    let shares = js(c, "return [...document.querySelectorAll('#readout tbody tr')].map(r => parseFloat(r.cells[4].textContent)).filter(x => x >= 0)").await?;
+    let sum: f64 = shares
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter_map(Value::as_f64)
+        .sum();
+    ensure!(
+        (sum - 100.0).abs() < 0.5,
+        "shares {shares} do not add up to 100 %"
+    );
+    Ok(())
+}
+
+/// The viewpoint convention: a source at known x appears on the documented side of every view.
+async fn viewpoint(c: &Client) -> R<()> {
+    open_preset(c, "note-a").await?;
+    // a light at stage right (+x), near the wall
+    for (f, v) in [("x", "2.5"), ("y", "1.5"), ("z", "4")] {
+        js(c, &format!("const e = document.querySelector('[data-item=\"s0\"] [data-f=\"{f}\"]'); e.value = '{v}'; e.dispatchEvent(new Event('input', {{bubbles: true}})); return 1")).await?;
+    }
+    idle(c).await?;
+    // plan seen from above: +x to the LEFT of x = 0
+    let (px, _) = view_point(c, "plan", 2.5, 4.0).await?;
+    let (p0, _) = view_point(c, "plan", 0.0, 4.0).await?;
+    let (_, yz5) = view_point(c, "plan", 0.0, 5.0).await?;
+    let (_, yz0) = view_point(c, "plan", 0.0, 0.0).await?;
+    ensure!(
+        px < p0,
+        "plan: x = +2.5 should be left of x = 0 ({px} vs {p0})"
+    );
+    ensure!(
+        yz5 < yz0,
+        "plan: the wall (z = 5) should be above the audience side (z = 0)"
+    );
+    // side view from stage left: +z to the right, y up
+    let (sz4, sy) = view_point(c, "side", 4.0, 1.5).await?;
+    let (sz0, sy0) = view_point(c, "side", 0.0, 0.0).await?;
+    ensure!(sz4 > sz0 && sy < sy0, "side view: z to the right, y up");
+    // the wall as the audience sees it: the bright spot of a light at +x is on the LEFT half of the image
+    let side = js(c, "const s = window.scaenaLab.lastResponse.surfaces[0]; let best = 0, bi = 0; for (let i = 0; i < s.nx * s.ny; i++) { const y = s.rgb[3*i] + s.rgb[3*i+1] + s.rgb[3*i+2]; if (y > best) { best = y; bi = i; } } return [bi % s.nx, s.nx, s.u[0]]").await?;
+    let (col, nx) = (side[0].as_f64().unwrap(), side[1].as_f64().unwrap());
+    ensure!(
+        col < nx / 2.0 && side[2].as_f64() == Some(-1.0),
+        "wall: the light at +x should light the left of the image (column {col} of {nx}): {side}"
+    );
+    // and the read-out at the left edge of the image says x > 0
+    let area = lab(c, "(() => { const r = document.getElementById('wall-canvas').getBoundingClientRect(); return [r.left, r.top, r.width, r.height]; })()").await?;
+    let (l, t, h) = (
+        area[0].as_f64().unwrap(),
+        area[1].as_f64().unwrap(),
+        area[3].as_f64().unwrap(),
+    );
+    c.perform_actions(to(mouse(), (l + 70.0, t + h / 2.0), 0))
+        .await
+        .map_err(|e| e.to_string())?;
+    let r = js(c, "return document.querySelector('#readout b').textContent").await?;
+    println!("read-out near the image's left edge: {r}");
+    let x: f64 = r
+        .as_str()
+        .and_then(|s| s.split_whitespace().nth(2))
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(f64::NAN);
+    ensure!(
+        x > 2.0,
+        "the left of the wall image should be x ≈ +3 (stage right): {r}"
+    );
+    shot(c, "class-10-viewpoint.png").await?;
+    Ok(())
+}
+
+/// Screenshots of every preset at 1280 × 720, 1400 × 900 and 900 px wide.
+async fn every_preset(c: &Client) -> R<()> {
+    for (w, h) in [(1280, 720), (1400, 900), (900, 800)] {
+        viewport(c, w, h).await?;
+        for p in scaena::presets::PRESETS {
+            open_preset(c, p.name).await?;
+            if w == 1280 {
+                let out = outside(c, ONE_SCREEN).await?;
+                ensure!(
+                    out.is_empty(),
+                    "{} at 1280 × 720: not in the screen: {out:?}",
+                    p.name
+                );
+            }
+            shot(c, &format!("class-preset-{}-{w}x{h}.png", p.name)).await?;
+        }
+    }
+    viewport(c, 1280, 720).await
+}
+
+async fn all(c: &Client, url: &str) -> R<()> {
+    c.goto(url).await.map_err(|e| e.to_string())?;
+    wait_ready(c).await?;
+    idle(c).await?;
+    let steps: [(&str, _); 10] = [
+        ("17.1 one screen", 0),
+        ("17.2 drags stay put", 1),
+        ("17.3 nothing lost", 2),
+        ("17.4 picking", 3),
+        ("17.5 reasons", 4),
+        ("17.6 field feedback", 5),
+        ("17.7 exports", 6),
+        ("17.8 readable views", 7),
+        ("17.9 small things", 8),
+        ("viewpoint convention", 9),
+    ];
+    for (name, k) in steps {
+        println!("— {name}");
+        let r = match k {
+            0 => one_screen(c).await,
+            1 => drags_stay_put(c).await,
+            2 => nothing_lost(c).await,
+            3 => picking(c).await,
+            4 => reasons(c).await,
+            5 => field_feedback(c).await,
+            6 => exports(c).await,
+            7 => readable(c).await,
+            8 => small_things(c).await,
+            _ => viewpoint(c).await,
+        };
+        r.map_err(|e| format!("{name}: {e}"))?;
+    }
+    every_preset(c).await?;
+    let errors = lab(c, "lab.jsErrors").await?;
+    ensure!(errors == json!([]), "script errors: {errors}");
+    Ok(())
+}
+
+#[test]
+fn lab_for_a_class_in_headless_chromium() {
+    if !enabled() {
+        println!(
+            "skipping the browser tests: they need {CHROMIUM} and {CHROMEDRIVER}; SCAENA_BROWSER_TESTS=1 makes them mandatory"
+        );
+        return;
+    }
+    let scene = scaena::scene::parse_toml(scaena::presets::find("note-b").unwrap().toml).unwrap();
+    let server = scaena_server::start(scaena_server::ServerConfig {
+        addr: std::net::IpAddr::from([127, 0, 0, 1]),
+        port: 0,
+        initial_scene: scene,
+    })
+    .unwrap();
+    let url = server.url();
+    let driver = Driver::start();
+    let profile = tempfile::tempdir().unwrap();
+    let rt = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+        .unwrap();
+    let outcome = rt.block_on(async {
+        let c = connect(&driver, profile.path()).await;
+        let r = tokio::time::timeout(DEADLINE, all(&c, &url)).await;
+        if r.is_err() || matches!(r, Ok(Err(_))) {
+            let _ = shot(&c, "class-99-failure.png").await;
+        }
+        let _ = tokio::time::timeout(Duration::from_secs(20), c.close()).await;
+        r
+    });
+    drop(driver);
+    server.stop();
+    match outcome {
+        Ok(Ok(())) => {}
+        Ok(Err(e)) => panic!("{e}"),
+        Err(_) => panic!("the browser test took longer than {DEADLINE:?}"),
+    }
+}
