@@ -658,7 +658,7 @@ async fn reasons(c: &Client) -> R<()> {
     let t = js(c, "return document.getElementById('verdicts').textContent").await?;
     let t = t.as_str().unwrap_or("");
     ensure!(
-        t.contains("shadows ≥ 1") && t.contains("White light"),
+        t.contains("shadows ≥ 1") && t.contains("fires on one white light"),
         "note-a's note-v0.1 reasons: {t}"
     );
     ensure!(

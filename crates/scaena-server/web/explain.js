@@ -63,7 +63,8 @@ export function noteReasons(r) {
   }
   const mx = best((s) => s.note_v0_1.mixing_pixels);
   if (fired.has("colour_mixing")) {
-    out.push({ fired: true, text: `“Colour mixing”: ${mx.note_v0_1.mixing_pixels} px have all three channels > ${c.note_mixing_channel_min} (needs ${c.note_mixing_min_pixels}); White light has all three above ${c.note_mixing_channel_min} too, so it fires on white light.` });
+    const lights = r.sources.filter((s) => s.enabled).length;
+    out.push({ fired: true, text: `“Colour mixing”: ${mx.note_v0_1.mixing_pixels} px have all three channels > ${c.note_mixing_channel_min} (needs ${c.note_mixing_min_pixels}); ${lights <= 1 ? `white light has all three above ${c.note_mixing_channel_min}, so the rule fires on one white light.` : "white light passes this too, mixed or not."}` });
   } else {
     out.push({ fired: false, text: `“Colour mixing”: ${mx.note_v0_1.mixing_pixels} px with all channels > ${c.note_mixing_channel_min} (needs ${c.note_mixing_min_pixels}).` });
   }
@@ -100,7 +101,7 @@ export const helpMark = (text) => (text ? `<button type="button" class="help-mar
 export const TRY = {
   "note-a": "Try: drag the point light sideways and watch its one shadow move the other way; make it soft in the inspector and a penumbra appears.",
   "note-b": "Try: drag the key light across the plan; its shadow crosses the wall. Switch a light off and count the shadows again.",
-  "note-c": "Try: as loaded the lights are high and cast no shadow on the wall: lower them in the side view, or add the floor (Surfaces), to see coloured shadows.",
+  "note-c": "Try: as loaded the lights are high and cast no shadow on the wall: lower them in the side view, or add the floor (“+ Floor” in the inspector), to see coloured shadows.",
   "note-a-floor": "Try: choose the floor above the image: the shadow on the floor and on the wall come from the same light; drag the light in the side view.",
   followspot: "Try: drag the spot's aim (⊕) off the singer and watch the beam and field edges; zoom out (wheel or −) to see the spot 12 m away.",
   "cross-light": "Try: the two aim points sit on top of each other: click once for one, again at the same spot for the other, then drag it.",

@@ -290,6 +290,7 @@ function scheduleFrame(now = false) {
     plan.fit(lab.scene);
     side.fit(lab.scene);
     drawStage();
+    syncEdited();
   };
   if (now) { if (frame) cancelAnimationFrame(frame); run(); return; }
   if (!frame) frame = requestAnimationFrame(run);
@@ -304,7 +305,6 @@ function changed({ structure = false, refit = false, push = false } = {}) {
   scheduleHash(push);
   $("scene-name").textContent = lab.scene.name && !lab.presets.some((p) => p.name === lab.scene.name) ? lab.scene.name : "";
   if (!lab.restoring) hist.touch(lab.scene);
-  syncEdited();
   requestRender();
 }
 
@@ -316,13 +316,16 @@ function syncEdited() {
   $("redo").title = `Redo${hist.redoLabel() ? ` ${hist.redoLabel()}` : ""} (Ctrl+Shift+Z or Ctrl+Y)`;
   if (lab.scene) $("edited").hidden = !hist.edited(lab.scene);
 }
-hist.onChange = () => { if (lab.scene) syncEdited(); };
+hist.onChange = () => { if (lab.scene) scheduleFrame(); };
 
 /** Undo (-1) or redo (+1): the scene of that step, the view and the selection kept where they still make sense. */
 function stepHistory(dir) {
   const s = dir < 0 ? hist.undo(lab.scene) : hist.redo(lab.scene);
   if (!s) return;
   const sel = lab.selected;
+  // a field being typed in would keep its old text: let it show the restored value
+  const f = document.activeElement;
+  if (f && f.closest && f.closest(".inspector, .setup") && f.matches("input, select")) f.blur();
   lab.restoring = true;
   lab.scene = s;
   lab.scene.source = lab.scene.source || [];
@@ -495,6 +498,7 @@ function buildCards() {
   $("surfaces").innerHTML = surfaces ? surfaces.map((sf, i) => surfaceCard(sf, i, surfaces.length)).join("")
     : '<fieldset class="card" data-item="f0"><legend>wall <span class="unit">surface</span></legend><p class="muted small">No surfaces given: the scene receives on the note\'s wall (6 × 3 m at z = 5 m, 100 × 50 px). “+ Floor” adds the stage floor.</p></fieldset>';
   buildItemList();
+  helpTitles();
   const vs = $("view-source");
   vs.innerHTML = lab.scene.source.map((s, i) => `<option value="${i}">${esc(s.label || `source ${i + 1}`)}</option>`).join("");
   if (lab.view.source >= lab.scene.source.length) lab.view.source = 0;
@@ -977,6 +981,17 @@ function wireImportExport() {
 
 // ---------------------------------------------------------------- boot
 
+/** Tooltips from the help texts on the controls they explain. */
+function helpTitles() {
+  const put = (sel, text) => document.querySelectorAll(sel).forEach((e) => { if (!e.title) e.title = text; });
+  put('label[for="epsilon"]', HELP.epsilon);
+  put('[data-f="subsources"], label[for$="-sub"]', HELP.subsources);
+  put("#view-mode", HELP.reinhard);
+  put("#exposure-wrap", HELP.exposure);
+  put("#lock-wrap", HELP.lock);
+  put("#range-wrap", HELP.range);
+}
+
 function wireHeader() {
   // choosing a preset opens it (after asking, when there are edits; undo brings them back)
   $("preset").addEventListener("change", async () => {
@@ -997,8 +1012,7 @@ function wireHeader() {
   window.addEventListener("keydown", (ev) => {
     if (!(ev.ctrlKey || ev.metaKey) || ev.altKey) return;
     const k = ev.key.toLowerCase();
-    const inText = ev.target instanceof HTMLInputElement && ["text", "number"].includes(ev.target.type);
-    if (inText && !hist.timer && k === "z") { /* let the field undo its own typing first */ }
+    // the scene's undo, also from a field (typing is committed as a step after a pause)
     if (k === "z" && !ev.shiftKey) { ev.preventDefault(); stepHistory(-1); }
     else if ((k === "z" && ev.shiftKey) || k === "y") { ev.preventDefault(); stepHistory(1); }
   });

@@ -347,16 +347,17 @@ export class StageView {
       if (lab(v)) { const t = el("text", { x: a.x0 - 4, y: y + 4, "text-anchor": "end" }, grid); t.textContent = num(v); }
     }
     const text = (x, y, s, cls, anchor = "start") => { const t = el("text", { x, y, class: cls, "text-anchor": anchor }, g); t.textContent = s; return t; };
+    // stage directions in the margins, clear of the items
     if (this.kind === "plan") {
       text(a.x0 + 2, a.y1 + 26, `← +${hn} (m)`, "axis-label");
       text(a.x0 - 30, a.y0 - 6, `${vn} ↑ (m)`, "axis-label");
-      text(a.x0 + 4, a.y0 + 12, "stage right (+x)", "direction");
-      text(a.x1 - 4, a.y0 + 12, "stage left (−x)", "direction", "end");
-      text((a.x0 + a.x1) / 2, a.y1 - 5, "audience ↓", "direction", "middle");
+      text(a.x0 + 40, a.y0 - 6, "← stage right (+x)", "direction");
+      text(a.x1, a.y0 - 6, "stage left (−x) →", "direction", "end");
+      text((a.x0 + a.x1) / 2 + 20, a.y1 + 26, "audience ↓", "direction", "middle");
     } else {
       text(a.x1, a.y1 + 26, `${hn} (m) →`, "axis-label", "end");
       text(a.x0 - 30, a.y0 - 6, `${vn} ↑ (m)`, "axis-label");
-      text(a.x0 + 4, a.y1 - 5, "← audience", "direction");
+      text(a.x0 + 2, a.y1 + 26, "← audience", "direction");
       const [, y0] = this.toSvg([0, 0]);
       if (y0 > a.y0 && y0 < a.y1) el("line", { x1: a.x0, x2: a.x1, y1: y0, y2: y0, class: "floor-line" }, g);
     }
