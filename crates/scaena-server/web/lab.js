@@ -1045,6 +1045,7 @@ function wireHeader() {
   window.addEventListener("resize", sizeRow);
   $("large-text").addEventListener("change", (e) => {
     document.documentElement.classList.toggle("large", e.target.checked);
+    plan.measure(); side.measure();
     drawStage();
     drawWall();
   });

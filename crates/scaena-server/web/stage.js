@@ -14,7 +14,9 @@
 import { surfaceFrame, surfacesOf, aimDirection, aimHandle, aimable, coneEdges, rayHit, panelOutline, add, scale } from "./scene.js";
 
 const SVG_NS = "http://www.w3.org/2000/svg";
-const MARGIN = { left: 34, right: 8, top: 20, bottom: 30 };
+const MARGIN0 = { left: 34, right: 8, top: 20, bottom: 30 };
+/** Margins of the drawings, scaled with the page's font size ("Large text"). */
+let MARGIN = MARGIN0;
 /** Grid step of snapping (m). */
 export const SNAP_M = 0.1;
 
@@ -202,7 +204,16 @@ export class StageView {
   /** Size of the drawing (CSS pixels = SVG units). */
   measure(r = null) {
     const b = r || this.svg.getBoundingClientRect();
+    const k = (parseFloat(getComputedStyle(document.documentElement).fontSize) || 16) / 16;
+    MARGIN = { left: MARGIN0.left * k, right: MARGIN0.right, top: MARGIN0.top * k, bottom: MARGIN0.bottom * k };
+    const before = this.cam ? this.plotArea() : null;
     this.size = [Math.max(120, b.width), Math.max(90, b.height)];
+    if (before) {
+      // a new size keeps the stage area in view: same centre, scale by the smaller change
+      const a = this.plotArea();
+      const f = Math.min((a.x1 - a.x0) / Math.max(1, before.x1 - before.x0), (a.y1 - a.y0) / Math.max(1, before.y1 - before.y0));
+      if (f > 0 && Number.isFinite(f)) this.cam = { ...this.cam, s: Math.max(2, Math.min(2000, this.cam.s * f)) };
+    }
     this.svg.setAttribute("viewBox", `0 0 ${this.size[0].toFixed(1)} ${this.size[1].toFixed(1)}`);
     this.rect = null;
     this.gridFor = null;
@@ -351,7 +362,7 @@ export class StageView {
     if (this.kind === "plan") {
       text(a.x0 + 2, a.y1 + 26, `← +${hn} (m)`, "axis-label");
       text(a.x0 - 30, a.y0 - 6, `${vn} ↑ (m)`, "axis-label");
-      text(a.x0 + 40, a.y0 - 6, "← stage right (+x)", "direction");
+      text(a.x0 + 1.3 * MARGIN.left, a.y0 - 6, "← stage right (+x)", "direction");
       text(a.x1, a.y0 - 6, "stage left (−x) →", "direction", "end");
       text((a.x0 + a.x1) / 2 + 20, a.y1 + 26, "audience ↓", "direction", "middle");
     } else {
