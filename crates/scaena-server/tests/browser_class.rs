@@ -862,6 +862,11 @@ async fn readable(c: &Client) -> R<()> {
             == json!([false, true]),
         "false-colour view controls"
     );
+    let out = outside(c, ONE_SCREEN).await?;
+    ensure!(
+        out.is_empty(),
+        "false colour at 1280 × 720: not in the screen: {out:?}"
+    );
     let m0 = lab(c, "document.getElementById('legend').textContent").await?;
     js(c, "const e = document.getElementById('range-mode'); e.value = 'p95'; e.dispatchEvent(new Event('change')); return 1").await?;
     let m1 = lab(c, "document.getElementById('legend').textContent").await?;

@@ -418,6 +418,7 @@ const stageHooks = (view) => ({
   select: (item) => select(item),
   move: (item, p, done) => moveItem(item, p, done, view),
   snap: () => lab.snap,
+  warned: (i) => (lab.warnings || []).some((w) => w.path.startsWith(`source[${i}]`)),
   dragging: (on) => { lab.dragging = on; hist.paused = on; },
 });
 const plan = new StageView($("plan"), "plan", stageHooks("plan"));
@@ -694,7 +695,11 @@ function currentSurface() {
   return r ? r.surfaces[lab.view.surface] || r.surfaces[0] : null;
 }
 
+/** The image's largest height: less in the false-colour views, whose scale bar needs room above the verdicts. */
+const wallHeight = () => (lab.wallHeight || 240) * (lab.view.mode.endsWith("illuminance") ? 0.78 : 1);
+
 function drawWall() {
+  wall.maxHeight = wallHeight();
   const surf = currentSurface();
   if (!surf) return;
   const r = lab.lastResponse;
@@ -1037,7 +1042,8 @@ function wireHeader() {
     const row = Math.max(420, window.innerHeight - top - 10);
     document.querySelector(".layout").style.setProperty("--row", `${row}px`);
     // the image leaves room for the verdicts below it, in the same screen
-    const h = Math.max(140, row * 0.33);
+    lab.wallHeight = Math.max(140, row * 0.33);
+    const h = wallHeight();
     if (wall.maxHeight !== h) { wall.maxHeight = h; wall.draw(); }
   };
   sizeRow();

@@ -563,6 +563,7 @@ export class StageView {
         (d > 4 ? `<circle class="size" cx="${x}" cy="${y}" r="${d / 2}"/>` : "") +
         `<circle class="lamp" cx="${x}" cy="${y}" r="8" fill="${col}"/>` +
         `<circle class="ring" cx="${x}" cy="${y}" r="14"/>` +
+        (this.hooks.warned?.(w.index) ? `<text class="warn-mark" x="${x - 4}" y="${y + 22}">⚠</text>` : "") +
         labelText(x, y, `${label}${off ? " (off)" : ""}`, right));
       const p = s.position_m;
       g.setAttribute("aria-label", `Light ${label}${off ? ", off" : ""}: x ${p[0].toFixed(2)} m, y ${p[1].toFixed(2)} m, z ${p[2].toFixed(2)} m. Arrow keys move it in ${hn} and ${vn}.`);

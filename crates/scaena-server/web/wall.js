@@ -349,6 +349,7 @@ export class WallView {
       // one label per level, spread along the width
       ctx.font = FONT;
       ctx.textBaseline = "middle";
+      const placed = []; // label boxes drawn so far: a label that would overlap one is left out
       this.info.segs.forEach(({ L, segs }, k) => {
         if (!segs.length) return;
         const tx = s.nx * (0.15 + (0.7 * (k + 0.5)) / this.info.segs.length), ty = s.ny * 0.5;
@@ -361,6 +362,8 @@ export class WallView {
         const x = a.x + ((segs[best] + segs[best + 2]) / 2) * sx, y = a.y + ((segs[best + 1] + segs[best + 3]) / 2) * sy;
         const text = fmt(L);
         const w = ctx.measureText(text).width + 6;
+        if (placed.some(([px, py, pw]) => Math.abs(px - x) < (pw + w) / 2 + 2 && Math.abs(py - y) < 18)) return;
+        placed.push([x, y, w]);
         ctx.fillStyle = "rgba(0,0,0,0.75)";
         ctx.fillRect(x - w / 2, y - 8, w, 16);
         ctx.fillStyle = "#fff";
