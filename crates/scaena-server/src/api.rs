@@ -3,7 +3,6 @@
 use crate::error::ApiError;
 use crate::limits::Limits;
 use axum::body::Bytes;
-use axum::extract::rejection::BytesRejection;
 use axum::extract::{Path, RawQuery, State};
 use axum::http::{StatusCode, header};
 use axum::response::{IntoResponse, Response};
@@ -46,26 +45,13 @@ fn json_response<T: Serialize>(value: &T) -> Response {
     }
 }
 
-/// The body as UTF-8 text, or the right error (413 over the size limit).
-fn body_text(body: Result<Bytes, BytesRejection>) -> Result<String, ApiError> {
-    let bytes = body.map_err(|r| {
-        let status = r.status();
-        if status == StatusCode::PAYLOAD_TOO_LARGE {
-            ApiError::too_large(
-                None,
-                "the request body is larger than this server accepts (2 MiB)",
-            )
-        } else {
-            ApiError::new(
-                status,
-                format!("could not read the request body: {}", r.body_text()),
-            )
-        }
-    })?;
-    String::from_utf8(bytes.to_vec()).map_err(|e| {
+/// The body as UTF-8 text. (The guard has read it whole, within the size
+/// limit and the body deadline.)
+fn body_text(body: &[u8]) -> Result<&str, ApiError> {
+    std::str::from_utf8(body).map_err(|e| {
         ApiError::bad_request(format!(
             "the request body is not UTF-8 text (byte {})",
-            e.utf8_error().valid_up_to()
+            e.valid_up_to()
         ))
     })
 }
@@ -362,36 +348,36 @@ fn render_json(scene: &Scene, o: RenderOptions) -> Result<Vec<u8>, ApiError> {
 /// MIME type of binary render answers.
 pub const BINARY_RENDER_MIME: &str = "application/vnd.scaena.render";
 
-/// Parse, validate and cap-check the scene of a request.
-fn checked_scene(state: &AppState, body: Result<Bytes, BytesRejection>) -> Result<Scene, ApiError> {
-    let text = body_text(body)?;
-    let file = parse_scene_json(&text)?;
+/// Parse, validate and cap-check the scene of a request (on the blocking
+/// pool, inside a render slot: see [`run_render`]).
+fn checked_scene(limits: &Limits, body: &[u8]) -> Result<Scene, ApiError> {
+    let file = parse_scene_json(body_text(body)?)?;
     let scene = resolve(&file)?;
-    state.limits.check(&scene)?;
+    limits.check(&scene)?;
     Ok(scene)
 }
 
 /// `POST /api/render`.
-pub async fn render(
-    State(state): State<Shared>,
-    RawQuery(q): RawQuery,
-    body: Result<Bytes, BytesRejection>,
-) -> Response {
+pub async fn render(State(state): State<Shared>, RawQuery(q): RawQuery, body: Bytes) -> Response {
     let result = async {
         let o = options(q.as_deref())?;
-        let scene = checked_scene(&state, body)?;
         if let Some(s) = o.surface {
             return Err(ApiError::bad_request(format!("surface={s}: /api/render returns every surface; surface is for /api/png")));
         }
-        if o.floats {
-            let pixels: usize = scene.surfaces.iter().map(Surface::pixel_count).sum();
-            let layers = scene.enabled_sources().count();
-            let bytes = pixels * (3 + 2 * layers) * 4;
-            if bytes > 64 << 20 {
-                return Err(ApiError::too_large(None, format!("the float layers would be {} MiB; ask without floats=1 or lower the resolution", bytes >> 20)));
+        let limits = state.limits.clone();
+        let bytes = run_render(&state, move || {
+            let scene = checked_scene(&limits, &body)?;
+            if o.floats {
+                let pixels: usize = scene.surfaces.iter().map(Surface::pixel_count).sum();
+                let layers = scene.enabled_sources().count();
+                let bytes = pixels * (3 + 2 * layers) * 4;
+                if bytes > 64 << 20 {
+                    return Err(ApiError::too_large(None, format!("the float layers would be {} MiB; ask without floats=1 or lower the resolution", bytes >> 20)));
+                }
             }
-        }
-        let bytes = run_render(&state, move || render_json(&scene, o)).await?;
+            render_json(&scene, o)
+        })
+        .await?;
         Ok((bytes, if o.binary { BINARY_RENDER_MIME } else { "application/json" }))
     }
     .await;
@@ -402,22 +388,19 @@ pub async fn render(
 }
 
 /// `POST /api/png?surface=N`: the display PNG of one surface.
-pub async fn png(
-    State(state): State<Shared>,
-    RawQuery(q): RawQuery,
-    body: Result<Bytes, BytesRejection>,
-) -> Response {
+pub async fn png(State(state): State<Shared>, RawQuery(q): RawQuery, body: Bytes) -> Response {
     let result = async {
         let o = options(q.as_deref())?;
-        let scene = checked_scene(&state, body)?;
         let k = o.surface.unwrap_or(0);
-        if k >= scene.surfaces.len() {
-            return Err(ApiError::bad_request(format!(
-                "surface={k}: the scene has {} surface(s)",
-                scene.surfaces.len()
-            )));
-        }
+        let limits = state.limits.clone();
         run_render(&state, move || {
+            let scene = checked_scene(&limits, &body)?;
+            if k >= scene.surfaces.len() {
+                return Err(ApiError::bad_request(format!(
+                    "surface={k}: the scene has {} surface(s)",
+                    scene.surfaces.len()
+                )));
+            }
             let render = scaena::illuminance::render(&scene, Method::Fast, &|_| {});
             let sr = render
                 .surfaces
@@ -435,11 +418,12 @@ pub async fn png(
 }
 
 /// `POST /api/export/toml`: the scene (JSON) as a TOML scene file.
-pub async fn export_toml(body: Result<Bytes, BytesRejection>) -> Response {
-    let result = (|| {
-        let file = parse_scene_json(&body_text(body)?)?;
+pub async fn export_toml(State(state): State<Shared>, body: Bytes) -> Response {
+    let result = run_render(&state, move || {
+        let file = parse_scene_json(body_text(&body)?)?;
         scene_toml(&file)
-    })();
+    })
+    .await;
     match result {
         Ok(t) => (
             [(header::CONTENT_TYPE, "application/toml; charset=utf-8")],
@@ -520,10 +504,11 @@ fn check_import(file: &SceneFile) -> Result<Vec<MissingFile>, ApiError> {
 }
 
 /// `POST /api/import`: a scene file (TOML or JSON text) → the scene as JSON,
-/// validated.
-pub async fn import(RawQuery(q): RawQuery, body: Result<Bytes, BytesRejection>) -> Response {
-    let result = (|| {
-        let text = body_text(body)?;
+/// validated. The format is `format=` when given, else guessed from the
+/// first character (the content type, JSON or TOML, is not a format choice).
+pub async fn import(State(state): State<Shared>, RawQuery(q): RawQuery, body: Bytes) -> Response {
+    let result = run_render(&state, move || {
+        let text = body_text(&body)?;
         let format = match q.as_deref().and_then(|q| q.strip_prefix("format=")) {
             Some("json") => "json",
             Some("toml") => "toml",
@@ -539,9 +524,9 @@ pub async fn import(RawQuery(q): RawQuery, body: Result<Bytes, BytesRejection>) 
             return Err(ApiError::bad_request("the file is empty"));
         }
         let file = if format == "json" {
-            parse_json(&text)
+            parse_json(text)
         } else {
-            parse_toml(&text)
+            parse_toml(text)
         }
         .map_err(|e| ApiError::scene(&e))?;
         let missing_files = check_import(&file)?;
@@ -550,7 +535,8 @@ pub async fn import(RawQuery(q): RawQuery, body: Result<Bytes, BytesRejection>) 
             scene: file,
             missing_files,
         })
-    })();
+    })
+    .await;
     match result {
         Ok(i) => json_response(&i),
         Err(e) => e.into_response(),

@@ -16,22 +16,21 @@
 
 mod api;
 mod assets;
+mod conn;
 pub mod error;
+mod guard;
 pub mod limits;
 
 pub use api::scene_toml;
+pub use guard::HostPolicy;
 pub use limits::Limits;
 
 use axum::Router;
-use axum::extract::{DefaultBodyLimit, Request};
-use axum::http::{StatusCode, header};
-use axum::middleware::{self, Next};
-use axum::response::{IntoResponse, Response};
+use axum::extract::DefaultBodyLimit;
 use axum::routing::{get, post};
 use scaena::scene::SceneFile;
 use std::net::{IpAddr, SocketAddr};
 use std::sync::Arc;
-use std::time::Duration;
 
 /// How the command line starts the Lab.
 pub struct ServerConfig {
@@ -41,26 +40,19 @@ pub struct ServerConfig {
     pub initial_scene: SceneFile,
 }
 
-/// Which `Host` headers the server answers.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum HostPolicy {
-    /// Only `localhost`, `127.x.x.x` and `[::1]` (with any port): a web page
-    /// elsewhere cannot reach the Lab through DNS rebinding.
-    LoopbackOnly,
-    /// Any host (the Lab was bound to a non-loopback address on purpose).
-    Any,
-}
-
 /// The Lab's router with the default limits and a loopback-only host policy.
 pub fn router(initial_scene: SceneFile) -> Router {
     router_with(initial_scene, Limits::default(), HostPolicy::LoopbackOnly)
 }
 
-/// The Lab's router with the given limits and host policy.
+/// The Lab's router with the given limits and host policy. It does not
+/// enforce the connection limits (timeouts, the cap on connections): those
+/// are the server's, see [`start_with`].
 pub fn router_with(initial_scene: SceneFile, limits: Limits, hosts: HostPolicy) -> Router {
     let body_limit = limits.max_body_bytes;
+    let guard = guard::Guard::new(&limits, hosts);
     let state = Arc::new(api::AppState::new(initial_scene, limits));
-    let app = Router::new()
+    Router::new()
         .route("/", get(assets::index))
         .route("/index.html", get(assets::index))
         .route("/{file}", get(assets::file))
@@ -80,40 +72,21 @@ pub fn router_with(initial_scene: SceneFile, limits: Limits, hosts: HostPolicy) 
         )
         .with_state(state)
         .layer(DefaultBodyLimit::max(body_limit))
-        .layer(tower_http::timeout::RequestBodyTimeoutLayer::new(
-            Duration::from_secs(20),
-        ));
-    match hosts {
-        HostPolicy::LoopbackOnly => app.layer(middleware::from_fn(loopback_host)),
-        HostPolicy::Any => app,
-    }
+        .layer(axum::middleware::from_fn_with_state(guard, guard::guard))
 }
 
-fn is_loopback_host(host: &str) -> bool {
-    let name = if let Some(rest) = host.strip_prefix('[') {
-        rest.split(']').next().unwrap_or("")
-    } else {
-        host.rsplit_once(':').map_or(host, |(h, _)| h)
-    };
-    name.eq_ignore_ascii_case("localhost")
-        || name.parse::<IpAddr>().is_ok_and(|ip| ip.is_loopback())
-}
-
-async fn loopback_host(req: Request, next: Next) -> Response {
-    let ok = req
-        .headers()
-        .get(header::HOST)
-        .and_then(|h| h.to_str().ok())
-        .is_some_and(is_loopback_host);
-    if ok {
-        next.run(req).await
-    } else {
-        error::ApiError::new(
-            StatusCode::FORBIDDEN,
-            "this Lab answers only requests addressed to localhost, 127.0.0.1 or [::1]",
+/// The warning `run_blocking` prints when the Lab is reachable from other
+/// computers (bound to a non-loopback address with `--allow-remote`).
+#[must_use]
+pub fn remote_warning(addr: SocketAddr) -> Option<String> {
+    (!addr.ip().is_loopback()).then(|| {
+        format!(
+            "warning: the Lab listens on {addr}, beyond this computer (--allow-remote). Anyone who can \
+             reach this address can open the Lab page, read its scenes and presets, and make this \
+             computer render (its CPU and memory), without any password; the Host check that \
+             protects the loopback Lab from DNS rebinding is off. Use it only on a network you trust."
         )
-        .into_response()
-    }
+    })
 }
 
 /// A Lab server running on a thread of its own (for tests and embedding).
@@ -202,7 +175,11 @@ pub fn start_with(config: ServerConfig, limits: Limits) -> Result<RunningServer,
     let addr = std_listener.local_addr().map_err(|e| e.to_string())?;
     let rt = runtime()?;
     let (tx, rx) = tokio::sync::oneshot::channel::<()>();
-    let app = router_with(config.initial_scene, limits, policy_for(config.addr));
+    let app = router_with(
+        config.initial_scene,
+        limits.clone(),
+        policy_for(config.addr),
+    );
     let (ready_tx, ready_rx) = std::sync::mpsc::channel::<Result<(), String>>();
     let thread = std::thread::Builder::new()
         .name("scaena-lab".into())
@@ -216,11 +193,10 @@ pub fn start_with(config: ServerConfig, limits: Limits) -> Result<RunningServer,
                     }
                 };
                 let _ = ready_tx.send(Ok(()));
-                let _ = axum::serve(listener, app)
-                    .with_graceful_shutdown(async {
-                        let _ = rx.await;
-                    })
-                    .await;
+                conn::serve(listener, app, &limits, async {
+                    let _ = rx.await;
+                })
+                .await;
             });
         })
         .map_err(|e| format!("cannot start the server thread: {e}"))?;
@@ -240,9 +216,10 @@ pub fn start_with(config: ServerConfig, limits: Limits) -> Result<RunningServer,
 pub fn run_blocking(config: ServerConfig) -> Result<(), String> {
     let std_listener = bind(&config)?;
     let addr = std_listener.local_addr().map_err(|e| e.to_string())?;
+    let limits = Limits::default();
     let app = router_with(
         config.initial_scene,
-        Limits::default(),
+        limits.clone(),
         policy_for(config.addr),
     );
     let rt = runtime()?;
@@ -251,43 +228,20 @@ pub fn run_blocking(config: ServerConfig) -> Result<(), String> {
             tokio::net::TcpListener::from_std(std_listener).map_err(|e| e.to_string())?;
         println!("SCAENA Lab: {}", url_of(addr));
         println!("(Ctrl-C stops the server)");
-        axum::serve(listener, app)
-            .with_graceful_shutdown(async {
-                let _ = tokio::signal::ctrl_c().await;
-            })
-            .await
-            .map_err(|e| format!("server error: {e}"))
+        if let Some(w) = remote_warning(addr) {
+            eprintln!("{w}");
+        }
+        conn::serve(listener, app, &limits, async {
+            let _ = tokio::signal::ctrl_c().await;
+        })
+        .await;
+        Ok(())
     })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn loopback_hosts() {
-        for h in [
-            "localhost",
-            "localhost:8135",
-            "127.0.0.1:9",
-            "127.1.2.3",
-            "[::1]:80",
-            "[::1]",
-            "LOCALHOST:1",
-        ] {
-            assert!(is_loopback_host(h), "{h}");
-        }
-        for h in [
-            "evil.example",
-            "evil.example:8135",
-            "10.0.0.1:80",
-            "[::2]:1",
-            "",
-            "localhost.evil:1",
-        ] {
-            assert!(!is_loopback_host(h), "{h}");
-        }
-    }
 
     #[test]
     fn urls() {

@@ -27,6 +27,19 @@ pub struct Limits {
     pub max_waiting_renders: usize,
     /// How long a request waits for a render slot before 503, ms.
     pub queue_timeout_ms: u64,
+    /// Connections open at once; at the cap, the longest-idle one is
+    /// closed to make room for a new one.
+    pub max_connections: usize,
+    /// The head of a request must arrive within this time of the server
+    /// starting to wait for it (a new connection, or the previous answer), ms.
+    pub header_timeout_ms: u64,
+    /// A connection with no request for this long is closed, ms.
+    pub idle_timeout_ms: u64,
+    /// The whole body of a request must arrive within this time (not
+    /// restarted by each byte), ms.
+    pub body_timeout_ms: u64,
+    /// A request must be answered, its answer sent, within this time, ms.
+    pub request_timeout_ms: u64,
 }
 
 impl Default for Limits {
@@ -41,6 +54,11 @@ impl Default for Limits {
             max_concurrent_renders: cores.clamp(1, 4),
             max_waiting_renders: 32,
             queue_timeout_ms: 30_000,
+            max_connections: 128,
+            header_timeout_ms: 10_000,
+            idle_timeout_ms: 5_000,
+            body_timeout_ms: 20_000,
+            request_timeout_ms: 120_000,
         }
     }
 }

@@ -412,6 +412,7 @@ fn presets_initial_import_export() {
     let f = preset("note-b");
     let r = c
         .post(format!("{}api/export/toml", s.url()))
+        .header("content-type", "application/json")
         .body(serde_json::to_string(&f).unwrap())
         .send()
         .unwrap();
@@ -454,6 +455,7 @@ fn presets_initial_import_export() {
     // The wall PNG.
     let r = c
         .post(format!("{}api/png", s.url()))
+        .header("content-type", "application/json")
         .body(serde_json::to_string(&f).unwrap())
         .send()
         .unwrap();
@@ -486,6 +488,7 @@ fn concurrent_clients_are_all_served_and_a_heavy_one_does_not_block_the_page() {
             while t0.elapsed() < Duration::from_secs(3) && Instant::now() < deadline {
                 let r = c
                     .post(format!("{url}api/render?png=0"))
+                    .header("content-type", "application/json")
                     .body(body.clone())
                     .send()
                     .unwrap();
@@ -739,4 +742,360 @@ fn stop_releases_the_port() {
     let addr = s.addr;
     s.stop();
     assert!(std::net::TcpListener::bind(addr).is_ok());
+}
+
+fn server_with(limits: scaena_server::Limits) -> scaena_server::RunningServer {
+    scaena_server::start_with(
+        scaena_server::ServerConfig {
+            addr: std::net::IpAddr::from([127, 0, 0, 1]),
+            port: 0,
+            initial_scene: preset("note-b"),
+        },
+        limits,
+    )
+    .unwrap()
+}
+
+/// Send `head` (and `body`) on a connection of its own and read what comes
+/// back until the server closes it or `wait` passes: (the text, whether the
+/// server closed the connection, how long it took).
+fn raw(
+    addr: std::net::SocketAddr,
+    head: &str,
+    body: &[u8],
+    wait: Duration,
+) -> (String, bool, Duration) {
+    use std::io::{Read, Write};
+    let t0 = Instant::now();
+    let mut s = std::net::TcpStream::connect(addr).unwrap();
+    s.write_all(head.as_bytes()).unwrap();
+    s.write_all(body).unwrap();
+    s.set_read_timeout(Some(Duration::from_millis(100)))
+        .unwrap();
+    let mut got = Vec::new();
+    let mut buf = [0u8; 4096];
+    let closed = loop {
+        match s.read(&mut buf) {
+            Ok(0) => break true,
+            Ok(n) => got.extend_from_slice(&buf[..n]),
+            Err(e) if e.kind() == std::io::ErrorKind::ConnectionReset => break true,
+            Err(_) if t0.elapsed() > wait => break false,
+            Err(_) => {}
+        }
+    };
+    (
+        String::from_utf8_lossy(&got).into_owned(),
+        closed,
+        t0.elapsed(),
+    )
+}
+
+/// The JSON error body of a raw answer.
+fn raw_json(answer: &str) -> Value {
+    let body = answer.split_once("\r\n\r\n").map_or("", |(_, b)| b);
+    serde_json::from_str(body).unwrap_or_else(|e| panic!("not JSON ({e}): {answer:.400}"))
+}
+
+#[test]
+fn other_sites_pages_and_forms_cannot_make_the_lab_work() {
+    let s = server();
+    let c = client();
+    let url = format!("{}api/render?png=0", s.url());
+    let body = serde_json::to_string(&preset("note-a")).unwrap();
+    let own = format!("http://127.0.0.1:{}", s.addr.port());
+    let send = |origin: Option<&str>, ct: Option<&str>, url: &str, body: String| {
+        let mut r = c.post(url).body(body);
+        if let Some(o) = origin {
+            r = r.header("origin", o);
+        }
+        if let Some(t) = ct {
+            r = r.header("content-type", t);
+        }
+        let r = r.send().unwrap();
+        let st = r.status();
+        let nosniff = r.headers().get("x-content-type-options").cloned();
+        let v: Value = serde_json::from_str(&r.text().unwrap()).unwrap_or(Value::Null);
+        assert_eq!(
+            nosniff.as_ref().map(|h| h.to_str().unwrap()),
+            Some("nosniff")
+        );
+        (st, v)
+    };
+    // What a page of another site sends: refused, with the JSON error.
+    for origin in [
+        "http://evil.com",
+        "null",
+        "http://127.0.0.1:1",
+        "https://127.0.0.1",
+    ] {
+        let (st, v) = send(Some(origin), Some("application/json"), &url, body.clone());
+        assert_eq!(st, 403, "{origin}: {v}");
+        assert!(v["error"].as_str().unwrap().contains("other sites"), "{v}");
+        assert_eq!(v["status"], 403);
+    }
+    let (st, v) = send(
+        Some("http://evil.com"),
+        Some("text/plain"),
+        &url,
+        body.clone(),
+    );
+    assert_eq!(st, 403, "{v}");
+    // What a cross-site form can send (no Origin from old browsers): 415.
+    for ct in [
+        None,
+        Some("text/plain"),
+        Some("text/plain;charset=UTF-8"),
+        Some("application/x-www-form-urlencoded"),
+        Some("multipart/form-data; boundary=x"),
+    ] {
+        for path in ["api/render", "api/png", "api/export/toml", "api/import"] {
+            let (st, v) = send(None, ct, &format!("{}{path}", s.url()), body.clone());
+            assert_eq!(st, 415, "{path} {ct:?}: {v}");
+            assert!(v["error"].as_str().unwrap().contains("Content-Type"), "{v}");
+        }
+    }
+    // The Lab's own page (its Origin), and programs (no Origin), are served.
+    let (st, v) = send(Some(&own), Some("application/json"), &url, body.clone());
+    assert_eq!(st, 200, "{v}");
+    let (st, _) = send(None, Some("Application/JSON; charset=utf-8"), &url, body);
+    assert_eq!(st, 200);
+    // Import takes TOML as application/toml.
+    let toml = scaena::presets::find("note-a").unwrap().toml.to_string();
+    let (st, v) = send(
+        Some(&own),
+        Some("application/toml"),
+        &format!("{}api/import", s.url()),
+        toml,
+    );
+    assert_eq!(
+        (st, v["format"].as_str()),
+        (StatusCode::OK, Some("toml")),
+        "{v}"
+    );
+    // Reading is not refused: another site cannot read the answer anyway.
+    let r = c
+        .get(format!("{}api/info", s.url()))
+        .header("origin", "http://evil.com")
+        .send()
+        .unwrap();
+    assert_eq!(r.status(), 200);
+    assert!(r.headers().get("access-control-allow-origin").is_none());
+}
+
+#[test]
+fn a_huge_declared_body_gets_413_at_once_without_100_continue() {
+    let s = server();
+    let head = format!(
+        "POST /api/render HTTP/1.1\r\nHost: 127.0.0.1:{}\r\nContent-Type: application/json\r\n\
+         Content-Length: 1073741824\r\nExpect: 100-continue\r\n\r\n",
+        s.addr.port()
+    );
+    let (answer, _, took) = raw(s.addr, &head, b"", Duration::from_secs(5));
+    assert!(answer.starts_with("HTTP/1.1 413"), "{answer:.300}");
+    assert!(!answer.contains("100 Continue"), "{answer:.300}");
+    assert!(took < Duration::from_secs(4), "{took:?}");
+    let v = raw_json(&answer);
+    assert!(v["error"].as_str().unwrap().contains("2 MiB"), "{v}");
+    assert_eq!(v["status"], 413);
+}
+
+#[test]
+fn every_error_is_json_and_every_answer_says_nosniff() {
+    let s = server();
+    let c = client();
+    let check = |r: reqwest::blocking::Response, status: u16| -> Value {
+        assert_eq!(r.status(), status, "{}", r.url());
+        assert_eq!(
+            r.headers()
+                .get("x-content-type-options")
+                .map(|h| h.to_str().unwrap()),
+            Some("nosniff"),
+            "{}",
+            r.url()
+        );
+        let url = r.url().to_string();
+        let ct = r.headers()["content-type"].to_str().unwrap().to_string();
+        let text = r.text().unwrap();
+        if status >= 400 {
+            assert_eq!(ct, "application/json", "{url}");
+            let v: Value = serde_json::from_str(&text).unwrap();
+            assert_eq!(v["status"], status);
+            assert!(!v["error"].as_str().unwrap().is_empty());
+            v
+        } else {
+            Value::Null
+        }
+    };
+    // Wrong methods: 405 with the methods allowed.
+    let r = c.get(format!("{}api/render", s.url())).send().unwrap();
+    let allow = r.headers()["allow"].to_str().unwrap().to_string();
+    let v = check(r, 405);
+    assert!(allow.contains("POST"), "{allow}");
+    assert!(v["error"].as_str().unwrap().contains("POST"), "{v}");
+    check(
+        c.delete(format!("{}api/info", s.url())).send().unwrap(),
+        405,
+    );
+    check(c.put(s.url()).send().unwrap(), 405);
+    // Undecodable paths (percent-escapes that are not UTF-8).
+    for path in ["%FF", "%C3%28.js", "api/presets/%FF%FE"] {
+        let (answer, _, _) = raw(
+            s.addr,
+            &format!("GET /{path} HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n"),
+            b"",
+            Duration::from_secs(5),
+        );
+        assert!(answer.starts_with("HTTP/1.1 4"), "{path}: {answer:.300}");
+        assert!(
+            answer
+                .to_ascii_lowercase()
+                .contains("x-content-type-options: nosniff"),
+            "{answer:.300}"
+        );
+        raw_json(&answer);
+    }
+    // Not found, refused, and successful answers.
+    check(c.get(format!("{}nope.js", s.url())).send().unwrap(), 404);
+    check(
+        c.get(format!("{}nope/deeper", s.url())).send().unwrap(),
+        404,
+    );
+    check(c.get(format!("{}api/nope", s.url())).send().unwrap(), 404);
+    check(
+        c.get(format!("{}api/info", s.url()))
+            .header("host", "evil.example")
+            .send()
+            .unwrap(),
+        403,
+    );
+    for ok in ["", "lab.js", "api/info", "api/presets/note-a"] {
+        check(c.get(format!("{}{ok}", s.url())).send().unwrap(), 200);
+    }
+    let r = c
+        .post(format!("{}api/render?png=0", s.url()))
+        .header("content-type", "application/json")
+        .body(serde_json::to_string(&preset("note-a")).unwrap())
+        .send()
+        .unwrap();
+    check(r, 200);
+}
+
+#[test]
+fn the_remote_warning_names_what_it_exposes() {
+    let loopback = std::net::SocketAddr::from(([127, 0, 0, 1], 8135));
+    assert!(scaena_server::remote_warning(loopback).is_none());
+    let w =
+        scaena_server::remote_warning(std::net::SocketAddr::from(([0, 0, 0, 0], 8135))).unwrap();
+    for word in [
+        "0.0.0.0:8135",
+        "--allow-remote",
+        "render",
+        "DNS rebinding",
+        "Host",
+    ] {
+        assert!(w.contains(word), "{word}: {w}");
+    }
+}
+
+#[test]
+fn slow_heads_idle_connections_and_slow_bodies_are_cut_off() {
+    let s = server_with(scaena_server::Limits {
+        header_timeout_ms: 600,
+        idle_timeout_ms: 400,
+        body_timeout_ms: 800,
+        ..scaena_server::Limits::default()
+    });
+    // Idle: closed after the idle timeout.
+    let (_, closed, took) = raw(s.addr, "", b"", Duration::from_secs(5));
+    assert!(
+        closed && took < Duration::from_secs(3),
+        "idle: {closed} {took:?}"
+    );
+    // A head sent one byte at a time: cut off at the header timeout.
+    let t0 = Instant::now();
+    let closed = {
+        use std::io::Write;
+        let mut c = std::net::TcpStream::connect(s.addr).unwrap();
+        let head = format!(
+            "GET / HTTP/1.1\r\nHost: 127.0.0.1\r\nX-Slow: {}",
+            "a".repeat(200)
+        );
+        !head.bytes().all(|b| {
+            std::thread::sleep(Duration::from_millis(25));
+            c.write_all(&[b]).is_ok() && t0.elapsed() < Duration::from_secs(6)
+        })
+    };
+    let took = t0.elapsed();
+    assert!(
+        closed && took < Duration::from_secs(4),
+        "head: {closed} {took:?}"
+    );
+    // A body sent one byte at a time: 408 at the absolute body deadline.
+    let head = "POST /api/render HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Type: application/json\r\nContent-Length: 1000\r\n\r\n";
+    let t0 = Instant::now();
+    let answer = {
+        use std::io::{Read, Write};
+        let mut c = std::net::TcpStream::connect(s.addr).unwrap();
+        c.write_all(head.as_bytes()).unwrap();
+        c.set_read_timeout(Some(Duration::from_millis(50))).unwrap();
+        let mut got = Vec::new();
+        let mut buf = [0u8; 4096];
+        while t0.elapsed() < Duration::from_secs(6) {
+            let _ = c.write_all(b" ");
+            match c.read(&mut buf) {
+                Ok(0) => break,
+                Ok(n) => got.extend_from_slice(&buf[..n]),
+                Err(_) if !got.is_empty() => break,
+                Err(_) => {}
+            }
+        }
+        String::from_utf8_lossy(&got).into_owned()
+    };
+    let took = t0.elapsed();
+    assert!(answer.starts_with("HTTP/1.1 408"), "{answer:.300}");
+    assert!(took < Duration::from_secs(4), "body: {took:?}");
+    assert_eq!(raw_json(&answer)["status"], 408);
+    // The server still answers.
+    let r = client().get(s.url()).send().unwrap();
+    assert_eq!(r.status(), 200);
+}
+
+#[test]
+fn idle_connections_cannot_lock_the_page_out() {
+    let s = server(); // at most 128 connections
+    let idle: Vec<std::net::TcpStream> = (0..400)
+        .map(|_| std::net::TcpStream::connect(s.addr).unwrap())
+        .collect();
+    // The page gets through at once, on a connection of its own.
+    let t0 = Instant::now();
+    let r = Client::builder()
+        .timeout(Duration::from_secs(10))
+        .build()
+        .unwrap()
+        .get(s.url())
+        .send()
+        .unwrap();
+    assert_eq!(r.status(), 200);
+    println!("GET / behind 400 idle connections: {:?}", t0.elapsed());
+    // The oldest idle connections were closed to make room.
+    std::thread::sleep(Duration::from_millis(200));
+    let closed = idle
+        .iter()
+        .filter(|c| {
+            use std::io::Read;
+            c.set_read_timeout(Some(Duration::from_millis(5))).unwrap();
+            let mut b = [0u8; 1];
+            match (&**c).read(&mut b) {
+                Ok(n) => n == 0,
+                Err(e) => !matches!(
+                    e.kind(),
+                    std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut
+                ),
+            }
+        })
+        .count();
+    assert!(
+        closed >= 400 - 128,
+        "only {closed} of 400 idle connections closed"
+    );
 }

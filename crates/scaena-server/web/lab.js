@@ -786,7 +786,7 @@ const baseName = () => (lab.scene.name || "scene").replace(/[^A-Za-z0-9._-]+/g, 
 async function importText(text, filename = "") {
   try {
     const fmtQ = /\.json$/i.test(filename) ? "?format=json" : /\.toml$/i.test(filename) ? "?format=toml" : "";
-    const j = await api("/api/import" + fmtQ, { method: "POST", body: text });
+    const j = await api("/api/import" + fmtQ, { method: "POST", headers: { "Content-Type": fmtQ === "?format=json" || (!fmtQ && /^\s*\{/.test(text)) ? "application/json" : "application/toml" }, body: text });
     setScene(j.scene);
     const missing = j.missing_files || [];
     if (missing.length) {
