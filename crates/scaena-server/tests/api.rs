@@ -769,11 +769,27 @@ fn raw(
     let t0 = Instant::now();
     let mut s = std::net::TcpStream::connect(addr).unwrap();
     s.write_all(head.as_bytes()).unwrap();
-    s.write_all(body).unwrap();
     s.set_read_timeout(Some(Duration::from_millis(100)))
+        .unwrap();
+    s.set_write_timeout(Some(Duration::from_millis(500)))
         .unwrap();
     let mut got = Vec::new();
     let mut buf = [0u8; 4096];
+    // Send the body in pieces, reading what comes meanwhile: the server
+    // may answer (and stop reading) before the end.
+    for piece in body.chunks(64 << 10) {
+        if s.write_all(piece).is_err() {
+            break;
+        }
+        s.set_nonblocking(true).unwrap();
+        if let Ok(n) = s.read(&mut buf) {
+            got.extend_from_slice(&buf[..n]);
+        }
+        s.set_nonblocking(false).unwrap();
+        if !got.is_empty() {
+            break;
+        }
+    }
     let closed = loop {
         match s.read(&mut buf) {
             Ok(0) => break true,
@@ -897,6 +913,17 @@ fn a_huge_declared_body_gets_413_at_once_without_100_continue() {
     let v = raw_json(&answer);
     assert!(v["error"].as_str().unwrap().contains("2 MiB"), "{v}");
     assert_eq!(v["status"], 413);
+    // Without a declared length (chunked), 413 once 2 MiB have come.
+    let head = format!(
+        "POST /api/import HTTP/1.1\r\nHost: 127.0.0.1:{}\r\nContent-Type: application/toml\r\n\
+         Transfer-Encoding: chunked\r\n\r\n{:x}\r\n",
+        s.addr.port(),
+        3 << 20
+    );
+    let body = vec![b'#'; 3 << 20];
+    let (answer, _, _) = raw(s.addr, &head, &body, Duration::from_secs(10));
+    assert!(answer.starts_with("HTTP/1.1 413"), "{answer:.300}");
+    assert_eq!(raw_json(&answer)["status"], 413);
 }
 
 #[test]
