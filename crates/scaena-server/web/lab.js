@@ -928,7 +928,7 @@ async function importText(text, filename = "") {
   if (!(await confirmReplace(`Open ${filename || "the file"}`))) return;
   try {
     const fmtQ = /\.json$/i.test(filename) ? "?format=json" : /\.toml$/i.test(filename) ? "?format=toml" : "";
-    const j = await api("/api/import" + fmtQ, { method: "POST", body: text });
+    const j = await api("/api/import" + fmtQ, { method: "POST", headers: { "Content-Type": fmtQ === "?format=json" || (!fmtQ && /^\s*\{/.test(text)) ? "application/json" : "application/toml" }, body: text });
     setScene(j.scene, { label: `open ${filename || "a file"}` });
     const missing = j.missing_files || [];
     if (missing.length) {
