@@ -421,11 +421,7 @@ pub async fn png(State(state): State<Shared>, RawQuery(q): RawQuery, body: Bytes
 /// as `scaena render` writes (library code, `scaena::figures`), or a short
 /// report of the scene around it (Markdown, or one HTML file with the
 /// figure inline), from the library's report blocks.
-pub async fn figure(
-    State(state): State<Shared>,
-    RawQuery(q): RawQuery,
-    body: Result<Bytes, BytesRejection>,
-) -> Response {
+pub async fn figure(State(state): State<Shared>, RawQuery(q): RawQuery, body: Bytes) -> Response {
     use scaena::report::doc::{Block, to_html, to_markdown};
     let format = match q.as_deref().unwrap_or("format=svg") {
         "format=svg" | "" => "svg",
@@ -439,8 +435,9 @@ pub async fn figure(
         }
     };
     let result = async {
-        let scene = checked_scene(&state, body)?;
+        let limits = state.limits.clone();
         run_render(&state, move || {
+            let scene = checked_scene(&limits, &body)?;
             let render = scaena::illuminance::render(&scene, Method::Fast, &|_| {});
             let analysis = scaena::analysis::analyse(&scene, &render);
             let svg = scaena::figures::scene_figure(&scene, &render, &analysis, &scene.name);
