@@ -67,7 +67,10 @@ pub fn directional_factor(d: &Distribution, w: DVec3) -> f64 {
         } => {
             let c = aim.dot(w).clamp(-1.0, 1.0);
             let gamma = c.acos();
-            let side = aim.cross(*up);
+            // LM-63 type C: C counts counter-clockwise seen from above the
+            // luminaire (from behind it, looking along its aim): C0 = up,
+            // C90 = up × aim (for a downlight with C0 towards +z, C90 is +x).
+            let side = up.cross(*aim);
             let (x, y) = (w.dot(*up), w.dot(side));
             let azimuth = if x == 0.0 && y == 0.0 {
                 0.0
