@@ -181,7 +181,7 @@ pub enum Method {
 pub struct RenderStats {
     /// Pixel × source pairs shaded.
     pub pixel_sources: u64,
-    /// Exact segment-versus-solid tests ([`segment_hits_shape`] calls).
+    /// Exact segment-versus-solid tests ([`crate::occluder::segment_hits_shape`] calls).
     pub segment_tests: u64,
     /// Conservative cone-versus-solid classifications (Fast only).
     pub cone_tests: u64,
