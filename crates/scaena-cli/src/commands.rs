@@ -163,10 +163,21 @@ pub fn gels() -> Result<()> {
 }
 
 /// `scaena serve`.
-pub fn serve(mut loaded: io::Loaded, addr: std::net::IpAddr, port: u16) -> Result<()> {
-    // Validate first so that a bad scene is reported here, not in the page.
+pub fn serve(loaded: io::Loaded, addr: std::net::IpAddr, port: u16) -> Result<()> {
+    let initial_scene = page_scene(loaded)?;
+    scaena_server::run_blocking(scaena_server::ServerConfig {
+        addr,
+        port,
+        initial_scene,
+    })
+    .map_err(|e| anyhow!(e))
+}
+
+/// The scene the Lab page starts with: validated here (so a bad scene is
+/// reported by the command, not in the page), and self-contained (the
+/// page reads no files: IES profiles go inline).
+fn page_scene(mut loaded: io::Loaded) -> Result<scaena::scene::SceneFile> {
     io::resolve(&loaded)?;
-    // The page's scenes are self-contained: put IES files inline.
     let dir = io::DirLoader(loaded.base.clone());
     for (i, s) in loaded.file.sources.iter_mut().enumerate() {
         if let Some(path) = s.ies.take() {
@@ -177,10 +188,28 @@ pub fn serve(mut loaded: io::Loaded, addr: std::net::IpAddr, port: u16) -> Resul
             s.ies_data = Some(text);
         }
     }
-    scaena_server::run_blocking(scaena_server::ServerConfig {
-        addr,
-        port,
-        initial_scene: loaded.file,
-    })
-    .map_err(|e| anyhow!(e))
+    Ok(loaded.file)
+}
+
+/// `scaena export-lab`: the Lab as one HTML file that works offline.
+pub fn export_lab(loaded: io::Loaded, out: &Path) -> Result<()> {
+    let scene = page_scene(loaded)?;
+    let html = scaena_server::offline_page(&scene).map_err(|e| anyhow!(e))?;
+    let name = out
+        .file_name()
+        .and_then(|n| n.to_str())
+        .with_context(|| format!("--out {}: not a file name", out.display()))?;
+    let dir = match out.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    let mut files = Outputs::default();
+    files.add(name, html);
+    for p in files.commit(dir)? {
+        println!(
+            "wrote {} (open it in a browser: no server, no network needed)",
+            p.display()
+        );
+    }
+    Ok(())
 }

@@ -17,6 +17,7 @@ Examples:
   scaena render scenes/note_c.toml --out out/c --json
   scaena check my_stage.toml            validate a scene file
   scaena serve note-b                   open the interactive Lab at http://127.0.0.1:8135/
+  scaena export-lab note-b              the Lab as one offline file, scaena-lab.html
   scaena presets                        list the built-in scenes
   scaena bench --quick                  measure render speed against the naive loop";
 
@@ -96,6 +97,17 @@ enum Command {
         #[arg(long)]
         allow_remote: bool,
     },
+    /// Write the Lab as one HTML file that opens from disk, offline.
+    #[command(
+        after_help = "Example:\n  scaena export-lab note-b --out scaena-lab.html\n\nThe file holds the page, its scripts and the engine (the scaena library as\nWebAssembly): open it in a browser, or put it on any static web host."
+    )]
+    ExportLab {
+        /// Scene to open with (file or preset). Default note-b.
+        scene: Option<String>,
+        /// The file to write.
+        #[arg(long, default_value = "scaena-lab.html")]
+        out: PathBuf,
+    },
 }
 
 fn main() -> ExitCode {
@@ -168,6 +180,10 @@ fn run(cli: Cli) -> Result<()> {
             }
             let file = io::load_scene_file(scene.as_deref().unwrap_or("note-b"))?;
             commands::serve(file, addr, port)
+        }
+        Command::ExportLab { scene, out } => {
+            let file = io::load_scene_file(scene.as_deref().unwrap_or("note-b"))?;
+            commands::export_lab(file, &out)
         }
     }
 }

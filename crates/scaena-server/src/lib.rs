@@ -20,6 +20,7 @@ pub mod error;
 pub mod limits;
 
 pub use api::scene_toml;
+pub use assets::offline_page;
 pub use limits::Limits;
 
 use axum::Router;

@@ -2,13 +2,18 @@
 //
 // The scene lives in `lab.scene` as a scene file (the JSON of the SceneFile
 // schema, exactly what the command line reads), and in the URL hash. Every
-// change bumps `lab.version`; at most one render request is in flight, and
-// when it returns the latest scene is sent next, so intermediate states
-// during a drag are skipped, never queued.
+// change bumps `lab.version`; at most one render is in flight in the engine
+// (the scaena library as WebAssembly in Web Workers, engine.js), and when it
+// returns the latest scene is sent next, so intermediate states during a
+// drag are skipped, never queued. Images are drawn once per animation frame
+// (the newest only: a stale state is never drawn); the analysis runs in the
+// engine after the image, at most every 150 ms during a drag, and always
+// for the final state.
 
 import { StageView, moveOccluder, round, esc } from "./stage.js";
 import { WallView, lum, fmt } from "./wall.js";
 import { setAimHandle } from "./scene.js";
+import { Engine, surfacesOf } from "./engine.js";
 import {
   lookups, sourceCard, syncSourceCard, syncSourceResult, editSource, setIesProfile, hexOf, guessColour,
   occluderCard, syncOccluderCard, editOccluder, newOccluder, surfaceCard, syncSurfaceCard, editSurface,
@@ -33,10 +38,20 @@ const lab = {
   selected: null,
   view: { mode: "colour", source: 0, surface: 0, lockScale: false, contours: true, markSaturation: true },
   cursor: null,
-  stats: { requests: 0, updates: 0, errors: 0, lastRoundTripMs: 0, lastServerMs: 0, lastApplyMs: 0, updateTimes: [], timings: [] },
+  stats: {
+    requests: 0, updates: 0, errors: 0, lastRoundTripMs: 0, lastServerMs: 0, lastApplyMs: 0, updateTimes: [], timings: [],
+    // images drawn on the wall (once per frame at most, the newest), their
+    // times, and per image [latency from the pointer move, render ms in the
+    // engine, join ms, drawing ms]
+    images: 0, imageTimes: [], imageTimings: [], analyses: 0, analysisTimes: [], rate: 0, renderMs: 0, latencyMs: 0,
+  },
+  analysedVersion: -1,
+  engine: null,
   ready: false,
 };
 window.scaenaLab = lab;
+window.scaena = { lab, stats: lab.stats };
+lab.surfacesOf = surfacesOf;
 // Script errors, for the tests (and for curious people in the console).
 lab.jsErrors = [];
 window.addEventListener("error", (e) => lab.jsErrors.push(String(e.message)));
@@ -47,7 +62,8 @@ lab.whenIdle = function whenIdle(timeoutMs = 20000) {
   const t0 = performance.now();
   return new Promise((resolve) => {
     const check = () => {
-      const done = !lab.inFlight && !analysisTimer && (lab.renderedVersion === lab.version || lab.errorVersion === lab.version);
+      const done = !lab.inFlight && !analysisTimer && !analysisInFlight && !pendingImage &&
+        ((lab.renderedVersion === lab.version && lab.analysedVersion === lab.version) || lab.errorVersion === lab.version);
       if (done || performance.now() - t0 > timeoutMs) resolve(done);
       else setTimeout(check, 15);
     };
@@ -56,6 +72,23 @@ lab.whenIdle = function whenIdle(timeoutMs = 20000) {
 };
 
 const clone = (x) => JSON.parse(JSON.stringify(x));
+
+/**
+ * The Lab's resolution: presets and the starting scene open 400 pixels
+ * across their first surface (the others at the same pitch), where the
+ * note's 100 × 50 is blocky; the engine draws 60 such images a second
+ * during a drag (docs/PERFORMANCE.md). Links and imported files keep their
+ * own; the resolution stays adjustable on the surface's card.
+ */
+const LAB_COLUMNS = 400;
+function atLabResolution(scene) {
+  const s = clone(scene);
+  const r0 = s.surface && s.surface[0] && s.surface[0].resolution;
+  if (!r0 || !(r0[0] < LAB_COLUMNS)) return s;
+  const k = LAB_COLUMNS / r0[0];
+  for (const f of s.surface) if (Array.isArray(f.resolution)) f.resolution = f.resolution.map((n) => Math.max(1, Math.round(n * k)));
+  return s;
+}
 
 // ---------------------------------------------------------------- status
 
@@ -96,10 +129,11 @@ function sceneFromHash() {
 
 // ---------------------------------------------------------------- API
 
+/** The served Lab's HTTP API (only `/api/initial`: the physics runs in the page's engine). */
 async function api(path, options = {}) {
   const r = await fetch(path, options);
   const type = r.headers.get("content-type") || "";
-  const body = type.includes("json") ? await r.json() : type.startsWith("image/") ? await r.blob() : await r.text();
+  const body = type.includes("json") ? await r.json() : await r.text();
   if (!r.ok) {
     const e = new Error(body && body.error ? body.error : `HTTP ${r.status}`);
     e.body = body;
@@ -108,53 +142,20 @@ async function api(path, options = {}) {
   }
   return body;
 }
-const post = (path, body) => api(path, { method: "POST", headers: { "Content-Type": "application/json" }, body });
-
-function f32(b64) {
-  let bytes;
-  if (typeof Uint8Array.fromBase64 === "function") bytes = Uint8Array.fromBase64(b64);
-  else {
-    const bin = atob(b64);
-    bytes = new Uint8Array(bin.length);
-    for (let i = 0; i < bin.length; i++) bytes[i] = bin.charCodeAt(i);
-  }
-  return new Float32Array(bytes.buffer, bytes.byteOffset, bytes.byteLength / 4);
-}
-
-/**
- * The answer of `/api/render?floats=1`, with Float32Arrays. `block` is the
- * float block of a binary answer (then the *_f32 fields are offsets into
- * it); without it they are base64 strings.
- */
-function decode(resp, block = null) {
-  const arr = (ref, n) => (block ? block.subarray(ref, ref + n) : f32(ref));
-  return {
-    ...resp,
-    surfaces: resp.surfaces.map((s) => {
-      const n = s.nx * s.ny;
-      return {
-        ...s,
-        rgb: arr(s.rgb_f32, 3 * n),
-        layers: (s.layers || []).map((l) => ({ source: l.source, label: l.label, colour: l.colour_linear_rgb, unoccluded: arr(l.unoccluded_f32, n), visibility: arr(l.visibility_f32, n) })),
-      };
-    }),
-  };
-}
-
-/** Split a binary render answer: u32 LE header length, JSON header, padding, float32 LE block. */
-function splitBinary(buf) {
-  const n = new DataView(buf).getUint32(0, true);
-  const header = JSON.parse(new TextDecoder().decode(new Uint8Array(buf, 4, n)));
-  const start = Math.ceil((4 + n) / 4) * 4;
-  return { header, block: new Float32Array(buf, start, (buf.byteLength - start) / 4) };
-}
 
 // ---------------------------------------------------------------- render loop
 
 function requestRender() {
-  if (lab.inFlight) return; // the response handler sends the latest scene
+  if (lab.inFlight || !lab.engine) return; // the answer's handler sends the latest scene
   void sendRender();
 }
+
+// The time of the latest pointer move (the event's own time stamp), so that
+// the latency of an image counts from the move that caused it.
+let lastPointerAt = -Infinity;
+window.addEventListener("pointermove", (e) => { lastPointerAt = e.timeStamp; }, { capture: true, passive: true });
+/** When each version's change was made (for the latency), by version. */
+const changedAt = new Map();
 
 async function sendRender() {
   lab.inFlight = true;
@@ -162,43 +163,75 @@ async function sendRender() {
   const body = JSON.stringify(lab.scene);
   lab.stats.requests++;
   const t0 = performance.now();
-  let retryLater = false;
   try {
-    const r = await fetch("/api/render?floats=1&png=0&format=binary", { method: "POST", headers: { "Content-Type": "application/json" }, body });
-    const th = performance.now();
-    let j, block = null;
-    if (r.ok) ({ header: j, block } = splitBinary(await r.arrayBuffer()));
-    else j = await r.json();
-    lab.stats.lastHeadersMs = th - t0;
-    lab.stats.lastBodyMs = performance.now() - th;
-    // Send the latest scene before drawing this answer, so that the server
-    // renders while the page draws (still one request in flight).
+    const r = await lab.engine.render(v, body, lab.scene);
     lab.inFlight = false;
+    // the engine renders the latest scene while the page draws this one
     if (lab.version !== v) requestRender();
-    if (!r.ok) {
-      lab.errorVersion = v;
-      lab.lastError = j;
-      lab.stats.errors++;
-      showSceneError(j, r.status);
-    } else if (v > lab.renderedVersion) {
-      const t1 = performance.now();
-      lab.stats.lastRoundTripMs = t1 - t0;
-      applyRender(decode(j, block), v, body);
-      lab.stats.lastApplyMs = performance.now() - t1;
-      lab.stats.timings.push([t1 - t0, j.timing.total_ms, lab.stats.lastApplyMs, lab.stats.lastHeadersMs, lab.stats.lastBodyMs]);
-      if (lab.stats.timings.length > 500) lab.stats.timings.splice(0, 250);
+    if (v > lab.renderedVersion) {
+      lab.stats.lastRoundTripMs = performance.now() - t0;
+      lab.stats.lastServerMs = r.renderMs + (r.joinMs || 0);
+      queueImage({ v, body, answer: r.answer, renderMs: r.renderMs, joinMs: r.joinMs || 0, helperMs: r.helperMs || 0 });
     }
   } catch (e) {
+    lab.inFlight = false;
+    if (lab.version !== v) requestRender();
     lab.errorVersion = v;
     lab.stats.errors++;
-    status(`The Lab server does not answer (${e.message}). Is “scaena serve” still running?`, "error");
-    retryLater = true;
-  } finally {
-    if (retryLater) {
-      lab.inFlight = false;
-      if (lab.version !== v) setTimeout(requestRender, 1000);
-    }
+    if (e.body) { lab.lastError = e.body; showSceneError(e.body, e.status); }
+    else status(`The Lab's engine failed: ${e.message}`, "error");
   }
+}
+
+// Images wait for the next animation frame; only the newest is drawn.
+let pendingImage = null;
+function queueImage(img) {
+  if (pendingImage && pendingImage.v > img.v) return;
+  const first = !pendingImage;
+  pendingImage = img;
+  if (first) requestAnimationFrame(drawPending);
+}
+
+function drawPending() {
+  const img = pendingImage;
+  pendingImage = null;
+  if (!img || img.v <= lab.renderedVersion) return;
+  const t1 = performance.now();
+  applyRender(img);
+  const now = performance.now();
+  const st = lab.stats;
+  const at = changedAt.get(img.v);
+  for (const k of changedAt.keys()) if (k <= img.v) changedAt.delete(k);
+  st.images++;
+  st.imageTimes.push(now);
+  st.imageTimings.push([at == null ? NaN : now - at, img.renderMs, img.joinMs, now - t1, img.v]);
+  st.lastApplyMs = now - t1;
+  st.timings.push([st.lastRoundTripMs, st.lastServerMs, st.lastApplyMs, 0, 0]);
+  for (const a of [st.imageTimes, st.imageTimings, st.timings]) if (a.length > 2000) a.splice(0, 1000);
+  st.renderMs = img.renderMs + img.joinMs;
+  st.latencyMs = at == null ? st.latencyMs : now - at;
+  showRate();
+}
+
+/** The live rate in a corner: images per second over the last second, render ms. */
+let rateBox = null;
+let rateShownAt = 0;
+function showRate() {
+  const st = lab.stats;
+  const now = performance.now();
+  let n = 0;
+  for (let k = st.imageTimes.length - 1; k >= 0 && st.imageTimes[k] > now - 1000; k--) n++;
+  st.rate = n;
+  if (now - rateShownAt < 250) return;
+  rateShownAt = now;
+  if (!rateBox) {
+    rateBox = document.createElement("div");
+    rateBox.id = "live-rate";
+    rateBox.setAttribute("aria-hidden", "true");
+    Object.assign(rateBox.style, { position: "fixed", right: "6px", bottom: "6px", zIndex: "50", padding: "2px 6px", font: "11px ui-monospace, monospace", background: "rgba(0,0,0,0.7)", color: "#cfe", borderRadius: "4px", pointerEvents: "none" });
+    document.body.appendChild(rateBox);
+  }
+  rateBox.textContent = `${n} images/s · render ${st.renderMs.toFixed(1)} ms · ${Number.isFinite(st.latencyMs) ? st.latencyMs.toFixed(0) : "–"} ms to screen`;
 }
 
 function showSceneError(j, code) {
@@ -223,26 +256,69 @@ function showSceneError(j, code) {
   $("wall-canvas").style.opacity = "0.55";
 }
 
-function applyRender(resp, v, body) {
+function applyRender({ v, body, answer }) {
+  const h = answer.whole.header;
+  const resp = { scene: h.scene, units: h.units, intensity_unit: h.intensity_unit, exposure: h.exposure, sourceColours: h.source_colours, surfaces: surfacesOf(answer) };
   lab.lastResponse = resp;
-  lab.lastResults = resp.results;
   lab.renderedScene = JSON.parse(body);
   lab.renderedVersion = v;
   lab.lastError = null;
   lab.stats.updates++;
   lab.stats.updateTimes.push(performance.now());
   if (lab.stats.updateTimes.length > 2000) lab.stats.updateTimes.splice(0, 1000);
-  lab.stats.lastServerMs = resp.timing.total_ms;
   if ($("status").classList.contains("error")) status("");
   document.querySelectorAll(".card.invalid").forEach((c) => c.classList.remove("invalid"));
   $("wall-canvas").style.opacity = "1";
   if (lab.view.surface >= resp.surfaces.length) lab.view.surface = 0;
   drawWall();
-  scheduleAnalysis();
   updateReadout();
-  syncResults();
-  $("timing").textContent = `Rendered in ${resp.timing.total_ms.toFixed(0)} ms on the server (render ${resp.timing.render_ms.toFixed(0)} ms, analysis ${resp.timing.analysis_ms.toFixed(0)} ms); round trip ${lab.stats.lastRoundTripMs.toFixed(0)} ms.`;
+  requestAnalysis();
+  $("timing").textContent = `Rendered in ${lab.stats.lastServerMs.toFixed(0)} ms in this page (scaena as WebAssembly, ${lab.engine.workers.length} worker${lab.engine.workers.length > 1 ? "s" : ""}); scene to image ${lab.stats.lastRoundTripMs.toFixed(0)} ms.`;
   document.dispatchEvent(new CustomEvent("scaena:rendered", { detail: { version: v } }));
+}
+
+// The analysis of the last image, from the engine: at most every 150 ms
+// while images stream, and always for the last one.
+let analysisInFlight = false;
+let analysisStartedAt = -Infinity;
+let analysisRetry = null;
+function requestAnalysis() {
+  if (analysisInFlight || lab.analysedVersion >= lab.renderedVersion) return;
+  const wait = 150 - (performance.now() - analysisStartedAt);
+  // while a newer render is coming, wait for the throttle; the last image is analysed at once
+  if (wait > 0 && (lab.inFlight || lab.version !== lab.renderedVersion)) {
+    if (!analysisRetry) analysisRetry = setTimeout(() => { analysisRetry = null; requestAnalysis(); }, wait);
+    return;
+  }
+  void runAnalysis();
+}
+
+async function runAnalysis() {
+  analysisInFlight = true;
+  analysisStartedAt = performance.now();
+  const scenes = new Map([[lab.renderedVersion, lab.renderedScene]]);
+  try {
+    const { v, results } = await lab.engine.analyse();
+    if (v > lab.analysedVersion) {
+      lab.analysedVersion = v;
+      lab.lastResults = results;
+      lab.resultsScene = scenes.get(v) || lab.renderedScene;
+      lab.stats.analyses++;
+      lab.stats.analysisTimes.push(performance.now());
+      if (lab.stats.analysisTimes.length > 2000) lab.stats.analysisTimes.splice(0, 1000);
+      if (!lab.analysisShownOnWall) { lab.analysisShownOnWall = true; drawWall(); }
+      // the final state's analysis is shown at once; during a drag at most every 150 ms
+      if (v === lab.version) { clearTimeout(analysisTimer); analysisTimer = null; drawAnalysis(); lab.stats.finalAnalysisMs = performance.now() - lab.stats.lastChangeAt; }
+      else scheduleAnalysis();
+      updateReadout();
+      syncResults();
+    }
+  } catch (e) {
+    status(`The analysis failed: ${e.message}`, "error");
+  } finally {
+    analysisInFlight = false;
+    requestAnalysis();
+  }
 }
 
 // What the page draws itself (stage views, card values) is redrawn once per
@@ -263,6 +339,9 @@ function scheduleFrame(now = false) {
 /** The scene changed: redraw what the page draws itself, ask for a render. */
 function changed({ structure = false, refit = false } = {}) {
   lab.version++;
+  const now = performance.now();
+  changedAt.set(lab.version, now - lastPointerAt < 100 ? lastPointerAt : now);
+  lab.stats.lastChangeAt = now;
   if (structure) buildCards();
   if (refit) { plan.fit(lab.scene, true); side.fit(lab.scene, true); }
   scheduleFrame(structure);
@@ -303,7 +382,7 @@ const colourKey = (scene, i) => {
  */
 function colourOf(i) {
   const r = lab.lastResults;
-  if (r && r.sources[i] && lab.renderedScene && colourKey(lab.renderedScene, i) === colourKey(lab.scene, i)) return r.sources[i].colour_linear_rgb;
+  if (r && r.sources[i] && lab.resultsScene && colourKey(lab.resultsScene, i) === colourKey(lab.scene, i)) return r.sources[i].colour_linear_rgb;
   return guessColour(lab.scene.source[i]);
 }
 
@@ -311,8 +390,8 @@ function colourOf(i) {
 function resultOf(i) {
   const r = lab.lastResults;
   const s = lab.scene.source[i];
-  if (!r || !s || !r.sources[i] || !lab.renderedScene) return null;
-  const was = lab.renderedScene.source[i];
+  if (!r || !s || !r.sources[i] || !lab.resultsScene) return null;
+  const was = lab.resultsScene.source[i];
   return was && was.label === s.label ? r.sources[i] : null;
 }
 
@@ -584,7 +663,7 @@ function drawWall() {
   $("surface-name").textContent = surf.label;
   const needsSource = !["colour", "illuminance"].includes(lab.view.mode);
   $("view-source-pick").hidden = !needsSource;
-  const sa = lab.lastResults.surfaces[lab.view.surface];
+  const sa = lab.lastResults ? lab.lastResults.surfaces[lab.view.surface] : null;
   const src = lab.scene.source[lab.view.source];
   wall.set(surf, {
     mode: lab.view.mode,
@@ -594,7 +673,7 @@ function drawWall() {
     lockScale: lab.view.lockScale,
     contours: lab.view.contours,
     units: r.units,
-    criteria: lab.lastResults.criteria,
+    criteria: lab.lastResults ? lab.lastResults.criteria : null,
     clipping: sa ? sa.clipping : null,
     markSaturation: lab.view.markSaturation,
   });
@@ -625,7 +704,7 @@ function updateReadout() {
       <td>${fmt(e * lum(...l.colour))}</td><td>${total > 0 ? ((light / total) * 100).toFixed(1) + " %" : "–"}</td></tr>`;
   });
   const off = lab.scene.source.filter((s) => s.enabled === false).map((s) => s.label);
-  const sa = lab.lastResults.surfaces[lab.view.surface];
+  const sa = lab.lastResults ? lab.lastResults.surfaces[lab.view.surface] : null;
   const E = lum(R, G, B);
   const exp = lab.lastResponse.exposure;
   const saturated = [R, G, B].some((x) => x * exp > 0 && (x * exp) / (1 + x * exp) >= 0.98);
@@ -785,8 +864,8 @@ const baseName = () => (lab.scene.name || "scene").replace(/[^A-Za-z0-9._-]+/g, 
 
 async function importText(text, filename = "") {
   try {
-    const fmtQ = /\.json$/i.test(filename) ? "?format=json" : /\.toml$/i.test(filename) ? "?format=toml" : "";
-    const j = await api("/api/import" + fmtQ, { method: "POST", body: text });
+    const format = /\.json$/i.test(filename) ? "json" : /\.toml$/i.test(filename) ? "toml" : null;
+    const j = await lab.engine.importText(text, format);
     setScene(j.scene);
     const missing = j.missing_files || [];
     if (missing.length) {
@@ -822,17 +901,17 @@ function wireImportExport() {
   });
   $("export-json").addEventListener("click", () => download(`${baseName()}.json`, new Blob([JSON.stringify(lab.scene, null, 2) + "\n"], { type: "application/json" })));
   $("export-toml").addEventListener("click", async () => {
-    try { download(`${baseName()}.toml`, new Blob([await post("/api/export/toml", JSON.stringify(lab.scene))], { type: "application/toml" })); }
+    try { download(`${baseName()}.toml`, new Blob([await lab.engine.toml(JSON.stringify(lab.scene))], { type: "application/toml" })); }
     catch (e) { status(`Export failed: ${e.message}`, "error"); }
   });
   $("export-png").addEventListener("click", async () => {
-    try { download(`${baseName()}-${currentSurface()?.label || "surface"}.png`, await post(`/api/png?surface=${lab.view.surface}`, JSON.stringify(lab.scene))); }
+    try { download(`${baseName()}-${currentSurface()?.label || "surface"}.png`, await lab.engine.png(JSON.stringify(lab.scene), lab.view.surface)); }
     catch (e) { status(`Export failed: ${e.message}`, "error"); }
   });
   $("export-results").addEventListener("click", async () => {
     try {
-      const j = await post("/api/render?png=0", JSON.stringify(lab.scene));
-      download(`${baseName()}-results.json`, new Blob([JSON.stringify(j.results, null, 2) + "\n"], { type: "application/json" }));
+      const results = await lab.engine.results(JSON.stringify(lab.scene));
+      download(`${baseName()}-results.json`, new Blob([JSON.stringify(results, null, 2) + "\n"], { type: "application/json" }));
     } catch (e) { status(`Export failed: ${e.message}`, "error"); }
   });
   $("copy-link").addEventListener("click", async () => {
@@ -847,7 +926,7 @@ function wireImportExport() {
 function wireHeader() {
   $("load-preset").addEventListener("click", () => {
     const p = lab.presets.find((x) => x.name === $("preset").value);
-    if (p) { setScene(p.scene); status(`Loaded preset ${p.name}: ${p.summary}.`, "info"); }
+    if (p) { setScene(atLabResolution(p.scene)); status(`Loaded preset ${p.name}: ${p.summary}.`, "info"); }
   });
   $("reset").addEventListener("click", () => { if (lab.baseScene) { setScene(lab.baseScene); status("Reset to the scene last loaded.", "info"); } });
   $("large-text").addEventListener("change", (e) => {
@@ -886,8 +965,11 @@ async function boot() {
   wireCards($("surfaces"), onSurfaceInput);
   wireSettings();
   try {
-    const [info, presets, gels, colours] = await Promise.all([api("/api/info"), api("/api/presets"), api("/api/gels"), api("/api/colours")]);
-    lab.limits = info.limits;
+    lab.engine = await Engine.start();
+    const meta = await lab.engine.meta();
+    const { presets, gels, colours } = meta;
+    // the served Lab's limits (its API's) or, offline, the engine's: the same numbers
+    lab.limits = lab.engine.offline ? meta.limits : (await api("/api/info")).limits;
     lookups.gels = gels;
     lookups.colours = colours.named;
     lookups.cctRange = colours.cct_k_range;
@@ -895,7 +977,7 @@ async function boot() {
     $("preset").innerHTML = presets.map((p) => `<option value="${esc(p.name)}">${esc(p.name)} — ${esc(p.summary)}</option>`).join("");
     let scene = null;
     try { scene = sceneFromHash(); } catch (e) { status(`The link does not hold a readable scene (${e.message}); opening the server's scene.`, "error"); }
-    if (!scene) scene = await api("/api/initial");
+    if (!scene) scene = atLabResolution(lab.engine.offline ? window.SCAENA_OFFLINE.initial : await api("/api/initial"));
     if (scene.name && presets.some((p) => p.name === scene.name)) $("preset").value = scene.name;
     setScene(scene);
     await lab.whenIdle();

@@ -152,6 +152,8 @@ export class StageView {
     const inside = old && pts.every(([h, v]) => h > old.h0 && h < old.h1 && v > old.v0 && v < old.v1);
     if (!force && inside) return;
     this.bounds = b;
+    // the view changed under a drag: its screen matrix is read again at the next move
+    if (this.drag) this.drag.inv = null;
     const w = (b.h1 - b.h0) * PX_PER_M + MARGIN.left + MARGIN.right;
     const hgt = (b.v1 - b.v0) * PX_PER_M + MARGIN.top + MARGIN.bottom;
     this.svg.setAttribute("viewBox", `0 0 ${w.toFixed(1)} ${hgt.toFixed(1)}`);
@@ -176,10 +178,14 @@ export class StageView {
     return [p.x, p.y];
   }
 
-  eventPoint(ev) {
-    const m = this.svg.getScreenCTM();
-    if (!m) return [0, 0];
-    const p = new DOMPoint(ev.clientX, ev.clientY).matrixTransform(m.inverse());
+  /** View-box coordinates of a pointer event; `inv` is the inverse screen matrix read at the gesture's start. */
+  eventPoint(ev, inv = null) {
+    if (!inv) {
+      const m = this.svg.getScreenCTM();
+      if (!m) return [0, 0];
+      inv = m.inverse();
+    }
+    const p = new DOMPoint(ev.clientX, ev.clientY).matrixTransform(inv);
     return [p.x, p.y];
   }
 
@@ -435,8 +441,11 @@ export class StageView {
     const item = this.itemOf(g);
     const scene = this.hooks.scene();
     const start = this.hv(this.pointOf(item, scene));
-    const at = this.fromSvg(this.eventPoint(ev));
-    this.drag = { id: ev.pointerId, item, offset: [start[0] - at[0], start[1] - at[1]], moved: false };
+    // layout is read once per gesture: the screen matrix, here (not on every move)
+    const m = this.svg.getScreenCTM();
+    const inv = m ? m.inverse() : null;
+    const at = this.fromSvg(this.eventPoint(ev, inv));
+    this.drag = { id: ev.pointerId, item, offset: [start[0] - at[0], start[1] - at[1]], moved: false, inv };
   }
 
   onMove(ev) {
@@ -444,7 +453,8 @@ export class StageView {
     if (!d || d.id !== ev.pointerId) return;
     ev.preventDefault();
     const scene = this.hooks.scene();
-    const at = this.fromSvg(this.eventPoint(ev));
+    if (!d.inv) { const m = this.svg.getScreenCTM(); d.inv = m ? m.inverse() : null; }
+    const at = this.fromSvg(this.eventPoint(ev, d.inv));
     const p = this.pointOf(d.item, scene);
     let [h, v] = [at[0] + d.offset[0], at[1] + d.offset[1]];
     const o = d.item.type === "occluder" ? scene.occluder[d.item.index] : null;

@@ -1,6 +1,10 @@
 // The image of a receiving surface, drawn on a canvas from the float layers
-// the server returns: tonemapped colour, false-colour illuminance with
-// isolux contours, one light alone, or one light's visibility (penumbra map).
+// the engine returns (typed arrays straight from the worker, no JSON):
+// tonemapped colour, false-colour illuminance with isolux contours, one
+// light alone, or one light's visibility (penumbra map). The colour view
+// uses the display pixels the engine tonemapped (the PNG's, computed in the
+// worker). Layout is read once (on resize or a font change), never per
+// image, so a stream of images forces no layout.
 
 import { PALETTES, paletteCss } from "./palettes.js";
 
@@ -8,10 +12,14 @@ const M0 = { left: 52, right: 12, top: 8, bottom: 36 };
 let M = M0;
 /** Canvas text follows the page's font size ("Large text" for projectors). */
 let FONT = "12px system-ui, sans-serif";
-function scaleToPage() {
+let pageK = 1;
+/** Reads the page's font size (a layout read): on resize and font changes only. */
+function scaleToPage(measure = true) {
+  if (!measure) return pageK;
   const k = (parseFloat(getComputedStyle(document.documentElement).fontSize) || 16) / 16;
   M = { left: M0.left * k, right: M0.right, top: M0.top, bottom: M0.bottom * k };
   FONT = `${Math.round(12 * k)}px system-ui, sans-serif`;
+  pageK = k;
   return k;
 }
 
@@ -171,7 +179,22 @@ export class WallView {
     this.info = null;
     // redraw in the next frame: drawing sets the canvas height, which would re-trigger the observer in the same frame
     let pending = 0;
-    new ResizeObserver(() => { if (!pending) pending = requestAnimationFrame(() => { pending = 0; this.draw(); }); }).observe(canvas);
+    new ResizeObserver(() => { if (!pending) pending = requestAnimationFrame(() => { pending = 0; this.measure(); this.draw(); }); }).observe(canvas);
+    this.box = null;
+  }
+
+  /** Read the layout the drawing needs (canvas width, font size, window height). */
+  measure() {
+    this.k = scaleToPage();
+    this.box = { width: this.canvas.clientWidth, legendWidth: this.legend.clientWidth, innerHeight: window.innerHeight, large: document.documentElement.classList.contains("large") };
+    return this.box;
+  }
+
+  /** The layout read last; read again when the window or the text size changed. */
+  layout() {
+    const b = this.box;
+    if (!b || b.innerHeight !== window.innerHeight || b.large !== document.documentElement.classList.contains("large")) return this.measure();
+    return b;
   }
 
   /** New data (decoded surface of a render) or new view options. */
@@ -210,7 +233,16 @@ export class WallView {
       return;
     }
     let sat = null, satCount = 0;
-    if (mode === "colour" || mode === "source-colour") {
+    if (mode === "colour" && s.rgba) {
+      // the engine's display pixels (Reinhard, sRGB: the PNG's), and where they saturate
+      px.set(s.rgba);
+      sat = new Uint8Array(n);
+      const t = SATURATED / (1 - SATURATED); // x/(1+x) ≥ 0.98 ⟺ x ≥ 49
+      const rgb = s.rgb;
+      for (let i = 0; i < n; i++) {
+        if (rgb[3 * i] * exp >= t || rgb[3 * i + 1] * exp >= t || rgb[3 * i + 2] * exp >= t) { sat[i] = 1; satCount++; }
+      }
+    } else if (mode === "colour" || mode === "source-colour") {
       const c = layer ? layer.colour : null;
       sat = new Uint8Array(n);
       for (let i = 0; i < n; i++) {
@@ -278,10 +310,11 @@ export class WallView {
 
   /** Image area in CSS pixels: {x, y, w, h}. */
   area() {
-    let w = Math.max(50, this.canvas.clientWidth - M.left - M.right);
+    const box = this.layout();
+    let w = Math.max(50, box.width - M.left - M.right);
     const s = this.surf;
     const aspect = s ? s.height_m / s.width_m : 0.5;
-    const maxH = Math.max(200, 0.62 * window.innerHeight);
+    const maxH = Math.max(200, 0.62 * box.innerHeight);
     if (w * aspect > maxH) w = maxH / aspect; // a deep floor should not push everything off screen
     return { x: M.left, y: M.top, w, h: w * aspect };
   }
@@ -301,17 +334,19 @@ export class WallView {
   }
 
   draw() {
-    this.k = scaleToPage();
     const cv = this.canvas;
     const a = this.area();
+    this.k = scaleToPage(false);
+    const cssW = this.box.width;
     const cssH = a.h + M.top + M.bottom;
     const dpr = window.devicePixelRatio || 1;
-    const W = Math.round(cv.clientWidth * dpr), H = Math.round(cssH * dpr);
-    cv.style.height = `${cssH}px`;
+    const W = Math.round(cssW * dpr), H = Math.round(cssH * dpr);
+    const hCss = `${cssH}px`;
+    if (this.heightCss !== hCss) { cv.style.height = hCss; this.heightCss = hCss; }
     if (cv.width !== W || cv.height !== H) { cv.width = W; cv.height = H; }
     const ctx = cv.getContext("2d");
     ctx.setTransform(dpr, 0, 0, dpr, 0, 0);
-    ctx.clearRect(0, 0, cv.clientWidth, cssH);
+    ctx.clearRect(0, 0, cssW, cssH);
     const s = this.surf;
     if (!s) return;
     ctx.imageSmoothingEnabled = false;
@@ -446,8 +481,8 @@ export class WallView {
     }
     if (!info.field) { p.textContent = info.note; el.appendChild(p); return; }
     const cv = document.createElement("canvas");
-    const k = scaleToPage();
-    const cssW = Math.max(200, el.clientWidth || 400), cssH = 26 + 14 * k;
+    const k = scaleToPage(false);
+    const cssW = Math.max(200, this.layout().legendWidth || 400), cssH = 26 + 14 * k;
     const dpr = window.devicePixelRatio || 1;
     cv.width = cssW * dpr; cv.height = cssH * dpr;
     cv.style.height = `${cssH}px`;

@@ -1,0 +1,108 @@
+// SCAENA Lab engine worker: the scaena library, compiled to WebAssembly,
+// in a Web Worker (one per core). Self-contained (no imports), so that the
+// offline file can start it from a Blob URL of this text.
+//
+// Messages from the page (engine.js):
+//   { type: "init", module, index }              a compiled WebAssembly.Module
+//   { type: "call", id, op, input }              one operation → { id, code, out }
+//   { type: "render", v, scene, sources, helper } a share of a render (see below)
+//   { type: "port", port }                       worker 0 ↔ worker 1 channel
+// Worker 1 (the helper) renders its share of the sources and hands the
+// layers to worker 0 over the channel; worker 0 renders its own, joins both
+// (the library's composite, in source order) and posts the whole image.
+
+"use strict";
+
+const OPS = { meta: 1, import: 2, toml: 3, render: 4, finish: 5, analyse: 6, png: 7, results: 8 };
+let wasm = null;
+let index = 0;
+let peer = null;
+/** Worker 0: the helper's layers by version, and the render waiting for them. */
+const fromHelper = new Map();
+let waiting = null;
+/** Worker 0: the version of the last whole render (the one `analyse` reads). */
+let finished = -1;
+
+const enc = new TextEncoder();
+
+/** Run one operation of the module: { code, out } with out a fresh ArrayBuffer. */
+function call(op, input) {
+  const bytes = typeof input === "string" ? enc.encode(input) : input instanceof Uint8Array ? input : new Uint8Array(input || 0);
+  const p = wasm.scaena_input(bytes.length);
+  new Uint8Array(wasm.memory.buffer, p, bytes.length).set(bytes);
+  const code = wasm.scaena_call(OPS[op]);
+  const ptr = wasm.scaena_output_ptr(), len = wasm.scaena_output_len();
+  const out = new Uint8Array(wasm.memory.buffer, ptr, len).slice().buffer;
+  return { code, out };
+}
+
+/**
+ * Join the helper's layers (an empty buffer: no helper share) with worker
+ * 0's, and post the image: the whole surfaces' RGB and RGBA, and the two
+ * shares' layers as they came (all three buffers transferred, not copied).
+ */
+function finishRender(job, helperOut) {
+  const t0 = performance.now();
+  const r = call("finish", new Uint8Array(helperOut));
+  const ms = performance.now() - t0;
+  if (r.code === 0) finished = job.v;
+  const parts = helperOut.byteLength ? [job.out, helperOut] : [job.out];
+  postMessage({ type: "image", v: job.v, code: r.code, out: r.out, parts, renderMs: job.renderMs, joinMs: ms, helperMs: job.helperMs }, [r.out, ...parts]);
+}
+
+function onRender(m) {
+  const t0 = performance.now();
+  const req = `{"scene":${m.scene},"sources":${JSON.stringify(m.sources)},"keep":${index === 0}}`;
+  const r = call("render", req);
+  const renderMs = performance.now() - t0;
+  if (index !== 0) {
+    // the helper: its layers go to worker 0 (also when the scene is refused: worker 0 must not wait)
+    peer.postMessage({ v: m.v, code: r.code, out: r.out, ms: renderMs }, [r.out]);
+    return;
+  }
+  if (r.code !== 0) {
+    postMessage({ type: "image", v: m.v, code: r.code, out: r.out, renderMs }, [r.out]);
+    return;
+  }
+  const job = { v: m.v, renderMs, out: r.out };
+  if (!m.helper) { finishRender(job, new ArrayBuffer(0)); return; }
+  const h = fromHelper.get(m.v);
+  if (h) { fromHelper.delete(m.v); job.helperMs = h.ms; finishRender(job, h.out); }
+  else waiting = job;
+}
+
+function onHelperLayers(h) {
+  if (h.code !== 0) return; // worker 0 reports the error itself
+  if (waiting && waiting.v === h.v) {
+    const job = waiting;
+    waiting = null;
+    job.helperMs = h.ms;
+    finishRender(job, h.out);
+    return;
+  }
+  if (waiting && h.v < waiting.v) return; // stale
+  for (const k of fromHelper.keys()) if (k < h.v) fromHelper.delete(k);
+  fromHelper.set(h.v, h);
+}
+
+onmessage = (e) => {
+  const m = e.data;
+  try {
+    if (m.type === "init") {
+      index = m.index;
+      const inst = new WebAssembly.Instance(m.module, {});
+      wasm = inst.exports;
+      postMessage({ type: "ready", index });
+    } else if (m.type === "port") {
+      peer = m.port;
+      peer.onmessage = (ev) => onHelperLayers(ev.data);
+    } else if (m.type === "render") {
+      onRender(m);
+    } else if (m.type === "call") {
+      const r = call(m.op, m.input);
+      postMessage({ type: "answer", id: m.id, code: r.code, out: r.out, v: finished }, [r.out]);
+    }
+  } catch (err) {
+    postMessage({ type: "crash", id: m.id, v: m.v, message: String(err && err.message ? err.message : err) });
+  }
+};

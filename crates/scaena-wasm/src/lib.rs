@@ -1,0 +1,659 @@
+//! # SCAENA in the page
+//!
+//! The `scaena` library compiled to `wasm32-unknown-unknown` for the Lab
+//! page, which runs it in Web Workers (`web/engine.js`, `web/worker.js`).
+//! The page and the module exchange bytes only: the page writes a request
+//! into the module's input buffer ([`scaena_input`]), calls [`scaena_call`]
+//! with an operation number, and reads the answer from the output buffer
+//! ([`scaena_output_ptr`], [`scaena_output_len`]). No wasm-bindgen, no
+//! imports: the module needs nothing from the page.
+//!
+//! Everything else is plain Rust in [`handle`], which native tests call
+//! directly: the same scene-file schema, the same validation and messages
+//! as `scaena check` and the server, and the same library calls as
+//! `scaena render` (so the same numbers; see `tests/parity.rs`).
+//!
+//! ## Two workers, one render
+//!
+//! Rayon has no threads in a browser, so the page runs two workers, one per
+//! core. A layer (one source on one surface) depends only on its source,
+//! the occluders and the surface, so each worker renders the layers of its
+//! share of the sources ([`Op::Render`] with `sources`: the others are
+//! turned off for it), and the first worker adds the second's layers
+//! ([`Op::Finish`]) and composites them in source order with
+//! [`scaena::illuminance::composite`]: the same bits as one render of the
+//! whole scene.
+
+use scaena::illuminance::{Method, Render, SourceLayer, SurfaceRender};
+use scaena::scene::{NoFiles, Scene, SceneFile, parse_json, parse_toml, resolve_scene};
+use scaena::{Location, SceneError};
+use serde::{Deserialize, Serialize};
+use std::cell::RefCell;
+
+mod wire;
+
+pub use wire::{Binary, split_binary};
+
+/// The operations of [`handle`] (the numbers [`scaena_call`] takes).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[repr(u32)]
+pub enum Op {
+    /// → JSON: version, limits, presets (with their scenes), gels, colours.
+    Meta = 1,
+    /// `{ text, format? }` → `{ format, scene, missing_files }` (as
+    /// `POST /api/import`).
+    Import = 2,
+    /// A scene (JSON) → the scene as a TOML scene file.
+    Toml = 3,
+    /// `{ scene, sources?, keep? }` → binary: header and the float layers
+    /// of the given sources (all enabled ones without `sources`). With
+    /// `keep`, the module keeps them for [`Op::Finish`].
+    Render = 4,
+    /// Binary: the layers another worker rendered for the kept scene (or
+    /// nothing, when no other worker rendered a share) → binary: the whole
+    /// surfaces' RGB and display RGBA (the layers are in the two shares'
+    /// answers). The module keeps the whole render for [`Op::Analyse`].
+    Finish = 5,
+    /// → the results JSON of the render [`Op::Finish`] kept.
+    Analyse = 6,
+    /// `{ scene, surface }` → the display PNG of that surface.
+    Png = 7,
+    /// A scene (JSON) → the results JSON (render and analysis).
+    Results = 8,
+}
+
+impl Op {
+    #[must_use]
+    pub fn from_u32(n: u32) -> Option<Op> {
+        Some(match n {
+            1 => Op::Meta,
+            2 => Op::Import,
+            3 => Op::Toml,
+            4 => Op::Render,
+            5 => Op::Finish,
+            6 => Op::Analyse,
+            7 => Op::Png,
+            8 => Op::Results,
+            _ => return None,
+        })
+    }
+}
+
+/// Where an error is, as the server's API puts it.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+#[serde(untagged)]
+pub enum WireLocation {
+    Text { line: usize, column: usize },
+    Field { field: String },
+}
+
+/// An error answer: the same fields as the server's JSON errors
+/// (`error` is the sentence `scaena check` prints).
+#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+pub struct Failure {
+    pub error: String,
+    pub message: String,
+    pub location: Option<WireLocation>,
+    /// The HTTP status the server would answer with (400, 413, 500).
+    pub status: u16,
+}
+
+impl Failure {
+    fn new(status: u16, message: impl Into<String>) -> Failure {
+        let message = message.into();
+        Failure {
+            error: message.clone(),
+            message,
+            location: None,
+            status,
+        }
+    }
+    fn bad(message: impl Into<String>) -> Failure {
+        Failure::new(400, message)
+    }
+    fn internal(message: impl Into<String>) -> Failure {
+        Failure::new(500, message)
+    }
+    fn too_large(field: &str, message: String) -> Failure {
+        Failure {
+            error: format!("{field}: {message}"),
+            message,
+            location: Some(WireLocation::Field {
+                field: field.to_string(),
+            }),
+            status: 413,
+        }
+    }
+    fn scene(e: &SceneError) -> Failure {
+        let location = match &e.location {
+            Location::Text { line, column } => WireLocation::Text {
+                line: *line,
+                column: *column,
+            },
+            Location::Field(f) => WireLocation::Field { field: f.clone() },
+        };
+        Failure {
+            error: e.to_string(),
+            message: e.message.clone(),
+            location: Some(location),
+            status: 400,
+        }
+    }
+}
+
+/// What the page renders at most, per request: the numbers of the server's
+/// default `Limits` (`scaena-server/src/limits.rs`; a test keeps them
+/// equal), so the served page and the offline file refuse the same scenes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub struct Limits {
+    pub max_pixels: usize,
+    pub max_subsources: usize,
+    pub max_layer_pixels: usize,
+}
+
+/// The page's limits.
+pub const LIMITS: Limits = Limits {
+    max_pixels: 1_000_000,
+    max_subsources: 1024,
+    max_layer_pixels: 16_000_000,
+};
+
+fn check_limits(scene: &Scene) -> Result<(), Failure> {
+    let pixels: usize = scene.surfaces.iter().map(|s| s.pixel_count()).sum();
+    if pixels > LIMITS.max_pixels {
+        let field = if scene.surfaces.len() == 1 {
+            "surface[0].resolution"
+        } else {
+            "surface"
+        };
+        return Err(Failure::too_large(
+            field,
+            format!(
+                "{pixels} pixels is more than the Lab renders at once ({}); lower the resolution (the command line renders up to {} per surface)",
+                LIMITS.max_pixels,
+                scaena::scene::MAX_PIXELS_PER_SURFACE
+            ),
+        ));
+    }
+    let mut enabled = 0usize;
+    for (i, s) in scene.sources.iter().enumerate() {
+        let n = s.emitter.subsources();
+        if n > LIMITS.max_subsources && !matches!(s.emitter, scaena::scene::Emitter::Point) {
+            return Err(Failure::too_large(
+                &format!("source[{i}].subsources"),
+                format!(
+                    "{n} sub-sources is more than the Lab renders ({}); the command line takes up to {}",
+                    LIMITS.max_subsources,
+                    scaena::scene::MAX_SUBSOURCES
+                ),
+            ));
+        }
+        enabled += usize::from(s.enabled);
+    }
+    if pixels.saturating_mul(enabled) > LIMITS.max_layer_pixels {
+        return Err(Failure::too_large(
+            "source",
+            format!(
+                "{pixels} pixels × {enabled} sources is more than the Lab holds at once ({}); lower the resolution or turn sources off",
+                LIMITS.max_layer_pixels
+            ),
+        ));
+    }
+    Ok(())
+}
+
+fn text(input: &[u8]) -> Result<&str, Failure> {
+    std::str::from_utf8(input).map_err(|e| {
+        Failure::bad(format!(
+            "the request is not UTF-8 text (byte {})",
+            e.valid_up_to()
+        ))
+    })
+}
+
+fn scene_file_json(text: &str) -> Result<SceneFile, Failure> {
+    if text.trim().is_empty() {
+        return Err(Failure::bad("the scene is empty"));
+    }
+    parse_json(text).map_err(|e| Failure::scene(&e))
+}
+
+/// Parse, validate and limit-check a scene given as a JSON value.
+fn checked_scene(value: serde_json::Value) -> Result<Scene, Failure> {
+    let text = value.to_string();
+    let file = scene_file_json(&text)?;
+    let scene = resolve_scene(&file, &NoFiles).map_err(|e| Failure::scene(&e))?;
+    check_limits(&scene)?;
+    Ok(scene)
+}
+
+fn json<T: Serialize>(v: &T) -> Result<Vec<u8>, Failure> {
+    serde_json::to_vec(v).map_err(|e| Failure::internal(format!("could not encode: {e}")))
+}
+
+fn request<T: for<'de> Deserialize<'de>>(input: &[u8]) -> Result<T, Failure> {
+    serde_json::from_slice(input).map_err(|e| Failure::bad(format!("bad request: {e}")))
+}
+
+// ------------------------------------------------------------------ state
+
+/// What the module keeps between calls (one worker, one thread).
+#[derive(Default)]
+struct State {
+    /// The scene of the last [`Op::Render`] with `keep`, and its layers so far.
+    pending: Option<(Scene, Vec<Vec<SourceLayer>>)>,
+    /// The last whole render ([`Op::Finish`]), for [`Op::Analyse`].
+    last: Option<(Scene, Render)>,
+}
+
+thread_local! {
+    static STATE: RefCell<State> = RefCell::new(State::default());
+}
+
+// ------------------------------------------------------------------ operations
+
+/// Run one operation. `Ok` bytes are the answer, `Err` an error answer.
+///
+/// # Errors
+/// Bad input of any kind, with the library's messages.
+pub fn handle(op: Op, input: &[u8]) -> Result<Vec<u8>, Failure> {
+    match op {
+        Op::Meta => json(&meta()?),
+        Op::Import => {
+            #[derive(Deserialize)]
+            struct Req {
+                text: String,
+                #[serde(default)]
+                format: Option<String>,
+            }
+            let r: Req = request(input)?;
+            json(&import(&r.text, r.format.as_deref())?)
+        }
+        Op::Toml => {
+            let file = scene_file_json(text(input)?)?;
+            Ok(scene_toml(&file)?.into_bytes())
+        }
+        Op::Render => {
+            #[derive(Deserialize)]
+            struct Req {
+                scene: serde_json::Value,
+                #[serde(default)]
+                sources: Option<Vec<usize>>,
+                #[serde(default)]
+                keep: bool,
+            }
+            let r: Req = request(input)?;
+            let scene = checked_scene(r.scene)?;
+            Ok(render_part(scene, r.sources.as_deref(), r.keep).to_bytes())
+        }
+        Op::Finish => finish(input).map(|b| b.to_bytes()),
+        Op::Analyse => STATE.with(|s| {
+            let s = s.borrow();
+            let (scene, render) = s
+                .last
+                .as_ref()
+                .ok_or_else(|| Failure::bad("nothing rendered yet"))?;
+            json(&results(scene, render))
+        }),
+        Op::Png => {
+            #[derive(Deserialize)]
+            struct Req {
+                scene: serde_json::Value,
+                #[serde(default)]
+                surface: usize,
+            }
+            let r: Req = request(input)?;
+            let scene = checked_scene(r.scene)?;
+            if r.surface >= scene.surfaces.len() {
+                return Err(Failure::bad(format!(
+                    "surface {}: the scene has {} surface(s)",
+                    r.surface,
+                    scene.surfaces.len()
+                )));
+            }
+            let render = scaena::illuminance::render(&scene, Method::Fast, &|_| {});
+            let sr = &render.surfaces[r.surface];
+            scaena::encode::surface_png(sr, scene.settings.exposure).map_err(Failure::internal)
+        }
+        Op::Results => {
+            let scene = checked_scene(request(input)?)?;
+            let render = scaena::illuminance::render(&scene, Method::Fast, &|_| {});
+            json(&results(&scene, &render))
+        }
+    }
+}
+
+/// The results JSON of a render, as `scaena render` writes it.
+#[must_use]
+pub fn results(scene: &Scene, render: &Render) -> scaena::report::results::Results {
+    let analysis = scaena::analysis::analyse(scene, render);
+    scaena::report::results::results(scene, analysis)
+}
+
+#[derive(Serialize)]
+struct PresetOut {
+    name: &'static str,
+    summary: &'static str,
+    scene: SceneFile,
+}
+
+#[derive(Serialize)]
+struct GelOut {
+    name: &'static str,
+    description: &'static str,
+    transmission: [f64; 3],
+    luminous_transmission: f64,
+}
+
+#[derive(Serialize)]
+struct NamedColourOut {
+    name: &'static str,
+    linear_rgb: [f64; 3],
+    luminance: f64,
+    display_hex: String,
+}
+
+#[derive(Serialize)]
+struct ColoursOut {
+    named: Vec<NamedColourOut>,
+    cct_k_range: [f64; 2],
+}
+
+#[derive(Serialize)]
+struct Meta {
+    name: &'static str,
+    version: &'static str,
+    limits: Limits,
+    presets: Vec<PresetOut>,
+    gels: Vec<GelOut>,
+    colours: ColoursOut,
+}
+
+/// `#rrggbb` of a linear colour normalised to its largest channel (as the
+/// server's `/api/colours`).
+fn display_hex(c: [f64; 3]) -> String {
+    let m = c.iter().copied().fold(0.0, f64::max);
+    let byte = |x: f64| {
+        let v = if m > 0.0 { x / m } else { 0.0 };
+        (scaena::colour::srgb_encode(v) * 255.0)
+            .round()
+            .clamp(0.0, 255.0) as u8
+    };
+    format!("#{:02x}{:02x}{:02x}", byte(c[0]), byte(c[1]), byte(c[2]))
+}
+
+fn meta() -> Result<Meta, Failure> {
+    let presets = scaena::presets::PRESETS
+        .iter()
+        .map(|p| {
+            parse_toml(p.toml)
+                .map(|scene| PresetOut {
+                    name: p.name,
+                    summary: p.summary,
+                    scene,
+                })
+                .map_err(|e| Failure::internal(format!("preset {}: {e}", p.name)))
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    let gels = scaena::colour::gel::gels()
+        .iter()
+        .map(|g| GelOut {
+            name: g.name,
+            description: g.description,
+            transmission: g.transmission,
+            luminous_transmission: g.luminous_transmission(),
+        })
+        .collect();
+    let named = scaena::colour::named::COLOUR_NAMES
+        .iter()
+        .filter_map(|&name| {
+            scaena::colour::named::parse_colour_name(name).map(|c| NamedColourOut {
+                name,
+                linear_rgb: c,
+                luminance: scaena::colour::luminance(c),
+                display_hex: display_hex(c),
+            })
+        })
+        .collect();
+    Ok(Meta {
+        name: "SCAENA Lab",
+        version: scaena::VERSION,
+        limits: LIMITS,
+        presets,
+        gels,
+        colours: ColoursOut {
+            named,
+            cct_k_range: [scaena::colour::MIN_CCT_K, scaena::colour::MAX_CCT_K],
+        },
+    })
+}
+
+/// A scene file as TOML text, with a header comment (as the server writes it).
+///
+/// # Errors
+/// If the TOML encoder refuses the scene (it should not).
+pub fn scene_toml(file: &SceneFile) -> Result<String, Failure> {
+    let body = toml::to_string_pretty(file)
+        .map_err(|e| Failure::internal(format!("could not write TOML: {e}")))?;
+    Ok(format!(
+        "# SCAENA scene, exported from SCAENA Lab {}\n{body}",
+        scaena::VERSION
+    ))
+}
+
+#[derive(Serialize)]
+struct Imported {
+    format: &'static str,
+    scene: SceneFile,
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    missing_files: Vec<MissingFile>,
+}
+
+#[derive(Serialize)]
+struct MissingFile {
+    field: String,
+    path: String,
+}
+
+/// A one-value IES profile standing in for files a scene refers to by path
+/// while the rest of it is validated (as the server does).
+const PLACEHOLDER_IES: &str =
+    "IESNA:LM-63-2002\n[TEST] placeholder\nTILT=NONE\n1 -1 1 2 1 1 2 0 0 0\n1 1 0\n0 90\n0\n1 1\n";
+
+struct PlaceholderFiles;
+
+impl scaena::scene::FileLoader for PlaceholderFiles {
+    fn load(&self, _path: &str) -> Result<String, String> {
+        Ok(PLACEHOLDER_IES.to_string())
+    }
+}
+
+fn import(text: &str, format: Option<&str>) -> Result<Imported, Failure> {
+    let format = match format {
+        Some("json") => "json",
+        Some("toml") => "toml",
+        Some(other) => {
+            return Err(Failure::bad(format!(
+                "format={other}: allowed json or toml"
+            )));
+        }
+        None if text.trim_start().starts_with('{') => "json",
+        None => "toml",
+    };
+    if text.trim().is_empty() {
+        return Err(Failure::bad("the file is empty"));
+    }
+    let file = if format == "json" {
+        parse_json(text)
+    } else {
+        parse_toml(text)
+    }
+    .map_err(|e| Failure::scene(&e))?;
+    let missing_files = match resolve_scene(&file, &NoFiles) {
+        Ok(_) => Vec::new(),
+        Err(e) => {
+            let missing: Vec<MissingFile> = file
+                .sources
+                .iter()
+                .enumerate()
+                .filter_map(|(i, s)| {
+                    s.ies.as_ref().map(|p| MissingFile {
+                        field: format!("source[{i}].ies"),
+                        path: p.clone(),
+                    })
+                })
+                .collect();
+            if missing.is_empty() {
+                return Err(Failure::scene(&e));
+            }
+            resolve_scene(&file, &PlaceholderFiles).map_err(|e| Failure::scene(&e))?;
+            missing
+        }
+    };
+    Ok(Imported {
+        format,
+        scene: file,
+        missing_files,
+    })
+}
+
+// ------------------------------------------------------------------ render
+
+/// The float layers of `sources` (every enabled source without it).
+/// Sources not listed are turned off for this render: each layer depends
+/// only on its own source, the occluders and the surface, so a layer is the
+/// same whichever others are rendered with it.
+#[must_use]
+pub fn render_sources(scene: &Scene, sources: Option<&[usize]>) -> Render {
+    match sources {
+        None => scaena::illuminance::render(scene, Method::Fast, &|_| {}),
+        Some(list) => {
+            let mut part = scene.clone();
+            for (k, s) in part.sources.iter_mut().enumerate() {
+                s.enabled = s.enabled && list.contains(&k);
+            }
+            scaena::illuminance::render(&part, Method::Fast, &|_| {})
+        }
+    }
+}
+
+fn render_part(scene: Scene, sources: Option<&[usize]>, keep: bool) -> Binary {
+    let render = render_sources(&scene, sources);
+    let out = wire::layers_out(&scene, &render, true, false);
+    STATE.with(|s| {
+        let mut s = s.borrow_mut();
+        s.pending = keep.then(|| {
+            let layers = render.surfaces.into_iter().map(|sr| sr.layers).collect();
+            (scene, layers)
+        });
+    });
+    out
+}
+
+/// Join layers rendered apart into whole surfaces: layers in source order,
+/// then the RGB composite of the library (the same bits as one render).
+///
+/// # Errors
+/// If the layers do not fit the scene (a wrong surface size or source).
+pub fn join(scene: &Scene, parts: Vec<Vec<SourceLayer>>) -> Result<Render, Failure> {
+    let mut surfaces = Vec::with_capacity(scene.surfaces.len());
+    for (si, (surface, mut layers)) in scene.surfaces.iter().zip(parts).enumerate() {
+        let n = surface.pixel_count();
+        layers.sort_by_key(|l| l.source);
+        let want: Vec<usize> = scene.enabled_sources().map(|(k, _)| k).collect();
+        let have: Vec<usize> = layers.iter().map(|l| l.source).collect();
+        if want != have
+            || layers
+                .iter()
+                .any(|l| l.unoccluded.len() != n || l.visibility.len() != n)
+        {
+            return Err(Failure::bad(format!(
+                "surface {si}: layers of sources {have:?} do not make the scene's {want:?}"
+            )));
+        }
+        let rgb = scaena::illuminance::composite(scene, n, &layers);
+        surfaces.push(SurfaceRender {
+            surface: si,
+            nx: surface.nx,
+            ny: surface.ny,
+            layers,
+            rgb,
+        });
+    }
+    Ok(Render { surfaces })
+}
+
+fn finish(input: &[u8]) -> Result<Binary, Failure> {
+    // No input: no other worker rendered a share.
+    let other = if input.is_empty() {
+        None
+    } else {
+        Some(split_binary(input).map_err(Failure::bad)?)
+    };
+    STATE.with(|s| {
+        let mut s = s.borrow_mut();
+        let (scene, mut parts) = s
+            .pending
+            .take()
+            .ok_or_else(|| Failure::bad("no render to finish"))?;
+        if let Some(other) = &other {
+            wire::add_layers(&scene, other, &mut parts).map_err(Failure::bad)?;
+        }
+        let render = join(&scene, parts)?;
+        let out = wire::layers_out(&scene, &render, false, true);
+        s.last = Some((scene, render));
+        Ok(out)
+    })
+}
+
+// ------------------------------------------------------------------ exports
+
+thread_local! {
+    static INPUT: RefCell<Vec<u8>> = const { RefCell::new(Vec::new()) };
+    static OUTPUT: RefCell<Vec<u8>> = const { RefCell::new(Vec::new()) };
+}
+
+/// A buffer of `len` bytes for the next request; the page writes the
+/// request there (the pointer is valid until the next call of this).
+#[allow(unsafe_code)]
+#[unsafe(no_mangle)]
+pub extern "C" fn scaena_input(len: usize) -> *mut u8 {
+    INPUT.with(|b| {
+        let mut b = b.borrow_mut();
+        b.clear();
+        b.resize(len, 0);
+        b.as_mut_ptr()
+    })
+}
+
+/// Run operation `op` on the request in the input buffer. 0: the output
+/// holds the answer; 1: it holds an error (JSON, as the server's errors);
+/// 2: no such operation.
+#[allow(unsafe_code)]
+#[unsafe(no_mangle)]
+pub extern "C" fn scaena_call(op: u32) -> u32 {
+    let Some(op) = Op::from_u32(op) else {
+        return 2;
+    };
+    let input = INPUT.with(|b| std::mem::take(&mut *b.borrow_mut()));
+    let (code, bytes) = match handle(op, &input) {
+        Ok(b) => (0, b),
+        Err(f) => (1, serde_json::to_vec(&f).unwrap_or_default()),
+    };
+    OUTPUT.with(|o| *o.borrow_mut() = bytes);
+    code
+}
+
+/// Where the answer of the last call starts.
+#[allow(unsafe_code)]
+#[unsafe(no_mangle)]
+pub extern "C" fn scaena_output_ptr() -> *const u8 {
+    OUTPUT.with(|o| o.borrow().as_ptr())
+}
+
+/// How many bytes the answer of the last call has.
+#[allow(unsafe_code)]
+#[unsafe(no_mangle)]
+pub extern "C" fn scaena_output_len() -> usize {
+    OUTPUT.with(|o| o.borrow().len())
+}
