@@ -197,16 +197,11 @@ pub fn offline_page(initial: &scaena::scene::SceneFile) -> Result<String, String
         return Err("index.html: more than one module script".into());
     }
     let mut files = String::from("{");
-    for (k, (name, _, text)) in FILES.iter().enumerate() {
-        if name.ends_with(".js") {
-            if k > 0 {
-                files.push(',');
-            }
-            files.push_str(&format!("{}:{}", script_json(name), script_json(text)));
-        }
+    for (name, _, text) in FILES.iter().filter(|(n, _, _)| n.ends_with(".js")) {
+        files.push_str(&format!("{}:{},", script_json(name), script_json(text)));
     }
     let wasm = base64::engine::general_purpose::STANDARD.encode(ENGINE_WASM);
-    files.push_str(&format!(",\"scaena.wasm\":\"{wasm}\"}}"));
+    files.push_str(&format!("\"scaena.wasm\":\"{wasm}\"}}"));
     let scene = serde_json::to_string(initial)
         .map_err(|e| format!("could not write the scene: {e}"))?
         .replace("</", "<\\/")

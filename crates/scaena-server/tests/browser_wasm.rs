@@ -541,10 +541,15 @@ async fn parity(c: &Client) -> R<String> {
         results.differ += b.differ;
         results.max_rel = results.max_rel.max(b.max_rel);
         if results.places.len() < 8 {
-            results.places.extend(b.places.iter().take(2).map(|p| format!("{name}: {p}")));
+            results
+                .places
+                .extend(b.places.iter().take(2).map(|p| format!("{name}: {p}")));
         }
     }
-    println!("results numbers that differ, for example: {:#?}", results.places);
+    println!(
+        "results numbers that differ, for example: {:#?}",
+        results.places
+    );
     Ok(format!(
         "{} scenes ({} presets and random ones): {} of {} floats differ (max rel. {:.1e}), {} of {} numbers of the results differ (max rel. {:.1e})",
         scenes.len(),
@@ -669,6 +674,7 @@ async fn offline(c: &Client, file: &Path) -> R<Vec<String>> {
     // No request left the page: every resource it loaded is a blob or data URL.
     let res = js(c, "return performance.getEntriesByType('resource').map(e => e.name).filter(n => !/^(blob|data):/.test(n))").await?;
     ensure!(res == json!([]), "the offline file fetched {res}");
+    let mut figures = vec![drag_rate(c, "note-b 400 x 200 x 16 (offline file)").await?];
     // note-b: the key light at x = -1.5 throws its shadow right of centre;
     // dragged to x = +1.5 it throws it to the left (similar triangles).
     let before = shadow_xs(c, "key").await?;
@@ -692,7 +698,6 @@ async fn offline(c: &Client, file: &Path) -> R<Vec<String>> {
         "key shadow should now be left of centre: {after:?}"
     );
     shot(c, "wasm-11-offline-key-dragged.png").await?;
-    let mut figures = vec![drag_rate(c, "note-b 400 x 200 x 16 (offline file)").await?];
     // Export as TOML and import it again: the same scene.
     let round = js_async(
         c,
@@ -833,16 +838,19 @@ fn the_server_serves_the_engine() {
 
 #[test]
 fn lab_engine_in_the_page_served_and_offline() {
+    let scene = parse_toml(scaena::presets::find("note-b").unwrap().toml).unwrap();
+    let html = scaena_server::offline_page(&scene).unwrap();
+    // the file `scaena export-lab note-b` writes, as an artefact beside the screenshots
+    let _ = std::fs::write(screenshot_dir().join("scaena-lab.html"), &html);
     if !enabled() {
         println!(
             "skipping the browser tests: they need {CHROMIUM} and {CHROMEDRIVER}; SCAENA_BROWSER_TESTS=1 makes them mandatory"
         );
         return;
     }
-    let scene = parse_toml(scaena::presets::find("note-b").unwrap().toml).unwrap();
     let dir = tempfile::tempdir().unwrap();
     let file = dir.path().join("scaena-lab.html");
-    std::fs::write(&file, scaena_server::offline_page(&scene).unwrap()).unwrap();
+    std::fs::write(&file, &html).unwrap();
     let server = scaena_server::start(scaena_server::ServerConfig {
         addr: std::net::IpAddr::from([127, 0, 0, 1]),
         port: 0,

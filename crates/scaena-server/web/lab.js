@@ -266,9 +266,12 @@ function applyRender({ v, body, answer }) {
   lab.stats.updates++;
   lab.stats.updateTimes.push(performance.now());
   if (lab.stats.updateTimes.length > 2000) lab.stats.updateTimes.splice(0, 1000);
-  if ($("status").classList.contains("error")) status("");
-  document.querySelectorAll(".card.invalid").forEach((c) => c.classList.remove("invalid"));
-  $("wall-canvas").style.opacity = "1";
+  // an image older than a refused scene keeps the refusal on show (and dimmed)
+  if (v > lab.errorVersion) {
+    if ($("status").classList.contains("error")) status("");
+    document.querySelectorAll(".card.invalid").forEach((c) => c.classList.remove("invalid"));
+    $("wall-canvas").style.opacity = "1";
+  }
   if (lab.view.surface >= resp.surfaces.length) lab.view.surface = 0;
   drawWall();
   updateReadout();
