@@ -210,7 +210,7 @@ fn bad_input_fails_with_location_and_writes_nothing() {
 #[test]
 fn help_has_examples_for_every_command() {
     let t = tempfile::tempdir().unwrap();
-    for cmd in ["reproduce", "render", "check", "serve"] {
+    for cmd in ["reproduce", "render", "check", "serve", "export-lab"] {
         let o = scaena(t.path(), &[cmd, "--help"]);
         assert!(o.status.success());
         assert!(text(&o.stdout).contains("Example"), "{cmd}");
@@ -282,4 +282,23 @@ fn hostile_names_and_paths_leave_nothing_behind() {
     std::fs::write(t.path().join("deep.json"), deep).unwrap();
     let o = scaena(t.path(), &["check", "deep.json"]);
     assert_eq!(o.status.code(), Some(2), "{}", text(&o.stderr));
+}
+
+#[test]
+fn export_lab_writes_one_offline_file_and_nothing_for_a_bad_scene() {
+    let t = tempfile::tempdir().unwrap();
+    let o = scaena(t.path(), &["export-lab", "note-c", "--out", "lab.html"]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let html = std::fs::read_to_string(t.path().join("lab.html")).unwrap();
+    assert!(html.contains("window.SCAENA_OFFLINE") && html.contains("\"note-c\""));
+    assert!(html.contains("connect-src 'none'"));
+    std::fs::write(t.path().join("bad.toml"), "schema = 1\n[[source]\n").unwrap();
+    let o = scaena(t.path(), &["export-lab", "bad.toml", "--out", "bad.html"]);
+    assert!(!o.status.success());
+    assert!(
+        text(&o.stderr).contains("bad.toml:2"),
+        "{}",
+        text(&o.stderr)
+    );
+    assert!(!t.path().join("bad.html").exists());
 }
