@@ -23,6 +23,7 @@ pub mod limits;
 
 pub use api::scene_toml;
 pub use guard::HostPolicy;
+pub use assets::offline_page;
 pub use limits::Limits;
 
 use axum::Router;

@@ -55,7 +55,7 @@ export function moveOccluder(o, p) {
 export function mirrorSurface(s) {
   if (s.mirrored) return s;
   const flip = (a, k) => {
-    const out = new Float32Array(a.length);
+    const out = new a.constructor(a.length);
     for (let r = 0; r < s.ny; r++) {
       const row = r * s.nx;
       for (let c = 0; c < s.nx; c++) {
@@ -70,6 +70,7 @@ export function mirrorSurface(s) {
     mirrored: true,
     u: s.u.map((x) => -x || 0),
     rgb: flip(s.rgb, 3),
+    ...(s.rgba ? { rgba: flip(s.rgba, 4) } : {}),
     layers: s.layers.map((l) => ({ ...l, unoccluded: flip(l.unoccluded, 1), visibility: flip(l.visibility, 1) })),
   };
 }
