@@ -1,0 +1,108 @@
+//! The whole figure of one scene: where each panel goes on the page.
+
+use super::profile::{Rect, profile_panel};
+use super::stage::stage_view;
+use super::surface::surface_panel;
+use super::text::esc;
+use super::verdict::verdict_panel;
+use super::view::{Projection, View, bounds_of};
+use crate::analysis::Analysis;
+use crate::illuminance::Render;
+use crate::scene::Scene;
+use std::fmt::Write;
+
+/// The complete figure of one scene: image, plan, elevation, profile,
+/// verdicts; one row per extra surface.
+#[must_use]
+pub fn scene_figure(scene: &Scene, render: &Render, analysis: &Analysis, title: &str) -> String {
+    // With no PNGs given, each surface's is encoded where it is embedded.
+    scene_figure_with_pngs(scene, render, analysis, title, &[])
+}
+
+/// [`scene_figure`] with the display PNG of each surface already encoded
+/// (`pngs[i]` of `render.surfaces[i]`, as [`crate::encode::surface_png`]
+/// makes it): a caller that writes the PNG files anyway saves encoding
+/// every image a second time. A surface without a PNG in `pngs` is encoded
+/// here.
+#[must_use]
+pub fn scene_figure_with_pngs(
+    scene: &Scene,
+    render: &Render,
+    analysis: &Analysis,
+    title: &str,
+    pngs: &[Vec<u8>],
+) -> String {
+    let png_of = |i: usize| -> std::borrow::Cow<'_, [u8]> {
+        match pngs.get(i) {
+            Some(p) => std::borrow::Cow::Borrowed(p.as_slice()),
+            None => std::borrow::Cow::Owned(
+                crate::encode::surface_png(&render.surfaces[i], scene.settings.exposure)
+                    .unwrap_or_default(),
+            ),
+        }
+    };
+    let width = 1280.0;
+    let extra = render.surfaces.len().saturating_sub(1);
+    let height = 970.0 + 360.0 * extra as f64;
+    let mut svg = String::new();
+    let _ = write!(
+        svg,
+        r##"<svg xmlns="http://www.w3.org/2000/svg" width="{width}" height="{height}" viewBox="0 0 {width} {height}" font-family="sans-serif"><rect width="100%" height="100%" fill="#ffffff"/>"##
+    );
+    let _ = write!(
+        svg,
+        r##"<text x="20" y="30" font-size="20" font-weight="bold">SCAENA — {}</text><text x="20" y="50" font-size="13" fill="#444">{}</text>"##,
+        esc(title),
+        esc(&scene.description)
+    );
+    if let (Some(sr), Some(sa)) = (render.surfaces.first(), analysis.surfaces.first()) {
+        surface_panel(&mut svg, scene, sr, &png_of(0), 60.0, 90.0, 640.0, 320.0);
+        let ((a0, a1), (b0, b1)) = bounds_of(scene, Projection::Plan);
+        let vp = View::fit(800.0, 90.0, 450.0, 330.0, (a0, a1), (b0, b1));
+        stage_view(
+            &mut svg,
+            scene,
+            &vp,
+            Projection::Plan,
+            "Plan (top view)",
+            "x (m)",
+            "z (m) → towards the wall",
+        );
+        let ((a0, a1), (b0, b1)) = bounds_of(scene, Projection::Side);
+        let vs = View::fit(800.0, 545.0, 450.0, 300.0, (a0, a1), (b0, b1));
+        stage_view(
+            &mut svg,
+            scene,
+            &vs,
+            Projection::Side,
+            "Side elevation (from stage left)",
+            "z (m) → towards the wall",
+            "y (m)",
+        );
+        profile_panel(
+            &mut svg,
+            scene,
+            sr,
+            sa,
+            Rect {
+                x: 60.0,
+                y: 545.0,
+                w: 640.0,
+                h: 140.0,
+            },
+        );
+        verdict_panel(&mut svg, analysis, sa, 60.0, 752.0, 640.0);
+    }
+    for (i, (sr, _sa)) in render
+        .surfaces
+        .iter()
+        .zip(&analysis.surfaces)
+        .enumerate()
+        .skip(1)
+    {
+        let y0 = 970.0 + 360.0 * (i - 1) as f64 + 20.0;
+        surface_panel(&mut svg, scene, sr, &png_of(i), 60.0, y0, 640.0, 250.0);
+    }
+    svg.push_str("</svg>");
+    svg
+}
