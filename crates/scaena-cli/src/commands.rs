@@ -4,19 +4,9 @@ use crate::io::{self, Outputs};
 use crate::progress;
 use anyhow::{Context, Result, anyhow};
 use scaena::illuminance::{Method, render};
+use scaena::scene::file_stem;
 use std::path::Path;
 
-fn file_stem(s: &str) -> String {
-    s.chars()
-        .map(|c| {
-            if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
-                c
-            } else {
-                '_'
-            }
-        })
-        .collect()
-}
 
 /// `scaena reproduce`.
 pub fn reproduce(out: &Path, json: bool) -> Result<()> {
@@ -49,10 +39,12 @@ pub fn render_cmd(
     size: Option<(u64, u64)>,
     subsources: Option<u64>,
     json: bool,
+    deny_warnings: bool,
 ) -> Result<()> {
     let mut loaded = io::load_scene_file(scene_arg)?;
     loaded.file.apply_overrides(size, subsources);
     let scene = io::resolve(&loaded)?;
+    print_warnings(&loaded, &scene, deny_warnings)?;
     let rows = scaena::illuminance::work_rows(&scene);
     let pb = progress::bar(rows, 2000);
     let r = render(&scene, Method::Fast, &|n| pb.inc(n as u64));
@@ -133,10 +125,27 @@ pub fn render_cmd(
     Ok(())
 }
 
+/// Print the scene's warnings to stderr; with `deny`, any is an error.
+fn print_warnings(loaded: &io::Loaded, scene: &scaena::scene::Scene, deny: bool) -> Result<()> {
+    let warnings = scaena::scene::warnings(scene);
+    for w in &warnings {
+        eprintln!("warning: {}", w.in_file(&loaded.origin, &loaded.spans));
+    }
+    if deny && !warnings.is_empty() {
+        anyhow::bail!(
+            "{}: {} warning(s), and --deny-warnings makes them errors",
+            loaded.origin,
+            warnings.len()
+        );
+    }
+    Ok(())
+}
+
 /// `scaena check`.
-pub fn check(scene_arg: &str) -> Result<()> {
+pub fn check(scene_arg: &str, deny_warnings: bool) -> Result<()> {
     let loaded = io::load_scene_file(scene_arg)?;
     let scene = io::resolve(&loaded)?;
+    print_warnings(&loaded, &scene, deny_warnings)?;
     let px: usize = scene.surfaces.iter().map(|s| s.pixel_count()).sum();
     println!(
         "{}: OK — scene \"{}\": {} surface(s), {} pixels, {} occluder(s), {} source(s)",

@@ -1,7 +1,9 @@
 //! Files: reading scenes, writing outputs atomically.
 
 use anyhow::{Context, Result, anyhow, bail};
-use scaena::scene::{FileLoader, Scene, SceneFile, parse_json, parse_toml, resolve_scene};
+use scaena::scene::{
+    FileLoader, Format, Scene, SceneFile, Spans, decode_text, parse_json, parse_toml, resolve_scene,
+};
 use std::path::{Path, PathBuf};
 
 /// Largest scene file read, bytes.
@@ -27,6 +29,8 @@ pub struct Loaded {
     pub origin: String,
     pub file: SceneFile,
     pub base: PathBuf,
+    /// Where each value is in the text, for errors and warnings.
+    pub spans: Spans,
 }
 
 /// Read and parse a scene file or preset (syntax and types only).
@@ -37,6 +41,7 @@ pub fn load_scene_file(arg: &str) -> Result<Loaded> {
             origin: format!("preset {arg}"),
             file,
             base: PathBuf::from("."),
+            spans: Spans::of(p.toml, Format::Toml),
         });
     }
     let path = Path::new(arg);
@@ -57,23 +62,22 @@ pub fn load_scene_file(arg: &str) -> Result<Loaded> {
         );
     }
     let bytes = std::fs::read(path).with_context(|| format!("cannot read {arg}"))?;
-    let text = String::from_utf8(bytes).map_err(|e| {
-        anyhow!(
-            "{arg}: not UTF-8 text (byte {})",
-            e.utf8_error().valid_up_to()
-        )
-    })?;
+    let text = decode_text(&bytes).map_err(|e| anyhow!(e.in_file(arg)))?;
     let ext = path
         .extension()
         .and_then(|e| e.to_str())
         .unwrap_or("")
         .to_ascii_lowercase();
-    let parsed = match ext.as_str() {
-        "toml" => parse_toml(&text),
-        "json" => parse_json(&text),
+    let format = match ext.as_str() {
+        "toml" => Format::Toml,
+        "json" => Format::Json,
         _ => bail!("{arg}: a scene file must end in .toml or .json"),
     };
-    let file = parsed.map_err(|e| anyhow!("{arg}:{}", prefix_location(&e)))?;
+    let parsed = match format {
+        Format::Toml => parse_toml(text),
+        Format::Json => parse_json(text),
+    };
+    let file = parsed.map_err(|e| anyhow!(e.in_file(arg)))?;
     let base = path
         .parent()
         .map(Path::to_path_buf)
@@ -82,20 +86,14 @@ pub fn load_scene_file(arg: &str) -> Result<Loaded> {
         origin: arg.to_string(),
         file,
         base,
+        spans: Spans::of(text, format),
     })
-}
-
-fn prefix_location(e: &scaena::SceneError) -> String {
-    match &e.location {
-        scaena::Location::Text { line, column } => format!("{line}:{column}: {}", e.message),
-        scaena::Location::Field(f) => format!(" {f}: {}", e.message),
-    }
 }
 
 /// Validate a loaded file into a scene.
 pub fn resolve(l: &Loaded) -> Result<Scene> {
     resolve_scene(&l.file, &DirLoader(l.base.clone()))
-        .map_err(|e| anyhow!("{}:{}", l.origin, prefix_location(&e)))
+        .map_err(|e| anyhow!(l.spans.locate(e).in_file(&l.origin)))
 }
 
 /// Streams the content of one output file, unbuffered: it should write in

@@ -60,12 +60,19 @@ enum Command {
         /// Print the results JSON to stdout.
         #[arg(long)]
         json: bool,
+        /// Treat warnings (a valid scene that is probably wrong) as errors:
+        /// exit 2 and write nothing.
+        #[arg(long)]
+        deny_warnings: bool,
     },
-    /// Validate a scene file and say what is wrong.
-    #[command(after_help = "Example:\n  scaena check scenes/note_b.toml")]
+    /// Validate a scene file, say what is wrong and warn of what is probably wrong.
+    #[command(after_help = "Example:\n  scaena check scenes/note_b.toml --deny-warnings")]
     Check {
         /// A scene file (.toml or .json) or a preset name.
         scene: String,
+        /// Treat warnings as errors (exit 2).
+        #[arg(long)]
+        deny_warnings: bool,
     },
     /// Measure render speed against the naive reference loop and print a table.
     #[command(
@@ -136,11 +143,15 @@ fn run(cli: Cli) -> Result<()> {
             size,
             subsources,
             json,
+            deny_warnings,
         } => {
             let size = size.as_deref().map(parse_size).transpose()?;
-            commands::render_cmd(&scene, &out, size, subsources, json)
+            commands::render_cmd(&scene, &out, size, subsources, json, deny_warnings)
         }
-        Command::Check { scene } => commands::check(&scene),
+        Command::Check {
+            scene,
+            deny_warnings,
+        } => commands::check(&scene, deny_warnings),
         Command::Bench { quick } => {
             print!("{}", bench::run(quick)?);
             Ok(())

@@ -252,6 +252,8 @@ struct RenderOut<'a> {
     timing: Timing,
     surfaces: Vec<SurfaceOut<'a>>,
     results: scaena::report::results::Results,
+    /// What is valid but probably wrong (see `scaena::scene::warnings`).
+    warnings: Vec<scaena::scene::SceneWarning>,
 }
 
 fn f32_base64(v: &[f32]) -> String {
@@ -338,6 +340,7 @@ fn render_json(scene: &Scene, o: RenderOptions) -> Result<Vec<u8>, ApiError> {
         },
         surfaces,
         results,
+        warnings: scaena::scene::warnings(scene),
     };
     let header = serde_json::to_vec(&out)
         .map_err(|e| ApiError::internal(format!("could not encode the answer: {e}")))?;

@@ -233,7 +233,9 @@ function applyRender(resp, v, body) {
   lab.stats.updateTimes.push(performance.now());
   if (lab.stats.updateTimes.length > 2000) lab.stats.updateTimes.splice(0, 1000);
   lab.stats.lastServerMs = resp.timing.total_ms;
-  if ($("status").classList.contains("error")) status("");
+  if ($("status").classList.contains("error") || $("status").classList.contains("warning")) status("");
+  const warnings = resp.warnings || [];
+  if (warnings.length) status(`Probably not what you meant: ${warnings.map((w) => `${w.label}: ${w.message}`).join("; ")}.`, "info warning");
   document.querySelectorAll(".card.invalid").forEach((c) => c.classList.remove("invalid"));
   $("wall-canvas").style.opacity = "1";
   if (lab.view.surface >= resp.surfaces.length) lab.view.surface = 0;

@@ -5,7 +5,8 @@ use std::fmt;
 /// Where in a scene an error is.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum Location {
-    /// A position in the text of a scene file (1-based).
+    /// A position in the text of a scene file (1-based), for errors that
+    /// concern no one field (the syntax).
     Text { line: usize, column: usize },
     /// A field, written as a path: `source[2].intensity`.
     Field(String),
@@ -16,6 +17,13 @@ pub enum Location {
 pub struct SceneError {
     pub location: Location,
     pub message: String,
+    /// For a field: the 1-based line and column of its value in the
+    /// scene's text (of its table when the field is missing), when the
+    /// text is known (see [`crate::scene::Spans::locate`]).
+    pub position: Option<(usize, usize)>,
+    /// For a field of a source, surface or occluder: the label the scene
+    /// gives that item, when it gives one.
+    pub label: Option<String>,
 }
 
 impl SceneError {
@@ -24,6 +32,8 @@ impl SceneError {
         SceneError {
             location: Location::Field(path.into()),
             message: message.into(),
+            position: None,
+            label: None,
         }
     }
     /// An error at a position of the text.
@@ -31,17 +41,61 @@ impl SceneError {
         SceneError {
             location: Location::Text { line, column },
             message: message.into(),
+            position: None,
+            label: None,
+        }
+    }
+
+    /// The line and column of the error in the text, when known.
+    #[must_use]
+    pub fn line_column(&self) -> Option<(usize, usize)> {
+        match self.location {
+            Location::Text { line, column } => Some((line, column)),
+            Location::Field(_) => self.position,
+        }
+    }
+
+    /// The field path, when the error is about a field.
+    #[must_use]
+    pub fn field_path(&self) -> Option<&str> {
+        match &self.location {
+            Location::Field(f) => Some(f),
+            Location::Text { .. } => None,
+        }
+    }
+
+    /// What and where, after the position: `source[1].intensity (label
+    /// "key"): must be ...`.
+    fn what(&self) -> String {
+        let mut out = String::new();
+        if let Some(f) = self.field_path() {
+            out.push_str(f);
+            if let Some(l) = &self.label {
+                out.push_str(&format!(" (label {})", crate::scene::quoted(l)));
+            }
+            out.push_str(": ");
+        }
+        out.push_str(&self.message);
+        out
+    }
+
+    /// The error as a command line prints it for a file: `scene.toml:24:14:
+    /// occluder[0].position_m: ...` (or `scene.toml: source[0]...` when the
+    /// position is not known).
+    #[must_use]
+    pub fn in_file(&self, origin: &str) -> String {
+        match self.line_column() {
+            Some((l, c)) => format!("{origin}:{l}:{c}: {}", self.what()),
+            None => format!("{origin}: {}", self.what()),
         }
     }
 }
 
 impl fmt::Display for SceneError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match &self.location {
-            Location::Text { line, column } => {
-                write!(f, "line {line}, column {column}: {}", self.message)
-            }
-            Location::Field(p) => write!(f, "{p}: {}", self.message),
+        match self.line_column() {
+            Some((line, column)) => write!(f, "line {line}, column {column}: {}", self.what()),
+            None => f.write_str(&self.what()),
         }
     }
 }

@@ -4,6 +4,22 @@
 //! fields and names. [`super::resolve_scene`] turns them into a
 //! [`super::Scene`] or says exactly what is wrong. Unknown fields are errors.
 //!
+//! # Limits
+//! - `label` of a surface, occluder or source, and the scene's `name`: 1 to
+//!   [`super::MAX_LABEL_CHARS`] (64) characters, not all spaces, no control
+//!   characters; unique among the surfaces, the occluders and the sources.
+//!   Surface labels must also give different file names
+//!   ([`super::file_stem`]: `a b` and `a_b` are both `a_b`; case is ignored).
+//! - `description`: at most [`super::MAX_DESCRIPTION_CHARS`] (4096)
+//!   characters.
+//! - Other words (`type`, `panel_shape`, `units`, a colour or gel name, an
+//!   `ies` path): at most [`super::MAX_WORD_CHARS`] (256) characters.
+//! - An IES profile (`ies` file or `ies_data`): at most
+//!   [`super::MAX_IES_BYTES`] (4 MiB).
+//! - Lists have exactly their length: 3 numbers for a point or direction,
+//!   2 for `size_m`, `panel_size_m` and `resolution`.
+//! - At most [`super::MAX_ITEMS`] (256) surfaces, occluders and sources.
+//!
 //! ```toml
 //! schema = 1
 //! name = "note-a"
@@ -46,8 +62,10 @@ pub const SCHEMA_VERSION: u32 = 1;
 pub struct SceneFile {
     /// Schema version; must be 1.
     pub schema: u32,
+    /// 1 to 64 characters; the stem of the output files. Default "scene".
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub name: Option<String>,
+    /// At most 4096 characters.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub description: Option<String>,
     #[serde(default)]
@@ -85,16 +103,20 @@ pub struct SettingsFile {
 pub struct SurfaceFile {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub label: Option<String>,
+    #[serde(deserialize_with = "exact::array")]
     pub centre_m: [f64; 3],
     /// Normal towards the stage (need not be unit length).
+    #[serde(deserialize_with = "exact::array")]
     pub normal: [f64; 3],
     /// Direction of increasing column. Default: +x, or +z when the normal
     /// is along x.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(default, deserialize_with = "exact::option", skip_serializing_if = "Option::is_none")]
     pub u_axis: Option<[f64; 3]>,
     /// Width (along u) and height (along v), metres.
+    #[serde(deserialize_with = "exact::array")]
     pub size_m: [f64; 2],
     /// Pixels along u and along v.
+    #[serde(deserialize_with = "exact::array")]
     pub resolution: [u64; 2],
     /// Diffuse reflectance 0..1. Default 1 (the note's ideal white wall).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -102,8 +124,8 @@ pub struct SurfaceFile {
 }
 
 /// `[[occluder]]`, tagged by `kind`.
-#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
-#[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
+#[derive(Debug, Clone, Serialize, PartialEq)]
+#[serde(tag = "kind", rename_all = "lowercase")]
 pub enum OccluderFile {
     /// The note's person: a closed cylinder (r 0.25 m, h 1.80 m) standing on
     /// the floor plus a head sphere (r 0.12 m, centre 0.10 m below the top).
@@ -154,6 +176,7 @@ pub struct SourceFile {
     /// beam).
     #[serde(default, rename = "type", skip_serializing_if = "Option::is_none")]
     pub kind: Option<String>,
+    #[serde(deserialize_with = "exact::array")]
     pub position_m: [f64; 3],
     /// I₀, "rel." or cd (per `settings.units`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -171,7 +194,7 @@ pub struct SourceFile {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub diameter_m: Option<f64>,
     /// Width and height of a panel, metres (type "panel").
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(default, deserialize_with = "exact::option", skip_serializing_if = "Option::is_none")]
     pub panel_size_m: Option<[f64; 2]>,
     /// "rect" (default) or "disc" (diameter = first size).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -180,7 +203,7 @@ pub struct SourceFile {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub subsources: Option<u64>,
     /// Point the source (or the panel) at this target.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(default, deserialize_with = "exact::option", skip_serializing_if = "Option::is_none")]
     pub aim_at_m: Option<[f64; 3]>,
     /// Pan in degrees: 0 = towards +z (upstage), positive towards +x.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -206,6 +229,169 @@ pub struct SourceFile {
     /// Default true.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub enabled: Option<bool>,
+}
+
+/// Every field an `[[occluder]]` may have, read directly (not through
+/// serde's buffering of tagged enums) so that an error in a value keeps
+/// the value's own line and column.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct OccluderFields {
+    kind: String,
+    #[serde(default)]
+    label: Option<String>,
+    #[serde(default, deserialize_with = "exact::option")]
+    position_m: Option<[f64; 3]>,
+    #[serde(default)]
+    height_m: Option<f64>,
+    #[serde(default)]
+    body_radius_m: Option<f64>,
+    #[serde(default)]
+    head_radius_m: Option<f64>,
+    #[serde(default, deserialize_with = "exact::option")]
+    base_m: Option<[f64; 3]>,
+    #[serde(default)]
+    radius_m: Option<f64>,
+    #[serde(default, deserialize_with = "exact::option")]
+    centre_m: Option<[f64; 3]>,
+    #[serde(default, deserialize_with = "exact::option")]
+    min_m: Option<[f64; 3]>,
+    #[serde(default, deserialize_with = "exact::option")]
+    max_m: Option<[f64; 3]>,
+}
+
+impl<'de> Deserialize<'de> for OccluderFile {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let o = OccluderFields::deserialize(d)?;
+        let fields: &[(&str, bool)] = &[
+            ("position_m", o.position_m.is_some()),
+            ("height_m", o.height_m.is_some()),
+            ("body_radius_m", o.body_radius_m.is_some()),
+            ("head_radius_m", o.head_radius_m.is_some()),
+            ("base_m", o.base_m.is_some()),
+            ("radius_m", o.radius_m.is_some()),
+            ("centre_m", o.centre_m.is_some()),
+            ("min_m", o.min_m.is_some()),
+            ("max_m", o.max_m.is_some()),
+        ];
+        let allowed: &[&str] = match o.kind.as_str() {
+            "person" => &["position_m", "height_m", "body_radius_m", "head_radius_m"],
+            "cylinder" => &["base_m", "radius_m", "height_m"],
+            "sphere" => &["centre_m", "radius_m"],
+            "box" => &["min_m", "max_m"],
+            other => {
+                return Err(de::Error::custom(format!(
+                    "unknown kind {}; allowed: person, cylinder, sphere, box",
+                    super::quoted(other)
+                )));
+            }
+        };
+        if let Some((f, _)) = fields.iter().find(|(f, given)| *given && !allowed.contains(f)) {
+            return Err(de::Error::custom(format!(
+                "a {} has no field {f}; its fields: label, {}",
+                o.kind,
+                allowed.join(", ")
+            )));
+        }
+        let need = |v: Option<[f64; 3]>, f: &str| {
+            v.ok_or_else(|| de::Error::custom(format!("a {} needs the field {f}", o.kind)))
+        };
+        let need_f = |v: Option<f64>, f: &str| {
+            v.ok_or_else(|| de::Error::custom(format!("a {} needs the field {f}", o.kind)))
+        };
+        let label = o.label.clone();
+        Ok(match o.kind.as_str() {
+            "person" => OccluderFile::Person {
+                label,
+                position_m: need(o.position_m, "position_m")?,
+                height_m: o.height_m,
+                body_radius_m: o.body_radius_m,
+                head_radius_m: o.head_radius_m,
+            },
+            "cylinder" => OccluderFile::Cylinder {
+                label,
+                base_m: need(o.base_m, "base_m")?,
+                radius_m: need_f(o.radius_m, "radius_m")?,
+                height_m: need_f(o.height_m, "height_m")?,
+            },
+            "sphere" => OccluderFile::Sphere {
+                label,
+                centre_m: need(o.centre_m, "centre_m")?,
+                radius_m: need_f(o.radius_m, "radius_m")?,
+            },
+            _ => OccluderFile::Box {
+                label,
+                min_m: need(o.min_m, "min_m")?,
+                max_m: need(o.max_m, "max_m")?,
+            },
+        })
+    }
+}
+
+/// Lists of a fixed length, refused when shorter or longer (TOML's reader
+/// would let a longer one through), with a message in plain words.
+mod exact {
+    use serde::de::{self, Deserialize, Deserializer, IgnoredAny, SeqAccess, Visitor};
+    use std::fmt;
+    use std::marker::PhantomData;
+
+    /// What the elements are called in messages.
+    pub(super) trait Noun: Copy + Default {
+        const NOUN: &'static str;
+    }
+    impl Noun for f64 {
+        const NOUN: &'static str = "numbers";
+    }
+    impl Noun for u64 {
+        const NOUN: &'static str = "whole numbers";
+    }
+
+    struct Exact<T, const N: usize>([T; N]);
+
+    impl<'de, T: Deserialize<'de> + Noun, const N: usize> Deserialize<'de> for Exact<T, N> {
+        fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+            struct V<T, const N: usize>(PhantomData<T>);
+            impl<'de, T: Deserialize<'de> + Noun, const N: usize> Visitor<'de> for V<T, N> {
+                type Value = Exact<T, N>;
+                fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                    write!(f, "a list of {N} {}", T::NOUN)
+                }
+                fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<Self::Value, A::Error> {
+                    let mut out = [T::default(); N];
+                    for (n, slot) in out.iter_mut().enumerate() {
+                        *slot = seq.next_element::<T>()?.ok_or_else(|| {
+                            de::Error::custom(format!("needs {N} {}, got {n}", T::NOUN))
+                        })?;
+                    }
+                    let mut extra = 0usize;
+                    while seq.next_element::<IgnoredAny>()?.is_some() {
+                        extra += 1;
+                    }
+                    if extra > 0 {
+                        return Err(de::Error::custom(format!(
+                            "needs {N} {}, got {}",
+                            T::NOUN,
+                            N + extra
+                        )));
+                    }
+                    Ok(Exact(out))
+                }
+            }
+            d.deserialize_seq(V(PhantomData))
+        }
+    }
+
+    pub(super) fn array<'de, D: Deserializer<'de>, T: Deserialize<'de> + Noun, const N: usize>(
+        d: D,
+    ) -> Result<[T; N], D::Error> {
+        Exact::<T, N>::deserialize(d).map(|e| e.0)
+    }
+
+    pub(super) fn option<'de, D: Deserializer<'de>, T: Deserialize<'de> + Noun, const N: usize>(
+        d: D,
+    ) -> Result<Option<[T; N]>, D::Error> {
+        Option::<Exact<T, N>>::deserialize(d).map(|o| o.map(|e| e.0))
+    }
 }
 
 /// A colour as written in a scene file.

@@ -16,9 +16,16 @@
 
 pub mod file;
 mod resolve;
+mod spans;
+mod warnings;
 
 pub use file::SceneFile;
-pub use resolve::{FileLoader, NoFiles, parse_json, parse_toml, resolve_scene};
+pub use resolve::{
+    FileLoader, MAX_DESCRIPTION_CHARS, MAX_IES_BYTES, MAX_LABEL_CHARS, MAX_WORD_CHARS, NoFiles,
+    decode_text, num, parse_json, parse_toml, quoted, resolve_scene,
+};
+pub use spans::{Format, Spans, plain};
+pub use warnings::{MAX_SHADOW_CHECKS, SceneWarning, WarningKind, warnings};
 
 use crate::colour::Rgb;
 use crate::photometry::beam::BeamProfile;
@@ -163,6 +170,26 @@ impl Surface {
     pub fn from_uv(&self, a: f64, b: f64) -> DVec3 {
         self.centre_m + a * self.u + b * self.v
     }
+}
+
+/// The file-name form of a label or scene name: ASCII letters, digits, `-`
+/// and `_` are kept, every other character becomes `_`. `scaena render`
+/// names its outputs `{file_stem(name)}_{file_stem(surface label)}.png`
+/// (and `.npy`, `.csv`), `{file_stem(name)}_results.json` and
+/// `{file_stem(name)}.svg`; [`resolve_scene`] refuses surfaces whose
+/// labels give the same file name. With labels and names of at most
+/// [`MAX_LABEL_CHARS`] characters, every file name is at most 150 bytes.
+#[must_use]
+pub fn file_stem(s: &str) -> String {
+    s.chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect()
 }
 
 /// Names of the world axes, by index.

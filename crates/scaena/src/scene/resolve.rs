@@ -5,6 +5,7 @@ use super::file::{
 };
 use super::*;
 use crate::colour::{self, Rgb};
+use super::spans::{Format, Lines, Spans, plain};
 use crate::error::SceneError;
 use crate::photometry::{beam::BeamProfile, ies};
 
@@ -27,36 +28,83 @@ impl FileLoader for NoFiles {
     }
 }
 
-fn line_col(text: &str, offset: usize) -> (usize, usize) {
-    let offset = offset.min(text.len());
-    let before = &text.as_bytes()[..offset];
-    let line = before.iter().filter(|&&b| b == b'\n').count() + 1;
-    let start = before
-        .iter()
-        .rposition(|&b| b == b'\n')
-        .map_or(0, |i| i + 1);
-    let column = String::from_utf8_lossy(&before[start..]).chars().count() + 1;
-    (line, column)
-}
-
-/// Parse TOML text into a scene file (syntax and types only).
-pub fn parse_toml(text: &str) -> Result<SceneFile, SceneError> {
-    toml::from_str::<SceneFile>(text).map_err(|e| {
-        let (line, column) = e.span().map_or((1, 1), |s| line_col(text, s.start));
-        SceneError::text(line, column, e.message().trim().to_string())
+/// The text of a scene file's bytes, or where it stops being UTF-8.
+///
+/// # Errors
+/// The line and column of the first byte that is not UTF-8.
+pub fn decode_text(bytes: &[u8]) -> Result<&str, SceneError> {
+    std::str::from_utf8(bytes).map_err(|e| {
+        let good = e.valid_up_to();
+        let prefix = std::str::from_utf8(&bytes[..good]).unwrap_or_default();
+        let (line, column) = Lines::new(prefix).at(good);
+        SceneError::text(
+            line,
+            column,
+            format!(
+                "this is not UTF-8 text: byte 0x{:02X} here is not part of a UTF-8 character; save the file as UTF-8",
+                bytes[good]
+            ),
+        )
     })
 }
 
-/// Parse JSON text into a scene file (syntax and types only).
+/// The text without a leading byte-order mark (some editors write one).
+fn without_bom(text: &str) -> &str {
+    text.strip_prefix('\u{feff}').unwrap_or(text)
+}
+
+/// Parse TOML text into a scene file (syntax and types only). An error in
+/// a value names its field and gives the value's line and column.
+pub fn parse_toml(text: &str) -> Result<SceneFile, SceneError> {
+    let text = without_bom(text);
+    toml::from_str::<SceneFile>(text).map_err(|e| {
+        let msg = plain(e.message());
+        let lines = Lines::new(text);
+        let Some(span) = e.span() else {
+            return SceneError::text(1, 1, msg);
+        };
+        let spans = Spans::of(text, Format::Toml);
+        match spans.field_holding(span.start, span.end) {
+            Some(path) => {
+                let mut e = SceneError::field(path, msg);
+                // The parser's own span: the value, or the key of an
+                // unknown field, or the table that misses one.
+                e.position = Some(lines.at(span.start));
+                spans.locate(e)
+            }
+            None => {
+                let (line, column) = lines.at(span.start);
+                SceneError::text(line, column, msg)
+            }
+        }
+    })
+}
+
+/// Parse JSON text into a scene file (syntax and types only). An error in
+/// a value names its field and gives the value's line and column (columns
+/// count characters from 1, as for TOML).
 pub fn parse_json(text: &str) -> Result<SceneFile, SceneError> {
+    let text = without_bom(text);
     serde_json::from_str::<SceneFile>(text).map_err(|e| {
         let msg = e.to_string();
         // serde_json appends " at line L column C"; keep the message alone.
-        let msg = msg
-            .rsplit_once(" at line ")
-            .map_or(msg.as_str(), |(m, _)| m)
-            .to_string();
-        SceneError::text(e.line(), e.column(), msg)
+        let msg = plain(msg.rsplit_once(" at line ").map_or(msg.as_str(), |(m, _)| m));
+        let lines = Lines::new(text);
+        let offset = lines.offset_of_byte_column(e.line(), e.column());
+        if e.is_data() {
+            let spans = Spans::of(text, Format::Json);
+            if let Some(path) = spans.field_at(offset).filter(|p| !p.is_empty()) {
+                let path = if msg.starts_with("needs ") && path.ends_with(']') {
+                    // A list of the wrong length: the list, not its last element.
+                    super::spans::parent(path)
+                } else {
+                    path
+                };
+                return spans.locate(SceneError::field(path, msg));
+            }
+        }
+        let (line, column) = lines.at(offset);
+        SceneError::text(line, column, msg)
     })
 }
 
@@ -70,25 +118,68 @@ fn finite(path: &str, v: f64) -> Result<f64, SceneError> {
     } else {
         Err(SceneError::field(
             path,
-            format!("must be a finite number, got {v}"),
+            format!("must be a finite number, got {}", num(v)),
         ))
     }
 }
 
-fn in_range(path: &str, v: f64, lo: f64, hi: f64, what: &str) -> Result<f64, SceneError> {
+/// A number as messages print it: short, in exponent form when very large
+/// or very small (`1e308`, not a 309-digit number).
+#[must_use]
+pub fn num(v: f64) -> String {
+    let a = v.abs();
+    if v.is_nan() {
+        "NaN".into()
+    } else if v.is_infinite() {
+        if v > 0.0 { "infinity" } else { "-infinity" }.into()
+    } else if a == 0.0 || (1.0e-4..1.0e6).contains(&a) {
+        format!("{v}")
+    } else {
+        format!("{v:e}")
+    }
+}
+
+/// A value of a text field as messages quote it: at most 40 characters,
+/// control characters escaped, so that a message stays short whatever the
+/// field holds.
+#[must_use]
+pub fn quoted(s: &str) -> String {
+    let mut out: String = s.chars().take(40).flat_map(char::escape_debug).collect();
+    if s.chars().count() > 40 {
+        out.push('…');
+    }
+    format!("\"{out}\"")
+}
+
+/// `v` must lie in `[lo, hi]`; `unit` (with its leading space) follows
+/// the numbers in the message.
+fn in_range(path: &str, v: f64, lo: f64, hi: f64, unit: &str) -> Result<f64, SceneError> {
     let v = finite(path, v)?;
     if v < lo || v > hi {
-        return Err(SceneError::field(path, format!("{what}, got {v}")));
+        return Err(SceneError::field(
+            path,
+            format!(
+                "must be between {} and {}{unit}, got {}",
+                num(lo),
+                num(hi),
+                num(v)
+            ),
+        ));
     }
     Ok(v)
 }
 
+/// `v` must lie in `(0, hi]`, metres.
 fn positive(path: &str, v: f64, hi: f64) -> Result<f64, SceneError> {
     let v = finite(path, v)?;
     if v <= 0.0 || v > hi {
         return Err(SceneError::field(
             path,
-            format!("must be > 0 and at most {hi}, got {v}"),
+            format!(
+                "must be more than 0 and at most {} m, got {}",
+                num(hi),
+                num(v)
+            ),
         ));
     }
     Ok(v)
@@ -96,13 +187,16 @@ fn positive(path: &str, v: f64, hi: f64) -> Result<f64, SceneError> {
 
 fn point(path: &str, p: [f64; 3]) -> Result<DVec3, SceneError> {
     for (i, &c) in p.iter().enumerate() {
-        let name = ["x", "y", "z"][i];
-        let v = finite(&format!("{path} ({name})"), c)?;
+        let name = AXIS_NAMES[i];
+        let v = finite(&format!("{path}[{i}]"), c)?;
         if v.abs() > MAX_COORDINATE_M {
             return Err(SceneError::field(
-                path,
+                format!("{path}[{i}]"),
                 format!(
-                    "{name} = {v} m is outside the stage (|coordinate| must be at most {MAX_COORDINATE_M} m)"
+                    "{name} = {} m is outside the stage: each coordinate must be between {} and {} m",
+                    num(v),
+                    num(-MAX_COORDINATE_M),
+                    num(MAX_COORDINATE_M)
                 ),
             ));
         }
@@ -110,13 +204,74 @@ fn point(path: &str, p: [f64; 3]) -> Result<DVec3, SceneError> {
     Ok(DVec3::from_array(p))
 }
 
+/// A direction of any non-zero length, however large or small: it is
+/// scaled by its largest component before it is normalised, so that
+/// `[0, 0, -1e-300]` and `[0, 0, -1e308]` both mean −z.
 fn direction(path: &str, d: [f64; 3]) -> Result<DVec3, SceneError> {
-    for &c in &d {
-        finite(path, c)?;
+    for (k, &c) in d.iter().enumerate() {
+        finite(&format!("{path}[{k}]"), c)?;
     }
-    DVec3::from_array(d)
+    let largest = d.iter().fold(0.0_f64, |m, c| m.max(c.abs()));
+    if largest == 0.0 {
+        return Err(SceneError::field(
+            path,
+            "is [0, 0, 0]: a direction needs a non-zero component",
+        ));
+    }
+    (DVec3::from_array(d) / largest)
         .try_normalize()
         .ok_or_else(|| SceneError::field(path, "must be a non-zero direction"))
+}
+
+/// Largest IES profile, bytes (a file or `ies_data`).
+pub const MAX_IES_BYTES: usize = 4 << 20;
+
+/// Longest label of a surface, occluder or source, and of the scene's
+/// name, in characters.
+pub const MAX_LABEL_CHARS: usize = 64;
+/// Longest description of a scene, in characters.
+pub const MAX_DESCRIPTION_CHARS: usize = 4096;
+/// Longest short text field (a type, a colour or gel name, a units or
+/// shape word, an IES path), in characters.
+pub const MAX_WORD_CHARS: usize = 256;
+
+/// A label: 1 to [`MAX_LABEL_CHARS`] characters, not blank, no control
+/// characters.
+fn label_of(path: &str, given: Option<&String>, default: impl FnOnce() -> String) -> Result<String, SceneError> {
+    let Some(l) = given else {
+        return Ok(default());
+    };
+    let n = l.chars().count();
+    if n > MAX_LABEL_CHARS {
+        return Err(SceneError::field(
+            path,
+            format!("must have at most {MAX_LABEL_CHARS} characters, got {n}"),
+        ));
+    }
+    if l.trim().is_empty() {
+        return Err(SceneError::field(
+            path,
+            format!("must have 1 to {MAX_LABEL_CHARS} characters that are not all spaces"),
+        ));
+    }
+    if l.chars().any(char::is_control) {
+        return Err(SceneError::field(
+            path,
+            "must not contain control characters (tabs, line breaks, ...)",
+        ));
+    }
+    Ok(l.clone())
+}
+
+/// A short text field: at most `max` characters.
+fn short_text(path: &str, v: Option<&str>, max: usize) -> Result<(), SceneError> {
+    match v {
+        Some(t) if t.chars().count() > max => Err(SceneError::field(
+            path,
+            format!("must have at most {max} characters, got {}", t.chars().count()),
+        )),
+        _ => Ok(()),
+    }
 }
 
 /// Direction from pan (about +y, 0 = +z, positive towards +x) and tilt
@@ -143,10 +298,9 @@ pub fn note_wall_file() -> SurfaceFile {
 
 fn resolve_surface(i: usize, s: &SurfaceFile) -> Result<Surface, SceneError> {
     let p = format!("surface[{i}]");
-    let label = s
-        .label
-        .clone()
-        .unwrap_or_else(|| format!("surface {}", i + 1));
+    let label = label_of(&format!("{p}.label"), s.label.as_ref(), || {
+        format!("surface {}", i + 1)
+    })?;
     let centre_m = point(&format!("{p}.centre_m"), s.centre_m)?;
     let normal = direction(&format!("{p}.normal"), s.normal)?;
     let u_raw = match s.u_axis {
@@ -183,7 +337,7 @@ fn resolve_surface(i: usize, s: &SurfaceFile) -> Result<Surface, SceneError> {
         s.reflectance.unwrap_or(1.0),
         0.0,
         1.0,
-        "must be between 0 and 1",
+        "",
     )?;
     Ok(Surface {
         label,
@@ -243,7 +397,7 @@ fn resolve_occluder(i: usize, o: &OccluderFile) -> Result<Occluder, SceneError> 
                 },
             ];
             (
-                label.clone().unwrap_or_else(|| format!("person {}", i + 1)),
+                label_of(&f("label"), label.as_ref(), || format!("person {}", i + 1))?,
                 "person",
                 shapes,
             )
@@ -260,9 +414,7 @@ fn resolve_occluder(i: usize, o: &OccluderFile) -> Result<Occluder, SceneError> 
                 height_m: positive(&f("height_m"), *height_m, 100.0)?,
             }];
             (
-                label
-                    .clone()
-                    .unwrap_or_else(|| format!("cylinder {}", i + 1)),
+                label_of(&f("label"), label.as_ref(), || format!("cylinder {}", i + 1))?,
                 "cylinder",
                 shapes,
             )
@@ -277,7 +429,7 @@ fn resolve_occluder(i: usize, o: &OccluderFile) -> Result<Occluder, SceneError> 
                 radius_m: positive(&f("radius_m"), *radius_m, 100.0)?,
             }];
             (
-                label.clone().unwrap_or_else(|| format!("sphere {}", i + 1)),
+                label_of(&f("label"), label.as_ref(), || format!("sphere {}", i + 1))?,
                 "sphere",
                 shapes,
             )
@@ -296,7 +448,7 @@ fn resolve_occluder(i: usize, o: &OccluderFile) -> Result<Occluder, SceneError> 
                 ));
             }
             (
-                label.clone().unwrap_or_else(|| format!("box {}", i + 1)),
+                label_of(&f("label"), label.as_ref(), || format!("box {}", i + 1))?,
                 "box",
                 vec![Shape::Box {
                     min_m: lo,
@@ -328,12 +480,12 @@ fn resolve_colour(path: &str, spec: Option<&ColourSpec>) -> Result<(Rgb, String)
                 colour::named::parse_colour_name(n)
             };
             c.map(|c| (c, n.clone())).ok_or_else(|| {
-                SceneError::field(path, format!("unknown colour \"{n}\"; {allowed}"))
+                SceneError::field(path, format!("unknown colour {}; {allowed}", quoted(n)))
             })
         }
         ColourSpec::Rgb(c) => {
             for (k, &x) in c.iter().enumerate() {
-                in_range(&format!("{path}[{k}]"), x, 0.0, 1.0e6, "must be >= 0")?;
+                in_range(&format!("{path}[{k}]"), x, 0.0, 1.0e6, "")?;
             }
             if c.iter().all(|&x| x == 0.0) {
                 return Err(SceneError::field(
@@ -356,10 +508,10 @@ fn resolve_gel(path: &str, spec: &GelSpec) -> Result<(Rgb, String), SceneError> 
     match spec {
         GelSpec::Name(n) => colour::gel::gel_by_name(n)
             .map(|g| (g.transmission, g.name.to_string()))
-            .ok_or_else(|| SceneError::field(path, format!("unknown gel \"{n}\" (`scaena gels` lists them), or give a transmission [r, g, b]"))),
+            .ok_or_else(|| SceneError::field(path, format!("unknown gel {} (`scaena gels` lists them), or give a transmission [r, g, b]", quoted(n)))),
         GelSpec::Transmission(t) => {
             for (k, &x) in t.iter().enumerate() {
-                in_range(&format!("{path}[{k}]"), x, 0.0, 1.0, "a transmission must be between 0 and 1")?;
+                in_range(&format!("{path}[{k}]"), x, 0.0, 1.0, "")?;
             }
             Ok((*t, format!("transmission [{}, {}, {}]", t[0], t[1], t[2])))
         }
@@ -380,15 +532,32 @@ fn only_for(path: &str, field: &str, present: bool, kinds: &str) -> Result<(), S
 fn resolve_source(i: usize, s: &SourceFile, units: Units, ctx: &Ctx) -> Result<Source, SceneError> {
     let p = format!("source[{i}]");
     let f = |name: &str| format!("{p}.{name}");
-    let label = s
-        .label
-        .clone()
-        .unwrap_or_else(|| format!("source {}", i + 1));
-    if label.trim().is_empty() || label.chars().count() > 64 || label.chars().any(char::is_control)
-    {
+    let label = label_of(&f("label"), s.label.as_ref(), || format!("source {}", i + 1))?;
+    for (field, v) in [
+        ("type", s.kind.as_deref()),
+        ("panel_shape", s.panel_shape.as_deref()),
+        ("ies", s.ies.as_deref()),
+        (
+            "colour",
+            match &s.colour {
+                Some(ColourSpec::Name(n)) => Some(n.as_str()),
+                _ => None,
+            },
+        ),
+        (
+            "gel",
+            match &s.gel {
+                Some(GelSpec::Name(n)) => Some(n.as_str()),
+                _ => None,
+            },
+        ),
+    ] {
+        short_text(&f(field), v, MAX_WORD_CHARS)?;
+    }
+    if s.ies_data.as_ref().is_some_and(|t| t.len() > MAX_IES_BYTES) {
         return Err(SceneError::field(
-            f("label"),
-            "must have 1 to 64 characters",
+            f("ies_data"),
+            "an IES profile may be at most 4 MiB",
         ));
     }
     let position_m = point(&f("position_m"), s.position_m)?;
@@ -418,14 +587,14 @@ fn resolve_source(i: usize, s: &SourceFile, units: Units, ctx: &Ctx) -> Result<S
                 pan.unwrap_or(0.0),
                 -360.0,
                 360.0,
-                "must be between -360 and 360 degrees",
+                " degrees",
             )?;
             let tilt = in_range(
                 &f("tilt_deg"),
                 tilt.unwrap_or(0.0),
                 -90.0,
                 90.0,
-                "must be between -90 and 90 degrees",
+                " degrees",
             )?;
             Some(pan_tilt_direction(pan, tilt))
         }
@@ -479,7 +648,7 @@ fn resolve_source(i: usize, s: &SourceFile, units: Units, ctx: &Ctx) -> Result<S
                 other => {
                     return Err(SceneError::field(
                         f("panel_shape"),
-                        format!("must be \"rect\" or \"disc\", got \"{other}\""),
+                        format!("must be \"rect\" or \"disc\", got {}", quoted(other)),
                     ));
                 }
             };
@@ -508,7 +677,7 @@ fn resolve_source(i: usize, s: &SourceFile, units: Units, ctx: &Ctx) -> Result<S
         other => {
             return Err(SceneError::field(
                 f("type"),
-                format!("unknown source type \"{other}\"; allowed: point, soft, panel, spot"),
+                format!("unknown source type {}; allowed: point, soft, panel, spot", quoted(other)),
             ));
         }
     };
@@ -538,7 +707,7 @@ fn resolve_source(i: usize, s: &SourceFile, units: Units, ctx: &Ctx) -> Result<S
     }
     let intensity_of = |default: Option<f64>| -> Result<f64, SceneError> {
         match (s.intensity, default) {
-            (Some(v), _) => in_range(&f("intensity"), v, 0.0, 1.0e9, "must be between 0 and 1e9"),
+            (Some(v), _) => in_range(&f("intensity"), v, 0.0, 1.0e9, ""),
             (None, Some(d)) => Ok(d),
             (None, None) => Err(SceneError::field(
                 f("intensity"),
@@ -579,7 +748,7 @@ fn resolve_source(i: usize, s: &SourceFile, units: Units, ctx: &Ctx) -> Result<S
                     phi,
                     0.0,
                     1.0e9,
-                    "must be between 0 and 1e9 lm",
+                    " lm",
                 )?;
                 beam.peak_cd_for_flux(phi)
             }
@@ -600,7 +769,7 @@ fn resolve_source(i: usize, s: &SourceFile, units: Units, ctx: &Ctx) -> Result<S
                 ));
             }
         };
-        if text.len() > 4 << 20 {
+        if text.len() > MAX_IES_BYTES {
             return Err(SceneError::field(
                 f("ies"),
                 "an IES profile may be at most 4 MiB",
@@ -620,7 +789,7 @@ fn resolve_source(i: usize, s: &SourceFile, units: Units, ctx: &Ctx) -> Result<S
             s.ies_multiplier.unwrap_or(1.0),
             0.0,
             1.0e6,
-            "must be between 0 and 1e6",
+            "",
         )?;
         if s.intensity.is_some() || s.flux_lm.is_some() {
             return Err(SceneError::field(
@@ -681,11 +850,70 @@ fn resolve_source(i: usize, s: &SourceFile, units: Units, ctx: &Ctx) -> Result<S
     })
 }
 
+/// Surfaces must have different labels, and labels that give different
+/// file names, also where upper and lower case are one (macOS, Windows).
+fn unique_files(surfaces: &[Surface]) -> Result<(), SceneError> {
+    for (i, s) in surfaces.iter().enumerate() {
+        let stem = file_stem(&s.label).to_lowercase();
+        for (j, o) in surfaces[..i].iter().enumerate() {
+            if o.label == s.label {
+                return Err(SceneError::field(
+                    format!("surface[{i}].label"),
+                    format!(
+                        "{} is also the label of surface[{j}]; labels must be unique",
+                        quoted(&s.label)
+                    ),
+                ));
+            }
+            if file_stem(&o.label).to_lowercase() == stem {
+                return Err(SceneError::field(
+                    format!("surface[{i}].label"),
+                    format!(
+                        "{} and surface[{j}].label {} give the same file name (…_{}.png); make them differ in letters or digits",
+                        quoted(&s.label),
+                        quoted(&o.label),
+                        file_stem(&s.label)
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
 /// Validate a scene file into a [`Scene`].
 ///
 /// # Errors
-/// The first problem found, with the field it concerns and what is allowed.
+/// The first problem found, with the field it concerns, what is allowed,
+/// and the label of the source, surface or occluder it belongs to (give
+/// the error to [`Spans::locate`] for the line and column).
 pub fn resolve_scene(file: &SceneFile, loader: &dyn FileLoader) -> Result<Scene, SceneError> {
+    resolve_unlabelled(file, loader).map_err(|mut e| {
+        if let (None, Some(path)) = (&e.label, e.field_path()) {
+            e.label = written_label(file, path).map(str::to_string);
+        }
+        e
+    })
+}
+
+/// The label the file gives the item a field path belongs to.
+fn written_label<'a>(file: &'a SceneFile, path: &str) -> Option<&'a str> {
+    let (kind, rest) = path.split_once('[')?;
+    let i: usize = rest.split_once(']')?.0.parse().ok()?;
+    match kind {
+        "source" => file.sources.get(i)?.label.as_deref(),
+        "surface" => file.surfaces.get(i)?.label.as_deref(),
+        "occluder" => match file.occluders.get(i)? {
+            OccluderFile::Person { label, .. }
+            | OccluderFile::Cylinder { label, .. }
+            | OccluderFile::Sphere { label, .. }
+            | OccluderFile::Box { label, .. } => label.as_deref(),
+        },
+        _ => None,
+    }
+}
+
+fn resolve_unlabelled(file: &SceneFile, loader: &dyn FileLoader) -> Result<Scene, SceneError> {
     if file.schema != SCHEMA_VERSION {
         return Err(SceneError::field(
             "schema",
@@ -702,7 +930,7 @@ pub fn resolve_scene(file: &SceneFile, loader: &dyn FileLoader) -> Result<Scene,
         st.epsilon_m2.unwrap_or(1.0e-4),
         0.0,
         1.0,
-        "must be between 0 and 1 m²",
+        " m²",
     )?;
     let exposure = positive("settings.exposure", st.exposure.unwrap_or(1.0), 1.0e6)?;
     let units = match st.units.as_deref().unwrap_or("relative") {
@@ -711,7 +939,7 @@ pub fn resolve_scene(file: &SceneFile, loader: &dyn FileLoader) -> Result<Scene,
         other => {
             return Err(SceneError::field(
                 "settings.units",
-                format!("must be \"relative\" or \"photometric\", got \"{other}\""),
+                format!("must be \"relative\" or \"photometric\", got {}", quoted(other)),
             ));
         }
     };
@@ -745,12 +973,24 @@ pub fn resolve_scene(file: &SceneFile, loader: &dyn FileLoader) -> Result<Scene,
             format!("{total} pixels in all is more than the limit of {MAX_PIXELS_TOTAL}"),
         ));
     }
+    unique_files(&surfaces)?;
     let occluders = file
         .occluders
         .iter()
         .enumerate()
         .map(|(i, o)| resolve_occluder(i, o))
         .collect::<Result<Vec<_>, _>>()?;
+    for (i, o) in occluders.iter().enumerate() {
+        if let Some(j) = occluders[..i].iter().position(|p| p.label == o.label) {
+            return Err(SceneError::field(
+                format!("occluder[{i}].label"),
+                format!(
+                    "{} is also the label of occluder[{j}]; the results name occluders by label, so labels must be unique",
+                    quoted(&o.label)
+                ),
+            ));
+        }
+    }
     if file.sources.is_empty() {
         return Err(SceneError::field(
             "source",
@@ -768,8 +1008,8 @@ pub fn resolve_scene(file: &SceneFile, loader: &dyn FileLoader) -> Result<Scene,
             return Err(SceneError::field(
                 format!("source[{i}].label"),
                 format!(
-                    "\"{}\" is used by another source; labels must be unique",
-                    s.label
+                    "{} is used by another source; labels must be unique",
+                    quoted(&s.label)
                 ),
             ));
         }
@@ -785,23 +1025,37 @@ pub fn resolve_scene(file: &SceneFile, loader: &dyn FileLoader) -> Result<Scene,
                     return Err(SceneError::field(
                         format!("source[{i}].position_m"),
                         format!(
-                            "source \"{}\" {what} occluder \"{}\"; move it out",
-                            s.label, o.label
+                            "source {} {what} occluder {}; move it out",
+                            quoted(&s.label),
+                            quoted(&o.label)
                         ),
                     ));
                 }
             }
         }
         for surf in &surfaces {
-            let d = surf.signed_distance_m(s.position_m);
-            if d.abs() <= reach.max(1.0e-6) {
+            let d = surf.signed_distance_m(s.position_m).abs();
+            if d <= 1.0e-6 {
                 return Err(SceneError::field(
                     format!("source[{i}].position_m"),
                     format!(
-                        "source \"{}\" lies on the plane of surface \"{}\" (distance {:.3} m); a source must be off the receiving plane",
-                        s.label,
-                        surf.label,
-                        d.abs()
+                        "source {} lies on the plane of surface {}; a source must be off the receiving plane",
+                        quoted(&s.label),
+                        quoted(&surf.label),
+                    ),
+                ));
+            }
+            if d <= reach {
+                return Err(SceneError::field(
+                    format!("source[{i}].position_m"),
+                    format!(
+                        "the {} source {} reaches {} m from its centre and crosses the plane of surface {}, {} m away; move it at least {} m from the plane or make it smaller",
+                        s.type_name(),
+                        quoted(&s.label),
+                        num(reach),
+                        quoted(&surf.label),
+                        num(d),
+                        num(reach)
                     ),
                 ));
             }
@@ -835,17 +1089,16 @@ pub fn resolve_scene(file: &SceneFile, loader: &dyn FileLoader) -> Result<Scene,
         .validate()
         .map_err(|(field, msg)| SceneError::field(format!("analysis.{field}"), msg))?;
     criteria.normalise();
-    let name = file.name.clone().unwrap_or_else(|| "scene".into());
-    if name.trim().is_empty() || name.chars().count() > 64 || name.chars().any(char::is_control) {
-        return Err(SceneError::field(
-            "name",
-            "must have 1 to 64 printable characters",
-        ));
-    }
-    if file.description.as_ref().is_some_and(|d| d.len() > 4096) {
+    let name = label_of("name", file.name.as_ref(), || "scene".into())?;
+    if let Some(n) = file
+        .description
+        .as_ref()
+        .map(|d| d.chars().count())
+        .filter(|&n| n > MAX_DESCRIPTION_CHARS)
+    {
         return Err(SceneError::field(
             "description",
-            "may have at most 4096 bytes",
+            format!("must have at most {MAX_DESCRIPTION_CHARS} characters, got {n}"),
         ));
     }
     Ok(Scene {
