@@ -7,7 +7,6 @@ use scaena::illuminance::{Method, render};
 use scaena::scene::file_stem;
 use std::path::Path;
 
-
 /// `scaena reproduce`.
 pub fn reproduce(out: &Path, json: bool) -> Result<()> {
     let repro = scaena::report::reproduce::reproduce().map_err(|e| anyhow!("{e}"))?;

@@ -329,29 +329,53 @@ fn errors_give_the_line_and_column_of_the_value_and_the_label() {
         assert_eq!(e.trim(), format!("error: {expect}"), "{name}");
     }
     // Not UTF-8: where.
-    std::fs::write(t.path().join("latin1.toml"), b"schema = 1\nname = \"caf\xe9\"\n").unwrap();
+    std::fs::write(
+        t.path().join("latin1.toml"),
+        b"schema = 1\nname = \"caf\xe9\"\n",
+    )
+    .unwrap();
     let o = scaena(t.path(), &["check", "latin1.toml"]);
-    assert!(text(&o.stderr).contains("latin1.toml:2:12: this is not UTF-8 text"), "{}", text(&o.stderr));
+    assert!(
+        text(&o.stderr).contains("latin1.toml:2:12: this is not UTF-8 text"),
+        "{}",
+        text(&o.stderr)
+    );
 }
 
 #[test]
 fn surfaces_whose_files_would_collide_are_refused_by_check() {
     let t = tempfile::tempdir().unwrap();
     let floor = |label: &str| {
-        format!("[[surface]]\nlabel = \"{label}\"\ncentre_m = [0.0, 0.0, 2.5]\nnormal = [0.0, 1.0, 0.0]\nsize_m = [6.0, 5.0]\nresolution = [30, 25]\n[[source]]\nposition_m = [0, 1, 1]\nintensity = 1\n")
+        format!(
+            "[[surface]]\nlabel = \"{label}\"\ncentre_m = [0.0, 0.0, 2.5]\nnormal = [0.0, 1.0, 0.0]\nsize_m = [6.0, 5.0]\nresolution = [30, 25]\n[[source]]\nposition_m = [0, 1, 1]\nintensity = 1\n"
+        )
     };
     let cases = [
         ("same.toml", small_scene(&floor("wall")), "surface[1].label"),
-        ("stem.toml", small_scene(&floor("a_b")).replace("label = \"wall\"", "label = \"a b\""), "same file name"),
-        ("long.toml", small_scene(&floor(&"f".repeat(300))), "at most 64 characters"),
+        (
+            "stem.toml",
+            small_scene(&floor("a_b")).replace("label = \"wall\"", "label = \"a b\""),
+            "same file name",
+        ),
+        (
+            "long.toml",
+            small_scene(&floor(&"f".repeat(300))),
+            "at most 64 characters",
+        ),
     ];
     for (name, content, expect) in cases {
         std::fs::write(t.path().join(name), &content).unwrap();
         for cmd in ["check", "render"] {
-            let o = scaena(t.path(), &[cmd, name, "--out", "out"][..if cmd == "check" { 2 } else { 4 }]);
+            let o = scaena(
+                t.path(),
+                &[cmd, name, "--out", "out"][..if cmd == "check" { 2 } else { 4 }],
+            );
             assert_eq!(o.status.code(), Some(2), "{name}");
             let e = text(&o.stderr);
-            assert!(e.contains(expect) && e.contains("surface[1].label"), "{name}: {e}");
+            assert!(
+                e.contains(expect) && e.contains("surface[1].label"),
+                "{name}: {e}"
+            );
             assert!(!t.path().join("out").exists(), "{name}: output written");
         }
     }
@@ -360,7 +384,9 @@ fn surfaces_whose_files_would_collide_are_refused_by_check() {
 #[test]
 fn warnings_are_printed_and_deny_warnings_makes_them_errors() {
     let t = tempfile::tempdir().unwrap();
-    let scene = small_scene("[[source]]\nlabel = \"back\"\nposition_m = [0.0, 2.0, 5.5]\nintensity = 1\n\n[[source]]\nlabel = \"front\"\nposition_m = [0.0, 2.0, 1.0]\nintensity = 1\n");
+    let scene = small_scene(
+        "[[source]]\nlabel = \"back\"\nposition_m = [0.0, 2.0, 5.5]\nintensity = 1\n\n[[source]]\nlabel = \"front\"\nposition_m = [0.0, 2.0, 1.0]\nintensity = 1\n",
+    );
     std::fs::write(t.path().join("behind.toml"), scene).unwrap();
     let o = scaena(t.path(), &["check", "behind.toml"]);
     assert!(o.status.success(), "{}", text(&o.stderr));
@@ -371,14 +397,32 @@ fn warnings_are_printed_and_deny_warnings_makes_them_errors() {
     );
     let o = scaena(t.path(), &["check", "behind.toml", "--deny-warnings"]);
     assert_eq!(o.status.code(), Some(2));
-    assert!(text(&o.stderr).contains("--deny-warnings"), "{}", text(&o.stderr));
-    let o = scaena(t.path(), &["render", "behind.toml", "--out", "o", "--deny-warnings"]);
+    assert!(
+        text(&o.stderr).contains("--deny-warnings"),
+        "{}",
+        text(&o.stderr)
+    );
+    let o = scaena(
+        t.path(),
+        &["render", "behind.toml", "--out", "o", "--deny-warnings"],
+    );
     assert_eq!(o.status.code(), Some(2));
-    assert!(!t.path().join("o").exists(), "written despite --deny-warnings");
+    assert!(
+        !t.path().join("o").exists(),
+        "written despite --deny-warnings"
+    );
     let o = scaena(t.path(), &["render", "behind.toml", "--out", "o"]);
     assert!(o.status.success(), "{}", text(&o.stderr));
-    assert!(text(&o.stderr).contains("warning: behind.toml:10:14"), "{}", text(&o.stderr));
+    assert!(
+        text(&o.stderr).contains("warning: behind.toml:10:14"),
+        "{}",
+        text(&o.stderr)
+    );
     // A scene without warnings prints none.
     let o = scaena(t.path(), &["check", "note-b", "--deny-warnings"]);
-    assert!(o.status.success() && !text(&o.stderr).contains("warning"), "{}", text(&o.stderr));
+    assert!(
+        o.status.success() && !text(&o.stderr).contains("warning"),
+        "{}",
+        text(&o.stderr)
+    );
 }

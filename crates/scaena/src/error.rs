@@ -65,12 +65,12 @@ impl SceneError {
     }
 
     /// What and where, after the position: `source[1].intensity (label
-    /// "key"): must be ...`.
-    fn what(&self) -> String {
+    /// "key"): must be ...` (the label when `with_label`).
+    fn what(&self, with_label: bool) -> String {
         let mut out = String::new();
         if let Some(f) = self.field_path() {
             out.push_str(f);
-            if let Some(l) = &self.label {
+            if let Some(l) = self.label.as_ref().filter(|_| with_label) {
                 out.push_str(&format!(" (label {})", crate::scene::quoted(l)));
             }
             out.push_str(": ");
@@ -85,17 +85,21 @@ impl SceneError {
     #[must_use]
     pub fn in_file(&self, origin: &str) -> String {
         match self.line_column() {
-            Some((l, c)) => format!("{origin}:{l}:{c}: {}", self.what()),
-            None => format!("{origin}: {}", self.what()),
+            Some((l, c)) => format!("{origin}:{l}:{c}: {}", self.what(true)),
+            None => format!("{origin}: {}", self.what(true)),
         }
     }
 }
 
+/// `line L, column C: path: message` (without the label, which
+/// [`SceneError::in_file`] adds).
 impl fmt::Display for SceneError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self.line_column() {
-            Some((line, column)) => write!(f, "line {line}, column {column}: {}", self.what()),
-            None => f.write_str(&self.what()),
+            Some((line, column)) => {
+                write!(f, "line {line}, column {column}: {}", self.what(false))
+            }
+            None => f.write_str(&self.what(false)),
         }
     }
 }

@@ -286,7 +286,10 @@ fn labels_and_text_fields_have_length_limits() {
             "at most 64 characters, got 300",
         ),
         (
-            replaced("label = \"key\"", &format!("label = \"{}\"", "k".repeat(65))),
+            replaced(
+                "label = \"key\"",
+                &format!("label = \"{}\"", "k".repeat(65)),
+            ),
             "source[0].label",
             "at most 64 characters, got 65",
         ),
@@ -315,7 +318,10 @@ fn labels_and_text_fields_have_length_limits() {
             "at most 4096 characters, got 4097",
         ),
         (
-            replaced("type = \"soft\"", &format!("type = \"{}\"", "t".repeat(1000))),
+            replaced(
+                "type = \"soft\"",
+                &format!("type = \"{}\"", "t".repeat(1000)),
+            ),
             "source[0].type",
             "at most 256 characters",
         ),
@@ -340,7 +346,10 @@ fn labels_and_text_fields_have_length_limits() {
         assert!(m.len() < 200, "the message quotes the whole value: {m}");
     }
     // 64 characters are fine, whatever they are.
-    let ok = replaced("label = \"wall\"", &format!("label = \"{}\"", "é".repeat(64)));
+    let ok = replaced(
+        "label = \"wall\"",
+        &format!("label = \"{}\"", "é".repeat(64)),
+    );
     resolve(&ok).unwrap();
     // A long unknown word is quoted short.
     let (_, m) = field_err(&replaced(
@@ -371,7 +380,10 @@ fn labels_that_collide_are_refused_naming_both_fields() {
     let text = with_second_surface("a_b").replacen("label = \"wall\"", "label = \"a b\"", 1);
     let (f, m) = field_err(&text);
     assert_eq!(f, "surface[1].label");
-    assert!(m.contains("surface[0].label") && m.contains("same file name"), "{m}");
+    assert!(
+        m.contains("surface[0].label") && m.contains("same file name"),
+        "{m}"
+    );
     // Upper and lower case are one file on macOS and Windows.
     let (f, m) = field_err(&with_second_surface("WALL"));
     assert_eq!(f, "surface[1].label", "{m}");
@@ -401,32 +413,54 @@ fn messages_state_both_ends_and_print_numbers_short() {
 
 #[test]
 fn huge_and_tiny_normals_are_directions_and_zero_is_named() {
-    for n in ["[0.0, 0.0, -1e-300]", "[0.0, 0.0, -5e-324]", "[0.0, 0.0, -1e308]", "[1e308, 0.0, -1e308]"] {
-        let s = resolve(&replaced("normal = [0.0, 0.0, -1.0]", &format!("normal = {n}")))
-            .unwrap_or_else(|e| panic!("{n}: {e}"));
+    for n in [
+        "[0.0, 0.0, -1e-300]",
+        "[0.0, 0.0, -5e-324]",
+        "[0.0, 0.0, -1e308]",
+        "[1e308, 0.0, -1e308]",
+    ] {
+        let s = resolve(&replaced(
+            "normal = [0.0, 0.0, -1.0]",
+            &format!("normal = {n}"),
+        ))
+        .unwrap_or_else(|e| panic!("{n}: {e}"));
         let len = s.surfaces[0].normal.length();
         assert!((len - 1.0).abs() < 1e-12, "{n}: {len}");
         assert!(s.surfaces[0].normal.z < 0.0, "{n}");
     }
-    let (f, m) = field_err(&replaced("normal = [0.0, 0.0, -1.0]", "normal = [0.0, 0.0, 0.0]"));
+    let (f, m) = field_err(&replaced(
+        "normal = [0.0, 0.0, -1.0]",
+        "normal = [0.0, 0.0, 0.0]",
+    ));
     assert_eq!(f, "surface[0].normal");
     assert!(m.contains("[0, 0, 0]"), "{m}");
 }
 
 #[test]
 fn a_disc_that_crosses_a_plane_is_not_on_it() {
-    let (f, m) = field_err(&replaced("position_m = [-1.5, 2.8, 0.5]", "position_m = [-1.5, 2.8, 4.9]"));
+    let (f, m) = field_err(&replaced(
+        "position_m = [-1.5, 2.8, 0.5]",
+        "position_m = [-1.5, 2.8, 4.9]",
+    ));
     assert_eq!(f, "source[0].position_m");
     assert!(!m.contains("lies on the plane"), "{m}");
-    assert!(m.contains("crosses the plane") && m.contains("0.15 m"), "{m}");
-    let (_, m) = field_err(&replaced("position_m = [-1.5, 2.8, 0.5]", "position_m = [-1.5, 2.8, 5.0]"));
+    assert!(
+        m.contains("crosses the plane") && m.contains("0.15 m"),
+        "{m}"
+    );
+    let (_, m) = field_err(&replaced(
+        "position_m = [-1.5, 2.8, 0.5]",
+        "position_m = [-1.5, 2.8, 5.0]",
+    ));
     assert!(m.contains("lies on the plane"), "{m}");
 }
 
 /// The 1-based column of `what` on line `line` of `text`, in characters.
 fn column_of(text: &str, line: usize, what: &str) -> usize {
     let l = text.lines().nth(line - 1).unwrap_or_default();
-    l[..l.find(what).unwrap_or_else(|| panic!("{what} not on line {line}: {l}"))]
+    l[..l
+        .find(what)
+        .unwrap_or_else(|| panic!("{what} not on line {line}: {l}"))]
         .chars()
         .count()
         + 1
@@ -441,14 +475,23 @@ fn errors_point_at_the_value_and_name_the_field_and_label() {
     assert_eq!(e.field_path(), Some("occluder[0].position_m"), "{e}");
     assert_eq!(e.label.as_deref(), Some("person"), "{e}");
     let (line, column) = e.line_column().unwrap();
-    assert_eq!(bad.lines().nth(line - 1).map(str::trim), Some("position_m = [0.0, 0.0]"));
+    assert_eq!(
+        bad.lines().nth(line - 1).map(str::trim),
+        Some("position_m = [0.0, 0.0]")
+    );
     assert_eq!(column, column_of(&bad, line, "["));
     assert_eq!(e.message, "needs 3 numbers, got 2");
     // TOML lists of the wrong length are refused as in JSON.
-    let e = parse_toml(&replaced("resolution = [100, 50]", "resolution = [100, 50, 1]")).unwrap_err();
+    let e = parse_toml(&replaced(
+        "resolution = [100, 50]",
+        "resolution = [100, 50, 1]",
+    ))
+    .unwrap_err();
     assert_eq!(e.field_path(), Some("surface[0].resolution"), "{e}");
     assert_eq!(e.message, "needs 2 whole numbers, got 3");
-    let e = parse_json(r#"{"schema": 1, "source": [{"position_m": [0, 1, 1, 4], "intensity": 1}]}"#).unwrap_err();
+    let e =
+        parse_json(r#"{"schema": 1, "source": [{"position_m": [0, 1, 1, 4], "intensity": 1}]}"#)
+            .unwrap_err();
     assert_eq!(e.field_path(), Some("source[0].position_m"), "{e}");
     // A range error found after parsing: the value's line and column and
     // the source's label.
@@ -456,56 +499,106 @@ fn errors_point_at_the_value_and_name_the_field_and_label() {
     let e = Spans::of(&text, Format::Toml).locate(err(&text));
     assert_eq!(e.label.as_deref(), Some("key"));
     let (line, column) = e.line_column().unwrap();
-    assert_eq!(text.lines().nth(line - 1).map(str::trim), Some("intensity = -3.0"));
+    assert_eq!(
+        text.lines().nth(line - 1).map(str::trim),
+        Some("intensity = -3.0")
+    );
     assert_eq!(column, column_of(&text, line, "-3.0"));
     assert_eq!(
         e.in_file("s.toml"),
-        format!("s.toml:{line}:{column}: source[0].intensity (label \"key\"): must be between 0 and 1e9, got -3")
+        format!(
+            "s.toml:{line}:{column}: source[0].intensity (label \"key\"): must be between 0 and 1e9, got -3"
+        )
     );
     // The same in JSON, whose columns also start at 1.
     let json = "{\"schema\": 1,\n\"source\": [{\"label\": \"k\", \"position_m\": [0, 1, 1], \"intensity\": -3}]}";
-    let e = Spans::of(json, Format::Json).locate(resolve_scene(&parse_json(json).unwrap(), &NoFiles).unwrap_err());
+    let e = Spans::of(json, Format::Json)
+        .locate(resolve_scene(&parse_json(json).unwrap(), &NoFiles).unwrap_err());
     assert_eq!(e.line_column(), Some((2, column_of(json, 2, "-3"))), "{e}");
     assert_eq!(e.label.as_deref(), Some("k"));
     let e = parse_json("{\"schema\": 1,\n").unwrap_err();
     assert_eq!(e.line_column(), Some((2, 1)), "{e}");
     let e = parse_json("{\"schema\": 1,\n  \"source\": [{\"intensity\": \"x\"}]}").unwrap_err();
     assert_eq!(e.field_path(), Some("source[0].intensity"), "{e}");
-    assert_eq!(e.line_column(), Some((2, column_of("x\n  \"source\": [{\"intensity\": \"x\"}]}", 2, "\"x\""))), "{e}");
+    assert_eq!(
+        e.line_column(),
+        Some((
+            2,
+            column_of("x\n  \"source\": [{\"intensity\": \"x\"}]}", 2, "\"x\"")
+        )),
+        "{e}"
+    );
 }
 
 #[test]
 fn parser_messages_use_plain_words() {
     let cases = [
-        ("intensity = 8.0", "intensity = \"bright\"", "must be a number"),
-        ("subsources = 16", "subsources = -1", "must be a whole number, 0 or more, got -1"),
-        ("resolution = [100, 50]", "resolution = [100.5, 50]", "whole number"),
+        (
+            "intensity = 8.0",
+            "intensity = \"bright\"",
+            "must be a number",
+        ),
+        (
+            "subsources = 16",
+            "subsources = -1",
+            "must be a whole number, 0 or more, got -1",
+        ),
+        (
+            "resolution = [100, 50]",
+            "resolution = [100.5, 50]",
+            "whole number",
+        ),
         ("schema = 1", "schema = 1.5", "whole number"),
-        ("position_m = [0.0, 0.0, 2.5]", "position_m = 3", "list of 3 numbers"),
-        ("kind = \"person\"", "kind = \"ghost\"", "allowed: person, cylinder, sphere, box"),
-        ("intensity = 8.0", "intensity = 8.0\nbrightness = 3", "unknown field brightness; allowed: label,"),
+        (
+            "position_m = [0.0, 0.0, 2.5]",
+            "position_m = 3",
+            "list of 3 numbers",
+        ),
+        (
+            "kind = \"person\"",
+            "kind = \"ghost\"",
+            "allowed: person, cylinder, sphere, box",
+        ),
+        (
+            "intensity = 8.0",
+            "intensity = 8.0\nbrightness = 3",
+            "unknown field brightness; allowed: label,",
+        ),
     ];
     for (from, to, what) in cases {
         let e = err(&replaced(from, to)).to_string();
         assert!(e.contains(what), "{to}: {e}");
-        for jargon in ["f64", "u64", "u32", "i128", "invalid type", "invalid value", "`"] {
+        for jargon in [
+            "f64",
+            "u64",
+            "u32",
+            "i128",
+            "invalid type",
+            "invalid value",
+            "`",
+        ] {
             assert!(!e.contains(jargon), "{to}: {e}");
         }
     }
-    let e = parse_json(r#"{"schema": 1, "source": [{"position_m": [0, 1, 1], "subsources": 2.5}]}"#)
-        .unwrap_err()
-        .to_string();
+    let e =
+        parse_json(r#"{"schema": 1, "source": [{"position_m": [0, 1, 1], "subsources": 2.5}]}"#)
+            .unwrap_err()
+            .to_string();
     assert!(e.contains("whole number") && !e.contains("u64"), "{e}");
 }
 
 #[test]
 fn a_bom_is_accepted_and_bad_utf8_has_a_line_and_column() {
-    let json = "\u{feff}{\"schema\": 1, \"source\": [{\"position_m\": [0, 1, 1], \"intensity\": 1}]}";
+    let json =
+        "\u{feff}{\"schema\": 1, \"source\": [{\"position_m\": [0, 1, 1], \"intensity\": 1}]}";
     parse_json(json).unwrap();
     parse_toml(&format!("\u{feff}{GOOD}")).unwrap();
     let e = decode_text(b"schema = 1\n# caf\xe9 \n").unwrap_err();
     assert_eq!(e.line_column(), Some((2, 6)), "{e}");
-    assert!(e.message.contains("UTF-8") && e.message.contains("0xE9"), "{e}");
+    assert!(
+        e.message.contains("UTF-8") && e.message.contains("0xE9"),
+        "{e}"
+    );
     assert_eq!(decode_text("é".as_bytes()).unwrap(), "é");
 }
 
@@ -536,13 +629,26 @@ fn valid_but_probably_wrong_scenes_get_warnings() {
     use scaena::scene::WarningKind;
     assert!(warnings_of(GOOD).is_empty());
     // A source behind the wall sends it no light.
-    let w = warnings_of(&replaced("position_m = [0.5, 3.2, 4.0]", "position_m = [0.5, 3.2, 5.5]"));
+    let w = warnings_of(&replaced(
+        "position_m = [0.5, 3.2, 4.0]",
+        "position_m = [0.5, 3.2, 5.5]",
+    ));
     assert_eq!(w.len(), 1, "{w:?}");
     assert_eq!(w[0].kind, WarningKind::SourceBehindSurface);
-    assert_eq!((w[0].field.as_str(), w[0].label.as_str()), ("source[2].position_m", "back"));
-    assert!(w[0].message.contains("0.5 m behind surface \"wall\""), "{}", w[0]);
+    assert_eq!(
+        (w[0].field.as_str(), w[0].label.as_str()),
+        ("source[2].position_m", "back")
+    );
+    assert!(
+        w[0].message.contains("0.5 m behind surface \"wall\""),
+        "{}",
+        w[0]
+    );
     // Below the floor.
-    let w = warnings_of(&replaced("position_m = [0.5, 3.2, 4.0]", "position_m = [0.5, -0.5, 4.0]"));
+    let w = warnings_of(&replaced(
+        "position_m = [0.5, 3.2, 4.0]",
+        "position_m = [0.5, -0.5, 4.0]",
+    ));
     assert_eq!(w.len(), 1, "{w:?}");
     assert_eq!(w[0].kind, WarningKind::SourceBelowFloor);
     // A disabled source is not warned about.
@@ -552,28 +658,54 @@ fn valid_but_probably_wrong_scenes_get_warnings() {
     ));
     assert!(w.is_empty(), "{w:?}");
     // A person partly inside the wall.
-    let w = warnings_of(&replaced("position_m = [0.0, 0.0, 2.5]", "position_m = [0.0, 0.0, 4.9]"));
+    let w = warnings_of(&replaced(
+        "position_m = [0.0, 0.0, 2.5]",
+        "position_m = [0.0, 0.0, 4.9]",
+    ));
     assert_eq!(w.len(), 1, "{w:?}");
     assert_eq!(w[0].kind, WarningKind::OccluderThroughSurface);
-    assert_eq!((w[0].field.as_str(), w[0].label.as_str()), ("occluder[0]", "person"));
+    assert_eq!(
+        (w[0].field.as_str(), w[0].label.as_str()),
+        ("occluder[0]", "person")
+    );
     assert!(w[0].message.contains("0.15 m"), "{}", w[0]);
     // A person whose shadow falls beside the wall from every source.
-    let w = warnings_of(&replaced("position_m = [0.0, 0.0, 2.5]", "position_m = [9.0, 0.0, 2.5]"));
+    let w = warnings_of(&replaced(
+        "position_m = [0.0, 0.0, 2.5]",
+        "position_m = [9.0, 0.0, 2.5]",
+    ));
     assert_eq!(w.len(), 1, "{w:?}");
     assert_eq!(w[0].kind, WarningKind::ShadowOffSurfaces);
     // ... but not one whose shadow only partly leaves it.
-    assert!(warnings_of(&replaced("position_m = [0.0, 0.0, 2.5]", "position_m = [2.0, 0.0, 2.5]")).is_empty());
+    assert!(
+        warnings_of(&replaced(
+            "position_m = [0.0, 0.0, 2.5]",
+            "position_m = [2.0, 0.0, 2.5]"
+        ))
+        .is_empty()
+    );
     // Behind every source (nearer the audience than the lights): no shadow on the wall.
-    let w = warnings_of(&replaced("position_m = [0.0, 0.0, 2.5]", "position_m = [0.0, 0.0, -3.0]"));
+    let w = warnings_of(&replaced(
+        "position_m = [0.0, 0.0, 2.5]",
+        "position_m = [0.0, 0.0, -3.0]",
+    ));
     assert_eq!(w.len(), 1, "{w:?}");
     assert_eq!(w[0].kind, WarningKind::ShadowOffSurfaces);
     // Its line and column, as the command line prints it.
-    let text = replaced("position_m = [0.5, 3.2, 4.0]", "position_m = [0.5, 3.2, 5.5]");
+    let text = replaced(
+        "position_m = [0.5, 3.2, 4.0]",
+        "position_m = [0.5, 3.2, 5.5]",
+    );
     let w = warnings_of(&text);
     let printed = w[0].in_file("s.toml", &Spans::of(&text, Format::Toml));
-    let line = 1 + text.lines().position(|l| l.contains("[0.5, 3.2, 5.5]")).unwrap();
+    let line = 1 + text
+        .lines()
+        .position(|l| l.contains("[0.5, 3.2, 5.5]"))
+        .unwrap();
     assert!(
-        printed.starts_with(&format!("s.toml:{line}:14: source[2].position_m (label \"back\"): ")),
+        printed.starts_with(&format!(
+            "s.toml:{line}:14: source[2].position_m (label \"back\"): "
+        )),
         "{printed}"
     );
 }

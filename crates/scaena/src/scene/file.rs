@@ -110,7 +110,11 @@ pub struct SurfaceFile {
     pub normal: [f64; 3],
     /// Direction of increasing column. Default: +x, or +z when the normal
     /// is along x.
-    #[serde(default, deserialize_with = "exact::option", skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        deserialize_with = "exact::option",
+        skip_serializing_if = "Option::is_none"
+    )]
     pub u_axis: Option<[f64; 3]>,
     /// Width (along u) and height (along v), metres.
     #[serde(deserialize_with = "exact::array")]
@@ -194,7 +198,11 @@ pub struct SourceFile {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub diameter_m: Option<f64>,
     /// Width and height of a panel, metres (type "panel").
-    #[serde(default, deserialize_with = "exact::option", skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        deserialize_with = "exact::option",
+        skip_serializing_if = "Option::is_none"
+    )]
     pub panel_size_m: Option<[f64; 2]>,
     /// "rect" (default) or "disc" (diameter = first size).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -203,7 +211,11 @@ pub struct SourceFile {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub subsources: Option<u64>,
     /// Point the source (or the panel) at this target.
-    #[serde(default, deserialize_with = "exact::option", skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        deserialize_with = "exact::option",
+        skip_serializing_if = "Option::is_none"
+    )]
     pub aim_at_m: Option<[f64; 3]>,
     /// Pan in degrees: 0 = towards +z (upstage), positive towards +x.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -286,7 +298,10 @@ impl<'de> Deserialize<'de> for OccluderFile {
                 )));
             }
         };
-        if let Some((f, _)) = fields.iter().find(|(f, given)| *given && !allowed.contains(f)) {
+        if let Some((f, _)) = fields
+            .iter()
+            .find(|(f, given)| *given && !allowed.contains(f))
+        {
             return Err(de::Error::custom(format!(
                 "a {} has no field {f}; its fields: label, {}",
                 o.kind,

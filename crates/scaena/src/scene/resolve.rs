@@ -3,9 +3,9 @@
 use super::file::{
     ColourSpec, GelSpec, OccluderFile, SCHEMA_VERSION, SceneFile, SourceFile, SurfaceFile,
 };
+use super::spans::{Format, Lines, Spans, plain};
 use super::*;
 use crate::colour::{self, Rgb};
-use super::spans::{Format, Lines, Spans, plain};
 use crate::error::SceneError;
 use crate::photometry::{beam::BeamProfile, ies};
 
@@ -88,7 +88,10 @@ pub fn parse_json(text: &str) -> Result<SceneFile, SceneError> {
     serde_json::from_str::<SceneFile>(text).map_err(|e| {
         let msg = e.to_string();
         // serde_json appends " at line L column C"; keep the message alone.
-        let msg = plain(msg.rsplit_once(" at line ").map_or(msg.as_str(), |(m, _)| m));
+        let msg = plain(
+            msg.rsplit_once(" at line ")
+                .map_or(msg.as_str(), |(m, _)| m),
+        );
         let lines = Lines::new(text);
         let offset = lines.offset_of_byte_column(e.line(), e.column());
         if e.is_data() {
@@ -237,7 +240,11 @@ pub const MAX_WORD_CHARS: usize = 256;
 
 /// A label: 1 to [`MAX_LABEL_CHARS`] characters, not blank, no control
 /// characters.
-fn label_of(path: &str, given: Option<&String>, default: impl FnOnce() -> String) -> Result<String, SceneError> {
+fn label_of(
+    path: &str,
+    given: Option<&String>,
+    default: impl FnOnce() -> String,
+) -> Result<String, SceneError> {
     let Some(l) = given else {
         return Ok(default());
     };
@@ -268,7 +275,10 @@ fn short_text(path: &str, v: Option<&str>, max: usize) -> Result<(), SceneError>
     match v {
         Some(t) if t.chars().count() > max => Err(SceneError::field(
             path,
-            format!("must have at most {max} characters, got {}", t.chars().count()),
+            format!(
+                "must have at most {max} characters, got {}",
+                t.chars().count()
+            ),
         )),
         _ => Ok(()),
     }
@@ -414,7 +424,9 @@ fn resolve_occluder(i: usize, o: &OccluderFile) -> Result<Occluder, SceneError> 
                 height_m: positive(&f("height_m"), *height_m, 100.0)?,
             }];
             (
-                label_of(&f("label"), label.as_ref(), || format!("cylinder {}", i + 1))?,
+                label_of(&f("label"), label.as_ref(), || {
+                    format!("cylinder {}", i + 1)
+                })?,
                 "cylinder",
                 shapes,
             )
@@ -532,7 +544,9 @@ fn only_for(path: &str, field: &str, present: bool, kinds: &str) -> Result<(), S
 fn resolve_source(i: usize, s: &SourceFile, units: Units, ctx: &Ctx) -> Result<Source, SceneError> {
     let p = format!("source[{i}]");
     let f = |name: &str| format!("{p}.{name}");
-    let label = label_of(&f("label"), s.label.as_ref(), || format!("source {}", i + 1))?;
+    let label = label_of(&f("label"), s.label.as_ref(), || {
+        format!("source {}", i + 1)
+    })?;
     for (field, v) in [
         ("type", s.kind.as_deref()),
         ("panel_shape", s.panel_shape.as_deref()),
@@ -582,20 +596,8 @@ fn resolve_source(i: usize, s: &SourceFile, units: Units, ctx: &Ctx) -> Result<S
         }
         (None, None, None) => None,
         (None, pan, tilt) => {
-            let pan = in_range(
-                &f("pan_deg"),
-                pan.unwrap_or(0.0),
-                -360.0,
-                360.0,
-                " degrees",
-            )?;
-            let tilt = in_range(
-                &f("tilt_deg"),
-                tilt.unwrap_or(0.0),
-                -90.0,
-                90.0,
-                " degrees",
-            )?;
+            let pan = in_range(&f("pan_deg"), pan.unwrap_or(0.0), -360.0, 360.0, " degrees")?;
+            let tilt = in_range(&f("tilt_deg"), tilt.unwrap_or(0.0), -90.0, 90.0, " degrees")?;
             Some(pan_tilt_direction(pan, tilt))
         }
         (Some(_), _, _) => {
@@ -677,7 +679,10 @@ fn resolve_source(i: usize, s: &SourceFile, units: Units, ctx: &Ctx) -> Result<S
         other => {
             return Err(SceneError::field(
                 f("type"),
-                format!("unknown source type {}; allowed: point, soft, panel, spot", quoted(other)),
+                format!(
+                    "unknown source type {}; allowed: point, soft, panel, spot",
+                    quoted(other)
+                ),
             ));
         }
     };
@@ -743,13 +748,7 @@ fn resolve_source(i: usize, s: &SourceFile, units: Units, ctx: &Ctx) -> Result<S
                         "needs settings.units = \"photometric\"",
                     ));
                 }
-                let phi = in_range(
-                    &f("flux_lm"),
-                    phi,
-                    0.0,
-                    1.0e9,
-                    " lm",
-                )?;
+                let phi = in_range(&f("flux_lm"), phi, 0.0, 1.0e9, " lm")?;
                 beam.peak_cd_for_flux(phi)
             }
             None => intensity_of(None)?,
@@ -939,7 +938,10 @@ fn resolve_unlabelled(file: &SceneFile, loader: &dyn FileLoader) -> Result<Scene
         other => {
             return Err(SceneError::field(
                 "settings.units",
-                format!("must be \"relative\" or \"photometric\", got {}", quoted(other)),
+                format!(
+                    "must be \"relative\" or \"photometric\", got {}",
+                    quoted(other)
+                ),
             ));
         }
     };

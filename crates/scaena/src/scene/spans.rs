@@ -345,16 +345,16 @@ impl JsonScan<'_, '_> {
             }
             b'"' => {
                 let raw = self.string()?;
-                let item = item_of(&path).filter(|i| path.ends_with(".label") && i.len() + 6 == path.len());
+                let item = item_of(&path)
+                    .filter(|i| path.ends_with(".label") && i.len() + 6 == path.len());
                 if let (Some(item), Ok(s)) = (item, serde_json::from_str::<String>(raw)) {
                     self.spans.labels.push((item.to_string(), s));
                 }
             }
             _ => {
-                while self
-                    .peek()
-                    .is_some_and(|c| !matches!(c, b',' | b']' | b'}' | b' ' | b'\t' | b'\r' | b'\n'))
-                {
+                while self.peek().is_some_and(|c| {
+                    !matches!(c, b',' | b']' | b'}' | b' ' | b'\t' | b'\r' | b'\n')
+                }) {
                     self.i += 1;
                 }
             }
@@ -400,7 +400,11 @@ pub fn plain(msg: &str) -> String {
         .strip_prefix("invalid type: ")
         .or_else(|| msg.strip_prefix("invalid value: "));
     if let Some((got, expected)) = body.and_then(|b| b.rsplit_once(", expected ")) {
-        return format!("must be {}, got {}", expected_words(expected), got_words(got));
+        return format!(
+            "must be {}, got {}",
+            expected_words(expected),
+            got_words(got)
+        );
     }
     if let Some((n, expected)) = msg
         .strip_prefix("invalid length ")
@@ -459,11 +463,15 @@ mod tests {
         assert_eq!(s.position("source[0].position_m[1]"), Some((4, 20)));
         assert_eq!(s.position("source[0].intensity"), s.position("source[0]"));
         assert_eq!(s.label("source[0]"), Some("key"));
-        let json = "{\"schema\": 1,\n \"source\": [{\"label\": \"k\\u00e9\", \"position_m\": [0, 1]}]}";
+        let json =
+            "{\"schema\": 1,\n \"source\": [{\"label\": \"k\\u00e9\", \"position_m\": [0, 1]}]}";
         let s = Spans::of(json, Format::Json);
         assert_eq!(s.position("source[0].position_m"), Some((2, 44)));
         assert_eq!(s.label("source[0]"), Some("ké"));
-        assert_eq!(s.field_at(json.find("[0, 1]").unwrap_or(0) + 1), Some("source[0].position_m[0]"));
+        assert_eq!(
+            s.field_at(json.find("[0, 1]").unwrap_or(0) + 1),
+            Some("source[0].position_m[0]")
+        );
     }
 
     #[test]
@@ -476,6 +484,9 @@ mod tests {
             plain("invalid value: integer `-40`, expected u64"),
             "must be a whole number, 0 or more, got -40"
         );
-        assert_eq!(plain("missing field `position_m`"), "needs the field position_m");
+        assert_eq!(
+            plain("missing field `position_m`"),
+            "needs the field position_m"
+        );
     }
 }

@@ -178,9 +178,10 @@ fn aabb(sh: &Shape) -> (DVec3, DVec3) {
             base_m - DVec3::new(radius_m, 0.0, radius_m),
             base_m + DVec3::new(radius_m, height_m, radius_m),
         ),
-        Shape::Sphere { centre_m, radius_m } => {
-            (centre_m - DVec3::splat(radius_m), centre_m + DVec3::splat(radius_m))
-        }
+        Shape::Sphere { centre_m, radius_m } => (
+            centre_m - DVec3::splat(radius_m),
+            centre_m + DVec3::splat(radius_m),
+        ),
         Shape::Box { min_m, max_m } => (min_m, max_m),
     }
 }
@@ -203,7 +204,10 @@ fn rect_overlaps(surf: &Surface, (a0, b0): (f64, f64), (a1, b1): (f64, f64)) -> 
 
 /// Whether a box, seen straight along the surface's normal, overlaps it.
 fn overlaps_rect(surf: &Surface, b: &(DVec3, DVec3)) -> bool {
-    let (mut lo, mut hi) = ((f64::INFINITY, f64::INFINITY), (f64::NEG_INFINITY, f64::NEG_INFINITY));
+    let (mut lo, mut hi) = (
+        (f64::INFINITY, f64::INFINITY),
+        (f64::NEG_INFINITY, f64::NEG_INFINITY),
+    );
     for c in corners(*b) {
         let (a, v) = surf.to_uv(c);
         lo = (lo.0.min(a), lo.1.min(v));
@@ -272,7 +276,10 @@ fn may_shadow(surf: &Surface, s: &Source, b: (DVec3, DVec3)) -> bool {
             // bound; assume it reaches the surface.
             return true;
         }
-        let (mut lo, mut hi) = ((f64::INFINITY, f64::INFINITY), (f64::NEG_INFINITY, f64::NEG_INFINITY));
+        let (mut lo, mut hi) = (
+            (f64::INFINITY, f64::INFINITY),
+            (f64::NEG_INFINITY, f64::NEG_INFINITY),
+        );
         for (c, d) in cs.iter().zip(dc) {
             let x = p + (ds / (ds - d)) * (*c - p);
             let (a, v) = surf.to_uv(x);
