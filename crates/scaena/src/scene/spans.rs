@@ -466,7 +466,9 @@ mod tests {
         let json =
             "{\"schema\": 1,\n \"source\": [{\"label\": \"k\\u00e9\", \"position_m\": [0, 1]}]}";
         let s = Spans::of(json, Format::Json);
-        assert_eq!(s.position("source[0].position_m"), Some((2, 44)));
+        let line2 = json.lines().nth(1).unwrap_or_default();
+        let col = line2[..line2.find("[0, 1]").unwrap_or(0)].chars().count() + 1;
+        assert_eq!(s.position("source[0].position_m"), Some((2, col)));
         assert_eq!(s.label("source[0]"), Some("ké"));
         assert_eq!(
             s.field_at(json.find("[0, 1]").unwrap_or(0) + 1),
