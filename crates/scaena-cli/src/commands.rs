@@ -4,19 +4,8 @@ use crate::io::{self, Outputs};
 use crate::progress;
 use anyhow::{Context, Result, anyhow, bail};
 use scaena::illuminance::{Method, render};
+use scaena::scene::file_stem;
 use std::path::Path;
-
-fn file_stem(s: &str) -> String {
-    s.chars()
-        .map(|c| {
-            if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
-                c
-            } else {
-                '_'
-            }
-        })
-        .collect()
-}
 
 /// `scaena reproduce`.
 pub fn reproduce(out: &Path, json: bool) -> Result<()> {
@@ -69,6 +58,7 @@ pub fn render_cmd(
     subsources: Option<u64>,
     json: bool,
     formats: &[Format],
+    deny_warnings: bool,
 ) -> Result<()> {
     if formats.is_empty() {
         bail!("--formats: choose at least one of png, npy, csv, json, svg");
@@ -77,6 +67,7 @@ pub fn render_cmd(
     let mut loaded = io::load_scene_file(scene_arg)?;
     loaded.file.apply_overrides(size, subsources);
     let scene = io::resolve(&loaded)?;
+    print_warnings(&loaded, &scene, deny_warnings)?;
     // The output folder is looked at (and a file in its place refused)
     // before the work.
     let mut staging = io::Staging::new(out)?;
@@ -233,10 +224,27 @@ fn wrote(out: &Path, written: &[std::path::PathBuf]) -> String {
     )
 }
 
+/// Print the scene's warnings to stderr; with `deny`, any is an error.
+fn print_warnings(loaded: &io::Loaded, scene: &scaena::scene::Scene, deny: bool) -> Result<()> {
+    let warnings = scaena::scene::warnings(scene);
+    for w in &warnings {
+        eprintln!("warning: {}", w.in_file(&loaded.origin, &loaded.spans));
+    }
+    if deny && !warnings.is_empty() {
+        anyhow::bail!(
+            "{}: {} warning(s), and --deny-warnings makes them errors",
+            loaded.origin,
+            warnings.len()
+        );
+    }
+    Ok(())
+}
+
 /// `scaena check`.
-pub fn check(scene_arg: &str) -> Result<()> {
+pub fn check(scene_arg: &str, deny_warnings: bool) -> Result<()> {
     let loaded = io::load_scene_file(scene_arg)?;
     let scene = io::resolve(&loaded)?;
+    print_warnings(&loaded, &scene, deny_warnings)?;
     let px: usize = scene.surfaces.iter().map(|s| s.pixel_count()).sum();
     println!(
         "{}: OK — scene \"{}\": {} surface(s), {} pixels, {} occluder(s), {} source(s)",

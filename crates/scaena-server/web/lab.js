@@ -305,6 +305,8 @@ function applyRender({ v, body, answer }) {
     clearFieldMessages("error");
     $("wall-canvas").style.opacity = "1";
   }
+  const warnings = resp.warnings || [];
+  if (warnings.length) status(`Probably not what you meant: ${warnings.map((w) => `${w.label}: ${w.message}`).join("; ")}.`, "info warning");
   if (lab.view.surface >= resp.surfaces.length) lab.view.surface = 0;
   drawWall();
   updateReadout();
