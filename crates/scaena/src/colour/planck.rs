@@ -1,20 +1,22 @@
 //! Black-body radiation and colour temperature.
 //!
 //! * [`planck_spectral_radiance`] — Planck's law.
-//! * [`cie1931_cmf`] — CIE 1931 2° standard observer colour-matching
-//!   functions, using the analytic multi-lobe piecewise-Gaussian fit of
-//!   Wyman, Sloan & Shirley, "Simple Analytic Approximations to the CIE XYZ
-//!   Color Matching Functions", JCGT 2(2), 2013.
+//! * [`cie1931_cmf`] — the CIE 1931 2° standard observer colour-matching
+//!   functions, from the CIE's table (CIE 015:2018, CIE S 014-1/E:2006 =
+//!   ISO 11664-1), shipped with the crate as `cie1931_2deg_1nm.csv`
+//!   (360–830 nm at 1 nm; its source is named in the file).
 //! * [`cct_to_xyz`], [`cct_to_xy`] — tristimulus values / chromaticity of a
-//!   Planckian radiator, by numerical integration of Planck × CMF.
+//!   Planckian radiator: Planck's law summed over the table at its 1 nm
+//!   interval, as CIE 015 prescribes.
 //! * [`xyz_to_linear_srgb`], [`linear_srgb_to_xyz`] — the standard sRGB
 //!   (Rec. 709 primaries, D65) matrices.
 //! * [`cct_to_linear_srgb`] — the colour of a black body as a linear sRGB
 //!   triple of luminance 1.
 //!
-//! Accuracy: with the analytic CMF fit the Planckian chromaticities agree with
-//! the CIE tabulated values to about 1e-3 in x and y (e.g. illuminant A,
-//! 2856 K), which is well below what stage lighting needs.
+//! Accuracy: the Planckian chromaticities agree with an independent
+//! computation (colour-science, `tests/data/planckian_xy_cie1931_2deg.csv`)
+//! to better than 1e-6 from 1000 K to 40,000 K, and CIE illuminant A comes
+//! out at the CIE's published x 0.44757, y 0.40745.
 
 use super::{ColourError, MAX_CCT_K, MIN_CCT_K, Rgb};
 
@@ -28,12 +30,56 @@ pub const BOLTZMANN_K: f64 = 1.380_649e-23;
 /// Second radiation constant c₂ = h·c/k, in m·K.
 const C2: f64 = PLANCK_H * SPEED_OF_LIGHT_C / BOLTZMANN_K;
 
-/// First wavelength of the colorimetric integration, nm.
-const LAMBDA_MIN_NM: f64 = 360.0;
-/// Number of 1 nm intervals from 360 nm to 830 nm (even, for Simpson's rule).
-const INTERVALS: usize = 470;
-/// Integration step, nm.
-const STEP_NM: f64 = 1.0;
+/// The CIE 1931 2° colour-matching functions, 360–830 nm at 1 nm, as text
+/// (CIE 015:2018 / CIE S 014-1; the file names its source).
+const CIE1931_2DEG_CSV: &str = include_str!("cie1931_2deg_1nm.csv");
+/// First wavelength of the table, nm.
+const TABLE_FIRST_NM: usize = 360;
+/// Number of rows of the table (360 nm to 830 nm at 1 nm).
+const TABLE_ROWS: usize = 471;
+
+/// The shipped table as `[x̄, ȳ, z̄]` per nanometre from 360 nm, parsed once.
+///
+/// The file is part of the crate and its parse is tested
+/// (`the_cie_table_is_complete_and_in_order`), so the `expect`s below
+/// cannot fire on any input a user gives.
+fn cie_table() -> &'static [[f64; 3]; TABLE_ROWS] {
+    static TABLE: std::sync::OnceLock<[[f64; 3]; TABLE_ROWS]> = std::sync::OnceLock::new();
+    TABLE.get_or_init(|| {
+        #[allow(clippy::expect_used)]
+        parse_cie_table(CIE1931_2DEG_CSV).expect("the shipped CIE 1931 table parses (tested)")
+    })
+}
+
+/// Parses the table's text: `#` comment lines, one header line, then
+/// `wavelength_nm,x̄,ȳ,z̄` rows at 1 nm from 360 nm to 830 nm. `None` if
+/// any row is missing, out of order or not a number.
+fn parse_cie_table(text: &str) -> Option<[[f64; 3]; TABLE_ROWS]> {
+    let mut table = [[0.0; 3]; TABLE_ROWS];
+    let mut rows = text
+        .lines()
+        .map(str::trim)
+        .filter(|line| !line.is_empty() && !line.starts_with('#'))
+        .skip(1);
+    for (i, slot) in table.iter_mut().enumerate() {
+        let mut fields = rows.next()?.split(',');
+        let wavelength: usize = fields.next()?.trim().parse().ok()?;
+        if wavelength != TABLE_FIRST_NM + i {
+            return None;
+        }
+        for value in slot.iter_mut() {
+            let parsed: f64 = fields.next()?.trim().parse().ok()?;
+            if !parsed.is_finite() {
+                return None;
+            }
+            *value = parsed;
+        }
+        if fields.next().is_some() {
+            return None;
+        }
+    }
+    rows.next().is_none().then_some(table)
+}
 
 /// Temperatures above this are evaluated at this value in [`cct_to_xyz`]
 /// (indistinguishable from the Rayleigh–Jeans limit in the visible).
@@ -75,43 +121,26 @@ fn ln_planck_shape(wavelength_m: f64, temperature_k: f64) -> f64 {
     -5.0 * wavelength_m.ln() - ln_expm1
 }
 
-/// One lobe of the Wyman–Sloan–Shirley fit: a piecewise Gaussian
-/// `g(λ; μ, σ₁, σ₂) = exp(−½ ((λ − μ)/σ)²)` with `σ = σ₁` for `λ < μ` and
-/// `σ = σ₂` otherwise.
-fn lobe(lambda_nm: f64, mu: f64, sigma_below: f64, sigma_above: f64) -> f64 {
-    let sigma = if lambda_nm < mu {
-        sigma_below
-    } else {
-        sigma_above
-    };
-    let t = (lambda_nm - mu) / sigma;
-    (-0.5 * t * t).exp()
-}
-
 /// CIE 1931 2° colour-matching functions `[x̄(λ), ȳ(λ), z̄(λ)]` at
-/// `wavelength_nm` (nanometres), from the multi-lobe analytic fit of Wyman,
-/// Sloan & Shirley (JCGT 2013), with `g` as piecewise Gaussian lobes
-/// `g(λ; μ, σ₁, σ₂)` (σ₁ left of the peak μ, σ₂ right of it; all in nm):
-///
-/// ```text
-/// x̄(λ) = 1.056 g(λ; 599.8, 37.9, 31.0) + 0.362 g(λ; 442.0, 16.0, 26.7)
-///        − 0.065 g(λ; 501.1, 20.4, 26.2)
-/// ȳ(λ) = 0.821 g(λ; 568.8, 46.9, 40.5) + 0.286 g(λ; 530.9, 16.3, 31.1)
-/// z̄(λ) = 1.217 g(λ; 437.0, 11.8, 36.0) + 0.681 g(λ; 459.0, 26.0, 13.8)
-/// ```
+/// `wavelength_nm` (nanometres), from the CIE's 1 nm table (linear
+/// interpolation between its rows; the table's own values at whole
+/// nanometres).
 ///
 /// The values are dimensionless and scaled like the CIE tables
-/// (ȳ(555 nm) ≈ 1). Returns `[0, 0, 0]` for a non-finite wavelength.
+/// (ȳ(555 nm) = 1). Returns `[0, 0, 0]` outside 360–830 nm and for a
+/// non-finite wavelength.
 pub fn cie1931_cmf(wavelength_nm: f64) -> [f64; 3] {
-    if !wavelength_nm.is_finite() {
+    let last = (TABLE_FIRST_NM + TABLE_ROWS - 1) as f64;
+    if !(TABLE_FIRST_NM as f64..=last).contains(&wavelength_nm) {
         return [0.0; 3];
     }
-    let l = wavelength_nm;
-    let x = 1.056 * lobe(l, 599.8, 37.9, 31.0) + 0.362 * lobe(l, 442.0, 16.0, 26.7)
-        - 0.065 * lobe(l, 501.1, 20.4, 26.2);
-    let y = 0.821 * lobe(l, 568.8, 46.9, 40.5) + 0.286 * lobe(l, 530.9, 16.3, 31.1);
-    let z = 1.217 * lobe(l, 437.0, 11.8, 36.0) + 0.681 * lobe(l, 459.0, 26.0, 13.8);
-    [x, y, z]
+    let offset = wavelength_nm - TABLE_FIRST_NM as f64;
+    // In range, so 0 ≤ offset ≤ 470: the cast is exact and in bounds.
+    let i = (offset.floor() as usize).min(TABLE_ROWS - 2);
+    let t = offset - i as f64;
+    let table = cie_table();
+    let (a, b) = (table[i], table[i + 1]);
+    [0, 1, 2].map(|k| a[k] + t * (b[k] - a[k]))
 }
 
 /// CIE 1931 XYZ tristimulus values of a black body at `temperature_k`
@@ -119,12 +148,16 @@ pub fn cie1931_cmf(wavelength_nm: f64) -> [f64; 3] {
 ///
 /// `X ∝ ∫ B(λ, T) x̄(λ) dλ`, `Y ∝ ∫ B(λ, T) ȳ(λ) dλ`, `Z ∝ ∫ B(λ, T) z̄(λ) dλ`
 ///
-/// integrated over 360–830 nm with Simpson's rule on a 1 nm grid, using
-/// [`cie1931_cmf`]. The spectrum is evaluated in the log domain, so any
-/// positive temperature works without overflow; temperatures above 1e9 K
-/// (including +∞) are evaluated at 1e9 K, which is the Rayleigh–Jeans limit in
-/// the visible to better than 1e-4. Returns `[0, 0, 0]` for NaN or
-/// non-positive temperatures.
+/// summed over the CIE 1931 2° table at its 1 nm interval from 360 nm to
+/// 830 nm (the summation CIE 015 prescribes for 1 nm data). The spectrum is
+/// evaluated in the log domain, so any positive temperature works without
+/// overflow; temperatures above 1e9 K (including +∞) are evaluated at 1e9 K,
+/// which is the Rayleigh–Jeans limit in the visible to better than 1e-4.
+/// Returns `[0, 0, 0]` for NaN or non-positive temperatures.
+///
+/// The second radiation constant is the exact `c₂ = hc/k` (SI 2019). CIE
+/// illuminant A, defined with `c₂ = 1.435e-2 m·K` at 2848 K, is the same
+/// spectrum as `cct_to_xyz(2848 · c₂ / 1.435e-2)` ≈ 2855.5 K.
 pub fn cct_to_xyz(temperature_k: f64) -> [f64; 3] {
     if temperature_k.is_nan() || temperature_k <= 0.0 {
         return [0.0; 3];
@@ -132,25 +165,17 @@ pub fn cct_to_xyz(temperature_k: f64) -> [f64; 3] {
     let t = temperature_k.min(XYZ_MAX_TEMPERATURE_K);
 
     // Log-spectrum, shifted so the maximum sample is 0 (avoids under/overflow).
-    let wavelength_nm = |i: usize| LAMBDA_MIN_NM + STEP_NM * i as f64;
-    let ln_b: Vec<f64> = (0..=INTERVALS)
-        .map(|i| ln_planck_shape(wavelength_nm(i) * 1e-9, t))
+    let wavelength_m = |i: usize| (TABLE_FIRST_NM + i) as f64 * 1e-9;
+    let ln_b: Vec<f64> = (0..TABLE_ROWS)
+        .map(|i| ln_planck_shape(wavelength_m(i), t))
         .collect();
     let ln_max = ln_b.iter().copied().fold(f64::NEG_INFINITY, f64::max);
 
     let mut xyz = [0.0; 3];
-    for (i, ln_value) in ln_b.iter().enumerate() {
-        let weight = if i == 0 || i == INTERVALS {
-            1.0
-        } else if i % 2 == 1 {
-            4.0
-        } else {
-            2.0
-        };
+    for (ln_value, cmf) in ln_b.iter().zip(cie_table()) {
         let spectrum = (ln_value - ln_max).exp();
-        let cmf = cie1931_cmf(wavelength_nm(i));
         for (acc, c) in xyz.iter_mut().zip(cmf) {
-            *acc += weight * spectrum * c;
+            *acc += spectrum * c;
         }
     }
     let y = xyz[1];
@@ -294,28 +319,52 @@ mod tests {
     }
 
     #[test]
-    fn cmf_matches_cie_table_at_a_few_wavelengths() {
-        // CIE 1931 2° table values; the analytic fit is good to ~0.02 here.
+    fn the_cie_table_is_complete_and_in_order() {
+        let table = parse_cie_table(CIE1931_2DEG_CSV).expect("the shipped table parses");
+        assert_eq!(table.len(), 471);
+        // ȳ peaks at exactly 1 at 555 nm; every value is non-negative.
+        assert_eq!(table[555 - 360][1], 1.0);
+        assert!(table.iter().flatten().all(|v| *v >= 0.0));
+        // A damaged copy is refused, not half-read.
+        assert!(parse_cie_table("wavelength_nm,x,y,z\n360,1,2,3\n").is_none());
+        let gap = CIE1931_2DEG_CSV.replace("\n500,", "\n501,");
+        assert!(parse_cie_table(&gap).is_none());
+    }
+
+    #[test]
+    fn cmf_is_the_cie_table() {
+        // CIE 1931 2° table values (CIE 015:2018), exact at whole nanometres.
         let cases = [
-            (445.0, [0.3481, 0.0298, 1.7826]),
-            (555.0, [0.5121, 1.0000, 0.0057]),
-            (600.0, [1.0622, 0.6310, 0.0008]),
-            (650.0, [0.2835, 0.1070, 0.0000]),
+            (360.0, [0.000_129_9, 0.000_003_917, 0.000_606_1]),
+            (445.0, [0.348_06, 0.029_8, 1.782_6]),
+            (555.0, [0.512_050_1, 1.0, 0.005_749_999]),
+            (600.0, [1.062_2, 0.631, 0.000_8]),
+            (650.0, [0.283_5, 0.107, 0.0]),
         ];
         for (l, expected) in cases {
             let got = cie1931_cmf(l);
             for (g, e) in got.iter().zip(expected) {
                 assert!(
-                    (g - e).abs() < 0.03,
+                    (g - e).abs() < 1e-12,
                     "λ = {l}: got {got:?}, want {expected:?}"
                 );
             }
         }
+        // Linear between rows, zero outside the table.
+        let mid = cie1931_cmf(555.5);
+        let (a, b) = (cie1931_cmf(555.0), cie1931_cmf(556.0));
+        for k in 0..3 {
+            assert!((mid[k] - 0.5 * (a[k] + b[k])).abs() < 1e-15);
+        }
+        assert_eq!(cie1931_cmf(359.9), [0.0; 3]);
+        assert_eq!(cie1931_cmf(830.1), [0.0; 3]);
         assert_eq!(cie1931_cmf(f64::NAN), [0.0; 3]);
     }
 
     #[test]
-    fn cmf_equal_energy_white_is_near_one_third() {
+    fn cmf_equal_energy_white_is_one_third() {
+        // The CIE tables are normalised so that ∫x̄ = ∫ȳ = ∫z̄ (illuminant E
+        // at x = y = 1/3) to the precision of the published digits.
         let mut xyz = [0.0; 3];
         for i in 360..=830 {
             let c = cie1931_cmf(f64::from(i));
@@ -324,20 +373,57 @@ mod tests {
             }
         }
         let xy = xyz_to_xy(xyz);
-        assert!(dist(xy, [1.0 / 3.0, 1.0 / 3.0]) < 0.003, "got {xy:?}");
+        assert!(dist(xy, [1.0 / 3.0, 1.0 / 3.0]) < 5e-5, "got {xy:?}");
     }
 
     #[test]
     fn illuminant_a_chromaticity() {
-        let xy = cct_to_xy(2856.0);
-        assert!(dist(xy, [0.44757, 0.40745]) < 0.002, "got {xy:?}");
+        // CIE standard illuminant A: Planck's law with c₂ = 1.435e-2 m·K at
+        // 2848 K (CIE 015:2018), published x 0.44757, y 0.40745.
+        let xy = cct_to_xy(2848.0 * C2 / 1.435e-2);
+        assert!((xy[0] - 0.44757).abs() < 2e-5, "got {xy:?}");
+        assert!((xy[1] - 0.40745).abs() < 2e-5, "got {xy:?}");
+        // Its nominal 2856 K (the exact c₂) is within 1e-4 too.
+        assert!(dist(cct_to_xy(2856.0), [0.44757, 0.40745]) < 1e-4);
         assert!((cct_to_xyz(2856.0)[1] - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn planckian_xy_matches_an_independent_computation() {
+        // colour-science 0.4.7: planck_law over its CIE 1931 table, summed
+        // (tests/data/planckian_xy_cie1931_2deg.csv names how).
+        let reference = include_str!("../../tests/data/planckian_xy_cie1931_2deg.csv");
+        let mut rows = 0;
+        let mut worst: f64 = 0.0;
+        for line in reference.lines().filter(|l| !l.starts_with('#')).skip(1) {
+            let v: Vec<f64> = line
+                .split(',')
+                .map(|f| f.parse().expect("a number"))
+                .collect();
+            let xy = cct_to_xy(v[0]);
+            let d = (xy[0] - v[1]).abs().max((xy[1] - v[2]).abs());
+            assert!(
+                d < 1e-4,
+                "T = {} K: got {xy:?}, want [{}, {}]",
+                v[0],
+                v[1],
+                v[2]
+            );
+            worst = worst.max(d);
+            rows += 1;
+        }
+        assert_eq!(rows, 121);
+        // In fact the two agree to the reference's printed digits.
+        assert!(worst < 1e-6, "worst |Δxy| {worst}");
+        // Published Planckian locus points (to 4 digits).
+        assert!(dist(cct_to_xy(2000.0), [0.5267, 0.4133]) < 1e-4);
+        assert!(dist(cct_to_xy(6500.0), [0.3135, 0.3236]) < 1e-4);
     }
 
     #[test]
     fn planckian_6504_chromaticity_and_d65() {
         let xy = cct_to_xy(6504.0);
-        assert!(dist(xy, [0.3135, 0.3236]) < 0.002, "got {xy:?}");
+        assert!(dist(xy, [0.3135, 0.3236]) < 2e-4, "got {xy:?}");
         assert!(dist(xy, [0.3127, 0.3290]) < 0.01, "got {xy:?}");
     }
 
