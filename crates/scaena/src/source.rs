@@ -7,32 +7,105 @@ use glam::DVec3;
 /// The golden angle, radians: π (3 − √5).
 pub const GOLDEN_ANGLE: f64 = 2.399_963_229_728_653;
 
-/// The sunflower (Fibonacci) pattern of `n` points in the unit disc:
-/// point i at radius √((i + ½)/n) and angle i·golden angle. Deterministic,
-/// equal-area, no clumping, for any n.
+/// The sunflower (Fibonacci) pattern of `n` points in the unit disc,
+/// centred and with the moments of the uniform disc: point i starts at
+/// radius √((i + ½)/n) and angle i·golden angle (deterministic,
+/// equal-area, no clumping), then the whole pattern is moved and sheared
+/// by the one affine map ([`centre_and_match`]) that puts its centroid at
+/// the centre and its second moments at the uniform disc's, ⟨x²⟩ = ⟨y²⟩ =
+/// ¼, ⟨xy⟩ = 0, to rounding. The map is within a few per cent of the
+/// identity and every point stays inside the disc (tested for every count
+/// up to 4096). One point is the centre; two points can only be centred
+/// (they lie on one line): ±(½, ½), with ⟨x²⟩ = ⟨y²⟩ = ¼.
 #[must_use]
 pub fn sunflower_disc(n: usize) -> Vec<[f64; 2]> {
-    (0..n)
-        .map(|i| {
-            let r = ((i as f64 + 0.5) / n as f64).sqrt();
-            let a = i as f64 * GOLDEN_ANGLE;
-            [r * a.cos(), r * a.sin()]
-        })
-        .collect()
+    match n {
+        0 => Vec::new(),
+        1 => vec![[0.0, 0.0]],
+        2 => vec![[0.5, 0.5], [-0.5, -0.5]],
+        _ => {
+            let raw: Vec<[f64; 2]> = (0..n)
+                .map(|i| {
+                    let r = ((i as f64 + 0.5) / n as f64).sqrt();
+                    let a = i as f64 * GOLDEN_ANGLE;
+                    [r * a.cos(), r * a.sin()]
+                })
+                .collect();
+            centre_and_match(&raw, 0.25)
+        }
+    }
 }
 
-/// A rank-1 Fibonacci lattice of `n` points in the square (−½, ½)²:
-/// ((i + ½)/n, frac(i/φ)). Deterministic and well spread for any n.
+/// A rank-1 Fibonacci lattice of `n` points in the square (−½, ½)²,
+/// centred and with the moments of the uniform square: point i starts at
+/// ((i + ½)/n − ½, frac(i/φ) − ½), then [`centre_and_match`] moves its
+/// centroid to the centre and its second moments to ⟨x²⟩ = ⟨y²⟩ = 1/12,
+/// ⟨xy⟩ = 0, to rounding. For some counts a point stands up to 0.2 % of
+/// the side beyond the edge (the price of exact moments; tested). One
+/// point is the centre; two are ±(√3/6, √3/6) (⟨x²⟩ = ⟨y²⟩ = 1/12).
 #[must_use]
 pub fn fibonacci_square(n: usize) -> Vec<[f64; 2]> {
     let inv_phi = 0.618_033_988_749_894_9;
-    (0..n)
-        .map(|i| {
-            let a = (i as f64 + 0.5) / n as f64;
-            let b = (i as f64 * inv_phi).fract();
-            [a - 0.5, b - 0.5]
-        })
-        .collect()
+    match n {
+        0 => Vec::new(),
+        1 => vec![[0.0, 0.0]],
+        2 => {
+            let a = 3.0_f64.sqrt() / 6.0;
+            vec![[a, a], [-a, -a]]
+        }
+        _ => {
+            let raw: Vec<[f64; 2]> = (0..n)
+                .map(|i| {
+                    let a = (i as f64 + 0.5) / n as f64;
+                    let b = (i as f64 * inv_phi).fract();
+                    [a - 0.5, b - 0.5]
+                })
+                .collect();
+            centre_and_match(&raw, 1.0 / 12.0)
+        }
+    }
+}
+
+/// The affine map `p ↦ √m · C^(−½) (p − c)` applied to `points`, where `c`
+/// is their centroid and `C` their covariance (2 × 2, symmetric square
+/// root): the result has centroid 0 and second moments `m·I` to rounding.
+/// Points whose covariance is degenerate (all on one line) are returned
+/// centred only.
+#[must_use]
+pub fn centre_and_match(points: &[[f64; 2]], m: f64) -> Vec<[f64; 2]> {
+    let n = points.len() as f64;
+    if points.is_empty() {
+        return Vec::new();
+    }
+    let cx = points.iter().map(|p| p[0]).sum::<f64>() / n;
+    let cy = points.iter().map(|p| p[1]).sum::<f64>() / n;
+    let centred: Vec<[f64; 2]> = points.iter().map(|p| [p[0] - cx, p[1] - cy]).collect();
+    let (mut a, mut b, mut d) = (0.0, 0.0, 0.0);
+    for [x, y] in &centred {
+        a += x * x;
+        b += x * y;
+        d += y * y;
+    }
+    let (a, b, d) = (a / n, b / n, d / n);
+    let det = a * d - b * b;
+    if !(det > 1e-12 * (a * d).max(f64::MIN_POSITIVE)) {
+        return centred;
+    }
+    // √C = (C + √det·I) / √(tr C + 2√det); C^(−½) = (√C)⁻¹.
+    let s = det.sqrt();
+    let t = (a + d + 2.0 * s).sqrt();
+    let (ra, rb, rd) = ((a + s) / t, b / t, (d + s) / t);
+    let rdet = ra * rd - rb * rb;
+    let k = m.sqrt() / rdet;
+    let (ia, ib, id) = (k * rd, -k * rb, k * ra);
+    // A second pass takes out the rounding of the first.
+    let once: Vec<[f64; 2]> = centred
+        .iter()
+        .map(|[x, y]| [ia * x + ib * y, ib * x + id * y])
+        .collect();
+    let cx = once.iter().map(|p| p[0]).sum::<f64>() / n;
+    let cy = once.iter().map(|p| p[1]).sum::<f64>() / n;
+    once.iter().map(|p| [p[0] - cx, p[1] - cy]).collect()
 }
 
 /// An orthonormal pair perpendicular to the unit vector `w` (Duff et al.
@@ -151,17 +224,81 @@ impl Pattern {
 mod tests {
     use super::*;
 
+    /// Centroid and second moments ⟨x²⟩, ⟨y²⟩, ⟨xy⟩ of a pattern.
+    fn moments(p: &[[f64; 2]]) -> [f64; 5] {
+        let n = p.len() as f64;
+        let mut m = [0.0; 5];
+        for [x, y] in p {
+            m[0] += x;
+            m[1] += y;
+            m[2] += x * x;
+            m[3] += y * y;
+            m[4] += x * y;
+        }
+        m.map(|v| v / n)
+    }
+
     #[test]
-    fn sunflower_is_inside_and_centred() {
-        for n in [1, 2, 16, 257] {
+    fn sunflower_is_inside_centred_and_has_the_discs_moments() {
+        for n in 1..=4096 {
             let p = sunflower_disc(n);
             assert_eq!(p.len(), n);
-            assert!(p.iter().all(|[x, y]| x * x + y * y <= 1.0));
-            if n > 10 {
-                let mx: f64 = p.iter().map(|q| q[0]).sum::<f64>() / n as f64;
-                let my: f64 = p.iter().map(|q| q[1]).sum::<f64>() / n as f64;
-                assert!(mx.abs() < 0.1 && my.abs() < 0.1, "{mx} {my}");
+            assert!(p.iter().all(|[x, y]| x * x + y * y <= 1.0), "n = {n}");
+            let m = moments(&p);
+            assert!(m[0].abs() < 1e-14 && m[1].abs() < 1e-14, "n = {n}: {m:?}");
+            if n >= 2 {
+                assert!(
+                    (m[2] - 0.25).abs() < 1e-13 && (m[3] - 0.25).abs() < 1e-13,
+                    "n = {n}: {m:?}"
+                );
             }
+            if n >= 3 {
+                assert!(m[4].abs() < 1e-13, "n = {n}: {m:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn the_panel_lattice_is_centred_and_has_the_squares_moments() {
+        let mut reach: f64 = 0.0;
+        for n in 1..=4096 {
+            let p = fibonacci_square(n);
+            assert_eq!(p.len(), n);
+            let m = moments(&p);
+            assert!(m[0].abs() < 1e-14 && m[1].abs() < 1e-14, "n = {n}: {m:?}");
+            if n >= 2 {
+                let w = 1.0 / 12.0;
+                assert!(
+                    (m[2] - w).abs() < 1e-13 && (m[3] - w).abs() < 1e-13,
+                    "n = {n}: {m:?}"
+                );
+            }
+            if n >= 3 {
+                assert!(m[4].abs() < 1e-13, "n = {n}: {m:?}");
+            }
+            reach = p.iter().flatten().fold(reach, |r, v| r.max(v.abs()));
+        }
+        assert!(reach < 0.502, "{reach}");
+    }
+
+    #[test]
+    fn the_uncorrected_patterns_were_off_centre() {
+        // What the correction mends: the note's 16 sub-sources as first
+        // drawn sat 3 % of the radius (disc) and 5 % of the height (panel)
+        // away from the centre.
+        let raw: Vec<[f64; 2]> = (0..16)
+            .map(|i| {
+                let r = ((f64::from(i) + 0.5) / 16.0).sqrt();
+                let a = f64::from(i) * GOLDEN_ANGLE;
+                [r * a.cos(), r * a.sin()]
+            })
+            .collect();
+        let m = moments(&raw);
+        assert!(m[0].hypot(m[1]) > 0.029, "{m:?}");
+        let fixed = sunflower_disc(16);
+        // The correction is small: no point moves by more than 8 % of the radius.
+        for (a, b) in raw.iter().zip(&fixed) {
+            assert!((a[0] - b[0]).hypot(a[1] - b[1]) < 0.08, "{a:?} {b:?}");
         }
     }
 
