@@ -176,3 +176,50 @@ fn photometric_luminance_is_rho_e_over_pi() {
             < 0.5
     );
 }
+
+#[test]
+fn intensities_from_flux_or_an_ies_profile_are_capped_like_intensity() {
+    let refused = |text: &str| {
+        let f = scaena::scene::parse_toml(text).unwrap();
+        scaena::scene::resolve_scene(&f, &scaena::scene::NoFiles)
+            .unwrap_err()
+            .to_string()
+    };
+    // 1000 lm in a beam of 1e-100° was a peak of 1e207 cd: +inf in the
+    // f32 layers and the .npy, null in the results.
+    let spot = |beam: &str, field: &str| {
+        format!(
+            "schema = 1\n[settings]\nunits = \"photometric\"\n{}\n[[source]]\ntype = \"spot\"\nposition_m = [0.0, 3.0, 0.0]\naim_at_m = [0.0, 0.0, 0.0]\nflux_lm = 1000.0\nbeam_angle_deg = {beam}\nfield_angle_deg = {field}\n",
+            floor(4.0, 8)
+        )
+    };
+    let e = refused(&spot("1e-100", "2e-100"));
+    assert!(
+        e.contains("source[0].flux_lm") && e.contains("limit of 1e9"),
+        "{e}"
+    );
+    // An IES profile at its file limit (1e20 cd) times a multiplier.
+    let ies = "IESNA:LM-63-2002\nTILT=NONE\n1 -1 1 3 1 1 2 0 0 0\n1 1 0\n0 45 90\n0\n1e20 5 0\n";
+    let with = |extra: &str| {
+        format!(
+            "schema = 1\n[settings]\nunits = \"photometric\"\n{}\n[[source]]\nposition_m = [0.0, 3.0, 0.0]\n{extra}ies_data = '''\n{ies}'''\n",
+            floor(4.0, 8)
+        )
+    };
+    let e = refused(&with("ies_multiplier = 1e6\n"));
+    assert!(
+        e.contains("source[0].ies_multiplier") && e.contains("1e9"),
+        "{e}"
+    );
+    let e = refused(&with(""));
+    assert!(
+        e.contains("source[0].ies:") || e.contains("source[0].ies "),
+        "{e}"
+    );
+    // At the limit everything rendered is finite.
+    let ok = scene(&with("").replace("1e20 5 0", "1e9 5 0"));
+    let r = render(&ok);
+    assert!(r.surfaces[0].illuminance().iter().all(|e| e.is_finite()));
+    let bright = scene(&spot("0.5", "1.0").replace("1000.0", "1.0"));
+    assert!(bright.sources[0].intensity.is_finite() && bright.sources[0].intensity <= 1e9);
+}

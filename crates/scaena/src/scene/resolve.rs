@@ -75,6 +75,12 @@ fn finite(path: &str, v: f64) -> Result<f64, SceneError> {
     }
 }
 
+/// The largest intensity a source may have, from `intensity`, from
+/// `flux_lm` in its beam or from an IES profile times `ies_multiplier`
+/// (candela, or relative units): the brightest searchlights reach about
+/// 1e9 cd, and with it every irradiance stays finite in the f32 layers.
+const MAX_INTENSITY: f64 = 1.0e9;
+
 fn in_range(path: &str, v: f64, lo: f64, hi: f64, what: &str) -> Result<f64, SceneError> {
     let v = finite(path, v)?;
     if v < lo || v > hi {
@@ -538,7 +544,13 @@ fn resolve_source(i: usize, s: &SourceFile, units: Units, ctx: &Ctx) -> Result<S
     }
     let intensity_of = |default: Option<f64>| -> Result<f64, SceneError> {
         match (s.intensity, default) {
-            (Some(v), _) => in_range(&f("intensity"), v, 0.0, 1.0e9, "must be between 0 and 1e9"),
+            (Some(v), _) => in_range(
+                &f("intensity"),
+                v,
+                0.0,
+                MAX_INTENSITY,
+                "must be between 0 and 1e9",
+            ),
             (None, Some(d)) => Ok(d),
             (None, None) => Err(SceneError::field(
                 f("intensity"),
@@ -581,7 +593,16 @@ fn resolve_source(i: usize, s: &SourceFile, units: Units, ctx: &Ctx) -> Result<S
                     1.0e9,
                     "must be between 0 and 1e9 lm",
                 )?;
-                beam.peak_cd_for_flux(phi)
+                let peak = beam.peak_cd_for_flux(phi);
+                if !(peak.is_finite() && peak <= MAX_INTENSITY) {
+                    return Err(SceneError::field(
+                        f("flux_lm"),
+                        format!(
+                            "{phi} lm in a {b}° beam is a peak intensity of {peak:.3e}, more than the limit of {MAX_INTENSITY:e}; use a wider beam or less flux"
+                        ),
+                    ));
+                }
+                peak
             }
             None => intensity_of(None)?,
         };
@@ -635,6 +656,20 @@ fn resolve_source(i: usize, s: &SourceFile, units: Units, ctx: &Ctx) -> Result<S
                 "the IES profile has no light (all candela values are 0)",
             ));
         }
+        let intensity = peak * mult;
+        if !(intensity.is_finite() && intensity <= MAX_INTENSITY) {
+            let field = if s.ies_multiplier.is_some() {
+                "ies_multiplier"
+            } else {
+                "ies"
+            };
+            return Err(SceneError::field(
+                f(field),
+                format!(
+                    "the IES profile's peak of {peak:.3e} cd times ies_multiplier {mult} is {intensity:.3e} cd, more than the limit of {MAX_INTENSITY:e} cd"
+                ),
+            ));
+        }
         (
             Distribution::Ies {
                 aim,
@@ -642,7 +677,7 @@ fn resolve_source(i: usize, s: &SourceFile, units: Units, ctx: &Ctx) -> Result<S
                 profile: Arc::new(profile),
                 peak_cd: peak,
             },
-            peak * mult,
+            intensity,
         )
     } else {
         if s.flux_lm.is_some() {
