@@ -310,3 +310,46 @@ fn a_point_source_casts_a_hard_shadow_a_soft_source_a_penumbra() {
     let key = &r.surfaces[0].layers[0];
     assert!(key.visibility.iter().any(|&v| v > 0.0 && v < 1.0));
 }
+
+#[test]
+fn each_side_edge_of_a_shadow_gets_its_own_similar_triangles() {
+    // A soft disc to the side of a tall pole in front of the wall: the
+    // edge near the source and the far edge lie on rays of different
+    // length and incidence, so their penumbrae differ. Each prediction
+    // (similar triangles along its own ray, through the point where the
+    // ray grazes the pole) matches the band measured across that edge.
+    let s = scene(&format!(
+        "schema = 1\n[settings]\nepsilon_m2 = 0.0\n{}\n[[occluder]]\nkind = \"cylinder\"\nbase_m = [-1.0, 0.0, 2.5]\nradius_m = 0.25\nheight_m = 4.0\n[[source]]\nlabel = \"key\"\ntype = \"soft\"\ndiameter_m = 0.3\nsubsources = 1024\nposition_m = [-2.0, 1.5, 0.5]\nintensity = 10.0\n",
+        wall(5.0, 6.0, 3.0, 1.5, 600, 30)
+    ));
+    let r = render(&s);
+    let a = scaena::analysis::analyse(&s, &r);
+    let src = &a.surfaces[0].sources[0];
+    let w = src.penumbra_width.as_ref().expect("a penumbra");
+    assert_eq!(w.edges.len(), 2, "{w:?}");
+    let (left, right) = (&w.edges[0], &w.edges[1]);
+    assert_eq!((left.side, right.side), ("u_min", "u_max"));
+    assert!(left.at_m[0] < right.at_m[0]);
+    // The far edge's ray is longer and more oblique: a wider penumbra.
+    assert!(
+        right.predicted_on_surface_m > 1.2 * left.predicted_on_surface_m,
+        "{w:?}"
+    );
+    for e in &w.edges {
+        let measured = e.measured_band_m.expect("measured on the window");
+        assert!(
+            (measured - e.predicted_band_m).abs() < 0.04 * e.predicted_band_m + 0.01,
+            "{} edge: measured {measured} m, predicted {} m",
+            e.side,
+            e.predicted_band_m
+        );
+    }
+    // The one figure for the whole shadow cannot stand for both edges.
+    let one = w.predicted_band_m[1];
+    assert!(
+        w.edges
+            .iter()
+            .any(|e| (e.predicted_band_m - one).abs() > 0.05 * one),
+        "{w:?}"
+    );
+}

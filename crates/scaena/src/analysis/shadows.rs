@@ -62,6 +62,40 @@ pub struct PenumbraWidth {
     pub d_surface_m: f64,
     /// Label of the occluder used for d_occluder.
     pub occluder: String,
+    /// The same prediction for each side edge of the biggest shadow (the
+    /// edge at smaller u, then at larger u), along the ray to that edge at
+    /// the height of the shadow's centroid, with the band measured there.
+    pub edges: Vec<EdgePenumbra>,
+}
+
+/// One side edge of a shadow: similar triangles along the ray from the
+/// source's centre to the edge, and the band measured across it, both
+/// along the surface's u axis on one row of pixels.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct EdgePenumbra {
+    /// `"u_min"` (the edge at smaller u) or `"u_max"`.
+    pub side: &'static str,
+    /// Where the shadow edge (v = shadow_visibility) crosses the row, world
+    /// coordinates, m.
+    pub at_m: [f64; 3],
+    /// Distance source → the occluder along the ray to the edge (where the
+    /// ray grazes it), m.
+    pub d_occluder_m: f64,
+    /// Distance source → the edge, m.
+    pub d_surface_m: f64,
+    /// Label of the occluder the ray grazes.
+    pub occluder: String,
+    /// Similar triangles along this ray: the rays from the two ends of the
+    /// source's diameter (in the plane of the ray and u) through the grazing
+    /// point land this far apart along u on the surface, m. The full
+    /// penumbra across this edge, from v = 0 to v = 1.
+    pub predicted_on_surface_m: f64,
+    /// band_fraction × the above: the prediction for the measured band, m.
+    pub predicted_band_m: f64,
+    /// The band umbra_visibility < v < penumbra_visibility measured along
+    /// the row (crossings interpolated between pixel centres), m; `None`
+    /// where the band runs off the window or into another shadow.
+    pub measured_band_m: Option<f64>,
 }
 
 /// What one source does on one surface.
@@ -395,7 +429,13 @@ fn source_shadows(
     } else {
         0.0
     };
-    let width = predicted_width(scene, surface, l.source, &kept, penumbra_area, edge);
+    let width =
+        predicted_width(scene, surface, l.source, &kept, penumbra_area, edge).map(|mut w| {
+            if let Some(biggest) = kept.iter().max_by_key(|r| r.pixels) {
+                w.edges = edge_penumbrae(scene, surface, l, biggest, w.band_fraction);
+            }
+            w
+        });
     SourceShadows {
         label: src.label.clone(),
         source_index: l.source,
@@ -481,7 +521,181 @@ fn predicted_width(
         d_occluder_m: d_occ,
         d_surface_m: d_surface,
         occluder: occ,
+        edges: Vec::new(),
     })
+}
+
+/// Where the line from `s` to `p` passes the occluders closest: the
+/// distance along it to the middle of its chord through the first solid it
+/// enters, or, if it enters none, to the point where it comes nearest to
+/// a solid (each solid is convex, so its distance along the line is convex
+/// and a golden-section search finds the minimum). With the label.
+fn grazing_distance(scene: &Scene, s: glam::DVec3, p: glam::DVec3) -> Option<(f64, String)> {
+    let len = (p - s).length();
+    let mut entered: Option<(f64, f64, &str)> = None;
+    let mut nearest: Option<(f64, f64, &str)> = None;
+    for o in &scene.occluders {
+        for sh in &o.shapes {
+            if let Some((t0, t1)) = crate::occluder::chord(sh, s, p) {
+                let (a, b) = (t0.max(0.0), t1.min(1.0));
+                if b > a && entered.is_none_or(|x| a < x.0) {
+                    entered = Some((a, 0.5 * (a + b), &o.label));
+                    continue;
+                }
+            }
+            let dist = |t: f64| crate::occluder::distance_to_shape(sh, s + (p - s) * t);
+            let (mut lo, mut hi) = (0.0_f64, 1.0_f64);
+            let g = 0.5 * (5.0_f64.sqrt() - 1.0);
+            for _ in 0..80 {
+                let (m1, m2) = (hi - g * (hi - lo), lo + g * (hi - lo));
+                if dist(m1) < dist(m2) {
+                    hi = m2;
+                } else {
+                    lo = m1;
+                }
+            }
+            let t = 0.5 * (lo + hi);
+            let d = dist(t);
+            if nearest.is_none_or(|x| d < x.0) {
+                nearest = Some((d, t, &o.label));
+            }
+        }
+    }
+    let (t, label) = match (entered, nearest) {
+        (Some((_, t, l)), _) => (t, l),
+        (None, Some((_, t, l))) => (t, l),
+        (None, None) => return None,
+    };
+    (t > 0.0 && t < 1.0).then(|| (t * len, label.to_string()))
+}
+
+/// The penumbra across the two side edges of `region`, on the row through
+/// its centroid (see [`EdgePenumbra`]).
+fn edge_penumbrae(
+    scene: &Scene,
+    surface: &Surface,
+    l: &SourceLayer,
+    region: &ShadowRegion,
+    band: f64,
+) -> Vec<EdgePenumbra> {
+    let c = &scene.criteria;
+    let src = &scene.sources[l.source];
+    let Some(size) = source_size_m(&src.emitter) else {
+        return Vec::new();
+    };
+    let (nx, ny) = (surface.nx, surface.ny);
+    let (pu, pv) = surface.pitch_m();
+    let centroid = glam::DVec3::from_array(region.centroid_m);
+    let v_at = (centroid - surface.centre_m).dot(surface.v);
+    let row_f = ((surface.height_m / 2.0 - v_at) / pv - 0.5).round();
+    if !(row_f >= 0.0 && row_f < ny as f64) {
+        return Vec::new();
+    }
+    let row = row_f as usize;
+    let vis = |col: usize| f64::from(l.visibility[row * nx + col]);
+    let u_of = |col: f64| -surface.width_m / 2.0 + (col + 0.5) * pu;
+    // The shadow's span on this row, within the region's bounds.
+    let [u0, u1, _, _] = region.bounds_uv_m;
+    let in_bounds = |col: usize| {
+        let u = u_of(col as f64);
+        u > u0 && u < u1
+    };
+    let shadow = |col: usize| vis(col) < c.shadow_visibility;
+    let cols: Vec<usize> = (0..nx).filter(|&j| in_bounds(j) && shadow(j)).collect();
+    let (Some(&first), Some(&last)) = (cols.first(), cols.last()) else {
+        return Vec::new();
+    };
+    // Where v crosses `level` between columns a and a + 1 (as a column).
+    let cross = |a: usize, level: f64| {
+        let (va, vb) = (vis(a), vis(a + 1));
+        if (vb - va).abs() < 1e-12 {
+            a as f64 + 0.5
+        } else {
+            a as f64 + ((level - va) / (vb - va)).clamp(0.0, 1.0)
+        }
+    };
+    // Walk from the edge outwards (step = −1 or +1) to the first crossing
+    // of `level` (rising v outwards), or inwards for falling v.
+    let find = |from: usize, step: isize, level: f64, rising: bool| -> Option<f64> {
+        let mut j = from as isize;
+        loop {
+            let k = j + step;
+            if k < 0 || k >= nx as isize {
+                return None;
+            }
+            let (vj, vk) = (vis(j as usize), vis(k as usize));
+            let passes = if rising { vk >= level } else { vk <= level };
+            if passes {
+                let a = j.min(k) as usize;
+                return Some(cross(a, level));
+            }
+            if rising && vk < vj - 0.05 || !rising && vk > vj + 0.05 {
+                return None; // another shadow or the light's edge
+            }
+            j = k;
+        }
+    };
+    let s = src.position_m;
+    let mut out = Vec::new();
+    for (side, edge_col, out_step) in [("u_min", first, -1_isize), ("u_max", last, 1)] {
+        // The edge: v = shadow_visibility between the last shadow pixel
+        // and its lit neighbour.
+        let Some(edge) = find(edge_col, out_step, c.shadow_visibility, true) else {
+            continue;
+        };
+        let b = surface.height_m / 2.0 - (row as f64 + 0.5) * pv;
+        let p = surface.centre_m + u_of(edge) * surface.u + b * surface.v;
+        let Some((d_occ, occluder)) = grazing_distance(scene, s, p) else {
+            continue;
+        };
+        let ray = p - s;
+        let d_surface = ray.length();
+        let dir = ray / d_surface;
+        let grazing = s + dir * d_occ;
+        // The ends of the source's diameter across this edge: a soft disc
+        // faces the point; a panel keeps its own width axis.
+        let across = match &src.emitter {
+            Emitter::Panel { normal, up, .. } => normal.cross(*up),
+            _ => surface.u - surface.u.dot(dir) * dir,
+        };
+        let Some(across) = across.try_normalize() else {
+            continue;
+        };
+        let land = |r: glam::DVec3| {
+            let den = (grazing - r).dot(surface.normal);
+            (den.abs() > 1e-12).then(|| {
+                let lambda = (surface.centre_m - r).dot(surface.normal) / den;
+                r + (grazing - r) * lambda
+            })
+        };
+        let (Some(a), Some(bb)) = (
+            land(s + across * (size / 2.0)),
+            land(s - across * (size / 2.0)),
+        ) else {
+            continue;
+        };
+        let predicted = (a - bb).dot(surface.u).abs();
+        // The band: from the inner crossing of umbra_visibility to the
+        // outer crossing of penumbra_visibility.
+        let outer = find(edge_col, out_step, c.penumbra_visibility, true);
+        let lit_neighbour = (edge_col as isize + out_step) as usize;
+        let inner = find(lit_neighbour, -out_step, c.umbra_visibility, false);
+        let measured = match (outer, inner) {
+            (Some(o), Some(i)) => Some((o - i).abs() * pu),
+            _ => None,
+        };
+        out.push(EdgePenumbra {
+            side,
+            at_m: p.to_array(),
+            d_occluder_m: d_occ,
+            d_surface_m: d_surface,
+            occluder,
+            predicted_on_surface_m: predicted,
+            predicted_band_m: band * predicted,
+            measured_band_m: measured,
+        });
+    }
+    out
 }
 
 /// Fraction of a disc of unit diameter cut off by a straight edge at

@@ -197,12 +197,32 @@ fn penumbra_reason(sa: &SurfaceAnalysis, scene: &Scene) -> String {
     let mut parts = Vec::new();
     for s in &sa.sources {
         match &s.penumbra_width {
-            Some(p) => parts.push(format!(
-                "{}: soft source s = {:.2} m, d_occluder = {:.2} m, d_wall = {:.2} m; similar triangles w = s (d_wall − d_occluder)/d_occluder = {:.2} m across the ray, up to {:.2} m on the oblique wall; the part with {} < v < {} is {:.0} % of that for a disc, {:.2}–{:.2} m; measured mean width of that band {:.2} m ({:.2} m² of penumbra).",
-                s.label, p.source_size_m, p.d_occluder_m, p.d_surface_m, p.predicted_perpendicular_m, p.predicted_on_surface_max_m, scene.criteria.umbra_visibility, scene.criteria.penumbra_visibility, p.band_fraction * 100.0, p.predicted_band_m[0], p.predicted_band_m[1], p.measured_mean_m, s.penumbra_area_m2
+            Some(p) => {
+                parts.push(format!(
+                    "{}: soft source s = {:.2} m, d_occluder = {:.2} m, d_wall = {:.2} m; similar triangles w = s (d_wall − d_occluder)/d_occluder = {:.2} m across the ray, up to {:.2} m on the oblique wall; the part with {} < v < {} is {:.0} % of that for a disc, {:.2}–{:.2} m; measured mean width of that band {:.2} m ({:.2} m² of penumbra).",
+                    s.label, p.source_size_m, p.d_occluder_m, p.d_surface_m, p.predicted_perpendicular_m, p.predicted_on_surface_max_m, scene.criteria.umbra_visibility, scene.criteria.penumbra_visibility, p.band_fraction * 100.0, p.predicted_band_m[0], p.predicted_band_m[1], p.measured_mean_m, s.penumbra_area_m2
+                ));
+                for e in &p.edges {
+                    let measured = e
+                        .measured_band_m
+                        .map_or("not measurable on the window".to_string(), |m| {
+                            format!("measured {m:.2} m")
+                        });
+                    parts.push(format!(
+                        "{} edge at x = {:.2} m, y = {:.2} m (the {} side): along its own ray d_occluder = {:.2} m, d_wall = {:.2} m, the full penumbra is {:.2} m along the wall and the band {:.2} m; {measured}.",
+                        s.label, e.at_m[0], e.at_m[1], if e.side == "u_min" { "smaller-u" } else { "larger-u" }, e.d_occluder_m, e.d_surface_m, e.predicted_on_surface_m, e.predicted_band_m
+                    ));
+                }
+            }
+            None if scene.sources[s.source_index].emitter == crate::scene::Emitter::Point => parts
+                .push(format!(
+                    "{}: a point source, so v is 0 or 1 and there is no penumbra.",
+                    s.label
+                )),
+            None => parts.push(format!(
+                "{}: extended, but casts no shadow region on the window, so no penumbra there.",
+                s.label
             )),
-            None if scene.sources[s.source_index].emitter == crate::scene::Emitter::Point => parts.push(format!("{}: a point source, so v is 0 or 1 and there is no penumbra.", s.label)),
-            None => parts.push(format!("{}: extended, but casts no shadow region on the window, so no penumbra there.", s.label)),
         }
     }
     let nm = &sa.note_v0_1;
