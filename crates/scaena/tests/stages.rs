@@ -223,3 +223,76 @@ fn intensities_from_flux_or_an_ies_profile_are_capped_like_intensity() {
     let bright = scene(&spot("0.5", "1.0").replace("1000.0", "1.0"));
     assert!(bright.sources[0].intensity.is_finite() && bright.sources[0].intensity <= 1e9);
 }
+
+#[test]
+fn task_areas_have_their_own_uniformity() {
+    // A point source 3 m above a 4 m floor with a pole casting a shadow
+    // near one corner: U0 over the floor is 0; a 1 m task area under the
+    // lamp sees only I H / (H² + ρ²)^(3/2).
+    let text = format!(
+        "schema = 1\n[settings]\nepsilon_m2 = 0.0\n{}\n[[occluder]]\nkind = \"cylinder\"\nbase_m = [1.5, 0.0, 1.5]\nradius_m = 0.1\nheight_m = 2.0\n[[source]]\nposition_m = [0.0, 3.0, 0.0]\nintensity = 9.0\n[[task_area]]\nlabel = \"centre\"\nsurface = \"floor\"\ncentre_uv_m = [0.0, 0.0]\nsize_m = [1.0, 1.0]\n[[task_area]]\nsurface = \"floor\"\ncentre_m = [0.0, 0.0, 0.0]\nsize_m = [1.0, 1.0]\nsurrounding_m = 0.0\n",
+        floor(4.0, 80)
+    );
+    let s = scene(&text);
+    let r = render(&s);
+    let a = scaena::analysis::analyse(&s, &r);
+    let sa = &a.surfaces[0];
+    assert_eq!(sa.illuminance.min, 0.0, "the pole's shadow is on the floor");
+    assert_eq!(sa.task_areas.len(), 2);
+    let t = &sa.task_areas[0];
+    assert_eq!(t.label, "centre");
+    // 1 m at a 0.05 m pitch: 20 × 20 pixel centres, the farthest at
+    // ρ² = 2 · 0.475².
+    assert_eq!(t.pixels, 400);
+    let e = |rho2: f64| 9.0 * 3.0 / (9.0 + rho2).powf(1.5);
+    let (emin, emax) = (e(2.0 * 0.475 * 0.475), e(2.0 * 0.025 * 0.025));
+    assert!((t.illuminance.min - emin).abs() < 1e-5 * emin, "{t:?}");
+    assert!((t.illuminance.max - emax).abs() < 1e-5 * emax, "{t:?}");
+    let u0 = t.illuminance.uniformity_u0.unwrap();
+    assert!(
+        u0 > 0.85 && (u0 - emin / t.illuminance.avg).abs() < 1e-6,
+        "{t:?}"
+    );
+    // The surrounding band (0.5 m by default) holds the ring around it.
+    let band = t.surrounding.as_ref().expect("a band");
+    assert_eq!(band.pixels, 40 * 40 - 400);
+    let band_min = e(2.0 * 0.975 * 0.975);
+    assert!(
+        (band.illuminance.min - band_min).abs() < 1e-5 * band_min,
+        "{band:?}"
+    );
+    assert!(band.illuminance.max < t.illuminance.max);
+    // Given as a world point it is the same area; without its band.
+    let w = &sa.task_areas[1];
+    assert_eq!(w.label, "task area 2");
+    assert_eq!(w.illuminance, t.illuminance);
+    assert!(w.surrounding.is_none());
+    // Bad task areas name the field.
+    let bad = |from: &str, to: &str, field: &str| {
+        let f = scaena::scene::parse_toml(&text.replacen(from, to, 1)).unwrap();
+        let e = scaena::scene::resolve_scene(&f, &scaena::scene::NoFiles)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains(field), "{e}");
+    };
+    bad(
+        "surface = \"floor\"",
+        "surface = \"ceiling\"",
+        "task_area[0].surface",
+    );
+    bad(
+        "centre_m = [0.0, 0.0, 0.0]",
+        "centre_m = [0.0, 0.5, 0.0]",
+        "task_area[1].centre_m",
+    );
+    bad(
+        "centre_uv_m = [0.0, 0.0]",
+        "centre_uv_m = [9.0, 0.0]",
+        "task_area[0].size_m",
+    );
+    bad(
+        "size_m = [1.0, 1.0]",
+        "size_m = [-1.0, 1.0]",
+        "task_area[0].size_m",
+    );
+}

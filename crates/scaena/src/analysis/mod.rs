@@ -19,6 +19,7 @@ pub mod labels;
 pub mod mixing;
 pub mod note;
 pub mod shadows;
+pub mod task_areas;
 pub mod verdict;
 
 use crate::illuminance::{Render, SurfaceRender};
@@ -218,6 +219,9 @@ pub struct SurfaceAnalysis {
     pub note_v0_1: note::NoteMeasures,
     pub geometry: Vec<geometry::ShadowGeometry>,
     pub criteria: verdict::BothVerdicts,
+    /// The scene's task areas on this surface, each with its own figures.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub task_areas: Vec<task_areas::TaskAreaMeasures>,
 }
 
 /// The analysis of a whole scene.
@@ -322,6 +326,7 @@ pub fn analyse_surface(scene: &Scene, surface: &Surface, sr: &SurfaceRender) -> 
         note_v0_1,
         geometry,
         criteria,
+        task_areas: task_areas::measure(scene, sr.surface, surface, sr),
     }
 }
 

@@ -59,6 +59,9 @@ pub struct SceneFile {
     pub occluders: Vec<OccluderFile>,
     #[serde(default, rename = "source")]
     pub sources: Vec<SourceFile>,
+    /// Task areas (see [`super::task_area`]).
+    #[serde(default, rename = "task_area", skip_serializing_if = "Vec::is_empty")]
+    pub task_areas: Vec<super::TaskAreaFile>,
     /// Overrides of analysis thresholds (see `analysis::Criteria`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub analysis: Option<crate::analysis::Criteria>,

@@ -16,9 +16,11 @@
 
 pub mod file;
 mod resolve;
+pub mod task_area;
 
 pub use file::SceneFile;
 pub use resolve::{FileLoader, NoFiles, parse_json, parse_toml, resolve_scene};
+pub use task_area::{TaskArea, TaskAreaFile};
 
 use crate::colour::Rgb;
 use crate::photometry::beam::BeamProfile;
@@ -344,6 +346,8 @@ pub struct Scene {
     pub occluders: Vec<Occluder>,
     pub sources: Vec<Source>,
     pub criteria: Criteria,
+    /// Named rectangles on the surfaces with their own figures.
+    pub task_areas: Vec<TaskArea>,
 }
 
 impl Source {

@@ -883,6 +883,7 @@ pub fn resolve_scene(file: &SceneFile, loader: &dyn FileLoader) -> Result<Scene,
             "may have at most 4096 bytes",
         ));
     }
+    let task_areas = super::task_area::resolve_all(&file.task_areas, &surfaces)?;
     Ok(Scene {
         name,
         description: file.description.clone().unwrap_or_default(),
@@ -895,5 +896,6 @@ pub fn resolve_scene(file: &SceneFile, loader: &dyn FileLoader) -> Result<Scene,
         occluders,
         sources,
         criteria,
+        task_areas,
     })
 }
