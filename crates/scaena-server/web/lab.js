@@ -750,6 +750,7 @@ function drawAnalysis() {
     <dl><dt>E min / avg / max</dt><dd>${fmt(st.min)} / ${fmt(st.avg)} / ${fmt(st.max)} ${unit}</dd>
       <dt>Uniformity U0 = Emin/Eavg</dt><dd>${ratio(st.uniformity_u0)}</dd>
       <dt>Luminance L min / avg / max</dt><dd>${fmt(s.luminance.min)} / ${fmt(s.luminance.avg)} / ${fmt(s.luminance.max)} ${esc(lu)} (ρ = ${fmt(s.reflectance)})</dd></dl>
+    ${(s.task_areas || []).length ? `<h4>Task areas</h4><ul class="small" id="task-areas">${s.task_areas.map((t) => `<li>${esc(t.label)} (${fmt(t.size_m[0], 2)} × ${fmt(t.size_m[1], 2)} m): E min / avg / max ${fmt(t.illuminance.min)} / ${fmt(t.illuminance.avg)} / ${fmt(t.illuminance.max)} ${unit}, U0 ${ratio(t.illuminance.uniformity_u0)}${t.surrounding ? `; surrounding ${fmt(t.surrounding.width_m, 2)} m: E avg ${fmt(t.surrounding.illuminance.avg)}, U0 ${ratio(t.surrounding.illuminance.uniformity_u0)}` : ""}</li>`).join("")}</ul>` : ""}
     <h3>Shadows and penumbra (physical)</h3>
     <p class="small">${s.shadows.shadow_count} shadow region(s), cast by ${s.shadows.sources_casting_shadows.map(esc).join(", ") || "no light"}; union ${m2(s.shadows.union_area_m2)}, unlit ${m2(s.shadows.unlit_area_m2)}.</p>
     <div class="table-wrap"><table id="shadow-table"><thead><tr><th>Light</th><th>Type</th><th>Share</th><th>Regions</th><th>Shadow</th><th>Umbra</th><th>Penumbra</th><th>Penumbra width</th><th>Shadow centre (m)</th></tr></thead>

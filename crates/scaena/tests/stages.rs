@@ -296,3 +296,21 @@ fn task_areas_have_their_own_uniformity() {
         "task_area[0].size_m",
     );
 }
+
+#[test]
+fn the_followspot_preset_reports_the_dancers_area() {
+    let p = scaena::presets::find("followspot").unwrap();
+    let s = scaena::presets::load(p).unwrap();
+    let r = render(&s);
+    let a = scaena::analysis::analyse(&s, &r);
+    let floor = a.surfaces.iter().find(|x| x.surface == "floor").unwrap();
+    let t = &floor.task_areas[0];
+    assert_eq!(t.label, "dancer's area");
+    assert!(t.pixels > 0 && t.illuminance.avg > 0.0);
+    let u0 = t.illuminance.uniformity_u0.unwrap();
+    let whole = floor.illuminance.uniformity_u0.unwrap_or(0.0);
+    eprintln!("dancer's area {t:?}; whole floor U0 {whole}");
+    assert!(u0 > whole);
+    let json = serde_json::to_string(&floor).unwrap();
+    assert!(json.contains("\"task_areas\""));
+}
