@@ -88,7 +88,7 @@ pub fn centre_and_match(points: &[[f64; 2]], m: f64) -> Vec<[f64; 2]> {
     }
     let (a, b, d) = (a / n, b / n, d / n);
     let det = a * d - b * b;
-    if !(det > 1e-12 * (a * d).max(f64::MIN_POSITIVE)) {
+    if det.is_nan() || det <= 1e-12 * (a * d).max(f64::MIN_POSITIVE) {
         return centred;
     }
     // √C = (C + √det·I) / √(tr C + 2√det); C^(−½) = (√C)⁻¹.
