@@ -18,6 +18,7 @@ pub mod file;
 mod resolve;
 mod spans;
 mod warnings;
+pub mod task_area;
 
 pub use file::SceneFile;
 pub use resolve::{
@@ -26,6 +27,7 @@ pub use resolve::{
 };
 pub use spans::{Format, Spans, plain};
 pub use warnings::{MAX_SHADOW_CHECKS, SceneWarning, WarningKind, warnings};
+pub use task_area::{TaskArea, TaskAreaFile};
 
 use crate::colour::Rgb;
 use crate::photometry::beam::BeamProfile;
@@ -371,6 +373,8 @@ pub struct Scene {
     pub occluders: Vec<Occluder>,
     pub sources: Vec<Source>,
     pub criteria: Criteria,
+    /// Named rectangles on the surfaces with their own figures.
+    pub task_areas: Vec<TaskArea>,
 }
 
 impl Source {

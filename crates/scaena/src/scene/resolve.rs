@@ -156,6 +156,12 @@ pub fn quoted(s: &str) -> String {
 
 /// `v` must lie in `[lo, hi]`; `unit` (with its leading space) follows
 /// the numbers in the message.
+/// The largest intensity a source may have, from `intensity`, from
+/// `flux_lm` in its beam or from an IES profile times `ies_multiplier`
+/// (candela, or relative units): the brightest searchlights reach about
+/// 1e9 cd, and with it every irradiance stays finite in the f32 layers.
+const MAX_INTENSITY: f64 = 1.0e9;
+
 fn in_range(path: &str, v: f64, lo: f64, hi: f64, unit: &str) -> Result<f64, SceneError> {
     let v = finite(path, v)?;
     if v < lo || v > hi {
@@ -712,7 +718,7 @@ fn resolve_source(i: usize, s: &SourceFile, units: Units, ctx: &Ctx) -> Result<S
     }
     let intensity_of = |default: Option<f64>| -> Result<f64, SceneError> {
         match (s.intensity, default) {
-            (Some(v), _) => in_range(&f("intensity"), v, 0.0, 1.0e9, ""),
+            (Some(v), _) => in_range(&f("intensity"), v, 0.0, MAX_INTENSITY, ""),
             (None, Some(d)) => Ok(d),
             (None, None) => Err(SceneError::field(
                 f("intensity"),
@@ -749,7 +755,19 @@ fn resolve_source(i: usize, s: &SourceFile, units: Units, ctx: &Ctx) -> Result<S
                     ));
                 }
                 let phi = in_range(&f("flux_lm"), phi, 0.0, 1.0e9, " lm")?;
-                beam.peak_cd_for_flux(phi)
+                let peak = beam.peak_cd_for_flux(phi);
+                if !(peak.is_finite() && peak <= MAX_INTENSITY) {
+                    return Err(SceneError::field(
+                        f("flux_lm"),
+                        format!(
+                            "{} lm in a {b}° beam is a peak intensity of {}, more than the limit of {}; use a wider beam or less flux",
+                            num(phi),
+                            num(peak),
+                            num(MAX_INTENSITY)
+                        ),
+                    ));
+                }
+                peak
             }
             None => intensity_of(None)?,
         };
@@ -803,6 +821,20 @@ fn resolve_source(i: usize, s: &SourceFile, units: Units, ctx: &Ctx) -> Result<S
                 "the IES profile has no light (all candela values are 0)",
             ));
         }
+        let intensity = peak * mult;
+        if !(intensity.is_finite() && intensity <= MAX_INTENSITY) {
+            let field = if s.ies_multiplier.is_some() {
+                "ies_multiplier"
+            } else {
+                "ies"
+            };
+            return Err(SceneError::field(
+                f(field),
+                format!(
+                    "the IES profile's peak of {peak:.3e} cd times ies_multiplier {mult} is {intensity:.3e} cd, more than the limit of {MAX_INTENSITY:e} cd"
+                ),
+            ));
+        }
         (
             Distribution::Ies {
                 aim,
@@ -810,7 +842,7 @@ fn resolve_source(i: usize, s: &SourceFile, units: Units, ctx: &Ctx) -> Result<S
                 profile: Arc::new(profile),
                 peak_cd: peak,
             },
-            peak * mult,
+            intensity,
         )
     } else {
         if s.flux_lm.is_some() {
@@ -1103,6 +1135,7 @@ fn resolve_unlabelled(file: &SceneFile, loader: &dyn FileLoader) -> Result<Scene
             format!("must have at most {MAX_DESCRIPTION_CHARS} characters, got {n}"),
         ));
     }
+    let task_areas = super::task_area::resolve_all(&file.task_areas, &surfaces)?;
     Ok(Scene {
         name,
         description: file.description.clone().unwrap_or_default(),
@@ -1115,5 +1148,6 @@ fn resolve_unlabelled(file: &SceneFile, loader: &dyn FileLoader) -> Result<Scene
         occluders,
         sources,
         criteria,
+        task_areas,
     })
 }
