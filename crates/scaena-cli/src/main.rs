@@ -189,7 +189,15 @@ fn run(cli: Cli) -> Result<()> {
             deny_warnings,
         } => {
             let size = size.as_deref().map(parse_size).transpose()?;
-            commands::render_cmd(&scene, &out, size, subsources, json, &formats, deny_warnings)
+            commands::render_cmd(
+                &scene,
+                &out,
+                size,
+                subsources,
+                json,
+                &formats,
+                deny_warnings,
+            )
         }
         Command::Check {
             scene,

@@ -22,8 +22,8 @@ mod guard;
 pub mod limits;
 
 pub use api::scene_toml;
-pub use guard::HostPolicy;
 pub use assets::offline_page;
+pub use guard::HostPolicy;
 pub use limits::Limits;
 
 use axum::Router;

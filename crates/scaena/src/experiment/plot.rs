@@ -9,6 +9,9 @@
 use super::measure::Kind;
 use super::sweep::{SweepResult, fmt_sig};
 
+/// One point of a series: (x, measured, predicted).
+type Point = (f64, Option<f64>, Option<f64>);
+
 const W: f64 = 760.0;
 const PANEL_H: f64 = 250.0;
 const LEFT: f64 = 78.0;
@@ -74,7 +77,7 @@ fn log_ticks(lo: f64, hi: f64) -> Vec<f64> {
 /// the law's points dashed and the fitted exponent in the legend.
 fn loglog_panel(s: &mut String, r: &SweepResult, i: usize, y0: f64) {
     let m = &r.spec.measures[i];
-    let pts: Vec<(f64, Option<f64>, Option<f64>)> = r
+    let pts: Vec<Point> = r
         .runs
         .iter()
         .filter_map(|run| {
@@ -142,7 +145,7 @@ fn loglog_panel(s: &mut String, r: &SweepResult, i: usize, y0: f64) {
         esc(&m.text),
         esc(&unit)
     ));
-    let line = |sel: &dyn Fn(&(f64, Option<f64>, Option<f64>)) -> Option<f64>| -> String {
+    let line = |sel: &dyn Fn(&Point) -> Option<f64>| -> String {
         let mut v: Vec<(f64, f64)> = pts
             .iter()
             .filter_map(|p| Some((p.0, sel(p).filter(|y| *y > 0.0)?)))
@@ -360,14 +363,14 @@ pub fn svg(r: &SweepResult) -> String {
         }
         for (g, key) in groups.iter().enumerate() {
             let colour = LINES[g % LINES.len()];
-            let pts: Vec<&(f64, Option<f64>, Option<f64>)> = r
+            let pts: Vec<&Point> = r
                 .runs
                 .iter()
                 .zip(&series)
                 .filter(|(run, _)| r.spec.zip || &key_of(&run.values) == key)
                 .map(|(_, p)| p)
                 .collect();
-            let path = |sel: &dyn Fn(&(f64, Option<f64>, Option<f64>)) -> Option<f64>| -> String {
+            let path = |sel: &dyn Fn(&Point) -> Option<f64>| -> String {
                 let mut d = String::new();
                 let mut pen = false;
                 for p in &pts {

@@ -721,17 +721,18 @@ impl SweepResult {
                 }
             }
             let pts: Vec<(f64, f64)> = s.iter().filter_map(|(x, a, _)| Some((*x, (*a)?))).collect();
-            if pts.len() >= 3 && matches!(m.kind, Kind::PenumbraWidth(_) | Kind::ShadowWidth(..)) {
-                if let Some(f) = fit_line(&pts) {
-                    out.push(format!(
-                        "`{}` against {}: a straight line of slope {} ± {} (intercept {}).",
-                        m.text,
-                        self.spec.varies[0].path.text,
-                        fmt_sig(f.slope, 4),
-                        fmt_sig(f.slope_stderr, 2),
-                        fmt_sig(f.intercept, 4)
-                    ));
-                }
+            if pts.len() >= 3
+                && matches!(m.kind, Kind::PenumbraWidth(_) | Kind::ShadowWidth(..))
+                && let Some(f) = fit_line(&pts)
+            {
+                out.push(format!(
+                    "`{}` against {}: a straight line of slope {} ± {} (intercept {}).",
+                    m.text,
+                    self.spec.varies[0].path.text,
+                    fmt_sig(f.slope, 4),
+                    fmt_sig(f.slope_stderr, 2),
+                    fmt_sig(f.intercept, 4)
+                ));
             }
         }
         out

@@ -17,8 +17,8 @@
 pub mod file;
 mod resolve;
 mod spans;
-mod warnings;
 pub mod task_area;
+mod warnings;
 
 pub use file::SceneFile;
 pub use resolve::{
@@ -26,8 +26,8 @@ pub use resolve::{
     decode_text, note_wall_file, num, parse_json, parse_toml, quoted, resolve_scene,
 };
 pub use spans::{Format, Spans, plain};
-pub use warnings::{MAX_SHADOW_CHECKS, SceneWarning, WarningKind, warnings};
 pub use task_area::{TaskArea, TaskAreaFile};
+pub use warnings::{MAX_SHADOW_CHECKS, SceneWarning, WarningKind, warnings};
 
 use crate::colour::Rgb;
 use crate::photometry::beam::BeamProfile;
