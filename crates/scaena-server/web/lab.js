@@ -169,6 +169,9 @@ async function api(path, options = {}) {
   return body;
 }
 
+/** A POST of JSON to the served Lab (the figure and report export). */
+const post = (path, body) => api(path, { method: "POST", headers: { "Content-Type": "application/json" }, body });
+
 // ---------------------------------------------------------------- render loop
 
 function requestRender() {
@@ -1204,6 +1207,8 @@ async function boot() {
     await lab.whenIdle();
     lab.ready = true;
   } catch (e) {
+    lab.bootError = String((e && e.stack) || e);
+    console.error(e);
     status(`Could not start: ${e.message}`, "error");
   }
 }
