@@ -917,7 +917,16 @@ async fn small_things(c: &Client) -> R<()> {
         .map_err(|e| format!("the exported TOML does not read back: {e}\n{toml}"))?;
     let a =
         scaena::scene::resolve_scene(&back, &scaena::scene::NoFiles).map_err(|e| e.to_string())?;
-    let orig = scaena::scene::parse_toml(scaena::presets::find("note-c").unwrap().toml).unwrap();
+    let mut orig =
+        scaena::scene::parse_toml(scaena::presets::find("note-c").unwrap().toml).unwrap();
+    // the Lab opens presets at 400 columns (every surface scaled alike)
+    let cols = orig.surfaces.first().map_or(400, |f| f.resolution[0]);
+    if cols < 400 {
+        let k = 400.0 / cols as f64;
+        for f in &mut orig.surfaces {
+            f.resolution = f.resolution.map(|n| ((n as f64 * k).round() as u64).max(1));
+        }
+    }
     let b =
         scaena::scene::resolve_scene(&orig, &scaena::scene::NoFiles).map_err(|e| e.to_string())?;
     ensure!(

@@ -725,6 +725,12 @@ async fn offline(c: &Client, file: &Path) -> R<Vec<String>> {
     .await?;
     let t0 = Instant::now();
     while js(c, "return window.scaenaLab.scene.name").await? != json!("note-c") {
+        // the Lab asks before a file replaces unsaved edits: say yes
+        js(
+            c,
+            "const d = document.getElementById('confirm'); if (d && d.open) document.getElementById('confirm-ok').click(); return 1",
+        )
+        .await?;
         ensure!(
             t0.elapsed() < Duration::from_secs(10),
             "the dropped scene was not opened"
