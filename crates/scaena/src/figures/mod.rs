@@ -6,7 +6,7 @@
 //! Every figure is one self-contained SVG string (the wall image is an
 //! embedded PNG). Text uses the generic `sans-serif` family.
 //!
-//! One file per panel kind: [`page`] lays the panels out; `surface` draws
+//! One file per panel kind: `page` lays the panels out; `surface` draws
 //! a receiving surface's image, `stage` the plan and the elevation (on the
 //! views of `view`), `profile` the brightness profile, `verdict` the
 //! verdicts; `palette` and `text` hold the colours and the text helpers
