@@ -1,6 +1,6 @@
 //! `scaena sweep`: vary fields of a scene, measure, plot against the law.
 //! Thin: reads the scene (or sweep file), calls `scaena::experiment`, writes
-//! `sweep.csv`, `sweep.svg`, `sweep.png` and `sweep.md` all or nothing.
+//! `sweep.csv`, `sweep.svg` and `sweep.md` all or nothing.
 
 use crate::io::{self, Outputs};
 use anyhow::{Result, anyhow, bail};

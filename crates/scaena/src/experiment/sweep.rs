@@ -793,9 +793,7 @@ impl SweepResult {
         for line in self.csv().lines().skip(1) {
             md.push_str(&format!("| {} |\n", split_csv(line).join(" | ")));
         }
-        md.push_str(
-            "\nThe same table is in `sweep.csv`; the plot in `sweep.svg` and `sweep.png`.\n",
-        );
+        md.push_str("\nThe same table is in `sweep.csv`; the plot in `sweep.svg`.\n");
         md
     }
 }
