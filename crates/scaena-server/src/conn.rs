@@ -16,6 +16,14 @@
 //!   still sending its request head, then one sending its body, then the
 //!   oldest of the rest), so the newest, the user's page, always gets in.
 //!
+//! - when the server ends a connection itself after an answer (a 413 sent
+//!   before the body was read, say), it closes its sending side and then
+//!   reads and discards what the client still sends, for at most
+//!   [`LINGER`] and [`LINGER_BYTES`], before closing the socket: closing a
+//!   socket with unread bytes makes the kernel send a reset, and a reset
+//!   arriving at the client before it reads the answer destroys the
+//!   answer (the "lingering close" of HTTP servers).
+//!
 //! The body's own absolute deadline is in `guard.rs` (it reads the body).
 
 use crate::limits::Limits;
@@ -33,7 +41,7 @@ use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
 use std::task::{Context, Poll};
 use std::time::{Duration, Instant};
-use tokio::io::{AsyncRead, AsyncWrite, ReadBuf};
+use tokio::io::{AsyncRead, AsyncReadExt as _, AsyncWrite, AsyncWriteExt as _, ReadBuf};
 use tokio::net::{TcpListener, TcpStream};
 use tokio::sync::{Notify, watch};
 use tower::ServiceExt as _;
@@ -305,6 +313,33 @@ impl Drop for Registered<'_> {
     }
 }
 
+/// How long a connection the server ends goes on reading (and discarding)
+/// what the client still sends, so that its answer is not destroyed by a
+/// reset (see the module's doc).
+pub const LINGER: Duration = Duration::from_secs(2);
+/// How many bytes a lingering connection reads at most before closing.
+pub const LINGER_BYTES: u64 = 16 << 20;
+
+/// Close `stream` after an answer: send FIN, then read and discard what the
+/// client still sends until it closes, [`LINGER`] passes or
+/// [`LINGER_BYTES`] have come.
+async fn linger_close(mut stream: TcpStream) {
+    if stream.shutdown().await.is_err() {
+        return;
+    }
+    let drain = async {
+        let mut buf = vec![0u8; 64 << 10];
+        let mut total = 0u64;
+        while total < LINGER_BYTES {
+            match stream.read(&mut buf).await {
+                Ok(0) | Err(_) => break,
+                Ok(n) => total += n as u64,
+            }
+        }
+    };
+    let _ = tokio::time::timeout(LINGER, drain).await;
+}
+
 /// Timeouts of one connection.
 #[derive(Debug, Clone, Copy)]
 struct Timeouts {
@@ -348,21 +383,26 @@ async fn serve_connection(
         router,
         info: info.clone(),
     };
-    let conn = builder.serve_connection(io, service);
-    tokio::pin!(conn);
+    let mut conn = builder.serve_connection(io, service);
     let tick_every =
         (t.idle.min(t.request) / 4).clamp(Duration::from_millis(20), Duration::from_millis(500));
     let mut tick = tokio::time::interval(tick_every);
     tick.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
     let mut closing: Option<Instant> = None;
     let ms = |d: Duration| u64::try_from(d.as_millis()).unwrap_or(u64::MAX);
+    // Whether hyper ended the connection itself after its last answer (then
+    // the socket is closed with a linger), rather than being cut off.
+    let mut ended = false;
     loop {
         tokio::select! {
-            _ = conn.as_mut() => break,
+            r = std::future::poll_fn(|cx| conn.poll_without_shutdown(cx)) => {
+                ended = r.is_ok() && closing.is_none();
+                break;
+            }
             () = info.kill.notified() => break,
             r = shutdown.changed(), if closing.is_none() => {
                 if r.is_err() || *shutdown.borrow() {
-                    conn.as_mut().graceful_shutdown();
+                    Pin::new(&mut conn).graceful_shutdown();
                     closing = Some(Instant::now());
                 }
             }
@@ -379,6 +419,9 @@ async fn serve_connection(
                 }
             }
         }
+    }
+    if ended {
+        linger_close(conn.into_parts().io.into_inner().inner).await;
     }
 }
 

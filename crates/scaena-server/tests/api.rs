@@ -25,6 +25,7 @@ fn server() -> scaena_server::RunningServer {
 fn client() -> Client {
     Client::builder()
         .timeout(Duration::from_secs(60))
+        .no_proxy()
         .build()
         .unwrap()
 }
@@ -305,17 +306,27 @@ fn oversized_requests_get_413() {
     // connection end instead of the answer. Retry a few times, on
     // connections of their own (a closed connection must not stay in the
     // pool of the client the other requests use).
+    let mut tries = Vec::new();
     let answer = (0..8).find_map(|_| {
         let r = client()
             .post(&url)
             .header("content-type", "application/json")
             .body(big.clone())
             .send()
+            .map_err(|e| tries.push(format!("send: {e:?}")))
             .ok()?;
         let st = r.status();
-        Some((st, serde_json::from_str::<Value>(&r.text().ok()?).ok()?))
+        let text = r
+            .text()
+            .map_err(|e| tries.push(format!("read: {e:?}")))
+            .ok()?;
+        serde_json::from_str::<Value>(&text)
+            .map_err(|e| tries.push(format!("{st}: {e}: {text:.200}")))
+            .ok()
+            .map(|v| (st, v))
     });
-    let (st, v) = answer.expect("no answer to the oversized body in 8 tries");
+    let (st, v) =
+        answer.unwrap_or_else(|| panic!("no answer to the oversized body in 8 tries: {tries:#?}"));
     assert_eq!(st, 413, "{v}");
     assert!(v["error"].as_str().unwrap().contains("2 MiB"));
     // Too many pixels for the server (the library would accept them).
@@ -924,6 +935,43 @@ fn a_huge_declared_body_gets_413_at_once_without_100_continue() {
     let (answer, _, _) = raw(s.addr, &head, &body, Duration::from_secs(10));
     assert!(answer.starts_with("HTTP/1.1 413"), "{answer:.300}");
     assert_eq!(raw_json(&answer)["status"], 413);
+}
+
+/// A client that writes its whole (oversized) body before reading, as
+/// simple clients do, still gets the 413: the server closes with a linger
+/// instead of resetting the connection under the answer.
+#[test]
+fn a_client_writing_its_whole_oversized_body_first_still_reads_the_413() {
+    use std::io::{Read, Write};
+    let s = server();
+    for round in 0..5 {
+        let body = vec![b'x'; 3 << 20];
+        let head = format!(
+            "POST /api/render HTTP/1.1\r\nHost: 127.0.0.1:{}\r\nContent-Type: application/json\r\n\
+             Content-Length: {}\r\n\r\n",
+            s.addr.port(),
+            body.len()
+        );
+        let mut c = std::net::TcpStream::connect(s.addr).unwrap();
+        c.set_read_timeout(Some(Duration::from_secs(5))).unwrap();
+        c.set_write_timeout(Some(Duration::from_secs(5))).unwrap();
+        c.write_all(head.as_bytes()).unwrap();
+        // The server may stop reading at any time: a failed write is fine,
+        // a lost answer is not.
+        for piece in body.chunks(256 << 10) {
+            if c.write_all(piece).is_err() {
+                break;
+            }
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        let mut got = Vec::new();
+        let _ = c.read_to_end(&mut got);
+        let answer = String::from_utf8_lossy(&got);
+        assert!(
+            answer.starts_with("HTTP/1.1 413"),
+            "round {round}: {answer:.300}"
+        );
+    }
 }
 
 #[test]
