@@ -18,6 +18,23 @@ fn file_stem(s: &str) -> String {
         .collect()
 }
 
+/// The PNG twin of an SVG figure's file name.
+fn png_name(svg_name: &str) -> String {
+    format!("{}.png", svg_name.strip_suffix(".svg").unwrap_or(svg_name))
+}
+
+/// Rasterise SVG figures (name, text) to PNG at 2 pixels per SVG pixel, in
+/// parallel.
+fn figure_pngs(figures: &[(String, String)]) -> Result<Vec<Vec<u8>>> {
+    use rayon::prelude::*;
+    figures
+        .par_iter()
+        .map(|(name, svg)| {
+            scaena::figures::raster::svg_to_png(svg, 2.0).map_err(|e| anyhow!("{name}: {e}"))
+        })
+        .collect()
+}
+
 /// `scaena reproduce`.
 pub fn reproduce(out: &Path, json: bool) -> Result<()> {
     let repro = scaena::report::reproduce::reproduce().map_err(|e| anyhow!("{e}"))?;
@@ -26,8 +43,11 @@ pub fn reproduce(out: &Path, json: bool) -> Result<()> {
         scaena::report::reproduce::RESULTS_FILE,
         repro.results_json.clone(),
     );
-    for (name, svg) in &repro.figures {
+    // Each figure as SVG and, for slides, as PNG rasterised from it.
+    let pngs = figure_pngs(&repro.figures)?;
+    for ((name, svg), png) in repro.figures.iter().zip(pngs) {
         files.add(name.clone(), svg.clone());
+        files.add(png_name(name), png);
     }
     files.add("report.md", repro.report_md);
     files.add("report.html", repro.report_html);
@@ -114,6 +134,21 @@ pub fn render_cmd(
     let (results, pngs, (results_json, figure)) = made?;
     let results_json = results_json.context("results JSON")?;
     let mut files = Outputs::default();
+    // Figures for slides: the scene's figure and each surface's image
+    // enlarged with whole pixels, as PNG (the raw PNGs keep one pixel per
+    // pixel, in the documented pixel order).
+    let mut figures = vec![(format!("{stem}.svg"), figure.clone())];
+    for (sr, png) in r.surfaces.iter().zip(&pngs) {
+        let surface = &scene.surfaces[sr.surface];
+        let title = format!("{} — {}", scene.name, surface.label);
+        figures.push((
+            format!("{}_slide.svg", base_of(surface)),
+            scaena::figures::surface_figure(&scene, sr, png, &title),
+        ));
+    }
+    for ((name, _), png) in figures.iter().zip(figure_pngs(&figures)?) {
+        files.add(png_name(name), png);
+    }
     for (sr, png) in r.surfaces.iter().zip(pngs) {
         files.add(format!("{}.png", base_of(&scene.surfaces[sr.surface])), png);
     }

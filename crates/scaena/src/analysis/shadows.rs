@@ -22,9 +22,10 @@ use serde::Serialize;
 pub struct ShadowRegion {
     pub pixels: usize,
     pub area_m2: f64,
-    /// Centroid in world coordinates, m.
+    /// Centroid in world coordinates, m (every 3-number `_m` field of the
+    /// results is in the world frame).
     pub centroid_m: [f64; 3],
-    /// Bounds in the surface's (u, v) coordinates from its centre, m:
+    /// Bounds in the surface's own (u, v) coordinates from its centre, m:
     /// [u_min, u_max, v_min, v_max] (pixel edges).
     pub bounds_uv_m: [f64; 4],
     /// Whether the region touches the edge of the surface (so it may go on
@@ -413,7 +414,8 @@ fn source_shadows(
         shadow_area_m2: scan.shadow as f64 * area,
         umbra_area_m2: scan.umbra as f64 * area,
         penumbra_area_m2: penumbra_area,
-        shadow_edge_length_m: edge,
+        // + 0.0 turns a -0.0 (an empty sum of signed lengths) into 0.
+        shadow_edge_length_m: edge + 0.0,
         penumbra_width: width,
     }
 }

@@ -2,12 +2,12 @@
 
 use super::profile::{Rect, profile_panel};
 use super::stage::stage_view;
-use super::surface::surface_panel;
+use super::surface::{PanelOptions, surface_panel};
 use super::text::esc;
 use super::verdict::verdict_panel;
 use super::view::{Projection, View, bounds_of};
 use crate::analysis::Analysis;
-use crate::illuminance::Render;
+use crate::illuminance::{Render, SurfaceRender};
 use crate::scene::Scene;
 use std::fmt::Write;
 
@@ -43,7 +43,7 @@ pub fn scene_figure_with_pngs(
     };
     let width = 1280.0;
     let extra = render.surfaces.len().saturating_sub(1);
-    let height = 970.0 + 360.0 * extra as f64;
+    let height = 1010.0 + 360.0 * extra as f64;
     let mut svg = String::new();
     let _ = write!(
         svg,
@@ -56,27 +56,37 @@ pub fn scene_figure_with_pngs(
         esc(&scene.description)
     );
     if let (Some(sr), Some(sa)) = (render.surfaces.first(), analysis.surfaces.first()) {
-        surface_panel(&mut svg, scene, sr, &png_of(0), 60.0, 90.0, 640.0, 320.0);
+        surface_panel(
+            &mut svg,
+            scene,
+            sr,
+            &png_of(0),
+            60.0,
+            90.0,
+            640.0,
+            320.0,
+            PanelOptions::default(),
+        );
         let ((a0, a1), (b0, b1)) = bounds_of(scene, Projection::Plan);
-        let vp = View::fit(800.0, 90.0, 450.0, 330.0, (a0, a1), (b0, b1));
+        let vp = View::fit(800.0, 90.0, 450.0, 330.0, (a0, a1), (b0, b1), true);
         stage_view(
             &mut svg,
             scene,
             &vp,
             Projection::Plan,
-            "Plan (top view)",
+            "Plan, seen from above (audience at the bottom)",
             "x (m)",
-            "z (m) → towards the wall",
+            "z (m) → upstage",
         );
         let ((a0, a1), (b0, b1)) = bounds_of(scene, Projection::Side);
-        let vs = View::fit(800.0, 545.0, 450.0, 300.0, (a0, a1), (b0, b1));
+        let vs = View::fit(800.0, 545.0, 450.0, 300.0, (a0, a1), (b0, b1), false);
         stage_view(
             &mut svg,
             scene,
             &vs,
             Projection::Side,
-            "Side elevation (from stage left)",
-            "z (m) → towards the wall",
+            "Side elevation, seen from stage left",
+            "z (m) → upstage",
             "y (m)",
         );
         profile_panel(
@@ -91,7 +101,7 @@ pub fn scene_figure_with_pngs(
                 h: 140.0,
             },
         );
-        verdict_panel(&mut svg, analysis, sa, 60.0, 752.0, 640.0);
+        verdict_panel(&mut svg, &scene.criteria, analysis, sa, 60.0, 752.0, 640.0);
     }
     for (i, (sr, _sa)) in render
         .surfaces
@@ -100,9 +110,60 @@ pub fn scene_figure_with_pngs(
         .enumerate()
         .skip(1)
     {
-        let y0 = 970.0 + 360.0 * (i - 1) as f64 + 20.0;
-        surface_panel(&mut svg, scene, sr, &png_of(i), 60.0, y0, 640.0, 250.0);
+        let y0 = 1010.0 + 360.0 * (i - 1) as f64 + 20.0;
+        surface_panel(
+            &mut svg,
+            scene,
+            sr,
+            &png_of(i),
+            60.0,
+            y0,
+            640.0,
+            250.0,
+            PanelOptions::default(),
+        );
     }
+    svg.push_str("</svg>");
+    svg
+}
+
+/// One surface's image alone, large enough for a slide: each image pixel
+/// drawn as a block of `k` × `k` SVG pixels (k = 1200 / columns, 1 to 16)
+/// with nearest-neighbour pixels, the shadow edges, metre ticks, a 1 m
+/// scale bar and the legend; seen from the surface's lit side like every
+/// figure. `png` is the surface's display PNG
+/// ([`crate::encode::surface_png`]).
+#[must_use]
+pub fn surface_figure(scene: &Scene, sr: &SurfaceRender, png: &[u8], title: &str) -> String {
+    let surface = &scene.surfaces[sr.surface];
+    let k = (1200 / sr.nx.max(1)).clamp(1, 16) as f64;
+    let iw = sr.nx as f64 * k;
+    let ih = iw * surface.height_m / surface.width_m;
+    let (x0, y0) = (70.0, 80.0);
+    let width = (iw + 2.0 * x0).max(900.0);
+    let height = y0 + ih + 140.0;
+    let mut svg = String::new();
+    let _ = write!(
+        svg,
+        r##"<svg xmlns="http://www.w3.org/2000/svg" width="{width:.0}" height="{height:.0}" viewBox="0 0 {width:.0} {height:.0}" font-family="sans-serif"><rect width="100%" height="100%" fill="#ffffff"/><text x="20" y="30" font-size="20" font-weight="bold">SCAENA — {}</text><text x="20" y="50" font-size="13" fill="#444">{} × {} pixels, each drawn as {k:.0} × {k:.0} (nearest neighbour)</text>"##,
+        esc(title),
+        sr.nx,
+        sr.ny
+    );
+    surface_panel(
+        &mut svg,
+        scene,
+        sr,
+        png,
+        x0,
+        y0,
+        iw,
+        ih,
+        PanelOptions {
+            legend: true,
+            font: 14.0,
+        },
+    );
     svg.push_str("</svg>");
     svg
 }

@@ -3,10 +3,88 @@
 use super::text::fmt_num;
 use crate::scene::Scene;
 
-/// Okabe–Ito palette (colour-blind safe), used for per-source outlines.
+/// Okabe–Ito palette (colour-blind safe), for figures that need colours
+/// that are not the sources'.
 pub const OKABE_ITO: [&str; 8] = [
     "#E69F00", "#56B4E9", "#009E73", "#F0E442", "#0072B2", "#D55E00", "#CC79A7", "#000000",
 ];
+
+/// Relative luminance (Rec. 709) at most of a source's ink: with white
+/// paper (luminance 1) that is a contrast of at least 1.05 / 0.23 ≈ 4.6:1,
+/// enough for lines and text.
+pub const INK_LUMINANCE: f64 = 0.18;
+
+/// Dash patterns of the sources' lines, in the order of the enabled
+/// sources: two sources whose light has the same colour (scenario B's
+/// three warm-white lamps) still differ by their dashes as well as by the
+/// shade of their ink.
+pub const DASHES: [&str; 4] = ["", "9 4", "2 3", "9 3 2 3"];
+
+/// How each source is drawn on a figure: its own colour everywhere (lines,
+/// outlines, rays, rings, legend).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SourceStyle {
+    /// The light's colour, "#rrggbb", normalised to its brightest channel
+    /// (the fill of the source's marker and of its legend swatch).
+    pub light: String,
+    /// The light's colour darkened to read on white ([`INK_LUMINANCE`]),
+    /// "#rrggbb"; a source whose light has the colour of an earlier one is
+    /// darkened further (0.55× the luminance per earlier one).
+    pub ink: String,
+    /// SVG `stroke-dasharray` ("" for a solid line).
+    pub dash: &'static str,
+}
+
+/// The style of every source of the scene, indexed as `scene.sources`.
+#[must_use]
+pub fn source_styles(scene: &Scene) -> Vec<SourceStyle> {
+    let mut seen: Vec<[f64; 2]> = Vec::new();
+    let mut rank = 0usize;
+    scene
+        .sources
+        .iter()
+        .map(|src| {
+            let c = src.colour;
+            let m = c[0].max(c[1]).max(c[2]);
+            let n = if m > 0.0 { c.map(|x| x / m) } else { [1.0; 3] };
+            let sum = (n[0] + n[1] + n[2]).max(1e-12);
+            let chroma = [n[0] / sum, n[1] / sum];
+            let same = seen
+                .iter()
+                .filter(|q| (q[0] - chroma[0]).hypot(q[1] - chroma[1]) < 0.02)
+                .count();
+            seen.push(chroma);
+            let lum = 0.2126 * n[0] + 0.7152 * n[1] + 0.0722 * n[2];
+            let target = INK_LUMINANCE * 0.55f64.powi(same as i32);
+            let k = if lum > target { target / lum } else { 1.0 };
+            let dash = DASHES[rank % DASHES.len()];
+            if src.enabled {
+                rank += 1;
+            }
+            SourceStyle {
+                light: hex(n),
+                ink: hex(n.map(|x| x * k)),
+                dash,
+            }
+        })
+        .collect()
+}
+
+/// Linear RGB in [0, 1] to "#rrggbb" (sRGB encoded).
+fn hex(c: [f64; 3]) -> String {
+    let e = c.map(|x| (crate::colour::srgb_encode(x.clamp(0.0, 1.0)) * 255.0).round() as u8);
+    format!("#{:02x}{:02x}{:02x}", e[0], e[1], e[2])
+}
+
+/// A `stroke-dasharray` attribute for `dash` ("" for a solid line).
+#[must_use]
+pub(super) fn dash_attr(dash: &str) -> String {
+    if dash.is_empty() {
+        String::new()
+    } else {
+        format!(r#" stroke-dasharray="{dash}""#)
+    }
+}
 
 /// Display colour of a source's light, "#rrggbb" (normalised to its
 /// brightest channel).

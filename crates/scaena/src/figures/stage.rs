@@ -1,9 +1,9 @@
 //! The plan and the side elevation: surfaces, people, sources and the rays
 //! from each source past each person to the first surface.
 
-use super::palette::{OKABE_ITO, source_swatch};
+use super::palette::source_styles;
 use super::text::{esc, fmt_num};
-use super::view::{Projection, View, axis_ticks};
+use super::view::{Projection, View, axis_ticks, side_marks};
 use crate::scene::{Scene, Shape, Surface};
 use glam::DVec3;
 use std::fmt::Write;
@@ -156,6 +156,19 @@ pub(super) fn stage_view(
         esc(title)
     );
     axis_ticks(svg, v, a_label, b_label, 1.0);
+    match pr {
+        Projection::Plan => side_marks(svg, v, "← stage right (+x)", "stage left (−x) →"),
+        Projection::Side => side_marks(svg, v, "← audience", "upstage →"),
+    }
+    if matches!(pr, Projection::Plan) {
+        let _ = write!(
+            svg,
+            r##"<text class="audience" x="{:.1}" y="{:.1}" font-size="12" font-weight="bold" fill="#5a4a2a" text-anchor="middle">audience ↓</text>"##,
+            v.x0 + v.w / 2.0,
+            v.y0 + v.h + 43.0
+        );
+    }
+    let styles = source_styles(scene);
     let clip = match pr {
         Projection::Plan => "clipPlan",
         Projection::Side => "clipSide",
@@ -180,8 +193,8 @@ pub(super) fn stage_view(
     }
     // Rays from each source past each occluder to the first surface's plane.
     let target = scene.surfaces.first();
-    for (k, (_, src)) in scene.enabled_sources().enumerate() {
-        let col = OKABE_ITO[k % OKABE_ITO.len()];
+    for (i, src) in scene.enabled_sources() {
+        let col = &styles[i].ink;
         for o in &scene.occluders {
             let samples: Vec<DVec3> = o
                 .shapes
@@ -227,8 +240,9 @@ pub(super) fn stage_view(
         }
     }
     let mut placed: Vec<(f64, f64)> = Vec::new();
-    for (k, (_, src)) in scene.enabled_sources().enumerate() {
-        let col = OKABE_ITO[k % OKABE_ITO.len()];
+    for (i, src) in scene.enabled_sources() {
+        let col = &styles[i].ink;
+        let fill = &styles[i].light;
         let (a, b) = pr.map(src.position_m);
         let inside = a >= v.a.0 && a <= v.a.1 && b >= v.b.0 && b <= v.b.1;
         let (x, y) = (v.x(a.clamp(v.a.0, v.a.1)), v.y(b.clamp(v.b.0, v.b.1)));
@@ -237,16 +251,14 @@ pub(super) fn stage_view(
         if inside {
             let _ = write!(
                 svg,
-                r#"<circle cx="{x:.1}" cy="{y:.1}" r="{r:.1}" fill="{}" stroke="{col}" stroke-width="3"/>"#,
-                source_swatch(src.colour)
+                r#"<circle class="source" data-source="{i}" cx="{x:.1}" cy="{y:.1}" r="{r:.1}" fill="{fill}" stroke="{col}" stroke-width="3"/>"#
             );
         } else {
             let _ = write!(
                 svg,
-                r#"<rect x="{:.1}" y="{:.1}" width="14" height="14" fill="{}" stroke="{col}" stroke-width="3" transform="rotate(45 {x:.1} {y:.1})"/>"#,
+                r#"<rect class="source" data-source="{i}" x="{:.1}" y="{:.1}" width="14" height="14" fill="{fill}" stroke="{col}" stroke-width="3" transform="rotate(45 {x:.1} {y:.1})"/>"#,
                 x - 7.0,
-                y - 7.0,
-                source_swatch(src.colour)
+                y - 7.0
             );
             label = format!("{label} (off view at {}, {})", fmt_num(a), fmt_num(b));
         }
@@ -271,7 +283,7 @@ pub(super) fn stage_view(
         };
         let _ = write!(
             svg,
-            r##"<text x="{lx:.1}" y="{ly:.1}" font-size="12" text-anchor="{anchor}" fill="#111" stroke="#fff" stroke-width="3" paint-order="stroke">{}</text>"##,
+            r##"<text x="{lx:.1}" y="{ly:.1}" font-size="12" font-weight="bold" text-anchor="{anchor}" fill="{col}" stroke="#fff" stroke-width="3" paint-order="stroke">{}</text>"##,
             esc(&label)
         );
     }

@@ -1,34 +1,129 @@
 //! The image of one receiving surface: the tonemapped light with each
 //! source's shadow outline, the display's saturated zones, metre ticks, a
 //! scale bar and the legend of the sources.
+//!
+//! A surface is drawn as seen from its lit side (the side its normal points
+//! to): up on the page is the surface's v axis, right on the page is
+//! v × n. For the note's wall (n = −z) that is the audience's view, +x (stage
+//! right) to the left: the raw PNG (column 0 = smallest u) is mirrored
+//! where u points to the page's left. [`Facing`] works this out;
+//! `tests::viewpoint` in `figures/mod.rs` checks it on every figure.
 
-use super::palette::{OKABE_ITO, source_legend, source_swatch};
+use super::palette::{SourceStyle, dash_attr, source_legend, source_styles};
 use super::text::{esc, tick};
 use crate::illuminance::SurfaceRender;
-use crate::scene::Scene;
+use crate::scene::{Scene, Surface};
 use glam::DVec3;
 use std::fmt::Write;
 
+/// How a surface lies on the page when drawn from its lit side.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct Facing {
+    /// The surface's u axis points to the page's left (the image is
+    /// mirrored: column 0 is drawn at the right).
+    pub(super) mirrored: bool,
+}
+
+impl Facing {
+    pub(super) fn of(surface: &Surface) -> Facing {
+        let right = surface.v.cross(surface.normal);
+        Facing {
+            mirrored: surface.u.dot(right) < 0.0,
+        }
+    }
+
+    /// Page x of the surface coordinate `a` (m from the centre along u) in
+    /// an image `iw` wide at `x0`, `s` page pixels per metre.
+    pub(super) fn page_x(self, a: f64, x0: f64, iw: f64, s: f64) -> f64 {
+        if self.mirrored {
+            x0 + iw / 2.0 - a * s
+        } else {
+            x0 + iw / 2.0 + a * s
+        }
+    }
+}
+
+/// Where a surface is seen from, in words ("seen from the audience").
+pub(super) fn seen_from(surface: &Surface) -> &'static str {
+    let n = surface.normal;
+    match crate::scene::world_axis(n) {
+        Some((2, s)) if s < 0.0 => "seen from the audience",
+        Some((2, _)) => "seen from upstage",
+        Some((1, s)) if s > 0.0 => "seen from above",
+        Some((1, _)) => "seen from below",
+        Some((0, s)) if s > 0.0 => "seen from stage right",
+        Some((0, _)) => "seen from stage left",
+        _ => "seen from its lit side",
+    }
+}
+
+/// The words for the page's left and right ends of a surface's image:
+/// which side of the stage (or which end of it) lies there.
+pub(super) fn page_sides(surface: &Surface) -> (&'static str, &'static str) {
+    let right = surface.v.cross(surface.normal);
+    match crate::scene::world_axis(right) {
+        Some((0, s)) if s < 0.0 => ("← stage right (+x)", "stage left (−x) →"),
+        Some((0, _)) => ("← stage left (−x)", "stage right (+x) →"),
+        Some((2, s)) if s > 0.0 => ("← downstage", "upstage →"),
+        Some((2, _)) => ("← upstage", "downstage →"),
+        _ => ("", ""),
+    }
+}
+
 /// SVG path data of contour segments given in pixel coordinates, for an
-/// image drawn at (x0, y0) with `px` × `py` SVG pixels per image pixel.
-pub(super) fn segments_path(segs: &[[f64; 4]], x0: f64, y0: f64, px: f64, py: f64) -> String {
+/// image drawn at (x0, y0), `iw` wide, with `px` × `py` SVG pixels per
+/// image pixel; mirrored left to right when `mirrored`.
+pub(super) fn segments_path(
+    segs: &[[f64; 4]],
+    (x0, y0, iw): (f64, f64, f64),
+    px: f64,
+    py: f64,
+    mirrored: bool,
+) -> String {
+    let xs = |c: f64| {
+        if mirrored {
+            x0 + iw - (c + 0.5) * px
+        } else {
+            x0 + (c + 0.5) * px
+        }
+    };
     let mut d = String::new();
     for [a, b, c, e] in segs {
         let _ = write!(
             d,
             "M{:.1} {:.1}L{:.1} {:.1}",
-            x0 + (a + 0.5) * px,
+            xs(*a),
             y0 + (b + 0.5) * py,
-            x0 + (c + 0.5) * px,
+            xs(*c),
             y0 + (e + 0.5) * py
         );
     }
     d
 }
 
+/// What a surface panel shows besides the image.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct PanelOptions {
+    /// The legend of the sources below the image.
+    pub(super) legend: bool,
+    /// Font size of the ticks and labels, SVG pixels.
+    pub(super) font: f64,
+}
+
+impl Default for PanelOptions {
+    fn default() -> Self {
+        PanelOptions {
+            legend: true,
+            font: 11.0,
+        }
+    }
+}
+
 /// The wall image with per-source shadow outlines (v = 0.5) and a metre
-/// grid. Returns the SVG fragment. `png` is the surface's display PNG
-/// ([`crate::encode::surface_png`]), embedded as it is.
+/// grid, drawn from the surface's lit side. Returns the SVG fragment.
+/// `png` is the surface's display PNG ([`crate::encode::surface_png`]),
+/// embedded as it is (mirrored by a transform where [`Facing`] says so).
+/// Returns the height used below `y0 + image height` (ticks and legend).
 #[allow(clippy::too_many_arguments)]
 pub(super) fn surface_panel(
     svg: &mut String,
@@ -39,19 +134,31 @@ pub(super) fn surface_panel(
     y0: f64,
     w: f64,
     h: f64,
+    opts: PanelOptions,
 ) {
     let surface = &scene.surfaces[sr.surface];
+    let styles = source_styles(scene);
+    let facing = Facing::of(surface);
+    let f = opts.font;
     let s = (w / surface.width_m).min(h / surface.height_m);
     let (iw, ih) = (surface.width_m * s, surface.height_m * s);
     let _ = write!(
         svg,
-        r##"<text x="{x0:.1}" y="{:.1}" font-size="14" font-weight="bold" fill="#222">Light on "{}" (Reinhard tonemapped; outlines: shadow edge v = 0.5 per source)</text>"##,
+        r##"<text x="{x0:.1}" y="{:.1}" font-size="{:.1}" font-weight="bold" fill="#222">Light on "{}", {} (Reinhard tonemapped; lines: each source's shadow edge, v = 0.5)</text>"##,
         y0 - 8.0,
-        esc(&surface.label)
+        f + 3.0,
+        esc(&surface.label),
+        seen_from(surface)
     );
+    let flip = if facing.mirrored {
+        format!(r#" transform="matrix(-1 0 0 1 {:.1} 0)""#, 2.0 * x0 + iw)
+    } else {
+        String::new()
+    };
     let _ = write!(
         svg,
-        r#"<image x="{x0:.1}" y="{y0:.1}" width="{iw:.1}" height="{ih:.1}" preserveAspectRatio="none" style="image-rendering:pixelated" href="data:image/png;base64,"#
+        r#"<image class="surface-image" data-mirrored="{}" x="{x0:.1}" y="{y0:.1}" width="{iw:.1}" height="{ih:.1}" preserveAspectRatio="none" image-rendering="optimizeSpeed" style="image-rendering:pixelated"{flip} href="data:image/png;base64,"#,
+        facing.mirrored
     );
     crate::encode::base64_into(png, svg);
     svg.push_str(r#""/>"#);
@@ -60,8 +167,9 @@ pub(super) fn surface_panel(
         r##"<rect x="{x0:.1}" y="{y0:.1}" width="{iw:.1}" height="{ih:.1}" fill="none" stroke="#333"/>"##
     );
     let (px, py) = (iw / sr.nx as f64, ih / sr.ny as f64);
-    for (k, l) in sr.layers.iter().enumerate() {
-        let col = OKABE_ITO[k % OKABE_ITO.len()];
+    let mut drawn: Vec<usize> = Vec::new();
+    for l in &sr.layers {
+        let st = &styles[l.source];
         let th = l.lit_threshold(scene.criteria.lit_fraction);
         let lit = |i: usize| l.lights(i, th);
         let segs = crate::analysis::contour::contour_segments(
@@ -74,10 +182,15 @@ pub(super) fn surface_panel(
         if segs.is_empty() {
             continue;
         }
-        let d = segments_path(&segs, x0, y0, px, py);
+        drawn.push(l.source);
+        let d = segments_path(&segs, (x0, y0, iw), px, py, facing.mirrored);
+        // A white casing under each line keeps it readable on any light.
         let _ = write!(
             svg,
-            r#"<path d="{d}" fill="none" stroke="{col}" stroke-width="2.5"/>"#
+            r##"<path d="{d}" fill="none" stroke="#fff" stroke-opacity="0.8" stroke-width="4.5"/><path class="outline" data-source="{}" d="{d}" fill="none" stroke="{}" stroke-width="2.5"{}/>"##,
+            l.source,
+            st.ink,
+            dash_attr(st.dash)
         );
     }
     // Where the display saturates (some channel ≥ 0.98 after tonemapping),
@@ -95,10 +208,10 @@ pub(super) fn surface_panel(
         .collect();
     let segs = crate::analysis::contour::contour_segments(&sat, sr.nx, sr.ny, 0.98, &|_| true);
     if !segs.is_empty() {
-        let d = segments_path(&segs, x0, y0, px, py);
+        let d = segments_path(&segs, (x0, y0, iw), px, py, facing.mirrored);
         let _ = write!(
             svg,
-            r##"<path d="{d}" fill="none" stroke="#d00" stroke-width="1.5" stroke-dasharray="3 2"/><text x="{:.1}" y="{:.1}" font-size="11" fill="#d00" text-anchor="end">red dashes: display saturated</text>"##,
+            r##"<path d="{d}" fill="none" stroke="#d00" stroke-width="1.5" stroke-dasharray="3 2"/><text x="{:.1}" y="{:.1}" font-size="{f:.1}" fill="#d00" text-anchor="end">red dashes: display saturated</text>"##,
             x0 + iw - 4.0,
             y0 + 14.0
         );
@@ -111,13 +224,14 @@ pub(super) fn surface_panel(
     let mut t = ((u_off - u_sign * hw).min(u_off + u_sign * hw)).ceil();
     while t <= (u_off - u_sign * hw).max(u_off + u_sign * hw) + 1e-9 {
         let a = (t - u_off) * u_sign;
-        let x = x0 + (a + hw) * s;
+        let x = facing.page_x(a, x0, iw, s);
         let _ = write!(
             svg,
-            r##"<line x1="{x:.1}" y1="{:.1}" x2="{x:.1}" y2="{:.1}" stroke="#333"/><text x="{x:.1}" y="{:.1}" font-size="11" text-anchor="middle">{}</text>"##,
+            r##"<line x1="{x:.1}" y1="{:.1}" x2="{x:.1}" y2="{:.1}" stroke="#333"/><text class="tick-u" data-m="{}" x="{x:.1}" y="{:.1}" font-size="{f:.1}" text-anchor="middle">{}</text>"##,
             y0 + ih,
             y0 + ih + 5.0,
-            y0 + ih + 17.0,
+            tick(t),
+            y0 + ih + 6.0 + f,
             tick(t)
         );
         t += 1.0;
@@ -128,7 +242,7 @@ pub(super) fn surface_panel(
         let y = y0 + (hh - b) * s;
         let _ = write!(
             svg,
-            r##"<line x1="{:.1}" y1="{y:.1}" x2="{x0:.1}" y2="{y:.1}" stroke="#333"/><text x="{:.1}" y="{:.1}" font-size="11" text-anchor="end">{}</text>"##,
+            r##"<line x1="{:.1}" y1="{y:.1}" x2="{x0:.1}" y2="{y:.1}" stroke="#333"/><text x="{:.1}" y="{:.1}" font-size="{f:.1}" text-anchor="end">{}</text>"##,
             x0 - 5.0,
             x0 - 7.0,
             y + 4.0,
@@ -136,54 +250,91 @@ pub(super) fn surface_panel(
         );
         t += 1.0;
     }
+    let row = y0 + ih + 8.0 + 2.3 * f;
     let _ = write!(
         svg,
-        r##"<text x="{:.1}" y="{:.1}" font-size="12" text-anchor="middle">{u_name} (m)</text>"##,
+        r##"<text x="{:.1}" y="{row:.1}" font-size="{:.1}" text-anchor="middle">{u_name} (m)</text>"##,
         x0 + iw / 2.0,
-        y0 + ih + 31.0
+        f + 1.0
+    );
+    let (left, right) = page_sides(surface);
+    let _ = write!(
+        svg,
+        r##"<text class="side-left" x="{x0:.1}" y="{row:.1}" font-size="{:.1}" font-weight="bold" fill="#5a4a2a">{}</text><text class="side-right" x="{:.1}" y="{row:.1}" font-size="{:.1}" font-weight="bold" fill="#5a4a2a" text-anchor="end">{}</text>"##,
+        f + 1.0,
+        esc(left),
+        x0 + iw,
+        f + 1.0,
+        esc(right)
     );
     let _ = write!(
         svg,
-        r##"<text x="{:.1}" y="{:.1}" font-size="12" text-anchor="middle" transform="rotate(-90 {:.1} {:.1})">{v_name} (m)</text>"##,
-        x0 - 26.0,
+        r##"<text x="{:.1}" y="{:.1}" font-size="{:.1}" text-anchor="middle" transform="rotate(-90 {:.1} {:.1})">{v_name} (m)</text>"##,
+        x0 - 2.4 * f,
         y0 + ih / 2.0,
-        x0 - 26.0,
+        f + 1.0,
+        x0 - 2.4 * f,
         y0 + ih / 2.0
     );
     // Scale bar: 1 m.
     let _ = write!(
         svg,
-        r##"<g><rect x="{:.1}" y="{:.1}" width="{:.1}" height="6" fill="#fff" stroke="#000"/><text x="{:.1}" y="{:.1}" font-size="11" fill="#fff" stroke="#000" stroke-width="2.5" paint-order="stroke">1 m</text></g>"##,
+        r##"<g class="scale-bar"><rect x="{:.1}" y="{:.1}" width="{:.1}" height="6" fill="#fff" stroke="#000"/><text x="{:.1}" y="{:.1}" font-size="{f:.1}" fill="#fff" stroke="#000" stroke-width="2.5" paint-order="stroke">1 m</text></g>"##,
         x0 + 10.0,
         y0 + 10.0,
         s,
         x0 + 14.0 + s,
         y0 + 17.0
     );
-    // Legend.
-    let mut ly = y0 + ih + 48.0;
+    if opts.legend {
+        legend(svg, scene, sr, &styles, &drawn, x0, row + 20.0, iw);
+    }
+}
+
+/// The legend: one entry per source lighting the surface, its line as
+/// drawn and its light's colour.
+#[allow(clippy::too_many_arguments)]
+fn legend(
+    svg: &mut String,
+    scene: &Scene,
+    sr: &SurfaceRender,
+    styles: &[SourceStyle],
+    drawn: &[usize],
+    x0: f64,
+    y0: f64,
+    iw: f64,
+) {
+    let mut ly = y0;
     let mut lx = x0;
-    for (k, l) in sr.layers.iter().enumerate() {
+    for l in &sr.layers {
         let src = &scene.sources[l.source];
-        let col = OKABE_ITO[k % OKABE_ITO.len()];
-        let text = source_legend(scene, src);
-        if lx + 8.0 * text.len() as f64 > x0 + iw + 60.0 {
+        let st = &styles[l.source];
+        let mut text = source_legend(scene, src);
+        if !drawn.contains(&l.source) {
+            text.push_str(" — no shadow edge here");
+        }
+        let width = 44.0 + 6.6 * text.chars().count() as f64;
+        if lx > x0 && lx + width > x0 + iw + 60.0 {
             lx = x0;
             ly += 16.0;
         }
         let _ = write!(
             svg,
-            r##"<line x1="{lx:.1}" y1="{:.1}" x2="{:.1}" y2="{:.1}" stroke="{col}" stroke-width="3"/><rect x="{:.1}" y="{:.1}" width="10" height="10" fill="{}" stroke="#333"/><text x="{:.1}" y="{ly:.1}" font-size="12">{}</text>"##,
+            r##"<line class="legend" data-source="{}" x1="{lx:.1}" y1="{:.1}" x2="{:.1}" y2="{:.1}" stroke="{}" stroke-width="3"{}/><rect x="{:.1}" y="{:.1}" width="10" height="10" fill="{}" stroke="#333"/><text x="{:.1}" y="{ly:.1}" font-size="12" fill="{}">{}</text>"##,
+            l.source,
             ly - 4.0,
             lx + 18.0,
             ly - 4.0,
+            st.ink,
+            dash_attr(st.dash),
             lx + 22.0,
             ly - 13.0,
-            source_swatch(src.colour),
+            st.light,
             lx + 36.0,
+            st.ink,
             esc(&text)
         );
-        lx += 44.0 + 6.6 * text.len() as f64;
+        lx += width;
     }
 }
 

@@ -7,6 +7,7 @@ use std::fmt::Write;
 
 pub(super) fn verdict_panel(
     svg: &mut String,
+    criteria: &crate::analysis::Criteria,
     analysis: &Analysis,
     sa: &SurfaceAnalysis,
     x0: f64,
@@ -19,32 +20,39 @@ pub(super) fn verdict_panel(
         y0 - 8.0
     );
     let mut y = y0 + 10.0;
-    for (name, v) in [
-        ("physical (default)", &analysis.verdict.physical),
+    for (name, note, v) in [
+        ("physical (default)", false, &analysis.verdict.physical),
         (
             "note-v0.1 (the note's rules as written)",
+            true,
             &analysis.verdict.note_v0_1,
         ),
     ] {
         let refuted = v.m1 == "refuted";
         let fill = if refuted { "#fde0d0" } else { "#d9f0d3" };
-        let paths = if v.paths.is_empty() {
-            "no falsification path holds".to_string()
-        } else {
-            format!("by: {}", v.paths.join(", ").replace('_', " "))
-        };
+        let mut fired = crate::report::rules_fired(criteria, note, v);
+        if fired.is_empty() {
+            fired.push("no rule fired".to_string());
+        }
+        let bh = 26.0 + 15.0 * fired.len() as f64;
         let _ = write!(
             svg,
-            r##"<rect x="{x0:.1}" y="{y:.1}" width="{w:.1}" height="44" rx="6" fill="{fill}" stroke="#888"/><text x="{:.1}" y="{:.1}" font-size="13" font-weight="bold">{}: M1 {}</text><text x="{:.1}" y="{:.1}" font-size="12">{}</text>"##,
+            r##"<rect x="{x0:.1}" y="{y:.1}" width="{w:.1}" height="{bh:.1}" rx="6" fill="{fill}" stroke="#888"/><text x="{:.1}" y="{:.1}" font-size="13" font-weight="bold">{}: M1 {}</text>"##,
             x0 + 8.0,
             y + 18.0,
             esc(name),
             v.m1.to_uppercase(),
-            x0 + 8.0,
-            y + 35.0,
-            esc(&paths)
         );
-        y += 54.0;
+        for (k, f) in fired.iter().enumerate() {
+            let _ = write!(
+                svg,
+                r##"<text class="rule" x="{:.1}" y="{:.1}" font-size="11.5">{}</text>"##,
+                x0 + 8.0,
+                y + 34.0 + 15.0 * k as f64,
+                esc(f)
+            );
+        }
+        y += bh + 8.0;
     }
     let sh = &sa.shadows;
     let fmt = |x: Option<f64>| x.map_or("unbounded".to_string(), fmt_num);

@@ -16,10 +16,21 @@ pub(super) struct View {
     /// World range shown: (a_min, a_max) horizontally, (b_min, b_max) vertically.
     pub(super) a: (f64, f64),
     pub(super) b: (f64, f64),
+    /// The horizontal world coordinate grows to the left (the plan, seen
+    /// from above with the audience at the bottom, has +x to the left).
+    pub(super) flip: bool,
 }
 
 impl View {
-    pub(super) fn fit(x0: f64, y0: f64, w: f64, h: f64, a: (f64, f64), b: (f64, f64)) -> View {
+    pub(super) fn fit(
+        x0: f64,
+        y0: f64,
+        w: f64,
+        h: f64,
+        a: (f64, f64),
+        b: (f64, f64),
+        flip: bool,
+    ) -> View {
         // Equal scale on both axes, centred.
         let s = (w / (a.1 - a.0)).min(h / (b.1 - b.0));
         let (ca, cb) = ((a.0 + a.1) / 2.0, (b.0 + b.1) / 2.0);
@@ -31,13 +42,18 @@ impl View {
             h,
             a: (ca - ha, ca + ha),
             b: (cb - hb, cb + hb),
+            flip,
         }
     }
     pub(super) fn scale(&self) -> f64 {
         self.w / (self.a.1 - self.a.0)
     }
     pub(super) fn x(&self, a: f64) -> f64 {
-        self.x0 + (a - self.a.0) * self.scale()
+        if self.flip {
+            self.x0 + self.w - (a - self.a.0) * self.scale()
+        } else {
+            self.x0 + (a - self.a.0) * self.scale()
+        }
     }
     pub(super) fn y(&self, b: f64) -> f64 {
         self.y0 + self.h - (b - self.b.0) * self.scale()
@@ -55,9 +71,10 @@ pub(super) fn axis_ticks(svg: &mut String, v: &View, a_label: &str, b_label: &st
         let x = v.x(t);
         let _ = write!(
             svg,
-            r##"<line x1="{x:.1}" y1="{:.1}" x2="{x:.1}" y2="{:.1}" stroke="#e4e4e0"/><text x="{x:.1}" y="{:.1}" font-size="11" text-anchor="middle" fill="#444">{}</text>"##,
+            r##"<line x1="{x:.1}" y1="{:.1}" x2="{x:.1}" y2="{:.1}" stroke="#e4e4e0"/><text class="tick-a" data-m="{}" x="{x:.1}" y="{:.1}" font-size="11" text-anchor="middle" fill="#444">{}</text>"##,
             v.y0,
             v.y0 + v.h,
+            tick(t),
             v.y0 + v.h + 13.0,
             tick(t)
         );
@@ -95,10 +112,25 @@ pub(super) fn axis_ticks(svg: &mut String, v: &View, a_label: &str, b_label: &st
     );
 }
 
+/// Words at the two ends of a view's horizontal axis (and below it): where
+/// the audience and the two sides of the stage are.
+pub(super) fn side_marks(svg: &mut String, v: &View, left: &str, right: &str) {
+    let y = v.y0 + v.h + 28.0;
+    let _ = write!(
+        svg,
+        r##"<text class="side-left" x="{:.1}" y="{y:.1}" font-size="12" font-weight="bold" fill="#5a4a2a">{}</text><text class="side-right" x="{:.1}" y="{y:.1}" font-size="12" font-weight="bold" fill="#5a4a2a" text-anchor="end">{}</text>"##,
+        v.x0,
+        esc(left),
+        v.x0 + v.w,
+        esc(right)
+    );
+}
+
 /// Which two world coordinates a view shows.
 #[derive(Clone, Copy)]
 pub(super) enum Projection {
-    /// Plan: x to the right, z up the page (towards the wall).
+    /// Plan, seen from above with the audience at the bottom: z up the page
+    /// (towards the wall), x to the left (its view is flipped).
     Plan,
     /// Side elevation: z to the right (towards the wall), y up.
     Side,

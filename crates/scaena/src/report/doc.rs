@@ -14,6 +14,12 @@ pub enum Block {
         head: Vec<String>,
         rows: Vec<Vec<String>>,
     },
+    /// A part folded away under a one-line summary (`<details>` in HTML and
+    /// in Markdown, which GitHub and most viewers unfold on a click).
+    Details {
+        summary: String,
+        blocks: Vec<Block>,
+    },
     /// An SVG figure: file name (for Markdown) and the SVG text (inlined in HTML).
     Figure {
         file: String,
@@ -26,6 +32,11 @@ pub enum Block {
 #[must_use]
 pub fn to_markdown(blocks: &[Block]) -> String {
     let mut s = String::new();
+    markdown_into(&mut s, blocks);
+    s
+}
+
+fn markdown_into(s: &mut String, blocks: &[Block]) {
     for b in blocks {
         match b {
             Block::Heading(l, t) => {
@@ -61,12 +72,23 @@ pub fn to_markdown(blocks: &[Block]) -> String {
                 }
                 s.push('\n');
             }
+            Block::Details { summary, blocks } => {
+                let _ = writeln!(s, "<details><summary>{}</summary>\n", esc(summary));
+                markdown_into(s, blocks);
+                s.push_str("</details>\n\n");
+            }
             Block::Figure { file, caption, .. } => {
                 let _ = writeln!(s, "![{caption}]({file})\n\n*{caption}*\n");
             }
         }
     }
-    s
+}
+
+/// Whether a table cell shows a value that differs from the note's
+/// ("note 3 → SCAENA 2").
+#[must_use]
+pub fn is_diff_cell(c: &str) -> bool {
+    c.starts_with("note ") && c.contains(" → SCAENA ")
 }
 
 /// Inline Markdown (`code`, **bold**) to HTML, after escaping.
@@ -106,10 +128,16 @@ pub fn to_html(title: &str, blocks: &[Block]) -> String {
         "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><meta name=\"viewport\" content=\"width=device-width, initial-scale=1\"><title>{}</title><style>\
 body{{font-family:system-ui,sans-serif;max-width:1300px;margin:2em auto;padding:0 1em;line-height:1.45;color:#222}}\
 table{{border-collapse:collapse;margin:1em 0}}td,th{{border:1px solid #bbb;padding:4px 8px;vertical-align:top}}th{{background:#eef}}\
-tr.diff td{{background:#fff4e0}}code{{background:#f3f3f3;padding:0 3px}}figure{{margin:1.5em 0}}figure svg{{max-width:100%;height:auto;border:1px solid #ddd}}\
+td.diff{{background:#ffe9c7;font-weight:600}}details{{margin:.5em 0 1em}}summary{{cursor:pointer;color:#244}}code{{background:#f3f3f3;padding:0 3px}}figure{{margin:1.5em 0}}figure svg{{max-width:100%;height:auto;border:1px solid #ddd}}\
 figcaption{{font-style:italic;color:#555}}</style></head><body>\n",
         esc(title)
     );
+    html_into(&mut s, blocks);
+    s.push_str("</body></html>\n");
+    s
+}
+
+fn html_into(s: &mut String, blocks: &[Block]) {
     for b in blocks {
         match b {
             Block::Heading(l, t) => {
@@ -132,14 +160,23 @@ figcaption{{font-style:italic;color:#555}}</style></head><body>\n",
                 }
                 s.push_str("</tr>");
                 for r in rows {
-                    let diff = r.iter().any(|c| c.contains('≠'));
-                    let _ = write!(s, "<tr{}>", if diff { " class=\"diff\"" } else { "" });
+                    s.push_str("<tr>");
                     for c in r {
-                        let _ = write!(s, "<td>{}</td>", inline(c));
+                        let class = if is_diff_cell(c) {
+                            " class=\"diff\""
+                        } else {
+                            ""
+                        };
+                        let _ = write!(s, "<td{class}>{}</td>", inline(c));
                     }
                     s.push_str("</tr>");
                 }
                 s.push_str("</table>\n");
+            }
+            Block::Details { summary, blocks } => {
+                let _ = writeln!(s, "<details><summary>{}</summary>", inline(summary));
+                html_into(s, blocks);
+                s.push_str("</details>\n");
             }
             Block::Figure { caption, svg, .. } => {
                 let _ = writeln!(
@@ -150,6 +187,4 @@ figcaption{{font-style:italic;color:#555}}</style></head><body>\n",
             }
         }
     }
-    s.push_str("</body></html>\n");
-    s
 }

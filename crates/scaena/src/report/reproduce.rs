@@ -79,6 +79,9 @@ pub struct ScaenaRow {
     pub colour_mixing: bool,
     pub m1: String,
     pub paths: Vec<String>,
+    /// The rule behind each path, in words ("the note's rule 'shadow
+    /// count ≥ 1' fired ...").
+    pub rules: Vec<String>,
 }
 
 /// One cell of the comparison.
@@ -95,6 +98,9 @@ pub struct Difference {
     /// Whether the note's own rules, applied as written (note-v0.1),
     /// differ from the note's table.
     pub note_rules_differ: bool,
+    /// The reason in one short sentence (the table's "why" cell).
+    pub why_short: String,
+    /// The whole derivation (folded below the table in the report).
     pub why: String,
 }
 
@@ -134,8 +140,9 @@ fn yes(b: bool) -> &'static str {
     if b { "yes" } else { "no" }
 }
 
-fn row_of(scene: &Scene, v: &crate::analysis::verdict::Verdict) -> ScaenaRow {
+fn row_of(scene: &Scene, v: &crate::analysis::verdict::Verdict, note: bool) -> ScaenaRow {
     ScaenaRow {
+        rules: super::rules_fired(&scene.criteria, note, v),
         sources: scene.enabled_sources().count(),
         shadow_count: v.shadow_count,
         penumbra: v.penumbra,
@@ -146,11 +153,16 @@ fn row_of(scene: &Scene, v: &crate::analysis::verdict::Verdict) -> ScaenaRow {
 }
 
 fn m1_text(r: &ScaenaRow) -> String {
-    if r.paths.is_empty() {
-        r.m1.clone()
+    if r.rules.is_empty() {
+        format!("{}: no rule fired", r.m1)
     } else {
-        format!("{} ({})", r.m1, r.paths.join(" + ").replace('_', " "))
+        format!("{}: {}", r.m1, r.rules.join("; "))
     }
+}
+
+/// A cell that differs from the note: "note 3 → SCAENA 2".
+fn arrow(note: &str, scaena: &str) -> String {
+    format!("note {note} → SCAENA {scaena}")
 }
 
 fn fmt_opt(x: Option<f64>) -> String {
@@ -344,7 +356,13 @@ fn compare(
 ) -> Vec<Difference> {
     let mut d = Vec::new();
     let sc = note.scenario.to_string();
-    let mut push = |q: &str, n: String, p: String, v: String, differs: bool, why: String| {
+    let mut push = |q: &str,
+                    n: String,
+                    p: String,
+                    v: String,
+                    differs: bool,
+                    why_short: String,
+                    why: String| {
         let note_rules_differ = match q {
             "contrast" => false,
             "M1" => !v.starts_with(n.split(' ').next().unwrap_or("")),
@@ -359,6 +377,7 @@ fn compare(
             note_v0_1: v,
             differs,
             note_rules_differ,
+            why_short,
             why,
         });
     };
@@ -369,6 +388,7 @@ fn compare(
         nv.sources.to_string(),
         note.sources != phys.sources,
         "The same sources as the note's §4 table.".into(),
+        "The sources are those of the note's §4 table.".into(),
     );
     let mut why = shadow_reasons(scene, sa).join(" ");
     if note.shadows.contains("overlap") && phys.shadow_count == 0 {
@@ -378,20 +398,48 @@ fn compare(
         " (note-v0.1 counts connected regions of ≥ {} pixels of the union of all shadows.)",
         scene.criteria.note_min_region_pixels
     ));
+    let short = if sa.shadows.sources_casting_shadows.is_empty() {
+        "No shadow region reaches the window.".to_string()
+    } else {
+        format!(
+            "{} region(s), cast by {}.",
+            phys.shadow_count,
+            sa.shadows.sources_casting_shadows.join(", ")
+        )
+    };
     push(
         "shadows",
         note.shadows.into(),
         phys.shadow_count.to_string(),
         nv.shadow_count.to_string(),
         note.shadow_count != phys.shadow_count,
+        short,
         why,
     );
+    let widths: Vec<String> = sa
+        .sources
+        .iter()
+        .filter_map(|s| {
+            s.penumbra_width.as_ref().map(|p| {
+                format!(
+                    "{} {:.2} m wide (similar triangles {:.2}–{:.2} m)",
+                    s.label, p.measured_mean_m, p.predicted_band_m[0], p.predicted_band_m[1]
+                )
+            })
+        })
+        .collect();
+    let short = if widths.is_empty() {
+        "No extended source casts a shadow region here.".to_string()
+    } else {
+        format!("Penumbra: {}.", widths.join("; "))
+    };
     push(
         "penumbra",
         yes(note.penumbra).into(),
         yes(phys.penumbra).into(),
         yes(nv.penumbra).into(),
         note.penumbra != phys.penumbra,
+        short,
         penumbra_reason(sa, scene),
     );
     push(
@@ -400,6 +448,16 @@ fn compare(
         yes(phys.colour_mixing).into(),
         yes(nv.colour_mixing).into(),
         note.colour_mixing != phys.colour_mixing,
+        if sa.colour_mixing.detected {
+            format!(
+                "Light of different colours meets on {:.2} m².",
+                sa.colour_mixing.mixing_area_m2
+            )
+        } else if nv.colour_mixing {
+            "No two colours meet; the note's rule fires on white light.".to_string()
+        } else {
+            "No two sources of different colour meet.".to_string()
+        },
         mixing_reason(sa, scene),
     );
     let note_m1 = if note.m1.starts_with("supported") {
@@ -413,6 +471,11 @@ fn compare(
         m1_text(phys),
         m1_text(nv),
         note_m1 != phys.m1,
+        if phys.rules.is_empty() {
+            "No physical rule fired.".to_string()
+        } else {
+            format!("{}.", phys.rules.join("; "))
+        },
         m1_reason(note, phys, nv, sa),
     );
     let (why, differs) = contrast_reason(note.contrast, sa);
@@ -425,8 +488,13 @@ fn compare(
         ),
         "—".into(),
         differs,
+        "The note does not define its ratio; none of SCAENA's named ratios matches it.".into(),
         why,
     );
+    if let Some(last) = d.last_mut().filter(|l| !l.differs) {
+        last.why_short =
+            "The note does not define its ratio; one of SCAENA's named ratios matches it.".into();
+    }
     d
 }
 
@@ -458,6 +526,7 @@ pub fn reproduce() -> Result<Reproduction, crate::SceneError> {
     let mut figures = Vec::new();
     let mut comparison = Vec::new();
     let mut per_scenario_blocks = Vec::new();
+    let mut scenes = Vec::new();
     for note in NOTE_TABLE {
         let preset = crate::presets::find(note.preset).ok_or_else(|| {
             crate::SceneError::field("preset", format!("{} missing", note.preset))
@@ -469,26 +538,21 @@ pub fn reproduce() -> Result<Reproduction, crate::SceneError> {
         let svg = crate::figures::scene_figure(&scene, &r, &analysis, &title);
         let res = results(&scene, analysis);
         let sa = &res.analysis.surfaces[0];
-        let phys = row_of(&scene, &res.analysis.verdict.physical);
-        let nv = row_of(&scene, &res.analysis.verdict.note_v0_1);
+        let phys = row_of(&scene, &res.analysis.verdict.physical, false);
+        let nv = row_of(&scene, &res.analysis.verdict.note_v0_1, true);
         let diffs = compare(&note, &phys, &nv, &scene, sa);
         per_scenario_blocks.push(Block::Heading(
             2,
             format!("Scenario {} — {}", note.scenario, scene.description),
         ));
         per_scenario_blocks.push(Block::Figure { file: note.figure.into(), caption: format!("Scenario {}: the wall with shadow outlines, plan and elevation with rays to the shadow edges, a profile across the shadow edge, and the verdicts. Regenerate with `scaena reproduce`.", note.scenario), svg: svg.clone() });
-        per_scenario_blocks.push(Block::Heading(
-            3,
-            "Which source casts which shadow, and why".into(),
-        ));
-        per_scenario_blocks.push(Block::List(shadow_reasons(&scene, sa)));
         per_scenario_blocks.push(Block::Table {
             head: vec![
                 "quantity".into(),
                 "note".into(),
                 "SCAENA physical".into(),
                 "SCAENA note-v0.1".into(),
-                "why".into(),
+                "why (short)".into(),
             ],
             rows: diffs
                 .iter()
@@ -497,17 +561,31 @@ pub fn reproduce() -> Result<Reproduction, crate::SceneError> {
                         d.quantity.clone(),
                         d.note.clone(),
                         if d.differs {
-                            format!("≠ {}", d.physical)
+                            arrow(&d.note, &d.physical)
                         } else {
                             d.physical.clone()
                         },
-                        d.note_v0_1.clone(),
-                        d.why.clone(),
+                        if d.note_rules_differ {
+                            arrow(&d.note, &d.note_v0_1)
+                        } else {
+                            d.note_v0_1.clone()
+                        },
+                        d.why_short.clone(),
                     ]
                 })
                 .collect(),
         });
+        per_scenario_blocks.push(Block::Details {
+            summary: format!("Scenario {}: how each answer was worked out", note.scenario),
+            blocks: vec![Block::List(
+                diffs
+                    .iter()
+                    .map(|d| format!("**{}**: {}", d.quantity, d.why))
+                    .collect(),
+            )],
+        });
         figures.push((note.figure.to_string(), svg));
+        scenes.push((scene.clone(), r));
         comparison.extend(diffs);
         scenarios.push(Scenario {
             note,
@@ -530,16 +608,35 @@ pub fn reproduce() -> Result<Reproduction, crate::SceneError> {
             1,
             "SCAENA reproduction of the stage-lighting note (v0.1)".into(),
         ),
-        Block::Para(format!(
-            "Generated by SCAENA {} with `scaena reproduce`. The results are in `{RESULTS_FILE}`; the figures are `buehnenlicht_A_single.svg`, `buehnenlicht_B_3point.svg` and `buehnenlicht_C_RGB.svg`. Two criteria sets are computed on every run: **physical** (the default: rules that mean what the note means) and **note-v0.1** (the note's rules exactly as written). Cells where SCAENA's physical result differs from the note are marked ≠.",
-            crate::VERSION
-        )),
-        Block::Heading(2, "The Result table: the note's and SCAENA's".into()),
+        Block::Heading(2, "In plain words".into()),
     ];
+    blocks.extend(conclusion(&data));
+    blocks.push(Block::Para(format!(
+        "Generated by SCAENA {} with `scaena reproduce`. The results are in `{RESULTS_FILE}`; the figures are `buehnenlicht_A_single.svg`, `buehnenlicht_B_3point.svg` and `buehnenlicht_C_RGB.svg` (and the same as PNG for slides). Two criteria sets are computed on every run: **physical** (the default: rules that mean what the note means) and **note-v0.1** (the note's rules exactly as written). A cell that differs from the note reads \"note 3 → SCAENA 2\".",
+        crate::VERSION
+    )));
+    blocks.push(Block::Heading(
+        2,
+        "The Result table: the note's and SCAENA's".into(),
+    ));
     let mut rows = Vec::new();
-    for s in &data.scenarios {
-        let sa = &s.results.analysis.surfaces[0];
+    for (s, diffs) in data.scenarios.iter().zip(data.comparison.chunks(6)) {
         let n = &s.note;
+        let cell = |q: &str, physical: bool| -> String {
+            let Some(d) = diffs.iter().find(|d| d.quantity == q) else {
+                return String::new();
+            };
+            let (val, differs) = if physical {
+                (&d.physical, d.differs)
+            } else {
+                (&d.note_v0_1, d.note_rules_differ)
+            };
+            if differs {
+                arrow(&d.note, val)
+            } else {
+                val.clone()
+            }
+        };
         rows.push(vec![
             format!("{} (note)", n.scenario),
             n.sources.to_string(),
@@ -549,39 +646,17 @@ pub fn reproduce() -> Result<Reproduction, crate::SceneError> {
             n.m1.into(),
             format!("{}", n.contrast),
         ]);
-        let mark = |differs: bool, t: String| if differs { format!("≠ {t}") } else { t };
-        let p = &s.physical;
-        let note_m1 = if n.m1.starts_with("supported") {
-            "supported"
-        } else {
-            "refuted"
-        };
-        rows.push(vec![
-            format!("{} (SCAENA physical)", n.scenario),
-            p.sources.to_string(),
-            mark(p.shadow_count != n.shadow_count, p.shadow_count.to_string()),
-            mark(p.penumbra != n.penumbra, yes(p.penumbra).into()),
-            mark(
-                p.colour_mixing != n.colour_mixing,
-                yes(p.colour_mixing).into(),
-            ),
-            mark(p.m1 != note_m1, m1_text(p)),
-            format!(
-                "tonemapped max/min {}; lit/shadow {}",
-                fmt_opt(sa.contrast.tonemapped_max_over_min),
-                super::lit_over_shadow_text(sa, fmt_opt)
-            ),
-        ]);
-        let v = &s.note_v0_1;
-        rows.push(vec![
-            format!("{} (SCAENA note-v0.1)", n.scenario),
-            v.sources.to_string(),
-            v.shadow_count.to_string(),
-            yes(v.penumbra).into(),
-            yes(v.colour_mixing).into(),
-            m1_text(v),
-            "—".into(),
-        ]);
+        for (name, physical) in [("SCAENA physical", true), ("SCAENA note-v0.1", false)] {
+            rows.push(vec![
+                format!("{} ({name})", n.scenario),
+                cell("sources", physical),
+                cell("shadows", physical),
+                cell("penumbra", physical),
+                cell("colour mixing", physical),
+                cell("M1", physical),
+                cell("contrast", physical),
+            ]);
+        }
     }
     blocks.push(Block::Table {
         head: [
@@ -603,14 +678,18 @@ pub fn reproduce() -> Result<Reproduction, crate::SceneError> {
         .filter(|d| d.differs)
         .map(|d| {
             format!(
-                "**{} / {}**: note {}, SCAENA {}. {}",
-                d.scenario, d.quantity, d.note, d.physical, d.why
+                "**{} / {}**: {}. {} (The derivation is under scenario {}.)",
+                d.scenario,
+                d.quantity,
+                arrow(&d.note, &d.physical),
+                d.why_short,
+                d.scenario
             )
         })
         .collect();
     blocks.push(Block::Heading(
         2,
-        "Where SCAENA differs from the note, and why".into(),
+        "Where SCAENA differs from the note".into(),
     ));
     blocks.push(if differing.is_empty() {
         Block::Para("Nowhere.".into())
@@ -623,8 +702,8 @@ pub fn reproduce() -> Result<Reproduction, crate::SceneError> {
         .filter(|d| d.note_rules_differ)
         .map(|d| {
             format!(
-                "**{} / {}**: the note's table says {}, its rules applied as written give {}. {}",
-                d.scenario, d.quantity, d.note, d.note_v0_1, d.why
+                "**{} / {}**: the note's table says {}, its rules applied as written give {}.",
+                d.scenario, d.quantity, d.note, d.note_v0_1
             )
         })
         .collect();
@@ -638,6 +717,7 @@ pub fn reproduce() -> Result<Reproduction, crate::SceneError> {
     } else {
         Block::List(literal)
     });
+    blocks.extend(trip_overs(&data, &scenes));
     blocks.push(Block::Heading(2, "How the note was read".into()));
     blocks.push(Block::Para("Every ambiguity listed in the project's reading of the note was decided as follows (all are settable in a scene file):".into()));
     blocks.push(Block::List(decisions()));
@@ -665,4 +745,225 @@ pub fn reproduce() -> Result<Reproduction, crate::SceneError> {
         summary,
         data,
     })
+}
+
+/// The report's opening: what the note claims, what SCAENA finds and why,
+/// in a few sentences, before any table.
+fn conclusion(data: &ReproductionResults) -> Vec<Block> {
+    let mut items = Vec::new();
+    for (s, diffs) in data.scenarios.iter().zip(data.comparison.chunks(6)) {
+        let n = &s.note;
+        let differ: Vec<String> = diffs
+            .iter()
+            .filter(|d| d.differs)
+            .map(|d| format!("{} ({})", d.quantity, arrow(&d.note, &d.physical)))
+            .collect();
+        let rest = if differ.is_empty() {
+            "Every cell of the note's row agrees.".to_string()
+        } else {
+            format!("It differs from the note in {}.", differ.join(", "))
+        };
+        let why = diffs
+            .iter()
+            .find(|d| d.quantity == "shadows")
+            .map_or(String::new(), |d| d.why_short.clone());
+        items.push(format!(
+            "**Scenario {}** ({}): the note says M1 is {}; SCAENA finds it {}. {why} {rest}",
+            n.scenario,
+            s.results.description.trim_end_matches('.'),
+            n.m1,
+            m1_text(&s.physical)
+        ));
+    }
+    let literal: Vec<String> = data
+        .scenarios
+        .iter()
+        .map(|s| format!("{}: {}", s.note.scenario, m1_text(&s.note_v0_1)))
+        .collect();
+    vec![
+        Block::Para("The note asks whether the light on a wall behind a person could come from one ideal point source (its hypothesis M1), and expects a single lamp (A) to support it and three lamps (B) or three coloured lamps (C) to refute it. SCAENA renders each scenario from the physics (inverse square, Lambert's cosine, the person's exact silhouette, soft sources as discs of sub-sources) and tests M1 with rules that say what the note means:".into()),
+        Block::List(items),
+        Block::Para(format!(
+            "The note's rules applied exactly as written (note-v0.1) give {}; where they disagree with the note's own table, it is the rule, not the physics, that is at fault (see below).",
+            literal.join("; ")
+        )),
+    ]
+}
+
+/// Share of a sphere's volume inside the other solids of its occluder
+/// (the note's head inside its body), by a 24³ grid of points.
+fn sphere_share_inside(o: &crate::scene::Occluder) -> Option<f64> {
+    use crate::scene::Shape;
+    let (k, c, r) = o.shapes.iter().enumerate().find_map(|(k, sh)| match *sh {
+        Shape::Sphere { centre_m, radius_m } => Some((k, centre_m, radius_m)),
+        _ => None,
+    })?;
+    let (mut inside, mut all) = (0usize, 0usize);
+    let n = 24;
+    for i in 0..n {
+        for j in 0..n {
+            for l in 0..n {
+                let f = |t: usize| (t as f64 + 0.5) / n as f64 * 2.0 - 1.0;
+                let d = glam::DVec3::new(f(i), f(j), f(l));
+                if d.length_squared() > 1.0 {
+                    continue;
+                }
+                all += 1;
+                let p = c + d * r;
+                if o.shapes
+                    .iter()
+                    .enumerate()
+                    .any(|(m, sh)| m != k && crate::occluder::distance_to_shape(sh, p) == 0.0)
+                {
+                    inside += 1;
+                }
+            }
+        }
+    }
+    (all > 0).then(|| inside as f64 / all as f64)
+}
+
+/// Share of the window's pixels whose tonemapped-luminance gradient lies in
+/// the note's band when the band is read per metre instead of per pixel.
+fn gradient_band_per_metre(scene: &Scene, sr: &crate::illuminance::SurfaceRender) -> f64 {
+    let surface = &scene.surfaces[sr.surface];
+    let pitch = surface.pitch_m().0;
+    let e = scene.settings.exposure;
+    let lum: Vec<f32> = sr
+        .rgb
+        .chunks_exact(3)
+        .map(|c| {
+            let t = [c[0], c[1], c[2]]
+                .map(|x| crate::tonemap::reinhard(f64::from(x.max(0.0)) * e) as f32);
+            crate::tonemap::Tonemapped::luminance_of(t)
+        })
+        .collect();
+    let c = &scene.criteria;
+    let (band, _) = crate::analysis::gradient::gradient_band(
+        &lum,
+        sr.nx,
+        sr.ny,
+        c.note_gradient_low * pitch,
+        c.note_gradient_high * pitch,
+    );
+    band as f64 / (sr.nx * sr.ny).max(1) as f64
+}
+
+fn short_verdict(v: &crate::analysis::verdict::Verdict) -> String {
+    if v.paths.is_empty() {
+        v.m1.clone()
+    } else {
+        format!("{} ({})", v.m1, v.paths.join(" + ").replace('_', " "))
+    }
+}
+
+/// What a student would trip over: the head inside the body, A's one
+/// small shadow and how the counts change with resolution and
+/// sub-sources, the gradient rule's unit, where the floor shadows are.
+fn trip_overs(
+    data: &ReproductionResults,
+    scenes: &[(Scene, crate::illuminance::Render)],
+) -> Vec<Block> {
+    let mut out = vec![Block::Heading(2, "What a student may trip over".into())];
+    let mut items = Vec::new();
+    if let Some(share) = scenes
+        .first()
+        .and_then(|(s, _)| s.occluders.first())
+        .and_then(sphere_share_inside)
+    {
+        items.push(format!("**The head is inside the body.** The note's head sphere (r = 0.12 m at y = 1.70 m) sits on a cylinder that reaches y = 1.80 m: {:.0} % of the sphere lies inside the cylinder, so only a 2 cm cap shows and no shadow in any scenario has a visible head.", share * 100.0));
+    }
+    if let Some(a) = data.scenarios.first() {
+        let sa = &a.results.analysis.surfaces[0];
+        let c = &a.results.criteria;
+        let px: Vec<String> = sa
+            .note_v0_1
+            .shadow_region_pixels
+            .iter()
+            .map(|p| {
+                format!(
+                    "{p} px = {:.2} m²",
+                    *p as f64 * sa.pixel_pitch_m[0] * sa.pixel_pitch_m[1]
+                )
+            })
+            .collect();
+        if !px.is_empty() {
+            items.push(format!("**A's only wall shadow is small.** Most of the person's shadow falls below the floor line; what reaches the wall is {}, just over the note's minimum of {} px. At a coarser resolution it drops under that minimum and the note's rules count no shadow at all: see the table below.", px.join(", "), c.note_min_region_pixels));
+        }
+    }
+    let grad: Vec<String> = data
+        .scenarios
+        .iter()
+        .zip(scenes)
+        .map(|(s, (scene, r))| {
+            let sa = &s.results.analysis.surfaces[0];
+            format!(
+                "{} {:.2} % per pixel, {:.0} % per metre",
+                s.note.scenario,
+                sa.note_v0_1.gradient_band_fraction * 100.0,
+                gradient_band_per_metre(scene, &r.surfaces[0]) * 100.0
+            )
+        })
+        .collect();
+    items.push(format!("**The gradient rule has no unit.** The note's penumbra rule (§9.7: gradient in [0.03, 0.2] on ≥ 2 % of the pixels) does not say per pixel or per metre. Pixels in the band: {}. The verdicts use **per pixel** (the note's code works on pixel differences); per metre the rule would fire everywhere.", grad.join("; ")));
+    items.push("**Where the floor shadows are.** The wall misses much of each shadow. `scaena render note-a-floor` shows A's on the stage floor; `scaena render scenes/note_b_floor.toml` and `scaena render scenes/note_c_floor.toml` show B's and C's (the same scenes with the floor as a second surface).".into());
+    out.push(Block::List(items));
+    // How the note's counts and verdicts move with resolution and sub-sources.
+    let mut rows = Vec::new();
+    for (s, (scene, _)) in data.scenarios.iter().zip(scenes) {
+        let mut runs: Vec<(usize, usize, Option<usize>)> =
+            vec![(50, 25, None), (100, 50, None), (200, 100, None)];
+        if scene.sources.iter().any(|x| x.emitter.subsources() > 1) {
+            runs.push((100, 50, Some(64)));
+        }
+        for (nx, ny, n) in runs {
+            let mut sc = scene.clone();
+            if let Some(w) = sc.surfaces.first_mut() {
+                w.nx = nx;
+                w.ny = ny;
+            }
+            if let Some(n) = n {
+                for src in &mut sc.sources {
+                    match &mut src.emitter {
+                        crate::scene::Emitter::SoftDisc { subsources, .. }
+                        | crate::scene::Emitter::Panel { subsources, .. } => *subsources = n,
+                        crate::scene::Emitter::Point => {}
+                    }
+                }
+            }
+            let r = render(&sc, Method::Fast, &|_| {});
+            let a = analyse(&sc, &r);
+            let subs = sc
+                .sources
+                .iter()
+                .map(|x| x.emitter.subsources())
+                .max()
+                .unwrap_or(1);
+            rows.push(vec![
+                s.note.scenario.to_string(),
+                format!("{nx} × {ny}"),
+                subs.to_string(),
+                a.surfaces[0].note_v0_1.shadow_count.to_string(),
+                short_verdict(&a.verdict.note_v0_1),
+                a.verdict.physical.shadow_count.to_string(),
+                short_verdict(&a.verdict.physical),
+            ]);
+        }
+    }
+    out.push(Block::Para("How the counts and verdicts change with the wall's resolution and the soft sources' sub-sources (the note uses 100 × 50 and 16):".into()));
+    out.push(Block::Table {
+        head: [
+            "scenario",
+            "resolution",
+            "sub-sources",
+            "note-v0.1 shadows",
+            "note-v0.1 M1",
+            "physical shadows",
+            "physical M1",
+        ]
+        .map(String::from)
+        .to_vec(),
+        rows,
+    });
+    out
 }
