@@ -7,6 +7,23 @@ use scaena::illuminance::{Method, render};
 use scaena::scene::file_stem;
 use std::path::Path;
 
+/// The PNG twin of an SVG figure's file name.
+fn png_name(svg_name: &str) -> String {
+    format!("{}.png", svg_name.strip_suffix(".svg").unwrap_or(svg_name))
+}
+
+/// Rasterise SVG figures (name, text) to PNG at 2 pixels per SVG pixel, in
+/// parallel.
+fn figure_pngs(figures: &[(String, String)]) -> Result<Vec<Vec<u8>>> {
+    use rayon::prelude::*;
+    figures
+        .par_iter()
+        .map(|(name, svg)| {
+            scaena::figures::raster::svg_to_png(svg, 2.0).map_err(|e| anyhow!("{name}: {e}"))
+        })
+        .collect()
+}
+
 /// `scaena reproduce`.
 pub fn reproduce(out: &Path, json: bool) -> Result<()> {
     let repro = scaena::report::reproduce::reproduce().map_err(|e| anyhow!("{e}"))?;
@@ -15,8 +32,11 @@ pub fn reproduce(out: &Path, json: bool) -> Result<()> {
         scaena::report::reproduce::RESULTS_FILE,
         repro.results_json.clone(),
     );
-    for (name, svg) in &repro.figures {
+    // Each figure as SVG and, for slides, as PNG rasterised from it.
+    let pngs = figure_pngs(&repro.figures)?;
+    for ((name, svg), png) in repro.figures.iter().zip(pngs) {
         files.add(name.clone(), svg.clone());
+        files.add(png_name(name), png);
     }
     files.add("report.md", repro.report_md);
     files.add("report.html", repro.report_html);
@@ -42,7 +62,8 @@ pub enum Format {
     Csv,
     /// The results: statistics, shadows, mixing, verdicts.
     Json,
-    /// A figure of the scene with every surface's image.
+    /// A figure of the scene with every surface's image (SVG), and for
+    /// slides the same figure and each surface enlarged as PNG.
     Svg,
 }
 
@@ -147,15 +168,34 @@ pub fn render_cmd(
     let results_json = results_json.context("results JSON")?;
     let mut files = Outputs::default();
     if wants(Format::Png) {
-        for (sr, png) in r.surfaces.iter().zip(pngs) {
-            files.add(format!("{}.png", base_of(&scene.surfaces[sr.surface])), png);
+        for (sr, png) in r.surfaces.iter().zip(&pngs) {
+            files.add(
+                format!("{}.png", base_of(&scene.surfaces[sr.surface])),
+                png.clone(),
+            );
         }
     }
     if let (true, Some(text)) = (wants(Format::Json), &results_json) {
         files.add(format!("{stem}_results.json"), text.clone());
     }
     if let Some(figure) = figure {
-        files.add(format!("{stem}.svg"), figure);
+        // Figures for slides: the scene's figure and each surface's image
+        // enlarged with whole pixels, as PNG (the raw PNGs keep one pixel
+        // per pixel, in the documented pixel order).
+        let mut figures = vec![(format!("{stem}.svg"), figure)];
+        for (sr, png) in r.surfaces.iter().zip(&pngs) {
+            let surface = &scene.surfaces[sr.surface];
+            let title = format!("{} — {}", scene.name, surface.label);
+            figures.push((
+                format!("{}_slide.svg", base_of(surface)),
+                scaena::figures::surface_figure(&scene, sr, png, &title),
+            ));
+        }
+        for ((name, _), png) in figures.iter().zip(figure_pngs(&figures)?) {
+            files.add(png_name(name), png);
+        }
+        let (name, svg) = figures.swap_remove(0);
+        files.add(name, svg);
     }
     files.stage(&mut staging)?;
     let written = staging.commit()?;

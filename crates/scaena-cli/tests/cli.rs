@@ -28,8 +28,11 @@ fn reproduce_writes_the_notes_files_and_a_report() {
     assert_eq!(
         files(&out),
         [
+            "buehnenlicht_A_single.png",
             "buehnenlicht_A_single.svg",
+            "buehnenlicht_B_3point.png",
             "buehnenlicht_B_3point.svg",
+            "buehnenlicht_C_RGB.png",
             "buehnenlicht_C_RGB.svg",
             "buehnenlicht_results.json",
             "report.html",
@@ -76,11 +79,13 @@ fn render_writes_png_npy_csv_json_svg_with_the_documented_layout() {
     assert_eq!(
         files(&out),
         [
+            "note-a.png",
             "note-a.svg",
             "note-a_results.json",
             "note-a_wall.csv",
             "note-a_wall.npy",
-            "note-a_wall.png"
+            "note-a_wall.png",
+            "note-a_wall_slide.png"
         ]
     );
     let stdout: serde_json::Value =
@@ -418,10 +423,12 @@ fn render_writes_the_chosen_formats_and_a_summary_a_person_reads() {
     assert_eq!(
         files(&t.path().join("scaena-out")),
         [
+            "note-a.png",
             "note-a.svg",
             "note-a_results.json",
             "note-a_wall.npy",
-            "note-a_wall.png"
+            "note-a_wall.png",
+            "note-a_wall_slide.png"
         ]
     );
     let e = text(&o.stderr);
@@ -434,7 +441,10 @@ fn render_writes_the_chosen_formats_and_a_summary_a_person_reads() {
         "{e}"
     );
     assert!(e.contains("wall 40 × 20 px"), "{e}");
-    assert!(e.contains("wrote 4 files to scaena-out: note-a.svg"), "{e}");
+    assert!(
+        e.contains("wrote 6 files to scaena-out: note-a.png, note-a.svg"),
+        "{e}"
+    );
     let o = scaena(
         t.path(),
         &[
@@ -576,11 +586,13 @@ fn a_render_killed_at_any_moment_leaves_a_whole_set() {
         assert_eq!(
             files(&out),
             [
+                "note-b.png",
                 "note-b.svg",
                 "note-b_results.json",
                 "note-b_wall.csv",
                 "note-b_wall.npy",
-                "note-b_wall.png"
+                "note-b_wall.png",
+                "note-b_wall_slide.png"
             ]
         );
         let json: serde_json::Value =
