@@ -1108,7 +1108,7 @@ function wireHeader() {
     else if ((k === "z" && ev.shiftKey) || k === "y") { ev.preventDefault(); stepHistory(1); }
   });
   $("help-button").addEventListener("click", () => {
-    const names = { m1: "M1", physical: "physical criteria", note: "note-v0.1", u0: "U0", epsilon: "ε", subsources: "sub-sources", penumbra: "penumbra", reinhard: "Reinhard", exposure: "exposure", lock: "lock scale", range: "scale top" };
+    const names = { m1: "M1", physical: "physical criteria", note: "note-v0.1", u0: "U0", epsilon: "ε", subsources: "sub-sources", beam: "beams and IES", penumbra: "penumbra", reinhard: "Reinhard", exposure: "exposure", lock: "lock scale", range: "scale top" };
     $("help-list").innerHTML = Object.entries(names).map(([k, n]) => `<dt>${esc(n)}</dt><dd>${esc(HELP[k])}</dd>`).join("");
     $("help").showModal();
   });

@@ -304,7 +304,7 @@ fn occluder_strategy() -> impl Strategy<Value = OccluderFile> {
 
 fn source_strategy() -> impl Strategy<Value = SourceFile> {
     (
-        0usize..5,
+        0usize..6,
         -3.0f64..3.0,
         0.1f64..4.0,
         -1.0f64..3.0,
@@ -331,6 +331,11 @@ fn source_strategy() -> impl Strategy<Value = SourceFile> {
                     s.panel_shape = Some(if aim > 0.5 { "disc" } else { "rect" }.into());
                     s.aim_at_m = Some([aim, 1.0, 4.0]);
                     s.subsources = Some(n);
+                }
+                5 => {
+                    // The converged disc (no sub-sources).
+                    s.kind = Some("soft".into());
+                    s.diameter_m = Some(d);
                 }
                 3 => {
                     s.kind = Some("spot".into());

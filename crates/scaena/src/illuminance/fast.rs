@@ -10,7 +10,10 @@
 //! `parallel_render_of_a_larger_wall`, and the bit-for-bit comparisons.
 
 use super::PARALLEL_PIXELS;
+use super::clearance::{Cone, pixel_cone};
 use super::discs;
+use super::exact::{self, Disc};
+use super::naive::{converged_radius, see};
 use super::plan::{Grid, Plan, strip_span};
 use super::rows::shade_row;
 use super::solids::Solid;
@@ -18,6 +21,7 @@ use super::tally::Tally;
 use super::tiles::TILE_C;
 use super::walk;
 use crate::scene::{Source, Surface};
+use crate::source::orthonormal_basis;
 use rayon::prelude::*;
 
 /// Columns (or rows) per strip of the visibility pass when the strips run
@@ -52,6 +56,11 @@ pub(super) fn walk_strip<T: Tally>(
 ) -> (Vec<(u32, f32)>, T) {
     let mut tally = T::default();
     let columns = walk_columns(grid.surface);
+    if let Some(radius) = converged_radius(plan.source) {
+        let (rows, cols) = strip_span(grid.surface, columns, (first, last));
+        let out = converged_strip(plan, grid, solids, radius, rows, cols, &mut tally);
+        return (out, tally);
+    }
     if plan.disc.is_some() {
         let (rows, cols) = strip_span(grid.surface, columns, (first, last));
         let out = discs::disc_strip(plan, grid, solids, rows, cols, &mut tally);
@@ -59,6 +68,87 @@ pub(super) fn walk_strip<T: Tally>(
     }
     let out = walk::walk_strip(plan, grid, solids, (first, last), columns, eps, &mut tally);
     (out, tally)
+}
+
+/// A soft disc with the converged sampling over one strip (rows
+/// `rows.0..rows.1` × columns `cols.0..cols.1`): (pixel index, visibility)
+/// where it is not 1. Per pixel, only the solids whose shadow rectangle
+/// holds it and whose cone from the pixel to the whole source is not
+/// proved clear go to [`exact::visibility`] (a solid that hides nothing of
+/// the disc changes none of its bits); a cone proved hidden whole makes
+/// the visibility 0, the value every chord gives then.
+fn converged_strip<T: Tally>(
+    plan: &Plan,
+    grid: &Grid,
+    solids: &[Solid],
+    radius: f64,
+    rows: (usize, usize),
+    cols: (usize, usize),
+    tally: &mut T,
+) -> Vec<(u32, f32)> {
+    let mut out = Vec::new();
+    let nx = grid.surface.nx;
+    let n = grid.surface.normal;
+    let s = plan.source.position_m;
+    let mut active: Vec<usize> = Vec::with_capacity(solids.len());
+    for r in rows.0..rows.1 {
+        for c in cols.0..cols.1 {
+            if !plan.rects.iter().flatten().any(|rc| rc.holds(r, c)) {
+                continue;
+            }
+            let p = grid.point(r, c);
+            let Some(seen) = see(plan.source, p, n) else {
+                continue;
+            };
+            active.clear();
+            let mut blocked = false;
+            for (i, rc) in plan.rects.iter().enumerate() {
+                if !rc.as_ref().is_some_and(|rc| rc.holds(r, c)) {
+                    continue;
+                }
+                tally.cone();
+                match pixel_cone(
+                    &solids[i],
+                    plan.t_range[i][1],
+                    p,
+                    s,
+                    plan.reach_m,
+                    plan.margin_m,
+                ) {
+                    Cone::Clear => {}
+                    Cone::Blocked => {
+                        blocked = true;
+                        break;
+                    }
+                    Cone::Undecided => active.push(i),
+                }
+            }
+            let v = if blocked {
+                0.0
+            } else if active.is_empty() {
+                continue;
+            } else {
+                tally.undecided();
+                let (e1, e2) = orthonormal_basis(seen.w);
+                let disc = Disc {
+                    p,
+                    s,
+                    radius,
+                    e1,
+                    e2,
+                };
+                let shapes = active
+                    .iter()
+                    .map(|&i| (&solids[i].shape, (solids[i].centre, solids[i].radius)));
+                exact::visibility(&disc, shapes, tally)
+            };
+            let v = v as f32;
+            if v.to_bits() != 1.0f32.to_bits() {
+                out.push(((r * nx + c) as u32, v));
+            }
+        }
+    }
+    out
 }
 
 /// The fast layer: the row pass over every row, then the visibility pass

@@ -69,6 +69,7 @@ use tally::{Count, NoCount, Tally};
 mod clearance;
 mod composite;
 mod discs;
+mod exact;
 mod fast;
 mod naive;
 mod plan;

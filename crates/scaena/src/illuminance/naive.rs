@@ -18,6 +18,11 @@
 //! v_k(p) = (1 / N_s) Σ_i 1[line of sight from p to sub-source i clear].
 //! ```
 //!
+//! or, for a soft disc with `sampling = "converged"` (the default when it
+//! gives no `subsources`), the limit of that mean as N_s → ∞: the visible
+//! fraction of the disc, integrated along its chords (`exact.rs`,
+//! [`shade_converged`]).
+//!
 //! Sources add (M3) and each carries its linear-RGB colour c_k (M4):
 //!
 //! ```text
@@ -46,10 +51,11 @@
 //! `tests/fast_equals_naive.rs` checks the fast method against it bit for
 //! bit.
 
+use super::exact::{self, Disc};
 use super::solids::Solid;
 use super::tally::Tally;
 use crate::occluder::segment_hits_shape;
-use crate::scene::{Distribution, Source, Surface};
+use crate::scene::{Distribution, Emitter, Sampling, Source, Surface};
 use crate::source::{Pattern, directional_factor, orthonormal_basis};
 use glam::DVec3;
 
@@ -194,8 +200,49 @@ pub(super) fn shade_naive<T: Tally>(
     }
 }
 
+/// A soft disc with the converged sampling (`exact.rs`): the unoccluded
+/// light of [`shade_naive`] and the disc's visible fraction against every
+/// solid.
+pub(super) fn shade_converged<T: Tally>(
+    source: &Source,
+    radius_m: f64,
+    solids: &[Solid],
+    p: DVec3,
+    n: DVec3,
+    epsilon_m2: f64,
+    tally: &mut T,
+) -> (f64, f64) {
+    let Some(seen) = see(source, p, n) else {
+        return (0.0, 1.0);
+    };
+    let u = source.intensity * seen.f * seen.cos_t / (seen.r2 + epsilon_m2);
+    if solids.is_empty() {
+        return (u, 1.0);
+    }
+    let (e1, e2) = orthonormal_basis(seen.w);
+    let disc = Disc {
+        p,
+        s: source.position_m,
+        radius: radius_m,
+        e1,
+        e2,
+    };
+    let shapes = solids.iter().map(|so| (&so.shape, (so.centre, so.radius)));
+    (u, exact::visibility(&disc, shapes, tally))
+}
+
+/// The radius of a soft disc that uses the converged sampling.
+pub(super) fn converged_radius(source: &Source) -> Option<f64> {
+    match source.emitter {
+        Emitter::SoftDisc { diameter_m, .. } if source.sampling == Sampling::Converged => {
+            Some(diameter_m / 2.0)
+        }
+        _ => None,
+    }
+}
+
 /// The naive layer: every pixel of `surface`, row by row, on one thread
-/// ([`shade_naive`]); `progress(1)` after each row.
+/// ([`shade_naive`], or [`shade_converged`]); `progress(1)` after each row.
 pub(super) fn layer<T: Tally>(
     surface: &Surface,
     source: &Source,
@@ -207,6 +254,7 @@ pub(super) fn layer<T: Tally>(
     let nx = surface.nx;
     let n = surface.normal;
     let pattern = Pattern::of(source);
+    let converged = converged_radius(source);
     let mut tally = T::default();
     for (r, (urow, vrow)) in unoccluded
         .chunks_mut(nx)
@@ -216,7 +264,10 @@ pub(super) fn layer<T: Tally>(
         for c in 0..nx {
             let p = surface.pixel_centre(r, c);
             tally.pixel();
-            let (u, v) = shade_naive(source, &pattern, solids, p, n, eps, &mut tally);
+            let (u, v) = match converged {
+                Some(radius) => shade_converged(source, radius, solids, p, n, eps, &mut tally),
+                None => shade_naive(source, &pattern, solids, p, n, eps, &mut tally),
+            };
             urow[c] = u as f32;
             vrow[c] = v as f32;
         }

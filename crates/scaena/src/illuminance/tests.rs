@@ -201,6 +201,7 @@ fn check_tile_cones(
         emitter,
         distribution: Distribution::Isotropic,
         enabled: true,
+        sampling: crate::scene::Sampling::Note,
     };
     let solids = [Solid::of(&sh)];
     let mut plan = Plan::new(surface, &source, &solids);

@@ -926,6 +926,7 @@ fn trip_overs(
         })
         .collect();
     items.push(format!("**The gradient rule has no unit.** The note's penumbra rule (§9.7: gradient in [0.03, 0.2] on ≥ 2 % of the pixels) does not say per pixel or per metre. Pixels in the band: {}. The verdicts use **per pixel** (the note's code works on pixel differences); per metre the rule would fire everywhere.", grad.join("; ")));
+    items.extend(scenes.iter().filter_map(|(sc, r)| sampling_error(sc, r)));
     items.push("**Where the floor shadows are.** The wall misses much of each shadow. `scaena render note-a-floor` shows A's on the stage floor; `scaena render scenes/note_b_floor.toml` and `scaena render scenes/note_c_floor.toml` show B's and C's (the same scenes with the floor as a second surface).".into());
     out.push(Block::List(items));
     // How the note's counts and verdicts move with resolution and sub-sources.
@@ -986,4 +987,50 @@ fn trip_overs(
         rows,
     });
     out
+}
+
+/// The error of the note's sub-sources in a scene with soft discs: its
+/// visibilities against the converged sampling's over the pixels in either
+/// one's penumbra (max, 99th percentile), in words; None without soft
+/// discs that use sub-sources.
+fn sampling_error(scene: &Scene, r: &crate::illuminance::Render) -> Option<String> {
+    use crate::scene::{Emitter, Sampling};
+    let soft = |x: &crate::scene::Source| {
+        matches!(x.emitter, Emitter::SoftDisc { .. }) && x.sampling == Sampling::Note
+    };
+    let n = scene
+        .sources
+        .iter()
+        .filter(|x| soft(x))
+        .map(|x| x.emitter.subsources())
+        .max()?;
+    let mut sc = scene.clone();
+    sc.sources
+        .iter_mut()
+        .filter(|x| soft(x))
+        .for_each(|x| x.sampling = Sampling::Converged);
+    let exact = render(&sc, Method::Fast, &|_| {});
+    let mut errs: Vec<f64> = Vec::new();
+    for (a, b) in r.surfaces[0].layers.iter().zip(&exact.surfaces[0].layers) {
+        if !soft(&scene.sources[a.source]) {
+            continue;
+        }
+        let pen = |v: f32| v > 0.001 && v < 0.999;
+        errs.extend(
+            a.visibility
+                .iter()
+                .zip(&b.visibility)
+                .filter(|(x, y)| pen(**x) || pen(**y))
+                .map(|(x, y)| f64::from((x - y).abs())),
+        );
+    }
+    errs.sort_by(f64::total_cmp);
+    let max = *errs.last()?;
+    let p99 = errs[errs.len() * 99 / 100];
+    Some(format!(
+        "**Sub-sources are an approximation.** Scenario {}: the note's {n} sub-sources per soft source are off by up to {:.1} % of the light in the penumbra on the wall (99th percentile {:.1} %) against the converged disc (`sampling = \"converged\"`, within 0.1 %, the default of a soft source without `subsources`). The reproduction keeps the note's sub-sources; for the error at 64, 256, 1024 of them see docs/PERFORMANCE.md.",
+        scene.name.trim_start_matches("note-").to_uppercase(),
+        max * 100.0,
+        p99 * 100.0
+    ))
 }

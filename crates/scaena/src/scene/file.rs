@@ -213,6 +213,13 @@ pub struct SourceFile {
     /// Number of sub-sources of a soft source or panel. Default 16.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub subsources: Option<u64>,
+    /// How a soft source's visibility is computed: "converged" (the
+    /// default for a soft disc without `subsources`: the visible fraction
+    /// of the disc, converged) or "note" (the note's sub-sources,
+    /// `subsources` of them, default 16; the default of panels and of any
+    /// source that gives `subsources`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sampling: Option<String>,
     /// Point the source (or the panel) at this target.
     #[serde(
         default,
@@ -548,6 +555,7 @@ impl SceneFile {
             for s in &mut self.sources {
                 if matches!(s.kind.as_deref(), Some("soft") | Some("panel")) {
                     s.subsources = Some(n);
+                    s.sampling = Some("note".into());
                 }
             }
         }

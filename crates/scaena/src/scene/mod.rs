@@ -357,6 +357,24 @@ pub struct Source {
     pub emitter: Emitter,
     pub distribution: Distribution,
     pub enabled: bool,
+    /// How a soft disc's visibility is computed (other emitters: always
+    /// [`Sampling::Note`], their sub-sources).
+    pub sampling: Sampling,
+}
+
+/// How the visibility of a soft source is computed (`sampling` in the
+/// scene file).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Sampling {
+    /// The note's method (M2): the mean over the emitter's `subsources`
+    /// sub-sources (`sampling = "note"`, or any source that gives
+    /// `subsources`).
+    #[default]
+    Note,
+    /// The disc's visible fraction integrated along chords, converged to
+    /// within 10⁻³ (see `illuminance/exact.rs`); the default of a soft
+    /// disc that gives no `subsources` (`sampling = "converged"`).
+    Converged,
 }
 
 /// Thresholds of the analysis; see [`crate::analysis`]. Part of the scene so

@@ -695,6 +695,7 @@ fn resolve_source(i: usize, s: &SourceFile, units: Units, ctx: &Ctx) -> Result<S
     if s.panel_shape.is_some() && kind != "panel" {
         only_for(&p, "panel_shape", true, "panels")?;
     }
+    let sampling = resolve_sampling(&p, s, &emitter)?;
     // Distribution and intensity.
     let has_beam = s.beam_angle_deg.is_some() || s.field_angle_deg.is_some();
     let has_ies = s.ies.is_some() || s.ies_data.is_some();
@@ -878,7 +879,40 @@ fn resolve_source(i: usize, s: &SourceFile, units: Units, ctx: &Ctx) -> Result<S
         emitter,
         distribution,
         enabled: s.enabled.unwrap_or(true),
+        sampling,
     })
+}
+
+/// A source's `sampling`: "converged" (a soft disc's default when it gives
+/// no `subsources`) or "note" (its sub-sources; panels and points always).
+fn resolve_sampling(p: &str, s: &SourceFile, emitter: &Emitter) -> Result<Sampling, SceneError> {
+    let field = format!("{p}.sampling");
+    match (s.sampling.as_deref(), emitter) {
+        (None, Emitter::SoftDisc { .. }) if s.subsources.is_none() => Ok(Sampling::Converged),
+        (None | Some("note"), _) if !matches!(emitter, Emitter::Point) => Ok(Sampling::Note),
+        (None, _) => Ok(Sampling::Note),
+        (Some(_), Emitter::Point) => {
+            only_for(p, "sampling", true, "soft sources and panels").map(|()| Sampling::Note)
+        }
+        (Some("converged"), Emitter::SoftDisc { .. }) => {
+            if s.subsources.is_some() {
+                Err(SceneError::field(
+                    format!("{p}.subsources"),
+                    "counts the sub-sources of sampling = \"note\"; the converged sampling has none (remove one of the two)",
+                ))
+            } else {
+                Ok(Sampling::Converged)
+            }
+        }
+        (Some("converged"), _) => Err(SceneError::field(
+            field,
+            "the converged sampling is for soft discs (type = \"soft\"); a panel uses sampling = \"note\" (its sub-sources)",
+        )),
+        (Some(other), _) => Err(SceneError::field(
+            field,
+            format!("must be \"converged\" or \"note\", got {}", quoted(other)),
+        )),
+    }
 }
 
 /// Surfaces must have different labels, and labels that give different

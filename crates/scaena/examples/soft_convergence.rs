@@ -1,0 +1,79 @@
+//! The error of a soft disc's visibility against time: the note's
+//! sub-sources (16, 64, 256, 1024, 4096) and the converged sampling, on
+//! scenario B's wall at 800 × 400 (both soft lights), fast method, all
+//! threads. Errors are against the converged sampling, over the pixels in
+//! a penumbra (0.001 < v < 0.999 in either); times are the median of 7
+//! renders. The figures for docs/PERFORMANCE.md:
+//!
+//! `cargo run --release -p scaena --example soft_convergence [-- W H]`
+
+use scaena::illuminance::{Method, Render, render_with};
+use scaena::scene::{NoFiles, Scene, parse_toml, resolve_scene};
+use std::time::Instant;
+
+fn scene(w: u64, h: u64, subsources: Option<u64>) -> Scene {
+    let p = scaena::presets::find("note-b").expect("note-b");
+    let mut f = parse_toml(p.toml).expect("note-b parses");
+    f.apply_overrides(Some((w, h)), subsources);
+    if subsources.is_none() {
+        for s in &mut f.sources {
+            if s.kind.as_deref() == Some("soft") {
+                s.subsources = None;
+                s.sampling = Some("converged".into());
+            }
+        }
+    }
+    resolve_scene(&f, &NoFiles).expect("note-b resolves")
+}
+
+fn timed(s: &Scene) -> (f64, Render) {
+    let mut times = Vec::new();
+    let mut last = None;
+    for _ in 0..7 {
+        let t = Instant::now();
+        let r = render_with(s, Method::Fast, true, &|_| {});
+        times.push(t.elapsed().as_secs_f64() * 1e3);
+        last = Some(r);
+    }
+    times.sort_by(f64::total_cmp);
+    (times[times.len() / 2], last.expect("rendered"))
+}
+
+fn main() {
+    let args: Vec<u64> = std::env::args()
+        .skip(1)
+        .filter_map(|a| a.parse().ok())
+        .collect();
+    let (w, h) = (
+        args.first().copied().unwrap_or(800),
+        args.get(1).copied().unwrap_or(400),
+    );
+    let (t_conv, conv) = timed(&scene(w, h, None));
+    println!(
+        "note-b wall {w} x {h}, key and fill; errors against the converged sampling over its penumbra"
+    );
+    println!("| sampling | fast ms | max error | 99th percentile | mean |");
+    println!("|---|---:|---:|---:|---:|");
+    let mut row = |name: String, t: f64, r: &Render| {
+        let mut errs = Vec::new();
+        for (a, b) in conv.surfaces[0].layers.iter().zip(&r.surfaces[0].layers) {
+            for (x, y) in a.visibility.iter().zip(&b.visibility) {
+                let pen = |v: f32| v > 0.001 && v < 0.999;
+                if pen(*x) || pen(*y) {
+                    errs.push(f64::from((x - y).abs()));
+                }
+            }
+        }
+        errs.sort_by(f64::total_cmp);
+        let n = errs.len().max(1);
+        let max = errs.last().copied().unwrap_or(0.0);
+        let p99 = errs.get(n * 99 / 100).copied().unwrap_or(max);
+        let mean = errs.iter().sum::<f64>() / n as f64;
+        println!("| {name} | {t:.1} | {max:.4} | {p99:.4} | {mean:.5} |");
+    };
+    for n in [16u64, 64, 256, 1024, 4096] {
+        let (t, r) = timed(&scene(w, h, Some(n)));
+        row(format!("note, {n} sub-sources"), t, &r);
+    }
+    row("converged".into(), t_conv, &conv);
+}
