@@ -54,7 +54,7 @@ fn main() {
     );
     println!("| sampling | fast ms | max error | 99th percentile | mean |");
     println!("|---|---:|---:|---:|---:|");
-    let mut row = |name: String, t: f64, r: &Render| {
+    let row = |name: String, t: f64, r: &Render| {
         let mut errs = Vec::new();
         for (a, b) in conv.surfaces[0].layers.iter().zip(&r.surfaces[0].layers) {
             for (x, y) in a.visibility.iter().zip(&b.visibility) {

@@ -161,7 +161,7 @@ impl<'a> Prep<'a> {
             Shape::Sphere { centre_m, radius_m } => {
                 let w = p - centre_m;
                 let k = w.length_squared() - radius_m * radius_m;
-                if !(k > 0.0) {
+                if k.is_nan() || k <= 0.0 {
                     return Prep {
                         shape,
                         c: EVERYTHING,
@@ -185,7 +185,7 @@ impl<'a> Prep<'a> {
             } => {
                 let w = flat(p - base_m);
                 let k = w.length_squared() - radius_m * radius_m;
-                if !(k > 0.0) {
+                if k.is_nan() || k <= 0.0 {
                     return Prep {
                         shape,
                         c: EVERYTHING,
@@ -218,7 +218,7 @@ impl<'a> Prep<'a> {
                 let (centre, r) = bound;
                 let w = p - centre;
                 let k = w.length_squared() - r * r;
-                if !(k > 0.0) {
+                if k.is_nan() || k <= 0.0 {
                     return Prep {
                         shape,
                         c: EVERYTHING,
@@ -264,7 +264,7 @@ fn nonpositive(alpha: f64, beta: f64, gamma: f64, h: f64, out: &mut Vec<(f64, f6
         return;
     }
     let disc = beta * beta - 4.0 * alpha * gamma;
-    if !(disc >= 0.0) {
+    if disc.is_nan() || disc < 0.0 {
         if alpha < 0.0 {
             push(-h, h);
         }
@@ -351,14 +351,11 @@ fn probe<T: Tally>(
     }
 }
 
+/// Reused buffers of a chord: the bounds of one solid, the hidden parts.
+type Buffers = (Vec<(f64, f64)>, Vec<(f64, f64)>);
+
 /// The visible fraction of the chord at table index k.
-fn chord<T: Tally>(
-    preps: &[Prep],
-    disc: &Disc,
-    k: usize,
-    sc: &mut (Vec<(f64, f64)>, Vec<(f64, f64)>),
-    tally: &mut T,
-) -> f64 {
+fn chord<T: Tally>(preps: &[Prep], disc: &Disc, k: usize, sc: &mut Buffers, tally: &mut T) -> f64 {
     let b = chord_table()[k];
     let h = (1.0 - b * b).max(0.0).sqrt();
     let (bounds, hidden) = sc;
@@ -419,8 +416,7 @@ pub(super) fn visibility<'s, T: Tally>(
     let mut sc = (Vec::new(), Vec::new());
     let n = 1usize << MAX_LEVEL;
     let panel = n >> BASE_LEVEL;
-    let mut f =
-        |k: usize, sc: &mut (Vec<(f64, f64)>, Vec<(f64, f64)>)| chord(&preps, disc, k, sc, tally);
+    let mut f = |k: usize, sc: &mut Buffers| chord(&preps, disc, k, sc, tally);
     let (mut vis, mut tot) = (0.0f64, 0.0f64);
     let mut stack: Vec<(usize, usize, f64, f64, f64)> = Vec::with_capacity(2 * MAX_LEVEL as usize);
     let mut f_lo = f(0, &mut sc);
