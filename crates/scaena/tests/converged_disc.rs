@@ -1,5 +1,5 @@
-//! The converged sampling of a soft disc (`sampling = "converged"`, the
-//! default of a soft source without `subsources`) against closed forms:
+//! The converged sampling of a soft disc (`sampling = "converged"`)
+//! against closed forms:
 //! exactly 1 with nothing in the way, the circular segment behind a
 //! straight edge, the limit of the note's sub-sources as their number
 //! grows; and the fast method's equality with the naive one.
@@ -25,14 +25,15 @@ fn soft(sampling: &str) -> String {
 }
 
 #[test]
-fn a_soft_source_without_subsources_is_converged_and_note_is_selectable() {
+fn converged_is_selectable_and_the_note_stays_the_default() {
     let s = scene(&format!(
         "schema = 1\n{}{}",
         wall(5.0, 2.0, 1.0, 1.0, 4, 2),
-        soft("")
+        soft("sampling = \"converged\"")
     ));
     assert_eq!(s.sources[0].sampling, scaena::scene::Sampling::Converged);
     for extra in [
+        "",
         "sampling = \"note\"",
         "subsources = 16",
         "sampling = \"note\"\nsubsources = 64",
@@ -78,7 +79,7 @@ fn nothing_in_the_way_gives_exactly_one() {
     let s = scene(&format!(
         "schema = 1\n{}[[occluder]]\nkind = \"sphere\"\ncentre_m = [2.5, 0.3, 2.5]\nradius_m = 0.2\n{}",
         wall(5.0, 2.0, 1.0, 1.0, 20, 10),
-        soft("")
+        soft("sampling = \"converged\"")
     ));
     for m in [Method::Naive, Method::Fast] {
         assert!(
@@ -126,7 +127,7 @@ fn a_straight_edge_hides_the_circular_segment() {
         let s = scene(&format!(
             "schema = 1\n{}[[occluder]]\nkind = \"box\"\nmin_m = [-10.0, -10.0, 2.5]\nmax_m = [{bx}, {by}, 2.5001]\n{}",
             wall(5.0, 1.6, 0.8, 1.7, 40, 20),
-            soft("")
+            soft("sampling = \"converged\"")
         ));
         let v = layer(&s, Method::Fast);
         let surf = &s.surfaces[0];
@@ -185,7 +186,7 @@ fn person(sampling: &str) -> Scene {
 
 #[test]
 fn sub_sources_converge_towards_the_converged_disc() {
-    let exact = layer(&person(""), Method::Fast);
+    let exact = layer(&person("sampling = \"converged\""), Method::Fast);
     let pen: Vec<usize> = (0..exact.len())
         .filter(|&i| exact[i] > 0.01 && exact[i] < 0.99)
         .collect();
@@ -223,7 +224,7 @@ fn same(what: &str, s: &Scene) {
 
 #[test]
 fn fast_equals_naive_for_the_converged_disc() {
-    same("person", &person(""));
+    same("person", &person("sampling = \"converged\""));
     same("person, note", &person("sampling = \"note\""));
     // Scenario B converged, with the person moved about, and on the floor.
     let floor = include_str!("../../../scenes/note_b_floor.toml");
@@ -254,7 +255,7 @@ fn fast_equals_naive_for_the_converged_disc() {
     let s = scene(&format!(
         "schema = 1\n{}[[occluder]]\nkind = \"box\"\nmin_m = [-0.4, 0.5, 2.0]\nmax_m = [0.1, 1.2, 2.6]\n[[occluder]]\nkind = \"sphere\"\ncentre_m = [0.2, 1.3, 2.4]\nradius_m = 0.3\n[[occluder]]\nkind = \"cylinder\"\nbase_m = [0.5, 0.0, 3.0]\nradius_m = 0.15\nheight_m = 1.4\n{}",
         wall(5.0, 3.0, 2.0, 1.0, 60, 40),
-        soft("")
+        soft("sampling = \"converged\"")
     ));
     same("box, sphere, cylinder", &s);
 }

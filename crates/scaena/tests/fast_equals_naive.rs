@@ -336,6 +336,7 @@ fn source_strategy() -> impl Strategy<Value = SourceFile> {
                     // The converged disc (no sub-sources).
                     s.kind = Some("soft".into());
                     s.diameter_m = Some(d);
+                    s.sampling = Some("converged".into());
                 }
                 3 => {
                     s.kind = Some("spot".into());

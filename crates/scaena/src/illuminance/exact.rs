@@ -1,5 +1,4 @@
-//! The converged visibility of a soft disc (`sampling = "converged"`, the
-//! default of a soft source): the fraction of the disc that a receiving
+//! The converged visibility of a soft disc (`sampling = "converged"`): the fraction of the disc that a receiving
 //! point sees, integrated along chords instead of counted over
 //! sub-sources.
 //!

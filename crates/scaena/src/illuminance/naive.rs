@@ -18,8 +18,7 @@
 //! v_k(p) = (1 / N_s) Σ_i 1[line of sight from p to sub-source i clear].
 //! ```
 //!
-//! or, for a soft disc with `sampling = "converged"` (the default when it
-//! gives no `subsources`), the limit of that mean as N_s → ∞: the visible
+//! or, for a soft disc with `sampling = "converged"`, the limit of that mean as N_s → ∞: the visible
 //! fraction of the disc, integrated along its chords (`exact.rs`,
 //! [`shade_converged`]).
 //!

@@ -1028,7 +1028,7 @@ fn sampling_error(scene: &Scene, r: &crate::illuminance::Render) -> Option<Strin
     let max = *errs.last()?;
     let p99 = errs[errs.len() * 99 / 100];
     Some(format!(
-        "**Sub-sources are an approximation.** Scenario {}: the note's {n} sub-sources per soft source are off by up to {:.1} % of the light in the penumbra on the wall (99th percentile {:.1} %) against the converged disc (`sampling = \"converged\"`, within 0.1 %, the default of a soft source without `subsources`). The reproduction keeps the note's sub-sources; for the error at 64, 256, 1024 of them see docs/PERFORMANCE.md.",
+        "**Sub-sources are an approximation.** Scenario {}: the note's {n} sub-sources per soft source are off by up to {:.1} % of the light in the penumbra on the wall (99th percentile {:.1} %) against the converged disc (`sampling = \"converged\"`, within 0.1 %). The reproduction keeps the note's sub-sources; for the error at 64, 256, 1024 of them see docs/PERFORMANCE.md.",
         scene.name.trim_start_matches("note-").to_uppercase(),
         max * 100.0,
         p99 * 100.0

@@ -213,11 +213,10 @@ pub struct SourceFile {
     /// Number of sub-sources of a soft source or panel. Default 16.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub subsources: Option<u64>,
-    /// How a soft source's visibility is computed: "converged" (the
-    /// default for a soft disc without `subsources`: the visible fraction
-    /// of the disc, converged) or "note" (the note's sub-sources,
-    /// `subsources` of them, default 16; the default of panels and of any
-    /// source that gives `subsources`).
+    /// How a soft source's visibility is computed: "note" (the default:
+    /// the note's sub-sources, `subsources` of them, default 16) or
+    /// "converged" (a soft disc only: the visible fraction of the disc,
+    /// converged; no `subsources`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub sampling: Option<String>,
     /// Point the source (or the panel) at this target.

@@ -367,13 +367,12 @@ pub struct Source {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Sampling {
     /// The note's method (M2): the mean over the emitter's `subsources`
-    /// sub-sources (`sampling = "note"`, or any source that gives
-    /// `subsources`).
+    /// sub-sources (`sampling = "note"`, the default).
     #[default]
     Note,
     /// The disc's visible fraction integrated along chords, converged to
-    /// within 10⁻³ (see `illuminance/exact.rs`); the default of a soft
-    /// disc that gives no `subsources` (`sampling = "converged"`).
+    /// within 10⁻³ (see `illuminance/exact.rs`; `sampling = "converged"`,
+    /// soft discs only).
     Converged,
 }
 

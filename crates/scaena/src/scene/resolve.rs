@@ -883,12 +883,11 @@ fn resolve_source(i: usize, s: &SourceFile, units: Units, ctx: &Ctx) -> Result<S
     })
 }
 
-/// A source's `sampling`: "converged" (a soft disc's default when it gives
-/// no `subsources`) or "note" (its sub-sources; panels and points always).
+/// A source's `sampling`: "note" (the default: its sub-sources; panels and
+/// points always) or "converged" (soft discs).
 fn resolve_sampling(p: &str, s: &SourceFile, emitter: &Emitter) -> Result<Sampling, SceneError> {
     let field = format!("{p}.sampling");
     match (s.sampling.as_deref(), emitter) {
-        (None, Emitter::SoftDisc { .. }) if s.subsources.is_none() => Ok(Sampling::Converged),
         (None | Some("note"), _) if !matches!(emitter, Emitter::Point) => Ok(Sampling::Note),
         (None, _) => Ok(Sampling::Note),
         (Some(_), Emitter::Point) => {
