@@ -213,6 +213,12 @@ pub struct SourceFile {
     /// Number of sub-sources of a soft source or panel. Default 16.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub subsources: Option<u64>,
+    /// How a soft source's visibility is computed: "note" (the default:
+    /// the note's sub-sources, `subsources` of them, default 16) or
+    /// "converged" (a soft disc only: the visible fraction of the disc,
+    /// converged; no `subsources`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sampling: Option<String>,
     /// Point the source (or the panel) at this target.
     #[serde(
         default,
@@ -548,6 +554,7 @@ impl SceneFile {
             for s in &mut self.sources {
                 if matches!(s.kind.as_deref(), Some("soft") | Some("panel")) {
                     s.subsources = Some(n);
+                    s.sampling = Some("note".into());
                 }
             }
         }
