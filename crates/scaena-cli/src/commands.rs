@@ -108,8 +108,16 @@ pub fn render_cmd(
     // render, into the output's temporary folder.
     let (made, staged) = rayon::join(
         || -> Result<_> {
-            let (analysis, pngs) = rayon::join(
-                || scaena::analysis::analyse(&scene, &r),
+            let ((analysis, fits), pngs) = rayon::join(
+                || {
+                    rayon::join(
+                        || scaena::analysis::analyse(&scene, &r),
+                        // The best single point source of each surface:
+                        // evidence for the physical verdict, with its
+                        // residual map.
+                        || scaena::experiment::fit_scene(&scene, &r),
+                    )
+                },
                 || {
                     use rayon::prelude::*;
                     if !wants(Format::Png) && !wants(Format::Svg) {
@@ -122,11 +130,24 @@ pub fn render_cmd(
                 },
             );
             let pngs = pngs.map_err(|e| anyhow!(e))?;
-            let results = scaena::report::results::results(&scene, analysis);
+            let mut results = scaena::report::results::results(&scene, analysis);
+            let residual_name =
+                |si: usize| format!("{}_point_fit_residual.npy", base_of(&scene.surfaces[si]));
+            results.add_point_fits(
+                fits.iter()
+                    .map(|(si, f)| {
+                        (
+                            *si,
+                            f.clone(),
+                            wants(Format::Npy).then(|| residual_name(*si)),
+                        )
+                    })
+                    .collect(),
+            );
             let (results_json, figure) = rayon::join(
                 || {
                     (json || wants(Format::Json))
-                        .then(|| serde_json::to_string_pretty(&results))
+                        .then(|| results.to_json())
                         .transpose()
                 },
                 || {
@@ -141,7 +162,7 @@ pub fn render_cmd(
                     })
                 },
             );
-            Ok((results, pngs, results_json, figure))
+            Ok((results, pngs, results_json, figure, fits))
         },
         || -> Result<()> {
             for sr in &r.surfaces {
@@ -164,7 +185,7 @@ pub fn render_cmd(
         },
     );
     staged?;
-    let (results, pngs, results_json, figure) = made?;
+    let (results, pngs, results_json, figure, fits) = made?;
     let results_json = results_json.context("results JSON")?;
     let mut files = Outputs::default();
     if wants(Format::Png) {
@@ -178,11 +199,30 @@ pub fn render_cmd(
     if let (true, Some(text)) = (wants(Format::Json), &results_json) {
         files.add(format!("{stem}_results.json"), text.clone());
     }
+    if wants(Format::Npy) {
+        // The best point source's residual, scene − fit, luminance Y,
+        // float32 H × W in the raw pixel order.
+        for (si, f) in &fits {
+            let surface = &scene.surfaces[*si];
+            files.add(
+                format!("{}_point_fit_residual.npy", base_of(surface)),
+                scaena::encode::npy_f32(&f.residual, &[f.ny, f.nx]),
+            );
+        }
+    }
     if let Some(figure) = figure {
         // Figures for slides: the scene's figure and each surface's image
         // enlarged with whole pixels, as PNG (the raw PNGs keep one pixel
         // per pixel, in the documented pixel order).
         let mut figures = vec![(format!("{stem}.svg"), figure)];
+        for (si, f) in &fits {
+            let surface = &scene.surfaces[*si];
+            let title = format!("{} — {}", scene.name, surface.label);
+            figures.push((
+                format!("{}_point_fit.svg", base_of(surface)),
+                scaena::figures::point_fit_figure(&scene, *si, f, &title),
+            ));
+        }
         for (sr, png) in r.surfaces.iter().zip(&pngs) {
             let surface = &scene.surfaces[sr.surface];
             let title = format!("{} — {}", scene.name, surface.label);
@@ -230,7 +270,7 @@ fn summary(
             format!("{} ({})", v.m1, paths.join(", "))
         }
     };
-    vec![
+    let mut lines = vec![
         format!(
             "{}: {}, {}; {} rendered in {}",
             scene.name,
@@ -244,7 +284,11 @@ fn summary(
             verdict(&v.physical),
             verdict(&v.note_v0_1)
         ),
-    ]
+    ];
+    for e in &v.physical.evidence {
+        lines.push(format!("Evidence: {e}"));
+    }
+    lines
 }
 
 /// "wrote 4 files to DIR: a, b, c, d".

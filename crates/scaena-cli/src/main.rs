@@ -90,7 +90,7 @@ enum Command {
     },
     /// Vary fields of a scene, measure each run, plot against the law.
     #[command(
-        after_help = "Examples:\n  scaena sweep note-a --vary source.lamp.position_m.z=1:4:7 --measure E:wall:0,1.5\n  scaena sweep note-b --vary source.key.diameter_m=0.05:0.6:8 --measure penumbra_width:key,shadow_area:key\n  scaena sweep experiments/inverse_square.toml\n\nPATH names a field by the item's label or index (source.key.diameter_m,\nsource[0].position_m.z, occluder.person.position_m.x, settings.epsilon_m2).\nWrites sweep.csv, sweep.svg and sweep.md into the output folder."
+        after_help = "Examples:\n  scaena sweep note-a --vary source.lamp.position_m.z=1:4:7 --measure E:wall:0,1.5\n  scaena sweep note-b --vary source.key.diameter_m=0.05:0.6:8 --measure penumbra_width:key,shadow_area:key\n  scaena sweep experiments/inverse_square.toml\n\nPATH names a field by the item's label or index (source.key.diameter_m,\nsource[0].position_m.z, occluder.person.position_m.x, settings.epsilon_m2).\nWrites sweep.csv, sweep.svg, sweep.png and sweep.md into the output folder."
     )]
     Sweep {
         /// A scene file or preset, or a sweep file (TOML with `[[vary]]`).

@@ -1,6 +1,6 @@
 //! `scaena sweep`: vary fields of a scene, measure, plot against the law.
 //! Thin: reads the scene (or sweep file), calls `scaena::experiment`, writes
-//! `sweep.csv`, `sweep.svg` and `sweep.md` all or nothing.
+//! `sweep.csv`, `sweep.svg`, `sweep.png` and `sweep.md` all or nothing.
 
 use crate::io::{self, Outputs};
 use anyhow::{Result, anyhow, bail};
@@ -82,10 +82,15 @@ pub fn run(a: Args) -> Result<()> {
         .map_err(|e| anyhow!("{}: {e}", loaded.origin))?;
     pb.finish_and_clear();
     let svg = plot::svg(&result);
+    // For slides: the plot as PNG, rasterised from the SVG at 2 pixels per
+    // SVG pixel with the figures' shipped font.
+    let png =
+        scaena::figures::raster::svg_to_png(&svg, 2.0).map_err(|e| anyhow!("sweep.png: {e}"))?;
     let mut files = Outputs::default();
     files.add("sweep.csv", result.csv());
     files.add("sweep.md", result.markdown());
     files.add("sweep.svg", svg);
+    files.add("sweep.png", png);
     let written = files.commit(&a.out)?;
     eprintln!("{}: {} runs", result.spec.title, result.runs.len());
     for f in result.findings() {

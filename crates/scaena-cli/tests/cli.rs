@@ -30,10 +30,16 @@ fn reproduce_writes_the_notes_files_and_a_report() {
         [
             "buehnenlicht_A_single.png",
             "buehnenlicht_A_single.svg",
+            "buehnenlicht_A_single_point_fit.png",
+            "buehnenlicht_A_single_point_fit.svg",
             "buehnenlicht_B_3point.png",
             "buehnenlicht_B_3point.svg",
+            "buehnenlicht_B_3point_point_fit.png",
+            "buehnenlicht_B_3point_point_fit.svg",
             "buehnenlicht_C_RGB.png",
             "buehnenlicht_C_RGB.svg",
+            "buehnenlicht_C_RGB_point_fit.png",
+            "buehnenlicht_C_RGB_point_fit.svg",
             "buehnenlicht_results.json",
             "report.html",
             "report.md"
@@ -44,6 +50,18 @@ fn reproduce_writes_the_notes_files_and_a_report() {
             .unwrap();
     assert_eq!(json["scenarios"].as_array().map(Vec::len), Some(3));
     assert_eq!(json["scenarios"][0]["physical"]["m1"], "supported");
+    // The best single point source is evidence in the physical verdict:
+    // it explains A, and misses B and C.
+    for (k, explains) in [(0, true), (1, false), (2, false)] {
+        let fit = &json["scenarios"][k]["results"]["point_source_fit"][0];
+        let missed = fit["missed_fraction"].as_f64().unwrap();
+        assert_eq!(missed == 0.0, explains, "scenario {k}: {fit}");
+        let ev = &json["scenarios"][k]["results"]["verdict"]["physical"]["evidence"][0];
+        assert!(
+            ev.as_str().unwrap().contains("best single point source"),
+            "{ev}"
+        );
+    }
     let html = std::fs::read_to_string(out.join("report.html")).unwrap();
     assert!(
         html.contains("<svg") && !html.contains("http://")
@@ -55,6 +73,7 @@ fn reproduce_writes_the_notes_files_and_a_report() {
     );
     let md = std::fs::read_to_string(out.join("report.md")).unwrap();
     assert!(md.contains("Where SCAENA differs from the note"));
+    assert!(md.contains("**The best single point source.**"));
 }
 
 #[test]
@@ -85,9 +104,18 @@ fn render_writes_png_npy_csv_json_svg_with_the_documented_layout() {
             "note-a_wall.csv",
             "note-a_wall.npy",
             "note-a_wall.png",
+            "note-a_wall_point_fit.png",
+            "note-a_wall_point_fit_residual.npy",
             "note-a_wall_slide.png"
         ]
     );
+    // The best point source's residual: float32, H × W, the raw pixel
+    // order; scene A is one point source, so it is (nearly) zero.
+    let res = std::fs::read(out.join("note-a_wall_point_fit_residual.npy")).unwrap();
+    let rl = u16::from_le_bytes([res[8], res[9]]) as usize;
+    let rh = String::from_utf8_lossy(&res[10..10 + rl]).into_owned();
+    assert!(rh.contains("'shape': (20, 40)"), "{rh}");
+    assert_eq!(res.len(), 10 + rl + 20 * 40 * 4);
     let stdout: serde_json::Value =
         serde_json::from_slice(&o.stdout).expect("--json prints the results");
     assert_eq!(
@@ -428,10 +456,16 @@ fn render_writes_the_chosen_formats_and_a_summary_a_person_reads() {
             "note-a_results.json",
             "note-a_wall.npy",
             "note-a_wall.png",
+            "note-a_wall_point_fit.png",
+            "note-a_wall_point_fit_residual.npy",
             "note-a_wall_slide.png"
         ]
     );
     let e = text(&o.stderr);
+    assert!(
+        e.contains("Evidence: the best single point source"),
+        "the fit is evidence in the summary: {e}"
+    );
     assert!(
         !e.contains("[]") && !e.contains("[\""),
         "no debug lists: {e}"
@@ -442,7 +476,7 @@ fn render_writes_the_chosen_formats_and_a_summary_a_person_reads() {
     );
     assert!(e.contains("wall 40 × 20 px"), "{e}");
     assert!(
-        e.contains("wrote 6 files to scaena-out: note-a.png, note-a.svg"),
+        e.contains("wrote 8 files to scaena-out: note-a.png, note-a.svg"),
         "{e}"
     );
     let o = scaena(

@@ -173,14 +173,16 @@ fn render_note_b_returns_image_floats_and_results() {
         .as_array()
         .unwrap()
         .iter()
-        .find(|s| s["label"] == "key")
+        .find(|s| {
+            v["results"]["sources"][s["source_index"].as_u64().unwrap() as usize]["label"] == "key"
+        })
         .unwrap();
     let regions = key["shadow_regions"].as_array().unwrap();
     assert!(
         !regions.is_empty()
             && regions
                 .iter()
-                .all(|r| r["centroid_m"][0].as_f64().unwrap() > 0.0),
+                .all(|r| r["centroid_xyz_m"][0].as_f64().unwrap() > 0.0),
         "{regions:?}"
     );
     assert_eq!(v["results"]["verdict"]["physical"]["m1"], "refuted");
@@ -211,8 +213,11 @@ fn moving_the_key_light_moves_its_shadow() {
         );
         assert_eq!(st, 200, "{v}");
         let key = &v["results"]["surfaces"][0]["sources"][0];
-        assert_eq!(key["label"], "key");
-        key["shadow_regions"][0]["centroid_m"][0].as_f64().unwrap()
+        assert_eq!(key["source_index"], 0);
+        assert_eq!(v["results"]["sources"][0]["label"], "key");
+        key["shadow_regions"][0]["centroid_xyz_m"][0]
+            .as_f64()
+            .unwrap()
     };
     assert!(centroid(-1.5) > 0.5);
     assert!(centroid(1.5) < -0.5);

@@ -192,7 +192,7 @@ async fn shadow_xs(c: &Client, light: &str) -> R<Vec<f64>> {
     let v = js(
         c,
         &format!(
-            "return window.scaenaLab.lastResults.surfaces[0].sources.find(s => s.label === '{light}').shadow_regions.map(r => r.centroid_m[0])"
+            "return window.scaenaLab.lastResults.surfaces[0].sources.find(s => window.scaenaLab.lastResults.sources[s.source_index].label === '{light}').shadow_regions.map(r => r.centroid_xyz_m[0])"
         ),
     )
     .await?;

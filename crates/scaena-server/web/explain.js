@@ -9,12 +9,22 @@ const list = (xs) => (xs.length <= 1 ? xs.join("") : `${xs.slice(0, -1).join(", 
 const pct = (x) => `${(x * 100).toFixed(1)} %`;
 const on = (r, s) => (r.surfaces.length > 1 ? ` on “${esc(s.surface)}”` : "");
 
+/** The label of source `i` (the results name each source once, at the top, and refer to it by index). */
+export const srcLabel = (r, i) => (r.sources[i] ? r.sources[i].label : `source ${i}`);
+/** The labels of the sources at `indices`. */
+export const srcLabels = (r, indices) => indices.map((i) => srcLabel(r, i));
+/** A geometry entry's sentence with the labels put into its template (one pass). */
+export function geometryText(r, s, g) {
+  const names = { source: srcLabel(r, g.source_index), occluder: (r.occluders[g.occluder_index] || {}).label || `occluder ${g.occluder_index}`, surface: s.surface };
+  return g.explanation_template.replace(/\{(source|occluder|surface)\}/g, (_, k) => names[k]);
+}
+
 /** Reasons of the physical verdict: one short line per rule, fired or not. */
 export function physicalReasons(r) {
   const c = r.criteria;
   const fired = new Set(r.verdict.physical.paths);
   const out = [];
-  const casting = r.surfaces.map((s) => ({ s, who: s.shadows.sources_casting_shadows }));
+  const casting = r.surfaces.map((s) => ({ s, who: srcLabels(r, s.shadows.source_indices_casting_shadows) }));
   const most = casting.reduce((a, b) => (b.who.length > a.who.length ? b : a), casting[0]);
   const need = c.multiple_shadow_sources;
   if (fired.has("multiple_shadows")) {
@@ -28,14 +38,14 @@ export function physicalReasons(r) {
   const wide = pen.filter((p) => p.x.penumbra_width.measured_mean_m >= c.min_penumbra_width_m);
   if (fired.has("penumbra")) {
     const p = wide[0] || pen[0];
-    out.push({ fired: true, text: p ? `Penumbra: ${esc(p.x.label)}'s shadow edge is ${fmt(p.x.penumbra_width.measured_mean_m)} m wide (≥ ${fmt(c.min_penumbra_width_m)} m); a point source's is sharp.` : "Penumbra: a soft shadow edge; a point source's is sharp." });
+    out.push({ fired: true, text: p ? `Penumbra: ${esc(srcLabel(r, p.x.source_index))}'s shadow edge is ${fmt(p.x.penumbra_width.measured_mean_m)} m wide (≥ ${fmt(c.min_penumbra_width_m)} m); a point source's is sharp.` : "Penumbra: a soft shadow edge; a point source's is sharp." });
   } else {
     out.push({ fired: false, text: `Penumbra: none, the edges are sharp (< ${fmt(c.min_penumbra_width_m)} m).` });
   }
   const mix = r.surfaces.find((s) => s.colour_mixing.detected);
   if (fired.has("colour_mixing") && mix) {
-    const z = mix.colour_mixing.zones.find((q) => q.sources.length > 1);
-    out.push({ fired: true, text: `Colour mixing: ${z ? list(z.sources.map(esc)) : "lights of different colours"} each give ≥ ${pct(c.mixing_min_share)} on ${fmt(mix.colour_mixing.mixing_area_m2)} m²${on(r, mix)}; one source has one colour.` });
+    const z = mix.colour_mixing.zones.find((q) => q.source_indices.length > 1);
+    out.push({ fired: true, text: `Colour mixing: ${z ? list(srcLabels(r, z.source_indices).map(esc)) : "lights of different colours"} each give ≥ ${pct(c.mixing_min_share)} on ${fmt(mix.colour_mixing.mixing_area_m2)} m²${on(r, mix)}; one source has one colour.` });
   } else {
     out.push({ fired: false, text: "Colour mixing: none (no two clearly different colours meet)." });
   }

@@ -21,7 +21,7 @@ import {
   itemListHtml, showFieldMessage, clearFieldMessages, sceneWarnings,
 } from "./cards.js";
 import { History, askDiscard } from "./history.js";
-import { physicalReasons, noteReasons, verdictHtml, HELP, TRY, helpMark } from "./explain.js";
+import { physicalReasons, noteReasons, verdictHtml, HELP, TRY, helpMark, srcLabel, srcLabels, geometryText } from "./explain.js";
 import { wireExports } from "./export.js";
 
 const $ = (id) => document.getElementById(id);
@@ -941,21 +941,21 @@ function drawAnalysis() {
   const st = s.illuminance;
   // the analysis names the emitter (point, soft, panel); a spot or an IES profile is a point emitter with a distribution
   const typeOf = (x) => {
-    const d = (r.sources.find((q) => q.label === x.label) || {}).distribution || "";
+    const d = (r.sources[x.source_index] || {}).distribution || "";
     return d.startsWith("spot") ? "spot" : d.startsWith("IES") ? "IES profile" : x.type;
   };
   const srcRows = s.sources.map((x) => {
     const pw = x.penumbra_width;
-    return `<tr><td>${esc(x.label)}</td><td>${esc(typeOf(x))}</td><td>${(x.share_of_light * 100).toFixed(1)} %</td>
-      <td>${x.shadow_regions.length}</td><td>${m2(x.shadow_area_m2)}</td><td>${m2(x.umbra_area_m2)}</td><td>${m2(x.penumbra_area_m2)}</td>
+    return `<tr><td>${esc(srcLabel(r, x.source_index))}</td><td>${esc(typeOf(x))}</td><td>${(x.share_of_light * 100).toFixed(1)} %</td>
+      <td>${x.shadow_region_count}</td><td>${m2(x.shadow_area_m2)}</td><td>${m2(x.umbra_area_m2)}</td><td>${m2(x.penumbra_area_m2)}</td>
       <td>${pw ? `${m(pw.measured_mean_m)} <span class="muted">(pred. ${fmt(pw.predicted_perpendicular_m, 2)}–${fmt(pw.predicted_on_surface_max_m, 2)})</span>` : x.type === "point" ? "none" : "–"}</td>
-      <td>${x.shadow_regions.map((g) => `x ${fmt(g.centroid_m[0], 2)}, y ${fmt(g.centroid_m[1], 2)}`).join("; ") || "–"}</td></tr>`;
+      <td>${x.shadow_regions.map((g) => `x ${fmt(g.centroid_xyz_m[0], 2)}, y ${fmt(g.centroid_xyz_m[1], 2)}`).join("; ") || "–"}</td></tr>`;
   });
   const mix = s.colour_mixing;
-  const zones = mix.zones.slice(0, 6).map((z) => `<li><span class="swatch" data-bg="${esc(z.mean_colour)}"></span>${z.sources.length ? z.sources.map(esc).join(" + ") : "no light"}: ${m2(z.area_m2)} (${esc(z.hue_name)})</li>`);
+  const zones = mix.zones.slice(0, 6).map((z) => `<li><span class="swatch" data-bg="${esc(z.mean_colour)}"></span>${z.source_indices.length ? srcLabels(r, z.source_indices).map(esc).join(" + ") : "no light"}: ${m2(z.area_m2)} (${esc(z.hue_name)})</li>`);
   const c = s.contrast;
   const n = s.note_v0_1;
-  const geo = s.geometry.map((g) => `<li>${esc(g.explanation)}</li>`);
+  const geo = s.geometry.map((g) => `<li>${esc(geometryText(r, s, g))}</li>`);
   const surfRows = r.surfaces.map((x, k) => {
     const e = x.illuminance, l = x.luminance, cl = x.clipping;
     return `<tr class="${k === lab.view.surface ? "current" : ""}"><td>${esc(x.surface)}</td><td>${x.resolution[0]} × ${x.resolution[1]}</td><td>${fmt(x.reflectance)}</td>
@@ -978,7 +978,7 @@ function drawAnalysis() {
       <dt>Luminance L min / avg / max</dt><dd>${fmt(s.luminance.min)} / ${fmt(s.luminance.avg)} / ${fmt(s.luminance.max)} ${esc(lu)} (ρ = ${fmt(s.reflectance)})</dd></dl>
     ${(s.task_areas || []).length ? `<h4>Task areas</h4><ul class="small" id="task-areas">${s.task_areas.map((t) => `<li>${esc(t.label)} (${fmt(t.size_m[0], 2)} × ${fmt(t.size_m[1], 2)} m): E min / avg / max ${fmt(t.illuminance.min)} / ${fmt(t.illuminance.avg)} / ${fmt(t.illuminance.max)} ${unit}, U0 ${ratio(t.illuminance.uniformity_u0)}${t.surrounding ? `; surrounding ${fmt(t.surrounding.width_m, 2)} m: E avg ${fmt(t.surrounding.illuminance.avg)}, U0 ${ratio(t.surrounding.illuminance.uniformity_u0)}` : ""}</li>`).join("")}</ul>` : ""}
     <h3>Shadows and penumbra (physical)</h3>
-    <p class="small">${s.shadows.shadow_count} shadow region(s), cast by ${s.shadows.sources_casting_shadows.map(esc).join(", ") || "no light"}; union ${m2(s.shadows.union_area_m2)}, unlit ${m2(s.shadows.unlit_area_m2)}.</p>
+    <p class="small">${s.shadows.shadow_count} shadow region(s), cast by ${srcLabels(r, s.shadows.source_indices_casting_shadows).map(esc).join(", ") || "no light"}; union ${m2(s.shadows.union_area_m2)}, unlit ${m2(s.shadows.unlit_area_m2)}.</p>
     <div class="table-wrap"><table id="shadow-table"><thead><tr><th>Light</th><th>Type</th><th>Share</th><th>Regions</th><th>Shadow</th><th>Umbra</th><th>Penumbra</th><th>Penumbra width ${helpMark(HELP.penumbra)}</th><th>Shadow centre (m)</th></tr></thead>
     <tbody>${srcRows.join("")}</tbody></table></div>
     ${geo.length ? `<ul class="small">${geo.join("")}</ul>` : ""}

@@ -30,19 +30,64 @@ pub enum Relation {
 /// One source × occluder × surface.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ShadowGeometry {
+    /// The source's label (the results give `source_index` instead).
+    #[serde(skip)]
     pub source: String,
+    /// The occluder's label (the results give `occluder_index` instead).
+    #[serde(skip)]
     pub occluder: String,
+    /// Index in the scene's sources.
+    pub source_index: usize,
+    /// Index in the scene's occluders.
+    pub occluder_index: usize,
     pub relation: Relation,
     /// Bounding box of the projected shadow on the plane, in the surface's
-    /// (u, v) coordinates from its centre, m: [u_min, u_max, v_min, v_max].
+    /// own frame (u, v from its centre, see its `uv_frame`), m:
+    /// [u_min, u_max, v_min, v_max].
     pub footprint_uv_m: Option<[f64; 4]>,
     /// Fraction of the projected shadow's area that lies in the window
     /// (convex hull of the projection, clipped to the window).
     pub fraction_in_window: Option<f64>,
     /// Shadow area that the render measured for this source, m².
     pub rendered_shadow_area_m2: f64,
-    /// One sentence for people.
+    /// One sentence for people, with the labels in (not in the results).
+    #[serde(skip)]
     pub explanation: String,
+    /// The same sentence with `{source}`, `{occluder}` and `{surface}` in
+    /// place of the labels (the results name each item once, at the top).
+    pub explanation_template: String,
+}
+
+/// Placeholders of [`ShadowGeometry::explanation_template`].
+const S: &str = "{source}";
+const O: &str = "{occluder}";
+const F: &str = "{surface}";
+
+/// Put the labels into an explanation template, in one pass (a label that
+/// itself reads like a placeholder stays as it is).
+#[must_use]
+pub fn fill_template(template: &str, source: &str, occluder: &str, surface: &str) -> String {
+    let mut out = String::with_capacity(template.len() + 3 * 64);
+    let mut rest = template;
+    while let Some(i) = rest.find('{') {
+        out.push_str(&rest[..i]);
+        let tail = &rest[i..];
+        let hit = [(S, source), (O, occluder), (F, surface)]
+            .into_iter()
+            .find(|(p, _)| tail.starts_with(p));
+        match hit {
+            Some((p, label)) => {
+                out.push_str(label);
+                rest = &tail[p.len()..];
+            }
+            None => {
+                out.push('{');
+                rest = &tail[1..];
+            }
+        }
+    }
+    out.push_str(rest);
+    out
 }
 
 fn cross(o: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
@@ -181,24 +226,36 @@ pub fn explain(scene: &Scene, surface: &Surface, per: &[SourceShadows]) -> Vec<S
     for ss in per {
         let src = &scene.sources[ss.source_index];
         let s = src.position_m;
-        for o in &scene.occluders {
+        let push =
+            |out: &mut Vec<ShadowGeometry>, mut g: ShadowGeometry, o: &crate::scene::Occluder| {
+                g.explanation = fill_template(
+                    &g.explanation_template,
+                    &src.label,
+                    &o.label,
+                    &surface.label,
+                );
+                out.push(g);
+            };
+        for (oi, o) in scene.occluders.iter().enumerate() {
             let mut g = ShadowGeometry {
                 source: src.label.clone(),
                 occluder: o.label.clone(),
+                source_index: ss.source_index,
+                occluder_index: oi,
                 relation: Relation::Projects,
                 footprint_uv_m: None,
                 fraction_in_window: None,
                 rendered_shadow_area_m2: ss.shadow_area_m2,
                 explanation: String::new(),
+                explanation_template: String::new(),
             };
             let ds = surface.signed_distance_m(s);
             if ds <= 0.0 {
                 g.relation = Relation::SourceBehindSurface;
-                g.explanation = format!(
-                    "\"{}\" is behind the plane of \"{}\", so it sends it no light and casts no shadow on it.",
-                    src.label, surface.label
+                g.explanation_template = format!(
+                    "\"{S}\" is behind the plane of \"{F}\", so it sends it no light and casts no shadow on it."
                 );
-                out.push(g);
+                push(&mut out, g, o);
                 continue;
             }
             let mut pts = Vec::new();
@@ -227,11 +284,10 @@ pub fn explain(scene: &Scene, surface: &Surface, per: &[SourceShadows]) -> Vec<S
             }
             if pts.is_empty() {
                 g.relation = Relation::NotBetween;
-                g.explanation = format!(
-                    "\"{}\" is not between \"{}\" and \"{}\": no line of sight from the surface to this source passes through it, so it casts no shadow there.",
-                    o.label, src.label, surface.label
+                g.explanation_template = format!(
+                    "\"{O}\" is not between \"{S}\" and \"{F}\": no line of sight from the surface to this source passes through it, so it casts no shadow there."
                 );
-                out.push(g);
+                push(&mut out, g, o);
                 continue;
             }
             let fp = pts.iter().fold(
@@ -275,7 +331,7 @@ pub fn explain(scene: &Scene, surface: &Surface, per: &[SourceShadows]) -> Vec<S
             } else {
                 ""
             };
-            g.explanation = if frac <= 1e-6 {
+            g.explanation_template = if frac <= 1e-6 {
                 let sides = side_words(surface, fp);
                 let side = if sides.is_empty() {
                     String::new()
@@ -283,24 +339,19 @@ pub fn explain(scene: &Scene, surface: &Surface, per: &[SourceShadows]) -> Vec<S
                     format!(" ({} it)", sides.join(" and "))
                 };
                 format!(
-                    "The shadow of \"{}\" from \"{}\" falls on the plane of \"{}\" at {where_u}, {where_v}{extent} — entirely outside the window ({win_u}, {win_v}){side}.",
-                    o.label, src.label, surface.label
+                    "The shadow of \"{O}\" from \"{S}\" falls on the plane of \"{F}\" at {where_u}, {where_v}{extent} — entirely outside the window ({win_u}, {win_v}){side}."
                 )
             } else if frac >= 0.999 {
                 format!(
-                    "The shadow of \"{}\" from \"{}\" lies wholly in the window of \"{}\": {where_u}, {where_v}.",
-                    o.label, src.label, surface.label
+                    "The shadow of \"{O}\" from \"{S}\" lies wholly in the window of \"{F}\": {where_u}, {where_v}."
                 )
             } else {
                 format!(
-                    "The shadow of \"{}\" from \"{}\" falls on the plane of \"{}\" at {where_u}, {where_v}{extent}; {:.0} % of it lies in the window ({win_u}, {win_v}).",
-                    o.label,
-                    src.label,
-                    surface.label,
+                    "The shadow of \"{O}\" from \"{S}\" falls on the plane of \"{F}\" at {where_u}, {where_v}{extent}; {:.0} % of it lies in the window ({win_u}, {win_v}).",
                     frac * 100.0
                 )
             };
-            out.push(g);
+            push(&mut out, g, o);
         }
     }
     out

@@ -15,13 +15,18 @@ use serde::Serialize;
 /// Pixels reached (significantly) by one particular set of sources.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Zone {
-    /// Labels of the sources that bring at least the minimum share.
+    /// Labels of the sources that bring at least the minimum share (the
+    /// results give their indices).
+    #[serde(skip)]
     pub sources: Vec<String>,
+    /// Indices in the scene's sources of those that bring at least the
+    /// minimum share.
+    pub source_indices: Vec<usize>,
     pub area_m2: f64,
     /// Mean display colour of the zone (tonemapped, sRGB), "#rrggbb".
     pub mean_colour: String,
-    /// A name for the mean hue: white, red, yellow, green, cyan, blue,
-    /// magenta, or "dark".
+    /// A name for the mean hue: white, warm white, cool white, red,
+    /// yellow, green, cyan, blue, magenta, or "dark".
     pub hue_name: String,
 }
 
@@ -31,8 +36,12 @@ pub struct Mixing {
     pub mixing_area_m2: f64,
     pub mixing_pixels: usize,
     pub detected: bool,
-    /// Zones by the set of sources that reach them, largest first.
+    /// Zones by the set of sources that reach them, largest first (the
+    /// results list at most [`crate::report::results::MAX_LISTED`]).
+    #[serde(serialize_with = "crate::report::results::first_listed")]
     pub zones: Vec<Zone>,
+    /// How many zones there are.
+    pub zone_count: usize,
 }
 
 /// rg chromaticity of a linear colour.
@@ -54,6 +63,21 @@ pub fn hue_name(rgb: [f64; 3]) -> &'static str {
         return "dark";
     }
     let n = rgb.map(|x| x / mx);
+    // Near-neutral light (every encoded channel at least 55 % of the
+    // largest) is a white: warm when red leads and blue trails, cool when
+    // blue leads; a warm-white lamp is not "yellow".
+    let e = n.map(|x| crate::colour::srgb_encode(x.clamp(0.0, 1.0)));
+    let emax = e[0].max(e[1]).max(e[2]).max(1e-12);
+    let e = e.map(|x| x / emax);
+    if e[0].min(e[1]).min(e[2]) >= 0.55 {
+        return if e[0] >= e[1] && e[1] >= e[2] && e[0] - e[2] > 0.15 {
+            "warm white"
+        } else if e[2] - e[0] > 0.15 {
+            "cool white"
+        } else {
+            "white"
+        };
+    }
     let on = n.map(|x| x > 0.6);
     match on {
         [true, true, true] => "white",
@@ -376,6 +400,7 @@ impl<'a, S: LayerSet> MixerWith<'a, S> {
                         .iter()
                         .map(|&k| scene.sources[sr.layers[k].source].label.clone())
                         .collect(),
+                    source_indices: set.iter().map(|&k| sr.layers[k].source).collect(),
                     area_m2: count as f64 * area,
                     mean_colour: format!("#{:02x}{:02x}{:02x}", enc[0], enc[1], enc[2]),
                     hue_name: hue_name(mean).to_string(),
@@ -392,6 +417,7 @@ impl<'a, S: LayerSet> MixerWith<'a, S> {
             mixing_area_m2: mixing_area,
             mixing_pixels: mixing,
             detected: mixing > 0 && mixing_area + 1e-12 >= c.min_region_area_m2,
+            zone_count: zl.len(),
             zones: zl,
         }
     }

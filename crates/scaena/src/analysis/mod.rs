@@ -199,6 +199,9 @@ fn f32_at_most(s: f64) -> f32 {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct SurfaceAnalysis {
     pub surface: String,
+    /// The surface's own frame, in which every `_uv` field of this surface
+    /// is given.
+    pub uv_frame: UvFrame,
     pub resolution: [usize; 2],
     pub pixel_pitch_m: [f64; 2],
     /// Emin, Eavg, Emax, U0 of the illuminance (luminance-weighted Y).
@@ -222,6 +225,37 @@ pub struct SurfaceAnalysis {
     /// The scene's task areas on this surface, each with its own figures.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub task_areas: Vec<task_areas::TaskAreaMeasures>,
+}
+
+/// A surface's own frame: a point at (u, v) in it (metres from the
+/// surface's centre) is `centre_xyz_m + u · u_axis_xyz + v · v_axis_xyz` in
+/// the scene's frame.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct UvFrame {
+    /// The surface's centre, scene frame, m.
+    pub centre_xyz_m: [f64; 3],
+    /// Unit vector of +u (pixel columns grow along it), scene frame.
+    pub u_axis_xyz: [f64; 3],
+    /// Unit vector of +v (pixel rows grow against it), scene frame.
+    pub v_axis_xyz: [f64; 3],
+    /// Unit normal of the lit side, scene frame.
+    pub normal_xyz: [f64; 3],
+    /// The window's extent: u from −w/2 to w/2, v from −h/2 to h/2, m.
+    pub size_uv_m: [f64; 2],
+}
+
+impl UvFrame {
+    /// The frame of `surface`.
+    #[must_use]
+    pub fn of(surface: &Surface) -> Self {
+        UvFrame {
+            centre_xyz_m: surface.centre_m.to_array(),
+            u_axis_xyz: surface.u.to_array(),
+            v_axis_xyz: surface.v.to_array(),
+            normal_xyz: surface.normal.to_array(),
+            size_uv_m: [surface.width_m, surface.height_m],
+        }
+    }
 }
 
 /// The analysis of a whole scene.
@@ -311,6 +345,7 @@ pub fn analyse_surface(scene: &Scene, surface: &Surface, sr: &SurfaceRender) -> 
     let photometric = scene.settings.units == crate::scene::Units::Photometric;
     SurfaceAnalysis {
         surface: surface.label.clone(),
+        uv_frame: UvFrame::of(surface),
         resolution: [surface.nx, surface.ny],
         pixel_pitch_m: [px, py],
         illuminance: stats,

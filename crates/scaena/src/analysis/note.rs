@@ -23,6 +23,9 @@ use serde::Serialize;
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct NoteMeasures {
     pub shadow_count: usize,
+    /// Pixels of each counted region (the results list at most
+    /// [`crate::report::results::MAX_LISTED`]; `shadow_count` is the count).
+    #[serde(serialize_with = "crate::report::results::first_listed")]
     pub shadow_region_pixels: Vec<usize>,
     pub gradient_band_fraction: f64,
     /// Largest gradient magnitude on the surface, per pixel.

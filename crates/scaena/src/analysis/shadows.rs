@@ -22,8 +22,10 @@ use serde::Serialize;
 pub struct ShadowRegion {
     pub pixels: usize,
     pub area_m2: f64,
-    /// Centroid in world coordinates, m (every 3-number `_m` field of the
-    /// results is in the world frame).
+    /// Centroid in the scene's (world) frame, m: [x, y, z] (every `_xyz`
+    /// field of the results is in the world frame, every `_uv` field in the
+    /// surface's own, see the surface's `uv_frame`).
+    #[serde(rename = "centroid_xyz_m")]
     pub centroid_m: [f64; 3],
     /// Bounds in the surface's own (u, v) coordinates from its centre, m:
     /// [u_min, u_max, v_min, v_max] (pixel edges).
@@ -61,8 +63,12 @@ pub struct PenumbraWidth {
     pub d_occluder_m: f64,
     /// Distance source → shadow centroid, m.
     pub d_surface_m: f64,
-    /// Label of the occluder used for d_occluder.
+    /// Label of the occluder used for d_occluder (the results give its
+    /// index instead).
+    #[serde(skip)]
     pub occluder: String,
+    /// Index in the scene's occluders of the one used for d_occluder.
+    pub occluder_index: usize,
     /// The same prediction for each side edge of the biggest shadow (the
     /// edge at smaller u, then at larger u), along the ray to that edge at
     /// the height of the shadow's centroid, with the band measured there.
@@ -76,16 +82,20 @@ pub struct PenumbraWidth {
 pub struct EdgePenumbra {
     /// `"u_min"` (the edge at smaller u) or `"u_max"`.
     pub side: &'static str,
-    /// Where the shadow edge (v = shadow_visibility) crosses the row, world
-    /// coordinates, m.
+    /// Where the shadow edge (v = shadow_visibility) crosses the row, in the
+    /// scene's (world) frame, m.
+    #[serde(rename = "at_xyz_m")]
     pub at_m: [f64; 3],
     /// Distance source → the occluder along the ray to the edge (where the
     /// ray grazes it), m.
     pub d_occluder_m: f64,
     /// Distance source → the edge, m.
     pub d_surface_m: f64,
-    /// Label of the occluder the ray grazes.
+    /// Label of the occluder the ray grazes (the results give its index).
+    #[serde(skip)]
     pub occluder: String,
+    /// Index in the scene's occluders of the one the ray grazes.
+    pub occluder_index: usize,
     /// Similar triangles along this ray: the rays from the two ends of the
     /// source's diameter (in the plane of the ray and u) through the grazing
     /// point land this far apart along u on the surface, m. The full
@@ -102,6 +112,9 @@ pub struct EdgePenumbra {
 /// What one source does on one surface.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct SourceShadows {
+    /// The source's label (the results name it once, in the top-level
+    /// `sources`, and refer to it here by `source_index`).
+    #[serde(skip)]
     pub label: String,
     /// Index in the scene's sources.
     pub source_index: usize,
@@ -115,7 +128,13 @@ pub struct SourceShadows {
     /// before colour).
     pub unoccluded_mean: f64,
     pub unoccluded_max: f64,
+    /// The regions (the results list at most
+    /// [`crate::report::results::MAX_LISTED`], largest first; the count
+    /// is `shadow_region_count`).
+    #[serde(serialize_with = "crate::report::results::largest_regions")]
     pub shadow_regions: Vec<ShadowRegion>,
+    /// How many regions there are.
+    pub shadow_region_count: usize,
     /// Shadow pixels in regions too small to count.
     pub small_shadow_pixels: usize,
     pub shadow_area_m2: f64,
@@ -131,8 +150,13 @@ pub struct SourceShadows {
 pub struct ShadowSummary {
     /// Σ over sources of their shadow regions.
     pub shadow_count: usize,
-    /// Sources that cast at least one shadow region.
+    /// Labels of the sources that cast at least one shadow region (the
+    /// results give their indices).
+    #[serde(skip)]
     pub sources_casting_shadows: Vec<String>,
+    /// Indices in the scene's sources of those that cast at least one
+    /// shadow region.
+    pub source_indices_casting_shadows: Vec<usize>,
     /// Connected regions of the union of all sources' shadows (≥ min size).
     pub union_regions: usize,
     pub union_area_m2: f64,
@@ -449,6 +473,7 @@ fn source_shadows(
         },
         unoccluded_mean: umean,
         unoccluded_max: f64::from(scan.unoccluded_max),
+        shadow_region_count: kept.len(),
         shadow_regions: kept,
         small_shadow_pixels: small,
         shadow_area_m2: scan.shadow as f64 * area,
@@ -489,18 +514,18 @@ fn predicted_width(
     let dir = ray / d_surface;
     // The occluder the ray crosses first; d_occluder is the middle of the
     // ray's chord through it.
-    let mut best: Option<(f64, f64, String)> = None;
-    for o in &scene.occluders {
+    let mut best: Option<(f64, f64, String, usize)> = None;
+    for (oi, o) in scene.occluders.iter().enumerate() {
         for sh in &o.shapes {
             if let Some((t0, t1)) = crate::occluder::chord(sh, s, p) {
                 let (a, b) = (t0.max(0.0), t1.min(1.0));
                 if b > a && best.as_ref().is_none_or(|x| a < x.0) {
-                    best = Some((a, 0.5 * (a + b) * d_surface, o.label.clone()));
+                    best = Some((a, 0.5 * (a + b) * d_surface, o.label.clone(), oi));
                 }
             }
         }
     }
-    let (_, d_occ, occ) = best?;
+    let (_, d_occ, occ, occluder_index) = best?;
     let w = size * (d_surface - d_occ) / d_occ;
     let cos_in = (-dir).dot(surface.normal).abs().max(1e-6);
     let c = &scene.criteria;
@@ -523,6 +548,7 @@ fn predicted_width(
         d_occluder_m: d_occ,
         d_surface_m: d_surface,
         occluder: occ,
+        occluder_index,
         edges: Vec::new(),
     })
 }
@@ -532,16 +558,16 @@ fn predicted_width(
 /// enters, or, if it enters none, to the point where it comes nearest to
 /// a solid (each solid is convex, so its distance along the line is convex
 /// and a golden-section search finds the minimum). With the label.
-fn grazing_distance(scene: &Scene, s: glam::DVec3, p: glam::DVec3) -> Option<(f64, String)> {
+fn grazing_distance(scene: &Scene, s: glam::DVec3, p: glam::DVec3) -> Option<(f64, String, usize)> {
     let len = (p - s).length();
-    let mut entered: Option<(f64, f64, &str)> = None;
-    let mut nearest: Option<(f64, f64, &str)> = None;
-    for o in &scene.occluders {
+    let mut entered: Option<(f64, f64, usize)> = None;
+    let mut nearest: Option<(f64, f64, usize)> = None;
+    for (oi, o) in scene.occluders.iter().enumerate() {
         for sh in &o.shapes {
             if let Some((t0, t1)) = crate::occluder::chord(sh, s, p) {
                 let (a, b) = (t0.max(0.0), t1.min(1.0));
                 if b > a && entered.is_none_or(|x| a < x.0) {
-                    entered = Some((a, 0.5 * (a + b), &o.label));
+                    entered = Some((a, 0.5 * (a + b), oi));
                     continue;
                 }
             }
@@ -559,7 +585,7 @@ fn grazing_distance(scene: &Scene, s: glam::DVec3, p: glam::DVec3) -> Option<(f6
             let t = 0.5 * (lo + hi);
             let d = dist(t);
             if nearest.is_none_or(|x| d < x.0) {
-                nearest = Some((d, t, &o.label));
+                nearest = Some((d, t, oi));
             }
         }
     }
@@ -568,7 +594,7 @@ fn grazing_distance(scene: &Scene, s: glam::DVec3, p: glam::DVec3) -> Option<(f6
         (None, Some((_, t, l))) => (t, l),
         (None, None) => return None,
     };
-    (t > 0.0 && t < 1.0).then(|| (t * len, label.to_string()))
+    (t > 0.0 && t < 1.0).then(|| (t * len, scene.occluders[label].label.clone(), label))
 }
 
 /// The penumbra across the two side edges of `region`, on the row through
@@ -647,7 +673,7 @@ fn edge_penumbrae(
         };
         let b = surface.height_m / 2.0 - (row as f64 + 0.5) * pv;
         let p = surface.centre_m + u_of(edge) * surface.u + b * surface.v;
-        let Some((d_occ, occluder)) = grazing_distance(scene, s, p) else {
+        let Some((d_occ, occluder, occluder_index)) = grazing_distance(scene, s, p) else {
             continue;
         };
         let ray = p - s;
@@ -692,6 +718,7 @@ fn edge_penumbrae(
             d_occluder_m: d_occ,
             d_surface_m: d_surface,
             occluder,
+            occluder_index,
             predicted_on_surface_m: predicted,
             predicted_band_m: band * predicted,
             measured_band_m: measured,
@@ -787,6 +814,11 @@ impl UnionMeasures {
                 .iter()
                 .filter(|s| !s.shadow_regions.is_empty())
                 .map(|s| s.label.clone())
+                .collect(),
+            source_indices_casting_shadows: per
+                .iter()
+                .filter(|s| !s.shadow_regions.is_empty())
+                .map(|s| s.source_index)
                 .collect(),
             union_regions: self.union_regions,
             union_area_m2: self.union_area_m2,

@@ -27,6 +27,10 @@ pub struct Verdict {
     pub shadow_count: usize,
     pub penumbra: bool,
     pub colour_mixing: bool,
+    /// Further evidence in words (under `physical`: how far the best single
+    /// point source is off, when it was fitted).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub evidence: Vec<String>,
 }
 
 /// Both criteria sets.
@@ -56,6 +60,7 @@ fn verdict(multiple: bool, shadow_count: usize, penumbra: bool, mixing: bool) ->
         }
         .to_string(),
         paths,
+        evidence: Vec::new(),
         shadow_count,
         penumbra,
         colour_mixing: mixing,

@@ -34,12 +34,20 @@ pub const MISS_RELATIVE: f64 = 0.05;
 /// Surfaces larger than this are fitted on a coarser copy (the residual
 /// map is then computed at full resolution).
 pub const FIT_MAX_PIXELS: usize = 20_000;
+/// The search starts from at most this many points (the brightest
+/// sources and their centre), so a scene of many lights stays quick.
+pub const MAX_STARTS: usize = 8;
+/// [`fit_scene`] fits at most this many surfaces (the first ones).
+pub const MAX_FIT_SURFACES: usize = 4;
 
 /// The best single point source for one surface.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct PointFit {
+    /// The surface's label (the results give its index instead).
+    #[serde(skip)]
     pub surface: String,
-    /// Where the best point source stands, world metres.
+    /// Where the best point source stands, scene frame, m.
+    #[serde(rename = "position_xyz_m")]
     pub position_m: [f64; 3],
     /// Its intensity, in the scene's intensity unit, for luminance Y.
     pub intensity: f64,
@@ -227,7 +235,19 @@ fn nelder_mead(
 /// The starting points: every enabled source's position and the
 /// intensity-weighted centre of them all.
 fn starts(scene: &Scene) -> Vec<DVec3> {
-    let mut out: Vec<DVec3> = scene.enabled_sources().map(|(_, s)| s.position_m).collect();
+    let mut bright: Vec<(f64, usize, DVec3)> = scene
+        .enabled_sources()
+        .map(|(i, s)| {
+            (
+                s.intensity * crate::colour::luminance(s.colour),
+                i,
+                s.position_m,
+            )
+        })
+        .collect();
+    bright.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+    bright.truncate(MAX_STARTS - 1);
+    let mut out: Vec<DVec3> = bright.into_iter().map(|b| b.2).collect();
     let w: f64 = scene.enabled_sources().map(|(_, s)| s.intensity).sum();
     if out.len() > 1 && w > 0.0 {
         let c = scene
@@ -372,6 +392,31 @@ pub fn fit_point_source_from(
 #[must_use]
 pub fn fit_point_source(scene: &Scene, si: usize, r: &Render, colour: bool) -> Option<PointFit> {
     fit_point_source_from(scene, si, r, colour, None)
+}
+
+/// Whether the enabled sources differ in colour (then the fit is of an RGB
+/// intensity, else of luminance alone).
+#[must_use]
+pub fn coloured(scene: &Scene) -> bool {
+    let mut it = scene.enabled_sources().map(|(_, s)| {
+        let y = crate::colour::luminance(s.colour).max(1e-12);
+        s.colour.map(|c| c / y)
+    });
+    let Some(first) = it.next() else {
+        return false;
+    };
+    it.any(|c| (0..3).any(|k| (c[k] - first[k]).abs() > 1e-6))
+}
+
+/// The best single point source of each of the first
+/// [`MAX_FIT_SURFACES`] surfaces that receive light, by index in
+/// `scene.surfaces` (an RGB fit when the sources differ in colour).
+#[must_use]
+pub fn fit_scene(scene: &Scene, r: &Render) -> Vec<(usize, PointFit)> {
+    let colour = coloured(scene);
+    (0..scene.surfaces.len().min(MAX_FIT_SURFACES))
+        .filter_map(|si| fit_point_source(scene, si, r, colour).map(|f| (si, f)))
+        .collect()
 }
 
 /// The residual map as an 8-bit RGB image: white where the point source

@@ -20,7 +20,7 @@ pub mod path;
 pub mod plot;
 pub mod sweep;
 
-pub use fit::{PointFit, fit_point_source};
+pub use fit::{PointFit, fit_point_source, fit_scene};
 pub use measure::Measure;
 pub use path::FieldPath;
 pub use sweep::{SweepFile, SweepResult, SweepSpec, Vary};

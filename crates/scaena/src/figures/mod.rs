@@ -12,6 +12,7 @@
 //! verdicts; `palette` and `text` hold the colours and the text helpers
 //! they share.
 
+mod fit;
 mod page;
 mod palette;
 mod profile;
@@ -23,9 +24,51 @@ mod text;
 mod verdict;
 mod view;
 
+pub use fit::point_fit_figure;
 pub use page::{scene_figure, scene_figure_with_pngs, surface_figure};
 pub use palette::{DASHES, INK_LUMINANCE, OKABE_ITO, SourceStyle, source_styles, source_swatch};
+pub use profile::MAX_PROFILE_POINTS;
+pub use surface::MAX_OUTLINE_SEGMENTS;
 pub use text::{esc, fmt_num};
+
+/// The most bytes [`scene_figure`] (and each of [`surface_figure`],
+/// [`point_fit_figure`]) takes for `scene`: with S sources, O occluders
+/// and, for each surface, P pixels in R rows,
+///
+/// ```text
+/// 64 kB + 6 × 4096 (the description)
+///   + 4 kB S + 2 kB O + 2 kB S O      plan and elevation: marks, labels, rays
+///   + 16 · 1281 (S + 1)                the profile: ≤ 1281 points a line
+///   + Σ surfaces [ 16 kB + 1 kB S      panel, ticks (≤ 13 a side), legend
+///       + 4.1 P + 1.4 R + 1 kB         the embedded PNG, base64
+///       + 2 × 26 × 40 000 ]            shadow edges: ≤ 40 000 segments each
+/// ```
+///
+/// so linear in the pixels (the picture itself) and otherwise in the
+/// numbers of items; checked on a hostile scene in
+/// `tests/output_bounds.rs`.
+#[must_use]
+pub fn svg_size_bound(scene: &crate::scene::Scene) -> usize {
+    let s = scene.sources.len();
+    let o = scene.occluders.len();
+    let fixed = 65_536 + 6 * crate::scene::MAX_DESCRIPTION_CHARS;
+    let stage = 4096 * s + 2048 * o + 2048 * s * o;
+    let profile = 16 * (MAX_PROFILE_POINTS + 1) * (s + 1);
+    let surfaces: usize = scene
+        .surfaces
+        .iter()
+        .map(|f| {
+            let p = f.nx * f.ny;
+            16_384
+                + 1024 * s
+                + (41 * p).div_ceil(10)
+                + (14 * f.ny).div_ceil(10)
+                + 1024
+                + 2 * 26 * MAX_OUTLINE_SEGMENTS
+        })
+        .sum();
+    fixed + stage + profile + surfaces
+}
 
 #[cfg(test)]
 mod tests {

@@ -23,6 +23,9 @@ pub(super) struct Rect {
 /// (or the middle row), with each source's visibility: illuminance on the
 /// left axis, visibility (0–1) on the right one. Left and right on the page
 /// as in the surface's image above it ([`Facing`]).
+/// The most points of each line in the profile panel.
+pub const MAX_PROFILE_POINTS: usize = 1280;
+
 pub(super) fn profile_panel(
     svg: &mut String,
     scene: &Scene,
@@ -124,10 +127,14 @@ pub(super) fn profile_panel(
         y0 + h / 2.0
     );
     let styles = source_styles(scene);
+    // At most about two points per page pixel of the panel (every column
+    // up to 1280 columns), so the figure's size does not grow with nx.
+    let step = sr.nx.div_ceil(MAX_PROFILE_POINTS).max(1);
+    let columns = || (0..sr.nx).filter(move |&c| c % step == 0 || c + 1 == sr.nx);
     for l in &sr.layers {
         let st = &styles[l.source];
         let mut d = String::new();
-        for c in 0..sr.nx {
+        for c in columns() {
             let v = f64::from(l.visibility[row * sr.nx + c]);
             let _ = write!(
                 d,
@@ -146,7 +153,7 @@ pub(super) fn profile_panel(
         );
     }
     let mut d = String::new();
-    for (c, v) in vals.iter().enumerate() {
+    for (c, v) in columns().map(|c| (c, &vals[c])) {
         let _ = write!(
             d,
             "{}{:.1} {:.1}",

@@ -101,6 +101,23 @@ pub(super) fn segments_path(
     d
 }
 
+/// The most shadow-edge segments one surface panel draws.
+pub const MAX_OUTLINE_SEGMENTS: usize = 40_000;
+
+/// Metres between ticks: 1, 2, 5, 10, … so that `extent_m` has at most
+/// about 12.
+pub(super) fn tick_step(extent_m: f64) -> f64 {
+    let mut decade = 1.0;
+    loop {
+        for k in [1.0, 2.0, 5.0] {
+            if extent_m / (k * decade) <= 12.0 || decade >= 1e6 {
+                return k * decade;
+            }
+        }
+        decade *= 10.0;
+    }
+}
+
 /// What a surface panel shows besides the image.
 #[derive(Debug, Clone, Copy)]
 pub(super) struct PanelOptions {
@@ -168,6 +185,11 @@ pub(super) fn surface_panel(
     );
     let (px, py) = (iw / sr.nx as f64, ih / sr.ny as f64);
     let mut drawn: Vec<usize> = Vec::new();
+    // The outlines share a budget of segments, so that the figure's size
+    // does not grow with the pixels: a source whose outline would exceed
+    // it is left out (and said so).
+    let mut budget = MAX_OUTLINE_SEGMENTS;
+    let mut left_out = 0;
     for l in &sr.layers {
         let st = &styles[l.source];
         let th = l.lit_threshold(scene.criteria.lit_fraction);
@@ -182,6 +204,11 @@ pub(super) fn surface_panel(
         if segs.is_empty() {
             continue;
         }
+        if segs.len() > budget {
+            left_out += 1;
+            continue;
+        }
+        budget -= segs.len();
         drawn.push(l.source);
         let d = segments_path(&segs, (x0, y0, iw), px, py, facing.mirrored);
         // A white casing under each line keeps it readable on any light.
@@ -207,7 +234,15 @@ pub(super) fn surface_panel(
         })
         .collect();
     let segs = crate::analysis::contour::contour_segments(&sat, sr.nx, sr.ny, 0.98, &|_| true);
-    if !segs.is_empty() {
+    if left_out > 0 {
+        let _ = write!(
+            svg,
+            r##"<text x="{:.1}" y="{:.1}" font-size="{f:.1}" fill="#222">shadow edges of {left_out} source(s) not drawn (too detailed for a figure)</text>"##,
+            x0 + 4.0,
+            y0 + ih - 6.0
+        );
+    }
+    if !segs.is_empty() && segs.len() <= budget {
         let d = segments_path(&segs, (x0, y0, iw), px, py, facing.mirrored);
         let _ = write!(
             svg,
@@ -221,7 +256,9 @@ pub(super) fn surface_panel(
     let (v_name, v_off, v_sign) = axis_of(surface.v, surface.centre_m);
     let hw = surface.width_m / 2.0;
     let hh = surface.height_m / 2.0;
-    let mut t = ((u_off - u_sign * hw).min(u_off + u_sign * hw)).ceil();
+    // Ticks every 1, 2, 5, 10, … m: at most about 12 along each side.
+    let step = tick_step(surface.width_m.max(surface.height_m));
+    let mut t = ((u_off - u_sign * hw).min(u_off + u_sign * hw) / step).ceil() * step;
     while t <= (u_off - u_sign * hw).max(u_off + u_sign * hw) + 1e-9 {
         let a = (t - u_off) * u_sign;
         let x = facing.page_x(a, x0, iw, s);
@@ -234,9 +271,9 @@ pub(super) fn surface_panel(
             y0 + ih + 6.0 + f,
             tick(t)
         );
-        t += 1.0;
+        t += step;
     }
-    let mut t = ((v_off - v_sign * hh).min(v_off + v_sign * hh)).ceil();
+    let mut t = ((v_off - v_sign * hh).min(v_off + v_sign * hh) / step).ceil() * step;
     while t <= (v_off - v_sign * hh).max(v_off + v_sign * hh) + 1e-9 {
         let b = (t - v_off) * v_sign;
         let y = y0 + (hh - b) * s;
@@ -248,7 +285,7 @@ pub(super) fn surface_panel(
             y + 4.0,
             tick(t)
         );
-        t += 1.0;
+        t += step;
     }
     let row = y0 + ih + 8.0 + 2.3 * f;
     let _ = write!(

@@ -556,7 +556,17 @@ pub fn reproduce() -> Result<Reproduction, crate::SceneError> {
         let analysis = analyse(&scene, &r);
         let title = format!("scenario {} ({})", note.scenario, scene.name);
         let svg = crate::figures::scene_figure(&scene, &r, &analysis, &title);
-        let res = results(&scene, analysis);
+        let mut res = results(&scene, analysis);
+        // The best single point source: evidence for the physical verdict.
+        let fits = crate::experiment::fit_scene(&scene, &r);
+        let fit_figure = fits.first().map(|(si, f)| {
+            (
+                format!("{}_point_fit.svg", note.figure.trim_end_matches(".svg")),
+                crate::figures::point_fit_figure(&scene, *si, f, &title),
+                f.evidence(),
+            )
+        });
+        res.add_point_fits(fits.into_iter().map(|(si, f)| (si, f, None)).collect());
         let sa = &res.analysis.surfaces[0];
         let phys = row_of(&scene, &res.analysis.verdict.physical, false);
         let nv = row_of(&scene, &res.analysis.verdict.note_v0_1, true);
@@ -604,6 +614,22 @@ pub fn reproduce() -> Result<Reproduction, crate::SceneError> {
                     .collect(),
             )],
         });
+        if let Some((file, fsvg, evidence)) = fit_figure {
+            per_scenario_blocks.push(Block::Para(format!(
+                "**The best single point source.** Fitted in least squares to the wall with the person in place, {evidence}. {}",
+                if res.point_source_fit.first().is_some_and(|f| f.fit.missed_fraction > 0.0) {
+                    "No single ideal point source explains this wall: evidence against M1 under the physical criteria."
+                } else {
+                    "One ideal point source explains this wall exactly, as M1 says."
+                }
+            )));
+            per_scenario_blocks.push(Block::Figure {
+                file: file.clone(),
+                caption: format!("Scenario {}: what the best single point source leaves unexplained (scene − fit; red brighter, blue darker, white explained).", note.scenario),
+                svg: fsvg.clone(),
+            });
+            figures.push((file, fsvg));
+        }
         figures.push((note.figure.to_string(), svg));
         scenes.push((scene.clone(), r));
         comparison.extend(diffs);
