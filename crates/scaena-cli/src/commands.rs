@@ -197,6 +197,27 @@ pub fn render_cmd(
         let (name, svg) = figures.swap_remove(0);
         files.add(name, svg);
     }
+    // The audience view: per camera, linear radiance (.npy) and the
+    // display image (.png), named `{stem}_view_{camera}`.
+    if !scene.cameras.is_empty() && (wants(Format::Png) || wants(Format::Npy)) {
+        let pb = progress::bar(scaena::view::view_rows(&scene), 2000);
+        let views = scaena::view::render_views(&scene, &|n| pb.inc(n as u64));
+        progress::finish(&pb);
+        for img in &views {
+            let base = format!(
+                "{stem}_{}",
+                scaena::view::file_part(&scene.cameras[img.camera])
+            );
+            if wants(Format::Npy) {
+                files.add(format!("{base}.npy"), scaena::view::view_npy(img));
+            }
+            if wants(Format::Png) {
+                let png =
+                    scaena::view::view_png(img, scene.settings.exposure).map_err(|e| anyhow!(e))?;
+                files.add(format!("{base}.png"), png);
+            }
+        }
+    }
     files.stage(&mut staging)?;
     let written = staging.commit()?;
     if let (true, Some(text)) = (json, &results_json) {

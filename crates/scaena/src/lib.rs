@@ -24,6 +24,7 @@ pub mod report;
 pub mod scene;
 pub mod source;
 pub mod tonemap;
+pub mod view;
 
 #[cfg(test)]
 mod testing;

@@ -282,22 +282,26 @@ fn occluder_strategy() -> impl Strategy<Value = OccluderFile> {
                 height_m: Some(1.2 + h / 2.0),
                 body_radius_m: Some(0.1 + r / 3.0),
                 head_radius_m: None,
+                reflectance: None,
             },
             1 => OccluderFile::Cylinder {
                 label: None,
                 base_m: [x, y / 2.0, z],
                 radius_m: r,
                 height_m: h,
+                reflectance: None,
             },
             2 => OccluderFile::Sphere {
                 label: None,
                 centre_m: [x, y, z],
                 radius_m: r,
+                reflectance: None,
             },
             _ => OccluderFile::Box {
                 label: None,
                 min_m: [x, y / 2.0, z],
                 max_m: [x + r, y / 2.0 + h, z + r / 2.0],
+                reflectance: None,
             },
         })
 }

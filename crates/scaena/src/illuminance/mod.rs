@@ -72,6 +72,7 @@ mod discs;
 mod fast;
 mod naive;
 mod plan;
+mod point;
 mod rows;
 mod shadow_rect;
 mod silhouette;
@@ -84,6 +85,7 @@ mod walk;
 mod tests;
 
 pub use composite::composite;
+pub use point::PointShader;
 
 /// One source's light on one surface, per pixel (row-major, row 0 at the top).
 #[derive(Debug, Clone, PartialEq)]

@@ -83,6 +83,9 @@ pub struct SceneFile {
     /// Overrides of analysis thresholds (see `analysis::Criteria`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub analysis: Option<crate::analysis::Criteria>,
+    /// Cameras: the stage as the audience sees it (see [`crate::view`]).
+    #[serde(default, rename = "camera", skip_serializing_if = "Vec::is_empty")]
+    pub cameras: Vec<CameraFile>,
 }
 
 /// `[settings]`.
@@ -98,6 +101,55 @@ pub struct SettingsFile {
     /// Exposure before tonemapping. Default 1.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub exposure: Option<f64>,
+    /// A homogeneous participating medium (haze, fog) for the audience
+    /// view (see [`crate::view`]). Default: none (clear air).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub medium: Option<MediumFile>,
+}
+
+/// `[[camera]]`: a pinhole camera for the audience view.
+///
+/// ```toml
+/// [[camera]]
+/// label = "stalls"
+/// position_m = [0.0, 1.2, -6.0]
+/// look_at_m = [0.0, 1.4, 5.0]
+/// fov_deg = 35.0          # vertical field of view
+/// resolution = [640, 360] # columns, rows
+/// ```
+#[derive(Debug, Clone, Default, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct CameraFile {
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub label: Option<String>,
+    /// Where the camera's pinhole is, m.
+    #[serde(deserialize_with = "exact::array")]
+    pub position_m: [f64; 3],
+    /// The point at the centre of the image, m.
+    #[serde(deserialize_with = "exact::array")]
+    pub look_at_m: [f64; 3],
+    /// Vertical field of view, degrees (more than 0, less than 180).
+    pub fov_deg: f64,
+    /// Pixels across and down.
+    #[serde(deserialize_with = "exact::array")]
+    pub resolution: [u64; 2],
+}
+
+/// `[settings] medium = { scattering_per_m, absorption_per_m, anisotropy }`.
+#[derive(Debug, Clone, Default, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct MediumFile {
+    /// Scattering coefficient σ_s, 1/m.
+    pub scattering_per_m: f64,
+    /// Absorption coefficient σ_a, 1/m. Default 0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub absorption_per_m: Option<f64>,
+    /// Henyey–Greenstein g, −0.99..0.99 (0 = isotropic). Default 0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub anisotropy: Option<f64>,
+    /// Quadrature nodes per source along each camera ray. Default 64.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub samples: Option<u64>,
 }
 
 /// `[[surface]]`: a receiving rectangle.
@@ -148,6 +200,10 @@ pub enum OccluderFile {
         body_radius_m: Option<f64>,
         #[serde(default, skip_serializing_if = "Option::is_none")]
         head_radius_m: Option<f64>,
+        /// Diffuse reflectance 0..1 of its surface in the audience view.
+        /// Default 0.5.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        reflectance: Option<f64>,
     },
     /// Vertical closed cylinder.
     Cylinder {
@@ -156,12 +212,20 @@ pub enum OccluderFile {
         base_m: [f64; 3],
         radius_m: f64,
         height_m: f64,
+        /// Diffuse reflectance 0..1 of its surface in the audience view.
+        /// Default 0.5.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        reflectance: Option<f64>,
     },
     Sphere {
         #[serde(default, skip_serializing_if = "Option::is_none")]
         label: Option<String>,
         centre_m: [f64; 3],
         radius_m: f64,
+        /// Diffuse reflectance 0..1 of its surface in the audience view.
+        /// Default 0.5.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        reflectance: Option<f64>,
     },
     /// Axis-aligned box (a prop, a flat, a riser).
     Box {
@@ -169,6 +233,10 @@ pub enum OccluderFile {
         label: Option<String>,
         min_m: [f64; 3],
         max_m: [f64; 3],
+        /// Diffuse reflectance 0..1 of its surface in the audience view.
+        /// Default 0.5.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        reflectance: Option<f64>,
     },
 }
 
@@ -273,6 +341,8 @@ struct OccluderFields {
     min_m: Option<[f64; 3]>,
     #[serde(default, deserialize_with = "exact::option")]
     max_m: Option<[f64; 3]>,
+    #[serde(default)]
+    reflectance: Option<f64>,
 }
 
 impl<'de> Deserialize<'de> for OccluderFile {
@@ -306,7 +376,7 @@ impl<'de> Deserialize<'de> for OccluderFile {
             .find(|(f, given)| *given && !allowed.contains(f))
         {
             return Err(de::Error::custom(format!(
-                "a {} has no field {f}; its fields: label, {}",
+                "a {} has no field {f}; its fields: label, {}, reflectance",
                 o.kind,
                 allowed.join(", ")
             )));
@@ -318,6 +388,7 @@ impl<'de> Deserialize<'de> for OccluderFile {
             v.ok_or_else(|| de::Error::custom(format!("a {} needs the field {f}", o.kind)))
         };
         let label = o.label.clone();
+        let reflectance = o.reflectance;
         Ok(match o.kind.as_str() {
             "person" => OccluderFile::Person {
                 label,
@@ -325,22 +396,26 @@ impl<'de> Deserialize<'de> for OccluderFile {
                 height_m: o.height_m,
                 body_radius_m: o.body_radius_m,
                 head_radius_m: o.head_radius_m,
+                reflectance,
             },
             "cylinder" => OccluderFile::Cylinder {
                 label,
                 base_m: need(o.base_m, "base_m")?,
                 radius_m: need_f(o.radius_m, "radius_m")?,
                 height_m: need_f(o.height_m, "height_m")?,
+                reflectance,
             },
             "sphere" => OccluderFile::Sphere {
                 label,
                 centre_m: need(o.centre_m, "centre_m")?,
                 radius_m: need_f(o.radius_m, "radius_m")?,
+                reflectance,
             },
             _ => OccluderFile::Box {
                 label,
                 min_m: need(o.min_m, "min_m")?,
                 max_m: need(o.max_m, "max_m")?,
+                reflectance,
             },
         })
     }

@@ -15,7 +15,7 @@
 //!   row 0 is the top of the window (largest v), column 0 its smallest u.
 
 pub mod file;
-mod resolve;
+pub(crate) mod resolve;
 mod spans;
 pub mod task_area;
 mod warnings;
@@ -229,6 +229,9 @@ pub struct Occluder {
     /// What the scene file called it ("person", "cylinder", ...).
     pub kind: String,
     pub shapes: Vec<Shape>,
+    /// Diffuse reflectance ρ in [0, 1] of its surface in the audience view
+    /// ([`crate::view`]): radiance L = ρ E / π.
+    pub reflectance: f64,
 }
 
 /// How the light leaves a source: its size and shape.
@@ -375,6 +378,10 @@ pub struct Scene {
     pub criteria: Criteria,
     /// Named rectangles on the surfaces with their own figures.
     pub task_areas: Vec<TaskArea>,
+    /// Cameras of the audience view ([`crate::view`]).
+    pub cameras: Vec<crate::view::Camera>,
+    /// The participating medium (haze) of the audience view, if any.
+    pub medium: Option<crate::view::Medium>,
 }
 
 impl Source {

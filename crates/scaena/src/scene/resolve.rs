@@ -115,7 +115,7 @@ struct Ctx<'a> {
     loader: &'a dyn FileLoader,
 }
 
-fn finite(path: &str, v: f64) -> Result<f64, SceneError> {
+pub(crate) fn finite(path: &str, v: f64) -> Result<f64, SceneError> {
     if v.is_finite() {
         Ok(v)
     } else {
@@ -162,7 +162,13 @@ pub fn quoted(s: &str) -> String {
 /// 1e9 cd, and with it every irradiance stays finite in the f32 layers.
 const MAX_INTENSITY: f64 = 1.0e9;
 
-fn in_range(path: &str, v: f64, lo: f64, hi: f64, unit: &str) -> Result<f64, SceneError> {
+pub(crate) fn in_range(
+    path: &str,
+    v: f64,
+    lo: f64,
+    hi: f64,
+    unit: &str,
+) -> Result<f64, SceneError> {
     let v = finite(path, v)?;
     if v < lo || v > hi {
         return Err(SceneError::field(
@@ -179,7 +185,7 @@ fn in_range(path: &str, v: f64, lo: f64, hi: f64, unit: &str) -> Result<f64, Sce
 }
 
 /// `v` must lie in `(0, hi]`, metres.
-fn positive(path: &str, v: f64, hi: f64) -> Result<f64, SceneError> {
+pub(crate) fn positive(path: &str, v: f64, hi: f64) -> Result<f64, SceneError> {
     let v = finite(path, v)?;
     if v <= 0.0 || v > hi {
         return Err(SceneError::field(
@@ -194,7 +200,7 @@ fn positive(path: &str, v: f64, hi: f64) -> Result<f64, SceneError> {
     Ok(v)
 }
 
-fn point(path: &str, p: [f64; 3]) -> Result<DVec3, SceneError> {
+pub(crate) fn point(path: &str, p: [f64; 3]) -> Result<DVec3, SceneError> {
     for (i, &c) in p.iter().enumerate() {
         let name = AXIS_NAMES[i];
         let v = finite(&format!("{path}[{i}]"), c)?;
@@ -216,7 +222,7 @@ fn point(path: &str, p: [f64; 3]) -> Result<DVec3, SceneError> {
 /// A direction of any non-zero length, however large or small: it is
 /// scaled by its largest component before it is normalised, so that
 /// `[0, 0, -1e-300]` and `[0, 0, -1e308]` both mean −z.
-fn direction(path: &str, d: [f64; 3]) -> Result<DVec3, SceneError> {
+pub(crate) fn direction(path: &str, d: [f64; 3]) -> Result<DVec3, SceneError> {
     for (k, &c) in d.iter().enumerate() {
         finite(&format!("{path}[{k}]"), c)?;
     }
@@ -246,7 +252,7 @@ pub const MAX_WORD_CHARS: usize = 256;
 
 /// A label: 1 to [`MAX_LABEL_CHARS`] characters, not blank, no control
 /// characters.
-fn label_of(
+pub(crate) fn label_of(
     path: &str,
     given: Option<&String>,
     default: impl FnOnce() -> String,
@@ -387,6 +393,7 @@ fn resolve_occluder(i: usize, o: &OccluderFile) -> Result<Occluder, SceneError> 
             height_m,
             body_radius_m,
             head_radius_m,
+            ..
         } => {
             let base = point(&f("position_m"), *position_m)?;
             let h = positive(&f("height_m"), height_m.unwrap_or(PERSON_HEIGHT_M), 10.0)?;
@@ -423,6 +430,7 @@ fn resolve_occluder(i: usize, o: &OccluderFile) -> Result<Occluder, SceneError> 
             base_m,
             radius_m,
             height_m,
+            ..
         } => {
             let shapes = vec![Shape::Cylinder {
                 base_m: point(&f("base_m"), *base_m)?,
@@ -441,6 +449,7 @@ fn resolve_occluder(i: usize, o: &OccluderFile) -> Result<Occluder, SceneError> 
             label,
             centre_m,
             radius_m,
+            ..
         } => {
             let shapes = vec![Shape::Sphere {
                 centre_m: point(&f("centre_m"), *centre_m)?,
@@ -456,6 +465,7 @@ fn resolve_occluder(i: usize, o: &OccluderFile) -> Result<Occluder, SceneError> 
             label,
             min_m,
             max_m,
+            ..
         } => {
             let lo = point(&f("min_m"), *min_m)?;
             let hi = point(&f("max_m"), *max_m)?;
@@ -479,6 +489,7 @@ fn resolve_occluder(i: usize, o: &OccluderFile) -> Result<Occluder, SceneError> 
         label,
         kind: kind.to_string(),
         shapes,
+        reflectance: crate::view::occluder_reflectance(&p, o)?,
     })
 }
 
@@ -934,6 +945,7 @@ fn written_label<'a>(file: &'a SceneFile, path: &str) -> Option<&'a str> {
     match kind {
         "source" => file.sources.get(i)?.label.as_deref(),
         "surface" => file.surfaces.get(i)?.label.as_deref(),
+        "camera" => file.cameras.get(i)?.label.as_deref(),
         "occluder" => match file.occluders.get(i)? {
             OccluderFile::Person { label, .. }
             | OccluderFile::Cylinder { label, .. }
@@ -1136,6 +1148,10 @@ fn resolve_unlabelled(file: &SceneFile, loader: &dyn FileLoader) -> Result<Scene
         ));
     }
     let task_areas = super::task_area::resolve_all(&file.task_areas, &surfaces)?;
+    // The audience view: cameras and the medium (crate::view).
+    let medium = crate::view::resolve_medium(st.medium.as_ref())?;
+    let cameras = crate::view::resolve_cameras(&file.cameras, &surfaces, &occluders)?;
+    crate::view::check_work(&cameras, medium.as_ref(), &sources, &surfaces, &occluders)?;
     Ok(Scene {
         name,
         description: file.description.clone().unwrap_or_default(),
@@ -1149,5 +1165,7 @@ fn resolve_unlabelled(file: &SceneFile, loader: &dyn FileLoader) -> Result<Scene
         sources,
         criteria,
         task_areas,
+        cameras,
+        medium,
     })
 }
