@@ -7,6 +7,7 @@
 //! printed). Renders the shipped `scenes/fog_beams.toml` (three spots in
 //! haze, 64 nodes per source per ray) and the same scene in clear air,
 //! with every camera at the given size, on all threads and on one.
+#[allow(dead_code)] // Args::scene: this example builds its own scene
 mod common;
 
 use scaena::scene::{NoFiles, parse_toml, resolve_scene};
