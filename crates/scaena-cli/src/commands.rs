@@ -218,6 +218,20 @@ pub fn render_cmd(
             }
         }
     }
+    // A translucent screen: the light it lets through, as seen from behind.
+    for sr in &r.surfaces {
+        if let Some(img) = scaena::view::behind_image(&scene, sr) {
+            let base = format!("{}_behind", base_of(&scene.surfaces[sr.surface]));
+            if wants(Format::Npy) {
+                files.add(format!("{base}.npy"), scaena::view::view_npy(&img));
+            }
+            if wants(Format::Png) {
+                let png = scaena::view::behind_png(&img, scene.settings.exposure)
+                    .map_err(|e| anyhow!(e))?;
+                files.add(format!("{base}.png"), png);
+            }
+        }
+    }
     files.stage(&mut staging)?;
     let written = staging.commit()?;
     if let (true, Some(text)) = (json, &results_json) {

@@ -118,6 +118,57 @@ fn the_audience_view_of_a_wall_is_the_wall_render_times_rho_over_pi() {
     );
 }
 
+/// A rear-projection screen seen from behind is the front image mirrored
+/// and scaled by τ / ρ, and τ E / π of the wall render.
+#[test]
+fn a_screen_seen_from_behind_is_the_front_image_mirrored_and_scaled() {
+    let fov = 2.0 * (1.5f64 / 6.0).atan().to_degrees();
+    let text = format!(
+        "schema = 1\n{}reflectance = 0.3\ntransmittance = 0.6\n[[occluder]]\nkind = \"person\"\nposition_m = [0.0, 0.0, 4.0]\n[[source]]\nposition_m = [-2.0, 3.0, 1.0]\nintensity = 10.0\n{}{}",
+        wall(5.0, 6.0, 3.0, 1.5, 100, 50),
+        camera([0.0, 1.5, -1.0], [0.0, 1.5, 5.0], fov, 100, 50),
+        camera([0.0, 1.5, 11.0], [0.0, 1.5, 5.0], fov, 100, 50).replace("stalls", "behind")
+    );
+    let s = scene(&text);
+    let front = render_view(&s, 0, &|_| {});
+    let back = render_view(&s, 1, &|_| {});
+    let wall_render = scaena::illuminance::render(&s, scaena::illuminance::Method::Naive, &|_| {});
+    let behind = scaena::view::behind_image(&s, &wall_render.surfaces[0]).unwrap();
+    let cam = &s.cameras[0];
+    let (mut compared, mut dark) = (0, 0);
+    for r in 0..50 {
+        for c in 0..100 {
+            let b = px(&back, r, c)[0];
+            let want = f64::from(behind.rgb[3 * (r * 100 + c)]) / PI;
+            assert!(
+                (b - want).abs() <= 1e-5 * want.max(1e-9),
+                "({r}, {c}): {b} vs τE/π {want}"
+            );
+            let hit = first_hit(&s, cam.position_m, cam.ray(r, 99 - c)).unwrap();
+            if matches!(hit.target, Target::Surface { .. }) {
+                let f = px(&front, r, 99 - c)[0];
+                assert!(
+                    (b - 0.6 / 0.3 * f).abs() <= 1e-5 * b.max(1e-9),
+                    "({r}, {c}): {b} vs {f}"
+                );
+                compared += 1;
+                if b == 0.0 {
+                    dark += 1;
+                }
+            }
+        }
+    }
+    // The person's shadow shows through the screen.
+    assert!(compared > 4000 && dark > 50, "{compared} {dark}");
+    let e = parse_toml(&text.replace("reflectance = 0.3\n", ""))
+        .and_then(|f| resolve_scene(&f, &NoFiles))
+        .unwrap_err();
+    assert!(
+        e.to_string().contains("surface[0].transmittance") && e.to_string().contains("at most 1"),
+        "{e}"
+    );
+}
+
 #[test]
 fn pixels_and_rays_agree_and_a_point_projects_where_it_is_seen() {
     let s = scene(&format!(

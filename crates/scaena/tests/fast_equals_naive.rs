@@ -262,6 +262,7 @@ fn surface_strategy() -> impl Strategy<Value = SurfaceFile> {
             size_m: size,
             resolution: [nx, ny],
             reflectance: None,
+            transmittance: None,
         }
     })
 }

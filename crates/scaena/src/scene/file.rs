@@ -180,6 +180,11 @@ pub struct SurfaceFile {
     /// Diffuse reflectance 0..1. Default 1 (the note's ideal white wall).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub reflectance: Option<f64>,
+    /// A translucent (rear-projection) screen: the fraction 0..1 of the
+    /// light it lets through, diffused as a Lambertian emitter on its far
+    /// side (reflectance + transmittance at most 1). Default 0 (opaque).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub transmittance: Option<f64>,
 }
 
 /// `[[occluder]]`, tagged by `kind`.

@@ -382,6 +382,11 @@ pub struct Scene {
     pub cameras: Vec<crate::view::Camera>,
     /// The participating medium (haze) of the audience view, if any.
     pub medium: Option<crate::view::Medium>,
+    /// Per surface (same order as [`Scene::surfaces`]), the fraction of
+    /// its light a translucent screen lets through to its far side, where
+    /// it leaves as from a Lambertian emitter (0: opaque). See
+    /// [`crate::view`].
+    pub transmittance: Vec<f64>,
 }
 
 impl Source {

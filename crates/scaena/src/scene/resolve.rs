@@ -315,6 +315,7 @@ pub fn note_wall_file() -> SurfaceFile {
         size_m: [6.0, 3.0],
         resolution: [100, 50],
         reflectance: None,
+        transmittance: None,
     }
 }
 
@@ -1151,6 +1152,7 @@ fn resolve_unlabelled(file: &SceneFile, loader: &dyn FileLoader) -> Result<Scene
     // The audience view: cameras and the medium (crate::view).
     let medium = crate::view::resolve_medium(st.medium.as_ref())?;
     let cameras = crate::view::resolve_cameras(&file.cameras, &surfaces, &occluders)?;
+    let transmittance = crate::view::resolve_transmittance(surface_files, &surfaces)?;
     crate::view::check_work(&cameras, medium.as_ref(), &sources, &surfaces, &occluders)?;
     Ok(Scene {
         name,
@@ -1167,5 +1169,6 @@ fn resolve_unlabelled(file: &SceneFile, loader: &dyn FileLoader) -> Result<Scene
         task_areas,
         cameras,
         medium,
+        transmittance,
     })
 }

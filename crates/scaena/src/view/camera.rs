@@ -3,7 +3,7 @@
 
 use super::{Camera, MAX_CAMERAS, MAX_MEDIUM_SAMPLES, Medium};
 use crate::error::SceneError;
-use crate::scene::file::{CameraFile, MediumFile, OccluderFile};
+use crate::scene::file::{CameraFile, MediumFile, OccluderFile, SurfaceFile};
 use crate::scene::resolve::{finite, in_range, label_of, point};
 use crate::scene::{
     MAX_PIXELS_PER_SURFACE, MAX_WORK, Occluder, Source, Surface, file_stem, quoted,
@@ -28,6 +28,34 @@ pub(crate) fn occluder_reflectance(path: &str, o: &OccluderFile) -> Result<f64, 
         1.0,
         "",
     )
+}
+
+/// Each surface's `transmittance` (0..1, default 0), with reflectance +
+/// transmittance at most 1.
+pub(crate) fn resolve_transmittance(
+    files: &[SurfaceFile],
+    surfaces: &[Surface],
+) -> Result<Vec<f64>, SceneError> {
+    files
+        .iter()
+        .zip(surfaces)
+        .enumerate()
+        .map(|(i, (f, s))| {
+            let path = format!("surface[{i}].transmittance");
+            let t = in_range(&path, f.transmittance.unwrap_or(0.0), 0.0, 1.0, "")?;
+            if s.reflectance + t > 1.0 + 1e-12 {
+                return Err(SceneError::field(
+                    path,
+                    format!(
+                        "{} with reflectance {} sends back and through more light than arrives (the two must add to at most 1); give the screen a lower reflectance",
+                        crate::scene::num(t),
+                        crate::scene::num(s.reflectance)
+                    ),
+                ));
+            }
+            Ok(t)
+        })
+        .collect()
 }
 
 /// `[settings] medium`.

@@ -75,7 +75,7 @@ pub(super) fn in_scattered(scene: &Scene, m: &Medium, o: DVec3, d: DVec3, t_end:
         for j in 0..n {
             let th = ta + (j as f64 + 0.5) * dth;
             let t = delta + de * th.tan();
-            if !(t > 0.0 && t < t_end) {
+            if t <= 0.0 || t >= t_end {
                 continue;
             }
             let x = o + t * d;

@@ -55,7 +55,9 @@ pub mod fog;
 pub mod trace;
 
 pub use camera::DEFAULT_OCCLUDER_REFLECTANCE;
-pub(crate) use camera::{check_work, occluder_reflectance, resolve_cameras, resolve_medium};
+pub(crate) use camera::{
+    check_work, occluder_reflectance, resolve_cameras, resolve_medium, resolve_transmittance,
+};
 
 use crate::illuminance::PointShader;
 use crate::scene::{Scene, file_stem};
@@ -166,7 +168,8 @@ impl Medium {
 /// One camera's image: linear radiance, row-major, 3 channels a pixel.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ViewImage {
-    /// Index in [`Scene::cameras`].
+    /// Index in [`Scene::cameras`] (`usize::MAX` for a screen's image from
+    /// behind, [`behind_image`]).
     pub camera: usize,
     pub nx: usize,
     pub ny: usize,
@@ -193,7 +196,9 @@ pub fn radiance_along(scene: &Scene, shader: &PointShader, o: DVec3, d: DVec3) -
                 if front {
                     scene.surfaces[index].reflectance
                 } else {
-                    0.0
+                    // A translucent screen seen from behind: the light it
+                    // lets through, diffused (Lambertian on the far side).
+                    scene.transmittance.get(index).copied().unwrap_or(0.0)
                 }
             }
             Target::Occluder { index } => scene.occluders[index].reflectance,
@@ -206,6 +211,7 @@ pub fn radiance_along(scene: &Scene, shader: &PointShader, o: DVec3, d: DVec3) -
             };
             let camera_leg = (-sigma_t * h.t).exp();
             for (k, src) in scene.enabled_sources() {
+                // The light arrives on the lit side in both cases.
                 let (u, v) = shader.shade(scene, k, p, h.normal);
                 if u == 0.0 || v == 0.0 {
                     continue;
@@ -259,6 +265,31 @@ pub fn render_view(scene: &Scene, index: usize, progress: &(dyn Fn(usize) + Sync
         ny: cam.ny,
         rgb,
     }
+}
+
+/// The light a translucent surface lets through, as seen from behind:
+/// τ E per pixel (linear RGB, irradiance units like the surface's own
+/// image), with the columns in the surface's raw order (column 0 at the
+/// smallest u). Seen from behind, that is left to right: the surface's
+/// figures are drawn from the lit side with right = v × n = −u, so the
+/// view from behind is their mirror image. `None` for an opaque surface.
+#[must_use]
+pub fn behind_image(scene: &Scene, sr: &crate::illuminance::SurfaceRender) -> Option<ViewImage> {
+    let t = scene.transmittance.get(sr.surface).copied().unwrap_or(0.0);
+    (t > 0.0).then(|| ViewImage {
+        camera: usize::MAX,
+        nx: sr.nx,
+        ny: sr.ny,
+        rgb: sr.rgb.iter().map(|&e| (f64::from(e) * t) as f32).collect(),
+    })
+}
+
+/// The display PNG of [`behind_image`]: the surfaces' tonemapping of τ E.
+///
+/// # Errors
+/// If the PNG encoder fails.
+pub fn behind_png(img: &ViewImage, exposure: f64) -> Result<Vec<u8>, String> {
+    view_png(img, exposure / std::f64::consts::PI)
 }
 
 /// Every camera's image, in camera order.

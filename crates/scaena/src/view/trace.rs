@@ -88,7 +88,7 @@ pub fn first_hit(scene: &Scene, o: DVec3, d: DVec3) -> Option<Hit> {
             continue;
         }
         let t = (s.centre_m - o).dot(s.normal) / dn;
-        if !(t > 0.0) {
+        if t.is_nan() || t <= 0.0 {
             continue;
         }
         let x = o + t * d;
@@ -107,16 +107,16 @@ pub fn first_hit(scene: &Scene, o: DVec3, d: DVec3) -> Option<Hit> {
     }
     for (index, oc) in scene.occluders.iter().enumerate() {
         for sh in &oc.shapes {
-            if let Some((t0, _)) = crate::occluder::chord(sh, o, o + d) {
-                if t0 > 0.0 {
-                    let x = o + t0 * d;
-                    keep(Hit {
-                        t: t0,
-                        point: x,
-                        normal: shape_normal(sh, x),
-                        target: Target::Occluder { index },
-                    });
-                }
+            if let Some((t0, _)) = crate::occluder::chord(sh, o, o + d)
+                && t0 > 0.0
+            {
+                let x = o + t0 * d;
+                keep(Hit {
+                    t: t0,
+                    point: x,
+                    normal: shape_normal(sh, x),
+                    target: Target::Occluder { index },
+                });
             }
         }
     }
