@@ -493,3 +493,34 @@ fn bad_cameras_and_media_are_refused_with_messages() {
         "between 0 and 1",
     );
 }
+
+/// The shipped scenes of the audience view resolve without warnings and
+/// every camera sees light (at a small size, to stay quick).
+#[test]
+fn the_shipped_audience_scenes_resolve_and_their_cameras_see_light() {
+    for (name, text) in [
+        (
+            "audience_view",
+            include_str!("../../../scenes/audience_view.toml"),
+        ),
+        ("fog_beams", include_str!("../../../scenes/fog_beams.toml")),
+        (
+            "rear_screen",
+            include_str!("../../../scenes/rear_screen.toml"),
+        ),
+    ] {
+        let mut f = parse_toml(text).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert!(!f.cameras.is_empty(), "{name}");
+        for c in &mut f.cameras {
+            c.resolution = [64, 36];
+        }
+        let s = resolve_scene(&f, &NoFiles).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let w = scaena::scene::warnings(&s);
+        assert!(w.is_empty(), "{name}: {w:?}");
+        for i in 0..s.cameras.len() {
+            let img = render_view(&s, i, &|_| {});
+            let lit = img.rgb.iter().filter(|&&x| x > 0.0).count();
+            assert!(lit > img.rgb.len() / 10, "{name} camera {i}: {lit}");
+        }
+    }
+}
