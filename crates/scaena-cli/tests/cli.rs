@@ -626,6 +626,8 @@ fn a_render_killed_at_any_moment_leaves_a_whole_set() {
                 "note-b_wall.csv",
                 "note-b_wall.npy",
                 "note-b_wall.png",
+                "note-b_wall_point_fit.png",
+                "note-b_wall_point_fit_residual.npy",
                 "note-b_wall_slide.png"
             ]
         );

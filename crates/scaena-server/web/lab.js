@@ -952,7 +952,7 @@ function drawAnalysis() {
       <td>${x.shadow_regions.map((g) => `x ${fmt(g.centroid_xyz_m[0], 2)}, y ${fmt(g.centroid_xyz_m[1], 2)}`).join("; ") || "–"}</td></tr>`;
   });
   const mix = s.colour_mixing;
-  const zones = mix.zones.slice(0, 6).map((z) => `<li><span class="swatch" data-bg="${esc(z.mean_colour)}"></span>${z.source_indices.length ? srcLabels(r, z.source_indices).map(esc).join(" + ") : "no light"}: ${m2(z.area_m2)} (${esc(z.hue_name)})</li>`);
+  const zones = mix.zones.slice(0, 6).map((z) => `<li><span class="swatch" data-bg="${esc(z.mean_colour)}"></span>${z.source_indices.length ? srcLabels(r, z.source_indices).map(esc).join(" + ") : "no light"}: ${m2(z.area_m2)} (${esc(z.hue_name)}${z.colour_range ? `; from <span class="swatch" data-bg="${esc(z.colour_range[0])}"></span>${esc(z.colour_range_names[0])} to <span class="swatch" data-bg="${esc(z.colour_range[1])}"></span>${esc(z.colour_range_names[1])}` : ""})</li>`);
   const c = s.contrast;
   const n = s.note_v0_1;
   const geo = s.geometry.map((g) => `<li>${esc(geometryText(r, s, g))}</li>`);

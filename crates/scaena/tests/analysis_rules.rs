@@ -260,3 +260,22 @@ fn the_literal_note_criterion_refutes_m1_with_a_single_shadow() {
             .contains(&"multiple_shadows".to_string())
     );
 }
+
+#[test]
+fn a_zone_gives_its_range_of_colours_and_warm_white_is_not_yellow() {
+    let load = |n: &str| scaena::presets::load(scaena::presets::find(n).unwrap()).unwrap();
+    // Scenario C: the mean of the one zone is grey-white, but the wall runs
+    // from pink to green.
+    let c = load("note-c");
+    let r = scaena::illuminance::render(&c, scaena::illuminance::Method::Fast, &|_| {});
+    let a = scaena::analysis::analyse(&c, &r);
+    let z = &a.surfaces[0].colour_mixing.zones[0];
+    assert_eq!(z.hue_name, "white", "{z:?}");
+    assert_ne!(z.colour_range_names[0], z.colour_range_names[1], "{z:?}");
+    assert_ne!(z.colour_range[0], z.colour_range[1]);
+    // Scenario A: one warm-white lamp.
+    let a_scene = load("note-a");
+    let r = scaena::illuminance::render(&a_scene, scaena::illuminance::Method::Fast, &|_| {});
+    let a = scaena::analysis::analyse(&a_scene, &r);
+    assert_eq!(a.surfaces[0].colour_mixing.zones[0].hue_name, "warm white");
+}

@@ -28,6 +28,13 @@ pub struct Zone {
     /// A name for the mean hue: white, warm white, cool white, red,
     /// yellow, green, cyan, blue, magenta, or "dark".
     pub hue_name: String,
+    /// The zone's colours at their two ends (display colours "#rrggbb",
+    /// the pixels farthest apart along r − g or along b − (r + g)/2,
+    /// whichever spreads more): the mean alone can read "white" where the
+    /// surface runs from pink to green.
+    pub colour_range: [String; 2],
+    /// [`hue_name`] of each end of the range.
+    pub colour_range_names: [String; 2],
 }
 
 /// Colour mixing on a surface.
@@ -173,7 +180,64 @@ impl LayerSet for Vec<u64> {
 }
 
 /// A zone's pixel count and the sum of its tonemapped colours.
-type ZoneSum = (usize, [f64; 3]);
+type ZoneSum = (usize, [f64; 3], Ends);
+
+/// The pixels at the two ends of a zone's colours (tonemapped), along
+/// r − g and along b − (r + g)/2; the first pixel wins a tie, so the ends
+/// follow the pixel order like every sum.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Ends {
+    lo: [(f64, [f64; 3]); 2],
+    hi: [(f64, [f64; 3]); 2],
+}
+
+impl Ends {
+    fn keys(t: [f64; 3]) -> [f64; 2] {
+        [t[0] - t[1], t[2] - 0.5 * (t[0] + t[1])]
+    }
+
+    fn of(t: [f64; 3]) -> Self {
+        let k = Self::keys(t);
+        Ends {
+            lo: [(k[0], t), (k[1], t)],
+            hi: [(k[0], t), (k[1], t)],
+        }
+    }
+
+    fn add(&mut self, t: [f64; 3]) {
+        for (i, k) in Self::keys(t).into_iter().enumerate() {
+            if k < self.lo[i].0 {
+                self.lo[i] = (k, t);
+            }
+            if k > self.hi[i].0 {
+                self.hi[i] = (k, t);
+            }
+        }
+    }
+
+    fn merge(&mut self, o: &Ends) {
+        for i in 0..2 {
+            if o.lo[i].0 < self.lo[i].0 {
+                self.lo[i] = o.lo[i];
+            }
+            if o.hi[i].0 > self.hi[i].0 {
+                self.hi[i] = o.hi[i];
+            }
+        }
+    }
+
+    /// The two colours along the axis on which they spread most.
+    fn range(&self) -> [[f64; 3]; 2] {
+        let i = usize::from(self.hi[1].0 - self.lo[1].0 > self.hi[0].0 - self.lo[0].0);
+        [self.lo[i].1, self.hi[i].1]
+    }
+}
+
+/// "#rrggbb" of a tonemapped linear colour.
+fn hex(c: [f64; 3]) -> String {
+    let e = c.map(|x| (crate::colour::srgb_encode(x) * 255.0).round() as u8);
+    format!("#{:02x}{:02x}{:02x}", e[0], e[1], e[2])
+}
 
 /// Measure colour mixing on a surface.
 #[must_use]
@@ -248,7 +312,7 @@ struct MixerWith<'a, S> {
     /// Zones by their set of significant layers.
     zones: std::collections::BTreeMap<S, ZoneSum>,
     /// The run of pixels being added up (see [`Self::add`]).
-    run: Option<(S, usize, [f64; 3])>,
+    run: Option<(S, usize, [f64; 3], Ends)>,
     /// Per layer, its contribution to each pixel of the block (layer k's
     /// at k × block length), and per pixel their total.
     contrib: Vec<f64>,
@@ -307,14 +371,21 @@ impl<'a, S: LayerSet> MixerWith<'a, S> {
     /// Close the current run: add it to its zone (and, if its set mixes,
     /// its pixels to the mixing ones).
     fn flush(&mut self) {
-        if let Some((set, count, sum)) = self.run.take() {
+        if let Some((set, count, sum, ends)) = self.run.take() {
             if self.mixes(&set) {
                 self.mixing += count;
             }
-            let e = self.zones.entry(set).or_insert((0, [0.0; 3]));
-            e.0 += count;
-            for (a, b) in e.1.iter_mut().zip(sum) {
-                *a += b;
+            match self.zones.get_mut(&set) {
+                Some(e) => {
+                    e.0 += count;
+                    for (a, b) in e.1.iter_mut().zip(sum) {
+                        *a += b;
+                    }
+                    e.2.merge(&ends);
+                }
+                None => {
+                    self.zones.insert(set, (count, sum, ends));
+                }
             }
         }
     }
@@ -363,15 +434,16 @@ impl<'a, S: LayerSet> MixerWith<'a, S> {
             }
             let t = [t[0], t[1], t[2]].map(f64::from);
             match &mut self.run {
-                Some((set, count, sum)) if *set == sig => {
+                Some((set, count, sum, ends)) if *set == sig => {
                     *count += 1;
                     for (a, b) in sum.iter_mut().zip(t) {
                         *a += b;
                     }
+                    ends.add(t);
                 }
                 _ => {
                     self.flush();
-                    self.run = Some((sig.clone(), 1, t));
+                    self.run = Some((sig.clone(), 1, t, Ends::of(t)));
                 }
             }
         }
@@ -392,10 +464,13 @@ impl<'a, S: LayerSet> MixerWith<'a, S> {
         zones.sort_by(|a, b| a.0.cmp(&b.0));
         let mut zl: Vec<Zone> = zones
             .into_iter()
-            .map(|(set, (count, sum))| {
+            .map(|(set, (count, sum, ends))| {
                 let mean = sum.map(|s| s / count as f64);
                 let enc = mean.map(|x| (crate::colour::srgb_encode(x) * 255.0).round() as u8);
+                let [lo, hi] = ends.range();
                 Zone {
+                    colour_range: [hex(lo), hex(hi)],
+                    colour_range_names: [hue_name(lo).to_string(), hue_name(hi).to_string()],
                     sources: set
                         .iter()
                         .map(|&k| scene.sources[sr.layers[k].source].label.clone())

@@ -425,6 +425,12 @@ pub fn fit_scene(scene: &Scene, r: &Render) -> Vec<(usize, PointFit)> {
 #[must_use]
 pub fn residual_rgb8(fit: &PointFit) -> Vec<u8> {
     let m = fit.residual.iter().fold(0.0f32, |a, &b| a.max(b.abs()));
+    residual_rgb8_scaled(fit, m)
+}
+
+/// [`residual_rgb8`] with full colour at |residual| = `m`.
+#[must_use]
+pub fn residual_rgb8_scaled(fit: &PointFit, m: f32) -> Vec<u8> {
     let mut out = Vec::with_capacity(fit.residual.len() * 3);
     for &d in &fit.residual {
         let t = if m > 0.0 {

@@ -7,7 +7,7 @@
 use super::surface::{Facing, page_sides, seen_from};
 use super::text::esc;
 use crate::experiment::PointFit;
-use crate::experiment::fit::{MISS_RELATIVE, residual_rgb8};
+use crate::experiment::fit::{MISS_RELATIVE, residual_rgb8_scaled};
 use crate::scene::Scene;
 use glam::DVec3;
 use std::fmt::Write;
@@ -31,7 +31,7 @@ pub fn point_fit_figure(scene: &Scene, si: usize, fit: &PointFit, title: &str) -
     let iw = ih * surface.width_m / surface.height_m;
     let (x0, y0) = (70.0, 110.0);
     let width = (iw + 2.0 * x0).max(1000.0);
-    let height = y0 + ih + 170.0;
+    let height = y0 + ih + 190.0;
     let mut svg = String::new();
     let _ = write!(
         svg,
@@ -45,7 +45,25 @@ pub fn point_fit_figure(scene: &Scene, si: usize, fit: &PointFit, title: &str) -
         y0 - 10.0,
         seen_from(surface)
     );
-    let png = crate::encode::png_rgb8(&residual_rgb8(fit), nx, ny).unwrap_or_default();
+    // Full colour at the largest residual, but at least at 5 % of the mean
+    // illuminance: where one point source explains the light to rounding,
+    // the map stays white instead of magnifying float noise.
+    let largest = fit.residual.iter().fold(0.0f32, |acc, &d| acc.max(d.abs()));
+    let n = fit.residual.len().max(1) as f64;
+    let rms = (fit
+        .residual
+        .iter()
+        .map(|&d| f64::from(d).powi(2))
+        .sum::<f64>()
+        / n)
+        .sqrt();
+    let mean = if fit.rms_relative > 0.0 {
+        rms / fit.rms_relative
+    } else {
+        0.0
+    };
+    let m = largest.max((MISS_RELATIVE * mean) as f32);
+    let png = crate::encode::png_rgb8(&residual_rgb8_scaled(fit, m), nx, ny).unwrap_or_default();
     let flip = if facing.mirrored {
         format!(r#" transform="matrix(-1 0 0 1 {:.1} 0)""#, 2.0 * x0 + iw)
     } else {
@@ -82,7 +100,7 @@ pub fn point_fit_figure(scene: &Scene, si: usize, fit: &PointFit, title: &str) -
         let py = y0 + ih / 2.0 - b * s;
         let _ = write!(
             svg,
-            r##"<g class="fit-foot"><circle cx="{px:.1}" cy="{py:.1}" r="7" fill="none" stroke="#000" stroke-width="2"/><path d="M{:.1} {py:.1}H{:.1}M{px:.1} {:.1}V{:.1}" stroke="#000" stroke-width="2"/><text x="{:.1}" y="{:.1}" font-size="13" fill="#000">the fitted point source is in front of here</text></g>"##,
+            r##"<g class="fit-foot"><circle cx="{px:.1}" cy="{py:.1}" r="7" fill="none" stroke="#000" stroke-width="2"/><path d="M{:.1} {py:.1}H{:.1}M{px:.1} {:.1}V{:.1}" stroke="#000" stroke-width="2"/><text x="{:.1}" y="{:.1}" font-size="13" fill="#000">nearest point to the fitted source</text></g>"##,
             px - 11.0,
             px + 11.0,
             py - 11.0,
@@ -92,7 +110,6 @@ pub fn point_fit_figure(scene: &Scene, si: usize, fit: &PointFit, title: &str) -
         );
     }
     // Colour scale: −m (blue) … 0 (white) … +m (red).
-    let m = fit.residual.iter().fold(0.0f32, |acc, &d| acc.max(d.abs()));
     let (sx, sy, sw) = (x0, y0 + ih + 40.0, 300.0);
     let _ = write!(
         svg,
@@ -108,8 +125,9 @@ pub fn point_fit_figure(scene: &Scene, si: usize, fit: &PointFit, title: &str) -
     );
     let pos = fit.position_m;
     let lines = [
+        "Found in least squares over the whole surface, with every occluder in place (its shadow is part of the fit).".to_string(),
         format!(
-            "Best point source: at ({}, {}, {}) m (scene frame), intensity {} {} (luminance), found in least squares with every occluder in place.",
+            "Best point source: at ({}, {}, {}) m (scene frame), intensity {} {} (luminance).",
             sig(pos[0]),
             sig(pos[1]),
             sig(pos[2]),

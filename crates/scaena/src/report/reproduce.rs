@@ -281,12 +281,22 @@ fn mixing_reason(sa: &SurfaceAnalysis, scene: &Scene) -> String {
             .iter()
             .take(6)
             .map(|z| {
+                let only_mean = z.colour_range_names[0] != z.colour_range_names[1];
                 format!(
-                    "{} → {} {} on {:.2} m²",
+                    "{} → {} {} on {:.2} m², {}from {} {} to {} {}",
                     z.sources.join(" + "),
                     z.hue_name,
                     z.mean_colour,
-                    z.area_m2
+                    z.area_m2,
+                    if only_mean {
+                        format!("{} only on average: the colours run ", z.hue_name)
+                    } else {
+                        "its colours running ".to_string()
+                    },
+                    z.colour_range_names[0],
+                    z.colour_range[0],
+                    z.colour_range_names[1],
+                    z.colour_range[1]
                 )
             })
             .collect();
