@@ -26,7 +26,6 @@ pub const MAX_PROFILE_POINTS: usize = 1280;
 /// (or the middle row), with each source's visibility: illuminance on the
 /// left axis, visibility (0–1) on the right one. Left and right on the page
 /// as in the surface's image above it ([`Facing`]).
-
 pub(super) fn profile_panel(
     svg: &mut String,
     scene: &Scene,
