@@ -7,8 +7,9 @@ use axum::extract::{Path, RawQuery, State};
 use axum::http::{StatusCode, header};
 use axum::response::{IntoResponse, Response};
 use base64::Engine as _;
+use scaena::exchange::SurfaceFrame;
 use scaena::illuminance::{Method, SurfaceRender};
-use scaena::scene::{NoFiles, Scene, SceneFile, Surface, parse_json, parse_toml, resolve_scene};
+use scaena::scene::{NoFiles, Scene, SceneFile, Surface, parse_json, resolve_scene};
 use serde::Serialize;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -204,16 +205,8 @@ struct LayerOut<'a> {
 
 #[derive(Serialize)]
 struct SurfaceOut<'a> {
-    index: usize,
-    label: &'a str,
-    nx: usize,
-    ny: usize,
-    width_m: f64,
-    height_m: f64,
-    centre_m: [f64; 3],
-    normal: [f64; 3],
-    u: [f64; 3],
-    v: [f64; 3],
+    #[serde(flatten)]
+    frame: SurfaceFrame<'a>,
     #[serde(skip_serializing_if = "Option::is_none")]
     png_base64: Option<String>,
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -281,16 +274,7 @@ fn surface_out<'a>(
             .collect()
     });
     Ok(SurfaceOut {
-        index: sr.surface,
-        label: &s.label,
-        nx: sr.nx,
-        ny: sr.ny,
-        width_m: s.width_m,
-        height_m: s.height_m,
-        centre_m: s.centre_m.to_array(),
-        normal: s.normal.to_array(),
-        u: s.u.to_array(),
-        v: s.v.to_array(),
+        frame: SurfaceFrame::of(sr.surface, s),
         png_base64,
         rgb_f32,
         layers,
@@ -423,16 +407,17 @@ pub async fn png(State(state): State<Shared>, RawQuery(q): RawQuery, body: Bytes
 /// `POST /api/figure?format=svg|md|html`: the scene's figure, the same SVG
 /// as `scaena render` writes (library code, `scaena::figures`), or a short
 /// report of the scene around it (Markdown, or one HTML file with the
-/// figure inline), from the library's report blocks.
+/// figure inline): [`scaena::exchange::report`], which the page's engine
+/// runs too (the offline file).
 pub async fn figure(State(state): State<Shared>, RawQuery(q): RawQuery, body: Bytes) -> Response {
-    use scaena::report::doc::{Block, to_html, to_markdown};
-    let format = match q.as_deref().unwrap_or("format=svg") {
-        "format=svg" | "" => "svg",
-        "format=md" => "md",
-        "format=html" => "html",
-        other => {
+    use scaena::exchange::ReportFormat;
+    let q = q.unwrap_or_default();
+    let format = match q.strip_prefix("format=").map(ReportFormat::parse) {
+        _ if q.is_empty() => ReportFormat::Svg,
+        Some(Ok(f)) => f,
+        _ => {
             return ApiError::bad_request(format!(
-                "query \"{other}\" is not understood; allowed: format=svg, format=md, format=html"
+                "query \"{q}\" is not understood; allowed: format=svg, format=md, format=html"
             ))
             .into_response();
         }
@@ -443,79 +428,13 @@ pub async fn figure(State(state): State<Shared>, RawQuery(q): RawQuery, body: By
             let scene = checked_scene(&limits, &body)?;
             let render = scaena::illuminance::render(&scene, Method::Fast, &|_| {});
             let analysis = scaena::analysis::analyse(&scene, &render);
-            let svg = scaena::figures::scene_figure(&scene, &render, &analysis, &scene.name);
-            if format == "svg" {
-                return Ok(svg);
-            }
-            let v = &analysis.verdict;
-            let verdict = |x: &scaena::analysis::verdict::Verdict| {
-                if x.paths.is_empty() {
-                    format!("M1 {} (no rule fired)", x.m1)
-                } else {
-                    format!("M1 {} by {}", x.m1, x.paths.join(", ").replace('_', " "))
-                }
-            };
-            let mut blocks = vec![
-                Block::Heading(1, format!("SCAENA — {}", scene.name)),
-                Block::Para(scene.description.clone()),
-                Block::List(vec![
-                    format!("Physical criteria: {}.", verdict(&v.physical)),
-                    format!(
-                        "note-v0.1 (the note's rules as written): {}.",
-                        verdict(&v.note_v0_1)
-                    ),
-                ]),
-            ];
-            for sa in &analysis.surfaces {
-                let rows = sa
-                    .sources
-                    .iter()
-                    .map(|x| {
-                        vec![
-                            x.label.clone(),
-                            format!("{:.1} %", x.share_of_light * 100.0),
-                            x.shadow_regions.len().to_string(),
-                            scaena::figures::fmt_num(x.shadow_area_m2),
-                        ]
-                    })
-                    .collect();
-                blocks.push(Block::Heading(2, format!("Surface “{}”", sa.surface)));
-                blocks.push(Block::Para(format!(
-                    "E min / avg / max: {} / {} / {} {}; {} shadow region(s).",
-                    scaena::figures::fmt_num(sa.illuminance.min),
-                    scaena::figures::fmt_num(sa.illuminance.avg),
-                    scaena::figures::fmt_num(sa.illuminance.max),
-                    sa.illuminance_unit,
-                    sa.shadows.shadow_count
-                )));
-                blocks.push(Block::Table {
-                    head: ["Light", "Share of light", "Shadow regions", "Shadow (m²)"]
-                        .map(String::from)
-                        .to_vec(),
-                    rows,
-                });
-            }
-            blocks.push(Block::Figure {
-                file: format!("{}.svg", scene.name),
-                caption: "The figure of the scene (as scaena render writes it).".into(),
-                svg,
-            });
-            Ok(if format == "md" {
-                to_markdown(&blocks)
-            } else {
-                to_html(&format!("SCAENA — {}", scene.name), &blocks)
-            })
+            Ok(scaena::exchange::report(&scene, &render, &analysis, format))
         })
         .await
     }
     .await;
-    let mime = match format {
-        "svg" => "image/svg+xml; charset=utf-8",
-        "md" => "text/markdown; charset=utf-8",
-        _ => "text/html; charset=utf-8",
-    };
     match result {
-        Ok(text) => ([(header::CONTENT_TYPE, mime)], text).into_response(),
+        Ok(text) => ([(header::CONTENT_TYPE, format.mime())], text).into_response(),
         Err(e) => e.into_response(),
     }
 }
@@ -537,73 +456,13 @@ pub async fn export_toml(State(state): State<Shared>, body: Bytes) -> Response {
     }
 }
 
-/// A scene file as TOML text, with a header comment.
+/// A scene file as TOML text, with a header comment
+/// ([`scaena::exchange::scene_toml`]).
 ///
 /// # Errors
 /// If the TOML encoder refuses the scene (it should not).
 pub fn scene_toml(file: &SceneFile) -> Result<String, ApiError> {
-    let body = toml::to_string_pretty(file)
-        .map_err(|e| ApiError::internal(format!("could not write TOML: {e}")))?;
-    Ok(format!(
-        "# SCAENA scene, exported from SCAENA Lab {}\n{body}",
-        scaena::VERSION
-    ))
-}
-
-#[derive(Serialize)]
-struct Imported {
-    format: &'static str,
-    scene: SceneFile,
-    /// Files the scene refers to (IES profiles by path), which the server
-    /// does not read: the page asks for them. The scene is valid otherwise.
-    #[serde(skip_serializing_if = "Vec::is_empty")]
-    missing_files: Vec<MissingFile>,
-}
-
-#[derive(Serialize)]
-struct MissingFile {
-    /// `source[i].ies`.
-    field: String,
-    path: String,
-}
-
-/// A one-value IES profile (1 cd everywhere), standing in for the files a
-/// scene refers to while the rest of it is validated.
-const PLACEHOLDER_IES: &str =
-    "IESNA:LM-63-2002\n[TEST] placeholder\nTILT=NONE\n1 -1 1 2 1 1 2 0 0 0\n1 1 0\n0 90\n0\n1 1\n";
-
-/// Gives every file as [`PLACEHOLDER_IES`].
-struct PlaceholderFiles;
-
-impl scaena::scene::FileLoader for PlaceholderFiles {
-    fn load(&self, _path: &str) -> Result<String, String> {
-        Ok(PLACEHOLDER_IES.to_string())
-    }
-}
-
-/// Validate an imported scene. A scene whose only problem is that it
-/// refers to IES files by path is accepted, with the files it needs.
-fn check_import(file: &SceneFile) -> Result<Vec<MissingFile>, ApiError> {
-    let error = match resolve(file) {
-        Ok(_) => return Ok(Vec::new()),
-        Err(e) => e,
-    };
-    let missing: Vec<MissingFile> = file
-        .sources
-        .iter()
-        .enumerate()
-        .filter_map(|(i, s)| {
-            s.ies.as_ref().map(|p| MissingFile {
-                field: format!("source[{i}].ies"),
-                path: p.clone(),
-            })
-        })
-        .collect();
-    if missing.is_empty() {
-        return Err(error);
-    }
-    resolve_scene(file, &PlaceholderFiles).map_err(|e| ApiError::scene(&e))?;
-    Ok(missing)
+    scaena::exchange::scene_toml(file).map_err(ApiError)
 }
 
 /// `POST /api/import`: a scene file (TOML or JSON text) → the scene as JSON,
@@ -612,32 +471,8 @@ fn check_import(file: &SceneFile) -> Result<Vec<MissingFile>, ApiError> {
 pub async fn import(State(state): State<Shared>, RawQuery(q): RawQuery, body: Bytes) -> Response {
     let result = run_render(&state, move || {
         let text = body_text(&body)?;
-        let format = match q.as_deref().and_then(|q| q.strip_prefix("format=")) {
-            Some("json") => "json",
-            Some("toml") => "toml",
-            Some(other) => {
-                return Err(ApiError::bad_request(format!(
-                    "format={other}: allowed json or toml"
-                )));
-            }
-            None if text.trim_start().starts_with('{') => "json",
-            None => "toml",
-        };
-        if text.trim().is_empty() {
-            return Err(ApiError::bad_request("the file is empty"));
-        }
-        let file = if format == "json" {
-            parse_json(text)
-        } else {
-            parse_toml(text)
-        }
-        .map_err(|e| ApiError::scene(&e))?;
-        let missing_files = check_import(&file)?;
-        Ok(Imported {
-            format,
-            scene: file,
-            missing_files,
-        })
+        let format = q.as_deref().and_then(|q| q.strip_prefix("format="));
+        Ok(scaena::exchange::import(text, format)?)
     })
     .await;
     match result {
@@ -651,57 +486,13 @@ pub async fn initial(State(state): State<Shared>) -> Response {
     json_response(&state.initial)
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn the_placeholder_profile_is_valid() {
-        let p = scaena::photometry::ies::parse_ies(PLACEHOLDER_IES);
-        assert!(p.is_ok_and(|p| p.peak_cd() > 0.0));
-    }
-
-    #[test]
-    fn a_scene_with_ies_paths_imports_with_the_files_it_needs() {
-        let file = parse_toml(include_str!("../../../scenes/ies_wash.toml")).unwrap_or_default();
-        let missing = check_import(&file).map_err(|e| e.message);
-        let missing = missing.as_deref().unwrap_or(&[]);
-        assert_eq!(missing.len(), 1);
-        assert_eq!(missing[0].field, "source[0].ies");
-        assert_eq!(missing[0].path, "ies/asymmetric_wash.ies");
-        // Another problem is still an error.
-        let mut bad = file.clone();
-        bad.sources[0].intensity = Some(3.0);
-        assert!(check_import(&bad).is_err());
-    }
-}
-
-#[derive(Serialize)]
-struct PresetOut {
-    name: &'static str,
-    summary: &'static str,
-    scene: SceneFile,
-}
-
-fn preset_out(p: &'static scaena::presets::Preset) -> Result<PresetOut, ApiError> {
-    let scene =
-        parse_toml(p.toml).map_err(|e| ApiError::internal(format!("preset {}: {e}", p.name)))?;
-    Ok(PresetOut {
-        name: p.name,
-        summary: p.summary,
-        scene,
-    })
-}
+use scaena::exchange::preset_out;
 
 /// `GET /api/presets`: every built-in scene.
 pub async fn presets() -> Response {
-    match scaena::presets::PRESETS
-        .iter()
-        .map(preset_out)
-        .collect::<Result<Vec<_>, _>>()
-    {
+    match scaena::exchange::presets_out() {
         Ok(v) => json_response(&v),
-        Err(e) => e.into_response(),
+        Err(e) => ApiError(e).into_response(),
     }
 }
 
@@ -710,7 +501,7 @@ pub async fn preset(Path(name): Path<String>) -> Response {
     match scaena::presets::find(&name) {
         Some(p) => match preset_out(p) {
             Ok(o) => json_response(&o.scene),
-            Err(e) => e.into_response(),
+            Err(e) => ApiError(e).into_response(),
         },
         None => ApiError::not_found(format!(
             "no preset \"{name}\"; presets: {}",
@@ -738,84 +529,15 @@ pub async fn info(State(state): State<Shared>) -> Response {
     })
 }
 
-/// A gel of the library, as `GET /api/gels` lists it.
-#[derive(Serialize)]
-struct GelOut {
-    name: &'static str,
-    description: &'static str,
-    /// Linear sRGB transmission per channel, each in [0, 1].
-    transmission: [f64; 3],
-    /// Rec. 709 luminance of the transmission (for a D65-white source).
-    luminous_transmission: f64,
-}
-
 /// `GET /api/gels`: the library's named gels, in its order.
 pub async fn gels() -> Response {
-    let list: Vec<GelOut> = scaena::colour::gel::gels()
-        .iter()
-        .map(|g| GelOut {
-            name: g.name,
-            description: g.description,
-            transmission: g.transmission,
-            luminous_transmission: g.luminous_transmission(),
-        })
-        .collect();
-    json_response(&list)
-}
-
-/// The colour names the library knows.
-pub use scaena::colour::named::COLOUR_NAMES;
-
-/// A named colour, as `GET /api/colours` lists it.
-#[derive(Serialize)]
-struct NamedColourOut {
-    name: &'static str,
-    /// Linear sRGB, as the library resolves the name.
-    linear_rgb: [f64; 3],
-    /// Rec. 709 luminance of `linear_rgb`.
-    luminance: f64,
-    /// The colour normalised to its largest channel, sRGB-encoded (for
-    /// swatches); black for black.
-    display_hex: String,
-}
-
-#[derive(Serialize)]
-struct ColoursOut {
-    named: Vec<NamedColourOut>,
-    /// Colour temperatures `colour = { cct_k = … }` accepts, kelvin.
-    cct_k_range: [f64; 2],
-}
-
-/// `#rrggbb` of a linear colour normalised to its largest channel.
-fn display_hex(c: [f64; 3]) -> String {
-    let m = c.iter().copied().fold(0.0, f64::max);
-    let byte = |x: f64| {
-        let v = if m > 0.0 { x / m } else { 0.0 };
-        (scaena::colour::srgb_encode(v) * 255.0)
-            .round()
-            .clamp(0.0, 255.0) as u8
-    };
-    format!("#{:02x}{:02x}{:02x}", byte(c[0]), byte(c[1]), byte(c[2]))
+    json_response(&scaena::exchange::gels_out())
 }
 
 /// `GET /api/colours`: the colour names of scene files and the range of
 /// colour temperatures.
 pub async fn colours() -> Response {
-    let named = COLOUR_NAMES
-        .iter()
-        .filter_map(|&name| {
-            scaena::colour::named::parse_colour_name(name).map(|c| NamedColourOut {
-                name,
-                linear_rgb: c,
-                luminance: scaena::colour::luminance(c),
-                display_hex: display_hex(c),
-            })
-        })
-        .collect();
-    json_response(&ColoursOut {
-        named,
-        cct_k_range: [scaena::colour::MIN_CCT_K, scaena::colour::MAX_CCT_K],
-    })
+    json_response(&scaena::exchange::colours_out())
 }
 
 /// Any other `/api/...` path.

@@ -60,6 +60,16 @@ const FILES: &[(&str, &str, &str)] = &[
         include_str!("../web/palettes.js"),
     ),
     (
+        "view.js",
+        "text/javascript; charset=utf-8",
+        include_str!("../web/view.js"),
+    ),
+    (
+        "experiment.js",
+        "text/javascript; charset=utf-8",
+        include_str!("../web/experiment.js"),
+    ),
+    (
         "engine.js",
         "text/javascript; charset=utf-8",
         include_str!("../web/engine.js"),

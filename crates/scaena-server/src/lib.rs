@@ -266,7 +266,7 @@ mod tests {
 
     #[test]
     fn every_colour_name_is_known_to_the_library() {
-        for n in api::COLOUR_NAMES {
+        for n in scaena::colour::named::COLOUR_NAMES {
             assert!(scaena::colour::named::parse_colour_name(n).is_some(), "{n}");
         }
     }
@@ -275,7 +275,9 @@ mod tests {
     fn presets_export_to_toml_and_back() {
         for p in scaena::presets::PRESETS {
             let file = scaena::scene::parse_toml(p.toml).unwrap_or_default();
-            let text = scene_toml(&file).map_err(|e| e.message).unwrap_or_default();
+            let text = scene_toml(&file)
+                .map_err(|e| e.0.message)
+                .unwrap_or_default();
             let back = scaena::scene::parse_toml(&text);
             assert_eq!(
                 back.as_ref().ok(),

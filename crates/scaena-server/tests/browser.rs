@@ -8,210 +8,16 @@
 //! drag-rate measurement does not compete with a second browser for the CPU.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
+#[macro_use]
+mod support;
+
 use fantoccini::actions::{InputSource, MOUSE_BUTTON_LEFT, MouseActions, PointerAction};
-use fantoccini::{Client, ClientBuilder, Locator};
+use fantoccini::{Client, Locator};
 use serde_json::{Value, json};
-use std::path::PathBuf;
-use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
+use support::*;
 
-const CHROMIUM: &str = "/usr/bin/chromium";
-const CHROMEDRIVER: &str = "/usr/bin/chromedriver";
-/// Whole test, including browser start-up.
 const DEADLINE: Duration = Duration::from_secs(300);
-
-type R<T> = Result<T, String>;
-
-macro_rules! ensure {
-    ($cond:expr, $($msg:tt)+) => {
-        let ok: bool = $cond;
-        if !ok {
-            return Err(format!($($msg)+));
-        }
-    };
-}
-
-/// Run when `SCAENA_BROWSER_TESTS=1` (then a missing browser is a failure),
-/// or when it is unset and Chromium and ChromeDriver are installed; skip when
-/// it is `0` or the browser is missing.
-fn enabled() -> bool {
-    match std::env::var("SCAENA_BROWSER_TESTS").as_deref() {
-        Ok("1") => true,
-        Ok(_) => false,
-        Err(_) => {
-            std::path::Path::new(CHROMIUM).exists() && std::path::Path::new(CHROMEDRIVER).exists()
-        }
-    }
-}
-
-fn free_port() -> u16 {
-    std::net::TcpListener::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
-        .port()
-}
-
-fn screenshot_dir() -> PathBuf {
-    let target = std::env::var_os("CARGO_TARGET_DIR")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../target"));
-    let d = target.join("lab-screenshots");
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-/// chromedriver in a process group of its own; dropping it kills the group
-/// (chromedriver and any browser it started).
-struct Driver {
-    child: Child,
-    port: u16,
-}
-
-impl Driver {
-    fn start() -> Driver {
-        use std::os::unix::process::CommandExt;
-        let port = free_port();
-        let child = Command::new(CHROMEDRIVER)
-            .arg(format!("--port={port}"))
-            .stdout(Stdio::null())
-            .stderr(Stdio::null())
-            .process_group(0)
-            .spawn()
-            .unwrap_or_else(|e| panic!("cannot start {CHROMEDRIVER}: {e}"));
-        let d = Driver { child, port };
-        let t0 = Instant::now();
-        let http = reqwest::blocking::Client::builder()
-            .timeout(Duration::from_secs(2))
-            .build()
-            .unwrap();
-        loop {
-            let ok = http
-                .get(format!("http://127.0.0.1:{port}/status"))
-                .send()
-                .ok()
-                .and_then(|r| r.json::<Value>().ok())
-                .is_some_and(|v| v["value"]["ready"] == json!(true));
-            if ok {
-                break;
-            }
-            assert!(
-                t0.elapsed() < Duration::from_secs(20),
-                "chromedriver did not become ready"
-            );
-            std::thread::sleep(Duration::from_millis(100));
-        }
-        d
-    }
-}
-
-impl Drop for Driver {
-    fn drop(&mut self) {
-        // Ask chromedriver to quit (it closes its browsers), then make sure
-        // nothing of the group is left.
-        let pid = self.child.id();
-        let _ = Command::new("kill")
-            .args(["-TERM", &pid.to_string()])
-            .status();
-        let t0 = Instant::now();
-        while t0.elapsed() < Duration::from_secs(3) && matches!(self.child.try_wait(), Ok(None)) {
-            std::thread::sleep(Duration::from_millis(50));
-        }
-        let _ = Command::new("kill")
-            .args(["-KILL", "--", &format!("-{pid}")])
-            .status();
-        let _ = self.child.kill();
-        let _ = self.child.wait();
-    }
-}
-
-async fn connect(driver: &Driver, profile: &std::path::Path) -> Client {
-    let mut caps = serde_json::Map::new();
-    caps.insert(
-        "goog:chromeOptions".into(),
-        json!({
-            "binary": CHROMIUM,
-            "args": [
-                "--headless=new", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
-                "--disable-component-update", "--disable-sync", "--no-first-run", "--disable-dev-shm-usage",
-                "--window-size=1440,1000", "--force-device-scale-factor=1",
-                format!("--user-data-dir={}", profile.display()),
-            ],
-        }),
-    );
-    ClientBuilder::new(hyper_util::client::legacy::connect::HttpConnector::new())
-        .capabilities(caps)
-        .connect(&format!("http://127.0.0.1:{}", driver.port))
-        .await
-        .expect("cannot open a chromedriver session")
-}
-
-async fn js(c: &Client, script: &str) -> R<Value> {
-    c.execute(script, vec![])
-        .await
-        .map_err(|e| format!("script failed: {e}\n{script}"))
-}
-
-/// Wait until the page has rendered the latest scene.
-async fn idle(c: &Client) -> R<()> {
-    let v = c
-        .execute_async(
-            "const done = arguments[0]; window.scaenaLab.whenIdle().then(done);",
-            vec![],
-        )
-        .await
-        .map_err(|e| e.to_string())?;
-    ensure!(v == json!(true), "the page did not finish rendering");
-    Ok(())
-}
-
-async fn wait_ready(c: &Client) -> R<()> {
-    let t0 = Instant::now();
-    loop {
-        if js(c, "return !!(window.scaenaLab && window.scaenaLab.ready)").await? == json!(true) {
-            return Ok(());
-        }
-        ensure!(
-            t0.elapsed() < Duration::from_secs(30),
-            "the Lab page did not become ready"
-        );
-        tokio::time::sleep(Duration::from_millis(100)).await;
-    }
-}
-
-async fn shot(c: &Client, name: &str) -> R<()> {
-    let png = c.screenshot().await.map_err(|e| e.to_string())?;
-    let p = screenshot_dir().join(name);
-    std::fs::write(&p, png).map_err(|e| e.to_string())?;
-    println!("screenshot: {}", p.display());
-    Ok(())
-}
-
-/// x of the centroids of a light's shadow regions on surface 0.
-async fn shadow_xs(c: &Client, light: &str) -> R<Vec<f64>> {
-    let v = js(
-        c,
-        &format!(
-            "return window.scaenaLab.lastResults.surfaces[0].sources.find(s => s.label === '{light}').shadow_regions.map(r => r.centroid_m[0])"
-        ),
-    )
-    .await?;
-    Ok(v.as_array()
-        .ok_or("no regions")?
-        .iter()
-        .filter_map(Value::as_f64)
-        .collect())
-}
-
-/// Client coordinates of the world point (h, v) in a stage view.
-async fn view_point(c: &Client, view: &str, h: f64, v: f64) -> R<(f64, f64)> {
-    let p = js(
-        c,
-        &format!("return window.scaenaLab.views.{view}.clientOf([{h}, {v}])"),
-    )
-    .await?;
-    Ok((p[0].as_f64().ok_or("x")?, p[1].as_f64().ok_or("y")?))
-}
 
 /// Press at `from`, move in `steps` steps of `step_ms` to `to` (and back
 /// `back` times), release.
@@ -1030,7 +836,7 @@ fn lab_page_in_headless_chromium() {
         .build()
         .unwrap();
     let outcome = rt.block_on(async {
-        let c = connect(&driver, profile.path()).await;
+        let c = connect(&driver, profile.path(), false).await;
         let r = tokio::time::timeout(DEADLINE, scenarios(&c, &url)).await;
         if r.is_err() || matches!(r, Ok(Err(_))) {
             let _ = shot(&c, "99-failure.png").await;

@@ -7,195 +7,16 @@
 //! Screenshots go to `target/lab-screenshots/class-*.png`.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
+#[macro_use]
+mod support;
+
 use fantoccini::actions::{InputSource, MOUSE_BUTTON_LEFT, MouseActions, PointerAction};
-use fantoccini::{Client, ClientBuilder, Locator};
+use fantoccini::{Client, Locator};
 use serde_json::{Value, json};
-use std::path::PathBuf;
-use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
+use support::*;
 
-const CHROMIUM: &str = "/usr/bin/chromium";
-const CHROMEDRIVER: &str = "/usr/bin/chromedriver";
-/// Whole test, including browser start-up.
 const DEADLINE: Duration = Duration::from_secs(420);
-
-type R<T> = Result<T, String>;
-
-macro_rules! ensure {
-    ($cond:expr, $($msg:tt)+) => {
-        let ok: bool = $cond;
-        if !ok {
-            return Err(format!($($msg)+));
-        }
-    };
-}
-
-/// Run when `SCAENA_BROWSER_TESTS=1` (then a missing browser is a failure),
-/// or when it is unset and Chromium and ChromeDriver are installed; skip when
-/// it is `0` or the browser is missing.
-fn enabled() -> bool {
-    match std::env::var("SCAENA_BROWSER_TESTS").as_deref() {
-        Ok("1") => true,
-        Ok(_) => false,
-        Err(_) => {
-            std::path::Path::new(CHROMIUM).exists() && std::path::Path::new(CHROMEDRIVER).exists()
-        }
-    }
-}
-
-fn free_port() -> u16 {
-    std::net::TcpListener::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
-        .port()
-}
-
-fn screenshot_dir() -> PathBuf {
-    let target = std::env::var_os("CARGO_TARGET_DIR")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../target"));
-    let d = target.join("lab-screenshots");
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-/// chromedriver in a process group of its own; dropping it kills the group
-/// (chromedriver and any browser it started).
-struct Driver {
-    child: Child,
-    port: u16,
-}
-
-impl Driver {
-    fn start() -> Driver {
-        use std::os::unix::process::CommandExt;
-        let port = free_port();
-        let child = Command::new(CHROMEDRIVER)
-            .arg(format!("--port={port}"))
-            .stdout(Stdio::null())
-            .stderr(Stdio::null())
-            .process_group(0)
-            .spawn()
-            .unwrap_or_else(|e| panic!("cannot start {CHROMEDRIVER}: {e}"));
-        let d = Driver { child, port };
-        let t0 = Instant::now();
-        let http = reqwest::blocking::Client::builder()
-            .timeout(Duration::from_secs(2))
-            .build()
-            .unwrap();
-        loop {
-            let ok = http
-                .get(format!("http://127.0.0.1:{port}/status"))
-                .send()
-                .ok()
-                .and_then(|r| r.json::<Value>().ok())
-                .is_some_and(|v| v["value"]["ready"] == json!(true));
-            if ok {
-                break;
-            }
-            assert!(
-                t0.elapsed() < Duration::from_secs(20),
-                "chromedriver did not become ready"
-            );
-            std::thread::sleep(Duration::from_millis(100));
-        }
-        d
-    }
-}
-
-impl Drop for Driver {
-    fn drop(&mut self) {
-        // Ask chromedriver to quit (it closes its browsers), then make sure
-        // nothing of the group is left.
-        let pid = self.child.id();
-        let _ = Command::new("kill")
-            .args(["-TERM", &pid.to_string()])
-            .status();
-        let t0 = Instant::now();
-        while t0.elapsed() < Duration::from_secs(3) && matches!(self.child.try_wait(), Ok(None)) {
-            std::thread::sleep(Duration::from_millis(50));
-        }
-        let _ = Command::new("kill")
-            .args(["-KILL", "--", &format!("-{pid}")])
-            .status();
-        let _ = self.child.kill();
-        let _ = self.child.wait();
-    }
-}
-
-async fn connect(driver: &Driver, profile: &std::path::Path) -> Client {
-    let mut caps = serde_json::Map::new();
-    caps.insert(
-        "goog:chromeOptions".into(),
-        json!({
-            "binary": CHROMIUM,
-            "args": [
-                "--headless=new", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
-                "--disable-component-update", "--disable-sync", "--no-first-run", "--disable-dev-shm-usage",
-                "--window-size=1280,720", "--force-device-scale-factor=1",
-                format!("--user-data-dir={}", profile.display()),
-            ],
-        }),
-    );
-    ClientBuilder::new(hyper_util::client::legacy::connect::HttpConnector::new())
-        .capabilities(caps)
-        .connect(&format!("http://127.0.0.1:{}", driver.port))
-        .await
-        .expect("cannot open a chromedriver session")
-}
-
-async fn js(c: &Client, script: &str) -> R<Value> {
-    c.execute(script, vec![])
-        .await
-        .map_err(|e| format!("script failed: {e}\n{script}"))
-}
-
-/// Wait until the page has rendered the latest scene.
-async fn idle(c: &Client) -> R<()> {
-    let v = c
-        .execute_async(
-            "const done = arguments[0]; window.scaenaLab.whenIdle().then(done);",
-            vec![],
-        )
-        .await
-        .map_err(|e| e.to_string())?;
-    ensure!(v == json!(true), "the page did not finish rendering");
-    Ok(())
-}
-
-async fn wait_ready(c: &Client) -> R<()> {
-    let t0 = Instant::now();
-    loop {
-        if js(c, "return !!(window.scaenaLab && window.scaenaLab.ready)").await? == json!(true) {
-            return Ok(());
-        }
-        ensure!(
-            t0.elapsed() < Duration::from_secs(30),
-            "the Lab page did not become ready"
-        );
-        tokio::time::sleep(Duration::from_millis(100)).await;
-    }
-}
-
-async fn shot(c: &Client, name: &str) -> R<()> {
-    let png = c.screenshot().await.map_err(|e| e.to_string())?;
-    let p = screenshot_dir().join(name);
-    std::fs::write(&p, png).map_err(|e| e.to_string())?;
-    println!("screenshot: {}", p.display());
-    Ok(())
-}
-
-/// `window.scaenaLab` expression → JSON.
-async fn lab(c: &Client, expr: &str) -> R<Value> {
-    js(c, &format!("const lab = window.scaenaLab; return {expr}")).await
-}
-
-async fn num(c: &Client, expr: &str) -> R<f64> {
-    let v = lab(c, expr).await?;
-    v.as_f64()
-        .ok_or_else(|| format!("{expr} is not a number: {v}"))
-}
 
 /// Set the viewport (not the window) to `w` × `h` CSS pixels.
 async fn viewport(c: &Client, w: u32, h: u32) -> R<()> {
@@ -212,12 +33,6 @@ async fn viewport(c: &Client, w: u32, h: u32) -> R<()> {
     let inner = js(c, "return [innerWidth, innerHeight]").await?;
     ensure!(inner == json!([w, h]), "viewport {inner}, wanted {w} × {h}");
     Ok(())
-}
-
-/// Client coordinates of the world point (h, v) in a stage view.
-async fn view_point(c: &Client, view: &str, h: f64, v: f64) -> R<(f64, f64)> {
-    let p = lab(c, &format!("lab.views.{view}.clientOf([{h}, {v}])")).await?;
-    Ok((p[0].as_f64().ok_or("x")?, p[1].as_f64().ok_or("y")?))
 }
 
 fn mouse() -> MouseActions {
@@ -1099,7 +914,7 @@ fn lab_for_a_class_in_headless_chromium() {
         .build()
         .unwrap();
     let outcome = rt.block_on(async {
-        let c = connect(&driver, profile.path()).await;
+        let c = connect_sized(&driver, profile.path(), false, (1280, 720)).await;
         let r = tokio::time::timeout(DEADLINE, all(&c, &url)).await;
         if r.is_err() || matches!(r, Ok(Err(_))) {
             let _ = shot(&c, "class-99-failure.png").await;

@@ -18,278 +18,18 @@
 //! `SCAENA_BROWSER_TESTS=1`). Screenshots: `target/lab-screenshots/wasm-*.png`.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
+#[macro_use]
+mod support;
+
 use base64::Engine as _;
-use fantoccini::actions::{InputSource, MOUSE_BUTTON_LEFT, MouseActions, PointerAction};
-use fantoccini::{Client, ClientBuilder};
+use fantoccini::Client;
 use scaena::scene::{NoFiles, SceneFile, parse_toml, resolve_scene};
 use serde_json::{Value, json};
-use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
+use std::path::Path;
 use std::time::{Duration, Instant};
+use support::*;
 
-const CHROMIUM: &str = "/usr/bin/chromium";
-const CHROMEDRIVER: &str = "/usr/bin/chromedriver";
 const DEADLINE: Duration = Duration::from_secs(420);
-
-type R<T> = Result<T, String>;
-
-macro_rules! ensure {
-    ($cond:expr, $($msg:tt)+) => {
-        let ok: bool = $cond;
-        if !ok {
-            return Err(format!($($msg)+));
-        }
-    };
-}
-
-fn enabled() -> bool {
-    match std::env::var("SCAENA_BROWSER_TESTS").as_deref() {
-        Ok("1") => true,
-        Ok(_) => false,
-        Err(_) => Path::new(CHROMIUM).exists() && Path::new(CHROMEDRIVER).exists(),
-    }
-}
-
-fn free_port() -> u16 {
-    std::net::TcpListener::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
-        .port()
-}
-
-fn screenshot_dir() -> PathBuf {
-    let target = std::env::var_os("CARGO_TARGET_DIR")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../target"));
-    let d = target.join("lab-screenshots");
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-/// chromedriver in a process group of its own; dropping it ends the group.
-struct Driver {
-    child: Child,
-    port: u16,
-}
-
-impl Driver {
-    fn start() -> Driver {
-        use std::os::unix::process::CommandExt;
-        let port = free_port();
-        let child = Command::new(CHROMEDRIVER)
-            .arg(format!("--port={port}"))
-            .stdout(Stdio::null())
-            .stderr(Stdio::null())
-            .process_group(0)
-            .spawn()
-            .unwrap_or_else(|e| panic!("cannot start {CHROMEDRIVER}: {e}"));
-        let d = Driver { child, port };
-        let t0 = Instant::now();
-        let http = reqwest::blocking::Client::builder()
-            .timeout(Duration::from_secs(2))
-            .build()
-            .unwrap();
-        loop {
-            let ok = http
-                .get(format!("http://127.0.0.1:{port}/status"))
-                .send()
-                .ok()
-                .and_then(|r| r.json::<Value>().ok())
-                .is_some_and(|v| v["value"]["ready"] == json!(true));
-            if ok {
-                break;
-            }
-            assert!(
-                t0.elapsed() < Duration::from_secs(20),
-                "chromedriver did not become ready"
-            );
-            std::thread::sleep(Duration::from_millis(100));
-        }
-        d
-    }
-}
-
-impl Drop for Driver {
-    fn drop(&mut self) {
-        let pid = self.child.id();
-        let _ = Command::new("kill")
-            .args(["-TERM", &pid.to_string()])
-            .status();
-        let t0 = Instant::now();
-        while t0.elapsed() < Duration::from_secs(3) && matches!(self.child.try_wait(), Ok(None)) {
-            std::thread::sleep(Duration::from_millis(50));
-        }
-        let _ = Command::new("kill")
-            .args(["-KILL", "--", &format!("-{pid}")])
-            .status();
-        let _ = self.child.kill();
-        let _ = self.child.wait();
-    }
-}
-
-/// A browser session; `offline` sends every request to a dead proxy (port
-/// 9 of loopback, where nothing listens), so the page cannot reach any
-/// network even if it tried.
-async fn connect(driver: &Driver, profile: &Path, offline: bool) -> Client {
-    let mut args = vec![
-        "--headless=new".to_string(),
-        "--no-sandbox".into(),
-        "--disable-gpu".into(),
-        "--disable-background-networking".into(),
-        "--disable-component-update".into(),
-        "--disable-sync".into(),
-        "--no-first-run".into(),
-        "--disable-dev-shm-usage".into(),
-        "--window-size=1440,1000".into(),
-        "--force-device-scale-factor=1".into(),
-        format!("--user-data-dir={}", profile.display()),
-    ];
-    if offline {
-        args.push("--proxy-server=http://127.0.0.1:9".into());
-        args.push("--proxy-bypass-list=<-loopback>".into());
-        args.push("--allow-file-access-from-files".into());
-    }
-    let mut caps = serde_json::Map::new();
-    caps.insert(
-        "goog:chromeOptions".into(),
-        json!({ "binary": CHROMIUM, "args": args }),
-    );
-    ClientBuilder::new(hyper_util::client::legacy::connect::HttpConnector::new())
-        .capabilities(caps)
-        .connect(&format!("http://127.0.0.1:{}", driver.port))
-        .await
-        .expect("cannot open a chromedriver session")
-}
-
-async fn js(c: &Client, script: &str) -> R<Value> {
-    c.execute(script, vec![])
-        .await
-        .map_err(|e| format!("script failed: {e}\n{script}"))
-}
-
-/// Run an async function body in the page (`return` its value).
-async fn js_async(c: &Client, body: &str) -> R<Value> {
-    let script = format!(
-        "const done = arguments[0]; (async () => {{ {body} }})().then(done, (e) => done({{ error: String(e && e.message || e) }}));"
-    );
-    let v = c
-        .execute_async(&script, vec![])
-        .await
-        .map_err(|e| format!("script failed: {e}\n{body}"))?;
-    if let Some(e) = v.get("error") {
-        return Err(format!("in the page: {e}"));
-    }
-    Ok(v)
-}
-
-async fn idle(c: &Client) -> R<()> {
-    let v = c
-        .execute_async(
-            "const done = arguments[0]; window.scaenaLab.whenIdle().then(done);",
-            vec![],
-        )
-        .await
-        .map_err(|e| e.to_string())?;
-    ensure!(v == json!(true), "the page did not finish rendering");
-    Ok(())
-}
-
-async fn wait_ready(c: &Client) -> R<()> {
-    let t0 = Instant::now();
-    loop {
-        if js(c, "return !!(window.scaenaLab && window.scaenaLab.ready)").await? == json!(true) {
-            return Ok(());
-        }
-        if t0.elapsed() > Duration::from_secs(40) {
-            let st = js(c, "const s = document.getElementById('status'); return [s && s.textContent, window.scaenaLab && window.scaenaLab.jsErrors]").await?;
-            return Err(format!("the Lab page did not become ready: {st}"));
-        }
-        tokio::time::sleep(Duration::from_millis(100)).await;
-    }
-}
-
-async fn shot(c: &Client, name: &str) -> R<()> {
-    let png = c.screenshot().await.map_err(|e| e.to_string())?;
-    let p = screenshot_dir().join(name);
-    std::fs::write(&p, png).map_err(|e| e.to_string())?;
-    println!("screenshot: {}", p.display());
-    Ok(())
-}
-
-async fn view_point(c: &Client, view: &str, h: f64, v: f64) -> R<(f64, f64)> {
-    let p = js(
-        c,
-        &format!("return window.scaenaLab.views.{view}.clientOf([{h}, {v}])"),
-    )
-    .await?;
-    Ok((p[0].as_f64().ok_or("x")?, p[1].as_f64().ok_or("y")?))
-}
-
-/// Press at `from`, move in `steps` moves of `step_ms` to `to` and back
-/// (`sweeps` times), release: a pointer drag at 1000 / `step_ms` moves a second.
-async fn drag(
-    c: &Client,
-    from: (f64, f64),
-    to: (f64, f64),
-    steps: usize,
-    step_ms: u64,
-    sweeps: usize,
-) -> R<()> {
-    let mut m = MouseActions::new("mouse".into())
-        .then(PointerAction::MoveTo {
-            duration: None,
-            x: from.0.round(),
-            y: from.1.round(),
-        })
-        .then(PointerAction::Down {
-            button: MOUSE_BUTTON_LEFT,
-        });
-    for sweep in 0..sweeps {
-        let (a, b) = if sweep % 2 == 0 {
-            (from, to)
-        } else {
-            (to, from)
-        };
-        for i in 1..=steps {
-            let t = i as f64 / steps as f64;
-            m = m.then(PointerAction::MoveTo {
-                duration: Some(Duration::from_millis(step_ms)),
-                x: (a.0 + (b.0 - a.0) * t).round(),
-                y: (a.1 + (b.1 - a.1) * t).round(),
-            });
-        }
-    }
-    m = m.then(PointerAction::Up {
-        button: MOUSE_BUTTON_LEFT,
-    });
-    c.perform_actions(m).await.map_err(|e| e.to_string())?;
-    c.release_actions().await.map_err(|e| e.to_string())?;
-    Ok(())
-}
-
-async fn shadow_xs(c: &Client, light: &str) -> R<Vec<f64>> {
-    let v = js(
-        c,
-        &format!(
-            "return window.scaenaLab.lastResults.surfaces[0].sources.find(s => s.label === '{light}').shadow_regions.map(r => r.centroid_m[0])"
-        ),
-    )
-    .await?;
-    Ok(v.as_array()
-        .ok_or("no regions")?
-        .iter()
-        .filter_map(Value::as_f64)
-        .collect())
-}
-
-fn link(base: &str, f: &SceneFile) -> String {
-    let json = serde_json::to_string(f).unwrap();
-    format!(
-        "{base}#scene={}",
-        base64::engine::general_purpose::URL_SAFE_NO_PAD.encode(json)
-    )
-}
 
 // ------------------------------------------------------------------ parity
 
@@ -759,6 +499,8 @@ async fn offline(c: &Client, file: &Path) -> R<Vec<String>> {
     )
     .await?;
     ensure!(ex == json!(["image/png", true, "note-c"]), "exports: {ex}");
+    figures.push(figure_exports(c).await?);
+    figures.push(experiment_panel(c).await?);
     // A bad scene gets the library's message.
     js(c, "const card = document.querySelector('[data-item=\"s0\"]'); for (const [f, v] of [['x', 0], ['z', 2.5], ['y', 1]]) { const e = card.querySelector(`[data-f=\"${f}\"]`); e.value = String(v); e.dispatchEvent(new Event('input', {bubbles: true})); } return 1").await?;
     idle(c).await?;
@@ -792,6 +534,204 @@ async fn offline(c: &Client, file: &Path) -> R<Vec<String>> {
     ensure!(errors == json!([]), "script errors: {errors}");
     figures.push("offline file: renders, drag moves the key's shadow from right to left, TOML export/import, drop import, PNG and results export, errors, URL state".into());
     Ok(figures)
+}
+
+/// Click an export button and catch what it downloads: [type, size, text
+/// (for text types)] of each blob the page makes a download of.
+async fn downloads_of(c: &Client, button: &str, mime: &str) -> R<Value> {
+    js_async(
+        c,
+        &format!(
+            "const made = []; const orig = URL.createObjectURL;
+             URL.createObjectURL = (b) => {{ if (b instanceof Blob) made.push(b); return orig.call(URL, b); }};
+             const clicks = HTMLAnchorElement.prototype.click;
+             HTMLAnchorElement.prototype.click = function () {{}};
+             try {{
+               document.getElementById('export-menu').open = true;
+               document.getElementById('{button}').click();
+               const t0 = performance.now();
+               while (!made.some(b => b.type === '{mime}') && performance.now() - t0 < 30000) await new Promise(r => setTimeout(r, 50));
+               await new Promise(r => setTimeout(r, 50));
+             }} finally {{ URL.createObjectURL = orig; HTMLAnchorElement.prototype.click = clicks; }}
+             const st = document.getElementById('status').textContent;
+             return {{ status: st, blobs: await Promise.all(made.map(async b => [b.type, b.size, /^(text|image\\/svg)/.test(b.type) ? await b.text() : ''])) }};"
+        ),
+    )
+    .await
+}
+
+/// The figure and report exports in the offline file (no server): the
+/// library's figure SVG and report from the page's engine, the figure as
+/// PNG rasterised in the page.
+async fn figure_exports(c: &Client) -> R<String> {
+    let mut seen = Vec::new();
+    for (button, mime, mark) in [
+        ("export-figure-svg", "image/svg+xml", "<svg"),
+        ("export-report-md", "text/markdown", "Physical criteria: M1"),
+        ("export-report-html", "text/html", "<svg"),
+        ("export-figure-png", "image/png", ""),
+    ] {
+        let d = downloads_of(c, button, mime).await?;
+        let blobs = d["blobs"].as_array().cloned().unwrap_or_default();
+        let last = blobs.last().cloned().unwrap_or(Value::Null);
+        ensure!(
+            last[0].as_str() == Some(mime) && last[1].as_u64().unwrap_or(0) > 1000,
+            "{button} in the offline file: {} (status: {})",
+            serde_json::to_string(
+                &blobs
+                    .iter()
+                    .map(|b| (b[0].clone(), b[1].clone()))
+                    .collect::<Vec<_>>()
+            )
+            .unwrap_or_default(),
+            d["status"]
+        );
+        ensure!(
+            last[2].as_str().is_some_and(|t| t.contains(mark)),
+            "{button}: the text lacks {mark}"
+        );
+        seen.push(format!("{button} {} bytes", last[1]));
+    }
+    // The same figure as the command line: the library's SVG for the same scene.
+    let scene = js(c, "return JSON.stringify(window.scaenaLab.scene)").await?;
+    let file =
+        scaena::scene::parse_json(scene.as_str().unwrap_or("")).map_err(|e| e.to_string())?;
+    let sc = resolve_scene(&file, &NoFiles).map_err(|e| e.to_string())?;
+    let r = scaena::illuminance::render(&sc, scaena::illuminance::Method::Fast, &|_| {});
+    let a = scaena::analysis::analyse(&sc, &r);
+    let lib = scaena::exchange::report(&sc, &r, &a, scaena::exchange::ReportFormat::Svg);
+    let page = js_async(
+        c,
+        "const l = window.scaenaLab; return await l.engine.figure(JSON.stringify(l.scene), 'svg');",
+    )
+    .await?;
+    ensure!(
+        page.as_str() == Some(lib.as_str()),
+        "the page's figure differs from the library's ({} vs {} bytes)",
+        page.as_str().map_or(0, str::len),
+        lib.len()
+    );
+    Ok(format!(
+        "offline figure and report exports from the page's engine: {}; the SVG equals the library's",
+        seen.join(", ")
+    ))
+}
+
+/// The Experiment panel in the offline file: the key light moved away from
+/// the wall, the illuminance at a point measured with the inverse-square
+/// and cosine law's prediction, plotted, exported; the numbers equal the
+/// library's sweep of the same scene.
+async fn experiment_panel(c: &Client) -> R<String> {
+    js(
+        c,
+        "const set = (id, v) => { const e = document.getElementById(id); e.value = String(v); e.dispatchEvent(new Event('change', {bubbles: true})); };
+         set('exp-field', 'source[0].position_m.z');
+         set('exp-start', 1); set('exp-end', -1); set('exp-steps', 5);
+         set('exp-measure', document.querySelector('#exp-measure option[value^=\"E:\"]').value);
+         set('exp-point', '-2.5,2.8');
+         document.getElementById('exp-run').click(); return 1",
+    )
+    .await?;
+    let t0 = Instant::now();
+    loop {
+        let done = js(c, "const r = window.scaenaLab.experiment.result; return !!(r && r.done === r.total && !document.getElementById('exp-csv').disabled)").await?;
+        if done == json!(true) {
+            break;
+        }
+        let st = js(
+            c,
+            "return document.getElementById('exp-status').textContent",
+        )
+        .await?;
+        ensure!(
+            t0.elapsed() < Duration::from_secs(120),
+            "the sweep did not finish: {st}"
+        );
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    }
+    shot(c, "wasm-14-offline-experiment.png").await?;
+    let r = js(c, "return window.scaenaLab.experiment.result").await?;
+    let runs = r["runs"].as_array().cloned().unwrap_or_default();
+    ensure!(runs.len() == 5, "5 runs: {r}");
+    let e: Vec<f64> = runs
+        .iter()
+        .filter_map(|x| x["readings"][0]["value"].as_f64())
+        .collect();
+    let p: Vec<f64> = runs
+        .iter()
+        .filter_map(|x| x["readings"][0]["predicted"].as_f64())
+        .collect();
+    ensure!(
+        e.len() == 5 && p.len() == 5,
+        "measured {e:?}, predicted {p:?}"
+    );
+    ensure!(
+        e.windows(2).all(|w| w[1] < w[0]),
+        "E should fall as the key moves away from the wall: {e:?}"
+    );
+    // The library's own sweep of the same scene: the same readings.
+    let scene = js(
+        c,
+        "return JSON.stringify(window.scaenaLab.experiment.result.req.scene)",
+    )
+    .await?;
+    let measure = r["req"]["measure"].as_str().unwrap_or("").to_string();
+    let file =
+        scaena::scene::parse_json(scene.as_str().unwrap_or("")).map_err(|e| e.to_string())?;
+    let spec = scaena::experiment::SweepSpec::new(
+        String::new(),
+        String::new(),
+        vec![scaena::experiment::Vary::parse("source[0].position_m.z=1:-1:5").map_err(|e| e.0)?],
+        false,
+        scaena::experiment::Measure::parse_list(&measure).map_err(|e| e.0)?,
+    )
+    .map_err(|e| e.0)?;
+    let planned = scaena::experiment::sweep::plan(&file, &NoFiles, &spec).map_err(|e| e.0)?;
+    let lib = scaena::experiment::sweep::run(&file, planned, &spec, &|| {}).map_err(|e| e.0)?;
+    for (k, run) in lib.runs.iter().enumerate() {
+        let want = run.readings[0].value.number().unwrap_or(f64::NAN);
+        let pred = run.readings[0]
+            .predicted
+            .as_ref()
+            .and_then(scaena::experiment::measure::Cell::number)
+            .unwrap_or(f64::NAN);
+        ensure!(
+            (e[k] - want).abs() <= 1e-6 * want.abs() && (p[k] - pred).abs() <= 1e-9 * pred.abs(),
+            "run {k}: the page measured {} (predicted {}), the library {want} ({pred})",
+            e[k],
+            p[k]
+        );
+    }
+    let worst = e
+        .iter()
+        .zip(&p)
+        .map(|(a, b)| ((a - b) / b).abs())
+        .fold(0.0, f64::max);
+    // The CSV and the plot, as `scaena sweep` writes them.
+    let csv = downloads_of(c, "exp-csv", "text/csv").await?;
+    let text = csv["blobs"]
+        .as_array()
+        .and_then(|b| b.last())
+        .map_or(&Value::Null, |b| &b[2])
+        .as_str()
+        .unwrap_or("")
+        .to_string();
+    ensure!(
+        text.lines().count() == 6 && text.starts_with("source[0].position_m.z,"),
+        "the CSV: {text}"
+    );
+    let svg = downloads_of(c, "exp-svg", "image/svg+xml").await?;
+    ensure!(
+        svg["blobs"]
+            .as_array()
+            .and_then(|b| b.last())
+            .is_some_and(|b| b[2].as_str().is_some_and(|t| t.contains("<svg"))),
+        "the plot: {svg}"
+    );
+    Ok(format!(
+        "offline Experiment panel: key z 1 → −1 m, E at (−2.5, 2.8) {e:.4?}, the law's {p:.4?} (largest difference {:.2} %), equal to the library's sweep; CSV and SVG exported",
+        100.0 * worst
+    ))
 }
 
 /// The page's engine refuses the same scenes as the server: its limits are

@@ -28,9 +28,17 @@ async function moduleBytes() {
   return new Uint8Array(await r.arrayBuffer());
 }
 
-function workerUrl() {
-  if (offline) return URL.createObjectURL(new Blob([offline.files["worker.js"]], { type: "text/javascript" }));
-  return "worker.js";
+/**
+ * The worker's script. Served: worker.js as a module worker (it imports
+ * view.js and palettes.js). Offline: one classic script of the three files
+ * joined, their import and export words removed (a Blob URL cannot import
+ * the other Blob URLs from inside a worker of a file:// page).
+ */
+function workerScript() {
+  if (!offline) return { url: "worker.js", options: { type: "module" } };
+  const strip = (t) => t.replace(/^import\s[^;]*;\s*$/gm, "").replace(/^export\s+/gm, "");
+  const text = ["palettes.js", "view.js", "worker.js"].map((f) => strip(offline.files[f])).join("\n;\n");
+  return { url: URL.createObjectURL(new Blob([text], { type: "text/javascript" })), options: {} };
 }
 
 /** Split a binary answer: u32 LE header length, JSON header, padding, block. */
@@ -111,9 +119,9 @@ export class Engine {
     const bytes = await moduleBytes();
     const module = await WebAssembly.compile(bytes);
     const n = Math.max(1, Math.min(2, navigator.hardwareConcurrency || 2));
-    const url = workerUrl();
+    const { url, options } = workerScript();
     const workers = [];
-    for (let i = 0; i < n; i++) workers.push(new Worker(url, { name: `scaena-engine-${i}` }));
+    for (let i = 0; i < n; i++) workers.push(new Worker(url, { ...options, name: `scaena-engine-${i}` }));
     await Promise.all(workers.map((w, i) => new Promise((resolve, reject) => {
       const on = (e) => {
         if (e.data.type === "ready") { w.removeEventListener("message", on); resolve(); }
@@ -146,7 +154,7 @@ export class Engine {
       this.renders.delete(m.v);
       if (m.type === "crash") r.reject(new Error(m.message));
       else if (m.code !== 0) r.reject(failure(m.out));
-      else r.resolve({ answer: { whole: splitAnswer(m.out), parts: m.parts.map(splitAnswer) }, renderMs: m.renderMs, joinMs: m.joinMs, helperMs: m.helperMs });
+      else r.resolve({ answer: { whole: splitAnswer(m.out), parts: m.parts.map(splitAnswer) }, renderMs: m.renderMs, joinMs: m.joinMs, helperMs: m.helperMs, view: m.view || null });
     }
   }
 
@@ -174,6 +182,14 @@ export class Engine {
   async png(sceneText, surface) { return new Blob([await this.call("png", `{"scene":${sceneText},"surface":${surface}}`)], { type: "image/png" }); }
   /** The results JSON of a scene (render and analysis). */
   results(sceneText) { return this.json("results", sceneText); }
+  /** The scene's figure (`svg`, as `scaena render` writes it) or report (`md`, `html`), as text: the library's own code, no server. */
+  async figure(sceneText, format = "svg") {
+    return new TextDecoder().decode(new Uint8Array(await this.call("figure", `{"scene":${sceneText},"format":${JSON.stringify(format)}}`)));
+  }
+  /** Runs [from, to) of a one-field sweep ({ scene, vary, measure }) on worker `worker`: the library's sweep, measures and predictions. */
+  sweep(req, from, to, worker = this.workers.length - 1) { return this.json("sweep", JSON.stringify({ ...req, runs: [from, to] }), worker); }
+  /** The CSV, SVG plot and Markdown of a whole sweep from its runs, as `scaena sweep` writes them. */
+  sweepFiles(req, runs) { return this.json("sweepFiles", JSON.stringify({ ...req, runs })); }
   /** The results JSON of the last image rendered (worker 0 keeps it), and its version: { v, results }. */
   async analyse() {
     const { out, v } = await this.call("analyse", "", 0, true);
@@ -184,12 +200,14 @@ export class Engine {
    * Render version `v` of the scene (JSON text): resolves to the whole
    * image's answer; rejects with the library's message for a bad scene.
    * One render at a time: the caller waits for it before the next.
+   * `view`: the options of the view the page shows (view.js), which
+   * worker 0 computes with the image.
    */
-  render(v, sceneText, scene) {
+  render(v, sceneText, scene, view = null) {
     const [a, b] = this.workers.length > 1 ? shares(scene) : [null, null];
     const helper = this.workers.length > 1 && b.length > 0;
     const p = new Promise((resolve, reject) => this.renders.set(v, { resolve, reject }));
-    this.workers[0].postMessage({ type: "render", v, scene: sceneText, sources: helper ? a : null, helper });
+    this.workers[0].postMessage({ type: "render", v, scene: sceneText, sources: helper ? a : null, helper, view });
     if (helper) this.workers[1].postMessage({ type: "render", v, scene: sceneText, sources: b });
     return p;
   }

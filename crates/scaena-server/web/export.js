@@ -1,7 +1,9 @@
 // Exports of the Lab: the scene as compact TOML (defaults left out, as a
 // person writes it), the view as shown (PNG), the scene's figure and
-// report from the library's own figure and report code (POST /api/figure,
-// the same SVG as `scaena render` writes), the figure as PNG.
+// report from the library's own figure and report code, run by the page's
+// engine (the same SVG as `scaena render` writes; no server, so it works
+// in the offline file too), the figure as PNG (the SVG rasterised in the
+// page).
 
 const DEFAULTS = {
   settings: { epsilon_m2: 1e-4, units: "relative", exposure: 1 },
@@ -121,11 +123,11 @@ export async function svgToPng(svg, scale = 1.5) {
   }
 }
 
-/** The export menu's actions. `ctx`: { lab, status, download, baseName, post, hist }. */
-export function wireExports({ lab, status, download, baseName, post, hist }) {
+/** The export menu's actions. `ctx`: { lab, status, download, baseName, hist }. */
+export function wireExports({ lab, status, download, baseName, hist }) {
   const $ = (id) => document.getElementById(id);
   const close = () => { $("export-menu").open = false; };
-  const figure = (format) => post(`/api/figure?format=${format}`, JSON.stringify(lab.scene));
+  const figure = (format) => lab.engine.figure(JSON.stringify(lab.scene), format);
   const run = (id, f) => {
     const b = $(id);
     // replace the old listener (lab.js's) by cloning the button

@@ -23,6 +23,7 @@ import {
 import { History, askDiscard } from "./history.js";
 import { physicalReasons, noteReasons, verdictHtml, HELP, TRY, helpMark } from "./explain.js";
 import { wireExports } from "./export.js";
+import { ExperimentPanel } from "./experiment.js";
 
 const $ = (id) => document.getElementById(id);
 
@@ -169,8 +170,6 @@ async function api(path, options = {}) {
   return body;
 }
 
-/** A POST of JSON to the served Lab (the figure and report export). */
-const post = (path, body) => api(path, { method: "POST", headers: { "Content-Type": "application/json" }, body });
 
 // ---------------------------------------------------------------- render loop
 
@@ -193,14 +192,15 @@ async function sendRender() {
   lab.stats.requests++;
   const t0 = performance.now();
   try {
-    const r = await lab.engine.render(v, body, lab.scene);
+    // worker 0 computes the view shown (false colour, contours) with the image
+    const r = await lab.engine.render(v, body, lab.scene, wall.viewOptions(wallOptions(lab.scene.settings?.exposure ?? 1)));
     lab.inFlight = false;
     // the engine renders the latest scene while the page draws this one
     if (lab.version !== v) requestRender();
     if (v > lab.renderedVersion) {
       lab.stats.lastRoundTripMs = performance.now() - t0;
       lab.stats.lastServerMs = r.renderMs + (r.joinMs || 0);
-      queueImage({ v, body, answer: r.answer, renderMs: r.renderMs, joinMs: r.joinMs || 0, helperMs: r.helperMs || 0 });
+      queueImage({ v, body, answer: r.answer, view: r.view, renderMs: r.renderMs, joinMs: r.joinMs || 0, helperMs: r.helperMs || 0, sentAt: t0, answeredAt: performance.now() });
     }
   } catch (e) {
     lab.inFlight = false;
@@ -233,7 +233,10 @@ function drawPending() {
   for (const k of changedAt.keys()) if (k <= img.v) changedAt.delete(k);
   st.images++;
   st.imageTimes.push(now);
-  st.imageTimings.push([at == null ? NaN : now - at, img.renderMs, img.joinMs, now - t1, img.v]);
+  // [latency from the change, render ms, join ms, drawing ms, version, view ms (in the worker or here),
+  //  view computed in the worker, round trip to the engine ms, wait for the frame ms, helper's render ms]
+  const lc = wall.lastCompute || {};
+  st.imageTimings.push([at == null ? NaN : now - at, img.renderMs, img.joinMs, now - t1, img.v, lc.ms ?? NaN, !!lc.inWorker, img.answeredAt - img.sentAt, t1 - img.answeredAt, img.helperMs]);
   st.lastApplyMs = now - t1;
   st.timings.push([st.lastRoundTripMs, st.lastServerMs, st.lastApplyMs, 0, 0]);
   for (const a of [st.imageTimes, st.imageTimings, st.timings]) if (a.length > 2000) a.splice(0, 1000);
@@ -291,7 +294,7 @@ function showSceneError(j, code) {
   $("wall-canvas").style.opacity = "0.55";
 }
 
-function applyRender({ v, body, answer }) {
+function applyRender({ v, body, answer, view }) {
   const h = answer.whole.header;
   const resp = { scene: h.scene, units: h.units, intensity_unit: h.intensity_unit, exposure: h.exposure, sourceColours: h.source_colours, surfaces: surfacesOf(answer).map(mirrorSurface) }; // the views show each surface from its lit side
   lab.lastResponse = resp;
@@ -311,7 +314,7 @@ function applyRender({ v, body, answer }) {
   const warnings = resp.warnings || [];
   if (warnings.length) status(`Probably not what you meant: ${warnings.map((w) => `${w.label}: ${w.message}`).join("; ")}.`, "info warning");
   if (lab.view.surface >= resp.surfaces.length) lab.view.surface = 0;
-  drawWall();
+  drawWall(view);
   updateReadout();
   requestAnalysis();
   $("timing").textContent = `Rendered in ${lab.stats.lastServerMs.toFixed(0)} ms in this page (scaena as WebAssembly, ${lab.engine.workers.length} worker${lab.engine.workers.length > 1 ? "s" : ""}); scene to image ${lab.stats.lastRoundTripMs.toFixed(0)} ms.`;
@@ -325,14 +328,16 @@ let analysisStartedAt = -Infinity;
 let analysisRetry = null;
 function requestAnalysis() {
   if (analysisInFlight || lab.analysedVersion >= lab.renderedVersion) return;
-  const wait = 150 - (performance.now() - analysisStartedAt);
-  // while a newer render is coming, wait for the throttle; the last image is analysed at once
-  if (wait > 0 && (lab.inFlight || lab.version !== lab.renderedVersion)) {
-    if (!analysisRetry) analysisRetry = setTimeout(() => { analysisRetry = null; requestAnalysis(); }, wait);
+  // During a drag the engine's first worker only renders: the analysis
+  // (tens of ms) waits until the scene settles (the drag ends, or no newer
+  // scene is coming), then shows the final state at once.
+  if (lab.dragging || lab.inFlight || lab.version !== lab.renderedVersion) {
+    if (!analysisRetry) analysisRetry = setTimeout(() => { analysisRetry = null; requestAnalysis(); }, lab.dragging ? 100 : 30);
     return;
   }
   void runAnalysis();
 }
+lab.requestAnalysis = requestAnalysis;
 
 async function runAnalysis() {
   analysisInFlight = true;
@@ -349,7 +354,13 @@ async function runAnalysis() {
       if (lab.stats.analysisTimes.length > 2000) lab.stats.analysisTimes.splice(0, 1000);
       if (!lab.analysisShownOnWall) { lab.analysisShownOnWall = true; drawWall(); }
       // the final state's analysis is shown at once; during a drag at most every 150 ms
-      if (v === lab.version) { clearTimeout(analysisTimer); analysisTimer = null; drawAnalysis(); lab.stats.finalAnalysisMs = performance.now() - lab.stats.lastChangeAt; }
+      if (v === lab.version) {
+        clearTimeout(analysisTimer); analysisTimer = null; drawAnalysis();
+        const now = performance.now();
+        lab.stats.finalAnalysisMs = now - lab.stats.lastChangeAt;
+        // after a drag: from the pointer's release to the final state's analysis on screen
+        if (lab.stats.dragEndedAt != null) { lab.stats.analysisAfterDragMs = now - lab.stats.dragEndedAt; lab.stats.dragEndedAt = null; }
+      }
       else scheduleAnalysis();
       updateReadout();
       syncResults();
@@ -504,7 +515,10 @@ const stageHooks = (view) => ({
   move: (item, p, done) => moveItem(item, p, done, view),
   snap: () => lab.snap,
   warned: (i) => (lab.warnings || []).some((w) => w.path.startsWith(`source[${i}]`)),
-  dragging: (on) => { lab.dragging = on; hist.paused = on; },
+  dragging: (on) => {
+    lab.dragging = on; hist.paused = on;
+    if (!on) { lab.stats.dragEndedAt = performance.now(); requestAnalysis(); }
+  },
 });
 const plan = new StageView($("plan"), "plan", stageHooks("plan"));
 const side = new StageView($("side"), "side", stageHooks("side"));
@@ -591,6 +605,7 @@ function buildCards() {
   vs.value = String(lab.view.source);
   syncCards();
   select(lab.selected);
+  if (lab.experiment) lab.experiment.sync(lab.scene);
 }
 
 function syncCards() {
@@ -783,7 +798,29 @@ function currentSurface() {
 /** The image's largest height: less in the false-colour views, whose scale bar needs room above the verdicts. */
 const wallHeight = () => (lab.wallHeight || 240) * (lab.view.mode.endsWith("illuminance") ? 0.78 : 1);
 
-function drawWall() {
+/** The options of the wall's view; `exposure` of the scene shown (or being rendered). */
+function wallOptions(exposure) {
+  const sa = lab.lastResults ? lab.lastResults.surfaces[lab.view.surface] : null;
+  const src = lab.scene.source[lab.view.source];
+  return {
+    surface: lab.view.surface,
+    mode: lab.view.mode,
+    source: lab.view.source,
+    sourceLabel: src ? src.label : "",
+    exposure,
+    lockScale: lab.view.lockScale,
+    contours: lab.view.contours,
+    units: lab.lastResponse ? lab.lastResponse.units : "",
+    criteria: lab.lastResults ? lab.lastResults.criteria : null,
+    clipping: sa ? sa.clipping : null,
+    markSaturation: lab.view.markSaturation,
+    range: lab.view.range,
+    rangeMax: lab.view.rangeMax,
+  };
+}
+
+/** Draw the wall; `pre`: the view the engine computed with the image (drawn as it is when it fits the options). */
+function drawWall(pre = null) {
   wall.maxHeight = wallHeight();
   const surf = currentSurface();
   if (!surf) return;
@@ -807,22 +844,7 @@ function drawWall() {
   $("contours-wrap").hidden = colourView;
   const sf = (lab.scene.surface && lab.scene.surface[lab.view.surface]) || { normal: [0, 0, -1] };
   $("wall-seen").textContent = seenFrom(sf);
-  const sa = lab.lastResults ? lab.lastResults.surfaces[lab.view.surface] : null;
-  const src = lab.scene.source[lab.view.source];
-  wall.set(surf, {
-    mode: lab.view.mode,
-    source: lab.view.source,
-    sourceLabel: src ? src.label : "",
-    exposure: r.exposure,
-    lockScale: lab.view.lockScale,
-    contours: lab.view.contours,
-    units: r.units,
-    criteria: lab.lastResults ? lab.lastResults.criteria : null,
-    clipping: sa ? sa.clipping : null,
-    markSaturation: lab.view.markSaturation,
-    range: lab.view.range,
-    rangeMax: lab.view.rangeMax,
-  });
+  wall.set(surf, wallOptions(r.exposure), pre);
 }
 
 function updateReadout() {
@@ -1185,6 +1207,7 @@ async function boot() {
   wireSettings();
   try {
     lab.engine = await Engine.start();
+    new ExperimentPanel({ lab, download, baseName, status }).draw();
     const meta = await lab.engine.meta();
     const { presets, gels, colours } = meta;
     // the served Lab's limits (its API's) or, offline, the engine's: the same numbers
@@ -1203,7 +1226,7 @@ async function boot() {
     const saved = hist.savedJson;
     setScene(scene, { push: false, label: "open" });
     if (restored && saved) { hist.savedJson = saved; hist.save(); syncEdited(); }
-    wireExports({ lab, status, download, baseName, post, hist });
+    wireExports({ lab, status, download, baseName, hist });
     await lab.whenIdle();
     lab.ready = true;
   } catch (e) {

@@ -1,12 +1,15 @@
-// The image of a receiving surface, drawn on a canvas from the float layers
-// the engine returns (typed arrays straight from the worker, no JSON):
-// tonemapped colour, false-colour illuminance with isolux contours, one
-// light alone, or one light's visibility (penumbra map). The colour view
-// uses the display pixels the engine tonemapped (the PNG's, computed in the
-// worker). Layout is read once (on resize or a font change), never per
-// image, so a stream of images forces no layout.
+// The image of a receiving surface, drawn on a canvas: tonemapped colour,
+// false-colour illuminance with isolux contours, one light alone, or one
+// light's visibility (penumbra map). The pixels, contours and saturation
+// outline of each new image come computed from the engine's worker
+// (view.js, off the main thread); the page computes them itself only when
+// the view changes without a new image. Layout is read once (on resize or
+// a font change), never per image, so a stream of images forces no layout.
 
-import { PALETTES, paletteCss } from "./palettes.js";
+import { paletteCss } from "./palettes.js";
+import { computeView, viewKey, saturationPaths, SATURATED, niceStep, fmt } from "./view.js";
+
+export { lum, SATURATED, saturationPaths, reinhard, srgbEncode, srgbDecode, niceStep, niceCeil, fmt, contourSegments, scaleTop } from "./view.js";
 
 const M0 = { left: 52, right: 12, top: 8, bottom: 36 };
 let M = M0;
@@ -21,34 +24,6 @@ function scaleToPage(measure = true) {
   FONT = `${Math.round(12 * k)}px system-ui, sans-serif`;
   pageK = k;
   return k;
-}
-
-export const lum = (r, g, b) => 0.2126 * r + 0.7152 * g + 0.0722 * b;
-/** Tonemapped value at which the display counts as saturated (the results' clipping uses the same). */
-export const SATURATED = 0.98;
-
-/**
- * The saturated pixels of a mask (1 = saturated), in pixel-grid units:
- * `runs` [row, col0, col1) per row, and the outline `edges` [x1, y1, x2, y2]
- * between saturated and other pixels (or the image border).
- */
-export function saturationPaths(mask, nx, ny) {
-  const runs = [], edges = [];
-  const at = (r, c) => r >= 0 && r < ny && c >= 0 && c < nx && mask[r * nx + c] === 1;
-  for (let r = 0; r < ny; r++) {
-    let c0 = -1;
-    for (let c = 0; c <= nx; c++) {
-      const on = c < nx && mask[r * nx + c] === 1;
-      if (on && c0 < 0) c0 = c;
-      if (!on && c0 >= 0) { runs.push(r, c0, c); c0 = -1; }
-      if (!on) continue;
-      if (!at(r - 1, c)) edges.push(c, r, c + 1, r);
-      if (!at(r + 1, c)) edges.push(c, r + 1, c + 1, r + 1);
-      if (!at(r, c - 1)) edges.push(c, r, c, r + 1);
-      if (!at(r, c + 1)) edges.push(c + 1, r, c + 1, r + 1);
-    }
-  }
-  return { runs, edges };
 }
 
 let hatchTile = null;
@@ -90,94 +65,10 @@ export function drawSaturation(ctx, paths, x, y, sx, sy) {
   ctx.stroke();
   ctx.restore();
 }
-export const reinhard = (x) => (x > 0 ? x / (1 + x) : 0);
-export function srgbEncode(l) {
-  const x = Math.min(1, Math.max(0, l));
-  return x <= 0.0031308 ? 12.92 * x : 1.055 * x ** (1 / 2.4) - 0.055;
-}
-export function srgbDecode(e) {
-  const x = Math.min(1, Math.max(0, e));
-  return x <= 0.04045 ? x / 12.92 : ((x + 0.055) / 1.055) ** 2.4;
-}
-
-/** "Nice" step for about `n` divisions of `range`. */
-export function niceStep(range, n = 6) {
-  if (!(range > 0)) return 1;
-  const raw = range / n;
-  const p = 10 ** Math.floor(Math.log10(raw));
-  for (const m of [1, 2, 2.5, 5, 10]) if (m * p >= raw * 0.999) return m * p;
-  return 10 * p;
-}
-/** A round number ≥ v (for the top of a scale). */
-export function niceCeil(v) {
-  if (!(v > 0)) return 1;
-  const s = niceStep(v, 5);
-  return Math.ceil(v / s - 1e-9) * s;
-}
-export function fmt(v, digits = 3) {
-  if (!Number.isFinite(v)) return "–";
-  digits = Math.min(21, Math.max(1, Math.round(digits) || 3));
-  if (v === 0) return "0";
-  const a = Math.abs(v);
-  if (a >= 1e7 || a < 0.001) return v.toExponential(2);
-  if (a >= 1000) {
-    // 11 300 rather than 1.13e+4: candela, lumens and lux run into thousands
-    const r = Number(v.toPrecision(Math.max(digits, 3)));
-    return (r < 0 ? "−" : "") + String(Math.round(Math.abs(r))).replace(/\B(?=(\d{3})+(?!\d))/g, "\u202f");
-  }
-  return Number(v.toPrecision(digits)).toString();
-}
-
-/** Line segments [x1, y1, x2, y2] (pixel-grid units) where field f crosses L. */
-export function contourSegments(f, nx, ny, L) {
-  const out = [];
-  for (let r = 0; r + 1 < ny; r++) {
-    for (let c = 0; c + 1 < nx; c++) {
-      const a = f[r * nx + c], b = f[r * nx + c + 1], d = f[(r + 1) * nx + c], e = f[(r + 1) * nx + c + 1];
-      if (Number.isNaN(a + b + d + e)) continue;
-      const idx = (a >= L ? 8 : 0) | (b >= L ? 4 : 0) | (e >= L ? 2 : 0) | (d >= L ? 1 : 0);
-      if (idx === 0 || idx === 15) continue;
-      const x0 = c + 0.5, y0 = r + 0.5;
-      const t = (p, q) => (q === p ? 0.5 : (L - p) / (q - p));
-      const top = () => [x0 + t(a, b), y0];
-      const right = () => [x0 + 1, y0 + t(b, e)];
-      const bottom = () => [x0 + t(d, e), y0 + 1];
-      const left = () => [x0, y0 + t(a, d)];
-      const seg = (p, q) => out.push(p[0], p[1], q[0], q[1]);
-      const high = (a + b + d + e) / 4 >= L;
-      switch (idx) {
-        case 1: case 14: seg(left(), bottom()); break;
-        case 2: case 13: seg(bottom(), right()); break;
-        case 3: case 12: seg(left(), right()); break;
-        case 4: case 11: seg(top(), right()); break;
-        case 6: case 9: seg(top(), bottom()); break;
-        case 7: case 8: seg(left(), top()); break;
-        case 5: if (high) { seg(left(), top()); seg(bottom(), right()); } else { seg(top(), right()); seg(left(), bottom()); } break;
-        case 10: if (high) { seg(top(), right()); seg(left(), bottom()); } else { seg(left(), top()); seg(bottom(), right()); } break;
-        default: break;
-      }
-    }
-  }
-  return out;
-}
-
 function axisName(vec) {
   const names = ["x", "y", "z"];
   for (let i = 0; i < 3; i++) if (Math.abs(Math.abs(vec[i]) - 1) < 1e-6) return { name: names[i], i, sign: Math.sign(vec[i]) };
   return null;
-}
-
-/**
- * Top of the false-colour scale: the largest value `m`, a percentile of the
- * field (`o.range` "p99", "p95": a small hot spot is left out, so the
- * shadows get colours), or `o.rangeMax` ("manual").
- */
-export function scaleTop(field, m, o) {
-  if (o.range === "manual" && o.rangeMax > 0) return o.rangeMax;
-  const q = { p99: 0.99, p95: 0.95 }[o.range];
-  if (!q || !field.length) return m;
-  const sorted = Float32Array.from(field).sort();
-  return sorted[Math.min(sorted.length - 1, Math.floor(q * sorted.length))] || m;
 }
 
 export class WallView {
@@ -210,115 +101,39 @@ export class WallView {
     return b;
   }
 
-  /** New data (decoded surface of a render) or new view options. */
-  set(surf, opts) {
+  /**
+   * New data (decoded surface of a render) or new view options. `pre`:
+   * the view the engine's worker computed with the image ({ key, rgba,
+   * info }), used when it was computed for these options.
+   */
+  set(surf, opts, pre = null) {
     this.surf = surf;
     this.opts = opts;
-    this.compute();
+    this.compute(pre);
     this.draw();
     this.drawLegend();
   }
 
-  layer() {
-    const s = this.surf, o = this.opts;
-    if (!s || !s.layers) return null;
-    return s.layers.find((l) => l.source === o.source) || null;
+  /** The options of the view (with the locked scale, if any), as the worker gets them. */
+  viewOptions(opts) {
+    return { ...opts, lockedMax: opts.lockScale ? this.lockedMax : null };
   }
 
-  /** Fill the offscreen image and the scalar field for contours. */
-  compute() {
-    const s = this.surf, o = this.opts;
+  /** Fill the offscreen image and the contours: from the worker's view, or computed here. */
+  compute(pre = null) {
+    const s = this.surf;
     if (!s) return;
-    const n = s.nx * s.ny;
-    const img = new ImageData(s.nx, s.ny);
-    const px = img.data;
-    const exp = o.exposure;
-    let field = null, levels = [], max = 0, palette = "viridis", note = "";
-    const mode = o.mode;
-    const layer = this.layer();
-    const needsLayer = mode !== "colour" && mode !== "illuminance";
-    if (needsLayer && !layer) {
-      // the chosen light is off: nothing of it reaches the surface
-      for (let i = 0; i < n; i++) { px[4 * i] = 40; px[4 * i + 1] = 40; px[4 * i + 2] = 40; px[4 * i + 3] = 255; }
-      this.info = { mode, field: null, levels: [], max: 0, palette, note: "This light is off: it sends nothing." };
-      this.image.width = s.nx; this.image.height = s.ny;
-      this.image.getContext("2d").putImageData(img, 0, 0);
-      return;
-    }
-    let sat = null, satCount = 0;
-    if (mode === "colour" && s.rgba) {
-      // the engine's display pixels (Reinhard, sRGB: the PNG's), and where they saturate
-      px.set(s.rgba);
-      sat = new Uint8Array(n);
-      const t = SATURATED / (1 - SATURATED); // x/(1+x) ≥ 0.98 ⟺ x ≥ 49
-      const rgb = s.rgb;
-      for (let i = 0; i < n; i++) {
-        if (rgb[3 * i] * exp >= t || rgb[3 * i + 1] * exp >= t || rgb[3 * i + 2] * exp >= t) { sat[i] = 1; satCount++; }
-      }
-    } else if (mode === "colour" || mode === "source-colour") {
-      const c = layer ? layer.colour : null;
-      sat = new Uint8Array(n);
-      for (let i = 0; i < n; i++) {
-        let r, g, b;
-        if (mode === "colour") { r = s.rgb[3 * i]; g = s.rgb[3 * i + 1]; b = s.rgb[3 * i + 2]; }
-        else { const e = layer.unoccluded[i] * layer.visibility[i]; r = e * c[0]; g = e * c[1]; b = e * c[2]; }
-        const tr = reinhard(r * exp), tg = reinhard(g * exp), tb = reinhard(b * exp);
-        px[4 * i] = Math.round(srgbEncode(tr) * 255);
-        px[4 * i + 1] = Math.round(srgbEncode(tg) * 255);
-        px[4 * i + 2] = Math.round(srgbEncode(tb) * 255);
-        px[4 * i + 3] = 255;
-        // the display saturates: some channel at ≥ 0.98 after tonemapping (as the results' clipping counts it)
-        if (tr >= SATURATED || tg >= SATURATED || tb >= SATURATED) { sat[i] = 1; satCount++; }
-      }
-    } else if (mode === "illuminance" || mode === "source-illuminance") {
-      field = new Float32Array(n);
-      if (mode === "illuminance") for (let i = 0; i < n; i++) field[i] = lum(s.rgb[3 * i], s.rgb[3 * i + 1], s.rgb[3 * i + 2]);
-      else {
-        const y = lum(...layer.colour);
-        for (let i = 0; i < n; i++) field[i] = layer.unoccluded[i] * layer.visibility[i] * y;
-      }
-      let m = 0;
-      for (let i = 0; i < n; i++) if (field[i] > m) m = field[i];
-      if (o.lockScale && this.lockedMax) max = this.lockedMax;
-      else max = niceCeil(scaleTop(field, m, o));
-      if (o.lockScale && !this.lockedMax) this.lockedMax = max;
-      if (!o.lockScale) this.lockedMax = null;
-      const lut = PALETTES.viridis;
-      for (let i = 0; i < n; i++) {
-        const k = Math.max(0, Math.min(255, Math.round((field[i] / max) * 255)));
-        px[4 * i] = lut[3 * k]; px[4 * i + 1] = lut[3 * k + 1]; px[4 * i + 2] = lut[3 * k + 2]; px[4 * i + 3] = 255;
-      }
-      const step = niceStep(max, 6);
-      for (let v = step; v < max - 1e-9 * max; v += step) levels.push(Number(v.toPrecision(6)));
-      if (m > max) note = `Values above ${fmt(max)} (up to ${fmt(m)}) are shown in the top colour.`;
-    } else if (mode === "visibility") {
-      palette = "cividis";
-      field = new Float32Array(n);
-      const lut = PALETTES.cividis;
-      for (let i = 0; i < n; i++) {
-        const u = layer.unoccluded[i];
-        if (u > 0) {
-          const v = layer.visibility[i];
-          field[i] = v;
-          const k = Math.max(0, Math.min(255, Math.round(v * 255)));
-          px[4 * i] = lut[3 * k]; px[4 * i + 1] = lut[3 * k + 1]; px[4 * i + 2] = lut[3 * k + 2];
-        } else {
-          field[i] = NaN;
-          const r = Math.floor(i / s.nx), c = i % s.nx;
-          const hatch = (r + c) % 6 < 2 ? 90 : 55;
-          px[4 * i] = hatch; px[4 * i + 1] = hatch; px[4 * i + 2] = hatch;
-        }
-        px[4 * i + 3] = 255;
-      }
-      max = 1;
-      const cr = o.criteria || {};
-      levels = [cr.umbra_visibility ?? 0.02, cr.shadow_visibility ?? 0.5, cr.penumbra_visibility ?? 0.98];
-    }
+    const o = this.viewOptions(this.opts);
+    const t0 = performance.now();
+    const fresh = !(pre && pre.key === viewKey(o) && pre.rgba.length === 4 * s.nx * s.ny);
+    const v = fresh ? computeView(s, o, false) : pre;
+    this.lastCompute = { inWorker: !fresh, ms: fresh ? performance.now() - t0 : pre.ms };
+    if (v.info.field && o.lockScale && !this.lockedMax) this.lockedMax = v.info.max;
+    if (!o.lockScale) this.lockedMax = null;
     this.image.width = s.nx;
     this.image.height = s.ny;
-    this.image.getContext("2d").putImageData(img, 0, 0);
-    const segs = o.contours && field ? levels.map((L) => ({ L, segs: contourSegments(field, s.nx, s.ny, L) })) : [];
-    this.info = { mode, field, levels, max, palette, segs, note, sat, satCount, satPaths: satCount ? saturationPaths(sat, s.nx, s.ny) : null };
+    this.image.getContext("2d").putImageData(new ImageData(v.rgba, s.nx, s.ny), 0, 0);
+    this.info = v.info;
   }
 
   /** Image area in CSS pixels: {x, y, w, h}. */

@@ -1,19 +1,26 @@
 // SCAENA Lab engine worker: the scaena library, compiled to WebAssembly,
-// in a Web Worker (one per core). Self-contained (no imports), so that the
-// offline file can start it from a Blob URL of this text.
+// in a Web Worker (one per core). A module worker in the served page; in
+// the offline file engine.js starts it from a Blob URL of palettes.js,
+// view.js and this file joined (their import and export words removed), so
+// it must import nothing but those two.
 //
 // Messages from the page (engine.js):
 //   { type: "init", module, index }              a compiled WebAssembly.Module
 //   { type: "call", id, op, input }              one operation → { id, code, out }
-//   { type: "render", v, scene, sources, helper } a share of a render (see below)
+//   { type: "render", v, scene, sources, helper, view } a share of a render (see below)
 //   { type: "port", port }                       worker 0 ↔ worker 1 channel
 // Worker 1 (the helper) renders its share of the sources and hands the
 // layers to worker 0 over the channel; worker 0 renders its own, joins both
-// (the library's composite, in source order) and posts the whole image.
+// (the library's composite, in source order), computes the view the page
+// shows (false colour, contours, saturation: view.js, `view` the page's
+// options) and posts the whole image with it: the page's main thread only
+// draws.
+
+import { computeView, viewKey } from "./view.js";
 
 "use strict";
 
-const OPS = { meta: 1, import: 2, toml: 3, render: 4, finish: 5, analyse: 6, png: 7, results: 8 };
+const OPS = { meta: 1, import: 2, toml: 3, render: 4, finish: 5, analyse: 6, png: 7, results: 8, figure: 9, sweep: 10, sweepFiles: 11 };
 let wasm = null;
 let index = 0;
 let peer = null;
@@ -36,10 +43,41 @@ function call(op, input) {
   return { code, out };
 }
 
+/** A binary answer: its JSON header and where its block starts. */
+function split(buf) {
+  const n = new DataView(buf).getUint32(0, true);
+  const header = JSON.parse(new TextDecoder().decode(new Uint8Array(buf, 4, n)));
+  return { header, buf, start: Math.ceil((4 + n) / 4) * 4 };
+}
+
+/**
+ * The view of surface `o.surface` the page shows, from the whole answer
+ * and the shares' layers (typed views, no copy): { key, rgba, info, ms }.
+ */
+function viewOf(whole, parts, o) {
+  const t0 = performance.now();
+  const w = split(whole);
+  const k = o.surface, s = w.header.surfaces[k];
+  if (!s) return null;
+  const n = s.nx * s.ny;
+  const layers = [];
+  for (const buf of parts) {
+    const p = split(buf);
+    for (const l of p.header.surfaces[k].layers) {
+      layers.push({ source: l.source, colour: l.colour_linear_rgb, unoccluded: new Float32Array(buf, p.start + l.unoccluded_f32, n), visibility: new Float32Array(buf, p.start + l.visibility_f32, n) });
+    }
+  }
+  const surf = { nx: s.nx, ny: s.ny, rgb: new Float32Array(whole, w.start + s.rgb_f32, 3 * n), rgba: new Uint8ClampedArray(whole, w.start + s.rgba_u8, 4 * n), layers };
+  // the page shows each surface from its lit side: mirrored (stage.js mirrorSurface)
+  const v = computeView(surf, o, true);
+  return { key: viewKey(o), rgba: v.rgba, info: v.info, ms: performance.now() - t0 };
+}
+
 /**
  * Join the helper's layers (an empty buffer: no helper share) with worker
- * 0's, and post the image: the whole surfaces' RGB and RGBA, and the two
- * shares' layers as they came (all three buffers transferred, not copied).
+ * 0's, and post the image: the whole surfaces' RGB and RGBA, the two
+ * shares' layers as they came, and the view of the shown surface (all
+ * buffers transferred, not copied).
  */
 function finishRender(job, helperOut) {
   const t0 = performance.now();
@@ -47,7 +85,13 @@ function finishRender(job, helperOut) {
   const ms = performance.now() - t0;
   if (r.code === 0) finished = job.v;
   const parts = helperOut.byteLength ? [job.out, helperOut] : [job.out];
-  postMessage({ type: "image", v: job.v, code: r.code, out: r.out, parts, renderMs: job.renderMs, joinMs: ms, helperMs: job.helperMs }, [r.out, ...parts]);
+  let view = null;
+  if (r.code === 0 && job.view) {
+    try { view = viewOf(r.out, parts, job.view); } catch (e) { view = null; }
+  }
+  const transfer = [r.out, ...parts];
+  if (view) transfer.push(view.rgba.buffer);
+  postMessage({ type: "image", v: job.v, code: r.code, out: r.out, parts, renderMs: job.renderMs, joinMs: ms, helperMs: job.helperMs, view }, transfer);
 }
 
 function onRender(m) {
@@ -64,7 +108,7 @@ function onRender(m) {
     postMessage({ type: "image", v: m.v, code: r.code, out: r.out, renderMs }, [r.out]);
     return;
   }
-  const job = { v: m.v, renderMs, out: r.out };
+  const job = { v: m.v, renderMs, out: r.out, view: m.view || null };
   if (!m.helper) { finishRender(job, new ArrayBuffer(0)); return; }
   const h = fromHelper.get(m.v);
   if (h) { fromHelper.delete(m.v); job.helperMs = h.ms; finishRender(job, h.out); }

@@ -24,12 +24,13 @@
 //! [`scaena::illuminance::composite`]: the same bits as one render of the
 //! whole scene.
 
+use scaena::exchange::{ColoursOut, GelOut, PresetOut, ReportFormat, WireError};
 use scaena::illuminance::{Method, Render, SourceLayer, SurfaceRender};
-use scaena::scene::{NoFiles, Scene, SceneFile, parse_json, parse_toml, resolve_scene};
-use scaena::{Location, SceneError};
+use scaena::scene::{NoFiles, Scene, SceneFile, parse_json, resolve_scene};
 use serde::{Deserialize, Serialize};
 use std::cell::RefCell;
 
+mod sweep;
 mod wire;
 
 pub use wire::{Binary, split_binary};
@@ -60,6 +61,17 @@ pub enum Op {
     Png = 7,
     /// A scene (JSON) → the results JSON (render and analysis).
     Results = 8,
+    /// `{ scene, format }` → the scene's figure (`svg`, as `scaena render`
+    /// writes it) or its report (`md`, `html`): text, as `POST /api/figure`.
+    Figure = 9,
+    /// `{ scene, vary, measure, runs? }` → JSON: the runs `runs = [from,
+    /// to)` of a one-field sweep (all without `runs`), measured with the
+    /// law's prediction (see [`sweep`]).
+    Sweep = 10,
+    /// `{ scene, vary, measure, runs: [the answers' runs] }` → JSON `{ csv,
+    /// svg, md }`: the sweep's table, plot and findings, as `scaena sweep`
+    /// writes them.
+    SweepFiles = 11,
 }
 
 impl Op {
@@ -74,72 +86,19 @@ impl Op {
             6 => Op::Analyse,
             7 => Op::Png,
             8 => Op::Results,
+            9 => Op::Figure,
+            10 => Op::Sweep,
+            11 => Op::SweepFiles,
             _ => return None,
         })
     }
 }
 
-/// Where an error is, as the server's API puts it.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
-#[serde(untagged)]
-pub enum WireLocation {
-    Text { line: usize, column: usize },
-    Field { field: String },
-}
-
 /// An error answer: the same fields as the server's JSON errors
-/// (`error` is the sentence `scaena check` prints).
-#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
-pub struct Failure {
-    pub error: String,
-    pub message: String,
-    pub location: Option<WireLocation>,
-    /// The HTTP status the server would answer with (400, 413, 500).
-    pub status: u16,
-}
-
-impl Failure {
-    fn new(status: u16, message: impl Into<String>) -> Failure {
-        let message = message.into();
-        Failure {
-            error: message.clone(),
-            message,
-            location: None,
-            status,
-        }
-    }
-    fn bad(message: impl Into<String>) -> Failure {
-        Failure::new(400, message)
-    }
-    fn internal(message: impl Into<String>) -> Failure {
-        Failure::new(500, message)
-    }
-    fn too_large(field: &str, message: String) -> Failure {
-        Failure {
-            error: format!("{field}: {message}"),
-            message,
-            location: Some(WireLocation::Field {
-                field: field.to_string(),
-            }),
-            status: 413,
-        }
-    }
-    fn scene(e: &SceneError) -> Failure {
-        let location = match &e.location {
-            Location::Text { line, column } => WireLocation::Text {
-                line: *line,
-                column: *column,
-            },
-            Location::Field(f) => WireLocation::Field { field: f.clone() },
-        };
-        Failure {
-            error: e.to_string(),
-            message: e.message.clone(),
-            location: Some(location),
-            status: 400,
-        }
-    }
-}
+/// (`error` is the sentence `scaena check` prints; the library's
+/// [`scaena::exchange::WireError`], which the server sends too).
+pub type Failure = WireError;
+pub use scaena::exchange::WireLocation;
 
 /// What the page renders at most, per request: the numbers of the server's
 /// default `Limits` (`scaena-server/src/limits.rs`; a test keeps them
@@ -158,7 +117,7 @@ pub const LIMITS: Limits = Limits {
     max_layer_pixels: 16_000_000,
 };
 
-fn check_limits(scene: &Scene) -> Result<(), Failure> {
+pub(crate) fn check_limits(scene: &Scene) -> Result<(), Failure> {
     let pixels: usize = scene.surfaces.iter().map(|s| s.pixel_count()).sum();
     if pixels > LIMITS.max_pixels {
         let field = if scene.surfaces.len() == 1 {
@@ -167,7 +126,7 @@ fn check_limits(scene: &Scene) -> Result<(), Failure> {
             "surface"
         };
         return Err(Failure::too_large(
-            field,
+            Some(field),
             format!(
                 "{pixels} pixels is more than the Lab renders at once ({}); lower the resolution (the command line renders up to {} per surface)",
                 LIMITS.max_pixels,
@@ -180,7 +139,7 @@ fn check_limits(scene: &Scene) -> Result<(), Failure> {
         let n = s.emitter.subsources();
         if n > LIMITS.max_subsources && !matches!(s.emitter, scaena::scene::Emitter::Point) {
             return Err(Failure::too_large(
-                &format!("source[{i}].subsources"),
+                Some(&format!("source[{i}].subsources")),
                 format!(
                     "{n} sub-sources is more than the Lab renders ({}); the command line takes up to {}",
                     LIMITS.max_subsources,
@@ -192,7 +151,7 @@ fn check_limits(scene: &Scene) -> Result<(), Failure> {
     }
     if pixels.saturating_mul(enabled) > LIMITS.max_layer_pixels {
         return Err(Failure::too_large(
-            "source",
+            Some("source"),
             format!(
                 "{pixels} pixels × {enabled} sources is more than the Lab holds at once ({}); lower the resolution or turn sources off",
                 LIMITS.max_layer_pixels
@@ -219,7 +178,7 @@ fn scene_file_json(text: &str) -> Result<SceneFile, Failure> {
 }
 
 /// Parse, validate and limit-check a scene given as a JSON value.
-fn checked_scene(value: serde_json::Value) -> Result<Scene, Failure> {
+pub(crate) fn checked_scene(value: serde_json::Value) -> Result<Scene, Failure> {
     let text = value.to_string();
     let file = scene_file_json(&text)?;
     let scene = resolve_scene(&file, &NoFiles).map_err(|e| Failure::scene(&e))?;
@@ -267,11 +226,11 @@ pub fn handle(op: Op, input: &[u8]) -> Result<Vec<u8>, Failure> {
                 format: Option<String>,
             }
             let r: Req = request(input)?;
-            json(&import(&r.text, r.format.as_deref())?)
+            json(&scaena::exchange::import(&r.text, r.format.as_deref())?)
         }
         Op::Toml => {
             let file = scene_file_json(text(input)?)?;
-            Ok(scene_toml(&file)?.into_bytes())
+            Ok(scaena::exchange::scene_toml(&file)?.into_bytes())
         }
         Op::Render => {
             #[derive(Deserialize)]
@@ -320,6 +279,22 @@ pub fn handle(op: Op, input: &[u8]) -> Result<Vec<u8>, Failure> {
             let render = scaena::illuminance::render(&scene, Method::Fast, &|_| {});
             json(&results(&scene, &render))
         }
+        Op::Figure => {
+            #[derive(Deserialize)]
+            struct Req {
+                scene: serde_json::Value,
+                #[serde(default)]
+                format: String,
+            }
+            let r: Req = request(input)?;
+            let format = ReportFormat::parse(&r.format)?;
+            let scene = checked_scene(r.scene)?;
+            let render = scaena::illuminance::render(&scene, Method::Fast, &|_| {});
+            let analysis = scaena::analysis::analyse(&scene, &render);
+            Ok(scaena::exchange::report(&scene, &render, &analysis, format).into_bytes())
+        }
+        Op::Sweep => json(&sweep::runs(request(input)?)?),
+        Op::SweepFiles => json(&sweep::files(request(input)?)?),
     }
 }
 
@@ -328,35 +303,6 @@ pub fn handle(op: Op, input: &[u8]) -> Result<Vec<u8>, Failure> {
 pub fn results(scene: &Scene, render: &Render) -> scaena::report::results::Results {
     let analysis = scaena::analysis::analyse(scene, render);
     scaena::report::results::results(scene, analysis)
-}
-
-#[derive(Serialize)]
-struct PresetOut {
-    name: &'static str,
-    summary: &'static str,
-    scene: SceneFile,
-}
-
-#[derive(Serialize)]
-struct GelOut {
-    name: &'static str,
-    description: &'static str,
-    transmission: [f64; 3],
-    luminous_transmission: f64,
-}
-
-#[derive(Serialize)]
-struct NamedColourOut {
-    name: &'static str,
-    linear_rgb: [f64; 3],
-    luminance: f64,
-    display_hex: String,
-}
-
-#[derive(Serialize)]
-struct ColoursOut {
-    named: Vec<NamedColourOut>,
-    cct_k_range: [f64; 2],
 }
 
 #[derive(Serialize)]
@@ -369,151 +315,14 @@ struct Meta {
     colours: ColoursOut,
 }
 
-/// `#rrggbb` of a linear colour normalised to its largest channel (as the
-/// server's `/api/colours`).
-fn display_hex(c: [f64; 3]) -> String {
-    let m = c.iter().copied().fold(0.0, f64::max);
-    let byte = |x: f64| {
-        let v = if m > 0.0 { x / m } else { 0.0 };
-        (scaena::colour::srgb_encode(v) * 255.0)
-            .round()
-            .clamp(0.0, 255.0) as u8
-    };
-    format!("#{:02x}{:02x}{:02x}", byte(c[0]), byte(c[1]), byte(c[2]))
-}
-
 fn meta() -> Result<Meta, Failure> {
-    let presets = scaena::presets::PRESETS
-        .iter()
-        .map(|p| {
-            parse_toml(p.toml)
-                .map(|scene| PresetOut {
-                    name: p.name,
-                    summary: p.summary,
-                    scene,
-                })
-                .map_err(|e| Failure::internal(format!("preset {}: {e}", p.name)))
-        })
-        .collect::<Result<Vec<_>, _>>()?;
-    let gels = scaena::colour::gel::gels()
-        .iter()
-        .map(|g| GelOut {
-            name: g.name,
-            description: g.description,
-            transmission: g.transmission,
-            luminous_transmission: g.luminous_transmission(),
-        })
-        .collect();
-    let named = scaena::colour::named::COLOUR_NAMES
-        .iter()
-        .filter_map(|&name| {
-            scaena::colour::named::parse_colour_name(name).map(|c| NamedColourOut {
-                name,
-                linear_rgb: c,
-                luminance: scaena::colour::luminance(c),
-                display_hex: display_hex(c),
-            })
-        })
-        .collect();
     Ok(Meta {
         name: "SCAENA Lab",
         version: scaena::VERSION,
         limits: LIMITS,
-        presets,
-        gels,
-        colours: ColoursOut {
-            named,
-            cct_k_range: [scaena::colour::MIN_CCT_K, scaena::colour::MAX_CCT_K],
-        },
-    })
-}
-
-/// A scene file as TOML text, with a header comment (as the server writes it).
-///
-/// # Errors
-/// If the TOML encoder refuses the scene (it should not).
-pub fn scene_toml(file: &SceneFile) -> Result<String, Failure> {
-    let body = toml::to_string_pretty(file)
-        .map_err(|e| Failure::internal(format!("could not write TOML: {e}")))?;
-    Ok(format!(
-        "# SCAENA scene, exported from SCAENA Lab {}\n{body}",
-        scaena::VERSION
-    ))
-}
-
-#[derive(Serialize)]
-struct Imported {
-    format: &'static str,
-    scene: SceneFile,
-    #[serde(skip_serializing_if = "Vec::is_empty")]
-    missing_files: Vec<MissingFile>,
-}
-
-#[derive(Serialize)]
-struct MissingFile {
-    field: String,
-    path: String,
-}
-
-/// A one-value IES profile standing in for files a scene refers to by path
-/// while the rest of it is validated (as the server does).
-const PLACEHOLDER_IES: &str =
-    "IESNA:LM-63-2002\n[TEST] placeholder\nTILT=NONE\n1 -1 1 2 1 1 2 0 0 0\n1 1 0\n0 90\n0\n1 1\n";
-
-struct PlaceholderFiles;
-
-impl scaena::scene::FileLoader for PlaceholderFiles {
-    fn load(&self, _path: &str) -> Result<String, String> {
-        Ok(PLACEHOLDER_IES.to_string())
-    }
-}
-
-fn import(text: &str, format: Option<&str>) -> Result<Imported, Failure> {
-    let format = match format {
-        Some("json") => "json",
-        Some("toml") => "toml",
-        Some(other) => {
-            return Err(Failure::bad(format!(
-                "format={other}: allowed json or toml"
-            )));
-        }
-        None if text.trim_start().starts_with('{') => "json",
-        None => "toml",
-    };
-    if text.trim().is_empty() {
-        return Err(Failure::bad("the file is empty"));
-    }
-    let file = if format == "json" {
-        parse_json(text)
-    } else {
-        parse_toml(text)
-    }
-    .map_err(|e| Failure::scene(&e))?;
-    let missing_files = match resolve_scene(&file, &NoFiles) {
-        Ok(_) => Vec::new(),
-        Err(e) => {
-            let missing: Vec<MissingFile> = file
-                .sources
-                .iter()
-                .enumerate()
-                .filter_map(|(i, s)| {
-                    s.ies.as_ref().map(|p| MissingFile {
-                        field: format!("source[{i}].ies"),
-                        path: p.clone(),
-                    })
-                })
-                .collect();
-            if missing.is_empty() {
-                return Err(Failure::scene(&e));
-            }
-            resolve_scene(&file, &PlaceholderFiles).map_err(|e| Failure::scene(&e))?;
-            missing
-        }
-    };
-    Ok(Imported {
-        format,
-        scene: file,
-        missing_files,
+        presets: scaena::exchange::presets_out()?,
+        gels: scaena::exchange::gels_out(),
+        colours: scaena::exchange::colours_out(),
     })
 }
 

@@ -6,6 +6,7 @@
 //! 4 bytes · the block. Offsets in the header count bytes from the start of
 //! the block and are multiples of 4.
 
+use scaena::exchange::SurfaceFrame;
 use scaena::illuminance::{Render, SourceLayer};
 use scaena::scene::Scene;
 use serde::{Deserialize, Serialize};
@@ -81,16 +82,9 @@ struct LayerOut {
 
 #[derive(Serialize)]
 struct SurfaceOut<'a> {
-    index: usize,
-    label: &'a str,
-    nx: usize,
-    ny: usize,
-    width_m: f64,
-    height_m: f64,
-    centre_m: [f64; 3],
-    normal: [f64; 3],
-    u: [f64; 3],
-    v: [f64; 3],
+    /// Where the image is in the world (the server's answers carry the same).
+    #[serde(flatten)]
+    frame: SurfaceFrame<'a>,
     layers: Vec<LayerOut>,
     #[serde(skip_serializing_if = "Option::is_none")]
     rgb_f32: Option<usize>,
@@ -167,16 +161,7 @@ pub fn layers_out(scene: &Scene, render: &Render, layers: bool, whole: bool) -> 
                 (None, None)
             };
             SurfaceOut {
-                index: sr.surface,
-                label: &s.label,
-                nx: sr.nx,
-                ny: sr.ny,
-                width_m: s.width_m,
-                height_m: s.height_m,
-                centre_m: s.centre_m.to_array(),
-                normal: s.normal.to_array(),
-                u: s.u.to_array(),
-                v: s.v.to_array(),
+                frame: SurfaceFrame::of(sr.surface, s),
                 layers,
                 rgb_f32,
                 rgba_u8,

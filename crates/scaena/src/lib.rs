@@ -14,6 +14,7 @@ pub mod analysis;
 pub mod colour;
 pub mod encode;
 pub mod error;
+pub mod exchange;
 pub mod experiment;
 pub mod figures;
 pub mod illuminance;

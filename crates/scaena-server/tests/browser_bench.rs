@@ -1,0 +1,198 @@
+//! The Lab's speed in a real browser: a benchmark that prints figures, not
+//! a timed test (the machine is shared; nothing here fails on a number).
+//!
+//! Headless Chromium opens the offline file (`offline_page`, what `scaena
+//! export-lab` writes) from `file://`, and the served page, and drags
+//! note-b's key light across the plan with real pointer events at 60 moves
+//! a second, at 400 × 200 and at 800 × 400 with 16 sub-sources. For each it
+//! prints the images drawn per second, the latency from a pointer move to
+//! its image (median, 90 %, 99 %), where an image's time goes (the two
+//! workers' renders, the join, the false-colour view in the worker, the
+//! round trip to the engine, the wait for the frame, the drawing on the
+//! main thread), and how long after the pointer's release the final
+//! state's analysis is shown — in the colour view and in the false-colour
+//! view. Also written to `target/lab-screenshots/lab-bench.txt` with the
+//! machine's load, for docs/PERFORMANCE.md.
+//!
+//! Runs like the other browser tests (skipped without Chromium unless
+//! `SCAENA_BROWSER_TESTS=1`):
+//! `cargo test -p scaena-server --test browser_bench -- --nocapture`.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+#[macro_use]
+mod support;
+
+use fantoccini::Client;
+use scaena::scene::parse_toml;
+use serde_json::json;
+use std::time::{Duration, Instant};
+use support::*;
+
+const DEADLINE: Duration = Duration::from_secs(600);
+
+/// One measured drag: 4 sweeps of 45 moves of 16 ms across the plan.
+async fn bench_drag(c: &Client, label: &str) -> R<String> {
+    let from = view_point(c, "plan", -1.5, 0.5).await?;
+    let to = view_point(c, "plan", 1.5, 0.5).await?;
+    // a short drag there and back first: the engine and the page warm up
+    drag(c, from, to, 10, 16, 2).await?;
+    idle(c).await?;
+    let t0 = js(c, "return performance.now()")
+        .await?
+        .as_f64()
+        .unwrap_or(0.0);
+    let i0 = js(c, "return window.scaena.stats.imageTimings.length").await?;
+    drag(c, from, to, 45, 16, 4).await?;
+    let t1 = js(c, "return performance.now()")
+        .await?
+        .as_f64()
+        .unwrap_or(0.0);
+    idle(c).await?;
+    let s = js(
+        c,
+        &format!(
+            "const st = window.scaena.stats; const T = st.imageTimes, I = st.imageTimings.slice({i0});
+             const n = T.filter(t => t > {t0} && t <= {t1}).length;
+             const q = (a, p) => {{ const b = a.filter(Number.isFinite).sort((x, y) => x - y); return b.length ? b[Math.min(b.length - 1, Math.floor(b.length * p))] : NaN; }};
+             const col = (k) => I.map(x => x[k]);
+             const vs = col(4);
+             return {{ n, images: I.length, p50: q(col(0), 0.5), p90: q(col(0), 0.9), p99: q(col(0), 0.99),
+               render: q(col(1), 0.5), helper: q(col(9), 0.5), join: q(col(2), 0.5), view: q(col(5), 0.5),
+               inWorker: I.filter(x => x[6]).length, trip: q(col(7), 0.5), wait: q(col(8), 0.5), draw: q(col(3), 0.5),
+               ordered: vs.every((v, k) => k === 0 || v > vs[k - 1]),
+               after: st.analysisAfterDragMs, requests: st.requests }};"
+        ),
+    )
+    .await?;
+    ensure!(
+        s["ordered"] == json!(true),
+        "{label}: a stale state was drawn after a newer one"
+    );
+    let f = |k: &str| s[k].as_f64().unwrap_or(f64::NAN);
+    let secs = (t1 - t0) / 1000.0;
+    Ok(format!(
+        "{label}: {:.1} images/s ({} drawn in {secs:.2} s of 60 Hz drag); pointer move → image drawn: median {:.0} ms, 90 % {:.0} ms, 99 % {:.0} ms; \
+         per image (medians): worker 0 render {:.1} ms, worker 1 render {:.1} ms, join {:.1} ms, view {:.1} ms ({} of {} views computed in the worker), \
+         engine round trip {:.1} ms, wait for the frame {:.1} ms, drawing on the main thread {:.1} ms; final analysis shown {:.0} ms after the release",
+        f("n") / secs,
+        f("n"),
+        f("p50"),
+        f("p90"),
+        f("p99"),
+        f("render"),
+        f("helper"),
+        f("join"),
+        f("view"),
+        s["inWorker"],
+        s["images"],
+        f("trip"),
+        f("wait"),
+        f("draw"),
+        f("after"),
+    ))
+}
+
+/// The drags of one page: colour view, then false colour, at the page's resolution.
+async fn bench_page(c: &Client, url: &str, what: &str) -> R<Vec<String>> {
+    c.goto(url).await.map_err(|e| e.to_string())?;
+    wait_ready(c).await?;
+    idle(c).await?;
+    let res = js(
+        c,
+        "return window.scaenaLab.lastResults.surfaces[0].resolution",
+    )
+    .await?;
+    let res = format!("{} x {} x 16", res[0], res[1]);
+    let mut out = vec![bench_drag(c, &format!("{what}, {res}, colour view")).await?];
+    println!("{}", out[0]);
+    js(c, "const m = document.getElementById('view-mode'); m.value = 'illuminance'; m.dispatchEvent(new Event('change')); return 1").await?;
+    idle(c).await?;
+    out.push(bench_drag(c, &format!("{what}, {res}, false colour + isolux")).await?);
+    println!("{}", out[1]);
+    shot(c, &format!("bench-{}.png", res.replace(' ', ""))).await?;
+    let errors = js(c, "return window.scaenaLab.jsErrors").await?;
+    ensure!(errors == json!([]), "script errors: {errors}");
+    Ok(out)
+}
+
+fn load() -> String {
+    std::fs::read_to_string("/proc/loadavg")
+        .map(|l| l.split_whitespace().take(3).collect::<Vec<_>>().join(" "))
+        .unwrap_or_else(|_| "unknown".into())
+}
+
+#[test]
+fn lab_drag_benchmark() {
+    if !enabled() {
+        println!("skipping the browser benchmark: it needs {CHROMIUM} and {CHROMEDRIVER}");
+        return;
+    }
+    let note_b = parse_toml(scaena::presets::find("note-b").unwrap().toml).unwrap();
+    let mut small = note_b.clone();
+    small.apply_overrides(Some((400, 200)), Some(16));
+    let mut big = note_b.clone();
+    big.apply_overrides(Some((800, 400)), Some(16));
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("scaena-lab.html");
+    std::fs::write(&file, scaena_server::offline_page(&note_b).unwrap()).unwrap();
+    let file_url = format!("file://{}", file.display());
+    let server = scaena_server::start(scaena_server::ServerConfig {
+        addr: std::net::IpAddr::from([127, 0, 0, 1]),
+        port: 0,
+        initial_scene: note_b,
+    })
+    .unwrap();
+    let url = server.url();
+    let before = load();
+    let driver = Driver::start();
+    let rt = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+        .unwrap();
+    let t_start = Instant::now();
+    let outcome: R<Vec<String>> = rt.block_on(async {
+        let mut lines = Vec::new();
+        // the offline file, every request sent to a dead proxy; then the served page
+        for (offline, pages) in [
+            (
+                true,
+                vec![
+                    (link(&file_url, &small), "offline file"),
+                    (link(&file_url, &big), "offline file"),
+                ],
+            ),
+            (false, vec![(link(&url, &small), "served page")]),
+        ] {
+            let p = tempfile::tempdir().unwrap();
+            let c = connect(&driver, p.path(), offline).await;
+            let r = tokio::time::timeout(DEADLINE, async {
+                let mut out = Vec::new();
+                for (u, what) in &pages {
+                    out.extend(bench_page(&c, u, what).await?);
+                }
+                Ok::<_, String>(out)
+            })
+            .await;
+            let _ = tokio::time::timeout(Duration::from_secs(20), c.close()).await;
+            match r {
+                Ok(Ok(x)) => lines.extend(x),
+                Ok(Err(e)) => return Err(e),
+                Err(_) => return Err("the benchmark took too long".into()),
+            }
+        }
+        Ok(lines)
+    });
+    drop(driver);
+    server.stop();
+    let lines = outcome.unwrap_or_else(|e| panic!("{e}"));
+    let cores = std::thread::available_parallelism().map_or(0, std::num::NonZero::get);
+    let text = format!(
+        "{}\n(headless Chromium, {cores} cores; load average before {before}, after {}; {:.0} s)\n",
+        lines.join("\n"),
+        load(),
+        t_start.elapsed().as_secs_f64()
+    );
+    print!("{text}");
+    let _ = std::fs::write(screenshot_dir().join("lab-bench.txt"), text);
+}

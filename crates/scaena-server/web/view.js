@@ -1,0 +1,225 @@
+// The image of a receiving surface as the Lab shows it, computed from the
+// engine's float layers: tonemapped colour, false-colour illuminance with
+// isolux contours, one light alone, or one light's visibility (penumbra
+// map). The engine's worker computes it for each new image (off the main
+// thread, during a drag), the page only when the view changes without a
+// new image. Plain functions, no DOM: the same file runs in the worker and
+// in the page.
+
+import { PALETTES } from "./palettes.js";
+
+export const lum = (r, g, b) => 0.2126 * r + 0.7152 * g + 0.0722 * b;
+/** Tonemapped value at which the display counts as saturated (the results' clipping uses the same). */
+export const SATURATED = 0.98;
+
+export const reinhard = (x) => (x > 0 ? x / (1 + x) : 0);
+export function srgbEncode(l) {
+  const x = Math.min(1, Math.max(0, l));
+  return x <= 0.0031308 ? 12.92 * x : 1.055 * x ** (1 / 2.4) - 0.055;
+}
+export function srgbDecode(e) {
+  const x = Math.min(1, Math.max(0, e));
+  return x <= 0.04045 ? x / 12.92 : ((x + 0.055) / 1.055) ** 2.4;
+}
+
+/** "Nice" step for about `n` divisions of `range`. */
+export function niceStep(range, n = 6) {
+  if (!(range > 0)) return 1;
+  const raw = range / n;
+  const p = 10 ** Math.floor(Math.log10(raw));
+  for (const m of [1, 2, 2.5, 5, 10]) if (m * p >= raw * 0.999) return m * p;
+  return 10 * p;
+}
+/** A round number ≥ v (for the top of a scale). */
+export function niceCeil(v) {
+  if (!(v > 0)) return 1;
+  const s = niceStep(v, 5);
+  return Math.ceil(v / s - 1e-9) * s;
+}
+export function fmt(v, digits = 3) {
+  if (!Number.isFinite(v)) return "–";
+  digits = Math.min(21, Math.max(1, Math.round(digits) || 3));
+  if (v === 0) return "0";
+  const a = Math.abs(v);
+  if (a >= 1e7 || a < 0.001) return v.toExponential(2);
+  if (a >= 1000) {
+    // 11 300 rather than 1.13e+4: candela, lumens and lux run into thousands
+    const r = Number(v.toPrecision(Math.max(digits, 3)));
+    return (r < 0 ? "−" : "") + String(Math.round(Math.abs(r))).replace(/\B(?=(\d{3})+(?!\d))/g, "\u202f");
+  }
+  return Number(v.toPrecision(digits)).toString();
+}
+
+/**
+ * The saturated pixels of a mask (1 = saturated), in pixel-grid units:
+ * `runs` [row, col0, col1) per row, and the outline `edges` [x1, y1, x2, y2]
+ * between saturated and other pixels (or the image border).
+ */
+export function saturationPaths(mask, nx, ny) {
+  const runs = [], edges = [];
+  const at = (r, c) => r >= 0 && r < ny && c >= 0 && c < nx && mask[r * nx + c] === 1;
+  for (let r = 0; r < ny; r++) {
+    let c0 = -1;
+    for (let c = 0; c <= nx; c++) {
+      const on = c < nx && mask[r * nx + c] === 1;
+      if (on && c0 < 0) c0 = c;
+      if (!on && c0 >= 0) { runs.push(r, c0, c); c0 = -1; }
+      if (!on) continue;
+      if (!at(r - 1, c)) edges.push(c, r, c + 1, r);
+      if (!at(r + 1, c)) edges.push(c, r + 1, c + 1, r + 1);
+      if (!at(r, c - 1)) edges.push(c, r, c, r + 1);
+      if (!at(r, c + 1)) edges.push(c + 1, r, c + 1, r + 1);
+    }
+  }
+  return { runs, edges };
+}
+
+/** Line segments [x1, y1, x2, y2] (pixel-grid units) where field f crosses L. */
+export function contourSegments(f, nx, ny, L) {
+  const out = [];
+  for (let r = 0; r + 1 < ny; r++) {
+    for (let c = 0; c + 1 < nx; c++) {
+      const a = f[r * nx + c], b = f[r * nx + c + 1], d = f[(r + 1) * nx + c], e = f[(r + 1) * nx + c + 1];
+      if (Number.isNaN(a + b + d + e)) continue;
+      const idx = (a >= L ? 8 : 0) | (b >= L ? 4 : 0) | (e >= L ? 2 : 0) | (d >= L ? 1 : 0);
+      if (idx === 0 || idx === 15) continue;
+      const x0 = c + 0.5, y0 = r + 0.5;
+      const t = (p, q) => (q === p ? 0.5 : (L - p) / (q - p));
+      const top = () => [x0 + t(a, b), y0];
+      const right = () => [x0 + 1, y0 + t(b, e)];
+      const bottom = () => [x0 + t(d, e), y0 + 1];
+      const left = () => [x0, y0 + t(a, d)];
+      const seg = (p, q) => out.push(p[0], p[1], q[0], q[1]);
+      const high = (a + b + d + e) / 4 >= L;
+      switch (idx) {
+        case 1: case 14: seg(left(), bottom()); break;
+        case 2: case 13: seg(bottom(), right()); break;
+        case 3: case 12: seg(left(), right()); break;
+        case 4: case 11: seg(top(), right()); break;
+        case 6: case 9: seg(top(), bottom()); break;
+        case 7: case 8: seg(left(), top()); break;
+        case 5: if (high) { seg(left(), top()); seg(bottom(), right()); } else { seg(top(), right()); seg(left(), bottom()); } break;
+        case 10: if (high) { seg(top(), right()); seg(left(), bottom()); } else { seg(left(), top()); seg(bottom(), right()); } break;
+        default: break;
+      }
+    }
+  }
+  return out;
+}
+
+/**
+ * Top of the false-colour scale: the largest value `m`, a percentile of the
+ * field (`o.range` "p99", "p95": a small hot spot is left out, so the
+ * shadows get colours), or `o.rangeMax` ("manual").
+ */
+export function scaleTop(field, m, o) {
+  if (o.range === "manual" && o.rangeMax > 0) return o.rangeMax;
+  const q = { p99: 0.99, p95: 0.95 }[o.range];
+  if (!q || !field.length) return m;
+  const sorted = Float32Array.from(field).sort();
+  return sorted[Math.min(sorted.length - 1, Math.floor(q * sorted.length))] || m;
+}
+
+/** What a view depends on besides the image: the worker's view is used only when these match the page's. */
+export function viewKey(o) {
+  const cr = o.criteria || {};
+  return JSON.stringify([o.surface, o.mode, o.source, o.exposure, !!o.contours, o.range, o.rangeMax, o.lockScale ? o.lockedMax : null,
+    cr.umbra_visibility, cr.shadow_visibility, cr.penumbra_visibility]);
+}
+
+/**
+ * The view of surface `s` ({ nx, ny, rgb, rgba, layers }) with options `o`
+ * ({ mode, source, exposure, contours, range, rangeMax, lockScale,
+ * lockedMax, criteria }). `flip`: the surface is shown mirrored (from its
+ * lit side) and `s` is not mirrored yet: the view is mirrored here.
+ * Returns { rgba (the image's pixels), info } with info = { mode, field
+ * (true when there is a scalar field), levels, max, palette, segs [{ L,
+ * segs }], note, satCount, satPaths }.
+ */
+export function computeView(s, o, flip = false) {
+  const nx = s.nx, ny = s.ny, n = nx * ny;
+  const px = new Uint8ClampedArray(4 * n);
+  // where pixel i of `s` goes in the image
+  const to = flip ? (i) => { const r = (i / nx) | 0; return r * nx + (nx - 1 - (i - r * nx)); } : (i) => i;
+  const exp = o.exposure;
+  let field = null, levels = [], max = 0, palette = "viridis", note = "";
+  const mode = o.mode;
+  const layer = s.layers ? s.layers.find((l) => l.source === o.source) || null : null;
+  const needsLayer = mode !== "colour" && mode !== "illuminance";
+  if (needsLayer && !layer) {
+    // the chosen light is off: nothing of it reaches the surface
+    for (let i = 0; i < n; i++) { px[4 * i] = 40; px[4 * i + 1] = 40; px[4 * i + 2] = 40; px[4 * i + 3] = 255; }
+    return { rgba: px, info: { mode, field: null, levels: [], max: 0, palette, segs: [], note: "This light is off: it sends nothing.", satCount: 0, satPaths: null } };
+  }
+  let sat = null, satCount = 0;
+  if (mode === "colour" && s.rgba) {
+    // the engine's display pixels (Reinhard, sRGB: the PNG's), and where they saturate
+    if (flip) for (let i = 0; i < n; i++) { const j = 4 * to(i); px[j] = s.rgba[4 * i]; px[j + 1] = s.rgba[4 * i + 1]; px[j + 2] = s.rgba[4 * i + 2]; px[j + 3] = 255; }
+    else px.set(s.rgba);
+    sat = new Uint8Array(n);
+    const t = SATURATED / (1 - SATURATED); // x/(1+x) ≥ 0.98 ⟺ x ≥ 49
+    const rgb = s.rgb;
+    for (let i = 0; i < n; i++) {
+      if (rgb[3 * i] * exp >= t || rgb[3 * i + 1] * exp >= t || rgb[3 * i + 2] * exp >= t) { sat[to(i)] = 1; satCount++; }
+    }
+  } else if (mode === "colour" || mode === "source-colour") {
+    const c = layer ? layer.colour : null;
+    sat = new Uint8Array(n);
+    for (let i = 0; i < n; i++) {
+      let r, g, b;
+      if (mode === "colour") { r = s.rgb[3 * i]; g = s.rgb[3 * i + 1]; b = s.rgb[3 * i + 2]; }
+      else { const e = layer.unoccluded[i] * layer.visibility[i]; r = e * c[0]; g = e * c[1]; b = e * c[2]; }
+      const tr = reinhard(r * exp), tg = reinhard(g * exp), tb = reinhard(b * exp);
+      const j = 4 * to(i);
+      px[j] = Math.round(srgbEncode(tr) * 255);
+      px[j + 1] = Math.round(srgbEncode(tg) * 255);
+      px[j + 2] = Math.round(srgbEncode(tb) * 255);
+      px[j + 3] = 255;
+      // the display saturates: some channel at ≥ 0.98 after tonemapping (as the results' clipping counts it)
+      if (tr >= SATURATED || tg >= SATURATED || tb >= SATURATED) { sat[to(i)] = 1; satCount++; }
+    }
+  } else if (mode === "illuminance" || mode === "source-illuminance") {
+    field = new Float32Array(n);
+    if (mode === "illuminance") for (let i = 0; i < n; i++) field[to(i)] = lum(s.rgb[3 * i], s.rgb[3 * i + 1], s.rgb[3 * i + 2]);
+    else {
+      const y = lum(...layer.colour);
+      for (let i = 0; i < n; i++) field[to(i)] = layer.unoccluded[i] * layer.visibility[i] * y;
+    }
+    let m = 0;
+    for (let i = 0; i < n; i++) if (field[i] > m) m = field[i];
+    max = o.lockScale && o.lockedMax ? o.lockedMax : niceCeil(scaleTop(field, m, o));
+    const lut = PALETTES.viridis;
+    for (let i = 0; i < n; i++) {
+      const k = Math.max(0, Math.min(255, Math.round((field[i] / max) * 255)));
+      px[4 * i] = lut[3 * k]; px[4 * i + 1] = lut[3 * k + 1]; px[4 * i + 2] = lut[3 * k + 2]; px[4 * i + 3] = 255;
+    }
+    const step = niceStep(max, 6);
+    for (let v = step; v < max - 1e-9 * max; v += step) levels.push(Number(v.toPrecision(6)));
+    if (m > max) note = `Values above ${fmt(max)} (up to ${fmt(m)}) are shown in the top colour.`;
+  } else if (mode === "visibility") {
+    palette = "cividis";
+    field = new Float32Array(n);
+    const lut = PALETTES.cividis;
+    for (let i = 0; i < n; i++) {
+      const u = layer.unoccluded[i];
+      const j = to(i);
+      if (u > 0) {
+        const v = layer.visibility[i];
+        field[j] = v;
+        const k = Math.max(0, Math.min(255, Math.round(v * 255)));
+        px[4 * j] = lut[3 * k]; px[4 * j + 1] = lut[3 * k + 1]; px[4 * j + 2] = lut[3 * k + 2];
+      } else {
+        field[j] = NaN;
+        const r = Math.floor(j / nx), c = j % nx;
+        const hatch = (r + c) % 6 < 2 ? 90 : 55;
+        px[4 * j] = hatch; px[4 * j + 1] = hatch; px[4 * j + 2] = hatch;
+      }
+      px[4 * j + 3] = 255;
+    }
+    max = 1;
+    const cr = o.criteria || {};
+    levels = [cr.umbra_visibility ?? 0.02, cr.shadow_visibility ?? 0.5, cr.penumbra_visibility ?? 0.98];
+  }
+  const segs = o.contours && field ? levels.map((L) => ({ L, segs: contourSegments(field, nx, ny, L) })) : [];
+  return { rgba: px, info: { mode, field: !!field, levels, max, palette, segs, note, satCount, satPaths: satCount ? saturationPaths(sat, nx, ny) : null } };
+}
