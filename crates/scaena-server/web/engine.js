@@ -154,7 +154,7 @@ export class Engine {
       this.renders.delete(m.v);
       if (m.type === "crash") r.reject(new Error(m.message));
       else if (m.code !== 0) r.reject(failure(m.out));
-      else r.resolve({ answer: { whole: splitAnswer(m.out), parts: m.parts.map(splitAnswer) }, renderMs: m.renderMs, joinMs: m.joinMs, helperMs: m.helperMs, view: m.view || null });
+      else r.resolve({ answer: { whole: splitAnswer(m.out), parts: m.parts.map(splitAnswer) }, renderMs: m.renderMs, joinMs: m.joinMs, helperMs: m.helperMs, view: m.view || null, mirrored: !!m.mirrored });
     }
   }
 

@@ -200,7 +200,7 @@ async function sendRender() {
     if (v > lab.renderedVersion) {
       lab.stats.lastRoundTripMs = performance.now() - t0;
       lab.stats.lastServerMs = r.renderMs + (r.joinMs || 0);
-      queueImage({ v, body, answer: r.answer, view: r.view, renderMs: r.renderMs, joinMs: r.joinMs || 0, helperMs: r.helperMs || 0, sentAt: t0, answeredAt: performance.now() });
+      queueImage({ v, body, answer: r.answer, view: r.view, mirrored: r.mirrored, renderMs: r.renderMs, joinMs: r.joinMs || 0, helperMs: r.helperMs || 0, sentAt: t0, answeredAt: performance.now() });
     }
   } catch (e) {
     lab.inFlight = false;
@@ -294,9 +294,13 @@ function showSceneError(j, code) {
   $("wall-canvas").style.opacity = "0.55";
 }
 
-function applyRender({ v, body, answer, view }) {
+/** A surface the engine's worker mirrored already: only its u axis to turn (as mirrorSurface does). */
+const mirroredInWorker = (s) => ({ ...s, mirrored: true, u: s.u.map((x) => -x || 0) });
+
+function applyRender({ v, body, answer, view, mirrored }) {
   const h = answer.whole.header;
-  const resp = { scene: h.scene, units: h.units, intensity_unit: h.intensity_unit, exposure: h.exposure, sourceColours: h.source_colours, surfaces: surfacesOf(answer).map(mirrorSurface) }; // the views show each surface from its lit side
+  // the views show each surface from its lit side (the worker mirrored the page's images)
+  const resp = { scene: h.scene, units: h.units, intensity_unit: h.intensity_unit, exposure: h.exposure, sourceColours: h.source_colours, surfaces: surfacesOf(answer).map(mirrored ? mirroredInWorker : mirrorSurface) };
   lab.lastResponse = resp;
   lab.renderedScene = JSON.parse(body);
   lab.renderedVersion = v;

@@ -76,35 +76,54 @@ export function saturationPaths(mask, nx, ny) {
 
 /** Line segments [x1, y1, x2, y2] (pixel-grid units) where field f crosses L. */
 export function contourSegments(f, nx, ny, L) {
-  const out = [];
+  return contourSegmentsAll(f, nx, ny, [L])[0];
+}
+
+/**
+ * The segments of every level at once (one array per level): one pass over
+ * the cells, each cell looked at only for the levels between its corners.
+ */
+export function contourSegmentsAll(f, nx, ny, levels) {
+  const outs = levels.map(() => []);
+  const nl = levels.length;
   for (let r = 0; r + 1 < ny; r++) {
     for (let c = 0; c + 1 < nx; c++) {
       const a = f[r * nx + c], b = f[r * nx + c + 1], d = f[(r + 1) * nx + c], e = f[(r + 1) * nx + c + 1];
       if (Number.isNaN(a + b + d + e)) continue;
-      const idx = (a >= L ? 8 : 0) | (b >= L ? 4 : 0) | (e >= L ? 2 : 0) | (d >= L ? 1 : 0);
-      if (idx === 0 || idx === 15) continue;
-      const x0 = c + 0.5, y0 = r + 0.5;
-      const t = (p, q) => (q === p ? 0.5 : (L - p) / (q - p));
-      const top = () => [x0 + t(a, b), y0];
-      const right = () => [x0 + 1, y0 + t(b, e)];
-      const bottom = () => [x0 + t(d, e), y0 + 1];
-      const left = () => [x0, y0 + t(a, d)];
-      const seg = (p, q) => out.push(p[0], p[1], q[0], q[1]);
-      const high = (a + b + d + e) / 4 >= L;
-      switch (idx) {
-        case 1: case 14: seg(left(), bottom()); break;
-        case 2: case 13: seg(bottom(), right()); break;
-        case 3: case 12: seg(left(), right()); break;
-        case 4: case 11: seg(top(), right()); break;
-        case 6: case 9: seg(top(), bottom()); break;
-        case 7: case 8: seg(left(), top()); break;
-        case 5: if (high) { seg(left(), top()); seg(bottom(), right()); } else { seg(top(), right()); seg(left(), bottom()); } break;
-        case 10: if (high) { seg(top(), right()); seg(left(), bottom()); } else { seg(left(), top()); seg(bottom(), right()); } break;
-        default: break;
+      const lo = Math.min(a, b, d, e), hi = Math.max(a, b, d, e);
+      if (lo === hi) continue;
+      for (let k = 0; k < nl; k++) {
+        const L = levels[k];
+        if (L <= lo || L > hi) continue;
+        cell(outs[k], a, b, d, e, c + 0.5, r + 0.5, L);
       }
     }
   }
-  return out;
+  return outs;
+}
+
+/** The segments of one cell (corners a b / d e, top-left at x0, y0) at level L. */
+function cell(out, a, b, d, e, x0, y0, L) {
+  const idx = (a >= L ? 8 : 0) | (b >= L ? 4 : 0) | (e >= L ? 2 : 0) | (d >= L ? 1 : 0);
+  if (idx === 0 || idx === 15) return;
+  const t = (p, q) => (q === p ? 0.5 : (L - p) / (q - p));
+  const top = () => [x0 + t(a, b), y0];
+  const right = () => [x0 + 1, y0 + t(b, e)];
+  const bottom = () => [x0 + t(d, e), y0 + 1];
+  const left = () => [x0, y0 + t(a, d)];
+  const seg = (p, q) => out.push(p[0], p[1], q[0], q[1]);
+  const high = (a + b + d + e) / 4 >= L;
+  switch (idx) {
+    case 1: case 14: seg(left(), bottom()); break;
+    case 2: case 13: seg(bottom(), right()); break;
+    case 3: case 12: seg(left(), right()); break;
+    case 4: case 11: seg(top(), right()); break;
+    case 6: case 9: seg(top(), bottom()); break;
+    case 7: case 8: seg(left(), top()); break;
+    case 5: if (high) { seg(left(), top()); seg(bottom(), right()); } else { seg(top(), right()); seg(left(), bottom()); } break;
+    case 10: if (high) { seg(top(), right()); seg(left(), bottom()); } else { seg(left(), top()); seg(bottom(), right()); } break;
+    default: break;
+  }
 }
 
 /**
@@ -220,6 +239,7 @@ export function computeView(s, o, flip = false) {
     const cr = o.criteria || {};
     levels = [cr.umbra_visibility ?? 0.02, cr.shadow_visibility ?? 0.5, cr.penumbra_visibility ?? 0.98];
   }
-  const segs = o.contours && field ? levels.map((L) => ({ L, segs: contourSegments(field, nx, ny, L) })) : [];
+  const all = o.contours && field ? contourSegmentsAll(field, nx, ny, levels) : null;
+  const segs = all ? levels.map((L, k) => ({ L, segs: all[k] })) : [];
   return { rgba: px, info: { mode, field: !!field, levels, max, palette, segs, note, satCount, satPaths: satCount ? saturationPaths(sat, nx, ny) : null } };
 }

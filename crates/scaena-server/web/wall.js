@@ -278,7 +278,14 @@ export class WallView {
   drawLegend() {
     const el = this.legend;
     const info = this.info, o = this.opts;
-    if (!info) { el.textContent = ""; return; }
+    if (!info) { el.textContent = ""; this.legendKey = null; return; }
+    // rebuilt only when what it shows changes (not for every image of a drag)
+    const n = this.surf.nx * this.surf.ny;
+    const key = JSON.stringify([info.mode, info.max, info.levels, info.palette, info.note, info.field, o.exposure, o.units, o.lockScale, o.contours,
+      o.markSaturation, o.sourceLabel, info.satCount ? ((info.satCount / n) * 100).toFixed(1) : 0, o.clipping && o.clipping.flagged ? o.clipping.saturated_fraction.toFixed(3) : null,
+      this.layout().legendWidth, scaleToPage(false)]);
+    if (key === this.legendKey) return;
+    this.legendKey = key;
     el.textContent = "";
     const p = document.createElement("p");
     p.className = "small";

@@ -50,6 +50,41 @@ function split(buf) {
   return { header, buf, start: Math.ceil((4 + n) / 4) * 4 };
 }
 
+/** Reverse each row of `a` (rows of `nx` items of `k` numbers) in place. */
+function flipRows(a, nx, ny, k) {
+  if (k === 1) { for (let r = 0; r < ny; r++) a.subarray(r * nx, (r + 1) * nx).reverse(); return; }
+  for (let r = 0; r < ny; r++) {
+    for (let c = 0, d = nx - 1; c < d; c++, d--) {
+      const i = (r * nx + c) * k, j = (r * nx + d) * k;
+      for (let q = 0; q < k; q++) { const t = a[i + q]; a[i + q] = a[j + q]; a[j + q] = t; }
+    }
+  }
+}
+
+/**
+ * Mirror every surface of the answers in place, as the page shows them
+ * (from the lit side: stage.js mirrorSurface does the same to an answer
+ * that comes unmirrored), so the page's main thread copies nothing.
+ */
+function mirrorAll(whole, parts) {
+  const w = split(whole);
+  w.header.surfaces.forEach((s) => {
+    const n = s.nx * s.ny;
+    flipRows(new Float32Array(whole, w.start + s.rgb_f32, 3 * n), s.nx, s.ny, 3);
+    flipRows(new Uint32Array(whole, w.start + s.rgba_u8, n), s.nx, s.ny, 1);
+  });
+  for (const buf of parts) {
+    const p = split(buf);
+    p.header.surfaces.forEach((s, k) => {
+      const t = w.header.surfaces[k], n = t.nx * t.ny;
+      for (const l of s.layers) {
+        flipRows(new Float32Array(buf, p.start + l.unoccluded_f32, n), t.nx, t.ny, 1);
+        flipRows(new Float32Array(buf, p.start + l.visibility_f32, n), t.nx, t.ny, 1);
+      }
+    });
+  }
+}
+
 /**
  * The view of surface `o.surface` the page shows, from the whole answer
  * and the shares' layers (typed views, no copy): { key, rgba, info, ms }.
@@ -68,8 +103,8 @@ function viewOf(whole, parts, o) {
     }
   }
   const surf = { nx: s.nx, ny: s.ny, rgb: new Float32Array(whole, w.start + s.rgb_f32, 3 * n), rgba: new Uint8ClampedArray(whole, w.start + s.rgba_u8, 4 * n), layers };
-  // the page shows each surface from its lit side: mirrored (stage.js mirrorSurface)
-  const v = computeView(surf, o, true);
+  // the surfaces are mirrored already (mirrorAll): the page shows each from its lit side
+  const v = computeView(surf, o, false);
   return { key: viewKey(o), rgba: v.rgba, info: v.info, ms: performance.now() - t0 };
 }
 
@@ -85,13 +120,14 @@ function finishRender(job, helperOut) {
   const ms = performance.now() - t0;
   if (r.code === 0) finished = job.v;
   const parts = helperOut.byteLength ? [job.out, helperOut] : [job.out];
-  let view = null;
+  // For the page's image (a view asked for): mirrored here, and its view computed here.
+  let view = null, mirrored = false;
   if (r.code === 0 && job.view) {
-    try { view = viewOf(r.out, parts, job.view); } catch (e) { view = null; }
+    try { mirrorAll(r.out, parts); mirrored = true; view = viewOf(r.out, parts, job.view); } catch (e) { view = null; }
   }
   const transfer = [r.out, ...parts];
   if (view) transfer.push(view.rgba.buffer);
-  postMessage({ type: "image", v: job.v, code: r.code, out: r.out, parts, renderMs: job.renderMs, joinMs: ms, helperMs: job.helperMs, view }, transfer);
+  postMessage({ type: "image", v: job.v, code: r.code, out: r.out, parts, renderMs: job.renderMs, joinMs: ms, helperMs: job.helperMs, view, mirrored }, transfer);
 }
 
 function onRender(m) {
