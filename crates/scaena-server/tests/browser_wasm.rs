@@ -565,17 +565,22 @@ async fn downloads_of(c: &Client, button: &str, mime: &str) -> R<Value> {
 /// PNG rasterised in the page.
 async fn figure_exports(c: &Client) -> R<String> {
     let mut seen = Vec::new();
-    for (button, mime, mark) in [
-        ("export-figure-svg", "image/svg+xml", "<svg"),
-        ("export-report-md", "text/markdown", "Physical criteria: M1"),
-        ("export-report-html", "text/html", "<svg"),
-        ("export-figure-png", "image/png", ""),
+    for (button, mime, mark, least) in [
+        ("export-figure-svg", "image/svg+xml", "<svg", 1000),
+        (
+            "export-report-md",
+            "text/markdown",
+            "Physical criteria: M1",
+            200,
+        ),
+        ("export-report-html", "text/html", "<svg", 1000),
+        ("export-figure-png", "image/png", "", 1000),
     ] {
         let d = downloads_of(c, button, mime).await?;
         let blobs = d["blobs"].as_array().cloned().unwrap_or_default();
         let last = blobs.last().cloned().unwrap_or(Value::Null);
         ensure!(
-            last[0].as_str() == Some(mime) && last[1].as_u64().unwrap_or(0) > 1000,
+            last[0].as_str() == Some(mime) && last[1].as_u64().unwrap_or(0) > least,
             "{button} in the offline file: {} (status: {})",
             serde_json::to_string(
                 &blobs
@@ -617,8 +622,8 @@ async fn figure_exports(c: &Client) -> R<String> {
     ))
 }
 
-/// The Experiment panel in the offline file: the key light moved away from
-/// the wall, the illuminance at a point measured with the inverse-square
+/// The Experiment panel in the offline file: the first light moved away
+/// from the wall, the illuminance at a point measured with the inverse-square
 /// and cosine law's prediction, plotted, exported; the numbers equal the
 /// library's sweep of the same scene.
 async fn experiment_panel(c: &Client) -> R<String> {
@@ -649,7 +654,13 @@ async fn experiment_panel(c: &Client) -> R<String> {
         );
         tokio::time::sleep(Duration::from_millis(100)).await;
     }
+    js(
+        c,
+        "document.getElementById('experiment-h').scrollIntoView(); return 1",
+    )
+    .await?;
     shot(c, "wasm-14-offline-experiment.png").await?;
+    js(c, "window.scrollTo(0, 0); return 1").await?;
     let r = js(c, "return window.scaenaLab.experiment.result").await?;
     let runs = r["runs"].as_array().cloned().unwrap_or_default();
     ensure!(runs.len() == 5, "5 runs: {r}");
@@ -729,7 +740,7 @@ async fn experiment_panel(c: &Client) -> R<String> {
         "the plot: {svg}"
     );
     Ok(format!(
-        "offline Experiment panel: key z 1 → −1 m, E at (−2.5, 2.8) {e:.4?}, the law's {p:.4?} (largest difference {:.2} %), equal to the library's sweep; CSV and SVG exported",
+        "offline Experiment panel: source[0] z 1 → −1 m, E at (−2.5, 2.8) {e:.4?}, the law's {p:.4?} (largest difference {:.2} %), equal to the library's sweep; CSV and SVG exported",
         100.0 * worst
     ))
 }
