@@ -66,7 +66,7 @@ pub enum Op {
     Figure = 9,
     /// `{ scene, vary, measure, runs? }` → JSON: the runs `runs = [from,
     /// to)` of a one-field sweep (all without `runs`), measured with the
-    /// law's prediction (see [`sweep`]).
+    /// law's prediction (`src/sweep.rs`).
     Sweep = 10,
     /// `{ scene, vary, measure, runs: [the answers' runs] }` → JSON `{ csv,
     /// svg, md }`: the sweep's table, plot and findings, as `scaena sweep`

@@ -334,10 +334,15 @@ mod tests {
         assert!(runs(r).is_err());
         let mut r = req(None);
         r.vary.steps = 0;
-        assert!(runs(r).unwrap_err().error.contains("steps"));
+        assert!(runs(r).expect_err("refused").error.contains("steps"));
         let mut r = req(None);
         r.measure = "brightness".into();
-        assert!(runs(r).unwrap_err().error.contains("the measures are"));
+        assert!(
+            runs(r)
+                .expect_err("refused")
+                .error
+                .contains("the measures are")
+        );
         assert!(runs(req(Some([2, 5]))).is_err());
     }
 }

@@ -499,14 +499,14 @@ mod tests {
     fn bad_formats_and_empty_files_are_refused_with_what_is_allowed() {
         assert!(
             import("x", Some("yaml"))
-                .unwrap_err()
+                .expect_err("refused")
                 .error
                 .contains("allowed json or toml")
         );
-        assert_eq!(import("  ", None).unwrap_err().status, 400);
+        assert_eq!(import("  ", None).expect_err("refused").status, 400);
         assert!(
             ReportFormat::parse("pdf")
-                .unwrap_err()
+                .expect_err("refused")
                 .error
                 .contains("svg, md, html")
         );
