@@ -296,13 +296,13 @@ mod tests {
             .collect();
         assert_eq!(joined, all);
         assert!(whole.measures[0].has_prediction);
-        // E falls as the source moves back: the prediction is there.
+        // E rises as the lamp comes towards the wall (z 1 → 3, r 4.7 → 3.2 m); the prediction is there.
         let e: Vec<f64> = whole
             .runs
             .iter()
             .filter_map(|r| r.readings[0]["value"].as_f64())
             .collect();
-        assert!(e[0] > e[1] && e[1] > e[2], "{e:?}");
+        assert!(e.len() == 3 && e[0] < e[1] && e[1] < e[2], "{e:?}");
         assert!(whole.runs[0].readings[0]["predicted"].is_number());
     }
 
