@@ -86,6 +86,12 @@ pub struct SceneFile {
     /// Cameras: the stage as the audience sees it (see [`crate::view`]).
     #[serde(default, rename = "camera", skip_serializing_if = "Vec::is_empty")]
     pub cameras: Vec<CameraFile>,
+    /// Keyframes: what moves over time (see [`crate::view::keyframe`]).
+    #[serde(default, rename = "keyframe", skip_serializing_if = "Vec::is_empty")]
+    pub keyframes: Vec<crate::view::keyframe::KeyframeFile>,
+    /// Sources whose aim follows an occluder (see [`crate::view::keyframe`]).
+    #[serde(default, rename = "follow", skip_serializing_if = "Vec::is_empty")]
+    pub follows: Vec<crate::view::keyframe::FollowFile>,
 }
 
 /// `[settings]`.

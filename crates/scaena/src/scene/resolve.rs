@@ -1187,6 +1187,15 @@ fn resolve_unlabelled(file: &SceneFile, loader: &dyn FileLoader) -> Result<Scene
     let cameras = crate::view::resolve_cameras(&file.cameras, &surfaces, &occluders)?;
     let transmittance = crate::view::resolve_transmittance(surface_files, &surfaces)?;
     crate::view::check_work(&cameras, medium.as_ref(), &sources, &surfaces, &occluders)?;
+    // Keyframes and follows name items by their labels (crate::view::keyframe).
+    crate::view::keyframe::Timeline::of(
+        file,
+        &sources.iter().map(|s| s.label.as_str()).collect::<Vec<_>>(),
+        &occluders
+            .iter()
+            .map(|o| o.label.as_str())
+            .collect::<Vec<_>>(),
+    )?;
     Ok(Scene {
         name,
         description: file.description.clone().unwrap_or_default(),

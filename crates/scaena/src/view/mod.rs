@@ -52,6 +52,7 @@
 
 mod camera;
 pub mod fog;
+pub mod keyframe;
 pub mod trace;
 
 pub use camera::DEFAULT_OCCLUDER_REFLECTANCE;
