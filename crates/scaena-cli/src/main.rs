@@ -1,6 +1,7 @@
 //! `scaena`: the command-line tool. Thin: parse arguments, read files, call
 //! the library, write outputs atomically.
 
+mod animate;
 mod bench;
 mod io;
 mod progress;
@@ -114,6 +115,29 @@ enum Command {
         #[arg(long)]
         subsources: Option<u64>,
     },
+    /// Play a scene's keyframes: each frame's surface images and a CSV of the measures over time.
+    #[command(
+        after_help = "Examples:\n  scaena animate scenes/followspot_walk.toml --fps 5 --out walk\n  scaena animate scenes/followspot_walk.toml --frames 9 --seconds 4\n\nWrites SCENE_SURFACE_0000.png, ... per frame and SCENE_frames.csv (time,\nilluminance on the performer, shadow area of each source, verdict)."
+    )]
+    Animate {
+        /// A scene file (.toml or .json) with [[keyframe]]s, or a preset name.
+        scene: String,
+        /// Number of frames, evenly from 0 to --seconds (both included).
+        #[arg(long)]
+        frames: Option<usize>,
+        /// Frames per second (default 10 when --frames is not given).
+        #[arg(long)]
+        fps: Option<f64>,
+        /// Length, s. Default: the time of the last keyframe.
+        #[arg(long)]
+        seconds: Option<f64>,
+        /// Output folder (created; files in it are replaced atomically).
+        #[arg(long, default_value = "scaena-out")]
+        out: PathBuf,
+        /// Resolution WxH of the first surface (others scale with it).
+        #[arg(long)]
+        size: Option<String>,
+    },
     /// List the built-in scenes.
     Presets,
     /// List the named gels.
@@ -219,6 +243,21 @@ fn run(cli: Cli) -> Result<()> {
             out,
             size: size.as_deref().map(parse_size).transpose()?,
             subsources,
+        }),
+        Command::Animate {
+            scene,
+            frames,
+            fps,
+            seconds,
+            out,
+            size,
+        } => animate::run(animate::Args {
+            scene,
+            frames,
+            fps,
+            seconds,
+            out,
+            size: size.as_deref().map(parse_size).transpose()?,
         }),
         Command::Bench { quick } => {
             print!("{}", bench::run(quick)?);
