@@ -1,6 +1,7 @@
 //! Keyframes (issue 20.4): linear interpolation, exact at keyframes and
 //! linear halfway, follows aimed at the interpolated person, and bad
 //! keyframes refused with the field named.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use scaena::scene::file::OccluderFile;
 use scaena::scene::{NoFiles, SceneFile, parse_toml, resolve_scene};
