@@ -154,3 +154,11 @@ fn bad_keyframes_are_refused_naming_the_field() {
         assert!(e.contains(want), "{extra}: {e}");
     }
 }
+
+#[test]
+fn a_keyframe_point_has_exactly_three_numbers() {
+    let e = refused(
+        "[[keyframe]]\ntime_s = 1.0\nsource = \"spot\"\nposition_m = [0.0, 1.0, 0.0, 4.0]\n",
+    );
+    assert!(e.contains("needs 3 numbers, got 4"), "{e}");
+}

@@ -440,13 +440,13 @@ impl<'de> Deserialize<'de> for OccluderFile {
 
 /// Lists of a fixed length, refused when shorter or longer (TOML's reader
 /// would let a longer one through), with a message in plain words.
-mod exact {
+pub(crate) mod exact {
     use serde::de::{self, Deserialize, Deserializer, IgnoredAny, SeqAccess, Visitor};
     use std::fmt;
     use std::marker::PhantomData;
 
     /// What the elements are called in messages.
-    pub(super) trait Noun: Copy + Default {
+    pub(crate) trait Noun: Copy + Default {
         const NOUN: &'static str;
     }
     impl Noun for f64 {
@@ -491,13 +491,13 @@ mod exact {
         }
     }
 
-    pub(super) fn array<'de, D: Deserializer<'de>, T: Deserialize<'de> + Noun, const N: usize>(
+    pub(crate) fn array<'de, D: Deserializer<'de>, T: Deserialize<'de> + Noun, const N: usize>(
         d: D,
     ) -> Result<[T; N], D::Error> {
         Exact::<T, N>::deserialize(d).map(|e| e.0)
     }
 
-    pub(super) fn option<'de, D: Deserializer<'de>, T: Deserialize<'de> + Noun, const N: usize>(
+    pub(crate) fn option<'de, D: Deserializer<'de>, T: Deserialize<'de> + Noun, const N: usize>(
         d: D,
     ) -> Result<Option<[T; N]>, D::Error> {
         Option::<Exact<T, N>>::deserialize(d).map(|o| o.map(|e| e.0))

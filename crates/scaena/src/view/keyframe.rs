@@ -58,10 +58,18 @@ pub struct KeyframeFile {
     /// The label of the occluder it moves.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub occluder: Option<String>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        deserialize_with = "crate::scene::file::exact::option",
+        skip_serializing_if = "Option::is_none"
+    )]
     pub position_m: Option<[f64; 3]>,
     /// A source only.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        deserialize_with = "crate::scene::file::exact::option",
+        skip_serializing_if = "Option::is_none"
+    )]
     pub aim_at_m: Option<[f64; 3]>,
     /// A source only, and only one that sets `intensity` (not `flux_lm`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
