@@ -8,6 +8,8 @@
 //!   [`IesProfile`], which evaluates `I(γ, C)` by bilinear interpolation
 //!   ([`IesProfile::intensity_cd`]) and integrates it to a flux
 //!   ([`IesProfile::flux_lm`]).
+//! * [`ldt`] — [`parse_ldt`] reads a EULUMDAT (`.ldt`) file into the same
+//!   [`IesProfile`], with the same (C, γ) orientation.
 //! * [`beam`] — [`BeamProfile`], a smooth rotationally symmetric falloff
 //!   with exact 50 % / 10 % points at half the beam / field angle, and the
 //!   flux ↔ peak-intensity conversion that keeps flux constant when the
@@ -18,9 +20,11 @@
 
 pub mod beam;
 pub mod ies;
+pub mod ldt;
 
 pub use beam::{BeamError, BeamProfile};
 pub use ies::{HorizontalSymmetry, IesError, IesHeader, IesProfile, parse_ies};
+pub use ldt::{LdtError, parse_ldt};
 
 /// Fits a [`BeamProfile`] to a measured distribution using its beam and
 /// field angles in the C0–C180 plane

@@ -7,7 +7,7 @@ use super::spans::{Format, Lines, Spans, plain};
 use super::*;
 use crate::colour::{self, Rgb};
 use crate::error::SceneError;
-use crate::photometry::{beam::BeamProfile, ies};
+use crate::photometry::{beam::BeamProfile, ies, ldt};
 
 /// Gives the text of files a scene refers to (IES profiles). The library
 /// does no I/O: the command-line tool reads files relative to the scene
@@ -230,6 +230,25 @@ fn direction(path: &str, d: [f64; 3]) -> Result<DVec3, SceneError> {
     (DVec3::from_array(d) / largest)
         .try_normalize()
         .ok_or_else(|| SceneError::field(path, "must be a non-zero direction"))
+}
+
+/// Whether the `ies` path names a EULUMDAT file (`.ldt`, any case): the
+/// same field reads both formats, chosen by the file's extension.
+fn is_ldt_path(path: &str) -> bool {
+    std::path::Path::new(path)
+        .extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("ldt"))
+}
+
+/// Whether profile text has an IES `TILT=` line (every LM-63 file has one,
+/// no EULUMDAT file does): how inline `ies_data` picks its format.
+fn has_tilt_line(text: &str) -> bool {
+    text.lines().any(|l| {
+        let l = l.trim_start();
+        l.get(..4).is_some_and(|h| h.eq_ignore_ascii_case("TILT"))
+            && l.get(4..).is_some_and(|r| r.trim_start().starts_with('='))
+    })
 }
 
 /// Largest IES profile, bytes (a file or `ies_data`).
@@ -793,8 +812,22 @@ fn resolve_source(i: usize, s: &SourceFile, units: Units, ctx: &Ctx) -> Result<S
                 "an IES profile may be at most 4 MiB",
             ));
         }
-        let profile = ies::parse_ies(&text)
-            .map_err(|e| SceneError::field(f("ies"), format!("IES profile: {e}")))?;
+        let ldt_format = match &s.ies {
+            Some(path) => is_ldt_path(path),
+            None => !has_tilt_line(&text),
+        };
+        let profile = if ldt_format {
+            let what = if s.ies.is_some() {
+                "EULUMDAT profile"
+            } else {
+                "EULUMDAT profile (ies_data has no TILT= line, so it is not IES)"
+            };
+            ldt::parse_ldt(&text)
+                .map_err(|e| SceneError::field(f("ies"), format!("{what}: {e}")))?
+        } else {
+            ies::parse_ies(&text)
+                .map_err(|e| SceneError::field(f("ies"), format!("IES profile: {e}")))?
+        };
         let aim = aim.unwrap_or(DVec3::NEG_Y);
         let up_hint = if aim.y.abs() > 0.99 {
             DVec3::Z
