@@ -358,3 +358,29 @@ fn the_shipped_ldt_example_parses_and_has_light() {
     assert!(p.peak_cd() > 0.0);
     assert_eq!(p.symmetry(), Some(HorizontalSymmetry::Bilateral90To270));
 }
+
+#[test]
+fn the_shipped_ldt_scene_throws_its_c90_lobe_towards_stage_right() {
+    struct Dir;
+    impl FileLoader for Dir {
+        fn load(&self, path: &str) -> Result<String, String> {
+            std::fs::read_to_string(format!(
+                "{}/../../scenes/{path}",
+                env!("CARGO_MANIFEST_DIR")
+            ))
+            .map_err(|e| e.to_string())
+        }
+    }
+    let text = include_str!("../../../scenes/ldt_cyc.toml");
+    let s = resolve_scene(&parse_toml(text).unwrap(), &Dir).unwrap_or_else(|e| panic!("{e}"));
+    let src = &s.sources[0];
+    let floor =
+        |x: f64| scaena::illuminance::point_illuminance(&s, src, DVec3::new(x, 0.0, 2.0), DVec3::Y);
+    // 4.5 m up, the lobe 35° off the axis: brightest near x = 3.15 m.
+    assert!(
+        floor(3.0) > 5.0 * floor(-3.0),
+        "{} vs {}",
+        floor(3.0),
+        floor(-3.0)
+    );
+}
