@@ -120,7 +120,7 @@ enum Command {
         after_help = "Examples:\n  scaena animate scenes/followspot_walk.toml --fps 5 --out walk\n  scaena animate scenes/followspot_walk.toml --frames 9 --seconds 4\n\nWrites SCENE_SURFACE_0000.png, ... per frame and SCENE_frames.csv (time,\nilluminance on the performer, shadow area of each source, verdict)."
     )]
     Animate {
-        /// A scene file (.toml or .json) with [[keyframe]]s, or a preset name.
+        /// A scene file (.toml or .json) with `[[keyframe]]` tables, or a preset name.
         scene: String,
         /// Number of frames, evenly from 0 to --seconds (both included).
         #[arg(long)]

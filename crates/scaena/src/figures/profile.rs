@@ -25,7 +25,7 @@ pub const MAX_PROFILE_POINTS: usize = 1280;
 /// The brightness profile along the row through the largest shadow region
 /// (or the middle row), with each source's visibility: illuminance on the
 /// left axis, visibility (0–1) on the right one. Left and right on the page
-/// as in the surface's image above it ([`Facing`]).
+/// as in the surface's image above it (see `Facing`).
 pub(super) fn profile_panel(
     svg: &mut String,
     scene: &Scene,
