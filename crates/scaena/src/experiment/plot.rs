@@ -54,6 +54,17 @@ fn tick_label(t: f64, ts: &[f64]) -> String {
     }
 }
 
+/// A logarithmic axis's tick label: at most six decimals, no trailing
+/// zeros (`0.15`, not `0.15000000000000002`).
+fn log_tick_label(t: f64) -> String {
+    if t != 0.0 && t.abs() < 1e-4 {
+        return format!("{t:.1e}");
+    }
+    let s = format!("{t:.6}");
+    let s = s.trim_end_matches('0').trim_end_matches('.');
+    s.to_string()
+}
+
 /// Ticks for a logarithmic axis over [lo, hi] (lo > 0): 1, 2, 5 × 10^k.
 fn log_ticks(lo: f64, hi: f64) -> Vec<f64> {
     if hi / lo < 5.0 {
@@ -119,13 +130,13 @@ fn loglog_panel(s: &mut String, r: &SweepResult, i: usize, y0: f64) {
     for t in log_ticks(xa, xb) {
         s.push_str(&format!(
             "<line x1=\"{0:.1}\" y1=\"{py1:.1}\" x2=\"{0:.1}\" y2=\"{1:.1}\" stroke=\"#888\"/><text x=\"{0:.1}\" y=\"{2:.1}\" text-anchor=\"middle\">{3}</text>\n",
-            fx(t), py1 + 5.0, py1 + 18.0, super::num(t)
+            fx(t), py1 + 5.0, py1 + 18.0, log_tick_label(t)
         ));
     }
     for t in log_ticks(ya * 0.8, yb * 1.25) {
         s.push_str(&format!(
             "<line x1=\"{px0:.1}\" y1=\"{0:.1}\" x2=\"{px1:.1}\" y2=\"{0:.1}\" stroke=\"#eee\"/><text x=\"{1:.1}\" y=\"{2:.1}\" text-anchor=\"end\">{3}</text>\n",
-            fy(t), px0 - 6.0, fy(t) + 4.0, super::num(t)
+            fy(t), px0 - 6.0, fy(t) + 4.0, log_tick_label(t)
         ));
     }
     s.push_str(&format!(
@@ -464,5 +475,16 @@ fn short_law(k: &Kind) -> &'static str {
         Kind::ShadowArea(_) => "projected silhouette",
         Kind::PenumbraWidth(_) | Kind::ShadowWidth(..) => "similar triangles",
         _ => "",
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn log_tick_labels_are_short() {
+        assert_eq!(super::log_tick_label(0.150_000_000_000_000_02), "0.15");
+        assert_eq!(super::log_tick_label(50.0), "50");
+        assert_eq!(super::log_tick_label(0.5), "0.5");
+        assert_eq!(super::log_tick_label(2e-6), "2.0e-6");
     }
 }

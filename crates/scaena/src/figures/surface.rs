@@ -161,11 +161,12 @@ pub(super) fn surface_panel(
     let (iw, ih) = (surface.width_m * s, surface.height_m * s);
     let _ = write!(
         svg,
-        r##"<text x="{x0:.1}" y="{:.1}" font-size="{:.1}" font-weight="bold" fill="#222">Light on "{}", {} (Reinhard tonemapped; lines: each source's shadow edge, v = 0.5)</text>"##,
+        r##"<text x="{x0:.1}" y="{:.1}" font-size="{:.1}" font-weight="bold" fill="#222">Light on "{}", {}<tspan font-size="{:.1}" font-weight="normal">&#160;(Reinhard; lines: shadow edges, v = 0.5)</tspan></text>"##,
         y0 - 8.0,
         f + 3.0,
         esc(&surface.label),
-        seen_from(surface)
+        seen_from(surface),
+        f
     );
     let flip = if facing.mirrored {
         format!(r#" transform="matrix(-1 0 0 1 {:.1} 0)""#, 2.0 * x0 + iw)
