@@ -11,55 +11,13 @@
 #[macro_use]
 mod support;
 
-use fantoccini::actions::{InputSource, MOUSE_BUTTON_LEFT, MouseActions, PointerAction};
+use fantoccini::actions::{InputSource, MouseActions, PointerAction};
 use fantoccini::{Client, Locator};
-use serde_json::{Value, json};
+use serde_json::json;
 use std::time::{Duration, Instant};
 use support::*;
 
 const DEADLINE: Duration = Duration::from_secs(300);
-
-/// Press at `from`, move in `steps` steps of `step_ms` to `to` (and back
-/// `back` times), release.
-async fn drag(
-    c: &Client,
-    from: (f64, f64),
-    to: (f64, f64),
-    steps: usize,
-    step_ms: u64,
-    sweeps: usize,
-) -> R<()> {
-    let mut m = MouseActions::new("mouse".into())
-        .then(PointerAction::MoveTo {
-            duration: None,
-            x: from.0.round(),
-            y: from.1.round(),
-        })
-        .then(PointerAction::Down {
-            button: MOUSE_BUTTON_LEFT,
-        });
-    for sweep in 0..sweeps {
-        let (a, b) = if sweep % 2 == 0 {
-            (from, to)
-        } else {
-            (to, from)
-        };
-        for i in 1..=steps {
-            let t = i as f64 / steps as f64;
-            m = m.then(PointerAction::MoveTo {
-                duration: Some(Duration::from_millis(step_ms)),
-                x: (a.0 + (b.0 - a.0) * t).round(),
-                y: (a.1 + (b.1 - a.1) * t).round(),
-            });
-        }
-    }
-    m = m.then(PointerAction::Up {
-        button: MOUSE_BUTTON_LEFT,
-    });
-    c.perform_actions(m).await.map_err(|e| e.to_string())?;
-    c.release_actions().await.map_err(|e| e.to_string())?;
-    Ok(())
-}
 
 /// Answer the page's "your edits are not saved" question with "Go ahead",
 /// when it asks (opening a preset, a file or resetting an edited scene).
@@ -99,17 +57,6 @@ async fn set_field(c: &Client, card: &str, f: &str, value: &str) -> R<()> {
         "card {card}, field {f}: could not set {value:?} (got {v})"
     );
     Ok(())
-}
-
-/// `window.scaenaLab` expression → JSON.
-async fn lab(c: &Client, expr: &str) -> R<Value> {
-    js(c, &format!("const lab = window.scaenaLab; return {expr}")).await
-}
-
-async fn f64_of(c: &Client, expr: &str) -> R<f64> {
-    let v = lab(c, expr).await?;
-    v.as_f64()
-        .ok_or_else(|| format!("{expr} is not a number: {v}"))
 }
 
 /// `#rrggbb` → [r, g, b] in 0..=255.
@@ -155,10 +102,10 @@ async fn spots_gels_surfaces_units(c: &Client) -> R<()> {
     ensure!(aims == json!(2), "aim handles in the plan: {aims}");
 
     // A wider beam at the same flux: a lower peak intensity (flux conserved).
-    let i0 = f64_of(c, "lab.lastResults.sources[0].intensity").await?;
+    let i0 = num(c, "lab.lastResults.sources[0].intensity").await?;
     set_field(c, "s0", "beam_angle_deg", "70").await?;
     idle(c).await?;
-    let i1 = f64_of(c, "lab.lastResults.sources[0].intensity").await?;
+    let i1 = num(c, "lab.lastResults.sources[0].intensity").await?;
     let flux = lab(
         c,
         "[lab.scene.source[0].flux_lm, lab.scene.source[0].field_angle_deg]",
@@ -292,7 +239,7 @@ async fn spots_gels_surfaces_units(c: &Client) -> R<()> {
         u == json!(["rel.", "rel.", false, "rel.", true, false]),
         "relative units: {u}"
     );
-    let i_rel = f64_of(c, "lab.scene.source[0].intensity").await?;
+    let i_rel = num(c, "lab.scene.source[0].intensity").await?;
     ensure!(
         (i_rel - i1).abs() < 1e-3 * i1,
         "the peak intensity should carry over: {i1} → {i_rel}"
