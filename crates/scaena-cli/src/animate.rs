@@ -1,8 +1,10 @@
 //! `scaena animate`: a scene's keyframes played as frames. Thin: reads the
 //! scene, asks [`scaena::view::keyframe::Timeline`] for the still scene at
 //! each frame's time, renders the frames in parallel, and writes every
-//! frame's surface images and one CSV of the measures over time, all or
-//! nothing (like `render`).
+//! frame's surface images and camera views (`[[camera]]`), one animated PNG
+//! per surface and per camera ([`scaena::view::animation::apng`], the
+//! frames' pixels, one frame every 1/fps s, looping), and one CSV of the
+//! measures over time, all or nothing (like `render`).
 
 use crate::io::{self, Outputs};
 use anyhow::{Result, anyhow, bail};
@@ -156,12 +158,19 @@ pub fn run(a: Args) -> Result<()> {
         .par_iter()
         .map(|(t, file, s)| -> Result<(Vec<Vec<u8>>, Vec<String>)> {
             let r = render(s, Method::Fast, &|_| {});
-            let pngs = r
+            let mut pngs = r
                 .surfaces
                 .iter()
                 .map(|sr| scaena::encode::surface_png(sr, s.settings.exposure))
                 .collect::<Result<Vec<_>, String>>()
                 .map_err(|e| anyhow!(e))?;
+            // Then each camera's view, in camera order.
+            for ci in 0..s.cameras.len() {
+                let img = scaena::view::render_view(s, ci, &|_| {});
+                pngs.push(
+                    scaena::view::view_png(&img, s.settings.exposure).map_err(|e| anyhow!(e))?,
+                );
+            }
             let analysis = scaena::analysis::analyse(s, &r);
             let mut row = vec![scaena::experiment::num(*t)];
             row.push(match who {
@@ -200,12 +209,27 @@ pub fn run(a: Args) -> Result<()> {
     }
     csv.push_str(",verdict\n");
     let mut files = Outputs::default();
+    // What each frame's images are: the surfaces, then the cameras.
+    let parts: Vec<String> = scene
+        .surfaces
+        .iter()
+        .map(|s| file_stem(&s.label))
+        .chain(scene.cameras.iter().map(scaena::view::file_part))
+        .collect();
+    let dt = if times.len() > 1 {
+        times[1] - times[0]
+    } else {
+        1.0 / a.fps.unwrap_or(10.0)
+    };
+    let delay = scaena::view::animation::frame_delay(dt);
+    for (j, part) in parts.iter().enumerate() {
+        let stills: Vec<Vec<u8>> = done.iter().map(|(pngs, _)| pngs[j].clone()).collect();
+        let anim = scaena::view::animation::apng(&stills, delay).map_err(|e| anyhow!(e))?;
+        files.add(format!("{stem}_{part}_animated.png"), anim);
+    }
     for (k, (pngs, row)) in done.into_iter().enumerate() {
-        for (surface, png) in scene.surfaces.iter().zip(pngs) {
-            files.add(
-                format!("{stem}_{}_{k:0digits$}.png", file_stem(&surface.label)),
-                png,
-            );
+        for (part, png) in parts.iter().zip(pngs) {
+            files.add(format!("{stem}_{part}_{k:0digits$}.png"), png);
         }
         csv.push_str(&k.to_string());
         for c in row {

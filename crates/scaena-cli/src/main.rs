@@ -117,7 +117,7 @@ enum Command {
     },
     /// Play a scene's keyframes: each frame's surface images and a CSV of the measures over time.
     #[command(
-        after_help = "Examples:\n  scaena animate scenes/followspot_walk.toml --fps 5 --out walk\n  scaena animate scenes/followspot_walk.toml --frames 9 --seconds 4\n\nWrites SCENE_SURFACE_0000.png, ... per frame and SCENE_frames.csv (time,\nilluminance on the performer, shadow area of each source, verdict)."
+        after_help = "Examples:\n  scaena animate scenes/followspot_walk.toml --fps 5 --out walk\n  scaena animate scenes/followspot_walk.toml --frames 9 --seconds 4\n\nWrites SCENE_SURFACE_0000.png, ... per frame (and SCENE_view_CAMERA_0000.png,\n... per [[camera]]), an animated PNG of each (SCENE_SURFACE_animated.png,\none frame every 1/fps s, looping) and SCENE_frames.csv (time, illuminance\non the performer, shadow area of each source, verdict)."
     )]
     Animate {
         /// A scene file (.toml or .json) with `[[keyframe]]` tables, or a preset name.

@@ -86,3 +86,103 @@ fn a_bad_keyframe_is_refused_and_nothing_is_written() {
     let o = scaena(d, &["animate", "bad.toml", "--frames", "0"]);
     assert_eq!(o.status.code(), Some(2));
 }
+
+/// Every frame of an APNG: (delay numerator, denominator, RGB pixels),
+/// and the animation's frame count and plays.
+#[allow(clippy::type_complexity)]
+fn apng_frames(bytes: &[u8]) -> ((u32, u32), Vec<(u16, u16, Vec<u8>)>) {
+    let dec = png::Decoder::new(std::io::Cursor::new(bytes));
+    let mut r = dec.read_info().unwrap();
+    let actl = r
+        .info()
+        .animation_control
+        .expect("an APNG has an acTL chunk");
+    let mut out = Vec::new();
+    for _ in 0..actl.num_frames {
+        let mut buf = vec![0u8; r.output_buffer_size().unwrap()];
+        let info = r.next_frame(&mut buf).unwrap();
+        buf.truncate(info.buffer_size());
+        let fc = r
+            .info()
+            .frame_control
+            .expect("each frame has an fcTL chunk");
+        out.push((fc.delay_num, fc.delay_den, buf));
+    }
+    ((actl.num_frames, actl.num_plays), out)
+}
+
+fn png_pixels(bytes: &[u8]) -> Vec<u8> {
+    let mut r = png::Decoder::new(std::io::Cursor::new(bytes))
+        .read_info()
+        .unwrap();
+    assert!(
+        r.info().animation_control.is_none(),
+        "a still is a plain PNG"
+    );
+    let mut buf = vec![0u8; r.output_buffer_size().unwrap()];
+    let info = r.next_frame(&mut buf).unwrap();
+    buf.truncate(info.buffer_size());
+    buf
+}
+
+#[test]
+fn animate_writes_an_animated_png_per_surface_and_camera_with_the_frames_pixels() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let scene = format!(
+        "{WALK}\n[[camera]]\nlabel = \"stalls\"\nposition_m = [0.0, 1.6, -6.0]\nlook_at_m = [0.0, 1.2, 3.5]\nfov_deg = 30.0\nresolution = [48, 27]\n"
+    );
+    std::fs::write(d.join("walk.toml"), scene).unwrap();
+    // 4 fps over 1 s: t = 0, 0.25, 0.5, 0.75, 1; a delay of exactly 1/4 s.
+    let o = scaena(
+        d,
+        &[
+            "animate",
+            "walk.toml",
+            "--fps",
+            "4",
+            "--seconds",
+            "1",
+            "--out",
+            "anim",
+        ],
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for part in ["wall", "floor", "view_stalls"] {
+        let bytes =
+            std::fs::read(d.join(format!("anim/followspot_walk_{part}_animated.png"))).unwrap();
+        let ((n, plays), frames) = apng_frames(&bytes);
+        assert_eq!((n, plays), (5, 0), "{part}: 5 frames, looping");
+        let mut distinct = std::collections::HashSet::new();
+        for (k, (num, den, px)) in frames.iter().enumerate() {
+            assert_eq!((*num, *den), (1, 4), "{part} frame {k}: 1/4 s");
+            let still =
+                std::fs::read(d.join(format!("anim/followspot_walk_{part}_{k:04}.png"))).unwrap();
+            assert!(
+                *px == png_pixels(&still),
+                "{part} frame {k} differs from its still"
+            );
+            distinct.insert(px.clone());
+        }
+        assert!(
+            distinct.len() > 1,
+            "{part}: the singer moves, so do the frames"
+        );
+    }
+    // The camera's frame 2 is the library's view of the scene at 0.5 s.
+    let file =
+        scaena::scene::parse_toml(&std::fs::read_to_string(d.join("walk.toml")).unwrap()).unwrap();
+    let scene = scaena::scene::resolve_scene(&file, &scaena::scene::NoFiles).unwrap();
+    let s: Vec<&str> = scene.sources.iter().map(|s| s.label.as_str()).collect();
+    let oc: Vec<&str> = scene.occluders.iter().map(|o| o.label.as_str()).collect();
+    let tl = scaena::view::keyframe::Timeline::of(&file, &s, &oc).unwrap();
+    let at =
+        scaena::scene::resolve_scene(&tl.file_at(&file, 0.5), &scaena::scene::NoFiles).unwrap();
+    let view = scaena::view::render_view(&at, 0, &|_| {});
+    let want = scaena::view::view_png(&view, at.settings.exposure).unwrap();
+    let got = std::fs::read(d.join("anim/followspot_walk_view_stalls_0002.png")).unwrap();
+    assert!(
+        got == want,
+        "the camera's frame at 0.5 s is the library's view"
+    );
+}

@@ -79,6 +79,11 @@ const FILES: &[(&str, &str, &str)] = &[
         "text/javascript; charset=utf-8",
         include_str!("../web/worker.js"),
     ),
+    (
+        "audience.js",
+        "text/javascript; charset=utf-8",
+        include_str!("../web/audience.js"),
+    ),
 ];
 
 /// The engine: the `scaena` library compiled to WebAssembly

@@ -24,6 +24,8 @@ import { History, askDiscard } from "./history.js";
 import { physicalReasons, noteReasons, verdictHtml, HELP, TRY, helpMark, srcLabel, srcLabels, geometryText } from "./explain.js";
 import { wireExports } from "./export.js";
 import { ExperimentPanel } from "./experiment.js";
+// the audience panel and the time slider (audience.js)
+import { attachAudience, sceneChanged as audienceSceneChanged } from "./audience.js";
 
 const $ = (id) => document.getElementById(id);
 
@@ -406,6 +408,7 @@ function changed({ structure = false, refit = false, push = false } = {}) {
   $("scene-name").textContent = lab.scene.name && !lab.presets.some((p) => p.name === lab.scene.name) ? lab.scene.name : "";
   if (!lab.restoring) hist.touch(lab.scene);
   requestRender();
+  audienceSceneChanged(); // the audience view and the time slider follow the scene (audience.js)
 }
 
 /** The undo and redo buttons and the "edited" marker. */
@@ -1231,6 +1234,7 @@ async function boot() {
     setScene(scene, { push: false, label: "open" });
     if (restored && saved) { hist.savedJson = saved; hist.save(); syncEdited(); }
     wireExports({ lab, status, download, baseName, hist });
+    attachAudience({ lab, changed }); // the audience panel and the time slider (audience.js)
     await lab.whenIdle();
     lab.ready = true;
   } catch (e) {

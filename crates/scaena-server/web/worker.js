@@ -165,6 +165,24 @@ function onHelperLayers(h) {
   fromHelper.set(h.v, h);
 }
 
+// ---------------------------------------------------------------- audience view
+// { type: "view", id, op, input } → { type: "viewAnswer", id, code, out }:
+// the module's view export (crates/scaena-wasm/src/view.rs) for the
+// audience panel and the time slider (audience.js): op "image", "at" or
+// "carry". Ids are strings ("view-N"), so the engine's own calls never
+// take these answers.
+const VIEW_OPS = { image: 1, at: 2, carry: 3 };
+function viewMessage(m) {
+  const bytes = enc.encode(m.input);
+  const p = wasm.scaena_input(bytes.length);
+  new Uint8Array(wasm.memory.buffer, p, bytes.length).set(bytes);
+  const code = wasm.scaena_view_call(VIEW_OPS[m.op]);
+  const ptr = wasm.scaena_output_ptr(), len = wasm.scaena_output_len();
+  const out = new Uint8Array(wasm.memory.buffer, ptr, len).slice().buffer;
+  postMessage({ type: "viewAnswer", id: m.id, code, out }, [out]);
+}
+// ---------------------------------------------------------------- end audience view
+
 onmessage = (e) => {
   const m = e.data;
   try {
@@ -178,6 +196,8 @@ onmessage = (e) => {
       peer.onmessage = (ev) => onHelperLayers(ev.data);
     } else if (m.type === "render") {
       onRender(m);
+    } else if (m.type === "view") {
+      viewMessage(m); // the audience panel and the time slider (audience.js)
     } else if (m.type === "call") {
       const r = call(m.op, m.input);
       postMessage({ type: "answer", id: m.id, code: r.code, out: r.out, v: finished }, [r.out]);

@@ -31,6 +31,7 @@ use serde::{Deserialize, Serialize};
 use std::cell::RefCell;
 
 mod sweep;
+pub mod view;
 mod wire;
 
 pub use wire::{Binary, split_binary};

@@ -23,12 +23,36 @@
 //! `intensity`; an occluder's `position_m` (a person's feet, a cylinder's
 //! base, a sphere's centre, a box's `min_m` corner: the box moves whole).
 //!
-//! **Interpolation is linear** in time, field by field, between the two
-//! keyframes of the same item that set that field and surround the time;
-//! before an item's first keyframe for a field the first value holds, after
-//! its last the last value holds. At a keyframe's time the value is exactly
-//! the keyframe's. A `[[follow]]` then aims the source at the occluder's
+//! **Interpolation** is field by field (a track: one item's one field),
+//! between the two keyframes of the track that surround the time; before
+//! a track's first keyframe the first value holds, after its last the last
+//! value holds. At a keyframe's time the value is exactly the keyframe's.
+//! A keyframe's `interpolation` chooses how its track runs:
+//!
+//! * `"linear"` (the default): straight between keys.
+//! * `"smooth"`: a monotone cubic Hermite curve through the keys, each
+//!   coordinate on its own (Fritsch–Carlson monotone piecewise-cubic
+//!   interpolation with Fritsch–Butland tangents, as PCHIP): it passes
+//!   through every key, its velocity is continuous at the keys (C1), and
+//!   between two keys each coordinate stays between their values, so it
+//!   never overshoots (a performer never walks past a stage edge, an
+//!   intensity never goes below 0). Three keys on a line stay on the line;
+//!   a coordinate that pauses (two equal keys) eases in and out of the
+//!   pause with zero velocity. The tangent at a key is the weighted
+//!   harmonic mean of the two neighbouring secants (0 when they differ in
+//!   sign or one is 0), and the one-sided secant at the first and last key.
+//!
+//! A track is smooth if any of its keyframes says `"smooth"`; a track whose
+//! keyframes say both `"smooth"` and `"linear"` is refused.
+//! A `[[follow]]` then aims the source at the occluder's
 //! interpolated position raised by `height_m` (pan and tilt are dropped).
+//!
+//! **Editing a moving scene** (the Lab, paused at a time t): the scene's
+//! written values are those at t, and an item moved by hand moves at every
+//! time: [`carry_edits`] shifts every key of a track whose written value
+//! differs from the track's value at t by that difference (a dragged
+//! performer walks the same path, displaced). A followed spot's aim is
+//! not a track: it follows its performer whatever is written.
 //!
 //! `scaena render` draws the scene as written; `scaena animate` draws it at
 //! each frame's time ([`Timeline::file_at`]: the file with the interpolated
@@ -74,6 +98,31 @@ pub struct KeyframeFile {
     /// A source only, and only one that sets `intensity` (not `flux_lm`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub intensity: Option<f64>,
+    /// `"linear"` (default) or `"smooth"`: how the tracks of the fields this
+    /// keyframe sets run (see the module's documentation).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub interpolation: Option<String>,
+}
+
+/// How a track runs between its keys.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum Interpolation {
+    /// Straight between keys.
+    #[default]
+    Linear,
+    /// Monotone cubic Hermite ([`interpolate_smooth`]).
+    Smooth,
+}
+
+impl Interpolation {
+    /// The name in a scene file.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Interpolation::Linear => "linear",
+            Interpolation::Smooth => "smooth",
+        }
+    }
 }
 
 /// `[[follow]]`: a source whose aim follows an occluder.
@@ -101,6 +150,18 @@ pub enum Field {
 pub struct Track {
     pub field: Field,
     pub keys: Vec<(f64, [f64; 3])>,
+    pub interpolation: Interpolation,
+}
+
+impl Track {
+    /// The track's value at `t`, by its interpolation.
+    #[must_use]
+    pub fn value_at(&self, t: f64) -> [f64; 3] {
+        match self.interpolation {
+            Interpolation::Linear => interpolate(&self.keys, t),
+            Interpolation::Smooth => interpolate_smooth(&self.keys, t),
+        }
+    }
 }
 
 /// A source aimed at an occluder.
@@ -136,6 +197,71 @@ pub fn interpolate(keys: &[(f64, [f64; 3])], t: f64) -> [f64; 3] {
         if t < t1 {
             let f = (t - t0) / (t1 - t0);
             return [0, 1, 2].map(|i| a[i] + f * (b[i] - a[i]));
+        }
+    }
+    keys[keys.len() - 1].1
+}
+
+/// Secant of coordinate `i` over segment `k` of sorted keys.
+fn secant(keys: &[(f64, [f64; 3])], k: usize, i: usize) -> f64 {
+    (keys[k + 1].1[i] - keys[k].1[i]) / (keys[k + 1].0 - keys[k].0)
+}
+
+/// The tangent of coordinate `i` at key `k` (Fritsch–Butland: the weighted
+/// harmonic mean of the neighbouring secants, 0 at a turn or a pause; the
+/// one-sided secant at the ends).
+fn tangent(keys: &[(f64, [f64; 3])], k: usize, i: usize) -> f64 {
+    let n = keys.len();
+    if n < 2 {
+        return 0.0;
+    }
+    if k == 0 {
+        return secant(keys, 0, i);
+    }
+    if k == n - 1 {
+        return secant(keys, n - 2, i);
+    }
+    let (d0, d1) = (secant(keys, k - 1, i), secant(keys, k, i));
+    if d0 * d1 <= 0.0 {
+        return 0.0;
+    }
+    let h0 = keys[k].0 - keys[k - 1].0;
+    let h1 = keys[k + 1].0 - keys[k].0;
+    let (w0, w1) = (2.0 * h1 + h0, h1 + 2.0 * h0);
+    (w0 + w1) / (w0 / d0 + w1 / d1)
+}
+
+/// Monotone cubic Hermite interpolation of sorted keys at `t` (each
+/// coordinate on its own; held before the first and after the last key).
+/// Exact at a key's time; C1; between two keys each coordinate stays
+/// between their values; keys on a line give the line.
+#[must_use]
+pub fn interpolate_smooth(keys: &[(f64, [f64; 3])], t: f64) -> [f64; 3] {
+    let Some(first) = keys.first() else {
+        return [0.0; 3];
+    };
+    if t <= first.0 {
+        return first.1;
+    }
+    for k in 0..keys.len().saturating_sub(1) {
+        let ((t0, a), (t1, b)) = (keys[k], keys[k + 1]);
+        if t == t1 {
+            return b;
+        }
+        if t < t1 {
+            let h = t1 - t0;
+            let s = (t - t0) / h;
+            let (s2, s3) = (s * s, s * s * s);
+            let h00 = 2.0 * s3 - 3.0 * s2 + 1.0;
+            let h10 = s3 - 2.0 * s2 + s;
+            let h01 = -2.0 * s3 + 3.0 * s2;
+            let h11 = s3 - s2;
+            return [0, 1, 2].map(|i| {
+                let (m0, m1) = (tangent(keys, k, i), tangent(keys, k + 1, i));
+                let v = h00 * a[i] + h10 * h * m0 + h01 * b[i] + h11 * h * m1;
+                // Rounding only: the curve lies between the keys.
+                v.clamp(a[i].min(b[i]), a[i].max(b[i]))
+            });
         }
     }
     keys[keys.len() - 1].1
@@ -204,6 +330,8 @@ impl Timeline {
         let mut tracks: Vec<Track> = Vec::new();
         // (field, time, keyframe index) to find duplicates.
         let mut seen: Vec<(Field, f64, usize)> = Vec::new();
+        // Per track: the interpolation a keyframe chose, and which one.
+        let mut chosen: Vec<Option<(Interpolation, usize)>> = Vec::new();
         for (i, k) in file.keyframes.iter().enumerate() {
             let at = |f: &str| format!("keyframe[{i}].{f}");
             if !(k.time_s.is_finite() && k.time_s >= 0.0) {
@@ -215,6 +343,20 @@ impl Timeline {
                     ),
                 ));
             }
+            let interpolation = match k.interpolation.as_deref() {
+                None => None,
+                Some("linear") => Some(Interpolation::Linear),
+                Some("smooth") => Some(Interpolation::Smooth),
+                Some(other) => {
+                    return Err(SceneError::field(
+                        at("interpolation"),
+                        format!(
+                            "must be \"linear\" or \"smooth\", got {}",
+                            crate::scene::quoted(other)
+                        ),
+                    ));
+                }
+            };
             let mut fields: Vec<(Field, [f64; 3], &str)> = Vec::new();
             match (&k.source, &k.occluder) {
                 (Some(_), Some(_)) => {
@@ -321,12 +463,36 @@ impl Timeline {
                     ));
                 }
                 seen.push((field, k.time_s, i));
-                match tracks.iter_mut().find(|t| t.field == field) {
-                    Some(t) => t.keys.push((k.time_s, value)),
-                    None => tracks.push(Track {
-                        field,
-                        keys: vec![(k.time_s, value)],
-                    }),
+                let ti = match tracks.iter().position(|t| t.field == field) {
+                    Some(ti) => ti,
+                    None => {
+                        tracks.push(Track {
+                            field,
+                            keys: Vec::new(),
+                            interpolation: Interpolation::Linear,
+                        });
+                        chosen.push(None);
+                        tracks.len() - 1
+                    }
+                };
+                tracks[ti].keys.push((k.time_s, value));
+                if let Some(want) = interpolation {
+                    match chosen[ti] {
+                        Some((had, j)) if had != want => {
+                            return Err(SceneError::field(
+                                at("interpolation"),
+                                format!(
+                                    "keyframe[{j}] makes this track of {name} {}; one interpolation per item and field",
+                                    had.name()
+                                ),
+                            ));
+                        }
+                        Some(_) => {}
+                        None => {
+                            chosen[ti] = Some((want, i));
+                            tracks[ti].interpolation = want;
+                        }
+                    }
                 }
             }
         }
@@ -420,7 +586,7 @@ impl Timeline {
         out.keyframes.clear();
         out.follows.clear();
         for track in &self.tracks {
-            let v = interpolate(&track.keys, t);
+            let v = track.value_at(t);
             match track.field {
                 Field::SourcePosition(i) => {
                     if let Some(s) = out.sources.get_mut(i) {
@@ -459,4 +625,84 @@ impl Timeline {
         }
         out
     }
+}
+
+/// The value a track's field has as written in `file`, if it has one.
+fn written(file: &SceneFile, field: Field) -> Option<[f64; 3]> {
+    match field {
+        Field::SourcePosition(i) => file.sources.get(i).map(|s| s.position_m),
+        Field::SourceAim(i) => file.sources.get(i).and_then(|s| s.aim_at_m),
+        Field::SourceIntensity(i) => file
+            .sources
+            .get(i)
+            .and_then(|s| s.intensity)
+            .map(|x| [x, 0.0, 0.0]),
+        Field::OccluderPosition(i) => file.occluders.get(i).map(occluder_anchor),
+    }
+}
+
+/// Shift the keyframes of every track whose value written in `file`
+/// differs from the track's value at `t` by that difference, so that an
+/// item moved by hand at time `t` moves at every time (see the module's
+/// documentation). Returns the file with its keyframes shifted (the rest
+/// unchanged) and how many tracks moved. `sources` and `occluders` are the
+/// resolved labels, in the file's order, as for [`Timeline::of`].
+///
+/// # Errors
+/// The keyframes' own errors ([`Timeline::of`]).
+pub fn carry_edits(
+    file: &SceneFile,
+    t: f64,
+    sources: &[&str],
+    occluders: &[&str],
+) -> Result<(SceneFile, usize), SceneError> {
+    let tl = Timeline::of(file, sources, occluders)?;
+    let mut out = file.clone();
+    let mut moved = 0;
+    for track in &tl.tracks {
+        let Some(now) = written(file, track.field) else {
+            continue;
+        };
+        let was = track.value_at(t);
+        let d = [0, 1, 2].map(|i| now[i] - was[i]);
+        let size = now.iter().fold(1.0f64, |a, b| a.max(b.abs()));
+        if d.iter().all(|x| x.abs() <= 1e-12 * size) {
+            continue;
+        }
+        moved += 1;
+        for k in &mut out.keyframes {
+            let (label, names, i) = match track.field {
+                Field::SourcePosition(i) | Field::SourceAim(i) | Field::SourceIntensity(i) => {
+                    (k.source.as_deref(), sources, i)
+                }
+                Field::OccluderPosition(i) => (k.occluder.as_deref(), occluders, i),
+            };
+            if label.is_none() || names.get(i).copied() != label {
+                continue;
+            }
+            let add = |v: &mut [f64; 3]| {
+                for j in 0..3 {
+                    v[j] += d[j];
+                }
+            };
+            match track.field {
+                Field::SourcePosition(_) | Field::OccluderPosition(_) => {
+                    if let Some(v) = k.position_m.as_mut() {
+                        add(v);
+                    }
+                }
+                Field::SourceAim(_) => {
+                    if let Some(v) = k.aim_at_m.as_mut() {
+                        add(v);
+                    }
+                }
+                Field::SourceIntensity(_) => {
+                    if let Some(x) = k.intensity.as_mut() {
+                        *x = (*x + d[0]).max(0.0);
+                    }
+                }
+            }
+        }
+    }
+    Ok((out, moved))
 }

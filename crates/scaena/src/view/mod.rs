@@ -50,6 +50,7 @@
 //! segment test, the fog's closed form σ_s I / (4 d), thread counts, bad
 //! cameras and media refused).
 
+pub mod animation;
 mod camera;
 pub mod fog;
 pub mod keyframe;
