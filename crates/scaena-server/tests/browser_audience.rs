@@ -141,6 +141,8 @@ async fn slide(c: &Client, t: f64) -> R<()> {
 
 async fn walk(c: &Client, url: &str) -> R<()> {
     let file = parse_toml(WALK).unwrap();
+    // a fresh page (the edited scene of the first part asks nothing)
+    c.goto("about:blank").await.map_err(|e| e.to_string())?;
     c.goto(&link(url, &file)).await.map_err(|e| e.to_string())?;
     wait_ready(c).await?;
     drawn(c).await?;
@@ -238,6 +240,12 @@ async fn walk(c: &Client, url: &str) -> R<()> {
     // Paused at 2 s (she stands at (0, 0, 2.2)), drag her 1 m to +x: she is moved at every time.
     slide(c, 2.0).await?;
     ensure!(singer(c).await? == want(2.0), "t = 2");
+    // select her first (the follow-spot's aim point is drawn on her)
+    js(
+        c,
+        "document.querySelector('#item-list [data-select=\"o0\"]').click()",
+    )
+    .await?;
     let from = view_point(c, "plan", 0.0, 2.2).await?;
     let to = view_point(c, "plan", 1.0, 2.2).await?;
     drag(c, from, to, 8, 30, 1).await?;

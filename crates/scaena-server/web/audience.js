@@ -242,17 +242,18 @@ function tick() {
   const lab = ctx.lab;
   const end = aud.timeline.end_s;
   const t = Math.min(end, (performance.now() - playFrom) / 1000);
+  if (t >= end) {
+    // the last time is always drawn (after the one in flight, if any)
+    aud.playing = false;
+    aud.playedTimes.push(end);
+    void setTime(end);
+    syncTime();
+    return;
+  }
   // a new time only once the last one is drawn on the wall: the others are dropped
   if (!aud.timeBusy && lab.renderedVersion >= lab.version) {
     aud.playedTimes.push(t);
     void setTime(t);
-  }
-  if (t >= end) {
-    // the last frame is asked for above (or right after the one in flight)
-    if (aud.timeBusy) aud.wantT = end;
-    aud.playing = false;
-    syncTime();
-    return;
   }
   requestAnimationFrame(tick);
 }
