@@ -54,6 +54,7 @@
 //! the fixture's up and C90 along up × aim for both formats
 //! (docs/STAGES.md, "EULUMDAT profiles").
 
+use super::angles::{self, AngleRange};
 use super::ies::{IesHeader, IesProfile, MAX_CANDELA};
 
 /// Largest accepted `Mc` or `Ng` (the format allows 721 and 361).
@@ -186,36 +187,25 @@ impl Tail<'_> {
     }
 }
 
-/// Checks angles: within `0..=max`, strictly increasing.
+/// Checks angles: within `0..=max` (below `max` if `max_open`), strictly
+/// increasing.
 fn check_angles(
     values: &[(usize, f64)],
     what: &str,
     max: f64,
     max_open: bool,
 ) -> Result<(), LdtError> {
-    let mut previous: Option<f64> = None;
-    for &(line, v) in values {
-        let out = v < 0.0 || v > max || (max_open && v >= max);
-        if out {
-            let range = if max_open {
-                format!("from 0 to below {max}")
-            } else {
-                format!("from 0 to {max}")
-            };
-            return Err(LdtError::new(
-                line,
-                format!("{what} must be {range} degrees, found {v}"),
-            ));
-        }
-        if let Some(p) = previous.filter(|&p| v <= p) {
-            return Err(LdtError::new(
-                line,
-                format!("{what} must increase, found {v} after {p}"),
-            ));
-        }
-        previous = Some(v);
-    }
-    Ok(())
+    let words = if max_open {
+        format!("from 0 to below {max} degrees")
+    } else {
+        format!("from 0 to {max} degrees")
+    };
+    let range = AngleRange {
+        max,
+        max_open,
+        words: &words,
+    };
+    angles::check_angles(values, what, &range, |line, m| LdtError::new(line, m))
 }
 
 /// Parses the text of a EULUMDAT file (see the module documentation).

@@ -18,6 +18,7 @@
 //! Both describe intensity as a function of the angle from the luminaire's
 //! photometric axis (γ for IES, θ for the beam profile): 0 = along the axis.
 
+mod angles;
 pub mod beam;
 pub mod ies;
 pub mod ldt;

@@ -33,6 +33,7 @@
 //! header do not match the data).
 
 use super::{IesHeader, IesProfile, classify};
+use crate::photometry::angles::{self, AngleRange};
 
 /// Largest accepted number of vertical or horizontal angles.
 pub const MAX_ANGLES: usize = 10_000;
@@ -189,31 +190,13 @@ fn is_standard_line(line: &str) -> bool {
 
 /// Validates an angle list: finite, within `0..=max`, strictly increasing.
 fn check_angles(values: &[(usize, f64)], what: &str, max: f64) -> Result<(), IesError> {
-    let mut previous: Option<f64> = None;
-    for &(line, v) in values {
-        if !v.is_finite() {
-            return Err(IesError::new(
-                line,
-                format!("{what} must be finite numbers, found {v}"),
-            ));
-        }
-        if !(0.0..=max).contains(&v) {
-            return Err(IesError::new(
-                line,
-                format!(
-                    "{what} must be between 0 and {max} degrees for type C photometry, found {v}"
-                ),
-            ));
-        }
-        if let Some(p) = previous.filter(|&p| v <= p) {
-            return Err(IesError::new(
-                line,
-                format!("{what} must increase, found {v} after {p}"),
-            ));
-        }
-        previous = Some(v);
-    }
-    Ok(())
+    let words = format!("between 0 and {max} degrees for type C photometry");
+    let range = AngleRange {
+        max,
+        max_open: false,
+        words: &words,
+    };
+    angles::check_angles(values, what, &range, |line, m| IesError::new(line, m))
 }
 
 /// Parses the text of an IES LM-63 file (see the module documentation for
