@@ -70,6 +70,7 @@ export function sourceCard(scene, s, i, limits) {
       <label for="${id("pan")}" ${SHOW("spot panel ies")} data-aim="pan-tilt">Pan / tilt</label><span class="inline" ${SHOW("spot panel ies")} data-aim="pan-tilt">
         <input type="number" id="${id("pan")}" data-f="pan_deg" min="-360" max="360" step="1" aria-label="Pan of ${name} (degrees, 0 = towards +z, positive towards +x)">
         <input type="number" data-f="tilt_deg" min="-90" max="90" step="1" aria-label="Tilt of ${name} (degrees below the horizontal)"><span class="unit">° pan, ° tilt down</span></span>
+      ${field("Roll", id("roll"), `<span class="inline" ${SHOW("panel ies")}><input type="number" id="${id("roll")}" data-f="roll_deg" min="-360" max="360" step="5" aria-label="Roll of ${name} about its aim (degrees, counter-clockwise seen from behind the fixture; turns the profile's C0 or the panel's height)"><span class="unit">° about the aim (C0 tick)</span></span>`, SHOW("panel ies"))}
       ${field("Give", id("imode"), `<span class="inline" ${SHOW("spot")}><select id="${id("imode")}" data-f="intensity-mode"><option value="intensity">peak intensity</option><option value="flux">luminous flux (lm)</option></select>
         <span class="unit" data-flux-note>flux needs photometric units</span></span>`, SHOW("spot"))}
       <label for="${id("int")}" data-int>Intensity</label><span class="inline" data-int><input type="number" id="${id("int")}" data-f="intensity" min="0" max="1000000000" step="0.1">
@@ -148,6 +149,7 @@ export function syncSourceCard(card, scene, s, i, res, hexOf) {
   const d = aimDirection(s);
   setIfIdle(q("pan_deg"), s.pan_deg ?? (d ? 0 : ""));
   setIfIdle(q("tilt_deg"), s.tilt_deg ?? (d ? 0 : ""));
+  setIfIdle(q("roll_deg"), s.roll_deg ?? (s.c0_towards ? "" : 0));
   const im = q("intensity-mode");
   setIfIdle(im, spotFlux ? "flux" : "intensity");
   im.querySelector('[value="flux"]').disabled = !phot;
@@ -245,6 +247,13 @@ export function editSource(scene, i, f, input, res, limits = null) {
       if (s.aim_at_m || (s.pan_deg == null && s.tilt_deg == null)) setAimMode(s, "pan-tilt", scene);
       s[f] = num(s[f] ?? 0);
       break;
+    case "roll_deg": {
+      // the roll replaces a c0_towards read from a file (the library takes one of the two)
+      const r = num(0);
+      delete s.c0_towards;
+      if (r === 0) delete s.roll_deg; else s.roll_deg = r;
+      break;
+    }
     case "intensity-mode": setIntensityMode(s, input.value, res); break;
     case "intensity": case "intensity-range": s.intensity = num(s.intensity ?? 0); break; // a negative value goes to the library, which refuses it at the field
     case "flux_lm": case "flux-range": s.flux_lm = num(s.flux_lm ?? 0); break;
@@ -278,11 +287,12 @@ function setIntensityMode(s, mode, res) {
   }
 }
 
+const FRAME = ["roll_deg", "c0_towards"]; // only profiles and panels have a photometric frame
 const DROP = {
-  point: ["diameter_m", "subsources", "panel_size_m", "panel_shape", "beam_angle_deg", "field_angle_deg", "flux_lm", "aim_at_m", "pan_deg", "tilt_deg"],
-  soft: ["panel_size_m", "panel_shape", "beam_angle_deg", "field_angle_deg", "flux_lm", "aim_at_m", "pan_deg", "tilt_deg"],
+  point: ["diameter_m", "subsources", "panel_size_m", "panel_shape", "beam_angle_deg", "field_angle_deg", "flux_lm", "aim_at_m", "pan_deg", "tilt_deg", ...FRAME],
+  soft: ["panel_size_m", "panel_shape", "beam_angle_deg", "field_angle_deg", "flux_lm", "aim_at_m", "pan_deg", "tilt_deg", ...FRAME],
   panel: ["diameter_m", "beam_angle_deg", "field_angle_deg", "flux_lm"],
-  spot: ["diameter_m", "subsources", "panel_size_m", "panel_shape"],
+  spot: ["diameter_m", "subsources", "panel_size_m", "panel_shape", ...FRAME],
 };
 
 /** Change the type of a light, with the fields the new type needs. Returns whether the card must be rebuilt. */
@@ -593,6 +603,7 @@ function fieldOf(kind, rest) {
     if (name === "aim_at_m") return `aim-${axis}`;
     if (name === "panel_size_m") return idx === 1 ? "panel-h" : "panel-w";
     if (name === "colour") return "colour-mode";
+    if (name === "roll_deg" || name === "c0_towards") return "roll_deg";
     if (["intensity", "subsources", "diameter_m", "beam_angle_deg", "field_angle_deg", "pan_deg", "tilt_deg", "flux_lm", "ies_multiplier", "gel", "label", "type"].includes(name)) return name;
     return null;
   }

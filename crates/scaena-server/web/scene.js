@@ -97,6 +97,47 @@ export function setAimMode(s, mode, scene = null) {
   }
 }
 
+// ------------------------------------------------------------ photometric frame
+// Mirrors crate::source::default_c0 / roll_c0 and resolve.rs's c0_towards
+// (docs/STAGES.md, "The photometric frame").
+
+/**
+ * The default C0 of a frame with the unit axis `a`: the frame aimed at +z
+ * with C0 = +y, carried to `a` by the smallest rotation (+y for every
+ * horizontal aim, +z straight down; singular only straight at the audience, −z).
+ */
+export function defaultC0(a) {
+  const [x, y, z] = a;
+  const h = x * x + y * y;
+  if (h === 0) return [0, 1, 0];
+  const k = z >= 0 ? 1 / (1 + z) : (1 - z) / h;
+  const c = [-x * y * k, 1 - y * y * k, -y];
+  return unit(sub(c, scale(a, dot(c, a)))) || [0, 1, 0];
+}
+
+/**
+ * C0 of a source's photometric frame (an IES profile's C0 plane, a panel's
+ * height): the default turned by `roll_deg` (counter-clockwise seen from
+ * behind, looking along the aim) or `c0_towards` projected across the aim;
+ * null for sources without a frame (or a c0_towards the library refuses).
+ */
+export function frameC0(s) {
+  const kind = kindOf(s);
+  if (kind !== "ies" && kind !== "panel") return null;
+  const a = aimDirection(s);
+  if (!a) return null;
+  if (Array.isArray(s.c0_towards)) {
+    const t = unit(s.c0_towards.map(Number));
+    const across = t && sub(t, scale(a, dot(t, a)));
+    return across && Math.hypot(...across) >= 0.017452406 ? unit(across) : null;
+  }
+  const c0 = defaultC0(a);
+  const r = (Number(s.roll_deg) || 0) * DEG;
+  if (!r) return c0;
+  const t = add(scale(c0, Math.cos(r)), scale(cross(c0, a), Math.sin(r)));
+  return unit(sub(t, scale(a, dot(t, a)))) || c0;
+}
+
 /** A target for a source that needs an aim: the first person's chest, else the middle of the stage. */
 export function defaultAim(scene, s) {
   const p = (scene.occluder || []).find((o) => o.kind === "person");
@@ -251,9 +292,8 @@ export function panelOutline(s) {
   const n = aimDirection(s);
   const size = s.panel_size_m;
   if (!n || !size) return null;
-  const hint = Math.abs(n[1]) > 0.99 ? [0, 0, 1] : [0, 1, 0];
-  const side = unit(cross(n, hint));
-  const up = unit(cross(side, n));
+  const up = frameC0(s) || defaultC0(n);
+  const side = unit(cross(n, up));
   const [w, h] = s.panel_shape === "disc" ? [size[0], size[0]] : size;
   const p = s.position_m;
   if (s.panel_shape === "disc") {

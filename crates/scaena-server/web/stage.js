@@ -11,7 +11,7 @@
 // handled by the view itself, which knows every item under the cursor:
 // pressing again at the same spot picks the next one.
 
-import { surfaceFrame, surfacesOf, aimDirection, aimHandle, aimable, coneEdges, rayHit, panelOutline, add, scale } from "./scene.js";
+import { surfaceFrame, surfacesOf, aimDirection, aimHandle, aimable, coneEdges, rayHit, panelOutline, frameC0, add, scale } from "./scene.js";
 
 const SVG_NS = "http://www.w3.org/2000/svg";
 const MARGIN0 = { left: 34, right: 8, top: 20, bottom: 30 };
@@ -455,6 +455,17 @@ export class StageView {
       if (s.type === "panel") {
         const pts = panelOutline(s);
         if (pts) el("polygon", { points: pts.map((q) => this.toSvg(this.hv(q)).join(",")).join(" "), class: "panel-shape" + off, stroke: col }, g);
+      }
+      // The photometric frame: a short tick towards C0 (an IES profile's C0
+      // plane, a panel's height), foreshortened; none when C0 is along the line of sight.
+      const c0 = frameC0(s);
+      if (c0) {
+        const [cx, cy] = this.toSvg(this.hv(add(p, c0)));
+        const len = Math.hypot(cx - x0, cy - y0), seen = len / this.cam.s;
+        if (seen >= 1 / 6) {
+          const [ux, uy] = [(cx - x0) / len, (cy - y0) / len], [a, b] = [10, 10 + 16 * seen];
+          el("line", { x1: x0 + ux * a, y1: y0 + uy * a, x2: x0 + ux * b, y2: y0 + uy * b, class: "c0-tick" + off, stroke: col, "stroke-width": 3, "stroke-linecap": "round", "data-source": i }, g);
+        }
       }
     });
   }

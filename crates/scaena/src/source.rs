@@ -121,6 +121,75 @@ pub fn orthonormal_basis(w: DVec3) -> (DVec3, DVec3) {
     (e1, e2)
 }
 
+/// The default C0 direction of a photometric frame whose axis (γ = 0 of a
+/// profile, the normal of a panel) is the unit vector `aim`: the frame of
+/// a fixture aimed horizontally upstage (+z) with C0 = world up (+y),
+/// carried to `aim` by the minimal rotation (about +z × `aim`).
+///
+/// C0 is +y for every horizontal aim, +z for a fixture aimed straight
+/// down (−y) and −z for one aimed straight up. It is continuous (smooth)
+/// for every aim except the single singular aim straight at the audience
+/// (−z, where a continuous choice cannot exist: the hairy-ball theorem);
+/// there it is +y, the limit along horizontal aims. Every fixture aimed
+/// across the stage (pan between −90° and 90°) turns by less than its
+/// tilt from "upright" (world up projected across the aim); a backlight
+/// aimed down towards the audience keeps the downlight's C0 towards
+/// upstage, upside down against upright (docs/STAGES.md, "The
+/// photometric frame").
+#[must_use]
+pub fn default_c0(aim: DVec3) -> DVec3 {
+    let (x, y, z) = (aim.x, aim.y, aim.z);
+    let h = x * x + y * y;
+    if h == 0.0 {
+        return DVec3::Y;
+    }
+    // k = 1 / (1 + z), written so that it stays accurate near z = −1.
+    let k = if z >= 0.0 {
+        1.0 / (1.0 + z)
+    } else {
+        (1.0 - z) / h
+    };
+    let c0 = DVec3::new(-x * y * k, 1.0 - y * y * k, -y);
+    // One Gram–Schmidt step takes out the rounding.
+    (c0 - c0.dot(aim) * aim).try_normalize().unwrap_or(DVec3::Y)
+}
+
+/// The C0 direction of a frame with axis `aim` turned by `roll_deg` about
+/// the axis from [`default_c0`]: positive counter-clockwise seen from
+/// behind the fixture looking along its aim (the sense in which C
+/// increases, so roll 90° puts C0 where the default frame's C90 was).
+/// Roll 0 is the default exactly.
+#[must_use]
+pub fn rolled_c0(aim: DVec3, roll_deg: f64) -> DVec3 {
+    roll_c0(aim, default_c0(aim), roll_deg)
+}
+
+/// `c0` (perpendicular to the unit `aim`) turned by `roll_deg` about the
+/// aim, counter-clockwise seen from behind looking along the aim (towards
+/// C90 = C0 × aim). Roll 0 returns `c0` unchanged.
+#[must_use]
+pub fn roll_c0(aim: DVec3, c0: DVec3, roll_deg: f64) -> DVec3 {
+    if roll_deg == 0.0 {
+        return c0;
+    }
+    let (s, c) = roll_deg.to_radians().sin_cos();
+    let turned = c * c0 + s * c0.cross(aim);
+    (turned - turned.dot(aim) * aim)
+        .try_normalize()
+        .unwrap_or(c0)
+}
+
+/// The C0 direction of a source's photometric frame: the `up` of its IES
+/// or EULUMDAT profile, or of its panel (the panel's height), `None` for
+/// sources without one (points, soft discs, spots: round beams).
+#[must_use]
+pub fn c0_of(source: &Source) -> Option<DVec3> {
+    match (&source.distribution, &source.emitter) {
+        (Distribution::Ies { up, .. }, _) | (_, Emitter::Panel { up, .. }) => Some(*up),
+        _ => None,
+    }
+}
+
 /// Relative factor of a source's intensity towards the unit direction `w`
 /// (from the source): 1 for isotropic sources; the beam profile for spots;
 /// the IES profile (divided by its peak) for photometric files.
@@ -303,6 +372,47 @@ mod tests {
         for (a, b) in raw.iter().zip(&fixed) {
             assert!((a[0] - b[0]).hypot(a[1] - b[1]) < 0.08, "{a:?} {b:?}");
         }
+    }
+
+    #[test]
+    fn the_default_frame_is_a_unit_vector_across_the_aim_and_continuous() {
+        // A grid of aims over the sphere: C0 ⟂ aim, |C0| = 1, and a 1e-4
+        // rad step of aim turns C0 by at most (1 + tan(θ/2)) × the step
+        // (θ from +z), so nowhere near vertical does it jump.
+        let aim = |t: f64, p: f64| DVec3::new(t.sin() * p.cos(), t.sin() * p.sin(), t.cos());
+        for i in 0..=60 {
+            let t = std::f64::consts::PI * f64::from(i) / 60.0 * 0.995;
+            for j in 0..48 {
+                let p = std::f64::consts::TAU * f64::from(j) / 48.0;
+                let a = aim(t, p);
+                let c = default_c0(a);
+                assert!(
+                    (c.length() - 1.0).abs() < 1e-12 && c.dot(a).abs() < 1e-12,
+                    "{a}: {c}"
+                );
+                for (dt, dp) in [(1e-4, 0.0), (0.0, 1e-4 / t.sin().max(1e-3))] {
+                    let b = aim(t + dt, p + dp);
+                    let step = a.angle_between(b);
+                    let turn = c.angle_between(default_c0(b));
+                    let bound = (1.0 + (t / 2.0).tan()) * step * 1.01 + 1e-9;
+                    assert!(turn <= bound, "{a} → {b}: C0 turns {turn}, bound {bound}");
+                }
+            }
+        }
+        // Straight down and nearly so, from every side: C0 close to +z.
+        for j in 0..36 {
+            let p = std::f64::consts::TAU * f64::from(j) / 36.0;
+            let a = DVec3::new(1e-3 * p.cos(), -1.0, 1e-3 * p.sin()).normalize();
+            assert!(default_c0(a).angle_between(DVec3::Z) < 2e-3);
+        }
+        assert_eq!(default_c0(DVec3::NEG_Z), DVec3::Y);
+        assert_eq!(default_c0(DVec3::Z), DVec3::Y);
+        // Roll: 90° puts C0 where C90 was; 0 changes nothing.
+        let a = DVec3::new(0.3, -0.8, 0.2).normalize();
+        let c = default_c0(a);
+        assert_eq!(rolled_c0(a, 0.0), c);
+        assert!(rolled_c0(a, 90.0).distance(c.cross(a)) < 1e-12);
+        assert!(rolled_c0(a, 360.0).distance(c) < 1e-12);
     }
 
     #[test]

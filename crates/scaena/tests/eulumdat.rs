@@ -5,7 +5,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod common;
-use common::scene;
+use common::{downlight, downlight_e, interp};
 use glam::DVec3;
 use scaena::photometry::{HorizontalSymmetry, parse_ies, parse_ldt};
 use scaena::scene::{FileLoader, parse_toml, resolve_scene};
@@ -181,36 +181,6 @@ fn malformed_files_are_refused_with_the_line() {
     }
 }
 
-/// A downlight 3 m above the floor aimed straight down, its profile inline.
-fn downlight(profile: &str) -> scaena::scene::Scene {
-    scene(&format!(
-        "schema = 1\n[settings]\nunits = \"photometric\"\nepsilon_m2 = 0.0\n[[surface]]\nlabel = \"floor\"\ncentre_m = [0.0, 0.0, 0.0]\nnormal = [0.0, 1.0, 0.0]\nu_axis = [1.0, 0.0, 0.0]\nsize_m = [4.0, 4.0]\nresolution = [4, 4]\n[[source]]\nposition_m = [0.0, 3.0, 0.0]\naim_at_m = [0.0, 0.0, 0.0]\nies_data = '''\n{profile}'''\n"
-    ))
-}
-
-/// E from the (C, γ) convention written without the library: C0 towards
-/// +z for a downlight, C counter-clockwise seen from above, so C90 towards
-/// +x (stage right), C180 towards −z, C270 towards −x.
-fn expected_e(p: DVec3, i_of_c: &dyn Fn(f64) -> f64) -> f64 {
-    let d = p - DVec3::new(0.0, 3.0, 0.0);
-    let c = d.x.atan2(d.z).to_degrees().rem_euclid(360.0);
-    let r2 = d.length_squared();
-    i_of_c(c) * (3.0 / r2.sqrt()) / r2
-}
-
-/// Linear interpolation of (C, I) pairs that cover [0, 360].
-fn interp(table: &[(f64, f64)]) -> impl Fn(f64) -> f64 + '_ {
-    move |c: f64| {
-        for w in table.windows(2) {
-            let ((c0, i0), (c1, i1)) = (w[0], w[1]);
-            if c >= c0 && c <= c1 {
-                return i0 + (i1 - i0) * (c - c0) / (c1 - c0);
-            }
-        }
-        table[0].1
-    }
-}
-
 fn check(what: &str, text: &str, table: &[(f64, f64)]) {
     let s = downlight(text);
     let i_of_c = interp(table);
@@ -223,7 +193,7 @@ fn check(what: &str, text: &str, table: &[(f64, f64)]) {
         DVec3::new(-0.3, 0.0, -0.9),
     ] {
         let e = scaena::illuminance::point_illuminance(&s, &s.sources[0], p, DVec3::Y);
-        let want = expected_e(p, &i_of_c);
+        let want = downlight_e(p, &i_of_c);
         assert!(
             (e - want).abs() <= 1e-9 * want.max(1.0),
             "{what}: at {p} E = {e}, the (C, γ) convention gives {want}"

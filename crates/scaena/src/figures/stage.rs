@@ -4,7 +4,7 @@
 use super::palette::source_styles;
 use super::text::{esc, fmt_num};
 use super::view::{Projection, View, axis_ticks, side_marks};
-use crate::scene::{Scene, Shape, Surface};
+use crate::scene::{Scene, Shape, Source, Surface};
 use glam::DVec3;
 use std::fmt::Write;
 
@@ -253,6 +253,7 @@ pub(super) fn stage_view(
                 svg,
                 r#"<circle class="source" data-source="{i}" cx="{x:.1}" cy="{y:.1}" r="{r:.1}" fill="{fill}" stroke="{col}" stroke-width="3"/>"#
             );
+            c0_tick(svg, v, pr, src, i, (x, y, r), col);
         } else {
             let _ = write!(
                 svg,
@@ -288,4 +289,41 @@ pub(super) fn stage_view(
         );
     }
     let _ = write!(svg, "</g>");
+}
+
+/// A short tick from a fixture's circle (centre `x`, `y`, radius `r`, px)
+/// towards its C0 direction, the way the view sees it (foreshortened): the
+/// C0 plane of an IES/EULUMDAT profile, the height of a panel. A C0 along
+/// the line of sight (less than a sixth of it seen) shows no tick.
+fn c0_tick(
+    svg: &mut String,
+    v: &View,
+    pr: Projection,
+    src: &Source,
+    i: usize,
+    (x, y, r): (f64, f64, f64),
+    col: &str,
+) {
+    let Some(c0) = crate::source::c0_of(src) else {
+        return;
+    };
+    let (a0, b0) = pr.map(src.position_m);
+    let (a1, b1) = pr.map(src.position_m + c0);
+    let (dx, dy) = (v.x(a1) - v.x(a0), v.y(b1) - v.y(b0));
+    let seen = dx.hypot(dy) / v.scale();
+    if seen < 1.0 / 6.0 {
+        return;
+    }
+    let (ux, uy) = (dx / (seen * v.scale()), dy / (seen * v.scale()));
+    let (start, end) = (r + 2.0, r + 2.0 + 16.0 * seen);
+    let _ = write!(
+        svg,
+        r##"<line class="c0" data-source="{i}" x1="{:.1}" y1="{:.1}" x2="{:.1}" y2="{:.1}" stroke="{col}" stroke-width="3" stroke-linecap="round"><title>C0 (the profile's or panel's up)</title></line><text class="c0" x="{:.1}" y="{:.1}" font-size="9" fill="{col}" text-anchor="middle" dominant-baseline="middle">C0</text>"##,
+        x + ux * start,
+        y + uy * start,
+        x + ux * end,
+        y + uy * end,
+        x + ux * (end + 8.0),
+        y + uy * (end + 8.0),
+    );
 }

@@ -329,6 +329,25 @@ pub struct SourceFile {
     /// Default true.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub enabled: Option<bool>,
+    // The photometric frame (IES/EULUMDAT profiles and panels): which way
+    // C0 (a panel's height) points around the aim. See docs/STAGES.md,
+    // "The photometric frame".
+    /// Turn of the photometric frame about the aim, degrees (−360 to 360):
+    /// positive counter-clockwise seen from behind the fixture looking
+    /// along its aim (the sense C counts in), from the default frame (C0
+    /// = +y for horizontal aims, +z straight down, continuous for every
+    /// aim but straight at the audience, −z). Default 0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub roll_deg: Option<f64>,
+    /// Instead of `roll_deg`: the direction C0 (a panel's height) points
+    /// towards, projected across the aim (e.g. `[0, 1, 0]`: world up).
+    /// Must be at least 1° away from the aim's line.
+    #[serde(
+        default,
+        deserialize_with = "exact::option",
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub c0_towards: Option<[f64; 3]>,
 }
 
 /// Every field an `[[occluder]]` may have, read directly (not through

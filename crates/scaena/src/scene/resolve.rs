@@ -697,13 +697,7 @@ fn resolve_source(i: usize, s: &SourceFile, units: Units, ctx: &Ctx) -> Result<S
                     "a panel needs a direction to face: aim_at_m or pan_deg/tilt_deg",
                 )
             })?;
-            let up_hint = if normal.y.abs() > 0.99 {
-                DVec3::Z
-            } else {
-                DVec3::Y
-            };
-            let side = normal.cross(up_hint).normalize();
-            let up = side.cross(normal).normalize();
+            let up = frame_c0(&p, s, normal)?;
             Emitter::Panel {
                 normal,
                 up,
@@ -725,6 +719,18 @@ fn resolve_source(i: usize, s: &SourceFile, units: Units, ctx: &Ctx) -> Result<S
     };
     if s.panel_shape.is_some() && kind != "panel" {
         only_for(&p, "panel_shape", true, "panels")?;
+    }
+    let has_frame = kind == "panel" || s.ies.is_some() || s.ies_data.is_some();
+    for (field, given) in [
+        ("roll_deg", s.roll_deg.is_some()),
+        ("c0_towards", s.c0_towards.is_some()),
+    ] {
+        only_for(
+            &p,
+            field,
+            given && !has_frame,
+            "sources with an IES or EULUMDAT profile and panels (a spot's beam is round: turning it changes nothing)",
+        )?;
     }
     let sampling = resolve_sampling(&p, s, &emitter)?;
     // Distribution and intensity.
@@ -841,12 +847,7 @@ fn resolve_source(i: usize, s: &SourceFile, units: Units, ctx: &Ctx) -> Result<S
                 .map_err(|e| SceneError::field(f("ies"), format!("IES profile: {e}")))?
         };
         let aim = aim.unwrap_or(DVec3::NEG_Y);
-        let up_hint = if aim.y.abs() > 0.99 {
-            DVec3::Z
-        } else {
-            DVec3::Y
-        };
-        let up = (up_hint - up_hint.dot(aim) * aim).normalize();
+        let up = frame_c0(&p, s, aim)?;
         let mult = in_range(
             &f("ies_multiplier"),
             s.ies_multiplier.unwrap_or(1.0),
@@ -926,6 +927,42 @@ fn resolve_source(i: usize, s: &SourceFile, units: Units, ctx: &Ctx) -> Result<S
         enabled: s.enabled.unwrap_or(true),
         sampling,
     })
+}
+
+/// The C0 direction of a source's photometric frame around the unit `aim`
+/// (an IES/EULUMDAT profile's C0, a panel's height): the continuous
+/// default ([`crate::source::default_c0`]) turned by `roll_deg`, or
+/// `c0_towards` projected across the aim.
+fn frame_c0(p: &str, s: &SourceFile, aim: DVec3) -> Result<DVec3, SceneError> {
+    match (s.roll_deg, s.c0_towards) {
+        (Some(_), Some(_)) => Err(SceneError::field(
+            format!("{p}.c0_towards"),
+            "give either roll_deg or c0_towards, not both",
+        )),
+        (None, Some(t)) => {
+            let path = format!("{p}.c0_towards");
+            let t = direction(&path, t)?;
+            let across = t - t.dot(aim) * aim;
+            // At least 1° away from the aim's line (sin 1° = 0.01745).
+            if across.length() < 0.017_452_406 {
+                return Err(SceneError::field(
+                    path,
+                    "points along the aim (within 1°): C0 must point across the aim; give a direction at an angle to it, or use roll_deg",
+                ));
+            }
+            Ok(across.normalize())
+        }
+        (roll, None) => {
+            let roll = in_range(
+                &format!("{p}.roll_deg"),
+                roll.unwrap_or(0.0),
+                -360.0,
+                360.0,
+                " degrees",
+            )?;
+            Ok(crate::source::rolled_c0(aim, roll))
+        }
+    }
 }
 
 /// A source's `sampling`: "note" (the default: its sub-sources; panels and
