@@ -25,15 +25,22 @@ fn soft(sampling: &str) -> String {
 }
 
 #[test]
-fn converged_is_selectable_and_the_note_stays_the_default() {
-    let s = scene(&format!(
-        "schema = 1\n{}{}",
-        wall(5.0, 2.0, 1.0, 1.0, 4, 2),
-        soft("sampling = \"converged\"")
-    ));
-    assert_eq!(s.sources[0].sampling, scaena::scene::Sampling::Converged);
+fn converged_is_the_default_and_the_note_stays_selectable() {
+    // A soft disc with neither field is converged; `subsources` or
+    // `sampling = "note"` asks for the note's sub-sources.
+    for extra in ["", "sampling = \"converged\""] {
+        let s = scene(&format!(
+            "schema = 1\n{}{}",
+            wall(5.0, 2.0, 1.0, 1.0, 4, 2),
+            soft(extra)
+        ));
+        assert_eq!(
+            s.sources[0].sampling,
+            scaena::scene::Sampling::Converged,
+            "{extra}"
+        );
+    }
     for extra in [
-        "",
         "sampling = \"note\"",
         "subsources = 16",
         "sampling = \"note\"\nsubsources = 64",

@@ -113,7 +113,13 @@ pub(super) fn source_legend(scene: &Scene, src: &crate::scene::Source) -> String
                 subsources,
             },
             _,
-        ) => format!("soft ⌀ {} m, N = {subsources}", fmt_num(*diameter_m)),
+        ) => {
+            if src.sampling == crate::scene::Sampling::Converged {
+                format!("soft ⌀ {} m, converged", fmt_num(*diameter_m))
+            } else {
+                format!("soft ⌀ {} m, N = {subsources}", fmt_num(*diameter_m))
+            }
+        }
         (
             Emitter::Panel {
                 width_m, height_m, ..

@@ -56,6 +56,7 @@
 //! between → the lens of two discs, sub-sources → ∞ towards it; fast ==
 //! naive), and `tests/fast_equals_naive.rs`.
 
+use super::closed;
 use super::tally::Tally;
 use crate::occluder::hits;
 use crate::scene::Shape;
@@ -398,10 +399,58 @@ fn chord<T: Tally>(preps: &[Prep], disc: &Disc, k: usize, sc: &mut Buffers, tall
     ((2.0 * h - covered) / (2.0 * h)).clamp(0.0, 1.0)
 }
 
+/// Most pieces that go to the closed form's inclusion and exclusion.
+const MAX_PIECES: usize = 6;
+
 /// The visible fraction of the disc seen from `disc.p`, against the
-/// solids `shapes` (each with its bounding sphere). Exactly 1 when none
-/// hides any of it.
+/// solids `shapes` (each with its bounding sphere): in closed form
+/// (`closed.rs`) where every solid that hides part of the disc has one,
+/// else along chords. Exactly 1 when none hides any of it, exactly 0 when
+/// the disc is hidden whole.
 pub(super) fn visibility<'s, T: Tally>(
+    disc: &Disc,
+    shapes: impl Iterator<Item = (&'s Shape, (DVec3, f64))>,
+    tally: &mut T,
+) -> f64 {
+    let shapes: Vec<(&Shape, (DVec3, f64))> = shapes.collect();
+    if shapes.is_empty() {
+        return 1.0;
+    }
+    let view = closed::View {
+        p: disc.p,
+        s: disc.s,
+        radius: disc.radius,
+        e1: disc.e1,
+        e2: disc.e2,
+    };
+    let mut all = Vec::new();
+    for &(shape, bound) in &shapes {
+        match closed::pieces(shape, &view) {
+            closed::Hidden::Pieces(ps) => {
+                all.extend(ps.into_iter().filter(|pc| closed::covers_some(pc)));
+            }
+            closed::Hidden::Unknown => {
+                // A solid without a closed form that hides nothing leaves
+                // every chord whole; one that hides something sends the
+                // whole disc along chords.
+                if chords(disc, std::iter::once((shape, bound)), tally) < 1.0 {
+                    return chords(disc, shapes.into_iter(), tally);
+                }
+            }
+        }
+    }
+    if all.len() > MAX_PIECES {
+        return chords(disc, shapes.into_iter(), tally);
+    }
+    if all.is_empty() {
+        return 1.0;
+    }
+    let v = 1.0 - closed::union_area(&all) / std::f64::consts::PI;
+    if v < 1.0e-9 { 0.0 } else { v.min(1.0) }
+}
+
+/// The visible fraction of the disc along chords (see the module docs).
+fn chords<'s, T: Tally>(
     disc: &Disc,
     shapes: impl Iterator<Item = (&'s Shape, (DVec3, f64))>,
     tally: &mut T,
@@ -444,4 +493,39 @@ pub(super) fn visibility<'s, T: Tally>(
         f_lo = f_hi;
     }
     (vis / tot).clamp(0.0, 1.0)
+}
+
+/// A reference for tests: the chords' visible fractions at every point of
+/// the table, by the trapezoid rule on u (2¹³ panels of the disc's area),
+/// for the solids given.
+#[cfg(test)]
+pub(super) fn reference(disc: &Disc, shapes: &[(&Shape, (DVec3, f64))]) -> f64 {
+    let preps: Vec<Prep> = shapes
+        .iter()
+        .map(|&(sh, bound)| Prep::new(sh, bound, disc))
+        .collect();
+    let mut sc = (Vec::new(), Vec::new());
+    let n = 1usize << MAX_LEVEL;
+    let mut tally = super::tally::NoCount;
+    let mut sum = 0.0;
+    for k in 0..=n {
+        let w = if k == 0 || k == n { 0.5 } else { 1.0 };
+        sum += w * chord(&preps, disc, k, &mut sc, &mut tally);
+    }
+    sum / n as f64
+}
+
+/// Which way [`visibility`] went, for tests: true when in closed form.
+#[cfg(test)]
+pub(super) fn closed_form(disc: &Disc, shapes: &[(&Shape, (DVec3, f64))]) -> bool {
+    let view = closed::View {
+        p: disc.p,
+        s: disc.s,
+        radius: disc.radius,
+        e1: disc.e1,
+        e2: disc.e2,
+    };
+    shapes
+        .iter()
+        .all(|(sh, _)| matches!(closed::pieces(sh, &view), closed::Hidden::Pieces(_)))
 }

@@ -66,7 +66,9 @@ use rayon::prelude::*;
 use solids::{Solid, solids_of};
 use tally::{Count, NoCount, Tally};
 
+mod area;
 mod clearance;
+mod closed;
 mod composite;
 mod discs;
 mod exact;

@@ -94,8 +94,14 @@ pub struct SourceInfo {
     pub colour: String,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub diameter_m: Option<f64>,
+    /// The sub-sources of a soft source or panel that samples as the note
+    /// does (none for a converged disc).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub subsources: Option<usize>,
+    /// How a soft source's or panel's visibility is computed: "converged"
+    /// or "note" (its sub-sources).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sampling: Option<String>,
     pub distribution: String,
     /// "isotropic", "spot" or "ies".
     pub distribution_kind: String,
@@ -224,6 +230,13 @@ fn source_info(scene: &Scene, s: &crate::scene::Source) -> SourceInfo {
             ..
         } => (Some(*width_m), Some(*subsources)),
     };
+    let converged = s.sampling == crate::scene::Sampling::Converged;
+    let subsources = subsources.filter(|_| !converged);
+    let sampling = match (&s.emitter, converged) {
+        (Emitter::Point, _) => None,
+        (_, true) => Some("converged".to_string()),
+        (_, false) => Some("note".to_string()),
+    };
     let distribution_kind = match &s.distribution {
         Distribution::Isotropic => "isotropic",
         Distribution::Spot { .. } => "spot",
@@ -245,6 +258,7 @@ fn source_info(scene: &Scene, s: &crate::scene::Source) -> SourceInfo {
         colour: s.colour_description.clone(),
         diameter_m,
         subsources,
+        sampling,
         distribution,
         distribution_kind,
         aim: s.aim().map(|a| a.to_array()),
