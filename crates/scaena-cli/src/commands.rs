@@ -67,11 +67,71 @@ pub enum Format {
     Svg,
 }
 
+/// What the figure's images show (`scaena render`'s figure options): the
+/// Lab's view modes, drawn by the library's figure code
+/// ([`scaena::figures::FigureView`]). Left out: the tonemapped figure.
+#[derive(Debug, Clone, clap::Args)]
+#[command(next_help_heading = "Figure")]
+pub struct FigureArgs {
+    /// What the figure's surface images show: tonemapped (the display
+    /// image with shadow edges), false-colour (illuminance in viridis
+    /// with isolux lines and a colour bar) or visibility (one light's v,
+    /// lines at the umbra, shadow and penumbra thresholds; needs
+    /// --figure-source).
+    #[arg(long, value_name = "VIEW", default_value = "tonemapped")]
+    pub figure_view: String,
+    /// One light alone in the figure: its label or index (its own light,
+    /// tonemapped or in false colour, or its visibility).
+    #[arg(long, value_name = "SOURCE")]
+    pub figure_source: Option<String>,
+    /// Top of the false-colour scale: max, a percentile (p99, p95: a hot
+    /// spot is left out so the shadows get colours) or a value in lx (rel.
+    /// in relative scenes); rounded up to a round number.
+    #[arg(long, value_name = "RANGE", default_value = "max")]
+    pub figure_range: String,
+    /// Isolux lines: auto (round levels in false colour, none on the
+    /// tonemapped image), off, or levels separated by commas (50,100,200;
+    /// drawn on the tonemapped image too), at most 32.
+    #[arg(long, value_name = "LEVELS", default_value = "auto")]
+    pub isolux: String,
+}
+
+impl FigureArgs {
+    /// The words, checked before any work (the source once the scene is
+    /// read: see [`Self::view`]).
+    fn parsed(&self) -> Result<scaena::figures::FigureView> {
+        use scaena::figures::{FigureMode, FigureView, Isolux, ScaleRange};
+        Ok(FigureView {
+            mode: FigureMode::parse(&self.figure_view)
+                .map_err(|e| anyhow!("--figure-view: {e}"))?,
+            source: None,
+            range: ScaleRange::parse(&self.figure_range)
+                .map_err(|e| anyhow!("--figure-range: {e}"))?,
+            isolux: Isolux::parse(&self.isolux).map_err(|e| anyhow!("--isolux: {e}"))?,
+        })
+    }
+
+    /// The view for `scene`.
+    fn view(&self, scene: &scaena::scene::Scene) -> Result<scaena::figures::FigureView> {
+        use scaena::figures::FigureView;
+        let mut view = self.parsed()?;
+        if let Some(name) = &self.figure_source {
+            view.source = Some(
+                FigureView::source_named(scene, name)
+                    .map_err(|e| anyhow!("--figure-source: {e}"))?,
+            );
+        }
+        view.check(scene).map_err(|e| anyhow!("figure view: {e}"))?;
+        Ok(view)
+    }
+}
+
 /// What `render` writes unless told otherwise (no CSV: 382 MB at
 /// 4000 × 2000).
 pub const DEFAULT_FORMATS: &str = "png,npy,json,svg";
 
 /// `scaena render`.
+#[allow(clippy::too_many_arguments)]
 pub fn render_cmd(
     scene_arg: &str,
     out: &Path,
@@ -80,14 +140,17 @@ pub fn render_cmd(
     json: bool,
     formats: &[Format],
     deny_warnings: bool,
+    figure_args: &FigureArgs,
 ) -> Result<()> {
     if formats.is_empty() {
         bail!("--formats: choose at least one of png, npy, csv, json, svg");
     }
+    figure_args.parsed()?;
     let wants = |f: Format| formats.contains(&f);
     let mut loaded = io::load_scene_file(scene_arg)?;
     loaded.file.apply_overrides(size, subsources);
     let scene = io::resolve(&loaded)?;
+    let view = figure_args.view(&scene)?;
     print_warnings(&loaded, &scene, deny_warnings)?;
     // The output folder is looked at (and a file in its place refused)
     // before the work.
@@ -152,12 +215,13 @@ pub fn render_cmd(
                 },
                 || {
                     wants(Format::Svg).then(|| {
-                        scaena::figures::scene_figure_with_pngs(
+                        scaena::figures::scene_figure_in_view(
                             &scene,
                             &r,
                             &results.analysis,
                             &scene.name,
                             &pngs,
+                            &view,
                         )
                     })
                 },
@@ -228,7 +292,7 @@ pub fn render_cmd(
             let title = format!("{} — {}", scene.name, surface.label);
             figures.push((
                 format!("{}_slide.svg", base_of(surface)),
-                scaena::figures::surface_figure(&scene, sr, png, &title),
+                scaena::figures::surface_figure_in_view(&scene, sr, png, &title, &view),
             ));
         }
         for ((name, _), png) in figures.iter().zip(figure_pngs(&figures)?) {

@@ -46,7 +46,7 @@ enum Command {
     },
     /// Render a scene: PNG, .npy, results JSON and an SVG figure (CSV on request).
     #[command(
-        after_help = "Examples:\n  scaena render note-a\n  scaena render scenes/note_b.toml --size 200x100 --subsources 64 --out out/b\n  scaena render note-c --formats png,csv\n  scaena render my.json --json > results.json"
+        after_help = "Examples:\n  scaena render note-a\n  scaena render scenes/note_b.toml --size 200x100 --subsources 64 --out out/b\n  scaena render note-c --formats png,csv\n  scaena render my.json --json > results.json\n  scaena render note-b --figure-view false-colour --figure-range p99\n  scaena render note-b --figure-view visibility --figure-source key\n  scaena render note-a --figure-view false-colour --isolux 0.1,0.2,0.5"
     )]
     Render {
         /// A scene file (.toml or .json) or a preset name (see `scaena presets`).
@@ -70,6 +70,8 @@ enum Command {
         /// exit 2 and write nothing.
         #[arg(long)]
         deny_warnings: bool,
+        #[command(flatten)]
+        figure: commands::FigureArgs,
     },
     /// Validate a scene file, say what is wrong and warn of what is probably wrong.
     #[command(after_help = "Example:\n  scaena check scenes/note_b.toml --deny-warnings")]
@@ -211,6 +213,7 @@ fn run(cli: Cli) -> Result<()> {
             json,
             formats,
             deny_warnings,
+            figure,
         } => {
             let size = size.as_deref().map(parse_size).transpose()?;
             commands::render_cmd(
@@ -221,6 +224,7 @@ fn run(cli: Cli) -> Result<()> {
                 json,
                 &formats,
                 deny_warnings,
+                &figure,
             )
         }
         Command::Check {

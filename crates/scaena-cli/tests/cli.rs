@@ -870,3 +870,90 @@ fn warnings_are_printed_and_deny_warnings_makes_them_errors() {
         text(&o.stderr)
     );
 }
+
+/// 17.7: `render --figure-view` draws the figure and the slide in false
+/// colour with isolux lines and a colour bar (the library's figure code,
+/// the Lab's export's); a bad view is refused before any work, with
+/// nothing written.
+#[test]
+fn render_draws_the_figure_in_the_view_asked_for_and_refuses_a_bad_one() {
+    let t = tempfile::tempdir().unwrap();
+    let o = scaena(
+        t.path(),
+        &[
+            "render",
+            "note-b",
+            "--size",
+            "60x30",
+            "--formats",
+            "svg",
+            "--figure-view",
+            "false-colour",
+            "--figure-range",
+            "p99",
+            "--out",
+            "fc",
+        ],
+    );
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let svg = std::fs::read_to_string(t.path().join("fc/note-b.svg")).unwrap();
+    assert!(svg.contains(r#"class="colour-bar""#) && svg.contains(r#"class="isolux""#));
+    assert!(svg.contains("top at the 99th percentile"));
+    let slide = std::fs::read_to_string(t.path().join("fc/note-b_wall_slide.svg"));
+    // The slide is written as PNG only; its SVG is not kept.
+    assert!(slide.is_err() || slide.unwrap().contains("colour-bar"));
+    assert!(t.path().join("fc/note-b_wall_slide.png").exists());
+    let o = scaena(
+        t.path(),
+        &[
+            "render",
+            "note-b",
+            "--size",
+            "60x30",
+            "--formats",
+            "svg",
+            "--figure-view",
+            "visibility",
+            "--figure-source",
+            "key",
+            "--isolux",
+            "0.1,0.9",
+            "--out",
+            "vis",
+        ],
+    );
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let svg = std::fs::read_to_string(t.path().join("vis/note-b.svg")).unwrap();
+    assert!(svg.contains(r#"data-map="cividis""#) && svg.contains("Lines at v = 0.1, 0.9."));
+    for (args, says) in [
+        (&["--figure-view", "heat"][..], "--figure-view: \"heat\""),
+        (&["--figure-view", "visibility"][..], "name its source"),
+        (
+            &["--figure-source", "nobody"][..],
+            "--figure-source: no source \"nobody\"",
+        ),
+        (&["--figure-range", "p0"][..], "--figure-range"),
+        (&["--isolux", "1,x"][..], "--isolux: \"x\""),
+    ] {
+        let mut all = vec!["render", "note-b", "--size", "20x10", "--out", "bad"];
+        all.extend_from_slice(args);
+        let o = scaena(t.path(), &all);
+        assert_eq!(o.status.code(), Some(2), "{args:?}");
+        assert!(
+            text(&o.stderr).contains(says),
+            "{args:?}: {}",
+            text(&o.stderr)
+        );
+        assert!(!t.path().join("bad").exists(), "{args:?} wrote something");
+    }
+    // `render --help` documents the options.
+    let help = text(&scaena(t.path(), &["render", "--help"]).stdout);
+    for opt in [
+        "--figure-view",
+        "--figure-source",
+        "--figure-range",
+        "--isolux",
+    ] {
+        assert!(help.contains(opt), "{opt}");
+    }
+}

@@ -409,15 +409,19 @@ pub async fn png(State(state): State<Shared>, RawQuery(q): RawQuery, body: Bytes
 /// report of the scene around it (Markdown, or one HTML file with the
 /// figure inline): [`scaena::exchange::report`], which the page's engine
 /// runs too (the offline file).
+///
+/// The query may also say what the images show, in the words of `scaena
+/// render`'s figure options: `mode=false-colour|visibility|tonemapped`,
+/// `source=INDEX`, `range=max|p99|VALUE`, `isolux=auto|off|50,100`
+/// ([`scaena::exchange::FigureViewRequest`]).
 pub async fn figure(State(state): State<Shared>, RawQuery(q): RawQuery, body: Bytes) -> Response {
-    use scaena::exchange::ReportFormat;
+    use scaena::exchange::FigureViewRequest;
     let q = q.unwrap_or_default();
-    let format = match q.strip_prefix("format=").map(ReportFormat::parse) {
-        _ if q.is_empty() => ReportFormat::Svg,
-        Some(Ok(f)) => f,
-        _ => {
+    let (format, view) = match FigureViewRequest::from_query(&q) {
+        Ok(x) => x,
+        Err(e) => {
             return ApiError::bad_request(format!(
-                "query \"{q}\" is not understood; allowed: format=svg, format=md, format=html"
+                "query \"{q}\" is not understood ({e}); allowed: format=svg|md|html, mode, source, range, isolux"
             ))
             .into_response();
         }
@@ -426,9 +430,14 @@ pub async fn figure(State(state): State<Shared>, RawQuery(q): RawQuery, body: By
         let limits = state.limits.clone();
         run_render(&state, move || {
             let scene = checked_scene(&limits, &body)?;
+            let view = view
+                .resolve(&scene)
+                .map_err(|e| ApiError::bad_request(e.error))?;
             let render = scaena::illuminance::render(&scene, Method::Fast, &|_| {});
             let analysis = scaena::analysis::analyse(&scene, &render);
-            Ok(scaena::exchange::report(&scene, &render, &analysis, format))
+            Ok(scaena::exchange::report_in_view(
+                &scene, &render, &analysis, format, &view,
+            ))
         })
         .await
     }

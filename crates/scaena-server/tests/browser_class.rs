@@ -641,6 +641,38 @@ async fn exports(c: &Client) -> R<()> {
             && v[5].as_u64().unwrap_or(0) > 5000,
         "exports: {v}"
     );
+    // What is seen is what is exported: the figure in false colour, with
+    // the colour bar at the top the page's legend shows, and isolux lines;
+    // then with the scale's top at the 95th percentile.
+    for range in ["max", "p95"] {
+        js(c, &format!("const e = document.getElementById('range-mode'); e.value = '{range}'; e.dispatchEvent(new Event('change')); return 1")).await?;
+        idle(c).await?;
+        let v = c
+            .execute_async(
+                "const done = arguments[0]; const x = window.scaenaLab.exports; (async () => {
+                   const svg = await x.figure('svg');
+                   const legend = document.getElementById('legend').textContent;
+                   const m = legend.match(/0 to ([0-9.]+)/);
+                   const top = (svg.match(/class=\"colour-bar\" data-map=\"viridis\" data-top=\"([0-9.e-]+)\"/) || [])[1];
+                   done([svg.includes('class=\"colour-bar\"'), (svg.match(/class=\"isolux\"/g) || []).length, m ? Number(m[1]) : null, top ? Number(top) : null,
+                         svg.includes('95th percentile'), svg.includes('Illuminance on')]);
+                 })().catch(e => done(String(e)));",
+                vec![],
+            )
+            .await
+            .map_err(|e| e.to_string())?;
+        println!("figure export in false colour, range {range}: {v}");
+        ensure!(
+            v[0] == json!(true)
+                && v[1].as_u64().unwrap_or(0) >= 2
+                && v[2].is_number()
+                && v[2] == v[3]
+                && v[4] == json!(range == "p95")
+                && v[5] == json!(true),
+            "the exported figure is not what the page shows (range {range}): {v}"
+        );
+    }
+    js(c, "const e = document.getElementById('range-mode'); e.value = 'max'; e.dispatchEvent(new Event('change')); return 1").await?;
     js(c, "const e = document.getElementById('view-mode'); e.value = 'colour'; e.dispatchEvent(new Event('change')); return 1").await?;
     Ok(())
 }

@@ -2,8 +2,9 @@
 // person writes it), the view as shown (PNG), the scene's figure and
 // report from the library's own figure and report code, run by the page's
 // engine (the same SVG as `scaena render` writes; no server, so it works
-// in the offline file too), the figure as PNG (the SVG rasterised in the
-// page).
+// in the offline file too) with the images in the view the page shows
+// (false colour, isolux lines, one light, visibility: `figureView`), the
+// figure as PNG (the SVG rasterised in the page).
 
 const DEFAULTS = {
   settings: { epsilon_m2: 1e-4, units: "relative", exposure: 1 },
@@ -123,11 +124,37 @@ export async function svgToPng(svg, scale = 1.5) {
   }
 }
 
-/** The export menu's actions. `ctx`: { lab, status, download, baseName, hist }. */
-export function wireExports({ lab, status, download, baseName, hist }) {
+/**
+ * The Lab's current view (`lab.view`) as the figure request's `view`, in
+ * the words of `scaena render --figure-view/--figure-source/--figure-range/--isolux`:
+ * the library's figure then draws the images as the page shows them
+ * (false colour with the same scale top and isolux lines, one light, its
+ * visibility). `lockedMax`: the locked scale's top, when locked.
+ */
+export function figureView(view, lockedMax = null) {
+  const m = view.mode;
+  const mode = m.endsWith("illuminance") ? "false-colour" : m === "visibility" ? "visibility" : "tonemapped";
+  const out = { mode };
+  if (m.startsWith("source-") || m === "visibility") out.source = view.source;
+  if (mode === "false-colour") {
+    if (view.lockScale && lockedMax > 0) out.range = String(lockedMax);
+    else if (view.range === "manual" && view.rangeMax > 0) out.range = String(view.rangeMax);
+    else if (view.range === "p99" || view.range === "p95") out.range = view.range;
+  }
+  if (mode !== "tonemapped") out.isolux = view.contours ? "auto" : "off";
+  return out;
+}
+
+/** The export menu's actions. `ctx`: { lab, status, download, baseName, hist, wall }. */
+export function wireExports({ lab, status, download, baseName, hist, wall = null }) {
   const $ = (id) => document.getElementById(id);
   const close = () => { $("export-menu").open = false; };
-  const figure = (format) => lab.engine.figure(JSON.stringify(lab.scene), format);
+  // the library's figure (and the report around it) with the images as shown
+  const figure = async (format) => {
+    const view = figureView(lab.view, wall ? wall.lockedMax : null);
+    const req = `{"scene":${JSON.stringify(lab.scene)},"format":${JSON.stringify(format)},"view":${JSON.stringify(view)}}`;
+    return new TextDecoder().decode(new Uint8Array(await lab.engine.call("figure", req)));
+  };
   const run = (id, f) => {
     const b = $(id);
     // replace the old listener (lab.js's) by cloning the button
@@ -155,5 +182,5 @@ export function wireExports({ lab, status, download, baseName, hist }) {
   run("export-figure-png", async () => download(`${baseName()}.png`, await svgToPng(await figure("svg"))));
   run("export-report-md", async () => download(`${baseName()}-report.md`, new Blob([await figure("md")], { type: "text/markdown" })));
   run("export-report-html", async () => download(`${baseName()}-report.html`, new Blob([await figure("html")], { type: "text/html" })));
-  lab.exports = { sceneToml, compactScene, viewPng, svgToPng, figure };
+  lab.exports = { sceneToml, compactScene, viewPng, svgToPng, figure, figureView };
 }

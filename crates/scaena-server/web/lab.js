@@ -1230,7 +1230,7 @@ async function boot() {
     const saved = hist.savedJson;
     setScene(scene, { push: false, label: "open" });
     if (restored && saved) { hist.savedJson = saved; hist.save(); syncEdited(); }
-    wireExports({ lab, status, download, baseName, hist });
+    wireExports({ lab, status, download, baseName, hist, wall });
     await lab.whenIdle();
     lab.ready = true;
   } catch (e) {

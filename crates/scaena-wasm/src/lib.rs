@@ -285,13 +285,21 @@ pub fn handle(op: Op, input: &[u8]) -> Result<Vec<u8>, Failure> {
                 scene: serde_json::Value,
                 #[serde(default)]
                 format: String,
+                /// What the images show (the Lab's current view); left
+                /// out: the default figure.
+                #[serde(default)]
+                view: scaena::exchange::FigureViewRequest,
             }
             let r: Req = request(input)?;
             let format = ReportFormat::parse(&r.format)?;
             let scene = checked_scene(r.scene)?;
+            let view = r.view.resolve(&scene)?;
             let render = scaena::illuminance::render(&scene, Method::Fast, &|_| {});
             let analysis = scaena::analysis::analyse(&scene, &render);
-            Ok(scaena::exchange::report(&scene, &render, &analysis, format).into_bytes())
+            Ok(
+                scaena::exchange::report_in_view(&scene, &render, &analysis, format, &view)
+                    .into_bytes(),
+            )
         }
         Op::Sweep => json(&sweep::runs(request(input)?)?),
         Op::SweepFiles => json(&sweep::files(request(input)?)?),

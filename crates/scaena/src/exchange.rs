@@ -24,7 +24,7 @@ use crate::scene::{
     FileLoader, NoFiles, Scene, SceneFile, Surface, parse_json, parse_toml, resolve_scene,
 };
 use crate::{Location, SceneError};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// Where an error is, on the wire: `{ "line", "column" }` in the request
 /// text, `{ "field" }` for a scene field, or `null`.
@@ -252,14 +252,125 @@ impl ReportFormat {
     }
 }
 
+/// What the figure's images show, as a request says it (the `view` of the
+/// engine's figure request, the query of `POST /api/figure`), in the words
+/// of `scaena render`'s options: every field may be left out, and a
+/// request without it gets the default figure.
+///
+/// ```json
+/// { "mode": "false-colour", "source": 1, "range": "p99", "isolux": "auto" }
+/// ```
+#[derive(Debug, Clone, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FigureViewRequest {
+    /// `tonemapped` (the default), `false-colour` or `visibility`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mode: Option<String>,
+    /// One light alone: its index in the scene's sources (the visibility
+    /// view needs it).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub source: Option<usize>,
+    /// Top of the false-colour scale: `max` (the default), `pNN` (a
+    /// percentile) or a number (in the scene's illuminance unit).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub range: Option<String>,
+    /// `auto` (the default), `off`, or levels separated by commas.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub isolux: Option<String>,
+}
+
+impl FigureViewRequest {
+    /// The view it asks for, checked against `scene`.
+    ///
+    /// # Errors
+    /// 400, naming the field (`view.mode`, …) and what is allowed.
+    pub fn resolve(&self, scene: &Scene) -> Result<crate::figures::FigureView, WireError> {
+        use crate::figures::{FigureMode, FigureView, Isolux, ScaleRange};
+        let field = |name: &str, e: String| WireError::bad(format!("view.{name}: {e}"));
+        let view = FigureView {
+            mode: self
+                .mode
+                .as_deref()
+                .map_or(Ok(FigureMode::Tonemapped), FigureMode::parse)
+                .map_err(|e| field("mode", e))?,
+            source: self.source,
+            range: self
+                .range
+                .as_deref()
+                .map_or(Ok(ScaleRange::Max), ScaleRange::parse)
+                .map_err(|e| field("range", e))?,
+            isolux: self
+                .isolux
+                .as_deref()
+                .map_or(Ok(Isolux::Auto), Isolux::parse)
+                .map_err(|e| field("isolux", e))?,
+        };
+        view.check(scene)
+            .map_err(|e| WireError::bad(format!("view: {e}")))?;
+        Ok(view)
+    }
+
+    /// The format and the view from a query string
+    /// (`format=svg&mode=false-colour&source=1&range=p99&isolux=50,100`),
+    /// every key optional.
+    ///
+    /// # Errors
+    /// 400 for a key that is not known, a bad format or source.
+    pub fn from_query(q: &str) -> Result<(ReportFormat, FigureViewRequest), WireError> {
+        let mut format = ReportFormat::Svg;
+        let mut view = FigureViewRequest::default();
+        for pair in q.split('&').filter(|p| !p.is_empty()) {
+            let (k, v) = pair.split_once('=').unwrap_or((pair, ""));
+            // Commas may come percent-encoded.
+            let v = v.replace("%2C", ",").replace("%2c", ",");
+            match k {
+                "format" => format = ReportFormat::parse(&v)?,
+                "mode" => view.mode = Some(v),
+                "source" => {
+                    view.source = Some(v.parse().map_err(|_| {
+                        WireError::bad(format!("source={v}: the index of a source (0, 1, …)"))
+                    })?);
+                }
+                "range" => view.range = Some(v),
+                "isolux" => view.isolux = Some(v),
+                other => {
+                    return Err(WireError::bad(format!(
+                        "query \"{other}\" is not understood; allowed: format, mode, source, range, isolux"
+                    )));
+                }
+            }
+        }
+        Ok((format, view))
+    }
+}
+
 /// The scene's figure (the library's `figures`, the same SVG as `scaena
 /// render` writes), or a short report around it (Markdown, or one HTML
 /// file with the figure inline), from the library's report blocks.
 #[must_use]
 pub fn report(scene: &Scene, render: &Render, analysis: &Analysis, format: ReportFormat) -> String {
+    report_in_view(
+        scene,
+        render,
+        analysis,
+        format,
+        &crate::figures::FigureView::default(),
+    )
+}
+
+/// [`report`] with the figure's images in `view`
+/// ([`crate::figures::scene_figure_in_view`]): what the Lab shows.
+#[must_use]
+pub fn report_in_view(
+    scene: &Scene,
+    render: &Render,
+    analysis: &Analysis,
+    format: ReportFormat,
+    view: &crate::figures::FigureView,
+) -> String {
     use crate::figures::fmt_num;
     use crate::report::doc::{Block, to_html, to_markdown};
-    let svg = crate::figures::scene_figure(scene, render, analysis, &scene.name);
+    let svg = crate::figures::scene_figure_in_view(scene, render, analysis, &scene.name, &[], view);
     if format == ReportFormat::Svg {
         return svg;
     }

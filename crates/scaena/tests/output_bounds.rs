@@ -84,6 +84,57 @@ fn results_and_figures_stay_within_their_bounds_on_a_hostile_scene() {
     let r = scaena::illuminance::render(&scene, scaena::illuminance::Method::Fast, &|_| {});
     let analysis = scaena::analysis::analyse(&scene, &r);
     let svg = scaena::figures::scene_figure(&scene, &r, &analysis, "hostile");
+    // The same bound in every view: false colour, visibility, one light,
+    // with the most isolux levels there may be.
+    {
+        use scaena::figures::{FigureMode, FigureView, Isolux, MAX_ISOLUX_LEVELS};
+        let emax = r.surfaces[0]
+            .illuminance()
+            .iter()
+            .copied()
+            .fold(0.0f32, f32::max);
+        let levels = |top: f64| {
+            Isolux::Levels(
+                (1..=MAX_ISOLUX_LEVELS)
+                    .map(|k| top * k as f64 / (MAX_ISOLUX_LEVELS + 1) as f64)
+                    .collect(),
+            )
+        };
+        let views = [
+            FigureView {
+                mode: FigureMode::FalseColour,
+                isolux: levels(f64::from(emax)),
+                ..FigureView::default()
+            },
+            FigureView {
+                mode: FigureMode::FalseColour,
+                source: Some(1),
+                ..FigureView::default()
+            },
+            FigureView {
+                mode: FigureMode::Visibility,
+                source: Some(0),
+                isolux: levels(1.0),
+                ..FigureView::default()
+            },
+            FigureView {
+                source: Some(2),
+                isolux: levels(f64::from(emax)),
+                ..FigureView::default()
+            },
+        ];
+        for view in &views {
+            view.check(&scene).unwrap();
+            let svg =
+                scaena::figures::scene_figure_in_view(&scene, &r, &analysis, "hostile", &[], view);
+            println!("figure in {view:?}: {} bytes", svg.len());
+            assert!(svg.contains("isolux"), "{view:?}");
+            assert!(
+                svg.len() <= scaena::figures::svg_size_bound(&scene),
+                "{view:?}"
+            );
+        }
+    }
     let results = scaena::report::results::results(&scene, analysis);
     let json = results.to_json().unwrap();
     let bound = scaena::report::results::size_bound(&scene);

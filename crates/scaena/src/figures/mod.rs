@@ -13,6 +13,7 @@
 //! they share.
 
 mod fit;
+mod options;
 mod page;
 mod palette;
 mod profile;
@@ -25,8 +26,17 @@ mod verdict;
 mod view;
 
 pub use fit::point_fit_figure;
-pub use page::{scene_figure, scene_figure_with_pngs, surface_figure};
-pub use palette::{DASHES, INK_LUMINANCE, OKABE_ITO, SourceStyle, source_styles, source_swatch};
+pub use options::{
+    FigureMode, FigureView, Isolux, MAX_ISOLUX_LEVELS, ScaleRange, nice_ceil, nice_step,
+};
+pub use page::{
+    scene_figure, scene_figure_in_view, scene_figure_with_pngs, surface_figure,
+    surface_figure_in_view,
+};
+pub use palette::{
+    CIVIDIS, ColourMap, DASHES, INK_LUMINANCE, OKABE_ITO, SourceStyle, VIRIDIS, source_styles,
+    source_swatch,
+};
 pub use profile::MAX_PROFILE_POINTS;
 pub use surface::MAX_OUTLINE_SEGMENTS;
 pub use text::{esc, fmt_num};
@@ -41,11 +51,17 @@ pub use text::{esc, fmt_num};
 ///   + 16 · 1281 (S + 1)                the profile: ≤ 1281 points a line
 ///   + Σ surfaces [ 16 kB + 1 kB S      panel, ticks (≤ 13 a side), legend
 ///       + 4.1 P + 1.4 R + 1 kB         the embedded PNG, base64
-///       + 2 × 26 × 40 000 ]            shadow edges: ≤ 40 000 segments each
+///       + 2 × 26 × 40 000              lines: ≤ 40 000 segments, each
+///                                      drawn twice (casing and line), the
+///                                      shadow edges, the saturated zones
+///                                      and the isolux lines together
+///       + 16 kB + 32 × 320 ]           in a FigureView: colour bar,
+///                                      caption, ≤ 32 isolux labels
 /// ```
 ///
 /// so linear in the pixels (the picture itself) and otherwise in the
-/// numbers of items; checked on a hostile scene in
+/// numbers of items, whatever the [`FigureView`] (the same bound holds for
+/// [`scene_figure_in_view`]); checked on a hostile scene in
 /// `tests/output_bounds.rs`.
 #[must_use]
 pub fn svg_size_bound(scene: &crate::scene::Scene) -> usize {
@@ -65,6 +81,8 @@ pub fn svg_size_bound(scene: &crate::scene::Scene) -> usize {
                 + (14 * f.ny).div_ceil(10)
                 + 1024
                 + 2 * 26 * MAX_OUTLINE_SEGMENTS
+                + 16_384
+                + MAX_ISOLUX_LEVELS * 320
         })
         .sum();
     fixed + stage + profile + surfaces

@@ -1,8 +1,9 @@
 //! The whole figure of one scene: where each panel goes on the page.
 
+use super::options::FigureView;
 use super::profile::{Rect, profile_panel};
 use super::stage::stage_view;
-use super::surface::{PanelOptions, surface_panel};
+use super::surface::{DEFAULT_VIEW, PanelOptions, surface_panel};
 use super::text::esc;
 use super::verdict::verdict_panel;
 use super::view::{Projection, View, bounds_of};
@@ -32,9 +33,31 @@ pub fn scene_figure_with_pngs(
     title: &str,
     pngs: &[Vec<u8>],
 ) -> String {
+    scene_figure_in_view(scene, render, analysis, title, pngs, &DEFAULT_VIEW)
+}
+
+/// [`scene_figure_with_pngs`] with every surface's image in `view`:
+/// false colour with isolux lines and a colour bar, one light alone, or
+/// one light's visibility, as the Lab shows them. The default view gives
+/// [`scene_figure_with_pngs`]'s figure, byte for byte. A view that does
+/// not fit the scene ([`FigureView::check`]) is drawn as far as it goes
+/// (a source out of range shows as a light that is off); callers check it
+/// first to refuse it with a message.
+#[must_use]
+pub fn scene_figure_in_view(
+    scene: &Scene,
+    render: &Render,
+    analysis: &Analysis,
+    title: &str,
+    pngs: &[Vec<u8>],
+    view: &FigureView,
+) -> String {
+    // A view that draws its own images needs no display PNG.
+    let own_images = view.mode != super::options::FigureMode::Tonemapped || view.source.is_some();
     let png_of = |i: usize| -> std::borrow::Cow<'_, [u8]> {
         match pngs.get(i) {
             Some(p) => std::borrow::Cow::Borrowed(p.as_slice()),
+            None if own_images => std::borrow::Cow::Borrowed(&[]),
             None => std::borrow::Cow::Owned(
                 crate::encode::surface_png(&render.surfaces[i], scene.settings.exposure)
                     .unwrap_or_default(),
@@ -43,7 +66,13 @@ pub fn scene_figure_with_pngs(
     };
     let width = 1280.0;
     let extra = render.surfaces.len().saturating_sub(1);
-    let height = 1010.0 + 360.0 * extra as f64;
+    // A colour bar and its caption need a little more room per row.
+    let row_h = if own_images || matches!(view.isolux, super::options::Isolux::Levels(_)) {
+        390.0
+    } else {
+        360.0
+    };
+    let height = 1010.0 + row_h * extra as f64;
     let mut svg = String::new();
     let _ = write!(
         svg,
@@ -65,7 +94,7 @@ pub fn scene_figure_with_pngs(
             90.0,
             640.0,
             320.0,
-            PanelOptions::default(),
+            PanelOptions::of(view),
         );
         let ((a0, a1), (b0, b1)) = bounds_of(scene, Projection::Plan);
         let vp = View::fit(800.0, 90.0, 450.0, 330.0, (a0, a1), (b0, b1), true);
@@ -110,7 +139,7 @@ pub fn scene_figure_with_pngs(
         .enumerate()
         .skip(1)
     {
-        let y0 = 1010.0 + 360.0 * (i - 1) as f64 + 20.0;
+        let y0 = 1010.0 + row_h * (i - 1) as f64 + 20.0;
         surface_panel(
             &mut svg,
             scene,
@@ -120,7 +149,7 @@ pub fn scene_figure_with_pngs(
             y0,
             640.0,
             250.0,
-            PanelOptions::default(),
+            PanelOptions::of(view),
         );
     }
     svg.push_str("</svg>");
@@ -135,6 +164,18 @@ pub fn scene_figure_with_pngs(
 /// ([`crate::encode::surface_png`]).
 #[must_use]
 pub fn surface_figure(scene: &Scene, sr: &SurfaceRender, png: &[u8], title: &str) -> String {
+    surface_figure_in_view(scene, sr, png, title, &DEFAULT_VIEW)
+}
+
+/// [`surface_figure`] in `view` (see [`scene_figure_in_view`]).
+#[must_use]
+pub fn surface_figure_in_view(
+    scene: &Scene,
+    sr: &SurfaceRender,
+    png: &[u8],
+    title: &str,
+    view: &FigureView,
+) -> String {
     let surface = &scene.surfaces[sr.surface];
     let k = (1200 / sr.nx.max(1)).clamp(1, 16) as f64;
     let iw = sr.nx as f64 * k;
@@ -162,6 +203,7 @@ pub fn surface_figure(scene: &Scene, sr: &SurfaceRender, png: &[u8], title: &str
         PanelOptions {
             legend: true,
             font: 14.0,
+            view,
         },
     );
     svg.push_str("</svg>");

@@ -128,3 +128,77 @@ pub(super) fn source_legend(scene: &Scene, src: &crate::scene::Source) -> String
         scene.settings.units.intensity_label()
     )
 }
+
+/// The two colour maps of the false-colour views, shared with the Lab
+/// (`crates/scaena-server/web/palettes.js` holds the same samples; a test
+/// keeps the two equal): 33 samples (t = 0, 1/32, …, 1) of matplotlib's
+/// viridis and cividis, perceptually uniform, readable with colour-vision
+/// deficiencies and in greyscale, interpolated linearly between samples.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ColourMap {
+    /// Illuminance (the false-colour views).
+    Viridis,
+    /// Visibility (the penumbra map).
+    Cividis,
+}
+
+/// viridis, 33 samples, "rrggbb".
+pub const VIRIDIS: [&str; 33] = [
+    "440154", "470d60", "48186a", "482374", "472d7b", "453781", "424086", "3e4989", "3b528b",
+    "375b8d", "33638d", "2f6b8e", "2c728e", "297a8e", "26828e", "23898e", "21918c", "1f988b",
+    "1fa088", "22a785", "28ae80", "32b67a", "3fbc73", "4ec36b", "5ec962", "70cf57", "84d44b",
+    "98d83e", "addc30", "c2df23", "d8e219", "ece51b", "fde725",
+];
+
+/// cividis, 33 samples, "rrggbb".
+pub const CIVIDIS: [&str; 33] = [
+    "00224e", "00285b", "002e6a", "053371", "1a386f", "273e6e", "32436d", "3b496c", "434e6c",
+    "4b546c", "535a6d", "5a5f6e", "61656f", "686a71", "6f7073", "767676", "7d7c78", "848279",
+    "8c8878", "938e78", "9b9476", "a39a74", "aba072", "b4a76f", "bcae6c", "c4b468", "cdbb63",
+    "d5c25e", "dec958", "e7d150", "f0d846", "f9e03a", "fee838",
+];
+
+impl ColourMap {
+    /// Its 33 samples, "rrggbb".
+    #[must_use]
+    pub fn samples(self) -> &'static [&'static str; 33] {
+        match self {
+            ColourMap::Viridis => &VIRIDIS,
+            ColourMap::Cividis => &CIVIDIS,
+        }
+    }
+
+    /// Its name, as the Lab and the figures' legends say it.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            ColourMap::Viridis => "viridis",
+            ColourMap::Cividis => "cividis",
+        }
+    }
+
+    /// The 256-entry look-up table the Lab uses (`table` in palettes.js):
+    /// entry i at t = i / 255, linear between the samples, rounded.
+    #[must_use]
+    pub fn lut(self) -> [[u8; 3]; 256] {
+        let rgb: Vec<[f64; 3]> = self
+            .samples()
+            .iter()
+            .map(|h| {
+                let c = u32::from_str_radix(h, 16).unwrap_or(0);
+                [(c >> 16) & 255, (c >> 8) & 255, c & 255].map(f64::from)
+            })
+            .collect();
+        let mut lut = [[0u8; 3]; 256];
+        for (i, e) in lut.iter_mut().enumerate() {
+            let t = i as f64 / 255.0 * (rgb.len() - 1) as f64;
+            let k = (t.floor() as usize).min(rgb.len() - 2);
+            let f = t - k as f64;
+            for c in 0..3 {
+                // As JavaScript's Math.round: half up.
+                e[c] = (rgb[k][c] * (1.0 - f) + rgb[k + 1][c] * f + 0.5).floor() as u8;
+            }
+        }
+        lut
+    }
+}

@@ -9,7 +9,8 @@
 //! where u points to the page's left. [`Facing`] works this out;
 //! `tests::viewpoint` in `figures/mod.rs` checks it on every figure.
 
-use super::palette::{SourceStyle, dash_attr, source_legend, source_styles};
+use super::options::{FigureMode, FigureView, Isolux, Shown, shown};
+use super::palette::{ColourMap, SourceStyle, dash_attr, source_legend, source_styles};
 use super::text::{esc, tick};
 use crate::illuminance::SurfaceRender;
 use crate::scene::{Scene, Surface};
@@ -101,7 +102,8 @@ pub(super) fn segments_path(
     d
 }
 
-/// The most shadow-edge segments one surface panel draws.
+/// The most line segments one surface panel draws: shadow edges,
+/// saturated zones and isolux lines together.
 pub const MAX_OUTLINE_SEGMENTS: usize = 40_000;
 
 /// Metres between ticks: 1, 2, 5, 10, … so that `extent_m` has at most
@@ -120,18 +122,31 @@ pub(super) fn tick_step(extent_m: f64) -> f64 {
 
 /// What a surface panel shows besides the image.
 #[derive(Debug, Clone, Copy)]
-pub(super) struct PanelOptions {
+pub(super) struct PanelOptions<'a> {
     /// The legend of the sources below the image.
     pub(super) legend: bool,
     /// Font size of the ticks and labels, SVG pixels.
     pub(super) font: f64,
+    /// What the image shows (tonemapped, false colour, one light,
+    /// visibility).
+    pub(super) view: &'a FigureView,
 }
 
-impl Default for PanelOptions {
-    fn default() -> Self {
+/// The default view: the tonemapped image with the shadow edges.
+pub(super) static DEFAULT_VIEW: FigureView = FigureView {
+    mode: FigureMode::Tonemapped,
+    source: None,
+    range: super::options::ScaleRange::Max,
+    isolux: Isolux::Auto,
+};
+
+impl PanelOptions<'_> {
+    /// The panel of the scene's figure (11 px text, a legend) in `view`.
+    pub(super) fn of(view: &FigureView) -> PanelOptions<'_> {
         PanelOptions {
             legend: true,
             font: 11.0,
+            view,
         }
     }
 }
@@ -159,15 +174,29 @@ pub(super) fn surface_panel(
     let f = opts.font;
     let s = (w / surface.width_m).min(h / surface.height_m);
     let (iw, ih) = (surface.width_m * s, surface.height_m * s);
+    let view = opts.view;
+    // The default view embeds the display PNG as it is; the others draw
+    // their own image (one light, false colour, visibility).
+    let plain = view.mode == FigureMode::Tonemapped && view.source.is_none();
+    let own = (!plain || matches!(view.isolux, Isolux::Levels(_))).then(|| shown(scene, sr, view));
+    let (what, how) = panel_title(scene, view);
     let _ = write!(
         svg,
-        r##"<text x="{x0:.1}" y="{:.1}" font-size="{:.1}" font-weight="bold" fill="#222">Light on "{}", {}<tspan font-size="{:.1}" font-weight="normal">&#160;(Reinhard; lines: shadow edges, v = 0.5)</tspan></text>"##,
+        r##"<text x="{x0:.1}" y="{:.1}" font-size="{:.1}" font-weight="bold" fill="#222">{what} "{}", {}<tspan font-size="{:.1}" font-weight="normal">&#160;({how})</tspan></text>"##,
         y0 - 8.0,
         f + 3.0,
         esc(&surface.label),
         seen_from(surface),
         f
     );
+    let own_png;
+    let png = match &own {
+        Some(o) if !plain => {
+            own_png = crate::encode::png_rgb8(&o.pixels, sr.nx, sr.ny).unwrap_or_default();
+            own_png.as_slice()
+        }
+        _ => png,
+    };
     let flip = if facing.mirrored {
         format!(r#" transform="matrix(-1 0 0 1 {:.1} 0)""#, 2.0 * x0 + iw)
     } else {
@@ -191,7 +220,12 @@ pub(super) fn surface_panel(
     // it is left out (and said so).
     let mut budget = MAX_OUTLINE_SEGMENTS;
     let mut left_out = 0;
-    for l in &sr.layers {
+    let tonemapped = view.mode == FigureMode::Tonemapped;
+    let outlined = sr
+        .layers
+        .iter()
+        .filter(|l| tonemapped && view.source.is_none_or(|i| i == l.source));
+    for l in outlined {
         let st = &styles[l.source];
         let th = l.lit_threshold(scene.criteria.lit_fraction);
         let lit = |i: usize| l.lights(i, th);
@@ -226,15 +260,24 @@ pub(super) fn surface_panel(
     let exposure = scene.settings.exposure;
     // The largest channel of each pixel (NaN ignored, at least 0: the
     // order of the comparisons changes nothing), tonemapped.
-    let sat: Vec<f32> = sr
-        .rgb
-        .chunks_exact(3)
-        .map(|c| {
-            let m = c[0].max(c[1]).max(c[2]).max(0.0);
-            crate::tonemap::reinhard(f64::from(m) * exposure) as f32
-        })
-        .collect();
-    let segs = crate::analysis::contour::contour_segments(&sat, sr.nx, sr.ny, 0.98, &|_| true);
+    let sat: Vec<f32> = match own.as_ref().and_then(|o| o.sat.as_ref()) {
+        Some(sat) => sat.clone(),
+        None if plain => sr
+            .rgb
+            .chunks_exact(3)
+            .map(|c| {
+                let m = c[0].max(c[1]).max(c[2]).max(0.0);
+                crate::tonemap::reinhard(f64::from(m) * exposure) as f32
+            })
+            .collect(),
+        // False colour and visibility show values: nothing saturates.
+        None => Vec::new(),
+    };
+    let segs = if sat.is_empty() {
+        Vec::new()
+    } else {
+        crate::analysis::contour::contour_segments(&sat, sr.nx, sr.ny, 0.98, &|_| true)
+    };
     if left_out > 0 {
         let _ = write!(
             svg,
@@ -243,6 +286,10 @@ pub(super) fn surface_panel(
             y0 + ih - 6.0
         );
     }
+    let mut taken: Vec<[f64; 4]> = vec![
+        // The scale bar and its "1 m".
+        [x0 + 6.0, y0 + 6.0, x0 + 40.0 + s, y0 + 22.0],
+    ];
     if !segs.is_empty() && segs.len() <= budget {
         let d = segments_path(&segs, (x0, y0, iw), px, py, facing.mirrored);
         let _ = write!(
@@ -250,6 +297,30 @@ pub(super) fn surface_panel(
             r##"<path d="{d}" fill="none" stroke="#d00" stroke-width="1.5" stroke-dasharray="3 2"/><text x="{:.1}" y="{:.1}" font-size="{f:.1}" fill="#d00" text-anchor="end">red dashes: display saturated</text>"##,
             x0 + iw - 4.0,
             y0 + 14.0
+        );
+        taken.push([x0 + iw - 4.0 - 0.6 * f * 29.0, y0 + 2.0, x0 + iw, y0 + 18.0]);
+        budget -= segs.len();
+    }
+    if let Some(o) = &own {
+        if o.off {
+            let _ = write!(
+                svg,
+                r##"<text x="{:.1}" y="{:.1}" font-size="{:.1}" fill="#fff" text-anchor="middle">{}</text>"##,
+                x0 + iw / 2.0,
+                y0 + ih / 2.0,
+                f + 2.0,
+                esc(&o.note)
+            );
+        }
+        isolux_lines(
+            svg,
+            o,
+            sr,
+            (x0, y0, iw, ih),
+            facing.mirrored,
+            f,
+            &mut taken,
+            budget,
         );
     }
     // Metre ticks along u and v (world coordinates when axis-aligned).
@@ -324,9 +395,304 @@ pub(super) fn surface_panel(
         x0 + 14.0 + s,
         y0 + 17.0
     );
-    if opts.legend {
-        legend(svg, scene, sr, &styles, &drawn, x0, row + 20.0, iw);
+    match own.as_ref().and_then(|o| o.map.map(|m| (o, m))) {
+        Some((o, map)) => {
+            let id = format!("scaena-{}-{}", map.name(), sr.surface);
+            let caption = colour_caption(scene, view, o);
+            colour_bar(svg, o, map, &id, &caption, (x0, row + 12.0, iw), f);
+        }
+        None if opts.legend => legend(svg, scene, sr, &styles, &drawn, x0, row + 20.0, iw),
+        None => {}
     }
+}
+
+/// The panel's title: what it shows (before the surface's name) and, in
+/// smaller type, how.
+fn panel_title(scene: &Scene, view: &FigureView) -> (String, String) {
+    let label = |i: usize| {
+        scene
+            .sources
+            .get(i)
+            .map_or_else(String::new, |s| esc(&s.label))
+    };
+    let unit = scene.settings.units.illuminance_label();
+    let lines = match (&view.isolux, view.mode) {
+        (Isolux::Off, _) => "",
+        (Isolux::Levels(_), FigureMode::Tonemapped) => "; white lines: isolux",
+        (_, FigureMode::Tonemapped) => "",
+        (_, FigureMode::FalseColour) => "; lines: isolux",
+        (_, FigureMode::Visibility) => "; lines: equal v",
+    };
+    match (view.mode, view.source) {
+        (FigureMode::Tonemapped, None) => (
+            "Light on".into(),
+            format!("Reinhard; lines: shadow edges, v = 0.5{lines}"),
+        ),
+        (FigureMode::Tonemapped, Some(i)) => (
+            format!("&#8220;{}&#8221; alone on", label(i)),
+            format!("Reinhard; lines: its shadow edge, v = 0.5{lines}"),
+        ),
+        (FigureMode::FalseColour, None) => (
+            "Illuminance on".into(),
+            format!("false colour, {unit}{lines}"),
+        ),
+        (FigureMode::FalseColour, Some(i)) => (
+            format!("E of &#8220;{}&#8221; alone on", label(i)),
+            format!("false colour, {unit}{lines}"),
+        ),
+        (FigureMode::Visibility, i) => (
+            format!(
+                "Visibility of &#8220;{}&#8221; on",
+                i.map_or_else(String::new, label)
+            ),
+            format!("cividis, 0 to 1{lines}"),
+        ),
+    }
+}
+
+/// A level as a label: 0.3, 250, 1200 (6 significant digits at most).
+fn level_text(v: f64) -> String {
+    let r: f64 = format!("{v:.5e}").parse().unwrap_or(v);
+    format!("{r}")
+}
+
+/// The isolux lines (lines of equal v in the visibility view) of a panel,
+/// as vector paths over the image (white on a dark casing, as in the
+/// Lab), and one label per level where it overlaps nothing in `taken`
+/// (page boxes [x0, y0, x1, y1]: the scale bar, other labels). The lines
+/// share the panel's [`MAX_OUTLINE_SEGMENTS`] with the shadow edges:
+/// `budget` is what is left of it; a level that does not fit is left out
+/// (and the panel says so).
+fn isolux_lines(
+    svg: &mut String,
+    o: &Shown,
+    sr: &SurfaceRender,
+    (x0, y0, iw, ih): (f64, f64, f64, f64),
+    mirrored: bool,
+    f: f64,
+    taken: &mut Vec<[f64; 4]>,
+    mut budget: usize,
+) {
+    if o.levels.is_empty() || o.off {
+        return;
+    }
+    let (px, py) = (iw / sr.nx as f64, ih / sr.ny as f64);
+    let page = |c: f64, r: f64| {
+        let x = if mirrored {
+            x0 + iw - (c + 0.5) * px
+        } else {
+            x0 + (c + 0.5) * px
+        };
+        (x, y0 + (r + 0.5) * py)
+    };
+    let field = &o.field;
+    let known = |i: usize| !field[i].is_nan();
+    let mut left_out = 0;
+    let mut drawn: Vec<(f64, Vec<[f64; 4]>)> = Vec::new();
+    for &level in &o.levels {
+        let segs =
+            crate::analysis::contour::contour_segments(field, sr.nx, sr.ny, level as f32, &known);
+        if segs.is_empty() {
+            continue;
+        }
+        if segs.len() > budget {
+            left_out += 1;
+            continue;
+        }
+        budget -= segs.len();
+        let d = segments_path(&segs, (x0, y0, iw), px, py, mirrored);
+        let _ = write!(
+            svg,
+            r##"<path d="{d}" fill="none" stroke="#000" stroke-opacity="0.85" stroke-width="3" stroke-linejoin="round"/><path class="isolux" data-level="{}" d="{d}" fill="none" stroke="#fff" stroke-opacity="0.95" stroke-width="1.3" stroke-linejoin="round"/>"##,
+            level_text(level)
+        );
+        drawn.push((level, segs));
+    }
+    // One label per level, spread along the width (the Lab's placement):
+    // on the segment nearest to its place, left out where it would cover
+    // another label or the scale bar.
+    let n = drawn.len() as f64;
+    for (k, (level, segs)) in drawn.iter().enumerate() {
+        let tx = x0 + iw * (0.15 + 0.7 * (k as f64 + 0.5) / n);
+        let ty = y0 + ih / 2.0;
+        let mid = |s: &[f64; 4]| page((s[0] + s[2]) / 2.0, (s[1] + s[3]) / 2.0);
+        let Some((x, y)) = segs.iter().map(mid).min_by(|a, b| {
+            let d = |p: &(f64, f64)| (p.0 - tx).powi(2) + ((p.1 - ty) * 2.0).powi(2);
+            d(a).total_cmp(&d(b))
+        }) else {
+            continue;
+        };
+        let text = level_text(*level);
+        let (w, h) = (0.62 * f * text.chars().count() as f64 + 6.0, f + 5.0);
+        let x = x.clamp(x0 + w / 2.0, x0 + iw - w / 2.0);
+        let y = y.clamp(y0 + h / 2.0, y0 + ih - h / 2.0);
+        let b = [x - w / 2.0, y - h / 2.0, x + w / 2.0, y + h / 2.0];
+        if taken.iter().any(|t| {
+            b[0] < t[2] + 2.0 && t[0] < b[2] + 2.0 && b[1] < t[3] + 2.0 && t[1] < b[3] + 2.0
+        }) {
+            continue;
+        }
+        taken.push(b);
+        let _ = write!(
+            svg,
+            r##"<g class="isolux-label"><rect x="{:.1}" y="{:.1}" width="{w:.1}" height="{h:.1}" fill="#000" fill-opacity="0.75"/><text x="{x:.1}" y="{:.1}" font-size="{f:.1}" fill="#fff" text-anchor="middle">{text}</text></g>"##,
+            b[0],
+            b[1],
+            y + 0.35 * f
+        );
+    }
+    if left_out > 0 {
+        let _ = write!(
+            svg,
+            r##"<text x="{:.1}" y="{:.1}" font-size="{f:.1}" fill="#fff" stroke="#000" stroke-width="2.5" paint-order="stroke">lines of {left_out} level(s) not drawn (too detailed for a figure)</text>"##,
+            x0 + 4.0,
+            y0 + ih - 6.0
+        );
+    }
+}
+
+/// The sentences under a colour bar: what it shows, its unit and range,
+/// the lines, what is drawn in the top colour (as the Lab's legend).
+fn colour_caption(scene: &Scene, view: &FigureView, o: &Shown) -> String {
+    let label = view
+        .source
+        .and_then(|i| scene.sources.get(i))
+        .map_or("", |s| s.label.as_str());
+    let unit = scene.settings.units.illuminance_label();
+    let stop = if unit.ends_with('.') { "" } else { "." };
+    let levels: Vec<String> = o.levels.iter().map(|l| level_text(*l)).collect();
+    let mut t = if view.mode == FigureMode::Visibility {
+        let lines = if levels.is_empty() {
+            String::new()
+        } else {
+            format!(" Lines at v = {}.", levels.join(", "))
+        };
+        format!(
+            "Visibility v of “{label}”: the fraction of its light that arrives (dark = hidden, light = fully seen).{lines}"
+        )
+    } else {
+        let what = if view.source.is_some() {
+            format!("Illuminance E of “{label}” alone")
+        } else {
+            "Illuminance E".to_string()
+        };
+        let range = match view.range {
+            super::options::ScaleRange::Max => String::new(),
+            super::options::ScaleRange::Percentile(p) => {
+                format!(", top at the {}th percentile, rounded up", level_text(p))
+            }
+            super::options::ScaleRange::Manual(_) => ", top chosen".to_string(),
+        };
+        let lines = match (&view.isolux, o.levels.as_slice()) {
+            (_, []) => String::new(),
+            (Isolux::Auto, [first, ..]) => {
+                format!(" Isolux lines every {} {unit}{stop}", level_text(*first))
+            }
+            _ => format!(" Isolux lines at {} {unit}{stop}", levels.join(", ")),
+        };
+        format!(
+            "{what}, {unit} (viridis, 0 to {} {unit}{range}).{lines}",
+            level_text(o.top)
+        )
+    };
+    if !o.note.is_empty() {
+        t.push(' ');
+        t.push_str(&o.note);
+    }
+    t
+}
+
+/// A colour bar `iw` wide at (x0, y): the colour map as a gradient of its
+/// samples, marks at 0, the levels and the top (labelled where they do not
+/// collide, the top with its unit), and the caption below, wrapped.
+fn colour_bar(
+    svg: &mut String,
+    o: &Shown,
+    map: ColourMap,
+    id: &str,
+    caption: &str,
+    (x0, y, iw): (f64, f64, f64),
+    f: f64,
+) {
+    let samples = map.samples();
+    let _ = write!(
+        svg,
+        r##"<g class="colour-bar" data-map="{}" data-top="{}"><defs><linearGradient id="{id}" x1="0" y1="0" x2="1" y2="0">"##,
+        map.name(),
+        level_text(o.top)
+    );
+    for (k, hex) in samples.iter().enumerate() {
+        let _ = write!(
+            svg,
+            r##"<stop offset="{:.4}" stop-color="#{hex}"/>"##,
+            k as f64 / (samples.len() - 1) as f64
+        );
+    }
+    let bh = 12.0;
+    let _ = write!(
+        svg,
+        r##"</linearGradient></defs><rect x="{x0:.1}" y="{y:.1}" width="{iw:.1}" height="{bh:.1}" fill="url(#{id})" stroke="#000"/>"##
+    );
+    let mut ticks = vec![0.0];
+    ticks.extend(o.levels.iter().copied().filter(|l| *l < o.top));
+    ticks.push(o.top);
+    let xs = |t: f64| x0 + (t / o.top).clamp(0.0, 1.0) * iw;
+    let mut last = f64::NEG_INFINITY;
+    for (k, &t) in ticks.iter().enumerate() {
+        let x = xs(t);
+        let _ = write!(
+            svg,
+            r##"<line x1="{x:.1}" y1="{y:.1}" x2="{x:.1}" y2="{:.1}" stroke="#000"/>"##,
+            y + bh + 4.0
+        );
+        let top = k + 1 == ticks.len();
+        let text = level_text(t);
+        let w = 0.62 * f * text.chars().count() as f64;
+        // The top's label always; another only where it keeps clear of
+        // the one before and of the top's.
+        let top_left = xs(o.top) - 0.62 * f * level_text(o.top).chars().count() as f64 - 8.0;
+        if !top && (x - w / 2.0 < last + 6.0 || x + w / 2.0 > top_left) {
+            continue;
+        }
+        let (anchor, tx) = if top {
+            ("end", x0 + iw)
+        } else if k == 0 {
+            ("start", x0)
+        } else {
+            ("middle", x)
+        };
+        let _ = write!(
+            svg,
+            r##"<text class="colour-bar-tick" x="{tx:.1}" y="{:.1}" font-size="{f:.1}" text-anchor="{anchor}">{text}</text>"##,
+            y + bh + 5.0 + f
+        );
+        last = if k == 0 { x0 + w } else { x + w / 2.0 };
+    }
+    // The caption, wrapped to the bar's width (at most three lines).
+    let per_line = ((iw / (0.55 * f)).floor() as usize).max(20);
+    let mut lines: Vec<String> = Vec::new();
+    let mut cur = String::new();
+    for word in caption.split_whitespace() {
+        if !cur.is_empty() && cur.chars().count() + 1 + word.chars().count() > per_line {
+            lines.push(std::mem::take(&mut cur));
+        }
+        if !cur.is_empty() {
+            cur.push(' ');
+        }
+        cur.push_str(word);
+    }
+    if !cur.is_empty() {
+        lines.push(cur);
+    }
+    for (k, line) in lines.iter().take(3).enumerate() {
+        let _ = write!(
+            svg,
+            r##"<text class="colour-bar-caption" x="{x0:.1}" y="{:.1}" font-size="{f:.1}" fill="#222">{}</text>"##,
+            y + bh + 9.0 + 2.0 * f + 1.35 * f * k as f64,
+            esc(line)
+        );
+    }
+    svg.push_str("</g>");
 }
 
 /// The legend: one entry per source lighting the surface, its line as
