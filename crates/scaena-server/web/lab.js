@@ -1233,7 +1233,7 @@ async function boot() {
     const saved = hist.savedJson;
     setScene(scene, { push: false, label: "open" });
     if (restored && saved) { hist.savedJson = saved; hist.save(); syncEdited(); }
-    wireExports({ lab, status, download, baseName, hist });
+    wireExports({ lab, status, download, baseName, hist, wall });
     attachAudience({ lab, changed }); // the audience panel and the time slider (audience.js)
     await lab.whenIdle();
     lab.ready = true;
