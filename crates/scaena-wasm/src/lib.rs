@@ -26,7 +26,7 @@
 
 use scaena::exchange::{ColoursOut, GelOut, PresetOut, ReportFormat, WireError};
 use scaena::illuminance::{Method, Render, SourceLayer, SurfaceRender};
-use scaena::scene::{NoFiles, Scene, SceneFile, parse_json, resolve_scene};
+use scaena::scene::{NoFiles, Scene, SceneFile, Source, parse_json, resolve_scene};
 use serde::{Deserialize, Serialize};
 use std::cell::RefCell;
 
@@ -49,6 +49,14 @@ pub enum Op {
     /// `{ scene, sources?, keep? }` → binary: header and the float layers
     /// of the given sources (all enabled ones without `sources`). With
     /// `keep`, the module keeps them for [`Op::Finish`].
+    ///
+    /// `{ scene, whole: true, mirror? }` → binary: a whole frame in one
+    /// answer (every layer, the RGB composite and the display RGBA; each
+    /// row reversed with `mirror`, as the page shows a surface from its lit
+    /// side), kept for [`Op::Analyse`]. Layers whose source, occluders,
+    /// surface and ε equal the previous whole frame's are reused, not
+    /// rendered again ([`render_cached`]): a drag of one light renders that
+    /// light only.
     Render = 4,
     /// Binary: the layers another worker rendered for the kept scene (or
     /// nothing, when no other worker rendered a share) → binary: the whole
@@ -240,9 +248,16 @@ pub fn handle(op: Op, input: &[u8]) -> Result<Vec<u8>, Failure> {
                 sources: Option<Vec<usize>>,
                 #[serde(default)]
                 keep: bool,
+                #[serde(default)]
+                whole: bool,
+                #[serde(default)]
+                mirror: bool,
             }
             let r: Req = request(input)?;
             let scene = checked_scene(r.scene)?;
+            if r.whole {
+                return frame(scene, r.mirror);
+            }
             Ok(render_part(scene, r.sources.as_deref(), r.keep).to_bytes())
         }
         Op::Finish => finish(input).map(|b| b.to_bytes()),
@@ -390,6 +405,98 @@ pub fn join(scene: &Scene, parts: Vec<Vec<SourceLayer>>) -> Result<Render, Failu
         });
     }
     Ok(Render { surfaces })
+}
+
+/// `x` and `y` equal to the bit: `==` and the same `Debug` text (which
+/// tells −0.0 from 0.0, where `==` does not).
+fn same<T: PartialEq + std::fmt::Debug>(x: &T, y: &T) -> bool {
+    x == y && format!("{x:?}") == format!("{y:?}")
+}
+
+/// A source as far as its layers are concerned: the composite reads its
+/// colour, people read its label; the layers read everything else.
+fn layer_key(s: &Source) -> Source {
+    let mut s = s.clone();
+    s.label.clear();
+    s.colour_description.clear();
+    s.colour = Default::default();
+    s.enabled = true;
+    s
+}
+
+/// Render `scene` whole, reusing the layers of `last` (the previous
+/// render, of the scene given with it) that cannot have changed: a layer
+/// depends only on its source (not its colour), the occluders, its surface
+/// and ε, so one taken from `last` has the bits a fresh render would give.
+/// The others are rendered (only their sources turned on, only their
+/// surface), and each surface is composited in source order
+/// ([`join`]): the same bits as [`scaena::illuminance::render`] of the
+/// whole scene (`tests/parity.rs`). Also returns how many layers were
+/// rendered.
+///
+/// # Errors
+/// Never for a scene that passed [`checked_scene`] (the layers always fit).
+pub fn render_cached(
+    scene: &Scene,
+    last: Option<(&Scene, &Render)>,
+) -> Result<(Render, usize), Failure> {
+    let wanted: Vec<usize> = scene.enabled_sources().map(|(k, _)| k).collect();
+    let shared = last.filter(|(old, _)| {
+        same(&old.occluders, &scene.occluders)
+            && old.settings.epsilon_m2.to_bits() == scene.settings.epsilon_m2.to_bits()
+    });
+    let mut parts = Vec::with_capacity(scene.surfaces.len());
+    let mut rendered = 0;
+    for (si, surface) in scene.surfaces.iter().enumerate() {
+        let old = shared.and_then(|(old, render)| {
+            let sr = render.surfaces.get(si)?;
+            let os = old.surfaces.get(si)?;
+            same(os, surface).then_some((old, sr))
+        });
+        let mut layers: Vec<SourceLayer> = Vec::with_capacity(wanted.len());
+        let mut missing = Vec::new();
+        for &k in &wanted {
+            let hit = old.and_then(|(old, sr)| {
+                let was = old.sources.get(k)?;
+                if !same(&layer_key(was), &layer_key(&scene.sources[k])) {
+                    return None;
+                }
+                sr.layers.iter().find(|l| l.source == k)
+            });
+            match hit {
+                Some(l) => layers.push(l.clone()),
+                None => missing.push(k),
+            }
+        }
+        if !missing.is_empty() {
+            let mut part = scene.clone();
+            part.surfaces = vec![surface.clone()];
+            for (k, s) in part.sources.iter_mut().enumerate() {
+                s.enabled = s.enabled && missing.contains(&k);
+            }
+            let r = scaena::illuminance::render(&part, Method::Fast, &|_| {});
+            rendered += missing.len();
+            layers.extend(r.surfaces.into_iter().flat_map(|sr| sr.layers));
+        }
+        parts.push(layers);
+    }
+    Ok((join(scene, parts)?, rendered))
+}
+
+/// [`Op::Render`] with `whole`: the frame the page draws, from the layers
+/// of the last whole render where they still hold.
+fn frame(scene: Scene, mirror: bool) -> Result<Vec<u8>, Failure> {
+    STATE.with(|s| {
+        let mut s = s.borrow_mut();
+        let last = s.last.take();
+        let (render, rendered) = render_cached(&scene, last.as_ref().map(|(a, b)| (a, b)))?;
+        drop(last);
+        let mut out = wire::frame_out(&scene, &render, mirror);
+        out.header["layers_rendered"] = rendered.into();
+        s.pending = None;
+        s.last = Some((scene, render));
+        Ok(out.to_bytes())
+    })
 }
 
 fn finish(input: &[u8]) -> Result<Binary, Failure> {

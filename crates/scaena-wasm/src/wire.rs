@@ -104,11 +104,35 @@ struct HeaderIn {
     surfaces: Vec<SurfaceIn>,
 }
 
-fn put_f32(block: &mut Vec<u8>, v: &[f32]) -> usize {
+/// How the rows of an image go into an answer: as they are, or each row
+/// reversed (`Mirror { nx }`, `nx` pixels a row; the page shows a surface
+/// from its lit side, the mirror image of the raw pixel order).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Rows {
+    AsTheyAre,
+    Mirror { nx: usize },
+}
+
+/// Put `v` (`k` values a pixel) into the block as little-endian float32,
+/// rows as `rows` says; returns where it starts.
+fn put_f32(block: &mut Vec<u8>, v: &[f32], rows: Rows, k: usize) -> usize {
     let at = block.len();
     block.reserve(4 * v.len());
-    for x in v {
-        block.extend_from_slice(&x.to_le_bytes());
+    match rows {
+        Rows::Mirror { nx } if nx > 0 => {
+            for row in v.chunks(nx * k) {
+                for px in row.rchunks(k) {
+                    for x in px {
+                        block.extend_from_slice(&x.to_le_bytes());
+                    }
+                }
+            }
+        }
+        _ => {
+            for x in v {
+                block.extend_from_slice(&x.to_le_bytes());
+            }
+        }
     }
     at
 }
@@ -119,6 +143,18 @@ fn put_f32(block: &mut Vec<u8>, v: &[f32]) -> usize {
 /// already, from the two shares' answers (no copy made twice).
 #[must_use]
 pub fn layers_out(scene: &Scene, render: &Render, layers: bool, whole: bool) -> Binary {
+    answer(scene, render, layers, whole, false)
+}
+
+/// The answer of a whole frame: every surface's layers, RGB irradiance and
+/// display RGBA in one answer, each row reversed with `mirror` (the header
+/// says `"mirrored": true` then).
+#[must_use]
+pub fn frame_out(scene: &Scene, render: &Render, mirror: bool) -> Binary {
+    answer(scene, render, true, true, mirror)
+}
+
+fn answer(scene: &Scene, render: &Render, layers: bool, whole: bool, mirror: bool) -> Binary {
     let floats: usize = render
         .surfaces
         .iter()
@@ -133,6 +169,11 @@ pub fn layers_out(scene: &Scene, render: &Render, layers: bool, whole: bool) -> 
         .iter()
         .map(|sr| {
             let s = &scene.surfaces[sr.surface];
+            let rows = if mirror {
+                Rows::Mirror { nx: sr.nx }
+            } else {
+                Rows::AsTheyAre
+            };
             let list = if layers { &sr.layers[..] } else { &[] };
             let layers = list
                 .iter()
@@ -142,19 +183,25 @@ pub fn layers_out(scene: &Scene, render: &Render, layers: bool, whole: bool) -> 
                         source: l.source,
                         label: src.label.clone(),
                         colour_linear_rgb: src.colour,
-                        unoccluded_f32: put_f32(&mut block, &l.unoccluded),
-                        visibility_f32: put_f32(&mut block, &l.visibility),
+                        unoccluded_f32: put_f32(&mut block, &l.unoccluded, rows, 1),
+                        visibility_f32: put_f32(&mut block, &l.visibility, rows, 1),
                     }
                 })
                 .collect();
             let (rgb_f32, rgba_u8) = if whole {
-                let rgb = put_f32(&mut block, &sr.rgb);
+                let rgb = put_f32(&mut block, &sr.rgb, rows, 3);
                 let tone = scaena::tonemap::tonemap_rgb(&sr.rgb, scene.settings.exposure);
                 let srgb = scaena::tonemap::to_srgb8(&tone);
                 let at = block.len();
                 block.reserve(4 * sr.nx * sr.ny);
-                for px in srgb.chunks_exact(3) {
-                    block.extend_from_slice(&[px[0], px[1], px[2], 255]);
+                let nx = sr.nx.max(1);
+                for row in srgb.chunks(3 * nx) {
+                    let mut put = |px: &[u8]| block.extend_from_slice(&[px[0], px[1], px[2], 255]);
+                    if mirror {
+                        row.rchunks_exact(3).for_each(&mut put);
+                    } else {
+                        row.chunks_exact(3).for_each(&mut put);
+                    }
                 }
                 (Some(rgb), Some(at))
             } else {
@@ -175,6 +222,7 @@ pub fn layers_out(scene: &Scene, render: &Render, layers: bool, whole: bool) -> 
         "exposure": scene.settings.exposure,
         "source_colours": scene.sources.iter().map(|s| s.colour).collect::<Vec<_>>(),
         "surfaces": surfaces,
+        "mirrored": mirror,
     });
     Binary { header, block }
 }

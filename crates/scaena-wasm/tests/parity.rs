@@ -6,6 +6,11 @@
 //! itself with the library in the same way.)
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
+mod common {
+    pub mod random_scene;
+}
+
+use common::random_scene::{Stages, random_scene};
 use scaena::illuminance::{Method, render};
 use scaena::scene::{NoFiles, SceneFile, parse_toml, resolve_scene};
 use scaena_wasm::{Op, handle, split_binary};
@@ -146,72 +151,17 @@ fn every_preset_split_between_two_workers_equals_one_render() {
     }
 }
 
-/// A small deterministic generator (no dependency needed).
-struct Lcg(u64);
-impl Lcg {
-    fn next(&mut self) -> f64 {
-        self.0 = self
-            .0
-            .wrapping_mul(6_364_136_223_846_793_005)
-            .wrapping_add(1_442_695_040_888_963_407);
-        (self.0 >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn range(&mut self, a: f64, b: f64) -> f64 {
-        a + (b - a) * self.next()
-    }
-}
-
-fn random_scene(seed: u64) -> SceneFile {
-    let mut r = Lcg(seed);
-    let mut t = String::from(
-        "schema = 1\nname = \"random\"\n[[surface]]\nlabel = \"wall\"\ncentre_m = [0.0, 1.5, 5.0]\nnormal = [0.0, 0.0, -1.0]\nu_axis = [1.0, 0.0, 0.0]\nsize_m = [6.0, 3.0]\nresolution = [64, 32]\n",
-    );
-    for _ in 0..(1 + (r.next() * 2.0) as usize) {
-        t += &format!(
-            "[[occluder]]\nkind = \"person\"\nposition_m = [{:.3}, 0.0, {:.3}]\n",
-            r.range(-1.5, 1.5),
-            r.range(1.5, 3.5)
-        );
-    }
-    if r.next() < 0.5 {
-        t += &format!(
-            "[[occluder]]\nkind = \"sphere\"\ncentre_m = [{:.3}, {:.3}, {:.3}]\nradius_m = {:.3}\n",
-            r.range(-2.0, 2.0),
-            r.range(0.5, 2.5),
-            r.range(3.0, 4.5),
-            r.range(0.1, 0.4)
-        );
-    }
-    let colours = ["warm-white", "red", "green", "blue", "white"];
-    for k in 0..(1 + (r.next() * 4.0) as usize) {
-        let soft = r.next() < 0.6;
-        t += &format!(
-            "[[source]]\nlabel = \"s{k}\"\ntype = \"{}\"\nposition_m = [{:.3}, {:.3}, {:.3}]\nintensity = {:.3}\ncolour = \"{}\"\n",
-            if soft { "soft" } else { "point" },
-            r.range(-3.0, 3.0),
-            r.range(1.0, 4.0),
-            r.range(-1.0, 1.0),
-            r.range(1.0, 10.0),
-            colours[(r.next() * colours.len() as f64) as usize % colours.len()]
-        );
-        if soft {
-            t += &format!(
-                "diameter_m = {:.3}\nsubsources = {}\n",
-                r.range(0.1, 0.8),
-                [4, 8, 16, 32][(r.next() * 4.0) as usize % 4]
-            );
-        }
-        if r.next() < 0.15 {
-            t += "enabled = false\n";
-        }
-    }
-    parse_toml(&t).unwrap_or_else(|e| panic!("{e}\n{t}"))
-}
+/// The parity tests' random stages: 64 × 32 pixels, one surface, some lights off.
+const STAGES: Stages = Stages {
+    resolution: (64, 32),
+    floor: false,
+    lights_off: true,
+};
 
 #[test]
 fn random_scenes_split_between_two_workers_equal_one_render() {
     for seed in 1..=24 {
-        let f = random_scene(seed);
+        let f = random_scene(seed, STAGES);
         if resolve_scene(&f, &NoFiles).is_err() {
             continue; // a light inside a person: refused alike everywhere
         }
@@ -268,4 +218,187 @@ fn meta_lists_every_preset_with_its_scene() {
             .as_array()
             .is_some_and(|g| !g.is_empty())
     );
+}
+
+/// One surface of a whole frame: RGB, layers (source, unoccluded,
+/// visibility) and the display RGBA.
+type FrameSurface = (Vec<f32>, Vec<(usize, Vec<f32>, Vec<f32>)>, Vec<u8>);
+
+/// A whole frame as the page asks for it ([`Op::Render`] with `whole`,
+/// rows reversed with `mirror`), and how many layers the module rendered
+/// for it (the others it kept from its previous frame).
+fn frame(file: &Value, mirror: bool) -> Result<(Vec<FrameSurface>, u64), scaena_wasm::Failure> {
+    let req = json!({ "scene": file, "whole": true, "mirror": mirror }).to_string();
+    let b = split_binary(&handle(Op::Render, req.as_bytes())?).unwrap();
+    assert_eq!(b.header["mirrored"], json!(mirror));
+    let off = |v: &Value| v.as_u64().unwrap() as usize;
+    let surfaces = b.header["surfaces"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| {
+            let n = (s["nx"].as_u64().unwrap() * s["ny"].as_u64().unwrap()) as usize;
+            let layers = s["layers"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|l| {
+                    (
+                        off(&l["source"]),
+                        b.floats(off(&l["unoccluded_f32"]), n).unwrap(),
+                        b.floats(off(&l["visibility_f32"]), n).unwrap(),
+                    )
+                })
+                .collect();
+            let at = off(&s["rgba_u8"]);
+            (
+                b.floats(off(&s["rgb_f32"]), 3 * n).unwrap(),
+                layers,
+                b.block[at..at + 4 * n].to_vec(),
+            )
+        })
+        .collect();
+    Ok((surfaces, b.header["layers_rendered"].as_u64().unwrap()))
+}
+
+/// `v` (`k` values a pixel, rows of `nx` pixels) with each row reversed.
+fn mirrored<T: Copy>(v: &[T], nx: usize, k: usize) -> Vec<T> {
+    v.chunks(nx * k)
+        .flat_map(|row| row.rchunks(k).flatten().copied().collect::<Vec<_>>())
+        .collect()
+}
+
+/// A whole frame of `file` equals one render of the library bit for bit
+/// (mirrored too, when asked), and its display pixels are the PNG's;
+/// returns how many layers the module rendered for it.
+fn check_frame(file: &Value, mirror: bool, what: &str) -> u64 {
+    let text = file.to_string();
+    let scene = resolve_scene(&scaena::scene::parse_json(&text).unwrap(), &NoFiles).unwrap();
+    let reference = render(&scene, Method::Fast, &|_| {});
+    let (surfaces, rendered) = frame(file, mirror).unwrap();
+    assert_eq!(surfaces.len(), reference.surfaces.len(), "{what}");
+    for (k, ((rgb, layers, rgba), sr)) in surfaces.iter().zip(&reference.surfaces).enumerate() {
+        let m = |v: &[f32], c: usize| {
+            if mirror {
+                mirrored(v, sr.nx, c)
+            } else {
+                v.to_vec()
+            }
+        };
+        assert_eq!(bits(rgb), bits(&m(&sr.rgb, 3)), "{what}: surface {k} RGB");
+        assert_eq!(layers.len(), sr.layers.len(), "{what}: surface {k} layers");
+        for ((source, u, v), l) in layers.iter().zip(&sr.layers) {
+            assert_eq!(*source, l.source, "{what}");
+            assert_eq!(
+                bits(u),
+                bits(&m(&l.unoccluded, 1)),
+                "{what}: source {source}"
+            );
+            assert_eq!(
+                bits(v),
+                bits(&m(&l.visibility, 1)),
+                "{what}: source {source}"
+            );
+        }
+        let srgb = scaena::tonemap::to_srgb8(&scaena::tonemap::tonemap_rgb(
+            &sr.rgb,
+            scene.settings.exposure,
+        ));
+        let srgb = if mirror {
+            mirrored(&srgb, sr.nx, 3)
+        } else {
+            srgb
+        };
+        let shown: Vec<u8> = rgba
+            .chunks_exact(4)
+            .flat_map(|p| [p[0], p[1], p[2]])
+            .collect();
+        assert_eq!(shown, srgb, "{what}: surface {k} display pixels");
+        assert!(rgba.chunks_exact(4).all(|p| p[3] == 255), "{what}: alpha");
+    }
+    rendered
+}
+
+#[test]
+fn a_drag_re_renders_only_the_dragged_light_and_every_frame_equals_one_render() {
+    let mut nb = parse_toml(scaena::presets::find("note-b").unwrap().toml).unwrap();
+    nb.apply_overrides(Some((120, 60)), Some(16));
+    let lights = nb.sources.len() as u64;
+    // the scene as the page sends it (JSON), changed as the page changes it
+    let mut f = serde_json::to_value(&nb).unwrap();
+    assert_eq!(check_frame(&f, true, "first frame"), lights);
+    // the key light dragged: its layer only
+    for step in 0..5 {
+        f["source"][0]["position_m"][0] = json!(-1.45 + 0.7 * f64::from(step));
+        assert_eq!(check_frame(&f, true, &format!("drag step {step}")), 1);
+    }
+    // the same scene again: nothing to render
+    assert_eq!(check_frame(&f, false, "same scene, unmirrored"), 0);
+    // a colour is the composite's, not the layer's
+    f["source"][1]["colour"] = json!("red");
+    assert_eq!(check_frame(&f, true, "fill turned red"), 0);
+    // -0.0 and 0.0 are different inputs: re-rendered, never taken as equal
+    f["source"][0]["position_m"][0] = json!(0.0);
+    assert_eq!(check_frame(&f, true, "key at x = 0"), 1);
+    f["source"][0]["position_m"][0] = json!(-0.0);
+    assert_eq!(check_frame(&f, true, "key at x = -0"), 1);
+    // a person moved: every light's layer
+    let x = f["occluder"][0]["position_m"][0].as_f64().unwrap();
+    f["occluder"][0]["position_m"][0] = json!(x + 0.4);
+    assert_eq!(check_frame(&f, true, "person moved"), lights);
+    // a light off and on again: nothing, then that light
+    f["source"][1]["enabled"] = json!(false);
+    assert_eq!(check_frame(&f, true, "fill off"), 0);
+    f["source"][1]["enabled"] = json!(true);
+    assert_eq!(check_frame(&f, true, "fill on"), 1);
+    // a refused scene leaves the kept layers alone
+    let mut bad = f.clone();
+    bad["source"][0]["position_m"] = json!([x + 0.4, 1.0, 2.5]);
+    bad["source"][0]["position_m"][2] = f["occluder"][0]["position_m"][2].clone();
+    assert!(frame(&bad, true).is_err(), "a light inside a person");
+    let x0 = f["source"][0]["position_m"][0].as_f64().unwrap();
+    f["source"][0]["position_m"][0] = json!(x0 + 0.1);
+    assert_eq!(check_frame(&f, true, "after a refused scene"), 1);
+    // ε and the resolution reach every layer
+    f["settings"]["epsilon_m2"] = json!(2e-4);
+    assert_eq!(check_frame(&f, true, "epsilon"), lights);
+    f["surface"][0]["resolution"] = json!([100, 50]);
+    assert_eq!(check_frame(&f, true, "resolution"), lights);
+    // the analysis reads the last frame
+    let scene = resolve_scene(
+        &scaena::scene::parse_json(&f.to_string()).unwrap(),
+        &NoFiles,
+    )
+    .unwrap();
+    let want = serde_json::to_value(scaena_wasm::results(
+        &scene,
+        &render(&scene, Method::Fast, &|_| {}),
+    ))
+    .unwrap();
+    let got: Value = serde_json::from_slice(&handle(Op::Analyse, b"").unwrap()).unwrap();
+    close(&got, &want, "analysis of the last frame");
+}
+
+#[test]
+fn whole_frames_of_every_preset_and_random_scenes_in_turn_equal_one_render() {
+    // one after another, as a class switching scenes: each frame may reuse
+    // the previous one's layers only where they hold
+    for p in scaena::presets::PRESETS {
+        let mut f = parse_toml(p.toml).unwrap();
+        if f.sources.iter().any(|s| s.ies.is_some()) {
+            continue;
+        }
+        f.apply_overrides(Some((120, 60)), Some(16));
+        check_frame(&serde_json::to_value(&f).unwrap(), true, p.name);
+    }
+    for seed in 1..=24 {
+        let f = random_scene(seed, STAGES);
+        if resolve_scene(&f, &NoFiles).is_ok() {
+            check_frame(
+                &serde_json::to_value(&f).unwrap(),
+                seed % 2 == 0,
+                &format!("random scene {seed}"),
+            );
+        }
+    }
 }
