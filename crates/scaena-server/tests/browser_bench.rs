@@ -37,58 +37,36 @@ async fn bench_drag(c: &Client, label: &str) -> R<String> {
     // a short drag there and back first: the engine and the page warm up
     drag(c, from, to, 10, 16, 2).await?;
     idle(c).await?;
-    let t0 = js(c, "return performance.now()")
-        .await?
-        .as_f64()
-        .unwrap_or(0.0);
-    let i0 = js(c, "return window.scaena.stats.imageTimings.length").await?;
-    drag(c, from, to, 45, 16, 4).await?;
-    let t1 = js(c, "return performance.now()")
-        .await?
-        .as_f64()
-        .unwrap_or(0.0);
-    idle(c).await?;
-    let s = js(
-        c,
-        &format!(
-            "const st = window.scaena.stats; const T = st.imageTimes, I = st.imageTimings.slice({i0});
-             const n = T.filter(t => t > {t0} && t <= {t1}).length;
-             const q = (a, p) => {{ const b = a.filter(Number.isFinite).sort((x, y) => x - y); return b.length ? b[Math.min(b.length - 1, Math.floor(b.length * p))] : NaN; }};
-             const col = (k) => I.map(x => x[k]);
-             const vs = col(4);
-             return {{ n, images: I.length, p50: q(col(0), 0.5), p90: q(col(0), 0.9), p99: q(col(0), 0.99),
-               render: q(col(1), 0.5), helper: q(col(9), 0.5), join: q(col(2), 0.5), view: q(col(5), 0.5),
-               inWorker: I.filter(x => x[6]).length, trip: q(col(7), 0.5), wait: q(col(8), 0.5), draw: q(col(3), 0.5),
-               ordered: vs.every((v, k) => k === 0 || v > vs[k - 1]),
-               after: st.analysisAfterDragMs, requests: st.requests }};"
-        ),
-    )
-    .await?;
+    let s = measure_drag(c, from, to, 45, 16, 4).await?;
     ensure!(
-        s["ordered"] == json!(true),
+        s.ordered,
         "{label}: a stale state was drawn after a newer one"
     );
-    let f = |k: &str| s[k].as_f64().unwrap_or(f64::NAN);
-    let secs = (t1 - t0) / 1000.0;
     Ok(format!(
-        "{label}: {:.1} images/s ({} drawn in {secs:.2} s of 60 Hz drag); pointer move → image drawn: median {:.0} ms, 90 % {:.0} ms, 99 % {:.0} ms; \
-         per image (medians): worker 0 render {:.1} ms, worker 1 render {:.1} ms, join {:.1} ms, view {:.1} ms ({} of {} views computed in the worker), \
-         engine round trip {:.1} ms, wait for the frame {:.1} ms, drawing on the main thread {:.1} ms; final analysis shown {:.0} ms after the release",
-        f("n") / secs,
-        f("n"),
-        f("p50"),
-        f("p90"),
-        f("p99"),
-        f("render"),
-        f("helper"),
-        f("join"),
-        f("view"),
-        s["inWorker"],
-        s["images"],
-        f("trip"),
-        f("wait"),
-        f("draw"),
-        f("after"),
+        "{label}: {:.1} images/s ({} drawn in {:.2} s of 60 Hz drag); pointer move → image drawn: median {:.0} ms, 90 % {:.0} ms, 99 % {:.0} ms; \
+         per image (medians): module render {:.1} ms ({} layer(s) rendered, the others kept), answer copied out {:.1} ms, view {:.1} ms ({} of {} views computed in the worker), \
+         message to the worker {:.1} ms and back {:.1} ms, engine round trip {:.1} ms, wait for the frame {:.1} ms, drawing on the main thread {:.1} ms; \
+         images by worker 0 / 1: {} / {}; final analysis shown {:.0} ms after the release",
+        s.rate(),
+        s.drawn,
+        s.secs,
+        s.p50,
+        s.p90,
+        s.p99,
+        s.render,
+        s.layers,
+        s.copy,
+        s.view,
+        s.in_worker,
+        s.images,
+        s.to_worker,
+        s.back,
+        s.trip,
+        s.wait,
+        s.draw,
+        s.by_worker[0],
+        s.by_worker[1],
+        s.after_release,
     ))
 }
 

@@ -10,7 +10,7 @@
 #[macro_use]
 mod support;
 
-use fantoccini::actions::{InputSource, MOUSE_BUTTON_LEFT, MouseActions, PointerAction};
+use fantoccini::actions::{InputSource, PointerAction};
 use fantoccini::{Client, Locator};
 use serde_json::{Value, json};
 use std::time::{Duration, Instant};
@@ -33,62 +33,6 @@ async fn viewport(c: &Client, w: u32, h: u32) -> R<()> {
     let inner = js(c, "return [innerWidth, innerHeight]").await?;
     ensure!(inner == json!([w, h]), "viewport {inner}, wanted {w} × {h}");
     Ok(())
-}
-
-fn mouse() -> MouseActions {
-    MouseActions::new("mouse".into())
-}
-fn to(m: MouseActions, p: (f64, f64), ms: u64) -> MouseActions {
-    m.then(PointerAction::MoveTo {
-        duration: Some(Duration::from_millis(ms)),
-        x: p.0.round(),
-        y: p.1.round(),
-    })
-}
-
-/// Press at `from` and move in `steps` steps to `dest`, keeping the button down.
-async fn press_and_move(c: &Client, from: (f64, f64), dest: (f64, f64), steps: usize) -> R<()> {
-    let mut m = to(mouse(), from, 0).then(PointerAction::Down {
-        button: MOUSE_BUTTON_LEFT,
-    });
-    for i in 1..=steps {
-        let t = i as f64 / steps as f64;
-        m = to(
-            m,
-            (
-                from.0 + (dest.0 - from.0) * t,
-                from.1 + (dest.1 - from.1) * t,
-            ),
-            16,
-        );
-    }
-    c.perform_actions(m).await.map_err(|e| e.to_string())
-}
-
-async fn release(c: &Client) -> R<()> {
-    c.perform_actions(mouse().then(PointerAction::Up {
-        button: MOUSE_BUTTON_LEFT,
-    }))
-    .await
-    .map_err(|e| e.to_string())?;
-    c.release_actions().await.map_err(|e| e.to_string())
-}
-
-async fn drag(c: &Client, from: (f64, f64), dest: (f64, f64)) -> R<()> {
-    press_and_move(c, from, dest, 12).await?;
-    release(c).await
-}
-
-async fn click_at(c: &Client, p: (f64, f64)) -> R<()> {
-    let m = to(mouse(), p, 0)
-        .then(PointerAction::Down {
-            button: MOUSE_BUTTON_LEFT,
-        })
-        .then(PointerAction::Up {
-            button: MOUSE_BUTTON_LEFT,
-        });
-    c.perform_actions(m).await.map_err(|e| e.to_string())?;
-    c.release_actions().await.map_err(|e| e.to_string())
 }
 
 /// Open preset `name` by choosing it (answering the page's question when it asks).
@@ -180,7 +124,7 @@ async fn drags_stay_put(c: &Client) -> R<()> {
     let rect = js(c, "const r = document.getElementById('plan').getBoundingClientRect(); return [r.left, r.right]").await?;
     // 200 px past the plan's right edge, moving horizontally only
     let dest = ((rect[1].as_f64().unwrap() + 200.0f64).min(1270.0), from.1);
-    drag(c, from, dest).await?;
+    drag(c, from, dest, 12, 16, 1).await?;
     idle(c).await?;
     let p = lab(c, "lab.scene.source[0].position_m").await?;
     let vis = lab(c, "lab.views.plan.visible()").await?;
@@ -233,7 +177,7 @@ async fn drags_stay_put(c: &Client) -> R<()> {
     js(c, "document.getElementById('snap').click(); return 1").await?;
     let from = view_point(c, "plan", -1.5, 0.5).await?;
     let dest = view_point(c, "plan", -0.737, 1.263).await?;
-    drag(c, from, dest).await?;
+    drag(c, from, dest, 12, 16, 1).await?;
     idle(c).await?;
     js(c, "document.getElementById('snap').click(); return 1").await?;
     let p = lab(c, "lab.scene.source[0].position_m").await?;
@@ -259,7 +203,7 @@ async fn nothing_lost(c: &Client) -> R<()> {
     let steps0 = num(c, "lab.history.steps.length").await?;
     let from = view_point(c, "plan", -1.5, 0.5).await?;
     let dest = view_point(c, "plan", 1.0, 1.5).await?;
-    drag(c, from, dest).await?;
+    drag(c, from, dest, 12, 16, 1).await?;
     idle(c).await?;
     let dragged = lab(c, "JSON.stringify(lab.scene)").await?;
     ensure!(dragged != loaded, "the drag changed nothing");
@@ -335,7 +279,7 @@ async fn nothing_lost(c: &Client) -> R<()> {
     let len0 = num(c, "history.length").await?;
     let from = view_point(c, "plan", 1.5, 0.8).await?;
     let dest = view_point(c, "plan", 2.0, 1.0).await?;
-    drag(c, from, dest).await?;
+    drag(c, from, dest, 12, 16, 1).await?;
     idle(c).await?;
     tokio::time::sleep(Duration::from_millis(400)).await;
     ensure!(
@@ -391,7 +335,7 @@ async fn picking(c: &Client) -> R<()> {
         "clicking again did not cycle: {first} then {second}"
     );
     let k = second["index"].as_u64().unwrap();
-    drag(c, p, view_point(c, "plan", ax - 1.0, az).await?).await?;
+    drag(c, p, view_point(c, "plan", ax - 1.0, az).await?, 12, 16, 1).await?;
     idle(c).await?;
     let a = lab(c, "lab.scene.source.map(s => s.aim_at_m)").await?;
     ensure!(
@@ -416,6 +360,9 @@ async fn picking(c: &Client) -> R<()> {
         c,
         view_point(c, "side", z, y).await?,
         view_point(c, "side", z, y - 1.0).await?,
+        12,
+        16,
+        1,
     )
     .await?;
     idle(c).await?;
@@ -448,7 +395,7 @@ async fn picking(c: &Client) -> R<()> {
         "JSON.stringify(lab.scene.source.map(s => s.aim_at_m || null))",
     )
     .await?;
-    drag(c, p, view_point(c, "plan", ox - 0.8, oz).await?).await?;
+    drag(c, p, view_point(c, "plan", ox - 0.8, oz).await?, 12, 16, 1).await?;
     idle(c).await?;
     let o2 = lab(c, "lab.scene.occluder[0].position_m").await?;
     ensure!(

@@ -20,9 +20,13 @@
 
 #[macro_use]
 mod support;
+// the random stages of the engine's own parity tests (one generator for both)
+#[path = "../../scaena-wasm/tests/common/random_scene.rs"]
+mod random_scene;
 
 use base64::Engine as _;
 use fantoccini::Client;
+use random_scene::{Stages, random_scene};
 use scaena::scene::{NoFiles, SceneFile, parse_toml, resolve_scene};
 use serde_json::{Value, json};
 use std::path::Path;
@@ -182,68 +186,12 @@ async fn compare(c: &Client, f: &SceneFile, v: u64) -> R<(Diff, Diff)> {
     Ok((floats, results))
 }
 
-struct Lcg(u64);
-impl Lcg {
-    fn next(&mut self) -> f64 {
-        self.0 = self
-            .0
-            .wrapping_mul(6_364_136_223_846_793_005)
-            .wrapping_add(1_442_695_040_888_963_407);
-        (self.0 >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn range(&mut self, a: f64, b: f64) -> f64 {
-        a + (b - a) * self.next()
-    }
-}
-
-/// A random stage: people, maybe a sphere, one to four lights of random
-/// kind, colour and size, on the note's wall (sometimes with a floor).
-fn random_scene(seed: u64) -> SceneFile {
-    let mut r = Lcg(seed);
-    let mut t = String::from(
-        "schema = 1\nname = \"random\"\n[[surface]]\nlabel = \"wall\"\ncentre_m = [0.0, 1.5, 5.0]\nnormal = [0.0, 0.0, -1.0]\nu_axis = [1.0, 0.0, 0.0]\nsize_m = [6.0, 3.0]\nresolution = [96, 48]\n",
-    );
-    if r.next() < 0.3 {
-        t += "[[surface]]\nlabel = \"floor\"\ncentre_m = [0.0, 0.0, 2.5]\nnormal = [0.0, 1.0, 0.0]\nu_axis = [1.0, 0.0, 0.0]\nsize_m = [6.0, 5.0]\nresolution = [48, 40]\n";
-    }
-    for _ in 0..(1 + (r.next() * 2.0) as usize) {
-        t += &format!(
-            "[[occluder]]\nkind = \"person\"\nposition_m = [{:.3}, 0.0, {:.3}]\n",
-            r.range(-1.5, 1.5),
-            r.range(1.5, 3.5)
-        );
-    }
-    if r.next() < 0.5 {
-        t += &format!(
-            "[[occluder]]\nkind = \"sphere\"\ncentre_m = [{:.3}, {:.3}, {:.3}]\nradius_m = {:.3}\n",
-            r.range(-2.0, 2.0),
-            r.range(0.5, 2.5),
-            r.range(3.0, 4.5),
-            r.range(0.1, 0.4)
-        );
-    }
-    let colours = ["warm-white", "red", "green", "blue", "white"];
-    for k in 0..(1 + (r.next() * 4.0) as usize) {
-        let soft = r.next() < 0.6;
-        t += &format!(
-            "[[source]]\nlabel = \"s{k}\"\ntype = \"{}\"\nposition_m = [{:.3}, {:.3}, {:.3}]\nintensity = {:.3}\ncolour = \"{}\"\n",
-            if soft { "soft" } else { "point" },
-            r.range(-3.0, 3.0),
-            r.range(1.0, 4.0),
-            r.range(-1.0, 1.0),
-            r.range(1.0, 10.0),
-            colours[(r.next() * colours.len() as f64) as usize % colours.len()]
-        );
-        if soft {
-            t += &format!(
-                "diameter_m = {:.3}\nsubsources = {}\n",
-                r.range(0.1, 0.8),
-                [4, 8, 16, 32][(r.next() * 4.0) as usize % 4]
-            );
-        }
-    }
-    parse_toml(&t).unwrap_or_else(|e| panic!("{e}\n{t}"))
-}
+/// The page's random stages: 96 × 48 pixels, sometimes a floor, every light on.
+const STAGES: Stages = Stages {
+    resolution: (96, 48),
+    floor: true,
+    lights_off: false,
+};
 
 async fn parity(c: &Client) -> R<String> {
     let mut scenes: Vec<(String, SceneFile)> = Vec::new();
@@ -256,7 +204,7 @@ async fn parity(c: &Client) -> R<String> {
         scenes.push((p.name.to_string(), f));
     }
     for seed in 1..=12u64 {
-        let f = random_scene(seed);
+        let f = random_scene(seed, STAGES);
         if resolve_scene(&f, &NoFiles).is_ok() {
             scenes.push((format!("random {seed}"), f));
         }
@@ -315,46 +263,12 @@ async fn drag_rate(c: &Client, label: &str) -> R<String> {
     let to = view_point(c, "plan", 1.5, 0.5).await?;
     let mut best: Option<(f64, String)> = None;
     for attempt in 1..=2 {
-        let t0 = js(c, "return performance.now()")
-            .await?
-            .as_f64()
-            .unwrap_or(0.0);
-        let i0 = js(c, "return window.scaena.stats.imageTimings.length").await?;
-        drag(c, from, to, 45, 16, 4).await?;
-        let t1 = js(c, "return performance.now()")
-            .await?
-            .as_f64()
-            .unwrap_or(0.0);
-        idle(c).await?;
-        let s = js(
-            c,
-            &format!(
-                "const st = window.scaena.stats; const T = st.imageTimes, I = st.imageTimings.slice({i0});
-                 const n = T.filter(t => t > {t0} && t <= {t1}).length;
-                 const med = (a) => {{ const b = a.filter(Number.isFinite).sort((x, y) => x - y); return b.length ? b[Math.floor(b.length / 2)] : NaN; }};
-                 const vs = I.map(x => x[4]);
-                 return {{ n, lat: med(I.map(x => x[0])), p90: (() => {{ const b = I.map(x => x[0]).filter(Number.isFinite).sort((x, y) => x - y); return b[Math.floor(b.length * 0.9)]; }})(),
-                   render: med(I.map(x => x[1])), join: med(I.map(x => x[2])), draw: med(I.map(x => x[3])),
-                   ordered: vs.every((v, k) => k === 0 || v > vs[k - 1]), fin: st.finalAnalysisMs,
-                   requests: st.requests }};"
-            ),
-        )
-        .await?;
-        let n = s["n"].as_f64().unwrap_or(0.0);
-        let rate = n / ((t1 - t0) / 1000.0);
-        ensure!(
-            s["ordered"] == json!(true),
-            "a stale state was drawn after a newer one"
-        );
+        let s = measure_drag(c, from, to, 45, 16, 4).await?;
+        let rate = s.rate();
+        ensure!(s.ordered, "a stale state was drawn after a newer one");
         let line = format!(
-            "{label}: {rate:.1} images/s drawn during a 60 Hz drag ({n} in {:.2} s); pointer move to image on screen: median {:.0} ms, 90 % {:.0} ms; engine render median {:.1} ms + join {:.1} ms, drawing {:.1} ms; final analysis shown {:.0} ms after the last change",
-            (t1 - t0) / 1000.0,
-            s["lat"].as_f64().unwrap_or(f64::NAN),
-            s["p90"].as_f64().unwrap_or(f64::NAN),
-            s["render"].as_f64().unwrap_or(f64::NAN),
-            s["join"].as_f64().unwrap_or(f64::NAN),
-            s["draw"].as_f64().unwrap_or(f64::NAN),
-            s["fin"].as_f64().unwrap_or(f64::NAN),
+            "{label}: {rate:.1} images/s drawn during a 60 Hz drag ({} in {:.2} s); pointer move to image on screen: median {:.0} ms, 90 % {:.0} ms; engine render median {:.1} ms + answer copied out {:.1} ms, drawing {:.1} ms; final analysis shown {:.0} ms after the last change",
+            s.drawn, s.secs, s.p50, s.p90, s.render, s.copy, s.draw, s.final_analysis,
         );
         println!("sweep {attempt}: {line}");
         if best.as_ref().is_none_or(|(r, _)| rate > *r) {

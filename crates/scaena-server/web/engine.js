@@ -5,11 +5,13 @@
 // (worker from a Blob URL of its inlined text, module from inlined bytes;
 // no network at all).
 //
-// A render is split by sources: each layer (one light on one surface)
-// depends only on its light, the occluders and the surface, so worker 1
-// renders its share of the lights, worker 0 the rest and joins both in
-// source order with the library's composite — the same numbers as one
-// render of the whole scene, and as `scaena render`.
+// A render goes to whichever worker is free, whole: each worker renders
+// every layer of its scenes itself and keeps them, so that its next render
+// re-renders only the layers whose light, occluders or surface changed (a
+// drag of one light: that light only) and composites in source order with
+// the library's composite — the same numbers as one render of the whole
+// scene, and as `scaena render`. During a drag the two workers take turns:
+// while one renders a pointer move, the other renders the next.
 
 const offline = typeof window !== "undefined" ? window.SCAENA_OFFLINE || null : null;
 
@@ -85,25 +87,6 @@ function failure(out) {
   return e;
 }
 
-/** How much work a light is, roughly: its sub-sources. */
-function weight(s) {
-  if (s.enabled === false) return 0;
-  const n = s.type === "point" || s.type === "spot" || s.type === "ies" || s.type == null ? 1 : Number(s.subsources) || 16;
-  return Math.max(1, n);
-}
-
-/** Enabled lights split into two shares of about equal work (largest first). */
-export function shares(scene) {
-  const list = (scene.source || []).map((s, k) => [k, weight(s)]).filter(([, w]) => w > 0).sort((a, b) => b[1] - a[1] || a[0] - b[0]);
-  const out = [[], []], load = [0, 0];
-  for (const [k, w] of list) {
-    const j = load[0] <= load[1] ? 0 : 1;
-    out[j].push(k);
-    load[j] += w;
-  }
-  return out.map((a) => a.sort((x, y) => x - y));
-}
-
 export class Engine {
   constructor(workers) {
     this.workers = workers;
@@ -111,7 +94,21 @@ export class Engine {
     this.calls = new Map();
     this.renders = new Map();
     this.offline = !!offline;
-    for (const w of workers) w.addEventListener("message", (e) => this.onMessage(e.data));
+    /** Messages each worker has not answered yet (a render or a call). */
+    this.load = workers.map(() => 0);
+    /** The newest render answered, and the worker that keeps it (for `analyse`). */
+    this.last = { v: -Infinity, worker: 0 };
+    /** Called when a worker becomes free (the page sends its newest scene then). */
+    this.onIdle = null;
+    workers.forEach((w, i) => w.addEventListener("message", (e) => this.onMessage(e.data, i)));
+  }
+
+  /** A worker with nothing to do (worker 0 first), or -1 when both are busy. */
+  freeWorker() { return this.load.indexOf(0); }
+
+  done(i) {
+    this.load[i] = Math.max(0, this.load[i] - 1);
+    if (this.load[i] === 0 && this.onIdle) this.onIdle();
   }
 
   /** Start the workers (one per core, at most two) and load the module in each. */
@@ -131,16 +128,11 @@ export class Engine {
       w.addEventListener("error", (e) => reject(new Error(e.message || "the engine worker failed to start")));
       w.postMessage({ type: "init", module, index: i });
     })));
-    if (n > 1) {
-      const ch = new MessageChannel();
-      workers[0].postMessage({ type: "port", port: ch.port1 }, [ch.port1]);
-      workers[1].postMessage({ type: "port", port: ch.port2 }, [ch.port2]);
-    }
     if (offline && url.startsWith("blob:")) URL.revokeObjectURL(url);
     return new Engine(workers);
   }
 
-  onMessage(m) {
+  onMessage(m, from) {
     if (m.type === "answer" || (m.type === "crash" && m.id)) {
       const c = this.calls.get(m.id);
       if (!c) return;
@@ -148,19 +140,28 @@ export class Engine {
       if (m.type === "crash") c.reject(new Error(m.message));
       else if (m.code === 0) c.resolve(c.withVersion ? { out: m.out, v: m.v } : m.out);
       else c.reject(failure(m.out));
+      this.done(from);
     } else if (m.type === "image" || m.type === "crash") {
       const r = this.renders.get(m.v);
       if (!r) return;
       this.renders.delete(m.v);
       if (m.type === "crash") r.reject(new Error(m.message));
       else if (m.code !== 0) r.reject(failure(m.out));
-      else r.resolve({ answer: { whole: splitAnswer(m.out), parts: m.parts.map(splitAnswer) }, renderMs: m.renderMs, joinMs: m.joinMs, helperMs: m.helperMs, view: m.view || null, mirrored: !!m.mirrored });
+      else {
+        if (m.v > this.last.v) this.last = { v: m.v, worker: from };
+        const whole = splitAnswer(m.out);
+        // times (ms since 1970, one time line for all threads): the worker's steps, and when the page got the image
+        r.resolve({ answer: { whole, parts: [whole] }, renderMs: m.renderMs, joinMs: 0, helperMs: NaN, view: m.view || null, mirrored: !!m.mirrored, worker: from, times: { ...m.times, arrived: performance.timeOrigin + performance.now() } });
+      }
+      this.done(from);
     }
   }
 
-  /** One operation on a worker (the last one: worker 0 keeps the render). */
-  call(op, input, worker = this.workers.length - 1, withVersion = false) {
+  /** One operation on a worker (by default the one that is free, else the last). */
+  call(op, input, worker = null, withVersion = false) {
     const id = this.nextId++;
+    if (worker == null) { const f = this.freeWorker(); worker = f >= 0 ? f : this.workers.length - 1; }
+    this.load[worker]++;
     return new Promise((resolve, reject) => {
       this.calls.set(id, { resolve, reject, withVersion });
       this.workers[worker].postMessage({ type: "call", id, op, input });
@@ -187,28 +188,30 @@ export class Engine {
     return new TextDecoder().decode(new Uint8Array(await this.call("figure", `{"scene":${sceneText},"format":${JSON.stringify(format)}}`)));
   }
   /** Runs [from, to) of a one-field sweep ({ scene, vary, measure }) on worker `worker`: the library's sweep, measures and predictions. */
-  sweep(req, from, to, worker = this.workers.length - 1) { return this.json("sweep", JSON.stringify({ ...req, runs: [from, to] }), worker); }
+  sweep(req, from, to, worker = null) { return this.json("sweep", JSON.stringify({ ...req, runs: [from, to] }), worker); }
   /** The CSV, SVG plot and Markdown of a whole sweep from its runs, as `scaena sweep` writes them. */
   sweepFiles(req, runs) { return this.json("sweepFiles", JSON.stringify({ ...req, runs })); }
-  /** The results JSON of the last image rendered (worker 0 keeps it), and its version: { v, results }. */
+  /** The results JSON of the newest image rendered (the worker that rendered it keeps it), and its version: { v, results }. */
   async analyse() {
-    const { out, v } = await this.call("analyse", "", 0, true);
+    const { out, v } = await this.call("analyse", "", this.last.worker, true);
     return { v, results: JSON.parse(new TextDecoder().decode(new Uint8Array(out))) };
   }
 
   /**
-   * Render version `v` of the scene (JSON text): resolves to the whole
-   * image's answer; rejects with the library's message for a bad scene.
-   * One render at a time: the caller waits for it before the next.
-   * `view`: the options of the view the page shows (view.js), which
-   * worker 0 computes with the image.
+   * Render version `v` of the scene (JSON text) on a free worker (or the
+   * least busy): resolves to the whole image's answer; rejects with the
+   * library's message for a bad scene. The page sends a render only to a
+   * free worker ([`freeWorker`]), so two can be in flight, one a worker.
+   * `view`: the options of the view the page shows (view.js), which the
+   * worker computes with the image; the image comes mirrored then (as the
+   * page shows a surface, from its lit side).
    */
   render(v, sceneText, scene, view = null) {
-    const [a, b] = this.workers.length > 1 ? shares(scene) : [null, null];
-    const helper = this.workers.length > 1 && b.length > 0;
+    let w = this.freeWorker();
+    if (w < 0) w = this.load.indexOf(Math.min(...this.load));
+    this.load[w]++;
     const p = new Promise((resolve, reject) => this.renders.set(v, { resolve, reject }));
-    this.workers[0].postMessage({ type: "render", v, scene: sceneText, sources: helper ? a : null, helper, view });
-    if (helper) this.workers[1].postMessage({ type: "render", v, scene: sceneText, sources: b });
+    this.workers[w].postMessage({ type: "render", v, scene: sceneText, view });
     return p;
   }
 }

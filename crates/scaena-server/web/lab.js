@@ -2,13 +2,13 @@
 //
 // The scene lives in `lab.scene` as a scene file (the JSON of the SceneFile
 // schema, exactly what the command line reads), and in the URL hash. Every
-// change bumps `lab.version`; at most one render is in flight in the engine
-// (the scaena library as WebAssembly in Web Workers, engine.js), and when it
-// returns the latest scene is sent next, so intermediate states during a
-// drag are skipped, never queued. Images are drawn once per animation frame
-// (the newest only: a stale state is never drawn); the analysis runs in the
-// engine after the image, at most every 150 ms during a drag, and always
-// for the final state.
+// change bumps `lab.version` and is sent at once to a free worker of the
+// engine (the scaena library as WebAssembly in Web Workers, engine.js; at
+// most one render a worker, so two in flight): when a worker answers, the
+// latest scene is sent next, so intermediate states during a drag are
+// skipped, never queued. Images are drawn once per animation frame (the
+// newest only: a stale state is never drawn); the analysis runs in the
+// engine once the scene settles (the drag's end), for the final state.
 
 import { StageView, moveOccluder, round, esc, mirrorSurface, seenFrom } from "./stage.js";
 import { WallView, lum, fmt } from "./wall.js";
@@ -34,7 +34,10 @@ const lab = {
   version: 0,
   renderedVersion: -1,
   errorVersion: -1,
-  inFlight: false,
+  /** Renders sent and not answered yet (at most one a worker). */
+  inFlight: 0,
+  /** The newest version sent to the engine. */
+  sentVersion: -1,
   lastResults: null,
   lastResponse: null,
   lastError: null,
@@ -173,8 +176,9 @@ async function api(path, options = {}) {
 
 // ---------------------------------------------------------------- render loop
 
+/** Send the newest scene to a free worker, if it is not sent yet and one is free (two renders in flight at most, one a worker). */
 function requestRender() {
-  if (lab.inFlight || !lab.engine) return; // the answer's handler sends the latest scene
+  if (!lab.engine || lab.sentVersion >= lab.version || lab.engine.freeWorker() < 0) return;
   void sendRender();
 }
 
@@ -186,26 +190,29 @@ window.addEventListener("pointermove", (e) => { lastPointerAt = e.timeStamp; }, 
 const changedAt = new Map();
 
 async function sendRender() {
-  lab.inFlight = true;
+  lab.inFlight++;
   const v = lab.version;
+  lab.sentVersion = v;
   const body = JSON.stringify(lab.scene);
   lab.stats.requests++;
   const t0 = performance.now();
   try {
-    // worker 0 computes the view shown (false colour, contours) with the image
+    // the worker computes the view shown (false colour, contours) with the image
     const r = await lab.engine.render(v, body, lab.scene, wall.viewOptions(wallOptions(lab.scene.settings?.exposure ?? 1)));
-    lab.inFlight = false;
-    // the engine renders the latest scene while the page draws this one
-    if (lab.version !== v) requestRender();
+    lab.inFlight--;
+    // the other worker may be rendering a newer scene already; this one takes the newest next
+    requestRender();
     if (v > lab.renderedVersion) {
       lab.stats.lastRoundTripMs = performance.now() - t0;
-      lab.stats.lastServerMs = r.renderMs + (r.joinMs || 0);
-      queueImage({ v, body, answer: r.answer, view: r.view, mirrored: r.mirrored, renderMs: r.renderMs, joinMs: r.joinMs || 0, helperMs: r.helperMs || 0, sentAt: t0, answeredAt: performance.now() });
+      lab.stats.lastServerMs = r.renderMs;
+      queueImage({ v, body, answer: r.answer, view: r.view, mirrored: r.mirrored, renderMs: r.renderMs, worker: r.worker, times: r.times, sentAt: t0, answeredAt: performance.now() });
     }
   } catch (e) {
-    lab.inFlight = false;
-    if (lab.version !== v) requestRender();
-    lab.errorVersion = v;
+    lab.inFlight--;
+    requestRender();
+    // a refusal older than an image drawn since is not news
+    if (v < lab.renderedVersion) return;
+    lab.errorVersion = Math.max(lab.errorVersion, v);
     lab.stats.errors++;
     if (e.body) { lab.lastError = e.body; showSceneError(e.body, e.status); }
     else status(`The Lab's engine failed: ${e.message}`, "error");
@@ -233,14 +240,18 @@ function drawPending() {
   for (const k of changedAt.keys()) if (k <= img.v) changedAt.delete(k);
   st.images++;
   st.imageTimes.push(now);
-  // [latency from the change, render ms, join ms, drawing ms, version, view ms (in the worker or here),
-  //  view computed in the worker, round trip to the engine ms, wait for the frame ms, helper's render ms]
+  // Per image: [0 latency from the change (pointer move) to the image drawn, 1 render ms in the module (the layers that changed, composite,
+  //  tonemap), 2 copying the answer out of the module, 3 drawing ms, 4 version, 5 view ms (in the worker or here), 6 view computed in the
+  //  worker, 7 round trip to the engine ms, 8 wait for the frame ms, 9 the worker (0, 1), 10 message to the worker ms, 11 message back ms,
+  //  12 layers the module rendered (the others it kept from the worker's previous image)]
   const lc = wall.lastCompute || {};
-  st.imageTimings.push([at == null ? NaN : now - at, img.renderMs, img.joinMs, now - t1, img.v, lc.ms ?? NaN, !!lc.inWorker, img.answeredAt - img.sentAt, t1 - img.answeredAt, img.helperMs]);
+  const T = img.times || {}, o = performance.timeOrigin;
+  st.imageTimings.push([at == null ? NaN : now - at, img.renderMs, T.copied - T.rendered, now - t1, img.v, lc.ms ?? NaN, !!lc.inWorker, img.answeredAt - img.sentAt, t1 - img.answeredAt, img.worker,
+    T.received - o - img.sentAt, T.arrived - T.posted, img.answer.whole.header.layers_rendered ?? NaN]);
   st.lastApplyMs = now - t1;
   st.timings.push([st.lastRoundTripMs, st.lastServerMs, st.lastApplyMs, 0, 0]);
   for (const a of [st.imageTimes, st.imageTimings, st.timings]) if (a.length > 2000) a.splice(0, 1000);
-  st.renderMs = img.renderMs + img.joinMs;
+  st.renderMs = img.renderMs;
   st.latencyMs = at == null ? st.latencyMs : now - at;
   showRate();
 }
@@ -1211,6 +1222,8 @@ async function boot() {
   wireSettings();
   try {
     lab.engine = await Engine.start();
+    // a worker that comes free (a render or another operation answered) takes the newest scene
+    lab.engine.onIdle = requestRender;
     new ExperimentPanel({ lab, download, baseName, status }).draw();
     const meta = await lab.engine.meta();
     const { presets, gels, colours } = meta;

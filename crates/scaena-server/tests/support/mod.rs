@@ -222,46 +222,87 @@ pub async fn view_point(c: &Client, view: &str, h: f64, v: f64) -> R<(f64, f64)>
     Ok((p[0].as_f64().ok_or("x")?, p[1].as_f64().ok_or("y")?))
 }
 
-/// Press at `from`, move in `steps` moves of `step_ms` to `to` and back
-/// (`sweeps` times), release: a pointer drag at 1000 / `step_ms` moves a second.
-pub async fn drag(
+/// The test's mouse (one pointer for every action chain).
+pub fn mouse() -> MouseActions {
+    MouseActions::new("mouse".into())
+}
+
+/// `m`, then a move to `p` taking `ms`.
+pub fn to(m: MouseActions, p: (f64, f64), ms: u64) -> MouseActions {
+    m.then(PointerAction::MoveTo {
+        duration: Some(Duration::from_millis(ms)),
+        x: p.0.round(),
+        y: p.1.round(),
+    })
+}
+
+/// Press at `from` and move in `steps` moves of `step_ms` to `dest` and
+/// back (`sweeps` times), keeping the button down.
+pub async fn press_and_sweep(
     c: &Client,
     from: (f64, f64),
-    to: (f64, f64),
+    dest: (f64, f64),
     steps: usize,
     step_ms: u64,
     sweeps: usize,
 ) -> R<()> {
-    let mut m = MouseActions::new("mouse".into())
-        .then(PointerAction::MoveTo {
-            duration: None,
-            x: from.0.round(),
-            y: from.1.round(),
-        })
-        .then(PointerAction::Down {
-            button: MOUSE_BUTTON_LEFT,
-        });
+    let mut m = to(mouse(), from, 0).then(PointerAction::Down {
+        button: MOUSE_BUTTON_LEFT,
+    });
     for sweep in 0..sweeps {
         let (a, b) = if sweep % 2 == 0 {
-            (from, to)
+            (from, dest)
         } else {
-            (to, from)
+            (dest, from)
         };
         for i in 1..=steps {
             let t = i as f64 / steps as f64;
-            m = m.then(PointerAction::MoveTo {
-                duration: Some(Duration::from_millis(step_ms)),
-                x: (a.0 + (b.0 - a.0) * t).round(),
-                y: (a.1 + (b.1 - a.1) * t).round(),
-            });
+            m = to(m, (a.0 + (b.0 - a.0) * t, a.1 + (b.1 - a.1) * t), step_ms);
         }
     }
-    m = m.then(PointerAction::Up {
+    c.perform_actions(m).await.map_err(|e| e.to_string())
+}
+
+/// Press at `from` and move in `steps` steps of 16 ms to `dest`, keeping the button down.
+pub async fn press_and_move(c: &Client, from: (f64, f64), dest: (f64, f64), steps: usize) -> R<()> {
+    press_and_sweep(c, from, dest, steps, 16, 1).await
+}
+
+/// Let the button go.
+pub async fn release(c: &Client) -> R<()> {
+    c.perform_actions(mouse().then(PointerAction::Up {
         button: MOUSE_BUTTON_LEFT,
-    });
+    }))
+    .await
+    .map_err(|e| e.to_string())?;
+    c.release_actions().await.map_err(|e| e.to_string())
+}
+
+/// Press at `from`, move in `steps` moves of `step_ms` to `dest` and back
+/// (`sweeps` times), release: a pointer drag at 1000 / `step_ms` moves a second.
+pub async fn drag(
+    c: &Client,
+    from: (f64, f64),
+    dest: (f64, f64),
+    steps: usize,
+    step_ms: u64,
+    sweeps: usize,
+) -> R<()> {
+    press_and_sweep(c, from, dest, steps, step_ms, sweeps).await?;
+    release(c).await
+}
+
+/// Press and release at `p`.
+pub async fn click_at(c: &Client, p: (f64, f64)) -> R<()> {
+    let m = to(mouse(), p, 0)
+        .then(PointerAction::Down {
+            button: MOUSE_BUTTON_LEFT,
+        })
+        .then(PointerAction::Up {
+            button: MOUSE_BUTTON_LEFT,
+        });
     c.perform_actions(m).await.map_err(|e| e.to_string())?;
-    c.release_actions().await.map_err(|e| e.to_string())?;
-    Ok(())
+    c.release_actions().await.map_err(|e| e.to_string())
 }
 
 pub async fn shadow_xs(c: &Client, light: &str) -> R<Vec<f64>> {
@@ -297,4 +338,110 @@ pub async fn num(c: &Client, expr: &str) -> R<f64> {
     let v = lab(c, expr).await?;
     v.as_f64()
         .ok_or_else(|| format!("{expr} is not a number: {v}"))
+}
+
+/// What one measured drag showed (`window.scaena.stats`; ms unless said).
+#[derive(Debug, Clone, Default)]
+pub struct DragFigures {
+    /// Wall images drawn while the pointer moved, and in how many seconds.
+    pub drawn: f64,
+    pub secs: f64,
+    /// Images drawn in all (the drag and what it left to draw after).
+    pub images: u64,
+    /// Pointer move → its image drawn: median, 90 %, 99 %.
+    pub p50: f64,
+    pub p90: f64,
+    pub p99: f64,
+    /// Medians per image: the module's render (the layers that changed,
+    /// composite, tonemap), copying its answer out, the view (false colour,
+    /// contours; in the worker), the message to the worker and back, the
+    /// whole round trip, the wait for the animation frame, the drawing.
+    pub render: f64,
+    pub copy: f64,
+    pub view: f64,
+    pub to_worker: f64,
+    pub back: f64,
+    pub trip: f64,
+    pub wait: f64,
+    pub draw: f64,
+    /// Views computed in the worker (of `images`).
+    pub in_worker: u64,
+    /// Images rendered by worker 0 and by worker 1.
+    pub by_worker: [u64; 2],
+    /// Median layers the module rendered per image (the others kept).
+    pub layers: f64,
+    /// The drawn versions only increase (no stale state drawn after a newer one).
+    pub ordered: bool,
+    /// From the pointer's release to the final state's analysis on screen,
+    /// and from the last change to it.
+    pub after_release: f64,
+    pub final_analysis: f64,
+    pub requests: u64,
+}
+
+impl DragFigures {
+    /// Images drawn a second while the pointer moved.
+    pub fn rate(&self) -> f64 {
+        self.drawn / self.secs
+    }
+}
+
+/// Drag (as [`drag`]) and read what the page's stats show of it, once the
+/// page is idle again.
+pub async fn measure_drag(
+    c: &Client,
+    from: (f64, f64),
+    to: (f64, f64),
+    steps: usize,
+    step_ms: u64,
+    sweeps: usize,
+) -> R<DragFigures> {
+    let now = "return performance.now()";
+    let t0 = js(c, now).await?.as_f64().unwrap_or(0.0);
+    let i0 = js(c, "return window.scaena.stats.imageTimings.length").await?;
+    drag(c, from, to, steps, step_ms, sweeps).await?;
+    let t1 = js(c, now).await?.as_f64().unwrap_or(0.0);
+    idle(c).await?;
+    let s = js(
+        c,
+        &format!(
+            "const st = window.scaena.stats; const T = st.imageTimes, I = st.imageTimings.slice({i0});
+             const q = (a, p) => {{ const b = a.filter(Number.isFinite).sort((x, y) => x - y); return b.length ? b[Math.min(b.length - 1, Math.floor(b.length * p))] : null; }};
+             const col = (k) => I.map(x => x[k]);
+             const vs = col(4);
+             return {{ drawn: T.filter(t => t > {t0} && t <= {t1}).length, images: I.length,
+               p50: q(col(0), 0.5), p90: q(col(0), 0.9), p99: q(col(0), 0.99),
+               render: q(col(1), 0.5), copy: q(col(2), 0.5), draw: q(col(3), 0.5), view: q(col(5), 0.5),
+               inWorker: I.filter(x => x[6]).length, trip: q(col(7), 0.5), wait: q(col(8), 0.5),
+               byWorker: [0, 1].map(w => I.filter(x => x[9] === w).length), toWorker: q(col(10), 0.5), back: q(col(11), 0.5),
+               layers: q(col(12), 0.5), ordered: vs.every((v, k) => k === 0 || v > vs[k - 1]),
+               after: st.analysisAfterDragMs, fin: st.finalAnalysisMs, requests: st.requests }};"
+        ),
+    )
+    .await?;
+    let f = |k: &str| s[k].as_f64().unwrap_or(f64::NAN);
+    let u = |v: &Value| v.as_u64().unwrap_or(0);
+    Ok(DragFigures {
+        drawn: f("drawn"),
+        secs: (t1 - t0) / 1000.0,
+        images: u(&s["images"]),
+        p50: f("p50"),
+        p90: f("p90"),
+        p99: f("p99"),
+        render: f("render"),
+        copy: f("copy"),
+        view: f("view"),
+        to_worker: f("toWorker"),
+        back: f("back"),
+        trip: f("trip"),
+        wait: f("wait"),
+        draw: f("draw"),
+        in_worker: u(&s["inWorker"]),
+        by_worker: [u(&s["byWorker"][0]), u(&s["byWorker"][1])],
+        layers: f("layers"),
+        ordered: s["ordered"] == json!(true),
+        after_release: f("after"),
+        final_analysis: f("fin"),
+        requests: u(&s["requests"]),
+    })
 }
