@@ -435,7 +435,7 @@ fn layer_key(s: &Source) -> Source {
 /// rendered.
 ///
 /// # Errors
-/// Never for a scene that passed [`checked_scene`] (the layers always fit).
+/// Never for a scene the module accepted (validated and within the limits: the layers always fit).
 pub fn render_cached(
     scene: &Scene,
     last: Option<(&Scene, &Render)>,
