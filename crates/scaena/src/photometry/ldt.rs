@@ -205,7 +205,7 @@ fn check_angles(
         max_open,
         words: &words,
     };
-    angles::check_angles(values, what, &range, |line, m| LdtError::new(line, m))
+    angles::check_angles(values, what, &range, LdtError::new)
 }
 
 /// Parses the text of a EULUMDAT file (see the module documentation).

@@ -196,7 +196,7 @@ fn check_angles(values: &[(usize, f64)], what: &str, max: f64) -> Result<(), Ies
         max_open: false,
         words: &words,
     };
-    angles::check_angles(values, what, &range, |line, m| IesError::new(line, m))
+    angles::check_angles(values, what, &range, IesError::new)
 }
 
 /// Parses the text of an IES LM-63 file (see the module documentation for
