@@ -131,7 +131,7 @@ pub fn orthonormal_basis(w: DVec3) -> (DVec3, DVec3) {
 /// for every aim except the single singular aim straight at the audience
 /// (−z, where a continuous choice cannot exist: the hairy-ball theorem);
 /// there it is +y, the limit along horizontal aims. Every fixture aimed
-/// across the stage (pan between −90° and 90°) turns by less than its
+/// across the stage (pan between −90° and 90°) turns by at most its
 /// tilt from "upright" (world up projected across the aim); a backlight
 /// aimed down towards the audience keeps the downlight's C0 towards
 /// upstage, upside down against upright (docs/STAGES.md, "The
@@ -407,6 +407,17 @@ mod tests {
         }
         assert_eq!(default_c0(DVec3::NEG_Z), DVec3::Y);
         assert_eq!(default_c0(DVec3::Z), DVec3::Y);
+        // Panned at most 90° from upstage, a fixture turns from upright
+        // (world up projected across the aim) by at most its tilt.
+        for pan in (-90..=90).step_by(5) {
+            for tilt in 1..90 {
+                let (p, t) = (f64::from(pan).to_radians(), f64::from(tilt).to_radians());
+                let a = DVec3::new(p.sin() * t.cos(), -t.sin(), p.cos() * t.cos());
+                let upright = (DVec3::Y - a.y * a).normalize();
+                let turn = default_c0(a).angle_between(upright);
+                assert!(turn <= t + 1e-9, "pan {pan} tilt {tilt}: {turn}");
+            }
+        }
         // Roll: 90° puts C0 where C90 was; 0 changes nothing.
         let a = DVec3::new(0.3, -0.8, 0.2).normalize();
         let c = default_c0(a);

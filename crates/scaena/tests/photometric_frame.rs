@@ -619,3 +619,93 @@ fn the_figure_draws_each_profiles_c0_where_it_points() {
     );
     assert!(c0_ticks(&spot).is_empty());
 }
+
+#[test]
+fn the_labs_stage_views_draw_the_frame_the_library_resolves() {
+    // The Lab draws C0 ticks and panel outlines from the scene file with
+    // its own copy of the frame (crates/scaena-server/web/scene.js,
+    // frameC0); it must agree with the library. Needs Node.js; skipped
+    // with a message without it.
+    if std::process::Command::new("node")
+        .arg("--version")
+        .output()
+        .is_err()
+    {
+        eprintln!("skipped: node is not installed (the Lab's scene.js is not checked)");
+        return;
+    }
+    let profile = ies_profile(&[0.0, 90.0, 180.0], &[1000.0, 400.0, 100.0]);
+    let mut sources: Vec<serde_json::Value> = Vec::new();
+    let mut want: Vec<DVec3> = Vec::new();
+    let targets = [
+        [0.0, 0.0, 0.0],
+        [0.004, 0.0, -0.003],
+        [2.0, 0.0, 1.0],
+        [-3.0, 1.0, -2.0],
+        [0.0, 0.5, -4.0],
+        [4.0, 3.0, 0.0],
+    ];
+    for t in &targets {
+        for (extra, field) in [
+            ("", serde_json::json!({})),
+            ("roll_deg = 37.5\n", serde_json::json!({ "roll_deg": 37.5 })),
+            (
+                "roll_deg = -120.0\n",
+                serde_json::json!({ "roll_deg": -120.0 }),
+            ),
+            (
+                "c0_towards = [0.2, 1.0, -0.1]\n",
+                serde_json::json!({ "c0_towards": [0.2, 1.0, -0.1] }),
+            ),
+        ] {
+            for panel in [false, true] {
+                let s = if panel {
+                    scene(&format!(
+                        "schema = 1\n[[source]]\ntype = \"panel\"\nposition_m = [0.0, 3.0, 0.0]\naim_at_m = [{}, {}, {}]\npanel_size_m = [1.0, 0.5]\nintensity = 1.0\n{extra}",
+                        t[0], t[1], t[2]
+                    ))
+                } else {
+                    scene(&common::fixture_text(&profile, *t, extra))
+                };
+                want.push(scaena::source::c0_of(&s.sources[0]).unwrap());
+                let mut js = serde_json::json!({ "position_m": [0.0, 3.0, 0.0], "aim_at_m": t });
+                if panel {
+                    js["type"] = "panel".into();
+                    js["panel_size_m"] = serde_json::json!([1.0, 0.5]);
+                } else {
+                    js["ies_data"] = "IESNA:LM-63-2002".into();
+                }
+                for (key, v) in field.as_object().unwrap() {
+                    js[key] = v.clone();
+                }
+                sources.push(js);
+            }
+        }
+    }
+    let module = format!(
+        "{}/../scaena-server/web/scene.js",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let script = format!(
+        "import {{ frameC0 }} from {};\nconst sources = {};\nconsole.log(JSON.stringify(sources.map(frameC0)));\n",
+        serde_json::to_string(&format!("file://{module}")).unwrap(),
+        serde_json::Value::Array(sources)
+    );
+    let out = std::process::Command::new("node")
+        .args(["--input-type=module", "-e", &script])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let got: Vec<[f64; 3]> = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(got.len(), want.len());
+    for (i, (g, w)) in got.iter().zip(&want).enumerate() {
+        assert!(
+            DVec3::from_array(*g).distance(*w) < 1e-9,
+            "case {i}: the Lab draws C0 {g:?}, the library resolves {w}"
+        );
+    }
+}
