@@ -4,7 +4,7 @@
 //! [`crate::scaena_call`] (`web/audience.js`, the worker's `view` message).
 //!
 //! * [`ViewOp::Image`]: `{ scene, camera?, seat?, columns? }` → binary (as
-//!   the render answers, [`crate::wire`]): a header (the camera used, the
+//!   the render answers, `wire.rs`): a header (the camera used, the
 //!   scene's camera labels, whether the scene has a medium) and the image's
 //!   RGBA at block offset 0. The pixels are those of the PNG `scaena
 //!   render` writes for that camera ([`scaena::view::render_view`], then

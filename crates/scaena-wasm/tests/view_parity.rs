@@ -191,7 +191,11 @@ fn bad_requests_are_refused_with_a_message() {
             json!({ "scene": file, "seat": { "position_m": [0.0, 1.0, -5.0], "look_at_m": [0.0, 1.0, -5.0] } }),
             "looks nowhere",
         ),
-        (ViewOp::Image, json!({ "scene": "nonsense" }), "scene"),
+        (
+            ViewOp::Image,
+            json!({ "scene": "nonsense" }),
+            "must be struct SceneFile",
+        ),
         (
             ViewOp::At,
             json!({ "scene": file, "time_s": -1.0 }),
