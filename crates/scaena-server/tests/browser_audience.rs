@@ -184,9 +184,16 @@ async fn walk(c: &Client, url: &str) -> R<()> {
         "t = 3.25: the page has {p:?}, the timeline {w:?}"
     );
     let aim = lab(c, "lab.scene.source[0].aim_at_m").await?;
+    let aim: Vec<f64> = aim
+        .as_array()
+        .ok_or("aim")?
+        .iter()
+        .filter_map(Value::as_f64)
+        .collect();
+    let follow = [w[0], w[1] + 1.2, w[2]];
     ensure!(
-        aim == json!([w[0], w[1] + 1.2, w[2]]),
-        "the spot follows: {aim}"
+        aim.len() == 3 && (0..3).all(|i| (aim[i] - follow[i]).abs() < 1e-12),
+        "the spot follows: {aim:?}"
     );
     let shadow3 = shadow_xs(c, "follow-spot").await?;
     ensure!(
@@ -240,6 +247,7 @@ async fn walk(c: &Client, url: &str) -> R<()> {
     // Paused at 2 s (she stands at (0, 0, 2.2)), drag her 1 m to +x: she is moved at every time.
     slide(c, 2.0).await?;
     ensure!(singer(c).await? == want(2.0), "t = 2");
+    js(c, "window.scrollTo(0, 0)").await?;
     // select her first (the follow-spot's aim point is drawn on her)
     js(
         c,
