@@ -898,7 +898,24 @@ fn render_draws_the_figure_in_the_view_asked_for_and_refuses_a_bad_one() {
     assert!(o.status.success(), "{}", text(&o.stderr));
     let svg = std::fs::read_to_string(t.path().join("fc/note-b.svg")).unwrap();
     assert!(svg.contains(r#"class="colour-bar""#) && svg.contains(r#"class="isolux""#));
-    assert!(svg.contains("top at the 99th percentile"));
+    // The caption may wrap: its words, without the markup between them.
+    let words = |svg: &str| {
+        let mut t = String::new();
+        let mut tag = false;
+        for ch in svg.chars() {
+            match ch {
+                '<' => {
+                    tag = true;
+                    t.push(' ');
+                }
+                '>' => tag = false,
+                c if !tag => t.push(c),
+                _ => {}
+            }
+        }
+        t.split_whitespace().collect::<Vec<_>>().join(" ")
+    };
+    assert!(words(&svg).contains("top at the 99th percentile"));
     let slide = std::fs::read_to_string(t.path().join("fc/note-b_wall_slide.svg"));
     // The slide is written as PNG only; its SVG is not kept.
     assert!(slide.is_err() || slide.unwrap().contains("colour-bar"));
@@ -924,7 +941,9 @@ fn render_draws_the_figure_in_the_view_asked_for_and_refuses_a_bad_one() {
     );
     assert!(o.status.success(), "{}", text(&o.stderr));
     let svg = std::fs::read_to_string(t.path().join("vis/note-b.svg")).unwrap();
-    assert!(svg.contains(r#"data-map="cividis""#) && svg.contains("Lines at v = 0.1, 0.9."));
+    assert!(
+        svg.contains(r#"data-map="cividis""#) && words(&svg).contains("Lines at v = 0.1, 0.9.")
+    );
     for (args, says) in [
         (&["--figure-view", "heat"][..], "--figure-view: \"heat\""),
         (&["--figure-view", "visibility"][..], "name its source"),

@@ -655,7 +655,7 @@ async fn exports(c: &Client) -> R<()> {
                    const m = legend.match(/0 to ([0-9.]+)/);
                    const top = (svg.match(/class=\"colour-bar\" data-map=\"viridis\" data-top=\"([0-9.e-]+)\"/) || [])[1];
                    done([svg.includes('class=\"colour-bar\"'), (svg.match(/class=\"isolux\"/g) || []).length, m ? Number(m[1]) : null, top ? Number(top) : null,
-                         svg.includes('95th percentile'), svg.includes('Illuminance on')]);
+                         svg.replace(/<[^>]*>/g, ' ').replace(/\\s+/g, ' ').includes('95th percentile'), svg.includes('Illuminance on')]);
                  })().catch(e => done(String(e)));",
                 vec![],
             )

@@ -40,6 +40,25 @@ fn elements<'a>(svg: &'a str, mark: &str) -> Vec<&'a str> {
         .collect()
 }
 
+/// The figure's text without its markup (a tag reads as a space), so
+/// that a sentence wrapped over two lines is found whole.
+fn plain(svg: &str) -> String {
+    let mut out = String::new();
+    let mut tag = false;
+    for ch in svg.chars() {
+        match ch {
+            '<' => {
+                tag = true;
+                out.push(' ');
+            }
+            '>' => tag = false,
+            c if !tag => out.push(c),
+            _ => {}
+        }
+    }
+    out.split_whitespace().collect::<Vec<_>>().join(" ")
+}
+
 /// The points of an SVG path made of `M x y L x y` pieces.
 fn points(d: &str) -> Vec<(f64, f64)> {
     d.split(['M', 'L'])
@@ -54,8 +73,13 @@ fn points(d: &str) -> Vec<(f64, f64)> {
 /// A point source `I` cd at (x, 1.5, 3) in front of a 6 × 3 m wall at z = 5
 /// (120 × 60 pixels, 5 cm each), photometric.
 fn point_scene(x: f64, i: f64) -> scaena::scene::Scene {
+    point_scene_at(x, 3.0, i)
+}
+
+/// [`point_scene`] with the lamp at z.
+fn point_scene_at(x: f64, z: f64, i: f64) -> scaena::scene::Scene {
     common::scene(&format!(
-        "schema = 1\nname = \"point\"\n[settings]\nunits = \"photometric\"\n{}\n[[source]]\nlabel = \"lamp\"\nposition_m = [{x}, 1.5, 3.0]\nintensity = {i}\n",
+        "schema = 1\nname = \"point\"\n[settings]\nunits = \"photometric\"\n{}\n[[source]]\nlabel = \"lamp\"\nposition_m = [{x}, 1.5, {z}]\nintensity = {i}\n",
         common::wall(5.0, 6.0, 3.0, 1.5, 120, 60)
     ))
 }
@@ -161,10 +185,10 @@ fn the_false_colour_figure_has_a_colour_bar_with_unit_and_range_and_labelled_lin
     // No shadow edges or source legend in false colour; labels that do
     // not overlap.
     assert!(!svg.contains(r#"class="outline""#));
-    let boxes: Vec<[f64; 4]> = elements(&svg, r#"class="isolux-label""#)
-        .iter()
-        .map(|g| {
-            let rest = &svg[svg.find(g).unwrap()..];
+    let boxes: Vec<[f64; 4]> = svg
+        .match_indices(r#"class="isolux-label""#)
+        .map(|(at, _)| {
+            let rest = &svg[at..];
             let rect = &rest[rest.find("<rect").unwrap()..];
             let rect = &rect[..rect.find('>').unwrap()];
             let (x, y) = (attr(rect, "x").unwrap(), attr(rect, "y").unwrap());
@@ -203,7 +227,7 @@ fn the_default_view_is_the_figure_as_it_was() {
 #[test]
 fn a_percentile_or_a_manual_top_leaves_a_hot_spot_out_and_says_so() {
     // A close lamp makes a hot spot in the middle.
-    let scene = point_scene(0.0, 100.0);
+    let scene = point_scene_at(0.0, 4.5, 100.0);
     let max = figure(&scene, &false_colour());
     let p90 = figure(
         &scene,
@@ -213,10 +237,17 @@ fn a_percentile_or_a_manual_top_leaves_a_hot_spot_out_and_says_so() {
         },
     );
     let top = |svg: &str| attr(elements(svg, r#"class="colour-bar""#)[0], "data-top").unwrap();
-    assert_eq!(top(&max), 25.0);
-    assert!(top(&p90) < 20.0, "{}", top(&p90));
-    assert!(p90.contains("are drawn in the top colour"));
-    assert!(p90.contains("top at the 90th percentile"));
+    // 400 lx under the lamp; nine pixels in ten get less than 80 lx.
+    assert_eq!(top(&max), 400.0);
+    assert_eq!(top(&p90), 80.0);
+    let t = plain(&p90);
+    // (up to 397 lx: the brightest pixel centre is 2.5 cm off the foot)
+    assert!(
+        t.contains("Values above 80 (up to 397) are drawn in the top colour."),
+        "{t}"
+    );
+    assert!(plain(&p90).contains("top at the 90th percentile"));
+    assert!(!plain(&max).contains("top colour"));
     let manual = figure(
         &scene,
         &FigureView {
@@ -232,7 +263,7 @@ fn a_percentile_or_a_manual_top_leaves_a_hot_spot_out_and_says_so() {
         .map(|e| attr(e, "data-level").unwrap())
         .collect();
     assert_eq!(levels, vec![2.0, 4.0, 6.0]);
-    assert!(manual.contains("Isolux lines at 2, 4, 6 lx."));
+    assert!(plain(&manual).contains("Isolux lines at 2, 4, 6 lx."));
     let off = figure(
         &scene,
         &FigureView {
@@ -255,7 +286,7 @@ fn one_light_alone_and_its_visibility_map() {
         },
     );
     assert!(alone.contains("E of &#8220;key&#8221; alone on \"wall\""));
-    assert!(alone.contains("Illuminance E of “key” alone, rel."));
+    assert!(plain(&alone).contains("Illuminance E of “key” alone, rel."));
     let vis = figure(
         &scene,
         &FigureView {
@@ -281,7 +312,7 @@ fn one_light_alone_and_its_visibility_map() {
             cr.penumbra_visibility
         ]
     );
-    assert!(vis.contains("Lines at v = 0.02, 0.5, 0.98."));
+    assert!(plain(&vis).contains("Lines at v = 0.02, 0.5, 0.98."));
     // Tonemapped light of one source: its shadow edge only.
     let tone = figure(
         &scene,

@@ -245,7 +245,7 @@ impl FigureView {
 /// 1, 2, 2.5 or 5 times a power of ten.
 #[must_use]
 pub fn nice_step(range: f64, n: f64) -> f64 {
-    if !(range > 0.0) || !range.is_finite() {
+    if range <= 0.0 || !range.is_finite() {
         return 1.0;
     }
     let raw = range / n;
@@ -261,7 +261,7 @@ pub fn nice_step(range: f64, n: f64) -> f64 {
 /// A round number ≥ v, the top of a scale (the Lab's `niceCeil`).
 #[must_use]
 pub fn nice_ceil(v: f64) -> f64 {
-    if !(v > 0.0) || !v.is_finite() {
+    if v <= 0.0 || !v.is_finite() {
         return 1.0;
     }
     let s = nice_step(v, 5.0);
@@ -433,10 +433,15 @@ pub(super) fn shown(scene: &Scene, sr: &SurfaceRender, view: &FigureView) -> Sho
                 Isolux::Off => Vec::new(),
             };
             let note = if m > top {
+                // Three significant digits, as the Lab says it.
+                let sig3 = |v: f64| {
+                    let r: f64 = format!("{v:.2e}").parse().unwrap_or(v);
+                    format!("{r}")
+                };
                 format!(
                     "Values above {} (up to {}) are drawn in the top colour.",
-                    super::text::fmt_num(top),
-                    super::text::fmt_num(m)
+                    sig3(top),
+                    sig3(m)
                 )
             } else {
                 String::new()

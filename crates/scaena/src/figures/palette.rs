@@ -194,9 +194,9 @@ impl ColourMap {
             let t = i as f64 / 255.0 * (rgb.len() - 1) as f64;
             let k = (t.floor() as usize).min(rgb.len() - 2);
             let f = t - k as f64;
-            for c in 0..3 {
+            for ((out, a), b) in e.iter_mut().zip(rgb[k]).zip(rgb[k + 1]) {
                 // As JavaScript's Math.round: half up.
-                e[c] = (rgb[k][c] * (1.0 - f) + rgb[k + 1][c] * f + 0.5).floor() as u8;
+                *out = (a * (1.0 - f) + b * f + 0.5).floor() as u8;
             }
         }
         lut

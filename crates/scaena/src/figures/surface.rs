@@ -463,6 +463,7 @@ fn level_text(v: f64) -> String {
 /// share the panel's [`MAX_OUTLINE_SEGMENTS`] with the shadow edges:
 /// `budget` is what is left of it; a level that does not fit is left out
 /// (and the panel says so).
+#[allow(clippy::too_many_arguments)]
 fn isolux_lines(
     svg: &mut String,
     o: &Shown,
