@@ -3,7 +3,8 @@
 //! scenario B's wall at 800 × 400 (both soft lights), fast method, all
 //! threads. Errors are against the converged sampling, over the pixels in
 //! a penumbra (0.001 < v < 0.999 in either); times are the median of 7
-//! renders. The figures for docs/PERFORMANCE.md:
+//! renders, with the ratio to 16 sub-sources measured in the same run.
+//! The figures for docs/PERFORMANCE.md:
 //!
 //! `cargo run --release -p scaena --example soft_convergence [-- W H]`
 
@@ -48,12 +49,13 @@ fn main() {
         args.first().copied().unwrap_or(800),
         args.get(1).copied().unwrap_or(400),
     );
+    let (t16, _) = timed(&scene(w, h, Some(16)));
     let (t_conv, conv) = timed(&scene(w, h, None));
     println!(
         "note-b wall {w} x {h}, key and fill; errors against the converged sampling over its penumbra"
     );
-    println!("| sampling | fast ms | max error | 99th percentile | mean |");
-    println!("|---|---:|---:|---:|---:|");
+    println!("| sampling | fast ms | × 16 sub-sources | max error | 99th percentile | mean |");
+    println!("|---|---:|---:|---:|---:|---:|");
     let row = |name: String, t: f64, r: &Render| {
         let mut errs = Vec::new();
         for (a, b) in conv.surfaces[0].layers.iter().zip(&r.surfaces[0].layers) {
@@ -69,7 +71,10 @@ fn main() {
         let max = errs.last().copied().unwrap_or(0.0);
         let p99 = errs.get(n * 99 / 100).copied().unwrap_or(max);
         let mean = errs.iter().sum::<f64>() / n as f64;
-        println!("| {name} | {t:.1} | {max:.4} | {p99:.4} | {mean:.5} |");
+        println!(
+            "| {name} | {t:.1} | {:.2} | {max:.4} | {p99:.4} | {mean:.5} |",
+            t / t16
+        );
     };
     for n in [16u64, 64, 256, 1024, 4096] {
         let (t, r) = timed(&scene(w, h, Some(n)));

@@ -25,10 +25,8 @@ fn soft(sampling: &str) -> String {
 }
 
 #[test]
-fn converged_is_the_default_and_the_note_stays_selectable() {
-    // A soft disc with neither field is converged; `subsources` or
-    // `sampling = "note"` asks for the note's sub-sources.
-    for extra in ["", "sampling = \"converged\""] {
+fn converged_is_selectable_and_the_note_stays_the_default() {
+    for extra in ["sampling = \"converged\""] {
         let s = scene(&format!(
             "schema = 1\n{}{}",
             wall(5.0, 2.0, 1.0, 1.0, 4, 2),
@@ -41,6 +39,7 @@ fn converged_is_the_default_and_the_note_stays_selectable() {
         );
     }
     for extra in [
+        "",
         "sampling = \"note\"",
         "subsources = 16",
         "sampling = \"note\"\nsubsources = 64",
@@ -265,4 +264,20 @@ fn fast_equals_naive_for_the_converged_disc() {
         soft("sampling = \"converged\"")
     ));
     same("box, sphere, cylinder", &s);
+}
+
+#[test]
+fn results_name_the_sampling() {
+    let text = |extra: &str| {
+        let s = person(extra);
+        let r = scaena::illuminance::render(&s, Method::Fast, &|_| {});
+        let res = scaena::report::results::results(&s, scaena::analysis::analyse(&s, &r));
+        serde_json::to_value(&res.wire).unwrap()
+    };
+    let v = text("sampling = \"converged\"");
+    assert_eq!(v["sources"][0]["sampling"], "converged", "{v}");
+    assert!(v["sources"][0].get("subsources").is_none(), "{v}");
+    let v = text("subsources = 64");
+    assert_eq!(v["sources"][0]["sampling"], "note", "{v}");
+    assert_eq!(v["sources"][0]["subsources"], 64, "{v}");
 }

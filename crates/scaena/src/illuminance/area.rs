@@ -35,6 +35,9 @@
 //! ellipse inside and around the disc, a square clipped) and
 //! `tests/converged_disc.rs`.
 
+// Negated comparisons are meant: they also refuse NaN.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 use std::f64::consts::TAU;
 
 /// A primitive region of the plane.
@@ -86,7 +89,7 @@ pub(super) fn conic(p: [f64; 6]) -> Conic {
     let [c0, c1, c2, c3, c4, c5] = p;
     let half = 0.5 * c4;
     let det = c3 * c5 - half * half;
-    if !(c3 > 0.0 && c5 > 0.0 && det > 1.0e-14 * c3 * c5) || !det.is_finite() {
+    if !(c3 > 0.0 && c5 > 0.0 && det > 1.0e-14 * c3 * c5 && det.is_finite()) {
         return Conic::Other;
     }
     // Centre: ∇P = 0.

@@ -30,6 +30,9 @@
 //! between p and the disc, p inside a solid) has no closed form here:
 //! [`pieces`] says so and the caller integrates along chords.
 
+// Negated comparisons are meant: they also refuse NaN.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 use super::area::{Conic, Prim, UNIT_DISC, area, conic};
 use crate::scene::Shape;
 use glam::DVec3;
@@ -45,6 +48,11 @@ pub(super) struct Piece {
 }
 
 impl Piece {
+    /// No primitive (a placeholder).
+    pub(super) const EMPTY: Piece = Piece {
+        prims: [UNIT_DISC; PIECE],
+        n: 0,
+    };
     fn new(prims: &[Prim]) -> Piece {
         let mut p = Piece {
             prims: [UNIT_DISC; PIECE],
@@ -107,10 +115,32 @@ fn flat(v: DVec3) -> DVec3 {
     DVec3::new(v.x, 0.0, v.z)
 }
 
+/// Up to two pieces.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Pieces {
+    v: [Piece; 2],
+    n: usize,
+}
+
+impl Pieces {
+    fn of(list: &[Piece]) -> Pieces {
+        let mut p = Pieces {
+            v: [Piece::EMPTY; 2],
+            n: list.len(),
+        };
+        p.v[..list.len()].copy_from_slice(list);
+        p
+    }
+    pub(super) fn items(&self) -> &[Piece] {
+        &self.v[..self.n]
+    }
+}
+
 /// What a solid hides of the disc.
+#[allow(clippy::large_enum_variant)]
 pub(super) enum Hidden {
     /// These pieces (possibly none).
-    Pieces(Vec<Piece>),
+    Pieces(Pieces),
     /// No closed form.
     Unknown,
 }
@@ -143,8 +173,8 @@ pub(super) fn pieces(shape: &Shape, view: &View) -> Hidden {
             let u = [sk * d0, sk * ra, sk * rb];
             let v = [d0.dot(w) * wh, ra.dot(w) * wh, rb.dot(w) * wh];
             match conic(quadratic(u, v)) {
-                Conic::Ellipse(e) => Hidden::Pieces(vec![Piece::new(&[e])]),
-                Conic::Empty => Hidden::Pieces(Vec::new()),
+                Conic::Ellipse(e) => Hidden::Pieces(Pieces::of(&[Piece::new(&[e])])),
+                Conic::Empty => Hidden::Pieces(Pieces::of(&[])),
                 Conic::Other => Hidden::Unknown,
             }
         }
@@ -180,7 +210,7 @@ pub(super) fn pieces(shape: &Shape, view: &View) -> Hidden {
                 .fold(f64::NEG_INFINITY, f64::max);
             if y_min > y1 + room || y_max < y0 - room {
                 // Every line of sight near the axis passes over or under.
-                return Hidden::Pieces(Vec::new());
+                return Hidden::Pieces(Pieces::of(&[]));
             }
             let top = y_max >= y1 - room;
             let bottom = y_min <= y0 + room;
@@ -197,7 +227,7 @@ pub(super) fn pieces(shape: &Shape, view: &View) -> Hidden {
                 let nu = u - cos_a * t;
                 let nu = nu / nu.length();
                 match half(view, nu, 0.0) {
-                    None => return Hidden::Pieces(Vec::new()),
+                    None => return Hidden::Pieces(Pieces::of(&[])),
                     Some(Some(h)) => {
                         wedge[nw] = h;
                         nw += 1;
@@ -207,7 +237,7 @@ pub(super) fn pieces(shape: &Shape, view: &View) -> Hidden {
             }
             let wedge = &wedge[..nw];
             if !top && !bottom {
-                return Hidden::Pieces(vec![Piece::new(wedge)]);
+                return Hidden::Pieces(Pieces::of(&[Piece::new(wedge)]));
             }
             if top && bottom {
                 return Hidden::Unknown;
@@ -250,12 +280,12 @@ pub(super) fn pieces(shape: &Shape, view: &View) -> Hidden {
                 }
                 Some(None) => {}
             }
-            let mut out = Vec::with_capacity(2);
-            if n1 != usize::MAX {
-                out.push(Piece::new(&first[..n1]));
-            }
-            out.push(Piece::new(&[e]));
-            Hidden::Pieces(out)
+            let cap = Piece::new(&[e]);
+            Hidden::Pieces(if n1 != usize::MAX {
+                Pieces::of(&[Piece::new(&first[..n1]), cap])
+            } else {
+                Pieces::of(&[cap])
+            })
         }
         Shape::Box { .. } => Hidden::Unknown,
     }
@@ -273,23 +303,35 @@ pub(super) fn covers_some(piece: &Piece) -> bool {
 }
 
 /// The area of the unit disc that the union of `pieces` covers.
+/// Most pieces [`union_area`] takes.
+pub(super) const MAX_PIECES: usize = 6;
+
+/// The area of the unit disc that the union of `pieces` (at most
+/// [`MAX_PIECES`]) covers.
 pub(super) fn union_area(pieces: &[Piece]) -> f64 {
-    fn dfs(pieces: &[Piece], start: usize, buf: &mut Vec<Prim>, sign: f64, total: &mut f64) {
+    const CAP: usize = 1 + PIECE * MAX_PIECES;
+    fn dfs(
+        pieces: &[Piece],
+        start: usize,
+        buf: &mut [Prim; CAP],
+        len: usize,
+        sign: f64,
+        total: &mut f64,
+    ) {
         for i in start..pieces.len() {
-            let len = buf.len();
-            buf.extend_from_slice(pieces[i].prims());
-            let a = area(buf);
+            let add = pieces[i].prims();
+            buf[len..len + add.len()].copy_from_slice(add);
+            let a = area(&buf[..len + add.len()]);
             if a > NONE {
                 *total += sign * a;
-                dfs(pieces, i + 1, buf, -sign, total);
+                dfs(pieces, i + 1, buf, len + add.len(), -sign, total);
             }
-            buf.truncate(len);
         }
     }
-    let mut buf = Vec::with_capacity(1 + PIECE * pieces.len());
-    buf.push(UNIT_DISC);
+    let pieces = &pieces[..pieces.len().min(MAX_PIECES)];
+    let mut buf = [UNIT_DISC; CAP];
     let mut total = 0.0;
-    dfs(pieces, 0, &mut buf, 1.0, &mut total);
+    dfs(pieces, 0, &mut buf, 1, 1.0, &mut total);
     total
 }
 

@@ -1,7 +1,24 @@
-//! The converged visibility of a soft disc (`sampling = "converged"`): the fraction of the disc that a receiving
-//! point sees, integrated along chords instead of counted over
+//! The converged visibility of a soft disc (`sampling = "converged"`):
+//! the fraction of the
+//! disc that a receiving point sees, measured instead of counted over
 //! sub-sources.
 //!
+//! **In closed form first** (`closed.rs`, `area.rs`): where every solid
+//! that hides part of the disc is a sphere or a vertical cylinder wholly
+//! between the point and the disc (with at most one cap within reach of
+//! the lines of sight), each solid's image on the disc's plane is a union
+//! of convex pieces bounded by lines and ellipses (a sphere: an ellipse; a
+//! cylinder: the wedge of its tangent planes, and with a cap within reach
+//! the wedge cut by the cap's chord, and the cap's ellipse). The hidden
+//! area is the union of all pieces by inclusion and exclusion, each
+//! intersection's area by Green's theorem along its boundary (exact but
+//! for rounding and the roots of ellipse against ellipse, refined to
+//! 10⁻¹³). That covers note-b's person (body, shoulders, head) from every
+//! wall and floor point outside it. A solid without a closed form (a box,
+//! a cylinder with both caps in reach, a solid around the point or beyond
+//! the disc) that hides something sends the pixel to the chords below.
+//!
+//! **Along chords otherwise**, as follows.
 //! The disc has centre s, radius R and the basis (e₁, e₂) facing the
 //! point p; its points are q(a, b) = s + R (a e₁ + b e₂), a² + b² ≤ 1. The
 //! visible fraction is
@@ -47,11 +64,15 @@
 //! chord is hidden whole.
 //!
 //! **Invariant:** a pure function of (p, disc, solids), with no solid's
-//! verdict taken from anything but its own hidden intervals: dropping a
-//! solid that hides nothing of the disc changes no bit. So the fast method
+//! verdict taken from anything but its own hidden part: dropping a solid
+//! that hides nothing of the disc changes no bit (its pieces have no area,
+//! or its chords are whole, so neither the way taken nor the sums
+//! change). So the fast method
 //! may leave out the solids that its shadow rectangles and cone
 //! certificates prove clear, and write 0 where a certificate proves the
-//! disc hidden whole. **Tests:** `tests/converged_disc.rs` (closed forms:
+//! disc hidden whole. **Tests:** `closed.rs`'s unit tests (against a fine chord reference
+//! on note-b's penumbrae, caps seen from above and below, overlaps),
+//! `area.rs`'s (closed forms), `tests/converged_disc.rs` (closed forms:
 //! the unoccluded disc, a half-plane edge → the circular segment, a sphere
 //! between → the lens of two discs, sub-sources → ∞ towards it; fast ==
 //! naive), and `tests/fast_equals_naive.rs`.
@@ -399,9 +420,6 @@ fn chord<T: Tally>(preps: &[Prep], disc: &Disc, k: usize, sc: &mut Buffers, tall
     ((2.0 * h - covered) / (2.0 * h)).clamp(0.0, 1.0)
 }
 
-/// Most pieces that go to the closed form's inclusion and exclusion.
-const MAX_PIECES: usize = 6;
-
 /// The visible fraction of the disc seen from `disc.p`, against the
 /// solids `shapes` (each with its bounding sphere): in closed form
 /// (`closed.rs`) where every solid that hides part of the disc has one,
@@ -409,13 +427,9 @@ const MAX_PIECES: usize = 6;
 /// the disc is hidden whole.
 pub(super) fn visibility<'s, T: Tally>(
     disc: &Disc,
-    shapes: impl Iterator<Item = (&'s Shape, (DVec3, f64))>,
+    shapes: impl Iterator<Item = (&'s Shape, (DVec3, f64))> + Clone,
     tally: &mut T,
 ) -> f64 {
-    let shapes: Vec<(&Shape, (DVec3, f64))> = shapes.collect();
-    if shapes.is_empty() {
-        return 1.0;
-    }
     let view = closed::View {
         p: disc.p,
         s: disc.s,
@@ -423,29 +437,36 @@ pub(super) fn visibility<'s, T: Tally>(
         e1: disc.e1,
         e2: disc.e2,
     };
-    let mut all = Vec::new();
-    for &(shape, bound) in &shapes {
+    let mut all = [closed::Piece::EMPTY; closed::MAX_PIECES];
+    let mut n = 0;
+    for (shape, bound) in shapes.clone() {
         match closed::pieces(shape, &view) {
             closed::Hidden::Pieces(ps) => {
-                all.extend(ps.into_iter().filter(|pc| closed::covers_some(pc)));
+                for pc in ps.items() {
+                    if !closed::covers_some(pc) {
+                        continue;
+                    }
+                    if n == all.len() {
+                        return chords(disc, shapes, tally);
+                    }
+                    all[n] = *pc;
+                    n += 1;
+                }
             }
             closed::Hidden::Unknown => {
                 // A solid without a closed form that hides nothing leaves
                 // every chord whole; one that hides something sends the
                 // whole disc along chords.
                 if chords(disc, std::iter::once((shape, bound)), tally) < 1.0 {
-                    return chords(disc, shapes.into_iter(), tally);
+                    return chords(disc, shapes, tally);
                 }
             }
         }
     }
-    if all.len() > MAX_PIECES {
-        return chords(disc, shapes.into_iter(), tally);
-    }
-    if all.is_empty() {
+    if n == 0 {
         return 1.0;
     }
-    let v = 1.0 - closed::union_area(&all) / std::f64::consts::PI;
+    let v = 1.0 - closed::union_area(&all[..n]) / std::f64::consts::PI;
     if v < 1.0e-9 { 0.0 } else { v.min(1.0) }
 }
 

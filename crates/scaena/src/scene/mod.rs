@@ -370,14 +370,12 @@ pub struct Source {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Sampling {
     /// The note's method (M2): the mean over the emitter's `subsources`
-    /// sub-sources (`sampling = "note"`; the default of panels, and of a
-    /// soft disc that gives `subsources`).
+    /// sub-sources (`sampling = "note"`, the default).
     #[default]
     Note,
     /// The disc's visible fraction, in closed form where the solids allow
     /// it and integrated along chords elsewhere, within 10⁻³ (see
-    /// `illuminance/exact.rs`; `sampling = "converged"`, soft discs only;
-    /// the default of a soft disc that gives neither field).
+    /// `illuminance/exact.rs`; `sampling = "converged"`, soft discs only).
     Converged,
 }
 

@@ -928,15 +928,13 @@ fn resolve_source(i: usize, s: &SourceFile, units: Units, ctx: &Ctx) -> Result<S
     })
 }
 
-/// A source's `sampling`: "converged" (soft discs) or "note" (its
-/// sub-sources; panels and points always). A soft disc without either
-/// field is converged (SCAENA's physical reading); one that gives
-/// `subsources` asks for that many sub-sources, so it samples as the note
-/// does (the note's scenes give 16).
+/// A source's `sampling`: "note" (the default: its sub-sources; panels and
+/// points always) or "converged" (soft discs). Converged is not yet the
+/// default: on note-b's wall it still takes far longer than 16
+/// sub-sources (docs/PERFORMANCE.md).
 fn resolve_sampling(p: &str, s: &SourceFile, emitter: &Emitter) -> Result<Sampling, SceneError> {
     let field = format!("{p}.sampling");
     match (s.sampling.as_deref(), emitter) {
-        (None, Emitter::SoftDisc { .. }) if s.subsources.is_none() => Ok(Sampling::Converged),
         (None | Some("note"), _) if !matches!(emitter, Emitter::Point) => Ok(Sampling::Note),
         (None, _) => Ok(Sampling::Note),
         (Some(_), Emitter::Point) => {
