@@ -26,18 +26,12 @@ fn soft(sampling: &str) -> String {
 
 #[test]
 fn converged_is_selectable_and_the_note_stays_the_default() {
-    for extra in ["sampling = \"converged\""] {
-        let s = scene(&format!(
-            "schema = 1\n{}{}",
-            wall(5.0, 2.0, 1.0, 1.0, 4, 2),
-            soft(extra)
-        ));
-        assert_eq!(
-            s.sources[0].sampling,
-            scaena::scene::Sampling::Converged,
-            "{extra}"
-        );
-    }
+    let s = scene(&format!(
+        "schema = 1\n{}{}",
+        wall(5.0, 2.0, 1.0, 1.0, 4, 2),
+        soft("sampling = \"converged\"")
+    ));
+    assert_eq!(s.sources[0].sampling, scaena::scene::Sampling::Converged);
     for extra in [
         "",
         "sampling = \"note\"",
