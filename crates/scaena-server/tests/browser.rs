@@ -768,34 +768,7 @@ fn lab_page_in_headless_chromium() {
         return;
     }
     let scene = scaena::scene::parse_toml(scaena::presets::find("note-b").unwrap().toml).unwrap();
-    let server = scaena_server::start(scaena_server::ServerConfig {
-        addr: std::net::IpAddr::from([127, 0, 0, 1]),
-        port: 0,
-        initial_scene: scene,
-    })
-    .unwrap();
-    let url = server.url();
-    let driver = Driver::start();
-    let profile = tempfile::tempdir().unwrap();
-    let rt = tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(2)
-        .enable_all()
-        .build()
-        .unwrap();
-    let outcome = rt.block_on(async {
-        let c = connect(&driver, profile.path(), false).await;
-        let r = tokio::time::timeout(DEADLINE, scenarios(&c, &url)).await;
-        if r.is_err() || matches!(r, Ok(Err(_))) {
-            let _ = shot(&c, "99-failure.png").await;
-        }
-        let _ = tokio::time::timeout(Duration::from_secs(20), c.close()).await;
-        r
+    run_served(scene, (1440, 1000), DEADLINE, "99-failure.png", |c, url| {
+        Box::pin(scenarios(c, url))
     });
-    drop(driver);
-    server.stop();
-    match outcome {
-        Ok(Ok(())) => {}
-        Ok(Err(e)) => panic!("{e}"),
-        Err(_) => panic!("the browser test took longer than {DEADLINE:?}"),
-    }
 }

@@ -310,34 +310,11 @@ fn audience_panel_and_time_slider_in_headless_chromium() {
         return;
     }
     let scene = parse_toml(AUDIENCE).unwrap();
-    let server = scaena_server::start(scaena_server::ServerConfig {
-        addr: std::net::IpAddr::from([127, 0, 0, 1]),
-        port: 0,
-        initial_scene: scene,
-    })
-    .unwrap();
-    let url = server.url();
-    let driver = Driver::start();
-    let profile = tempfile::tempdir().unwrap();
-    let rt = tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(2)
-        .enable_all()
-        .build()
-        .unwrap();
-    let outcome = rt.block_on(async {
-        let c = connect_sized(&driver, profile.path(), false, (1280, 900)).await;
-        let r = tokio::time::timeout(DEADLINE, all(&c, &url)).await;
-        if r.is_err() || matches!(r, Ok(Err(_))) {
-            let _ = shot(&c, "audience-99-failure.png").await;
-        }
-        let _ = tokio::time::timeout(Duration::from_secs(20), c.close()).await;
-        r
-    });
-    drop(driver);
-    server.stop();
-    match outcome {
-        Ok(Ok(())) => {}
-        Ok(Err(e)) => panic!("{e}"),
-        Err(_) => panic!("the browser test took longer than {DEADLINE:?}"),
-    }
+    run_served(
+        scene,
+        (1280, 900),
+        DEADLINE,
+        "audience-99-failure.png",
+        |c, url| Box::pin(all(c, url)),
+    );
 }

@@ -445,3 +445,50 @@ pub async fn measure_drag(
         requests: u(&s["requests"]),
     })
 }
+
+/// The body of a browser test on the served Lab: the page's client and URL.
+pub type Body =
+    for<'a> fn(&'a Client, &'a str) -> std::pin::Pin<Box<dyn Future<Output = R<()>> + 'a>>;
+
+/// One browser test on the served Lab: serves `scene`, opens Chromium at
+/// `size` (pixels), runs `body` within `deadline`, saves the screenshot
+/// `failure_shot` if it fails or times out, closes everything, and panics
+/// with the failure's message.
+pub fn run_served(
+    scene: SceneFile,
+    size: (u32, u32),
+    deadline: Duration,
+    failure_shot: &str,
+    body: Body,
+) {
+    let server = scaena_server::start(scaena_server::ServerConfig {
+        addr: std::net::IpAddr::from([127, 0, 0, 1]),
+        port: 0,
+        initial_scene: scene,
+    })
+    .unwrap();
+    let url = server.url();
+    let driver = Driver::start();
+    let profile = tempfile::tempdir().unwrap();
+    let rt = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+        .unwrap();
+    let outcome = rt.block_on(async {
+        let c = connect_sized(&driver, profile.path(), false, size).await;
+        let r = tokio::time::timeout(deadline, body(&c, &url)).await;
+        if r.is_err() || matches!(r, Ok(Err(_))) {
+            let _ = shot(&c, failure_shot).await;
+        }
+        let _ = tokio::time::timeout(Duration::from_secs(20), c.close()).await;
+        r
+    });
+    drop(driver);
+    server.stop();
+    match outcome {
+        Ok(Ok(())) => {}
+        Ok(Err(e)) => panic!("{e}"),
+        Err(_) => panic!("the browser test took longer than {deadline:?}"),
+    }
+}
