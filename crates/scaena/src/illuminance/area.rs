@@ -26,7 +26,18 @@
 //! an ellipse against another ellipse: a trigonometric polynomial of degree
 //! 2 in φ, whose (at most four) roots are bracketed by 32 samples (and by
 //! the extremes between samples, where the sign does not change but the
-//! slope does) and refined by safeguarded Newton steps to 10⁻¹³.
+//! slope does, unless |g''| ≤ m₂ proves g cannot reach 0 there: g stays
+//! within m₂ h²/8 of the chord between samples h apart) and refined by
+//! safeguarded Newton steps from the secant's root until a step is below
+//! 10⁻¹⁰ (the root is then exact to rounding). Sines and cosines there
+//! are a sample's, turned by the short rest through its series. Two
+//! ellipses whose bounding boxes are apart skip the search.
+//!
+//! **A union of pieces** ([`Union`]): each primitive's boundary part
+//! inside the disc, its own piece and every other piece is computed once;
+//! the inclusion–exclusion sum over subsets of pieces then only
+//! intersects those parts (the same sums, in the same order, as [`area`]
+//! of each subset's primitives).
 //!
 //! **Invariant:** an empty region has area exactly 0 (no boundary part
 //! survives); the area does not depend on the order of the primitives
@@ -118,18 +129,24 @@ pub(super) fn conic(p: [f64; 6]) -> Conic {
     })
 }
 
-/// A small set of intervals (sorted, disjoint).
+/// A small set of intervals (sorted, disjoint). One that would need more
+/// room than it has is marked `lost` (its area is then unknown: the
+/// caller falls back to chords); a degree-2 trigonometric polynomial has
+/// at most four roots, so the sets here need at most three intervals but
+/// in contrived overlaps.
 #[derive(Clone, Copy)]
 struct Set {
-    v: [(f64, f64); 12],
+    v: [(f64, f64); 8],
     n: usize,
+    lost: bool,
 }
 
 impl Set {
     fn one(lo: f64, hi: f64) -> Set {
         let mut s = Set {
-            v: [(0.0, 0.0); 12],
+            v: [(0.0, 0.0); 8],
             n: 0,
+            lost: false,
         };
         if lo < hi {
             s.v[0] = (lo, hi);
@@ -141,9 +158,13 @@ impl Set {
         Set::one(0.0, 0.0)
     }
     fn push(&mut self, lo: f64, hi: f64) {
-        if lo < hi && self.n < self.v.len() {
-            self.v[self.n] = (lo, hi);
-            self.n += 1;
+        if lo < hi {
+            if self.n < self.v.len() {
+                self.v[self.n] = (lo, hi);
+                self.n += 1;
+            } else {
+                self.lost = true;
+            }
         }
     }
     fn items(&self) -> &[(f64, f64)] {
@@ -151,6 +172,7 @@ impl Set {
     }
     fn intersect(&self, o: &Set) -> Set {
         let mut out = Set::empty();
+        out.lost = self.lost || o.lost;
         let (a, b) = (self.items(), o.items());
         let (mut i, mut j) = (0, 0);
         while i < a.len() && j < b.len() {
@@ -219,14 +241,49 @@ fn trig(p: &[f64; 6], m: [f64; 2], a: [f64; 2], b: [f64; 2]) -> [f64; 5] {
     ]
 }
 
+/// g and g' at φ = φ_b + δ, from the sample φ_b's (cos, sin) turned by
+/// δ (|δ| ≤ one sample step, 2π/32: [`small_sin_cos`] is exact to
+/// rounding there, and cheaper than the library's sin and cos).
 #[inline]
-fn eval(k: &[f64; 5], phi: f64) -> (f64, f64) {
-    let (s, c) = phi.sin_cos();
+fn eval(k: &[f64; 5], base: (f64, f64, f64), phi: f64) -> (f64, f64) {
+    let (pb, cb, sb) = base;
+    let (sd, cd) = small_sin_cos(phi - pb);
+    let c = cb * cd - sb * sd;
+    let s = sb * cd + cb * sd;
     let (s2, c2) = (2.0 * s * c, c * c - s * s);
     (
         k[0] + k[1] * c + k[2] * s + k[3] * c2 + k[4] * s2,
         -k[1] * s + k[2] * c - 2.0 * k[3] * s2 + 2.0 * k[4] * c2,
     )
+}
+
+/// sin φ and cos φ for φ in [0, 2π] (the ends of arcs), from the nearest
+/// sample of the root search turned by the rest (as in [`eval`]).
+#[inline]
+fn sin_cos(phi: f64) -> (f64, f64) {
+    let t = sample_table();
+    let step = TAU / SAMPLES as f64;
+    let i = ((phi / step).round().max(0.0) as usize).min(SAMPLES);
+    let d = phi - i as f64 * step;
+    let (sd, cd) = small_sin_cos(d);
+    let [cb, sb, ..] = t[i];
+    (sb * cd + cb * sd, cb * cd - sb * sd)
+}
+
+/// sin δ and cos δ for |δ| ≤ 2π/32 by their series (to δ⁹ and δ¹⁰: the
+/// next terms are below 10⁻¹⁵).
+#[inline]
+fn small_sin_cos(d: f64) -> (f64, f64) {
+    let d2 = d * d;
+    let sd = d
+        * (1.0
+            + d2 * (-1.0 / 6.0
+                + d2 * (1.0 / 120.0 + d2 * (-1.0 / 5040.0 + d2 * (1.0 / 362_880.0)))));
+    let cd = 1.0
+        + d2 * (-0.5
+            + d2 * (1.0 / 24.0
+                + d2 * (-1.0 / 720.0 + d2 * (1.0 / 40_320.0 + d2 * (-1.0 / 3_628_800.0)))));
+    (sd, cd)
 }
 
 /// Samples of the root search.
@@ -244,12 +301,26 @@ fn sample_table() -> &'static [[f64; 4]; SAMPLES + 1] {
     })
 }
 
-/// A root of g in [lo, hi] where g(lo), g(hi) have opposite signs
-/// (`rising`: g(lo) < 0): safeguarded Newton.
-fn root(k: &[f64; 5], mut lo: f64, mut hi: f64, rising: bool) -> f64 {
-    let mut x = 0.5 * (lo + hi);
+/// A root of g in [lo, hi] where g(lo) = `glo` and g(hi) = `ghi` have
+/// opposite signs (`rising`: g(lo) < 0): Newton from the secant's root,
+/// kept inside the bracket (bisection when a step leaves it).
+#[allow(clippy::too_many_arguments)]
+fn root(
+    k: &[f64; 5],
+    base: (f64, f64, f64),
+    mut lo: f64,
+    mut hi: f64,
+    glo: f64,
+    ghi: f64,
+    rising: bool,
+) -> f64 {
+    let mut x = if ghi != glo {
+        (lo - glo * (hi - lo) / (ghi - glo)).clamp(lo, hi)
+    } else {
+        0.5 * (lo + hi)
+    };
     for _ in 0..60 {
-        let (g, d) = eval(k, x);
+        let (g, d) = eval(k, base, x);
         if g == 0.0 {
             return x;
         }
@@ -262,11 +333,12 @@ fn root(k: &[f64; 5], mut lo: f64, mut hi: f64, rising: bool) -> f64 {
             break;
         }
         let nx = x - g / d;
+        // (A step below 10⁻¹⁰ from a simple root leaves an error far
+        // below rounding; it may not even move x, so test it first.)
+        if d != 0.0 && (nx - x).abs() < 1.0e-10 && nx >= lo && nx <= hi {
+            return nx;
+        }
         x = if d != 0.0 && nx > lo && nx < hi {
-            let step = (nx - x).abs();
-            if step < 1.0e-14 {
-                return nx;
-            }
             nx
         } else {
             0.5 * (lo + hi)
@@ -275,12 +347,15 @@ fn root(k: &[f64; 5], mut lo: f64, mut hi: f64, rising: bool) -> f64 {
     0.5 * (lo + hi)
 }
 
-/// A zero of g' in [lo, hi] where g'(lo), g'(hi) have opposite signs.
-fn extreme(k: &[f64; 5], mut lo: f64, mut hi: f64) -> f64 {
-    let up = eval(k, lo).1 < 0.0;
-    for _ in 0..40 {
+/// A zero of g' in [lo, hi] where g'(lo), g'(hi) have opposite signs, to
+/// 2⁻²⁰ of the step: enough to see whether g changes sign there (a dip
+/// narrower than that is shallower than 10⁻¹² and hides nothing
+/// measurable; the roots on either side are refined on their own).
+fn extreme(k: &[f64; 5], base: (f64, f64, f64), mut lo: f64, mut hi: f64) -> f64 {
+    let up = eval(k, base, lo).1 < 0.0;
+    for _ in 0..20 {
         let mid = 0.5 * (lo + hi);
-        if (eval(k, mid).1 < 0.0) == up {
+        if (eval(k, base, mid).1 < 0.0) == up {
             lo = mid;
         } else {
             hi = mid;
@@ -310,6 +385,10 @@ fn nonpositive(k: &[f64; 5]) -> Set {
         }
     };
     let step = TAU / SAMPLES as f64;
+    // |g''| ≤ m2, so g stays within m2 h²/8 of the chord between two
+    // samples: no zero between samples of one sign beyond that.
+    let m2 = k[1].hypot(k[2]) + 4.0 * k[3].hypot(k[4]);
+    let margin = m2 * step * step / 8.0;
     let mut g0 = g(0);
     let mut d0 = gd(0);
     for i in 0..SAMPLES {
@@ -319,18 +398,21 @@ fn nonpositive(k: &[f64; 5]) -> Set {
         } else {
             (g(i + 1), gd(i + 1))
         };
+        let base = (lo, t[i][0], t[i][1]);
         let neg0 = g0 <= 0.0;
         let neg1 = g1 <= 0.0;
         if neg0 != neg1 {
             // Entering g ≤ 0 (falling) or leaving it (rising).
-            push(root(k, lo, hi, neg0), neg0);
+            push(root(k, base, lo, hi, g0, g1, neg0), neg0);
+        } else if g0.abs().min(g1.abs()) > margin {
+            // Provably no zero between.
         } else if (d0 < 0.0) != (d1 < 0.0) {
             // An extreme between: does g cross zero twice there?
-            let x = extreme(k, lo, hi);
-            let (gx, _) = eval(k, x);
+            let x = extreme(k, base, lo, hi);
+            let (gx, _) = eval(k, base, x);
             if (gx <= 0.0) != neg0 {
-                push(root(k, lo, x, neg0), neg0);
-                push(root(k, x, hi, !neg0), !neg0);
+                push(root(k, base, lo, x, g0, gx, neg0), neg0);
+                push(root(k, base, x, hi, gx, g1, !neg0), !neg0);
             }
         }
         g0 = g1;
@@ -365,93 +447,330 @@ fn nonpositive(k: &[f64; 5]) -> Set {
     out
 }
 
-/// The area of the intersection of `prims` (their boundary parts inside
-/// all the others, by Green's theorem). The intersection must be bounded
-/// (include an ellipse).
-pub(super) fn area(prims: &[Prim]) -> f64 {
-    let mut total = 0.0;
-    for (i, pi) in prims.iter().enumerate() {
-        match *pi {
-            Prim::Half { n, c } => {
-                let nn = dot(n, n);
-                let len = nn.sqrt();
-                let x0 = [n[0] * c / nn, n[1] * c / nn];
-                let t = [-n[1] / len, n[0] / len];
-                let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY);
-                for (j, pj) in prims.iter().enumerate() {
-                    if j == i || lo >= hi {
-                        continue;
-                    }
-                    match *pj {
-                        Prim::Half { n: n2, c: c2 } => {
-                            let (k, r) = (dot(n2, t), c2 - dot(n2, x0));
-                            if k > 0.0 {
-                                hi = hi.min(r / k);
-                            } else if k < 0.0 {
-                                lo = lo.max(r / k);
-                            } else if r < 0.0 {
-                                hi = lo;
-                            }
-                        }
-                        Prim::Ellipse { p, .. } => {
-                            // P(x0 + s t) = α s² + β s + γ.
-                            let [c0, c1, c2, c3, c4, c5] = p;
-                            let al = c3 * t[0] * t[0] + c4 * t[0] * t[1] + c5 * t[1] * t[1];
-                            let be = c1 * t[0]
-                                + c2 * t[1]
-                                + 2.0 * c3 * x0[0] * t[0]
-                                + c4 * (x0[0] * t[1] + x0[1] * t[0])
-                                + 2.0 * c5 * x0[1] * t[1];
-                            let ga = c0
-                                + c1 * x0[0]
-                                + c2 * x0[1]
-                                + c3 * x0[0] * x0[0]
-                                + c4 * x0[0] * x0[1]
-                                + c5 * x0[1] * x0[1];
-                            let disc = be * be - 4.0 * al * ga;
-                            if !(al > 0.0) || !(disc > 0.0) {
-                                hi = lo;
-                                continue;
-                            }
-                            let q = -0.5 * (be + disc.sqrt().copysign(be));
-                            let (r1, r2) = if q == 0.0 {
-                                let h = (disc.sqrt()) / (2.0 * al);
-                                (-h, h)
-                            } else {
-                                let (x, y) = (q / al, ga / q);
-                                (x.min(y), x.max(y))
-                            };
-                            lo = lo.max(r1);
-                            hi = hi.min(r2);
-                        }
+/// The part of one primitive's boundary that lies inside another: an
+/// interval of the line's parameter s (empty when lo ≥ hi), or a set of
+/// the ellipse's angles φ.
+#[derive(Clone, Copy)]
+enum Part {
+    Line(f64, f64),
+    Arc(Set),
+}
+
+impl Part {
+    fn and(&self, o: &Part) -> Part {
+        match (self, o) {
+            (Part::Line(a, b), Part::Line(c, d)) => Part::Line(a.max(*c), b.min(*d)),
+            (Part::Arc(x), Part::Arc(y)) => Part::Arc(x.intersect(y)),
+            // (Parts of one boundary are of one kind.)
+            _ => *self,
+        }
+    }
+    fn is_empty(&self) -> bool {
+        match self {
+            Part::Line(lo, hi) => !(lo < hi),
+            Part::Arc(s) => s.n == 0 && !s.lost,
+        }
+    }
+    fn lost(&self) -> bool {
+        matches!(self, Part::Arc(s) if s.lost)
+    }
+}
+
+/// A line's point and unit direction (inside on the left).
+fn line_of(n: [f64; 2], c: f64) -> ([f64; 2], [f64; 2]) {
+    let nn = dot(n, n);
+    let len = nn.sqrt();
+    ([n[0] * c / nn, n[1] * c / nn], [-n[1] / len, n[0] / len])
+}
+
+/// The whole boundary of `pi`, as a part.
+fn whole(pi: &Prim) -> Part {
+    match pi {
+        Prim::Half { .. } => Part::Line(f64::NEG_INFINITY, f64::INFINITY),
+        Prim::Ellipse { .. } => Part::Arc(Set::one(0.0, TAU)),
+    }
+}
+
+/// The part of `pi`'s boundary inside `pj`.
+fn part(pi: &Prim, pj: &Prim) -> Part {
+    const EMPTY: Part = Part::Line(f64::INFINITY, f64::NEG_INFINITY);
+    match *pi {
+        Prim::Half { n, c } => {
+            let (x0, t) = line_of(n, c);
+            match *pj {
+                Prim::Half { n: n2, c: c2 } => {
+                    let (k, r) = (dot(n2, t), c2 - dot(n2, x0));
+                    if k > 0.0 {
+                        Part::Line(f64::NEG_INFINITY, r / k)
+                    } else if k < 0.0 {
+                        Part::Line(r / k, f64::INFINITY)
+                    } else if r < 0.0 {
+                        EMPTY
+                    } else {
+                        Part::Line(f64::NEG_INFINITY, f64::INFINITY)
                     }
                 }
-                if lo < hi {
-                    total += 0.5 * cross(x0, t) * (hi - lo);
-                }
-            }
-            Prim::Ellipse { m, a, b, .. } => {
-                let mut set = Set::one(0.0, TAU);
-                for (j, pj) in prims.iter().enumerate() {
-                    if j == i || set.n == 0 {
-                        continue;
+                Prim::Ellipse { p, .. } => {
+                    // P(x0 + s t) = α s² + β s + γ.
+                    let [c0, c1, c2, c3, c4, c5] = p;
+                    let al = c3 * t[0] * t[0] + c4 * t[0] * t[1] + c5 * t[1] * t[1];
+                    let be = c1 * t[0]
+                        + c2 * t[1]
+                        + 2.0 * c3 * x0[0] * t[0]
+                        + c4 * (x0[0] * t[1] + x0[1] * t[0])
+                        + 2.0 * c5 * x0[1] * t[1];
+                    let ga = c0
+                        + c1 * x0[0]
+                        + c2 * x0[1]
+                        + c3 * x0[0] * x0[0]
+                        + c4 * x0[0] * x0[1]
+                        + c5 * x0[1] * x0[1];
+                    let disc = be * be - 4.0 * al * ga;
+                    if !(al > 0.0) || !(disc > 0.0) {
+                        return EMPTY;
                     }
-                    let s = match *pj {
-                        Prim::Half { n, c } => ellipse_in_half(m, a, b, n, c),
-                        Prim::Ellipse { p, .. } => nonpositive(&trig(&p, m, a, b)),
+                    let q = -0.5 * (be + disc.sqrt().copysign(be));
+                    let (r1, r2) = if q == 0.0 {
+                        let h = (disc.sqrt()) / (2.0 * al);
+                        (-h, h)
+                    } else {
+                        let (x, y) = (q / al, ga / q);
+                        (x.min(y), x.max(y))
                     };
-                    set = set.intersect(&s);
-                }
-                let (mb, ma, ab) = (cross(m, b), cross(m, a), cross(a, b));
-                for &(f0, f1) in set.items() {
-                    let (s0, c0) = f0.sin_cos();
-                    let (s1, c1) = f1.sin_cos();
-                    total += 0.5 * (mb * (s1 - s0) + ma * (c1 - c0) + ab * (f1 - f0));
+                    Part::Line(r1, r2)
                 }
             }
         }
+        Prim::Ellipse { m, a, b, .. } => Part::Arc(match *pj {
+            Prim::Half { n, c } => ellipse_in_half(m, a, b, n, c),
+            Prim::Ellipse { p, .. } => {
+                if apart(pi, pj) {
+                    Set::empty()
+                } else {
+                    nonpositive(&trig(&p, m, a, b))
+                }
+            }
+        }),
     }
-    total.max(0.0)
+}
+
+/// Whether two ellipses' bounding boxes are apart (by more than rounding):
+/// then neither boundary meets the other's inside.
+fn apart(e: &Prim, f: &Prim) -> bool {
+    let bx = |p: &Prim| match *p {
+        Prim::Ellipse { m, a, b, .. } => {
+            let (hx, hy) = (a[0].hypot(b[0]), a[1].hypot(b[1]));
+            Some([m[0] - hx, m[0] + hx, m[1] - hy, m[1] + hy])
+        }
+        Prim::Half { .. } => None,
+    };
+    match (bx(e), bx(f)) {
+        (Some(u), Some(v)) => {
+            let room = 1.0e-9 * (1.0 + u[1].abs().max(u[3].abs()).max(v[1].abs()).max(v[3].abs()));
+            u[1] + room < v[0] || v[1] + room < u[0] || u[3] + room < v[2] || v[3] + room < u[2]
+        }
+        _ => false,
+    }
+}
+
+/// Green's integral ½ ∮ x × dx along `part` of `pi`'s boundary.
+fn green(pi: &Prim, part: &Part) -> f64 {
+    match (*pi, part) {
+        (Prim::Half { n, c }, Part::Line(lo, hi)) => {
+            if lo < hi {
+                let (x0, t) = line_of(n, c);
+                0.5 * cross(x0, t) * (hi - lo)
+            } else {
+                0.0
+            }
+        }
+        (Prim::Ellipse { m, a, b, .. }, Part::Arc(set)) => {
+            if set.lost {
+                return f64::NAN;
+            }
+            let (mb, ma, ab) = (cross(m, b), cross(m, a), cross(a, b));
+            let mut total = 0.0;
+            for &(f0, f1) in set.items() {
+                let (s0, c0) = sin_cos(f0);
+                let (s1, c1) = sin_cos(f1);
+                total += 0.5 * (mb * (s1 - s0) + ma * (c1 - c0) + ab * (f1 - f0));
+            }
+            total
+        }
+        _ => 0.0,
+    }
+}
+
+/// The area of the intersection of `prims` (their boundary parts inside
+/// all the others, by Green's theorem). The intersection must be bounded
+/// (include an ellipse). NaN when a boundary's part has more pieces than
+/// [`Set`] holds.
+pub(super) fn area(prims: &[Prim]) -> f64 {
+    let mut total = 0.0;
+    for (i, pi) in prims.iter().enumerate() {
+        let mut inside = whole(pi);
+        for (j, pj) in prims.iter().enumerate() {
+            if j == i || inside.is_empty() {
+                continue;
+            }
+            inside = inside.and(&part(pi, pj));
+        }
+        total += green(pi, &inside);
+    }
+    if total.is_nan() {
+        total
+    } else {
+        total.max(0.0)
+    }
+}
+
+/// Most pieces [`Union`] takes.
+pub(super) const UNION_PIECES: usize = 6;
+
+/// The union of convex pieces (each an intersection of primitives) within
+/// the unit disc, with every boundary's part inside every piece computed
+/// once: [`Union::area`] is the inclusion–exclusion sum over the subsets of
+/// pieces, each subset's area by Green's theorem from those parts (the
+/// same sums, in the same order, as [`area`] of the subset's primitives,
+/// so the same bits).
+pub(super) struct Union {
+    /// The unit disc, then each piece's primitives.
+    prims: Vec<Prim>,
+    /// Which piece each primitive belongs to (`usize::MAX`: the disc).
+    owner: Vec<usize>,
+    pieces: usize,
+    /// For primitive i: its boundary inside the disc and its own piece's
+    /// other primitives (`parts[i * (pieces + 1)]`), and inside piece k
+    /// (`parts[i * (pieces + 1) + 1 + k]`).
+    parts: Vec<Part>,
+    /// Whether some part needed more room than a [`Set`] has.
+    lost: bool,
+}
+
+impl Union {
+    /// The pieces' primitives, or `None` when there are more than
+    /// [`UNION_PIECES`].
+    pub(super) fn new<'a>(pieces: impl Iterator<Item = &'a [Prim]> + Clone) -> Option<Union> {
+        let count = pieces.clone().count();
+        if count > UNION_PIECES {
+            return None;
+        }
+        let total = 1 + pieces.clone().map(<[Prim]>::len).sum::<usize>();
+        let mut prims = Vec::with_capacity(total);
+        let mut owner = Vec::with_capacity(total);
+        prims.push(UNIT_DISC);
+        owner.push(usize::MAX);
+        let mut first = [1usize; UNION_PIECES + 1];
+        for (k, piece) in pieces.enumerate() {
+            prims.extend_from_slice(piece);
+            owner.extend(std::iter::repeat_n(k, piece.len()));
+            first[k + 1] = prims.len();
+        }
+        let stride = count + 1;
+        let mut parts = Vec::with_capacity(total * stride);
+        let mut lost = false;
+        for (i, pi) in prims.iter().enumerate() {
+            let mut own = whole(pi);
+            for (j, pj) in prims.iter().enumerate() {
+                let same = j == 0 || (owner[j] == owner[i] && owner[i] != usize::MAX);
+                if j == i || !same || own.is_empty() {
+                    continue;
+                }
+                own = own.and(&part(pi, pj));
+            }
+            lost |= own.lost();
+            parts.push(own);
+            for k in 0..count {
+                let mut slot = whole(pi);
+                if owner[i] != k {
+                    for pj in &prims[first[k]..first[k + 1]] {
+                        if slot.is_empty() {
+                            break;
+                        }
+                        slot = slot.and(&part(pi, pj));
+                    }
+                }
+                lost |= slot.lost();
+                parts.push(slot);
+            }
+        }
+        Some(Union {
+            prims,
+            owner,
+            pieces: count,
+            parts,
+            lost,
+        })
+    }
+
+    /// Whether some boundary's part had more pieces than a [`Set`] holds
+    /// (then the areas are NaN).
+    pub(super) fn lost(&self) -> bool {
+        self.lost
+    }
+
+    /// The area of the disc within the pieces in `set` (a bit mask).
+    fn subset(&self, set: u32) -> f64 {
+        let mut total = 0.0;
+        let stride = self.pieces + 1;
+        for (i, pi) in self.prims.iter().enumerate() {
+            let o = self.owner[i];
+            if o != usize::MAX && set & (1 << o) == 0 {
+                continue;
+            }
+            let row = &self.parts[i * stride..(i + 1) * stride];
+            let mut inside = row[0];
+            for k in 0..self.pieces {
+                if inside.is_empty() {
+                    break;
+                }
+                if set & (1 << k) != 0 && k != o {
+                    inside = inside.and(&row[1 + k]);
+                }
+            }
+            total += green(pi, &inside);
+        }
+        if total.is_nan() {
+            total
+        } else {
+            total.max(0.0)
+        }
+    }
+
+    /// The area of piece k alone within the disc.
+    pub(super) fn single(&self, k: usize) -> f64 {
+        self.subset(1 << k)
+    }
+
+    /// The area of the disc that the union of the pieces in `mask` covers,
+    /// by inclusion and exclusion (a subset whose intersection has area at
+    /// most `none` is not extended: its supersets have no more).
+    pub(super) fn area(&self, mask: u32, none: f64) -> f64 {
+        fn dfs(
+            u: &Union,
+            mask: u32,
+            start: usize,
+            set: u32,
+            sign: f64,
+            none: f64,
+            total: &mut f64,
+        ) {
+            for k in start..u.pieces {
+                if mask & (1 << k) == 0 {
+                    continue;
+                }
+                let s = set | (1 << k);
+                let a = u.subset(s);
+                if a > none {
+                    *total += sign * a;
+                    dfs(u, mask, k + 1, s, -sign, none, total);
+                }
+            }
+        }
+        let mut total = 0.0;
+        dfs(self, mask, 0, 0, 1.0, none, &mut total);
+        total
+    }
 }
 
 #[cfg(test)]
@@ -519,6 +838,114 @@ mod tests {
         // ∫_{0.6}^{0.8} (√(1 − x²) − 0.6) dx.
         let f = |x: f64| 0.5 * (x * (1.0 - x * x).sqrt() + x.asin()) - 0.6 * x;
         assert!((area(&corner) - (f(0.8) - f(0.6))).abs() < 1e-13);
+    }
+
+    /// The lens of the unit disc and a circle of radius r at distance d.
+    fn lens(d: f64, r: f64) -> f64 {
+        let a = ((d * d + 1.0 - r * r) / (2.0 * d)).clamp(-1.0, 1.0).acos();
+        let b = ((d * d + r * r - 1.0) / (2.0 * d * r))
+            .clamp(-1.0, 1.0)
+            .acos();
+        a + r * r * b
+            - 0.5 * ((-d + 1.0 + r) * (d + 1.0 - r) * (d - 1.0 + r) * (d + 1.0 + r)).sqrt()
+    }
+
+    #[test]
+    fn small_circles_across_the_boundary_between_samples() {
+        // A circle of radius 0.02 crossing the unit circle between two of
+        // the root search's 32 samples: its trigonometric polynomial on
+        // the unit circle dips below 0 over a short arc with both samples
+        // positive, where the extreme search must find it (and the
+        // margin test must not skip it).
+        for (phi, d, r) in [
+            (0.5 * TAU / 32.0, 1.0, 0.02),
+            (0.37 * TAU / 32.0, 0.99, 0.02),
+            (7.5 * TAU / 32.0, 1.015, 0.02),
+            (3.2, 1.0, 0.005),
+        ] {
+            let got = area(&[UNIT_DISC, circle(d * phi.cos(), d * phi.sin(), r)]);
+            let want = lens(d, r);
+            assert!(
+                (got - want).abs() < 1e-12 * (1.0 + want),
+                "{phi} {d} {r}: {got} {want}"
+            );
+        }
+    }
+
+    /// A deterministic stream of numbers in [0, 1).
+    fn stream(seed: u64) -> impl FnMut() -> f64 {
+        let mut x = seed;
+        move || {
+            x = x
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            (x >> 11) as f64 / (1u64 << 53) as f64
+        }
+    }
+
+    #[test]
+    fn a_union_is_the_inclusion_exclusion_of_its_subsets_areas_bit_for_bit() {
+        let mut r = stream(7);
+        for case in 0..200 {
+            // Up to four pieces: circles, ellipses cut by a half-plane,
+            // wedges of two half-planes.
+            let count = 1 + case % 4;
+            let mut pieces: Vec<Vec<Prim>> = Vec::new();
+            for _ in 0..count {
+                let (cx, cy) = (2.4 * r() - 1.2, 2.4 * r() - 1.2);
+                let piece = match (r() * 3.0) as usize {
+                    0 => vec![circle(cx, cy, 0.1 + 0.8 * r())],
+                    1 => {
+                        let a = TAU * r();
+                        vec![
+                            circle(cx, cy, 0.2 + 0.8 * r()),
+                            half([a.cos(), a.sin()], 2.0 * r() - 1.0),
+                        ]
+                    }
+                    _ => {
+                        let (a, b) = (TAU * r(), TAU * r());
+                        vec![
+                            half([a.cos(), a.sin()], 2.0 * r() - 0.5),
+                            half([b.cos(), b.sin()], 2.0 * r() - 0.5),
+                        ]
+                    }
+                };
+                pieces.push(piece);
+            }
+            let u = Union::new(pieces.iter().map(Vec::as_slice)).expect("room");
+            for set in 1u32..(1 << count) {
+                let mut prims = vec![UNIT_DISC];
+                for (k, p) in pieces.iter().enumerate() {
+                    if set & (1 << k) != 0 {
+                        prims.extend_from_slice(p);
+                    }
+                }
+                let want = area(&prims);
+                let got = u.subset(set);
+                assert_eq!(got.to_bits(), want.to_bits(), "case {case} set {set}");
+            }
+            // The union's area: at most the disc, at least each piece's.
+            let all = u.area((1 << count) - 1, 1.0e-12);
+            assert!(all <= PI + 1e-12, "case {case}: {all}");
+            for k in 0..count {
+                assert!(all >= u.single(k) - 1e-12, "case {case}: {all}");
+            }
+        }
+        // More pieces than it takes: none.
+        let many = vec![vec![circle(0.0, 0.0, 0.5)]; UNION_PIECES + 1];
+        assert!(Union::new(many.iter().map(Vec::as_slice)).is_none());
+    }
+
+    #[test]
+    fn a_set_that_overflows_is_lost_and_its_area_unknown() {
+        let mut s = Set::empty();
+        for i in 0..9 {
+            s.push(i as f64, i as f64 + 0.5);
+        }
+        assert!(s.lost);
+        assert!(s.intersect(&Set::one(0.0, TAU)).lost);
+        assert!(green(&UNIT_DISC, &Part::Arc(s)).is_nan());
+        assert!(!Part::Arc(s).is_empty());
     }
 
     #[test]

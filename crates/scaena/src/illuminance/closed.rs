@@ -33,7 +33,7 @@
 // Negated comparisons are meant: they also refuse NaN.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
-use super::area::{Conic, Prim, UNIT_DISC, area, conic};
+use super::area::{Conic, Prim, UNION_PIECES, UNIT_DISC, Union, area, conic};
 use crate::scene::Shape;
 use glam::DVec3;
 
@@ -296,43 +296,41 @@ pub(super) fn pieces(shape: &Shape, view: &View) -> Hidden {
 const NONE: f64 = 1.0e-12;
 
 /// Whether the piece covers some of the unit disc (more than [`NONE`]).
-pub(super) fn covers_some(piece: &Piece) -> bool {
+fn covers_some(piece: &Piece) -> bool {
     let mut buf = [UNIT_DISC; 1 + PIECE];
     buf[1..=piece.n].copy_from_slice(piece.prims());
-    area(&buf[..=piece.n]) > NONE
+    // (NaN, an area too complex to hold, counts as covering: the union
+    // then falls back.)
+    !(area(&buf[..=piece.n]) <= NONE)
 }
 
-/// The area of the unit disc that the union of `pieces` covers.
-/// Most pieces [`union_area`] takes.
-pub(super) const MAX_PIECES: usize = 6;
+/// Most pieces that cover some of the disc [`hidden_area`] takes.
+pub(super) const MAX_PIECES: usize = UNION_PIECES;
 
-/// The area of the unit disc that the union of `pieces` (at most
-/// [`MAX_PIECES`]) covers.
-pub(super) fn union_area(pieces: &[Piece]) -> f64 {
-    const CAP: usize = 1 + PIECE * MAX_PIECES;
-    fn dfs(
-        pieces: &[Piece],
-        start: usize,
-        buf: &mut [Prim; CAP],
-        len: usize,
-        sign: f64,
-        total: &mut f64,
-    ) {
-        for i in start..pieces.len() {
-            let add = pieces[i].prims();
-            buf[len..len + add.len()].copy_from_slice(add);
-            let a = area(&buf[..len + add.len()]);
-            if a > NONE {
-                *total += sign * a;
-                dfs(pieces, i + 1, buf, len + add.len(), -sign, total);
+/// The area of the unit disc that the union of `pieces` covers, by
+/// inclusion and exclusion over the pieces that cover some of it (more
+/// than [`NONE`]); `None` when more than [`MAX_PIECES`] do.
+pub(super) fn hidden_area(pieces: &[Piece]) -> Option<f64> {
+    if pieces.len() <= UNION_PIECES {
+        if let Some(u) = Union::new(pieces.iter().map(Piece::prims)) {
+            if u.lost() {
+                return None;
             }
+            let mask = (0..pieces.len())
+                .filter(|&k| u.single(k) > NONE)
+                .fold(0u32, |m, k| m | (1 << k));
+            return Some(u.area(mask, NONE));
         }
     }
-    let pieces = &pieces[..pieces.len().min(MAX_PIECES)];
-    let mut buf = [UNIT_DISC; CAP];
-    let mut total = 0.0;
-    dfs(pieces, 0, &mut buf, 1, 1.0, &mut total);
-    total
+    let kept: Vec<Piece> = pieces.iter().copied().filter(covers_some).collect();
+    if kept.len() > MAX_PIECES {
+        return None;
+    }
+    let u = Union::new(kept.iter().map(Piece::prims))?;
+    if u.lost() {
+        return None;
+    }
+    Some(u.area((1u32 << kept.len()) - 1, NONE))
 }
 
 #[cfg(test)]

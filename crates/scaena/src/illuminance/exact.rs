@@ -437,15 +437,13 @@ pub(super) fn visibility<'s, T: Tally>(
         e1: disc.e1,
         e2: disc.e2,
     };
-    let mut all = [closed::Piece::EMPTY; closed::MAX_PIECES];
+    // Room for a few pieces beyond the ones that count (more: chords).
+    let mut all = [closed::Piece::EMPTY; closed::MAX_PIECES + 2];
     let mut n = 0;
     for (shape, bound) in shapes.clone() {
         match closed::pieces(shape, &view) {
             closed::Hidden::Pieces(ps) => {
                 for pc in ps.items() {
-                    if !closed::covers_some(pc) {
-                        continue;
-                    }
                     if n == all.len() {
                         return chords(disc, shapes, tally);
                     }
@@ -466,7 +464,10 @@ pub(super) fn visibility<'s, T: Tally>(
     if n == 0 {
         return 1.0;
     }
-    let v = 1.0 - closed::union_area(&all[..n]) / std::f64::consts::PI;
+    let Some(hidden) = closed::hidden_area(&all[..n]) else {
+        return chords(disc, shapes, tally);
+    };
+    let v = 1.0 - hidden / std::f64::consts::PI;
     if v < 1.0e-9 { 0.0 } else { v.min(1.0) }
 }
 
