@@ -391,14 +391,14 @@ fn nonpositive(k: &[f64; 5]) -> Set {
     let margin = m2 * step * step / 8.0;
     let mut g0 = g(0);
     let mut d0 = gd(0);
-    for i in 0..SAMPLES {
+    for (i, sample) in t.iter().enumerate().take(SAMPLES) {
         let (lo, hi) = (i as f64 * step, (i + 1) as f64 * step);
         let (g1, d1) = if i + 1 == SAMPLES {
             (g(0), gd(0))
         } else {
             (g(i + 1), gd(i + 1))
         };
-        let base = (lo, t[i][0], t[i][1]);
+        let base = (lo, sample[0], sample[1]);
         let neg0 = g0 <= 0.0;
         let neg1 = g1 <= 0.0;
         if neg0 != neg1 {
@@ -576,13 +576,9 @@ fn apart(e: &Prim, f: &Prim) -> bool {
 /// Green's integral ½ ∮ x × dx along `part` of `pi`'s boundary.
 fn green(pi: &Prim, part: &Part) -> f64 {
     match (*pi, part) {
-        (Prim::Half { n, c }, Part::Line(lo, hi)) => {
-            if lo < hi {
-                let (x0, t) = line_of(n, c);
-                0.5 * cross(x0, t) * (hi - lo)
-            } else {
-                0.0
-            }
+        (Prim::Half { n, c }, Part::Line(lo, hi)) if lo < hi => {
+            let (x0, t) = line_of(n, c);
+            0.5 * cross(x0, t) * (hi - lo)
         }
         (Prim::Ellipse { m, a, b, .. }, Part::Arc(set)) => {
             if set.lost {

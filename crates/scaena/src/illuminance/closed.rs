@@ -311,16 +311,16 @@ pub(super) const MAX_PIECES: usize = UNION_PIECES;
 /// inclusion and exclusion over the pieces that cover some of it (more
 /// than [`NONE`]); `None` when more than [`MAX_PIECES`] do.
 pub(super) fn hidden_area(pieces: &[Piece]) -> Option<f64> {
-    if pieces.len() <= UNION_PIECES {
-        if let Some(u) = Union::new(pieces.iter().map(Piece::prims)) {
-            if u.lost() {
-                return None;
-            }
-            let mask = (0..pieces.len())
-                .filter(|&k| u.single(k) > NONE)
-                .fold(0u32, |m, k| m | (1 << k));
-            return Some(u.area(mask, NONE));
+    if pieces.len() <= UNION_PIECES
+        && let Some(u) = Union::new(pieces.iter().map(Piece::prims))
+    {
+        if u.lost() {
+            return None;
         }
+        let mask = (0..pieces.len())
+            .filter(|&k| u.single(k) > NONE)
+            .fold(0u32, |m, k| m | (1 << k));
+        return Some(u.area(mask, NONE));
     }
     let kept: Vec<Piece> = pieces.iter().copied().filter(covers_some).collect();
     if kept.len() > MAX_PIECES {
