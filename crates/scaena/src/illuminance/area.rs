@@ -195,7 +195,17 @@ fn arc_len(from: f64, len: f64) -> Set {
     if len >= TAU {
         return Set::one(0.0, TAU);
     }
-    let lo = from.rem_euclid(TAU);
+    // The same bits as rem_euclid, without its division where it is not
+    // needed (from − 2π is exact for from in [2π, 4π)).
+    let lo = if (0.0..TAU).contains(&from) {
+        from
+    } else if (-TAU..0.0).contains(&from) {
+        from + TAU
+    } else if (TAU..2.0 * TAU).contains(&from) {
+        from - TAU
+    } else {
+        from.rem_euclid(TAU)
+    };
     let hi = lo + len;
     if hi <= TAU {
         Set::one(lo, hi)
@@ -209,7 +219,7 @@ fn arc_len(from: f64, len: f64) -> Set {
 /// Where on the ellipse (m, A, B) the half-plane n·x ≤ c holds.
 fn ellipse_in_half(m: [f64; 2], a: [f64; 2], b: [f64; 2], n: [f64; 2], c: f64) -> Set {
     let (al, be) = (dot(n, a), dot(n, b));
-    let rho = al.hypot(be);
+    let rho = (al * al + be * be).sqrt();
     let cc = c - dot(n, m);
     if cc >= rho {
         return Set::one(0.0, TAU);
@@ -387,7 +397,7 @@ fn nonpositive(k: &[f64; 5]) -> Set {
     let step = TAU / SAMPLES as f64;
     // |g''| ≤ m2, so g stays within m2 h²/8 of the chord between two
     // samples: no zero between samples of one sign beyond that.
-    let m2 = k[1].hypot(k[2]) + 4.0 * k[3].hypot(k[4]);
+    let m2 = (k[1] * k[1] + k[2] * k[2]).sqrt() + 4.0 * (k[3] * k[3] + k[4] * k[4]).sqrt();
     let margin = m2 * step * step / 8.0;
     let mut g0 = g(0);
     let mut d0 = gd(0);
@@ -559,7 +569,10 @@ fn part(pi: &Prim, pj: &Prim) -> Part {
 fn apart(e: &Prim, f: &Prim) -> bool {
     let bx = |p: &Prim| match *p {
         Prim::Ellipse { m, a, b, .. } => {
-            let (hx, hy) = (a[0].hypot(b[0]), a[1].hypot(b[1]));
+            let (hx, hy) = (
+                (a[0] * a[0] + b[0] * b[0]).sqrt(),
+                (a[1] * a[1] + b[1] * b[1]).sqrt(),
+            );
             Some([m[0] - hx, m[0] + hx, m[1] - hy, m[1] + hy])
         }
         Prim::Half { .. } => None,

@@ -304,6 +304,19 @@ fn covers_some(piece: &Piece) -> bool {
     !(area(&buf[..=piece.n]) <= NONE)
 }
 
+/// Moves the pieces that cover some of the disc to the front of `pieces`
+/// (in their order) and returns how many there are.
+pub(super) fn keep_covering(pieces: &mut [Piece]) -> usize {
+    let mut n = 0;
+    for i in 0..pieces.len() {
+        if covers_some(&pieces[i]) {
+            pieces[n] = pieces[i];
+            n += 1;
+        }
+    }
+    n
+}
+
 /// Most pieces that cover some of the disc [`hidden_area`] takes.
 pub(super) const MAX_PIECES: usize = UNION_PIECES;
 
@@ -315,13 +328,19 @@ pub(super) fn hidden_area(pieces: &[Piece]) -> Option<f64> {
         && let Some(u) = Union::new(pieces.iter().map(Piece::prims))
     {
         if u.lost() {
-            return None;
+            // (Decided below, from the pieces that cover some.)
+            return hidden_area_of_covering(pieces);
         }
         let mask = (0..pieces.len())
             .filter(|&k| u.single(k) > NONE)
             .fold(0u32, |m, k| m | (1 << k));
         return Some(u.area(mask, NONE));
     }
+    hidden_area_of_covering(pieces)
+}
+
+/// [`hidden_area`] from the pieces that cover some of the disc.
+fn hidden_area_of_covering(pieces: &[Piece]) -> Option<f64> {
     let kept: Vec<Piece> = pieces.iter().copied().filter(covers_some).collect();
     if kept.len() > MAX_PIECES {
         return None;

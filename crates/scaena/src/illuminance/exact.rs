@@ -437,7 +437,10 @@ pub(super) fn visibility<'s, T: Tally>(
         e1: disc.e1,
         e2: disc.e2,
     };
-    // Room for a few pieces beyond the ones that count (more: chords).
+    // Room for more pieces than count; when it is full, the pieces that
+    // cover nothing are dropped, and only more than MAX_PIECES that do
+    // send the pixel to the chords (so that a solid hiding nothing
+    // changes nothing).
     let mut all = [closed::Piece::EMPTY; closed::MAX_PIECES + 2];
     let mut n = 0;
     for (shape, bound) in shapes.clone() {
@@ -445,7 +448,10 @@ pub(super) fn visibility<'s, T: Tally>(
             closed::Hidden::Pieces(ps) => {
                 for pc in ps.items() {
                     if n == all.len() {
-                        return chords(disc, shapes, tally);
+                        n = closed::keep_covering(&mut all[..n]);
+                        if n > closed::MAX_PIECES {
+                            return chords(disc, shapes, tally);
+                        }
                     }
                     all[n] = *pc;
                     n += 1;
