@@ -3,9 +3,12 @@
 //!
 //! Headless Chromium opens the offline file (`offline_page`, what `scaena
 //! export-lab` writes) from `file://`, and the served page, and drags
-//! note-b's key light across the plan with real pointer events at 60 moves
-//! a second, at 400 × 200 and at 800 × 400 with 16 sub-sources. For each it
-//! prints the images drawn per second, the latency from a pointer move to
+//! note-b's key light across the plan with real mouse input at 60 moves a
+//! second — `Input.dispatchMouseEvent` sent straight to Chromium's DevTools
+//! socket on a steady clock ([`support::cdp_drag`]; chromedriver's actions
+//! delivered only ≈ 32 moves a second) — at 400 × 200 and at 800 × 400 with
+//! 16 sub-sources. For each it prints the pointer moves the page received
+//! a second, the images drawn per second, the latency from a pointer move to
 //! its image (median, 90 %, 99 %), where an image's time goes (the two
 //! workers' renders, the join, the false-colour view in the worker, the
 //! round trip to the engine, the wait for the frame, the drawing on the
@@ -16,7 +19,8 @@
 //!
 //! Runs like the other browser tests (skipped without Chromium unless
 //! `SCAENA_BROWSER_TESTS=1`):
-//! `cargo test -p scaena-server --test browser_bench -- --nocapture`.
+//! `cargo test -p scaena-server --test browser_bench -- --nocapture`
+//! (`SCAENA_BENCH_ONLY=text`: only the drags whose label contains it).
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 #[macro_use]
@@ -30,26 +34,39 @@ use support::*;
 
 const DEADLINE: Duration = Duration::from_secs(600);
 
-/// One measured drag: 4 sweeps of 45 moves of 16 ms across the plan.
+/// One measured drag: 4 sweeps of 45 moves across the plan at 60 moves a
+/// second, sent as real mouse input through the DevTools protocol
+/// ([`cdp_drag`]: chromedriver's WebDriver actions deliver only about 32
+/// moves a second here, which bounded the earlier figures).
 async fn bench_drag(c: &Client, label: &str) -> R<String> {
     let from = view_point(c, "plan", -1.5, 0.5).await?;
     let to = view_point(c, "plan", 1.5, 0.5).await?;
-    // a short drag there and back first: the engine and the page warm up
-    drag(c, from, to, 10, 16, 2).await?;
+    let input = Input::Cdp { hz: 60.0 };
+    // a drag there and back first: the engine (V8 optimises the module as it runs) and the page warm up
+    measure_drag_with(c, from, to, 45, 2, input).await?;
     idle(c).await?;
-    let s = measure_drag(c, from, to, 45, 16, 4).await?;
+    let s = measure_drag_with(c, from, to, 45, 4, input).await?;
     ensure!(
         s.ordered,
         "{label}: a stale state was drawn after a newer one"
     );
+    let sent = s.sent.clone().unwrap_or_default();
     Ok(format!(
-        "{label}: {:.1} images/s ({} drawn in {:.2} s of 60 Hz drag); pointer move → image drawn: median {:.0} ms, 90 % {:.0} ms, 99 % {:.0} ms; \
+        "{label}: {:.1} images/s ({} drawn in {:.2} s of 60 Hz drag; the page received {} pointer moves, {:.1} a second; \
+         {} sent through DevTools, {} deadlines skipped, Chromium's answer to a move median {:.1} ms, slowest {:.1} ms); \
+         pointer move → image drawn: median {:.0} ms, 90 % {:.0} ms, 99 % {:.0} ms; \
          per image (medians): module render {:.1} ms ({} layer(s) rendered, the others kept), answer copied out {:.1} ms, view {:.1} ms ({} of {} views computed in the worker), \
          message to the worker {:.1} ms and back {:.1} ms, engine round trip {:.1} ms, wait for the frame {:.1} ms, drawing on the main thread {:.1} ms; \
          images by worker 0 / 1: {} / {}; final analysis shown {:.0} ms after the release",
         s.rate(),
         s.drawn,
         s.secs,
+        s.moves,
+        s.move_rate(),
+        sent.moves,
+        sent.skipped,
+        sent.ack_p50,
+        sent.ack_max,
         s.p50,
         s.p90,
         s.p99,
@@ -81,16 +98,31 @@ async fn bench_page(c: &Client, url: &str, what: &str) -> R<Vec<String>> {
     )
     .await?;
     let res = format!("{} x {} x 16", res[0], res[1]);
-    let mut out = vec![bench_drag(c, &format!("{what}, {res}, colour view")).await?];
-    println!("{}", out[0]);
-    js(c, "const m = document.getElementById('view-mode'); m.value = 'illuminance'; m.dispatchEvent(new Event('change')); return 1").await?;
-    idle(c).await?;
-    out.push(bench_drag(c, &format!("{what}, {res}, false colour + isolux")).await?);
-    println!("{}", out[1]);
-    shot(c, &format!("bench-{}.png", res.replace(' ', ""))).await?;
+    let mut out = Vec::new();
+    for (mode, view) in [
+        ("colour", "colour view"),
+        ("illuminance", "false colour + isolux"),
+    ] {
+        let label = format!("{what}, {res}, {view}");
+        if !wanted(&label) {
+            continue;
+        }
+        js(c, &format!("const m = document.getElementById('view-mode'); m.value = '{mode}'; m.dispatchEvent(new Event('change')); return 1")).await?;
+        idle(c).await?;
+        let line = bench_drag(c, &label).await?;
+        println!("{line}");
+        out.push(line);
+        shot(c, &format!("bench-{}-{mode}.png", res.replace(' ', ""))).await?;
+    }
     let errors = js(c, "return window.scaenaLab.jsErrors").await?;
     ensure!(errors == json!([]), "script errors: {errors}");
     Ok(out)
+}
+
+/// `SCAENA_BENCH_ONLY=text` runs only the drags whose label contains it
+/// (for example "offline file, 400 x 200 x 16, colour"), to look at one case.
+fn wanted(label: &str) -> bool {
+    std::env::var("SCAENA_BENCH_ONLY").map_or(true, |only| label.contains(&only))
 }
 
 fn load() -> String {

@@ -11,7 +11,8 @@
 // changes only mark it stale, and the next render takes the newest scene,
 // after a pause as long as the last render took (so that during a drag the
 // audience view uses at most half of the worker it shares with the wall).
-// With haze (`settings.medium`) a quarter of the columns while the scene
+// During a drag of the stage it waits until the pointer pauses or lets go
+// (the wall keeps both workers). With haze (`settings.medium`) a quarter of the columns while the scene
 // changes, the full image once it has been still for 0.4 s.
 //
 // The time slider and Play (scenes with [[keyframe]]): the slider sets t
@@ -29,7 +30,7 @@ const SETTLE_MS = 400;
 /** The panel's state; tests read it as `scaenaLab.audience`. */
 const aud = {
   camera: 0, seat: null, columns: 320,
-  header: null, drawnVersion: -1, images: 0, busy: false, coarse: false, error: null,
+  header: null, drawnVersion: -1, images: 0, busy: false, coarse: false, error: null, deferred: 0,
   sceneObj: null, sceneName: null,
   timeline: null, t: 0, playing: false, timeBusy: false, wantT: null, carryBusy: false, carried: 0,
 };
@@ -74,10 +75,31 @@ const jsonOf = (buf) => JSON.parse(new TextDecoder().decode(new Uint8Array(buf))
 
 // ---------------------------------------------------------------- the view
 
+// During a drag of the stage the wall has both workers: the audience view
+// waits until the pointer pauses (no change for PAUSE_MS) or lets go, so
+// that it never takes a worker from the wall's 60 images a second.
+const PAUSE_MS = 150;
+let pauseTimer = 0;
 function requestView() {
   if (!ctx || !ctx.lab.engine || !ctx.lab.scene) return;
+  if (ctx.lab.dragging) {
+    const wait = lastChangeAt + PAUSE_MS - performance.now();
+    if (wait > 0) {
+      clearTimeout(pauseTimer);
+      pauseTimer = setTimeout(() => { pauseTimer = 0; requestView(); }, wait + 1);
+      aud.deferred++;
+      return;
+    }
+  }
   if (aud.busy || gapTimer) return; // the answer's handler asks for the newest scene
   void renderView();
+}
+
+/** lab.js calls this when a drag of the stage ends: the audience view catches up at once. */
+export function dragEnded() {
+  clearTimeout(pauseTimer);
+  pauseTimer = 0;
+  requestView();
 }
 
 async function renderView() {

@@ -25,7 +25,7 @@ import { physicalReasons, noteReasons, verdictHtml, HELP, TRY, helpMark, srcLabe
 import { wireExports } from "./export.js";
 import { ExperimentPanel } from "./experiment.js";
 // the audience panel and the time slider (audience.js)
-import { attachAudience, sceneChanged as audienceSceneChanged } from "./audience.js";
+import { attachAudience, sceneChanged as audienceSceneChanged, dragEnded as audienceDragEnded } from "./audience.js";
 
 const $ = (id) => document.getElementById(id);
 
@@ -56,6 +56,8 @@ const lab = {
     // times, and per image [latency from the pointer move, render ms in the
     // engine, join ms, drawing ms]
     images: 0, imageTimes: [], imageTimings: [], analyses: 0, analysisTimes: [], rate: 0, renderMs: 0, latencyMs: 0,
+    // pointer moves the page received (and their time stamps; with the moves the browser coalesced into them)
+    pointerMoves: 0, pointerMoveTimes: [], pointerMovesCoalesced: 0,
   },
   analysedVersion: -1,
   engine: null,
@@ -187,7 +189,17 @@ function requestRender() {
 // The time of the latest pointer move (the event's own time stamp), so that
 // the latency of an image counts from the move that caused it.
 let lastPointerAt = -Infinity;
-window.addEventListener("pointermove", (e) => { lastPointerAt = e.timeStamp; }, { capture: true, passive: true });
+// The page's pointer moves are counted (stats: how many, when, and how many
+// the browser coalesced into them), so a benchmark can say how many a
+// second really reached the page.
+window.addEventListener("pointermove", (e) => {
+  lastPointerAt = e.timeStamp;
+  const st = lab.stats;
+  st.pointerMoves++;
+  st.pointerMoveTimes.push(e.timeStamp);
+  if (st.pointerMoveTimes.length > 2000) st.pointerMoveTimes.splice(0, 1000);
+  st.pointerMovesCoalesced += e.getCoalescedEvents ? Math.max(1, e.getCoalescedEvents().length) : 1;
+}, { capture: true, passive: true });
 /** When each version's change was made (for the latency), by version. */
 const changedAt = new Map();
 
@@ -535,7 +547,7 @@ const stageHooks = (view) => ({
   warned: (i) => (lab.warnings || []).some((w) => w.path.startsWith(`source[${i}]`)),
   dragging: (on) => {
     lab.dragging = on; hist.paused = on;
-    if (!on) { lab.stats.dragEndedAt = performance.now(); requestAnalysis(); }
+    if (!on) { lab.stats.dragEndedAt = performance.now(); requestAnalysis(); audienceDragEnded(); }
   },
 });
 const plan = new StageView($("plan"), "plan", stageHooks("plan"));

@@ -343,7 +343,8 @@ pub async fn num(c: &Client, expr: &str) -> R<f64> {
 /// What one measured drag showed (`window.scaena.stats`; ms unless said).
 #[derive(Debug, Clone, Default)]
 pub struct DragFigures {
-    /// Wall images drawn while the pointer moved, and in how many seconds.
+    /// Wall images drawn while the pointer moved (from the page's first
+    /// pointer move of the drag to its last), and in how many seconds.
     pub drawn: f64,
     pub secs: f64,
     /// Images drawn in all (the drag and what it left to draw after).
@@ -377,6 +378,10 @@ pub struct DragFigures {
     pub after_release: f64,
     pub final_analysis: f64,
     pub requests: u64,
+    /// Pointer moves the page received during the drag (its own
+    /// `pointermove` listener), and what the DevTools driver sent, if it drove it.
+    pub moves: u64,
+    pub sent: Option<Sent>,
 }
 
 impl DragFigures {
@@ -384,6 +389,215 @@ impl DragFigures {
     pub fn rate(&self) -> f64 {
         self.drawn / self.secs
     }
+
+    /// Pointer moves the page received a second during the drag.
+    pub fn move_rate(&self) -> f64 {
+        self.moves as f64 / self.secs
+    }
+}
+
+/// What a drag driven through the DevTools protocol sent ([`cdp_drag`]).
+#[derive(Debug, Clone, Default)]
+pub struct Sent {
+    /// Pointer moves sent, and the deadlines skipped because the sender
+    /// itself was late (it never waits for an answer before the next move).
+    pub moves: u64,
+    pub skipped: u64,
+    /// From the first move to the last (s).
+    pub secs: f64,
+    /// From sending an `Input.dispatchMouseEvent` to Chromium's answer
+    /// (the renderer has handled the event): median and slowest (ms).
+    pub ack_p50: f64,
+    pub ack_max: f64,
+}
+
+/// The DevTools WebSocket of the session's page: Chromium's debugging
+/// address from the capabilities chromedriver returned
+/// (`goog:chromeOptions.debuggerAddress`), its first page target.
+pub async fn page_socket(c: &Client) -> R<String> {
+    let caps = c.capabilities().ok_or("no capabilities")?;
+    let addr = caps
+        .get("goog:chromeOptions")
+        .and_then(|o| o.get("debuggerAddress"))
+        .and_then(Value::as_str)
+        .ok_or("chromedriver gave no debuggerAddress")?
+        .to_string();
+    let list: Value = reqwest::Client::new()
+        .get(format!("http://{addr}/json/list"))
+        .send()
+        .await
+        .map_err(|e| e.to_string())?
+        .json()
+        .await
+        .map_err(|e| e.to_string())?;
+    list.as_array()
+        .and_then(|l| l.iter().find(|t| t["type"] == json!("page")))
+        .and_then(|t| t["webSocketDebuggerUrl"].as_str())
+        .map(str::to_string)
+        .ok_or_else(|| format!("no page target at {addr}: {list}"))
+}
+
+/// A page's DevTools socket: the input events sent (when) and how long
+/// each took to be answered (ms).
+struct Devtools {
+    ws: tungstenite::WebSocket<std::net::TcpStream>,
+    sent_at: Vec<Instant>,
+    acks: Vec<f64>,
+}
+
+impl Devtools {
+    /// Send one mouse event (not waiting for its answer).
+    fn send(&mut self, kind: &str, p: (f64, f64), buttons: u8) -> R<()> {
+        let msg = json!({ "id": self.sent_at.len(), "method": "Input.dispatchMouseEvent", "params": {
+            "type": kind, "x": p.0, "y": p.1, "button": "left", "buttons": buttons, "clickCount": 1, "pointerType": "mouse" } });
+        self.sent_at.push(Instant::now());
+        self.ws
+            .send(tungstenite::Message::text(msg.to_string()))
+            .map_err(|e| format!("{kind}: {e}"))
+    }
+
+    /// Read the answers that come until `until`.
+    fn drain(&mut self, until: Instant) -> R<()> {
+        loop {
+            match self.ws.read() {
+                Ok(tungstenite::Message::Text(t)) => {
+                    let v: Value = serde_json::from_str(t.as_str()).map_err(|e| e.to_string())?;
+                    if let Some(e) = v.get("error") {
+                        return Err(format!("Input.dispatchMouseEvent: {e}"));
+                    }
+                    if let Some(t0) = v["id"].as_u64().and_then(|i| self.sent_at.get(i as usize)) {
+                        self.acks.push(t0.elapsed().as_secs_f64() * 1e3);
+                    }
+                }
+                Ok(_) => {}
+                Err(tungstenite::Error::Io(e))
+                    if matches!(
+                        e.kind(),
+                        std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut
+                    ) => {}
+                Err(e) => return Err(e.to_string()),
+            }
+            if Instant::now() >= until {
+                return Ok(());
+            }
+        }
+    }
+}
+
+/// A real mouse drag at `hz` moves a second: input events sent straight to
+/// Chromium through the DevTools protocol (`Input.dispatchMouseEvent` on
+/// the page's own WebSocket — what a mouse produces: trusted pointer
+/// events, hit tests, pointer capture): press at `from`, `steps` moves to
+/// `dest` and back (`sweeps` times), release. Move k is sent at its own
+/// deadline, first move + k / hz on a steady clock, without waiting for
+/// the answer to the one before (a hand does not wait for the page either);
+/// a deadline that passed while the sender itself was late is skipped, so
+/// the drag keeps to the wall clock instead of stretching. (Through
+/// chromedriver, `POST /session/{id}/goog/cdp/execute` answers only once
+/// the renderer has handled the event: ≈ 45 ms a move here, ≈ 20 moves a
+/// second, too slow for a 60 Hz drag.)
+pub async fn cdp_drag(
+    c: &Client,
+    from: (f64, f64),
+    dest: (f64, f64),
+    steps: usize,
+    hz: f64,
+    sweeps: usize,
+) -> R<Sent> {
+    let url = page_socket(c).await?;
+    tokio::task::spawn_blocking(move || {
+        let host = url
+            .strip_prefix("ws://")
+            .and_then(|r| r.split('/').next())
+            .ok_or("not a ws:// address")?
+            .to_string();
+        let tcp = std::net::TcpStream::connect(&host).map_err(|e| e.to_string())?;
+        tcp.set_nodelay(true).map_err(|e| e.to_string())?;
+        let (mut ws, _) = tungstenite::client(url.as_str(), tcp).map_err(|e| e.to_string())?;
+        ws.get_mut()
+            .set_read_timeout(Some(Duration::from_millis(1)))
+            .map_err(|e| e.to_string())?;
+        let mut ws = Devtools {
+            ws,
+            sent_at: Vec::new(),
+            acks: Vec::new(),
+        };
+        let soon = |ms| Instant::now() + Duration::from_millis(ms);
+        ws.send("mouseMoved", from, 0)?;
+        ws.send("mousePressed", from, 1)?;
+        ws.drain(soon(50))?;
+        let n = steps * sweeps;
+        let at = |k: usize| {
+            let (sweep, i) = ((k - 1) / steps, (k - 1) % steps + 1);
+            let (a, b) = if sweep % 2 == 0 {
+                (from, dest)
+            } else {
+                (dest, from)
+            };
+            let t = i as f64 / steps as f64;
+            (a.0 + (b.0 - a.0) * t, a.1 + (b.1 - a.1) * t)
+        };
+        let period = Duration::from_secs_f64(1.0 / hz);
+        let start = Instant::now();
+        let (mut k, mut moves, mut skipped) = (1, 0, 0);
+        while k <= n {
+            let due = start + period * (k - 1) as u32;
+            let now = Instant::now();
+            if due > now {
+                // sleep most of the wait, read answers meanwhile, then wait the last bit exactly
+                if due - now > Duration::from_millis(3) {
+                    ws.drain(due - Duration::from_millis(2))?;
+                }
+                let now = Instant::now();
+                if due > now {
+                    std::thread::sleep(due - now);
+                }
+            }
+            ws.send("mouseMoved", at(k), 1)?;
+            moves += 1;
+            // the next move is the one due now (those whose time passed are
+            // skipped), never past the last one, which is always sent
+            let due_now = (start.elapsed().as_secs_f64() * hz).floor() as usize + 1;
+            let next = due_now.min(n).max(k + 1);
+            skipped += next - k - 1;
+            k = next;
+        }
+        let secs = start.elapsed().as_secs_f64();
+        ws.send("mouseReleased", at(n), 0)?;
+        // every answer, so that the release has been handled when this returns
+        let end = soon(20_000);
+        while ws.acks.len() < ws.sent_at.len() && Instant::now() < end {
+            ws.drain(soon(5))?;
+        }
+        ensure!(
+            ws.acks.len() >= ws.sent_at.len(),
+            "Chromium answered {} of {} input events",
+            ws.acks.len(),
+            ws.sent_at.len()
+        );
+        let _ = ws.ws.close(None);
+        let mut acks = ws.acks;
+        acks.sort_by(f64::total_cmp);
+        Ok(Sent {
+            moves,
+            skipped: skipped as u64,
+            secs,
+            ack_p50: acks.get(acks.len() / 2).copied().unwrap_or(f64::NAN),
+            ack_max: acks.last().copied().unwrap_or(f64::NAN),
+        })
+    })
+    .await
+    .map_err(|e| e.to_string())?
+}
+
+/// How a measured drag is driven.
+#[derive(Debug, Clone, Copy)]
+pub enum Input {
+    /// chromedriver's WebDriver actions (`step_ms` a move; chromedriver
+    /// delivers them at its own pace).
+    Actions { step_ms: u64 },
+    /// DevTools input events at `hz` moves a second, on a steady clock.
+    Cdp { hz: f64 },
 }
 
 /// Drag (as [`drag`]) and read what the page's stats show of it, once the
@@ -396,10 +610,32 @@ pub async fn measure_drag(
     step_ms: u64,
     sweeps: usize,
 ) -> R<DragFigures> {
+    measure_drag_with(c, from, to, steps, sweeps, Input::Actions { step_ms }).await
+}
+
+/// [`measure_drag`], driven by `input`.
+pub async fn measure_drag_with(
+    c: &Client,
+    from: (f64, f64),
+    to: (f64, f64),
+    steps: usize,
+    sweeps: usize,
+    input: Input,
+) -> R<DragFigures> {
     let now = "return performance.now()";
     let t0 = js(c, now).await?.as_f64().unwrap_or(0.0);
     let i0 = js(c, "return window.scaena.stats.imageTimings.length").await?;
-    drag(c, from, to, steps, step_ms, sweeps).await?;
+    let m0 = js(c, "return window.scaena.stats.pointerMoves")
+        .await?
+        .as_u64()
+        .unwrap_or(0);
+    let sent = match input {
+        Input::Actions { step_ms } => {
+            drag(c, from, to, steps, step_ms, sweeps).await?;
+            None
+        }
+        Input::Cdp { hz } => Some(cdp_drag(c, from, to, steps, hz, sweeps).await?),
+    };
     let t1 = js(c, now).await?.as_f64().unwrap_or(0.0);
     idle(c).await?;
     let s = js(
@@ -409,7 +645,11 @@ pub async fn measure_drag(
              const q = (a, p) => {{ const b = a.filter(Number.isFinite).sort((x, y) => x - y); return b.length ? b[Math.min(b.length - 1, Math.floor(b.length * p))] : null; }};
              const col = (k) => I.map(x => x[k]);
              const vs = col(4);
-             return {{ drawn: T.filter(t => t > {t0} && t <= {t1}).length, images: I.length,
+             // the drag as the page saw it: from its first pointer move to its last (or the test's own clock without moves)
+             const M = st.pointerMoveTimes.filter(t => t > {t0} && t <= {t1});
+             const a = M.length > 1 ? M[0] : {t0}, b = M.length > 1 ? M[M.length - 1] : {t1};
+             return {{ drawn: T.filter(t => t > a && t <= b).length, images: I.length, moves: st.pointerMoves - {m0}, movesIn: M.length, dragMs: b - a,
+               coalesced: st.pointerMovesCoalesced,
                p50: q(col(0), 0.5), p90: q(col(0), 0.9), p99: q(col(0), 0.99),
                render: q(col(1), 0.5), copy: q(col(2), 0.5), draw: q(col(3), 0.5), view: q(col(5), 0.5),
                inWorker: I.filter(x => x[6]).length, trip: q(col(7), 0.5), wait: q(col(8), 0.5),
@@ -423,7 +663,9 @@ pub async fn measure_drag(
     let u = |v: &Value| v.as_u64().unwrap_or(0);
     Ok(DragFigures {
         drawn: f("drawn"),
-        secs: (t1 - t0) / 1000.0,
+        secs: f("dragMs") / 1000.0,
+        moves: u(&s["moves"]),
+        sent,
         images: u(&s["images"]),
         p50: f("p50"),
         p90: f("p90"),
