@@ -263,12 +263,25 @@ async fn drag_rate(c: &Client, label: &str) -> R<String> {
     let to = view_point(c, "plan", 1.5, 0.5).await?;
     let mut best: Option<(f64, String)> = None;
     for attempt in 1..=2 {
-        let s = measure_drag(c, from, to, 45, 16, 4).await?;
+        let lite = num(c, "window.scaena.stats.imagesWithoutLayers").await?;
+        let s = measure_drag_with(c, from, to, 45, 4, Input::Cdp { hz: 60.0 }).await?;
         let rate = s.rate();
         ensure!(s.ordered, "a stale state was drawn after a newer one");
+        // drag frames leave the light layers out; the final state has them all again
+        let lite = num(c, "window.scaena.stats.imagesWithoutLayers").await? - lite;
+        ensure!(lite > 0.0, "no drag frame came without its layers");
+        let whole = lab(c, "[lab.lastResponse.withoutLayers, lab.lastResponse.surfaces.map(s => s.layers.length), lab.scene.source.filter(s => s.enabled !== false).length, lab.renderedVersion === lab.version]").await?;
+        ensure!(
+            whole[0] == json!(false)
+                && whole[1]
+                    .as_array()
+                    .is_some_and(|l| l.iter().all(|n| *n == whole[2]))
+                && whole[3] == json!(true),
+            "after the drag the page does not have every layer of the final state: {whole}"
+        );
         let line = format!(
-            "{label}: {rate:.1} images/s drawn during a 60 Hz drag ({} in {:.2} s); pointer move to image on screen: median {:.0} ms, 90 % {:.0} ms; engine render median {:.1} ms + answer copied out {:.1} ms, drawing {:.1} ms; final analysis shown {:.0} ms after the last change",
-            s.drawn, s.secs, s.p50, s.p90, s.render, s.copy, s.draw, s.final_analysis,
+            "{label}: {rate:.1} images/s drawn during a 60 Hz drag ({} in {:.2} s, {} pointer moves received, {lite} images without layers); pointer move to image on screen: median {:.0} ms, 90 % {:.0} ms; engine render median {:.1} ms + answer copied out {:.1} ms, drawing {:.1} ms; final analysis shown {:.0} ms after the last change",
+            s.drawn, s.secs, s.moves, s.p50, s.p90, s.render, s.copy, s.draw, s.final_analysis,
         );
         println!("sweep {attempt}: {line}");
         if best.as_ref().is_none_or(|(r, _)| rate > *r) {

@@ -204,14 +204,16 @@ export class Engine {
    * free worker ([`freeWorker`]), so two can be in flight, one a worker.
    * `view`: the options of the view the page shows (view.js), which the
    * worker computes with the image; the image comes mirrored then (as the
-   * page shows a surface, from its lit side).
+   * page shows a surface, from its lit side). `lite` (a drag frame): the
+   * answer leaves out the light layers when the view needs none of them
+   * (the header says `without_layers`; the surfaces list no layers).
    */
-  render(v, sceneText, scene, view = null) {
+  render(v, sceneText, scene, view = null, lite = false) {
     let w = this.freeWorker();
     if (w < 0) w = this.load.indexOf(Math.min(...this.load));
     this.load[w]++;
     const p = new Promise((resolve, reject) => this.renders.set(v, { resolve, reject }));
-    this.workers[w].postMessage({ type: "render", v, scene: sceneText, view });
+    this.workers[w].postMessage({ type: "render", v, scene: sceneText, view, lite });
     return p;
   }
 }

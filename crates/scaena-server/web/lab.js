@@ -58,6 +58,8 @@ const lab = {
     images: 0, imageTimes: [], imageTimings: [], analyses: 0, analysisTimes: [], rate: 0, renderMs: 0, latencyMs: 0,
     // pointer moves the page received (and their time stamps; with the moves the browser coalesced into them)
     pointerMoves: 0, pointerMoveTimes: [], pointerMovesCoalesced: 0,
+    // drag frames that came without their light layers (liteFrame)
+    imagesWithoutLayers: 0,
   },
   analysedVersion: -1,
   engine: null,
@@ -212,7 +214,8 @@ async function sendRender() {
   const t0 = performance.now();
   try {
     // the worker computes the view shown (false colour, contours) with the image
-    const r = await lab.engine.render(v, body, lab.scene, wall.viewOptions(wallOptions(lab.scene.settings?.exposure ?? 1)));
+    const view = wall.viewOptions(wallOptions(lab.scene.settings?.exposure ?? 1));
+    const r = await lab.engine.render(v, body, lab.scene, view, liteFrame(view));
     lab.inFlight--;
     // the other worker may be rendering a newer scene already; this one takes the newest next
     requestRender();
@@ -231,6 +234,29 @@ async function sendRender() {
     if (e.body) { lab.lastError = e.body; showSceneError(e.body, e.status); }
     else status(`The Lab's engine failed: ${e.message}`, "error");
   }
+}
+
+/**
+ * During a drag, in the colour and false-colour views with no pixel read
+ * out, an image needs only the surfaces' RGB and display pixels: the
+ * engine leaves the light layers out of the answer (less to copy out of
+ * the module and to move between threads). Once the drag ends the page
+ * asks for the whole answer of the final state (`wholeAgain`).
+ */
+function liteFrame(view) {
+  return lab.dragging && !lab.cursor && (view.mode === "colour" || view.mode === "illuminance");
+}
+
+/**
+ * The image drawn came without its light layers (a drag frame) and the
+ * drag is over: the same scene once more, whole (the worker that kept the
+ * layers renders none of them again), so that the readout, the single-light
+ * views and the tests see every layer of the final state.
+ */
+function wholeAgain(img) {
+  if (lab.dragging || img.v !== lab.version || !img.answer.whole.header.without_layers) return;
+  lab.version++;
+  requestRender();
 }
 
 // Images wait for the next animation frame; only the newest is drawn.
@@ -253,6 +279,7 @@ function drawPending() {
   const at = changedAt.get(img.v);
   for (const k of changedAt.keys()) if (k <= img.v) changedAt.delete(k);
   st.images++;
+  if (img.answer.whole.header.without_layers) st.imagesWithoutLayers++;
   st.imageTimes.push(now);
   // Per image: [0 latency from the change (pointer move) to the image drawn, 1 render ms in the module (the layers that changed, composite,
   //  tonemap), 2 copying the answer out of the module, 3 drawing ms, 4 version, 5 view ms (in the worker or here), 6 view computed in the
@@ -268,6 +295,7 @@ function drawPending() {
   st.renderMs = img.renderMs;
   st.latencyMs = at == null ? st.latencyMs : now - at;
   showRate();
+  wholeAgain(img);
 }
 
 /** The live rate in a corner: images per second over the last second, render ms. */
@@ -325,7 +353,7 @@ const mirroredInWorker = (s) => ({ ...s, mirrored: true, u: s.u.map((x) => -x ||
 function applyRender({ v, body, answer, view, mirrored }) {
   const h = answer.whole.header;
   // the views show each surface from its lit side (the worker mirrored the page's images)
-  const resp = { scene: h.scene, units: h.units, intensity_unit: h.intensity_unit, exposure: h.exposure, sourceColours: h.source_colours, surfaces: surfacesOf(answer).map(mirrored ? mirroredInWorker : mirrorSurface) };
+  const resp = { scene: h.scene, units: h.units, intensity_unit: h.intensity_unit, exposure: h.exposure, sourceColours: h.source_colours, surfaces: surfacesOf(answer).map(mirrored ? mirroredInWorker : mirrorSurface), withoutLayers: !!h.without_layers };
   lab.lastResponse = resp;
   lab.renderedScene = JSON.parse(body);
   lab.renderedVersion = v;
@@ -547,7 +575,11 @@ const stageHooks = (view) => ({
   warned: (i) => (lab.warnings || []).some((w) => w.path.startsWith(`source[${i}]`)),
   dragging: (on) => {
     lab.dragging = on; hist.paused = on;
-    if (!on) { lab.stats.dragEndedAt = performance.now(); requestAnalysis(); audienceDragEnded(); }
+    if (!on) {
+      lab.stats.dragEndedAt = performance.now();
+      requestAnalysis();
+      audienceDragEnded();
+    }
   },
 });
 const plan = new StageView($("plan"), "plan", stageHooks("plan"));
@@ -564,6 +596,7 @@ function drawStage() {
 }
 
 function moveItem(item, p, done) {
+  lab.dragItem = done ? null : item;
   let name;
   if (item.type === "source") {
     lab.scene.source[item.index].position_m = p.map((x) => round(x));
@@ -639,14 +672,19 @@ function buildCards() {
 }
 
 function syncCards() {
+  // during a drag only the dragged item changes: only its card is synced each frame (all of them when it ends)
+  const only = lab.dragging ? lab.dragItem : null;
   lab.scene.source.forEach((s, i) => {
+    if (only && !((only.type === "source" || only.type === "aim") && only.index === i)) return;
     const card = document.querySelector(`[data-item="s${i}"]`);
     if (card) syncSourceCard(card, lab.scene, s, i, resultOf(i), hexOf);
   });
   lab.scene.occluder.forEach((o, i) => {
+    if (only && !(only.type === "occluder" && only.index === i)) return;
     const card = document.querySelector(`[data-item="o${i}"]`);
     if (card) syncOccluderCard(card, o);
   });
+  if (only) { syncWarnings(); return; }
   syncSurfaceCards();
   syncSettings();
   syncSwatches();

@@ -81,20 +81,29 @@ export function contourSegments(f, nx, ny, L) {
 
 /**
  * The segments of every level at once (one array per level): one pass over
- * the cells, each cell looked at only for the levels between its corners.
+ * the cells, each cell looked at only for the levels between its corners
+ * (levels ascending, as the views make them; any order works, slower).
+ * No allocation per cell: this runs for every image of a drag.
  */
 export function contourSegmentsAll(f, nx, ny, levels) {
   const outs = levels.map(() => []);
   const nl = levels.length;
+  const sorted = levels.every((L, k) => k === 0 || L >= levels[k - 1]);
   for (let r = 0; r + 1 < ny; r++) {
+    const top = r * nx, bot = top + nx;
+    let b = f[top], e = f[bot];
     for (let c = 0; c + 1 < nx; c++) {
-      const a = f[r * nx + c], b = f[r * nx + c + 1], d = f[(r + 1) * nx + c], e = f[(r + 1) * nx + c + 1];
-      if (Number.isNaN(a + b + d + e)) continue;
+      const a = b, d = e;
+      b = f[top + c + 1];
+      e = f[bot + c + 1];
+      // NaN corners (a light that sends nothing there): no line
+      if (a !== a || b !== b || d !== d || e !== e) continue;
       const lo = Math.min(a, b, d, e), hi = Math.max(a, b, d, e);
       if (lo === hi) continue;
       for (let k = 0; k < nl; k++) {
         const L = levels[k];
-        if (L <= lo || L > hi) continue;
+        if (L > hi) { if (sorted) break; continue; }
+        if (L <= lo) continue;
         cell(outs[k], a, b, d, e, c + 0.5, r + 0.5, L);
       }
     }
@@ -107,21 +116,21 @@ function cell(out, a, b, d, e, x0, y0, L) {
   const idx = (a >= L ? 8 : 0) | (b >= L ? 4 : 0) | (e >= L ? 2 : 0) | (d >= L ? 1 : 0);
   if (idx === 0 || idx === 15) return;
   const t = (p, q) => (q === p ? 0.5 : (L - p) / (q - p));
-  const top = () => [x0 + t(a, b), y0];
-  const right = () => [x0 + 1, y0 + t(b, e)];
-  const bottom = () => [x0 + t(d, e), y0 + 1];
-  const left = () => [x0, y0 + t(a, d)];
-  const seg = (p, q) => out.push(p[0], p[1], q[0], q[1]);
+  // the crossing on each side: top (x, y0), right (x0 + 1, y), bottom (x, y0 + 1), left (x0, y)
+  const T = 1, R = 2, B = 3, Lf = 4;
+  const x = (side) => (side === T ? x0 + t(a, b) : side === R ? x0 + 1 : side === B ? x0 + t(d, e) : x0);
+  const y = (side) => (side === T ? y0 : side === R ? y0 + t(b, e) : side === B ? y0 + 1 : y0 + t(a, d));
+  const seg = (p, q) => out.push(x(p), y(p), x(q), y(q));
   const high = (a + b + d + e) / 4 >= L;
   switch (idx) {
-    case 1: case 14: seg(left(), bottom()); break;
-    case 2: case 13: seg(bottom(), right()); break;
-    case 3: case 12: seg(left(), right()); break;
-    case 4: case 11: seg(top(), right()); break;
-    case 6: case 9: seg(top(), bottom()); break;
-    case 7: case 8: seg(left(), top()); break;
-    case 5: if (high) { seg(left(), top()); seg(bottom(), right()); } else { seg(top(), right()); seg(left(), bottom()); } break;
-    case 10: if (high) { seg(top(), right()); seg(left(), bottom()); } else { seg(left(), top()); seg(bottom(), right()); } break;
+    case 1: case 14: seg(Lf, B); break;
+    case 2: case 13: seg(B, R); break;
+    case 3: case 12: seg(Lf, R); break;
+    case 4: case 11: seg(T, R); break;
+    case 6: case 9: seg(T, B); break;
+    case 7: case 8: seg(Lf, T); break;
+    case 5: if (high) { seg(Lf, T); seg(B, R); } else { seg(T, R); seg(Lf, B); } break;
+    case 10: if (high) { seg(T, R); seg(Lf, B); } else { seg(Lf, T); seg(B, R); } break;
     default: break;
   }
 }
@@ -145,6 +154,19 @@ export function viewKey(o) {
   return JSON.stringify([o.surface, o.mode, o.source, o.exposure, !!o.contours, o.range, o.rangeMax, o.lockScale ? o.lockedMax : null,
     cr.umbra_visibility, cr.shadow_visibility, cr.penumbra_visibility]);
 }
+
+/** A palette as 256 RGBA pixels (alpha 255) in 32-bit words of the machine's byte order, made once. */
+const WORDS = {};
+function rgbaWords(name) {
+  if (WORDS[name]) return WORDS[name];
+  const lut = PALETTES[name];
+  const w = new Uint32Array(256);
+  const b = new Uint8Array(w.buffer);
+  for (let k = 0; k < 256; k++) { b[4 * k] = lut[3 * k]; b[4 * k + 1] = lut[3 * k + 1]; b[4 * k + 2] = lut[3 * k + 2]; b[4 * k + 3] = 255; }
+  return (WORDS[name] = w);
+}
+/** The pixel of a NaN value: black, alpha 255 (the channels of an undefined palette entry are 0). */
+const NAN_PIXEL = new Uint32Array(new Uint8Array([0, 0, 0, 255]).buffer)[0];
 
 /**
  * The view of surface `s` ({ nx, ny, rgb, rgba, layers }) with options `o`
@@ -207,10 +229,13 @@ export function computeView(s, o, flip = false) {
     let m = 0;
     for (let i = 0; i < n; i++) if (field[i] > m) m = field[i];
     max = o.lockScale && o.lockedMax ? o.lockedMax : niceCeil(scaleTop(field, m, o));
-    const lut = PALETTES.viridis;
+    // one 32-bit store a pixel from the palette's 256 RGBA words (the same bytes as channel by channel)
+    const lut = rgbaWords("viridis");
+    const px32 = new Uint32Array(px.buffer, px.byteOffset, n);
     for (let i = 0; i < n; i++) {
-      const k = Math.max(0, Math.min(255, Math.round((field[i] / max) * 255)));
-      px[4 * i] = lut[3 * k]; px[4 * i + 1] = lut[3 * k + 1]; px[4 * i + 2] = lut[3 * k + 2]; px[4 * i + 3] = 255;
+      const x = Math.round((field[i] / max) * 255);
+      // NaN (no value) stays transparent black with full alpha, as before
+      px32[i] = x >= 0 ? lut[x <= 255 ? x : 255] : x < 0 ? lut[0] : NAN_PIXEL;
     }
     const step = niceStep(max, 6);
     for (let v = step; v < max - 1e-9 * max; v += step) levels.push(Number(v.toPrecision(6)));

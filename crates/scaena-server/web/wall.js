@@ -223,7 +223,7 @@ export class WallView {
       ctx.restore();
     }
     if (this.opts.markSaturation && this.info && this.info.satPaths) drawSaturation(ctx, this.info.satPaths, a.x, a.y, sx, sy);
-    this.drawAxes(ctx, a);
+    this.drawCachedAxes(ctx, a, W, H, dpr);
     if (this.cursor) {
       const { row, col } = this.cursor;
       const x = a.x + (col + 0.5) * sx, y = a.y + (row + 0.5) * sy;
@@ -237,6 +237,34 @@ export class WallView {
       }
       ctx.restore();
     }
+  }
+
+  /**
+   * The axes (ticks, numbers, names) drawn once into a canvas of their own
+   * and copied into the margins for each image: their text is the dearest
+   * part of drawing an image, and it changes only with the surface, the
+   * layout or the text size, not during a drag. The axes lie in the left
+   * and bottom margins only, so only those strips are copied.
+   */
+  drawCachedAxes(ctx, a, W, H, dpr) {
+    const s = this.surf;
+    const key = JSON.stringify([W, H, dpr, a.x, a.y, a.w, a.h, FONT, this.k, s.u, s.v, s.centre_m, s.width_m, s.height_m]);
+    if (this.axesKey !== key) {
+      if (!this.axes) this.axes = document.createElement("canvas");
+      this.axes.width = W;
+      this.axes.height = H;
+      const c = this.axes.getContext("2d");
+      c.setTransform(dpr, 0, 0, dpr, 0, 0);
+      c.clearRect(0, 0, W, H);
+      this.drawAxes(c, a);
+      this.axesKey = key;
+    }
+    const left = Math.min(W, Math.ceil(a.x * dpr)), top = Math.max(0, Math.floor((a.y + a.h) * dpr));
+    ctx.save();
+    ctx.setTransform(1, 0, 0, 1, 0, 0);
+    if (left > 0 && H > 0) ctx.drawImage(this.axes, 0, 0, left, H, 0, 0, left, H);
+    if (top < H && W > 0) ctx.drawImage(this.axes, 0, top, W, H - top, 0, top, W, H - top);
+    ctx.restore();
   }
 
   drawAxes(ctx, a) {

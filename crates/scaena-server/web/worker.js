@@ -7,13 +7,15 @@
 // Messages from the page (engine.js):
 //   { type: "init", module, index }              a compiled WebAssembly.Module
 //   { type: "call", id, op, input }              one operation → { id, code, out }
-//   { type: "render", v, scene, view, sentAt }   a whole image (see below)
+//   { type: "render", v, scene, view, lite }     a whole image (see below)
 // A render is whole: the module renders the layers that changed since this
 // worker's previous image (it keeps the others), composites them in source
 // order and tonemaps (lib.rs, `whole`); with `view` (the page's options)
 // the image comes mirrored (the page shows each surface from its lit side)
 // and the worker computes the view the page shows (false colour, contours,
-// saturation: view.js), so the page's main thread only draws.
+// saturation: view.js), so the page's main thread only draws. With `lite`
+// (a drag frame in a view that needs no single light) the answer leaves
+// the light layers out (`withoutLayers`).
 
 import { computeView, viewKey } from "./view.js";
 
@@ -34,15 +36,59 @@ const enc = new TextEncoder();
  * time line.
  */
 function call(op, input, times = null) {
+  const r = run(op, input, times);
+  const out = new Uint8Array(wasm.memory.buffer, r.ptr, r.len).slice().buffer;
+  if (times) times.copied = clock();
+  return { code: r.code, out };
+}
+
+/** Run one operation; its answer stays in the module's memory: { code, ptr, len } (valid until the next call). */
+function run(op, input, times = null) {
   const bytes = typeof input === "string" ? enc.encode(input) : input instanceof Uint8Array ? input : new Uint8Array(input || 0);
   const p = wasm.scaena_input(bytes.length);
   new Uint8Array(wasm.memory.buffer, p, bytes.length).set(bytes);
   const code = wasm.scaena_call(OPS[op]);
   if (times) times.rendered = clock();
-  const ptr = wasm.scaena_output_ptr(), len = wasm.scaena_output_len();
-  const out = new Uint8Array(wasm.memory.buffer, ptr, len).slice().buffer;
-  if (times) times.copied = clock();
-  return { code, out };
+  return { code, ptr: wasm.scaena_output_ptr(), len: wasm.scaena_output_len() };
+}
+
+/**
+ * A drag frame's answer without the light layers: read in the module's
+ * memory, only each surface's RGB and display pixels copied out (a
+ * quarter to a third of the whole answer with three lights), with a
+ * header that lists no layers. What the page draws during a drag in the
+ * colour and false-colour views needs nothing else; the page asks for the
+ * whole answer again once the drag ends. Null when the answer cannot be
+ * read in place (not aligned for float views), and the whole one is sent.
+ */
+function withoutLayers(r) {
+  const mem = wasm.memory.buffer;
+  if (r.ptr % 4 !== 0) return null;
+  const n = new DataView(mem, r.ptr, 4).getUint32(0, true);
+  const header = JSON.parse(new TextDecoder().decode(new Uint8Array(mem, r.ptr + 4, n)));
+  const from = r.ptr + Math.ceil((4 + n) / 4) * 4;
+  const parts = [];
+  let size = 0;
+  for (const s of header.surfaces) {
+    if (s.rgb_f32 == null || s.rgba_u8 == null) return null;
+    const px = s.nx * s.ny;
+    s.layers = [];
+    parts.push([from + s.rgb_f32, 12 * px, size]);
+    s.rgb_f32 = size;
+    size += 12 * px;
+    parts.push([from + s.rgba_u8, 4 * px, size]);
+    s.rgba_u8 = size;
+    size += 4 * px;
+  }
+  header.without_layers = true;
+  const text = enc.encode(JSON.stringify(header));
+  const start = Math.ceil((4 + text.length) / 4) * 4;
+  const out = new ArrayBuffer(start + size);
+  new DataView(out).setUint32(0, text.length, true);
+  const bytes = new Uint8Array(out);
+  bytes.set(text, 4);
+  for (const [at, len, to] of parts) bytes.set(new Uint8Array(mem, at, len), start + to);
+  return out;
 }
 
 /** A binary answer: its JSON header and where its block starts. */
@@ -82,7 +128,17 @@ const clock = () => performance.timeOrigin + performance.now();
  */
 function onRender(m) {
   const times = { received: clock() };
-  const r = call("render", `{"scene":${m.scene},"whole":true,"mirror":${!!m.view}}`, times);
+  const input = `{"scene":${m.scene},"whole":true,"mirror":${!!m.view}}`;
+  let r;
+  if (m.lite && m.view) {
+    // a drag frame: the layers stay in the module (it keeps them for the next frame and the analysis)
+    const raw = run("render", input, times);
+    const out = raw.code === 0 ? withoutLayers(raw) : null;
+    r = { code: raw.code, out: out || new Uint8Array(wasm.memory.buffer, raw.ptr, raw.len).slice().buffer };
+    times.copied = clock();
+  } else {
+    r = call("render", input, times);
+  }
   const renderMs = times.rendered - times.received;
   if (r.code !== 0) {
     postMessage({ type: "image", v: m.v, code: r.code, out: r.out, renderMs }, [r.out]);
