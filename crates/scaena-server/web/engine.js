@@ -71,8 +71,9 @@ export function surfacesOf({ whole, parts }) {
     return {
       index: s.index, label: s.label, nx: s.nx, ny: s.ny, width_m: s.width_m, height_m: s.height_m,
       centre_m: s.centre_m, normal: s.normal, u: s.u, v: s.v,
-      rgb: new Float32Array(buf, start + s.rgb_f32, 3 * n),
-      rgba: new Uint8ClampedArray(buf, start + s.rgba_u8, 4 * n),
+      // a drag frame (`image_only`) carries neither: only the view the worker computed
+      rgb: s.rgb_f32 == null ? null : new Float32Array(buf, start + s.rgb_f32, 3 * n),
+      rgba: s.rgba_u8 == null ? null : new Uint8ClampedArray(buf, start + s.rgba_u8, 4 * n),
       layers,
     };
   });
@@ -205,8 +206,9 @@ export class Engine {
    * `view`: the options of the view the page shows (view.js), which the
    * worker computes with the image; the image comes mirrored then (as the
    * page shows a surface, from its lit side). `lite` (a drag frame): the
-   * answer leaves out the light layers when the view needs none of them
-   * (the header says `without_layers`; the surfaces list no layers).
+   * answer is only the view's image when the view needs no light layers
+   * (the header says `without_layers` and `image_only`; the surfaces list
+   * no layers and no RGB).
    */
   render(v, sceneText, scene, view = null, lite = false) {
     let w = this.freeWorker();

@@ -259,6 +259,16 @@ function wholeAgain(img) {
   requestRender();
 }
 
+/**
+ * The wall was asked for a view of a drag frame that is only an image
+ * (the view changed while it was on its way, or a redraw for another
+ * reason): the same scene once more, rendered for the view shown now.
+ */
+function renderAgain() {
+  if (lab.renderedVersion === lab.version) lab.version++;
+  requestRender();
+}
+
 // Images wait for the next animation frame; only the newest is drawn.
 let pendingImage = null;
 function queueImage(img) {
@@ -857,6 +867,7 @@ function setExposure(x) {
 // ---------------------------------------------------------------- wall image
 
 const wall = new WallView($("wall-canvas"), $("legend"));
+wall.onNeedWhole = () => renderAgain();
 
 function currentSurface() {
   const r = lab.lastResponse;
@@ -928,6 +939,8 @@ function updateReadout() {
   const a = -surf.width_m / 2 + ((col + 0.5) * surf.width_m) / surf.nx;
   const b = surf.height_m / 2 - ((row + 0.5) * surf.height_m) / surf.ny;
   const w = surf.centre_m.map((c, k) => c + a * surf.u[k] + b * surf.v[k]);
+  // a drag frame that is only an image (no pixel is read out while one is sent): the readout waits for the whole frame
+  if (!surf.rgb) return;
   const [R, G, B] = [surf.rgb[3 * i], surf.rgb[3 * i + 1], surf.rgb[3 * i + 2]];
   const unit = lab.lastResponse.units;
   const total = lum(R, G, B);

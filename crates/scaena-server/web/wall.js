@@ -125,7 +125,17 @@ export class WallView {
     if (!s) return;
     const o = this.viewOptions(this.opts);
     const t0 = performance.now();
-    const fresh = !(pre && pre.key === viewKey(o) && pre.rgba.length === 4 * s.nx * s.ny);
+    const fits = (p) => p && p.key === viewKey(o) && p.rgba.length === 4 * s.nx * s.ny;
+    if (!s.rgb) {
+      // a drag frame that is only the worker's image: drawn again as it is; another
+      // view of it cannot be computed here, so the page asks for the whole frame
+      if (!fits(pre)) pre = this.imageOnly && this.imageOnly.surf === s && fits(this.imageOnly.pre) ? this.imageOnly.pre : null;
+      if (!pre) { if (this.onNeedWhole) this.onNeedWhole(); return; }
+      this.imageOnly = { surf: s, pre };
+    } else {
+      this.imageOnly = null;
+    }
+    const fresh = !fits(pre);
     const v = fresh ? computeView(s, o, false) : pre;
     this.lastCompute = { inWorker: !fresh, ms: fresh ? performance.now() - t0 : pre.ms };
     if (v.info.field && o.lockScale && !this.lockedMax) this.lockedMax = v.info.max;

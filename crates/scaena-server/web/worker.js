@@ -15,7 +15,8 @@
 // and the worker computes the view the page shows (false colour, contours,
 // saturation: view.js), so the page's main thread only draws. With `lite`
 // (a drag frame in a view that needs no single light) the answer leaves
-// the light layers out (`withoutLayers`).
+// the light layers out and only the view's pixels leave the worker
+// (`imageOnly`).
 
 import { computeView, viewKey } from "./view.js";
 
@@ -53,42 +54,36 @@ function run(op, input, times = null) {
 }
 
 /**
- * A drag frame's answer without the light layers: read in the module's
- * memory, only each surface's RGB and display pixels copied out (a
- * quarter to a third of the whole answer with three lights), with a
- * header that lists no layers. What the page draws during a drag in the
- * colour and false-colour views needs nothing else; the page asks for the
- * whole answer again once the drag ends. Null when the answer cannot be
- * read in place (not aligned for float views), and the whole one is sent.
+ * A drag frame's answer: only the image the page shows. The view (colour
+ * or false colour, contours, saturation) is computed straight from the
+ * module's memory, so nothing of the module's answer is copied out; the
+ * page gets the view's pixels and a header whose surfaces carry no arrays
+ * (`image_only`). What the page draws during a drag needs nothing else; it
+ * asks for the whole answer again once the drag ends. Null when the answer
+ * cannot be read in place (not aligned for float views): the whole one is
+ * sent then.
  */
-function withoutLayers(r) {
+function imageOnly(r, o) {
   const mem = wasm.memory.buffer;
   if (r.ptr % 4 !== 0) return null;
+  const t0 = performance.now();
   const n = new DataView(mem, r.ptr, 4).getUint32(0, true);
   const header = JSON.parse(new TextDecoder().decode(new Uint8Array(mem, r.ptr + 4, n)));
   const from = r.ptr + Math.ceil((4 + n) / 4) * 4;
-  const parts = [];
-  let size = 0;
-  for (const s of header.surfaces) {
-    if (s.rgb_f32 == null || s.rgba_u8 == null) return null;
-    const px = s.nx * s.ny;
-    s.layers = [];
-    parts.push([from + s.rgb_f32, 12 * px, size]);
-    s.rgb_f32 = size;
-    size += 12 * px;
-    parts.push([from + s.rgba_u8, 4 * px, size]);
-    s.rgba_u8 = size;
-    size += 4 * px;
-  }
+  const s = header.surfaces[o.surface];
+  if (!s || s.rgb_f32 == null || s.rgba_u8 == null) return null;
+  const px = s.nx * s.ny;
+  const surf = { nx: s.nx, ny: s.ny, rgb: new Float32Array(mem, from + s.rgb_f32, 3 * px), rgba: new Uint8ClampedArray(mem, from + s.rgba_u8, 4 * px), layers: [] };
+  // the module mirrored the rows already; computeView writes a fresh array (nothing kept pointing into the module)
+  const v = computeView(surf, o, false);
+  for (const x of header.surfaces) { x.layers = []; x.rgb_f32 = null; x.rgba_u8 = null; }
   header.without_layers = true;
+  header.image_only = true;
   const text = enc.encode(JSON.stringify(header));
-  const start = Math.ceil((4 + text.length) / 4) * 4;
-  const out = new ArrayBuffer(start + size);
+  const out = new ArrayBuffer(Math.ceil((4 + text.length) / 4) * 4);
   new DataView(out).setUint32(0, text.length, true);
-  const bytes = new Uint8Array(out);
-  bytes.set(text, 4);
-  for (const [at, len, to] of parts) bytes.set(new Uint8Array(mem, at, len), start + to);
-  return out;
+  new Uint8Array(out).set(text, 4);
+  return { out, view: { key: viewKey(o), rgba: v.rgba, info: v.info, ms: performance.now() - t0 } };
 }
 
 /** A binary answer: its JSON header and where its block starts. */
@@ -128,14 +123,21 @@ const clock = () => performance.timeOrigin + performance.now();
  */
 function onRender(m) {
   const times = { received: clock() };
-  const input = `{"scene":${m.scene},"whole":true,"mirror":${!!m.view}}`;
-  let r;
-  if (m.lite && m.view) {
-    // a drag frame: the layers stay in the module (it keeps them for the next frame and the analysis)
+  const lite = !!(m.lite && m.view);
+  const input = `{"scene":${m.scene},"whole":true,"mirror":${!!m.view},"layers":${!lite}}`;
+  let r, view = null;
+  if (lite) {
+    // a drag frame: the module leaves the layers out of its answer (it keeps them for the next frame and the analysis),
+    // and only the view's pixels leave the worker
     const raw = run("render", input, times);
-    const out = raw.code === 0 ? withoutLayers(raw) : null;
-    r = { code: raw.code, out: out || new Uint8Array(wasm.memory.buffer, raw.ptr, raw.len).slice().buffer };
-    times.copied = clock();
+    times.copied = clock(); // nothing is copied out: the view is read in place
+    let only = null;
+    if (raw.code === 0) { try { only = imageOnly(raw, m.view); } catch (e) { only = null; } }
+    if (only) { r = { code: 0, out: only.out }; view = only.view; }
+    else {
+      r = { code: raw.code, out: new Uint8Array(wasm.memory.buffer, raw.ptr, raw.len).slice().buffer };
+      times.copied = clock();
+    }
   } else {
     r = call("render", input, times);
   }
@@ -145,8 +147,7 @@ function onRender(m) {
     return;
   }
   finished = m.v;
-  let view = null;
-  if (m.view) { try { view = viewOf(r.out, m.view); } catch (e) { view = null; } }
+  if (m.view && !view) { try { view = viewOf(r.out, m.view); } catch (e) { view = null; } }
   times.viewed = clock();
   const transfer = [r.out];
   if (view) transfer.push(view.rgba.buffer);

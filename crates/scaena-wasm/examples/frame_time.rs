@@ -57,7 +57,7 @@ fn main() {
         let scene = resolve_scene(&parse_json(&text).unwrap(), &NoFiles).unwrap();
         read.push(ms(t));
         let t = Instant::now();
-        let (r, _) = render_cached(&scene, last.as_ref().map(|(s, r)| (s, r))).unwrap();
+        let (r, _) = render_cached(&scene, last.as_mut().map(|(s, r)| (&*s, r))).unwrap();
         layers.push(ms(t));
         let t = Instant::now();
         for sr in &r.surfaces {

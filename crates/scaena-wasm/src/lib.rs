@@ -51,10 +51,12 @@ pub enum Op {
     /// of the given sources (all enabled ones without `sources`). With
     /// `keep`, the module keeps them for [`Op::Finish`].
     ///
-    /// `{ scene, whole: true, mirror? }` → binary: a whole frame in one
+    /// `{ scene, whole: true, mirror?, layers? }` → binary: a whole frame in one
     /// answer (every layer, the RGB composite and the display RGBA; each
     /// row reversed with `mirror`, as the page shows a surface from its lit
-    /// side), kept for [`Op::Analyse`]. Layers whose source, occluders,
+    /// side), kept for [`Op::Analyse`]; with `layers: false` (a drag
+    /// frame) the answer leaves the layers out (the module keeps them all
+    /// the same) and its header says `without_layers`. Layers whose source, occluders,
     /// surface and ε equal the previous whole frame's are reused, not
     /// rendered again ([`render_cached`]): a drag of one light renders that
     /// light only.
@@ -253,11 +255,16 @@ pub fn handle(op: Op, input: &[u8]) -> Result<Vec<u8>, Failure> {
                 whole: bool,
                 #[serde(default)]
                 mirror: bool,
+                #[serde(default = "yes")]
+                layers: bool,
+            }
+            fn yes() -> bool {
+                true
             }
             let r: Req = request(input)?;
             let scene = checked_scene(r.scene)?;
             if r.whole {
-                return frame(scene, r.mirror);
+                return frame(scene, r.mirror, r.layers);
             }
             Ok(render_part(scene, r.sources.as_deref(), r.keep).to_bytes())
         }
@@ -434,7 +441,8 @@ fn layer_key(s: &Source) -> Source {
 }
 
 /// Render `scene` whole, reusing the layers of `last` (the previous
-/// render, of the scene given with it) that cannot have changed: a layer
+/// render, of the scene given with it; the layers reused are moved out of
+/// it, not copied) that cannot have changed: a layer
 /// depends only on its source (not its colour), the occluders, its surface
 /// and ε, so one taken from `last` has the bits a fresh render would give.
 /// The others are rendered (only their sources turned on, only their
@@ -447,33 +455,35 @@ fn layer_key(s: &Source) -> Source {
 /// Never for a scene the module accepted (validated and within the limits: the layers always fit).
 pub fn render_cached(
     scene: &Scene,
-    last: Option<(&Scene, &Render)>,
+    last: Option<(&Scene, &mut Render)>,
 ) -> Result<(Render, usize), Failure> {
     let wanted: Vec<usize> = scene.enabled_sources().map(|(k, _)| k).collect();
-    let shared = last.filter(|(old, _)| {
+    let mut shared = last.filter(|(old, _)| {
         same(&old.occluders, &scene.occluders)
             && old.settings.epsilon_m2.to_bits() == scene.settings.epsilon_m2.to_bits()
     });
     let mut parts = Vec::with_capacity(scene.surfaces.len());
     let mut rendered = 0;
     for (si, surface) in scene.surfaces.iter().enumerate() {
-        let old = shared.and_then(|(old, render)| {
-            let sr = render.surfaces.get(si)?;
+        let mut old = shared.as_mut().and_then(|(old, render)| {
             let os = old.surfaces.get(si)?;
-            same(os, surface).then_some((old, sr))
+            let sr = render.surfaces.get_mut(si)?;
+            same(os, surface).then_some((*old, sr))
         });
         let mut layers: Vec<SourceLayer> = Vec::with_capacity(wanted.len());
         let mut missing = Vec::new();
         for &k in &wanted {
-            let hit = old.and_then(|(old, sr)| {
+            // a kept layer is moved out of the last render (no copy: a drag keeps most of them)
+            let hit = old.as_mut().and_then(|(old, sr)| {
                 let was = old.sources.get(k)?;
                 if !same(&layer_key(was), &layer_key(&scene.sources[k])) {
                     return None;
                 }
-                sr.layers.iter().find(|l| l.source == k)
+                let at = sr.layers.iter().position(|l| l.source == k)?;
+                Some(sr.layers.swap_remove(at))
             });
             match hit {
-                Some(l) => layers.push(l.clone()),
+                Some(l) => layers.push(l),
                 None => missing.push(k),
             }
         }
@@ -494,13 +504,16 @@ pub fn render_cached(
 
 /// [`Op::Render`] with `whole`: the frame the page draws, from the layers
 /// of the last whole render where they still hold.
-fn frame(scene: Scene, mirror: bool) -> Result<Vec<u8>, Failure> {
+fn frame(scene: Scene, mirror: bool, layers: bool) -> Result<Vec<u8>, Failure> {
     STATE.with(|s| {
         let mut s = s.borrow_mut();
-        let last = s.last.take();
-        let (render, rendered) = render_cached(&scene, last.as_ref().map(|(a, b)| (a, b)))?;
+        let mut last = s.last.take();
+        let (render, rendered) = render_cached(&scene, last.as_mut().map(|(a, b)| (&*a, b)))?;
         drop(last);
-        let mut out = wire::frame_out(&scene, &render, mirror);
+        let mut out = wire::frame_out(&scene, &render, mirror, layers);
+        if !layers {
+            out.header["without_layers"] = true.into();
+        }
         out.header["layers_rendered"] = rendered.into();
         s.pending = None;
         s.last = Some((scene, render));

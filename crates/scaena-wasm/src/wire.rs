@@ -146,12 +146,12 @@ pub fn layers_out(scene: &Scene, render: &Render, layers: bool, whole: bool) -> 
     answer(scene, render, layers, whole, false)
 }
 
-/// The answer of a whole frame: every surface's layers, RGB irradiance and
+/// The answer of a whole frame: every surface's layers (unless not `layers`), RGB irradiance and
 /// display RGBA in one answer, each row reversed with `mirror` (the header
 /// says `"mirrored": true` then).
 #[must_use]
-pub fn frame_out(scene: &Scene, render: &Render, mirror: bool) -> Binary {
-    answer(scene, render, true, true, mirror)
+pub fn frame_out(scene: &Scene, render: &Render, mirror: bool, layers: bool) -> Binary {
+    answer(scene, render, layers, true, mirror)
 }
 
 fn answer(scene: &Scene, render: &Render, layers: bool, whole: bool, mirror: bool) -> Binary {

@@ -320,6 +320,60 @@ fn check_frame(file: &Value, mirror: bool, what: &str) -> u64 {
 }
 
 #[test]
+fn drag_frames_without_layers_keep_them_in_the_module_and_show_the_same_pixels() {
+    let mut nb = parse_toml(scaena::presets::find("note-b").unwrap().toml).unwrap();
+    nb.apply_overrides(Some((80, 40)), Some(16));
+    let lights = nb.sources.len() as u64;
+    let mut f = serde_json::to_value(&nb).unwrap();
+    assert_eq!(check_frame(&f, true, "first frame"), lights);
+    for step in 0..3 {
+        f["source"][0]["position_m"][0] = json!(-1.2 + 0.9 * f64::from(step));
+        let req = json!({ "scene": f, "whole": true, "mirror": true, "layers": false }).to_string();
+        let lite = split_binary(&handle(Op::Render, req.as_bytes()).unwrap()).unwrap();
+        assert_eq!(lite.header["without_layers"], json!(true));
+        assert_eq!(
+            lite.header["layers_rendered"],
+            json!(1),
+            "step {step}: the dragged light only"
+        );
+        // the same frame whole: nothing rendered again, the same RGB and display pixels, every layer
+        let full = split_binary(
+            &handle(
+                Op::Render,
+                json!({ "scene": f, "whole": true, "mirror": true })
+                    .to_string()
+                    .as_bytes(),
+            )
+            .unwrap(),
+        )
+        .unwrap();
+        assert_eq!(full.header["layers_rendered"], json!(0));
+        assert!(full.header.get("without_layers").is_none());
+        for (a, b) in lite.header["surfaces"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .zip(full.header["surfaces"].as_array().unwrap())
+        {
+            assert_eq!(a["layers"], json!([]), "step {step}");
+            assert_eq!(b["layers"].as_array().unwrap().len() as u64, lights);
+            let n = (a["nx"].as_u64().unwrap() * a["ny"].as_u64().unwrap()) as usize;
+            let off = |s: &Value, k: &str| s[k].as_u64().unwrap() as usize;
+            assert_eq!(
+                bits(&lite.floats(off(a, "rgb_f32"), 3 * n).unwrap()),
+                bits(&full.floats(off(b, "rgb_f32"), 3 * n).unwrap())
+            );
+            assert_eq!(
+                lite.block[off(a, "rgba_u8")..][..4 * n],
+                full.block[off(b, "rgba_u8")..][..4 * n]
+            );
+        }
+        // and equal to one render of the library (layers included)
+        assert_eq!(check_frame(&f, true, &format!("step {step}, whole")), 0);
+    }
+}
+
+#[test]
 fn a_drag_re_renders_only_the_dragged_light_and_every_frame_equals_one_render() {
     let mut nb = parse_toml(scaena::presets::find("note-b").unwrap().toml).unwrap();
     nb.apply_overrides(Some((120, 60)), Some(16));
