@@ -211,7 +211,9 @@ export class Engine {
    * no layers and no RGB).
    */
   render(v, sceneText, scene, view = null, lite = false) {
-    let w = this.freeWorker();
+    // a whole frame (not a drag frame: the drag's end, an edit) goes to the worker of the newest image when it is free:
+    // it keeps that image's layers, so it renders none again (and the analysis then runs there too)
+    let w = !lite && this.load[this.last.worker] === 0 ? this.last.worker : this.freeWorker();
     if (w < 0) w = this.load.indexOf(Math.min(...this.load));
     this.load[w]++;
     const p = new Promise((resolve, reject) => this.renders.set(v, { resolve, reject }));

@@ -384,7 +384,12 @@ function applyRender({ v, body, answer, view, mirrored }) {
   drawWall(view);
   updateReadout();
   requestAnalysis();
-  $("timing").textContent = `Rendered in ${lab.stats.lastServerMs.toFixed(0)} ms in this page (scaena as WebAssembly, ${lab.engine.workers.length} worker${lab.engine.workers.length > 1 ? "s" : ""}); scene to image ${lab.stats.lastRoundTripMs.toFixed(0)} ms.`;
+  // the line of text under the wall: not rewritten (laid out again) for every image of a drag, at most 4 times a second
+  const now = performance.now();
+  if (!lab.dragging || !(now - (lab.timingShownAt || 0) < 250)) {
+    lab.timingShownAt = now;
+    $("timing").textContent = `Rendered in ${lab.stats.lastServerMs.toFixed(0)} ms in this page (scaena as WebAssembly, ${lab.engine.workers.length} worker${lab.engine.workers.length > 1 ? "s" : ""}); scene to image ${lab.stats.lastRoundTripMs.toFixed(0)} ms.`;
+  }
   document.dispatchEvent(new CustomEvent("scaena:rendered", { detail: { version: v } }));
 }
 
