@@ -52,7 +52,7 @@ async fn bench_drag(c: &Client, label: &str) -> R<String> {
     );
     let sent = s.sent.clone().unwrap_or_default();
     Ok(format!(
-        "{label}: {:.1} images/s ({} drawn in {:.2} s of 60 Hz drag; the page received {} pointer moves, {:.1} a second, standing for {} with the ones coalesced into them; \
+        "{label}: {:.1} images/s ({} drawn in {:.2} s of 60 Hz drag; the page received {} pointer moves, {:.1} a second, standing for {} with the ones coalesced into them, {} as they arrived (pointerrawupdate); \
          {} sent through DevTools, {} deadlines skipped, Chromium's answer to a move median {:.1} ms, slowest {:.1} ms); \
          pointer move → image drawn: median {:.0} ms, 90 % {:.0} ms, 99 % {:.0} ms; \
          per image (medians): module render {:.1} ms ({} layer(s) rendered, the others kept), answer copied out {:.1} ms, view {:.1} ms ({} of {} views computed in the worker), \
@@ -64,6 +64,7 @@ async fn bench_drag(c: &Client, label: &str) -> R<String> {
         s.moves,
         s.move_rate(),
         s.coalesced,
+        s.raw,
         sent.moves,
         sent.skipped,
         sent.ack_p50,

@@ -57,7 +57,7 @@ const lab = {
     // engine, join ms, drawing ms]
     images: 0, imageTimes: [], imageTimings: [], analyses: 0, analysisTimes: [], rate: 0, renderMs: 0, latencyMs: 0,
     // pointer moves the page received (and their time stamps; with the moves the browser coalesced into them)
-    pointerMoves: 0, pointerMoveTimes: [], pointerMovesCoalesced: 0,
+    pointerMoves: 0, pointerMoveTimes: [], pointerMovesCoalesced: 0, pointerRawUpdates: 0,
     // drag frames that came without their light layers (liteFrame)
     imagesWithoutLayers: 0,
   },
@@ -194,8 +194,10 @@ let lastPointerAt = -Infinity;
 // The page's pointer moves are counted (stats: how many, when, and how many
 // the browser coalesced into them), so a benchmark can say how many a
 // second really reached the page.
+// pointerrawupdate: the same moves as they arrive (a drag acts on them, stage.js)
+window.addEventListener("pointerrawupdate", (e) => { lastPointerAt = e.timeStamp; lab.stats.pointerRawUpdates++; }, { capture: true, passive: true });
 window.addEventListener("pointermove", (e) => {
-  lastPointerAt = e.timeStamp;
+  lastPointerAt = Math.max(lastPointerAt, e.timeStamp);
   const st = lab.stats;
   st.pointerMoves++;
   st.pointerMoveTimes.push(e.timeStamp);

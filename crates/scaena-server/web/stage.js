@@ -192,6 +192,12 @@ export class StageView {
     window.addEventListener("resize", forget);
     svg.addEventListener("pointerdown", (ev) => this.onDown(ev));
     svg.addEventListener("pointermove", (ev) => this.onMove(ev));
+    // During a drag, the pointer's moves as they arrive (`pointerrawupdate`,
+    // not held back to the next animation frame as `pointermove` is): the
+    // engine starts on a move up to a frame sooner, and gets every move of a
+    // mouse faster than the page draws frames. The `pointermove` that follows
+    // finds the item already there and does nothing.
+    if ("onpointerrawupdate" in svg) svg.addEventListener("pointerrawupdate", (ev) => { if (this.drag && this.drag.id === ev.pointerId) this.onMove(ev); });
     svg.addEventListener("pointerup", (ev) => this.onUp(ev));
     svg.addEventListener("pointercancel", (ev) => this.onUp(ev, true));
     svg.addEventListener("pointerleave", () => { if (!this.drag) this.setHover(null); });

@@ -384,6 +384,8 @@ pub struct DragFigures {
     /// The moves those pointer events stood for (with the ones Chromium
     /// coalesced into them: it hands the page one `pointermove` a frame).
     pub coalesced: u64,
+    /// The moves as they arrived (`pointerrawupdate`, not held back to a frame).
+    pub raw: u64,
     pub sent: Option<Sent>,
 }
 
@@ -636,6 +638,10 @@ pub async fn measure_drag_with(
         .await?
         .as_u64()
         .unwrap_or(0);
+    let r0 = js(c, "return window.scaena.stats.pointerRawUpdates || 0")
+        .await?
+        .as_u64()
+        .unwrap_or(0);
     let sent = match input {
         Input::Actions { step_ms } => {
             drag(c, from, to, steps, step_ms, sweeps).await?;
@@ -656,7 +662,7 @@ pub async fn measure_drag_with(
              const M = st.pointerMoveTimes.filter(t => t > {t0} && t <= {t1});
              const a = M.length > 1 ? M[0] : {t0}, b = M.length > 1 ? M[M.length - 1] : {t1};
              return {{ drawn: T.filter(t => t > a && t <= b).length, images: I.length, moves: st.pointerMoves - {m0}, movesIn: M.length, dragMs: b - a,
-               coalesced: st.pointerMovesCoalesced - {k0},
+               coalesced: st.pointerMovesCoalesced - {k0}, raw: (st.pointerRawUpdates || 0) - {r0},
                p50: q(col(0), 0.5), p90: q(col(0), 0.9), p99: q(col(0), 0.99),
                render: q(col(1), 0.5), copy: q(col(2), 0.5), draw: q(col(3), 0.5), view: q(col(5), 0.5),
                inWorker: I.filter(x => x[6]).length, trip: q(col(7), 0.5), wait: q(col(8), 0.5),
@@ -673,6 +679,7 @@ pub async fn measure_drag_with(
         secs: f("dragMs") / 1000.0,
         moves: u(&s["moves"]),
         coalesced: u(&s["coalesced"]),
+        raw: u(&s["raw"]),
         sent,
         images: u(&s["images"]),
         p50: f("p50"),
