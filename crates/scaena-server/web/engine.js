@@ -71,8 +71,9 @@ export function surfacesOf({ whole, parts }) {
     return {
       index: s.index, label: s.label, nx: s.nx, ny: s.ny, width_m: s.width_m, height_m: s.height_m,
       centre_m: s.centre_m, normal: s.normal, u: s.u, v: s.v,
-      rgb: new Float32Array(buf, start + s.rgb_f32, 3 * n),
-      rgba: new Uint8ClampedArray(buf, start + s.rgba_u8, 4 * n),
+      // a drag frame (`image_only`) carries neither: only the view the worker computed
+      rgb: s.rgb_f32 == null ? null : new Float32Array(buf, start + s.rgb_f32, 3 * n),
+      rgba: s.rgba_u8 == null ? null : new Uint8ClampedArray(buf, start + s.rgba_u8, 4 * n),
       layers,
     };
   });
@@ -204,14 +205,19 @@ export class Engine {
    * free worker ([`freeWorker`]), so two can be in flight, one a worker.
    * `view`: the options of the view the page shows (view.js), which the
    * worker computes with the image; the image comes mirrored then (as the
-   * page shows a surface, from its lit side).
+   * page shows a surface, from its lit side). `lite` (a drag frame): the
+   * answer is only the view's image when the view needs no light layers
+   * (the header says `without_layers` and `image_only`; the surfaces list
+   * no layers and no RGB).
    */
-  render(v, sceneText, scene, view = null) {
-    let w = this.freeWorker();
+  render(v, sceneText, scene, view = null, lite = false) {
+    // a whole frame (not a drag frame: the drag's end, an edit) goes to the worker of the newest image when it is free:
+    // it keeps that image's layers, so it renders none again (and the analysis then runs there too)
+    let w = !lite && this.load[this.last.worker] === 0 ? this.last.worker : this.freeWorker();
     if (w < 0) w = this.load.indexOf(Math.min(...this.load));
     this.load[w]++;
     const p = new Promise((resolve, reject) => this.renders.set(v, { resolve, reject }));
-    this.workers[w].postMessage({ type: "render", v, scene: sceneText, view });
+    this.workers[w].postMessage({ type: "render", v, scene: sceneText, view, lite });
     return p;
   }
 }

@@ -25,7 +25,7 @@ import { physicalReasons, noteReasons, verdictHtml, HELP, TRY, helpMark, srcLabe
 import { wireExports } from "./export.js";
 import { ExperimentPanel } from "./experiment.js";
 // the audience panel and the time slider (audience.js)
-import { attachAudience, sceneChanged as audienceSceneChanged } from "./audience.js";
+import { attachAudience, sceneChanged as audienceSceneChanged, dragEnded as audienceDragEnded } from "./audience.js";
 
 const $ = (id) => document.getElementById(id);
 
@@ -56,6 +56,10 @@ const lab = {
     // times, and per image [latency from the pointer move, render ms in the
     // engine, join ms, drawing ms]
     images: 0, imageTimes: [], imageTimings: [], analyses: 0, analysisTimes: [], rate: 0, renderMs: 0, latencyMs: 0,
+    // pointer moves the page received (and their time stamps; with the moves the browser coalesced into them)
+    pointerMoves: 0, pointerMoveTimes: [], pointerMovesCoalesced: 0, pointerRawUpdates: 0,
+    // drag frames that came without their light layers (liteFrame)
+    imagesWithoutLayers: 0,
   },
   analysedVersion: -1,
   engine: null,
@@ -187,7 +191,19 @@ function requestRender() {
 // The time of the latest pointer move (the event's own time stamp), so that
 // the latency of an image counts from the move that caused it.
 let lastPointerAt = -Infinity;
-window.addEventListener("pointermove", (e) => { lastPointerAt = e.timeStamp; }, { capture: true, passive: true });
+// The page's pointer moves are counted (stats: how many, when, and how many
+// the browser coalesced into them), so a benchmark can say how many a
+// second really reached the page.
+// pointerrawupdate: the same moves as they arrive (a drag acts on them, stage.js)
+window.addEventListener("pointerrawupdate", (e) => { lastPointerAt = e.timeStamp; lab.stats.pointerRawUpdates++; }, { capture: true, passive: true });
+window.addEventListener("pointermove", (e) => {
+  lastPointerAt = Math.max(lastPointerAt, e.timeStamp);
+  const st = lab.stats;
+  st.pointerMoves++;
+  st.pointerMoveTimes.push(e.timeStamp);
+  if (st.pointerMoveTimes.length > 2000) st.pointerMoveTimes.splice(0, 1000);
+  st.pointerMovesCoalesced += e.getCoalescedEvents ? Math.max(1, e.getCoalescedEvents().length) : 1;
+}, { capture: true, passive: true });
 /** When each version's change was made (for the latency), by version. */
 const changedAt = new Map();
 
@@ -200,7 +216,8 @@ async function sendRender() {
   const t0 = performance.now();
   try {
     // the worker computes the view shown (false colour, contours) with the image
-    const r = await lab.engine.render(v, body, lab.scene, wall.viewOptions(wallOptions(lab.scene.settings?.exposure ?? 1)));
+    const view = wall.viewOptions(wallOptions(lab.scene.settings?.exposure ?? 1));
+    const r = await lab.engine.render(v, body, lab.scene, view, liteFrame(view));
     lab.inFlight--;
     // the other worker may be rendering a newer scene already; this one takes the newest next
     requestRender();
@@ -219,6 +236,39 @@ async function sendRender() {
     if (e.body) { lab.lastError = e.body; showSceneError(e.body, e.status); }
     else status(`The Lab's engine failed: ${e.message}`, "error");
   }
+}
+
+/**
+ * During a drag, in the colour and false-colour views with no pixel read
+ * out, an image needs only the surfaces' RGB and display pixels: the
+ * engine leaves the light layers out of the answer (less to copy out of
+ * the module and to move between threads). Once the drag ends the page
+ * asks for the whole answer of the final state (`wholeAgain`).
+ */
+function liteFrame(view) {
+  return lab.dragging && !lab.cursor && (view.mode === "colour" || view.mode === "illuminance");
+}
+
+/**
+ * The image drawn came without its light layers (a drag frame) and the
+ * drag is over: the same scene once more, whole (the worker that kept the
+ * layers renders none of them again), so that the readout, the single-light
+ * views and the tests see every layer of the final state.
+ */
+function wholeAgain(img) {
+  if (lab.dragging || img.v !== lab.version || !img.answer.whole.header.without_layers) return;
+  lab.version++;
+  requestRender();
+}
+
+/**
+ * The wall was asked for a view of a drag frame that is only an image
+ * (the view changed while it was on its way, or a redraw for another
+ * reason): the same scene once more, rendered for the view shown now.
+ */
+function renderAgain() {
+  if (lab.renderedVersion === lab.version) lab.version++;
+  requestRender();
 }
 
 // Images wait for the next animation frame; only the newest is drawn.
@@ -241,6 +291,7 @@ function drawPending() {
   const at = changedAt.get(img.v);
   for (const k of changedAt.keys()) if (k <= img.v) changedAt.delete(k);
   st.images++;
+  if (img.answer.whole.header.without_layers) st.imagesWithoutLayers++;
   st.imageTimes.push(now);
   // Per image: [0 latency from the change (pointer move) to the image drawn, 1 render ms in the module (the layers that changed, composite,
   //  tonemap), 2 copying the answer out of the module, 3 drawing ms, 4 version, 5 view ms (in the worker or here), 6 view computed in the
@@ -256,6 +307,7 @@ function drawPending() {
   st.renderMs = img.renderMs;
   st.latencyMs = at == null ? st.latencyMs : now - at;
   showRate();
+  wholeAgain(img);
 }
 
 /** The live rate in a corner: images per second over the last second, render ms. */
@@ -313,7 +365,7 @@ const mirroredInWorker = (s) => ({ ...s, mirrored: true, u: s.u.map((x) => -x ||
 function applyRender({ v, body, answer, view, mirrored }) {
   const h = answer.whole.header;
   // the views show each surface from its lit side (the worker mirrored the page's images)
-  const resp = { scene: h.scene, units: h.units, intensity_unit: h.intensity_unit, exposure: h.exposure, sourceColours: h.source_colours, surfaces: surfacesOf(answer).map(mirrored ? mirroredInWorker : mirrorSurface) };
+  const resp = { scene: h.scene, units: h.units, intensity_unit: h.intensity_unit, exposure: h.exposure, sourceColours: h.source_colours, surfaces: surfacesOf(answer).map(mirrored ? mirroredInWorker : mirrorSurface), withoutLayers: !!h.without_layers };
   lab.lastResponse = resp;
   lab.renderedScene = JSON.parse(body);
   lab.renderedVersion = v;
@@ -334,7 +386,12 @@ function applyRender({ v, body, answer, view, mirrored }) {
   drawWall(view);
   updateReadout();
   requestAnalysis();
-  $("timing").textContent = `Rendered in ${lab.stats.lastServerMs.toFixed(0)} ms in this page (scaena as WebAssembly, ${lab.engine.workers.length} worker${lab.engine.workers.length > 1 ? "s" : ""}); scene to image ${lab.stats.lastRoundTripMs.toFixed(0)} ms.`;
+  // the line of text under the wall: not rewritten (laid out again) for every image of a drag, at most 4 times a second
+  const now = performance.now();
+  if (!lab.dragging || !(now - (lab.timingShownAt || 0) < 250)) {
+    lab.timingShownAt = now;
+    $("timing").textContent = `Rendered in ${lab.stats.lastServerMs.toFixed(0)} ms in this page (scaena as WebAssembly, ${lab.engine.workers.length} worker${lab.engine.workers.length > 1 ? "s" : ""}); scene to image ${lab.stats.lastRoundTripMs.toFixed(0)} ms.`;
+  }
   document.dispatchEvent(new CustomEvent("scaena:rendered", { detail: { version: v } }));
 }
 
@@ -535,7 +592,11 @@ const stageHooks = (view) => ({
   warned: (i) => (lab.warnings || []).some((w) => w.path.startsWith(`source[${i}]`)),
   dragging: (on) => {
     lab.dragging = on; hist.paused = on;
-    if (!on) { lab.stats.dragEndedAt = performance.now(); requestAnalysis(); }
+    if (!on) {
+      lab.stats.dragEndedAt = performance.now();
+      requestAnalysis();
+      audienceDragEnded();
+    }
   },
 });
 const plan = new StageView($("plan"), "plan", stageHooks("plan"));
@@ -552,6 +613,7 @@ function drawStage() {
 }
 
 function moveItem(item, p, done) {
+  lab.dragItem = done ? null : item;
   let name;
   if (item.type === "source") {
     lab.scene.source[item.index].position_m = p.map((x) => round(x));
@@ -627,14 +689,19 @@ function buildCards() {
 }
 
 function syncCards() {
+  // during a drag only the dragged item changes: only its card is synced each frame (all of them when it ends)
+  const only = lab.dragging ? lab.dragItem : null;
   lab.scene.source.forEach((s, i) => {
+    if (only && !((only.type === "source" || only.type === "aim") && only.index === i)) return;
     const card = document.querySelector(`[data-item="s${i}"]`);
     if (card) syncSourceCard(card, lab.scene, s, i, resultOf(i), hexOf);
   });
   lab.scene.occluder.forEach((o, i) => {
+    if (only && !(only.type === "occluder" && only.index === i)) return;
     const card = document.querySelector(`[data-item="o${i}"]`);
     if (card) syncOccluderCard(card, o);
   });
+  if (only) { syncWarnings(); return; }
   syncSurfaceCards();
   syncSettings();
   syncSwatches();
@@ -807,6 +874,7 @@ function setExposure(x) {
 // ---------------------------------------------------------------- wall image
 
 const wall = new WallView($("wall-canvas"), $("legend"));
+wall.onNeedWhole = () => renderAgain();
 
 function currentSurface() {
   const r = lab.lastResponse;
@@ -878,6 +946,8 @@ function updateReadout() {
   const a = -surf.width_m / 2 + ((col + 0.5) * surf.width_m) / surf.nx;
   const b = surf.height_m / 2 - ((row + 0.5) * surf.height_m) / surf.ny;
   const w = surf.centre_m.map((c, k) => c + a * surf.u[k] + b * surf.v[k]);
+  // a drag frame that is only an image (no pixel is read out while one is sent): the readout waits for the whole frame
+  if (!surf.rgb) return;
   const [R, G, B] = [surf.rgb[3 * i], surf.rgb[3 * i + 1], surf.rgb[3 * i + 2]];
   const unit = lab.lastResponse.units;
   const total = lum(R, G, B);

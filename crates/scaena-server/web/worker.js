@@ -7,13 +7,16 @@
 // Messages from the page (engine.js):
 //   { type: "init", module, index }              a compiled WebAssembly.Module
 //   { type: "call", id, op, input }              one operation → { id, code, out }
-//   { type: "render", v, scene, view, sentAt }   a whole image (see below)
+//   { type: "render", v, scene, view, lite }     a whole image (see below)
 // A render is whole: the module renders the layers that changed since this
 // worker's previous image (it keeps the others), composites them in source
 // order and tonemaps (lib.rs, `whole`); with `view` (the page's options)
 // the image comes mirrored (the page shows each surface from its lit side)
 // and the worker computes the view the page shows (false colour, contours,
-// saturation: view.js), so the page's main thread only draws.
+// saturation: view.js), so the page's main thread only draws. With `lite`
+// (a drag frame in a view that needs no single light) the answer leaves
+// the light layers out and only the view's pixels leave the worker
+// (`imageOnly`).
 
 import { computeView, viewKey } from "./view.js";
 
@@ -34,15 +37,53 @@ const enc = new TextEncoder();
  * time line.
  */
 function call(op, input, times = null) {
+  const r = run(op, input, times);
+  const out = new Uint8Array(wasm.memory.buffer, r.ptr, r.len).slice().buffer;
+  if (times) times.copied = clock();
+  return { code: r.code, out };
+}
+
+/** Run one operation; its answer stays in the module's memory: { code, ptr, len } (valid until the next call). */
+function run(op, input, times = null) {
   const bytes = typeof input === "string" ? enc.encode(input) : input instanceof Uint8Array ? input : new Uint8Array(input || 0);
   const p = wasm.scaena_input(bytes.length);
   new Uint8Array(wasm.memory.buffer, p, bytes.length).set(bytes);
   const code = wasm.scaena_call(OPS[op]);
   if (times) times.rendered = clock();
-  const ptr = wasm.scaena_output_ptr(), len = wasm.scaena_output_len();
-  const out = new Uint8Array(wasm.memory.buffer, ptr, len).slice().buffer;
-  if (times) times.copied = clock();
-  return { code, out };
+  return { code, ptr: wasm.scaena_output_ptr(), len: wasm.scaena_output_len() };
+}
+
+/**
+ * A drag frame's answer: only the image the page shows. The view (colour
+ * or false colour, contours, saturation) is computed straight from the
+ * module's memory, so nothing of the module's answer is copied out; the
+ * page gets the view's pixels and a header whose surfaces carry no arrays
+ * (`image_only`). What the page draws during a drag needs nothing else; it
+ * asks for the whole answer again once the drag ends. Null when the answer
+ * cannot be read in place (not aligned for float views): the whole one is
+ * sent then.
+ */
+function imageOnly(r, o) {
+  const mem = wasm.memory.buffer;
+  if (r.ptr % 4 !== 0) return null;
+  const t0 = performance.now();
+  const n = new DataView(mem, r.ptr, 4).getUint32(0, true);
+  const header = JSON.parse(new TextDecoder().decode(new Uint8Array(mem, r.ptr + 4, n)));
+  const from = r.ptr + Math.ceil((4 + n) / 4) * 4;
+  const s = header.surfaces[o.surface];
+  if (!s || s.rgb_f32 == null || s.rgba_u8 == null) return null;
+  const px = s.nx * s.ny;
+  const surf = { nx: s.nx, ny: s.ny, rgb: new Float32Array(mem, from + s.rgb_f32, 3 * px), rgba: new Uint8ClampedArray(mem, from + s.rgba_u8, 4 * px), layers: [] };
+  // the module mirrored the rows already; computeView writes a fresh array (nothing kept pointing into the module)
+  const v = computeView(surf, o, false);
+  for (const x of header.surfaces) { x.layers = []; x.rgb_f32 = null; x.rgba_u8 = null; }
+  header.without_layers = true;
+  header.image_only = true;
+  const text = enc.encode(JSON.stringify(header));
+  const out = new ArrayBuffer(Math.ceil((4 + text.length) / 4) * 4);
+  new DataView(out).setUint32(0, text.length, true);
+  new Uint8Array(out).set(text, 4);
+  return { out, view: { key: viewKey(o), rgba: v.rgba, info: v.info, ms: performance.now() - t0 } };
 }
 
 /** A binary answer: its JSON header and where its block starts. */
@@ -82,15 +123,31 @@ const clock = () => performance.timeOrigin + performance.now();
  */
 function onRender(m) {
   const times = { received: clock() };
-  const r = call("render", `{"scene":${m.scene},"whole":true,"mirror":${!!m.view}}`, times);
+  const lite = !!(m.lite && m.view);
+  const input = `{"scene":${m.scene},"whole":true,"mirror":${!!m.view},"layers":${!lite}}`;
+  let r, view = null;
+  if (lite) {
+    // a drag frame: the module leaves the layers out of its answer (it keeps them for the next frame and the analysis),
+    // and only the view's pixels leave the worker
+    const raw = run("render", input, times);
+    times.copied = clock(); // nothing is copied out: the view is read in place
+    let only = null;
+    if (raw.code === 0) { try { only = imageOnly(raw, m.view); } catch (e) { only = null; } }
+    if (only) { r = { code: 0, out: only.out }; view = only.view; }
+    else {
+      r = { code: raw.code, out: new Uint8Array(wasm.memory.buffer, raw.ptr, raw.len).slice().buffer };
+      times.copied = clock();
+    }
+  } else {
+    r = call("render", input, times);
+  }
   const renderMs = times.rendered - times.received;
   if (r.code !== 0) {
     postMessage({ type: "image", v: m.v, code: r.code, out: r.out, renderMs }, [r.out]);
     return;
   }
   finished = m.v;
-  let view = null;
-  if (m.view) { try { view = viewOf(r.out, m.view); } catch (e) { view = null; } }
+  if (m.view && !view) { try { view = viewOf(r.out, m.view); } catch (e) { view = null; } }
   times.viewed = clock();
   const transfer = [r.out];
   if (view) transfer.push(view.rgba.buffer);
