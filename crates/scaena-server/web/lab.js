@@ -606,10 +606,17 @@ lab.views = { plan, side };
 /** The colours the stage views show (to redraw them when a render resolves a colour differently). */
 const colourSignature = () => lab.scene.source.map((_, i) => hexOf(colourOf(i))).join();
 
+// During a drag the view being dragged is redrawn every frame and the other
+// every second frame (a stage view's SVG costs a few ms of the page's frame).
+let stageFrames = 0;
 function drawStage() {
   lab.colourSignature = colourSignature();
-  plan.draw(lab.scene, lab.view.surface);
-  side.draw(lab.scene, lab.view.surface);
+  const active = plan.drag ? plan : side.drag ? side : null;
+  stageFrames++;
+  for (const v of [plan, side]) {
+    if (lab.dragging && active && v !== active && stageFrames % 2) continue;
+    v.draw(lab.scene, lab.view.surface);
+  }
 }
 
 function moveItem(item, p, done) {
