@@ -638,7 +638,7 @@ pub(super) const UNION_PIECES: usize = 6;
 
 /// The union of convex pieces (each an intersection of primitives) within
 /// the unit disc, with every boundary's part inside every piece computed
-/// once: [`Union::area`] is the inclusion–exclusion sum over the subsets of
+/// once: [`Union::covered`] is the inclusion–exclusion sum over the subsets of
 /// pieces, each subset's area by Green's theorem from those parts (the
 /// same sums, in the same order, as [`area`] of the subset's primitives,
 /// so the same bits).
@@ -751,10 +751,12 @@ impl Union {
         self.subset(1 << k)
     }
 
-    /// The area of the disc that the union of the pieces in `mask` covers,
-    /// by inclusion and exclusion (a subset whose intersection has area at
-    /// most `none` is not extended: its supersets have no more).
-    pub(super) fn area(&self, mask: u32, none: f64) -> f64 {
+    /// The area of the disc that the union of the pieces covers, by
+    /// inclusion and exclusion over the pieces that cover more than `none`
+    /// alone (a subset whose intersection has area at most `none` is not
+    /// extended: its supersets have no more). Each piece's own area is
+    /// computed once, for the choice and as the first term.
+    pub(super) fn covered(&self, none: f64) -> f64 {
         fn dfs(
             u: &Union,
             mask: u32,
@@ -776,8 +778,21 @@ impl Union {
                 }
             }
         }
+        let mut singles = [0.0; UNION_PIECES];
+        let mut mask = 0u32;
+        for (k, a) in singles.iter_mut().enumerate().take(self.pieces) {
+            *a = self.single(k);
+            if *a > none {
+                mask |= 1 << k;
+            }
+        }
         let mut total = 0.0;
-        dfs(self, mask, 0, 0, 1.0, none, &mut total);
+        for (k, &a) in singles.iter().enumerate().take(self.pieces) {
+            if mask & (1 << k) != 0 {
+                total += a;
+                dfs(self, mask, k + 1, 1 << k, -1.0, none, &mut total);
+            }
+        }
         total
     }
 }
@@ -934,7 +949,7 @@ mod tests {
                 assert_eq!(got.to_bits(), want.to_bits(), "case {case} set {set}");
             }
             // The union's area: at most the disc, at least each piece's.
-            let all = u.area((1 << count) - 1, 1.0e-12);
+            let all = u.covered(1.0e-12);
             assert!(all <= PI + 1e-12, "case {case}: {all}");
             for k in 0..count {
                 assert!(all >= u.single(k) - 1e-12, "case {case}: {all}");

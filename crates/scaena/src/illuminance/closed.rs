@@ -34,6 +34,7 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 use super::area::{Conic, Prim, UNION_PIECES, UNIT_DISC, Union, area, conic};
+use super::exact::Disc;
 use crate::scene::Shape;
 use glam::DVec3;
 
@@ -67,19 +68,10 @@ impl Piece {
     }
 }
 
-/// The disc seen from p, as `exact.rs` has it.
-pub(super) struct View {
-    pub p: DVec3,
-    pub s: DVec3,
-    pub radius: f64,
-    pub e1: DVec3,
-    pub e2: DVec3,
-}
-
 /// A half-plane {q : k₀ + k · d(q) ≥ 0} for a 3D vector k, in disc
 /// coordinates: `None` when it holds nowhere on the plane, `Some(None)`
 /// when everywhere.
-fn half(view: &View, k: DVec3, k0: f64) -> Option<Option<Prim>> {
+fn half(view: &Disc, k: DVec3, k0: f64) -> Option<Option<Prim>> {
     let d0 = view.s - view.p;
     let (ra, rb) = (view.radius * view.e1, view.radius * view.e2);
     let n = [-k.dot(ra), -k.dot(rb)];
@@ -146,8 +138,8 @@ pub(super) enum Hidden {
 }
 
 /// The pieces a solid hides (see the module docs).
-pub(super) fn pieces(shape: &Shape, view: &View) -> Hidden {
-    let View {
+pub(super) fn pieces(shape: &Shape, view: &Disc) -> Hidden {
+    let Disc {
         p,
         s,
         radius: big_r,
@@ -331,10 +323,7 @@ pub(super) fn hidden_area(pieces: &[Piece]) -> Option<f64> {
             // (Decided below, from the pieces that cover some.)
             return hidden_area_of_covering(pieces);
         }
-        let mask = (0..pieces.len())
-            .filter(|&k| u.single(k) > NONE)
-            .fold(0u32, |m, k| m | (1 << k));
-        return Some(u.area(mask, NONE));
+        return Some(u.covered(NONE));
     }
     hidden_area_of_covering(pieces)
 }
@@ -349,7 +338,7 @@ fn hidden_area_of_covering(pieces: &[Piece]) -> Option<f64> {
     if u.lost() {
         return None;
     }
-    Some(u.area((1u32 << kept.len()) - 1, NONE))
+    Some(u.covered(NONE))
 }
 
 #[cfg(test)]

@@ -430,13 +430,6 @@ pub(super) fn visibility<'s, T: Tally>(
     shapes: impl Iterator<Item = (&'s Shape, (DVec3, f64))> + Clone,
     tally: &mut T,
 ) -> f64 {
-    let view = closed::View {
-        p: disc.p,
-        s: disc.s,
-        radius: disc.radius,
-        e1: disc.e1,
-        e2: disc.e2,
-    };
     // Room for more pieces than count; when it is full, the pieces that
     // cover nothing are dropped, and only more than MAX_PIECES that do
     // send the pixel to the chords (so that a solid hiding nothing
@@ -444,7 +437,7 @@ pub(super) fn visibility<'s, T: Tally>(
     let mut all = [closed::Piece::EMPTY; closed::MAX_PIECES + 2];
     let mut n = 0;
     for (shape, bound) in shapes.clone() {
-        match closed::pieces(shape, &view) {
+        match closed::pieces(shape, disc) {
             closed::Hidden::Pieces(ps) => {
                 for pc in ps.items() {
                     if n == all.len() {
@@ -546,14 +539,7 @@ pub(super) fn reference(disc: &Disc, shapes: &[(&Shape, (DVec3, f64))]) -> f64 {
 /// Which way [`visibility`] went, for tests: true when in closed form.
 #[cfg(test)]
 pub(super) fn closed_form(disc: &Disc, shapes: &[(&Shape, (DVec3, f64))]) -> bool {
-    let view = closed::View {
-        p: disc.p,
-        s: disc.s,
-        radius: disc.radius,
-        e1: disc.e1,
-        e2: disc.e2,
-    };
     shapes
         .iter()
-        .all(|(sh, _)| matches!(closed::pieces(sh, &view), closed::Hidden::Pieces(_)))
+        .all(|(sh, _)| matches!(closed::pieces(sh, disc), closed::Hidden::Pieces(_)))
 }
