@@ -20,7 +20,9 @@
 //! Runs like the other browser tests (skipped without Chromium unless
 //! `SCAENA_BROWSER_TESTS=1`):
 //! `cargo test -p scaena-server --test browser_bench -- --nocapture`
-//! (`SCAENA_BENCH_ONLY=text`: only the drags whose label contains it).
+//! (`SCAENA_BENCH_ONLY=text`: only the drags whose label contains it;
+//! `SCAENA_BENCH_AB=n`: n pairs of drags, images drawn in the next
+//! animation frame against drawn as they arrive).
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 #[macro_use]
@@ -52,8 +54,9 @@ async fn bench_drag(c: &Client, label: &str) -> R<String> {
     );
     let sent = s.sent.clone().unwrap_or_default();
     Ok(format!(
-        "{label}: {:.1} images/s ({} drawn in {:.2} s of 60 Hz drag; the page received {} pointer moves, {:.1} a second, standing for {} with the ones coalesced into them, {} as they arrived (pointerrawupdate); \
-         {} sent through DevTools, {} deadlines skipped, Chromium's answer to a move median {:.1} ms, slowest {:.1} ms); \
+        "{label}: {:.1} images/s drawn ({} in {:.2} s of 60 Hz drag), {:.1} a second shown on screen ({} frames of the page showed a new image, of {:.0} frames, {:.1} frames a second; {} images drawn over before a frame); \
+         pointer move → start of the frame showing its image: median {:.0} ms, 90 % {:.0} ms; the page received {} pointer moves, {:.1} a second, standing for {} with the ones coalesced into them, {} as they arrived (pointerrawupdate); \
+         ({} sent through DevTools, {} deadlines skipped, Chromium's answer to a move median {:.1} ms, slowest {:.1} ms); \
          pointer move → image drawn: median {:.0} ms, 90 % {:.0} ms, 99 % {:.0} ms; \
          per image (medians): module render {:.1} ms ({} layer(s) rendered, the others kept), answer copied out {:.1} ms, view {:.1} ms ({} of {} views computed in the worker), \
          message to the worker {:.1} ms and back {:.1} ms, engine round trip {:.1} ms, wait for the frame {:.1} ms, drawing on the main thread {:.1} ms; \
@@ -61,6 +64,13 @@ async fn bench_drag(c: &Client, label: &str) -> R<String> {
         s.rate(),
         s.drawn,
         s.secs,
+        s.shown_rate(),
+        s.shown,
+        s.frames,
+        s.frame_rate(),
+        s.never_shown,
+        s.shown_p50,
+        s.shown_p90,
         s.moves,
         s.move_rate(),
         s.coalesced,
@@ -111,9 +121,34 @@ async fn bench_page(c: &Client, url: &str, what: &str) -> R<Vec<String>> {
         }
         js(c, &format!("const m = document.getElementById('view-mode'); m.value = '{mode}'; m.dispatchEvent(new Event('change')); return 1")).await?;
         idle(c).await?;
-        let line = bench_drag(c, &label).await?;
-        println!("{line}");
-        out.push(line);
+        // SCAENA_BENCH_AB=n: n pairs of drags, images drawn in the next animation frame (the earlier way) and as they arrive (the page's way)
+        let pairs: usize = std::env::var("SCAENA_BENCH_AB")
+            .ok()
+            .and_then(|n| n.parse().ok())
+            .unwrap_or(0);
+        let runs: Vec<(bool, &str)> = if pairs == 0 {
+            vec![(true, "")]
+        } else {
+            (0..pairs)
+                .flat_map(|_| {
+                    [
+                        (false, ", drawn in the next frame"),
+                        (true, ", drawn as it arrives"),
+                    ]
+                })
+                .collect()
+        };
+        for (arrival, how) in runs {
+            js(
+                c,
+                &format!("window.scaenaLab.drawOnArrival = {arrival}; return 1"),
+            )
+            .await?;
+            let line = bench_drag(c, &format!("{label}{how}")).await?;
+            println!("{line}");
+            out.push(line);
+        }
+        js(c, "window.scaenaLab.drawOnArrival = true; return 1").await?;
         shot(c, &format!("bench-{}-{mode}.png", res.replace(' ', ""))).await?;
     }
     let errors = js(c, "return window.scaenaLab.jsErrors").await?;

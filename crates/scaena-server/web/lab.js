@@ -60,6 +60,8 @@ const lab = {
     pointerMoves: 0, pointerMoveTimes: [], pointerMovesCoalesced: 0, pointerRawUpdates: 0,
     // drag frames that came without their light layers (liteFrame)
     imagesWithoutLayers: 0,
+    // the page's frames while images stream, and the images they showed (an image drawn over before a frame is never shown)
+    frames: 0, frameTimes: [], imagesShown: 0, shownTimes: [], shownRate: 0, shownLatencyMs: NaN,
   },
   analysedVersion: -1,
   engine: null,
@@ -271,9 +273,20 @@ function renderAgain() {
   requestRender();
 }
 
-// Images wait for the next animation frame; only the newest is drawn.
+// Images are drawn on the wall as they arrive from the engine (the newest
+// only: an image older than the one drawn is dropped, so a stale state is
+// never drawn), not held back to the next animation frame: the frame that
+// follows shows it. Two images may arrive between two frames (the two
+// workers take turns); the second is drawn over the first, which is then
+// never on screen — the page counts both ways (`stats.images`: drawn;
+// `stats.imagesShown`: on a frame, see `watchFrames`).
+// `lab.drawOnArrival = false` draws in the next animation frame instead (the
+// earlier way, kept to compare the two in the benchmark).
+lab.drawOnArrival = true;
 let pendingImage = null;
 function queueImage(img) {
+  if (img.v <= lab.renderedVersion) return;
+  if (lab.drawOnArrival) { pendingImage = null; drawImage(img, false); return; }
   if (pendingImage && pendingImage.v > img.v) return;
   const first = !pendingImage;
   pendingImage = img;
@@ -283,6 +296,11 @@ function queueImage(img) {
 function drawPending() {
   const img = pendingImage;
   pendingImage = null;
+  if (img) drawImage(img, true);
+}
+
+/** Draw an image (`inFrame`: in an animation frame, which shows it). */
+function drawImage(img, inFrame) {
   if (!img || img.v <= lab.renderedVersion) return;
   const t1 = performance.now();
   applyRender(img);
@@ -295,19 +313,62 @@ function drawPending() {
   st.imageTimes.push(now);
   // Per image: [0 latency from the change (pointer move) to the image drawn, 1 render ms in the module (the layers that changed, composite,
   //  tonemap), 2 copying the answer out of the module, 3 drawing ms, 4 version, 5 view ms (in the worker or here), 6 view computed in the
-  //  worker, 7 round trip to the engine ms, 8 wait for the frame ms, 9 the worker (0, 1), 10 message to the worker ms, 11 message back ms,
-  //  12 layers the module rendered (the others it kept from the worker's previous image)]
+  //  worker, 7 round trip to the engine ms, 8 wait for the frame ms (0 when drawn as it arrives), 9 the worker (0, 1), 10 message to the worker ms, 11 message back ms,
+  //  12 layers the module rendered (the others it kept from the worker's previous image), 13 shown: a frame rendered with it on the wall
+  //  (false: drawn over by a newer image before any frame; null: not known yet), 14 latency from the change to the start of that frame,
+  //  15 the change's time (performance.now())]
   const lc = wall.lastCompute || {};
   const T = img.times || {}, o = performance.timeOrigin;
-  st.imageTimings.push([at == null ? NaN : now - at, img.renderMs, T.copied - T.rendered, now - t1, img.v, lc.ms ?? NaN, !!lc.inWorker, img.answeredAt - img.sentAt, t1 - img.answeredAt, img.worker,
-    T.received - o - img.sentAt, T.arrived - T.posted, img.answer.whole.header.layers_rendered ?? NaN]);
+  const row = [at == null ? NaN : now - at, img.renderMs, T.copied - T.rendered, now - t1, img.v, lc.ms ?? NaN, !!lc.inWorker, img.answeredAt - img.sentAt, t1 - img.answeredAt, img.worker,
+    T.received - o - img.sentAt, T.arrived - T.posted, img.answer.whole.header.layers_rendered ?? NaN, null, NaN, at == null ? NaN : at];
+  st.imageTimings.push(row);
   st.lastApplyMs = now - t1;
   st.timings.push([st.lastRoundTripMs, st.lastServerMs, st.lastApplyMs, 0, 0]);
   for (const a of [st.imageTimes, st.imageTimings, st.timings]) if (a.length > 2000) a.splice(0, 1000);
   st.renderMs = img.renderMs;
   st.latencyMs = at == null ? st.latencyMs : now - at;
+  // the image not shown yet is drawn over: it never reached the screen
+  if (unshown && unshown !== row) unshown[13] = false;
+  unshown = row;
+  lastDrawnAt = now;
+  if (inFrame) shown(now);
+  else watchFrames();
   showRate();
   wholeAgain(img);
+}
+
+// Which images reached the screen. While images stream (and for half a
+// second after the last), an animation-frame loop counts the page's frames
+// (`stats.frames`, `frameTimes`) and marks the image on the wall when a
+// frame begins as shown by that frame (`stats.imagesShown`, `shownTimes`,
+// and per image its latency to that frame): the frame's rendering
+// (paint, commit) puts what the canvas holds on screen.
+let unshown = null;
+let lastDrawnAt = -Infinity;
+let frameLoop = 0;
+function watchFrames() { if (!frameLoop) frameLoop = requestAnimationFrame(onFrame); }
+function onFrame() {
+  frameLoop = 0;
+  const now = performance.now();
+  const st = lab.stats;
+  st.frames++;
+  st.frameTimes.push(now);
+  if (st.frameTimes.length > 2000) st.frameTimes.splice(0, 1000);
+  if (unshown) shown(now);
+  if (lab.dragging || now - lastDrawnAt < 500) watchFrames();
+}
+/** The image drawn last is on the frame that begins at `t`. */
+function shown(t) {
+  const row = unshown;
+  if (!row) return;
+  unshown = null;
+  const st = lab.stats;
+  row[13] = true;
+  row[14] = t - row[15];
+  if (Number.isFinite(row[14])) st.shownLatencyMs = row[14];
+  st.imagesShown++;
+  st.shownTimes.push(t);
+  if (st.shownTimes.length > 2000) st.shownTimes.splice(0, 1000);
 }
 
 /** The live rate in a corner: images per second over the last second, render ms. */
@@ -319,6 +380,9 @@ function showRate() {
   let n = 0;
   for (let k = st.imageTimes.length - 1; k >= 0 && st.imageTimes[k] > now - 1000; k--) n++;
   st.rate = n;
+  let m = 0;
+  for (let k = st.shownTimes.length - 1; k >= 0 && st.shownTimes[k] > now - 1000; k--) m++;
+  st.shownRate = m;
   if (now - rateShownAt < 250) return;
   rateShownAt = now;
   if (!rateBox) {
@@ -328,7 +392,8 @@ function showRate() {
     Object.assign(rateBox.style, { position: "fixed", right: "6px", bottom: "6px", zIndex: "50", padding: "2px 6px", font: "11px ui-monospace, monospace", background: "rgba(0,0,0,0.7)", color: "#cfe", borderRadius: "4px", pointerEvents: "none" });
     document.body.appendChild(rateBox);
   }
-  rateBox.textContent = `${n} images/s · render ${st.renderMs.toFixed(1)} ms · ${Number.isFinite(st.latencyMs) ? st.latencyMs.toFixed(0) : "–"} ms to screen`;
+  const ms = (x) => (Number.isFinite(x) ? x.toFixed(0) : "–");
+  rateBox.textContent = `${n} images/s drawn, ${m} shown · render ${st.renderMs.toFixed(1)} ms · ${ms(st.shownLatencyMs)} ms to screen`;
 }
 
 function showSceneError(j, code) {
@@ -592,6 +657,8 @@ const stageHooks = (view) => ({
   warned: (i) => (lab.warnings || []).some((w) => w.path.startsWith(`source[${i}]`)),
   dragging: (on) => {
     lab.dragging = on; hist.paused = on;
+    // the page's frames are counted through the whole drag (stats.frames), in either way of drawing
+    if (on) watchFrames();
     if (!on) {
       lab.stats.dragEndedAt = performance.now();
       requestAnalysis();
@@ -696,8 +763,16 @@ function buildCards() {
 }
 
 function syncCards() {
-  // during a drag only the dragged item changes: only its card is synced each frame (all of them when it ends)
+  // during a drag only the dragged item changes: only its card is synced, at most 4 times a second (its numbers are read,
+  // not watched: the stage views follow the pointer), and all of them when it ends; a card's fields rewritten every frame
+  // cost the page style, layout and paint, and widen the part of the window composited again for each frame
   const only = lab.dragging ? lab.dragItem : null;
+  if (only) {
+    const now = performance.now();
+    if (lab.cardsSyncedFor === only && now - lab.cardsSyncedAt < 250) return;
+    lab.cardsSyncedFor = only;
+    lab.cardsSyncedAt = now;
+  }
   lab.scene.source.forEach((s, i) => {
     if (only && !((only.type === "source" || only.type === "aim") && only.index === i)) return;
     const card = document.querySelector(`[data-item="s${i}"]`);

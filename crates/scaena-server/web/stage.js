@@ -139,6 +139,19 @@ function setHtml(g, html) {
   g.innerHTML = html;
 }
 
+/** An SVG element as markup (attribute values and text escaped), as `el` would make it. */
+function svgTag(tag, attrs, text = null) {
+  let m = `<${tag}`;
+  for (const [k, v] of Object.entries(attrs)) m += ` ${k}="${esc(v)}"`;
+  return text == null ? `${m}/>` : `${m}>${esc(text)}</${tag}>`;
+}
+
+/** Set an attribute only when its value changes (an unchanged drawing then touches nothing). */
+function setAttr(e, k, v) {
+  const s = String(v);
+  if (e.getAttribute(k) !== s) e.setAttribute(k, s);
+}
+
 function el(tag, attrs = {}, parent = null) {
   const e = document.createElementNS(SVG_NS, tag);
   for (const [k, v] of Object.entries(attrs)) e.setAttribute(k, String(v));
@@ -383,18 +396,22 @@ export class StageView {
     el("rect", { x: a.x0, y: a.y0, width: a.x1 - a.x0, height: a.y1 - a.y0 }, clip);
   }
 
-  /** Surfaces and rays: redrawn every time. */
+  /**
+   * Surfaces and rays: computed every time as markup, put in the DOM only
+   * when it changed (a drag in the plan leaves the side view's rays as
+   * they are: nothing of it is styled, laid out or painted again).
+   */
   drawBack(scene, surfaceIndex) {
     this.drawGrid();
     const g = this.back;
-    g.textContent = "";
-    g.setAttribute("clip-path", `url(#clip-${this.kind})`);
+    setAttr(g, "clip-path", `url(#clip-${this.kind})`);
+    const out = [];
     const files = surfacesOf(scene);
     const surfs = files.map(surfaceCorners);
     const labels = [];
     surfs.forEach((sf, i) => {
       const pts = sf.corners.map((c) => this.toSvg(this.hv(c)));
-      el("polygon", { points: pts.map((p) => p.join(",")).join(" "), class: "surface-shape" + (i === surfaceIndex ? " current" : "") }, g);
+      out.push(svgTag("polygon", { points: pts.map((p) => p.join(",")).join(" "), class: "surface-shape" + (i === surfaceIndex ? " current" : "") }));
       // seen face-on: the label inside, at its bottom edge; seen edge-on as a horizontal
       // line: above its left end (below when there is no room); as an upright line: left of its middle
       let area = 0;
@@ -411,8 +428,7 @@ export class StageView {
       while (labels.some(([lx, ly, lw]) => Math.abs(lx - cx) < (lw + w) / 2 && Math.abs(ly - y) < 13)) y += faceOn ? -14 : 14;
       labels.push([cx, y, w]);
       this.surfaceLabels = labels;
-      const t = el("text", { x: cx, y, "text-anchor": "middle", class: "surface-label" }, g);
-      t.textContent = name;
+      out.push(svgTag("text", { x: cx, y, "text-anchor": "middle", class: "surface-label" }, name));
     });
     // rays from each light through each occluder's middle to the current surface
     const sf = surfs[surfaceIndex];
@@ -426,15 +442,16 @@ export class StageView {
           if (!hit) continue;
           const [x1, y1] = this.toSvg(this.hv(s.position_m));
           const [x2, y2] = this.toSvg(this.hv(hit));
-          el("line", { x1, y1, x2, y2, class: "ray" }, g);
+          out.push(svgTag("line", { x1, y1, x2, y2, class: "ray" }));
         }
       }
     }
-    this.drawBeams(scene, surfs, g);
+    this.drawBeams(scene, surfs, out);
+    setHtml(g, out.join(""));
   }
 
   /** Aim lines, beam (50 %) and field (10 %) cones of spots, panel outlines. */
-  drawBeams(scene, surfs, g) {
+  drawBeams(scene, surfs, out) {
     const w = this.kind === "plan" ? [0, 1, 0] : [1, 0, 0];
     (scene.source || []).forEach((s, i) => {
       const d = aimDirection(s);
@@ -445,7 +462,7 @@ export class StageView {
       const [x0, y0] = this.toSvg(this.hv(p));
       const line = (q, cls) => {
         const [x1, y1] = this.toSvg(this.hv(q));
-        el("line", { x1: x0, y1: y0, x2: x1, y2: y1, class: cls + off, stroke: col, "data-source": i }, g);
+        out.push(svgTag("line", { x1: x0, y1: y0, x2: x1, y2: y1, class: cls + off, stroke: col, "data-source": i }));
       };
       const h = aimHandle(s, scene);
       if (h) line(h, "aim-line");
@@ -460,7 +477,7 @@ export class StageView {
       }
       if (s.type === "panel") {
         const pts = panelOutline(s);
-        if (pts) el("polygon", { points: pts.map((q) => this.toSvg(this.hv(q)).join(",")).join(" "), class: "panel-shape" + off, stroke: col }, g);
+        if (pts) out.push(svgTag("polygon", { points: pts.map((q) => this.toSvg(this.hv(q)).join(",")).join(" "), class: "panel-shape" + off, stroke: col }));
       }
       // The photometric frame: a short tick towards C0 (an IES profile's C0
       // plane, a panel's height), foreshortened; none when C0 is along the line of sight.
@@ -470,7 +487,7 @@ export class StageView {
         const len = Math.hypot(cx - x0, cy - y0), seen = len / this.cam.s;
         if (seen >= 1 / 6) {
           const [ux, uy] = [(cx - x0) / len, (cy - y0) / len], [a, b] = [10, 10 + 16 * seen];
-          el("line", { x1: x0 + ux * a, y1: y0 + uy * a, x2: x0 + ux * b, y2: y0 + uy * b, class: "c0-tick" + off, stroke: col, "stroke-width": 3, "stroke-linecap": "round", "data-source": i }, g);
+          out.push(svgTag("line", { x1: x0 + ux * a, y1: y0 + uy * a, x2: x0 + ux * b, y2: y0 + uy * b, class: "c0-tick" + off, stroke: col, "stroke-width": 3, "stroke-linecap": "round", "data-source": i }));
         }
       }
     });
@@ -503,7 +520,7 @@ export class StageView {
       g.classList.toggle("hover", w.key === this.hoverKey);
     });
     this.separateLabels();
-    this.front.setAttribute("clip-path", `url(#clip-${this.kind})`);
+    setAttr(this.front, "clip-path", `url(#clip-${this.kind})`);
   }
 
   /** Move labels down that would sit on an earlier one (items that line up in this view). */
@@ -517,9 +534,9 @@ export class StageView {
       const w = (t.textContent.length * 7.2);
       const x0 = t.getAttribute("text-anchor") === "end" ? x - w : x;
       let y = Number(t.getAttribute("data-y") || t.getAttribute("y"));
-      t.setAttribute("data-y", String(y));
+      setAttr(t, "data-y", y);
       while (placed.some(([px, py, pw]) => x0 < px + pw + 4 && px < x0 + w + 4 && Math.abs(py - y) < 14)) y += 15;
-      t.setAttribute("y", String(y));
+      setAttr(t, "y", y);
       placed.push([x0, y, w]);
     }
   }
@@ -554,7 +571,7 @@ export class StageView {
     const sel = this.hooks.selected();
     const selected = !!sel && sel.type === w.type && sel.index === w.index;
     const off = w.type !== "occluder" && scene.source[w.index].enabled === false;
-    g.setAttribute("class", `item ${w.type === "occluder" ? "person" : w.type}${selected ? " selected" : ""}${off ? " off" : ""}`);
+    setAttr(g, "class", `item ${w.type === "occluder" ? "person" : w.type}${selected ? " selected" : ""}${off ? " off" : ""}`);
     const [hn, vn] = this.axisNames();
     const right = this.size[0] - MARGIN.right;
     if (w.type === "aim") {
@@ -569,7 +586,7 @@ export class StageView {
         `<path class="target-cross" d="M${x - 9},${y}h6M${x + 3},${y}h6M${x},${y - 9}v6M${x},${y + 3}v6" stroke="${col}"/>` +
         `<circle class="ring" cx="${x}" cy="${y}" r="11"/>`);
       const how = s.aim_at_m ? "target" : "pan/tilt, the point where the aim meets the floor";
-      g.setAttribute("aria-label", `Aim of ${label} (${how}): x ${q[0].toFixed(2)} m, y ${q[1].toFixed(2)} m, z ${q[2].toFixed(2)} m. Arrow keys move it in ${hn} and ${vn}.`);
+      setAttr(g, "aria-label", `Aim of ${label} (${how}): x ${q[0].toFixed(2)} m, y ${q[1].toFixed(2)} m, z ${q[2].toFixed(2)} m. Arrow keys move it in ${hn} and ${vn}.`);
     } else if (w.type === "source") {
       const s = scene.source[w.index];
       const [x, y] = this.toSvg(this.hv(s.position_m));
@@ -584,7 +601,7 @@ export class StageView {
         (this.hooks.warned?.(w.index) ? `<text class="warn-mark" x="${x - 4}" y="${y + 22}">⚠</text>` : "") +
         labelText(x, y, `${label}${off ? " (off)" : ""}`, right));
       const p = s.position_m;
-      g.setAttribute("aria-label", `Light ${label}${off ? ", off" : ""}: x ${p[0].toFixed(2)} m, y ${p[1].toFixed(2)} m, z ${p[2].toFixed(2)} m. Arrow keys move it in ${hn} and ${vn}.`);
+      setAttr(g, "aria-label", `Light ${label}${off ? ", off" : ""}: x ${p[0].toFixed(2)} m, y ${p[1].toFixed(2)} m, z ${p[2].toFixed(2)} m. Arrow keys move it in ${hn} and ${vn}.`);
     } else {
       const o = scene.occluder[w.index];
       const sol = solids(o);
@@ -619,7 +636,7 @@ export class StageView {
         labelText(cx + hw - 6, cy - hh + 14, sol.label, right);
       setHtml(g, html);
       const p = occluderAnchor(o);
-      g.setAttribute("aria-label", `${o.kind} ${sol.label}: x ${p[0].toFixed(2)} m, y ${p[1].toFixed(2)} m, z ${p[2].toFixed(2)} m. Arrow keys move it in ${hn}${this.movesVertically(o) ? ` and ${vn}` : ""}.`);
+      setAttr(g, "aria-label", `${o.kind} ${sol.label}: x ${p[0].toFixed(2)} m, y ${p[1].toFixed(2)} m, z ${p[2].toFixed(2)} m. Arrow keys move it in ${hn}${this.movesVertically(o) ? ` and ${vn}` : ""}.`);
     }
   }
 

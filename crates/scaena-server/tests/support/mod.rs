@@ -387,6 +387,16 @@ pub struct DragFigures {
     /// The moves as they arrived (`pointerrawupdate`, not held back to a frame).
     pub raw: u64,
     pub sent: Option<Sent>,
+    /// The page's animation frames while the pointer moved, and the images
+    /// they showed: an image drawn on the canvas is on screen with the next
+    /// frame; one drawn over by a newer image before a frame never is.
+    pub frames: f64,
+    pub shown: f64,
+    /// Pointer move → the start of the frame that showed its image: median, 90 %.
+    pub shown_p50: f64,
+    pub shown_p90: f64,
+    /// Images of the drag drawn over before any frame showed them.
+    pub never_shown: u64,
 }
 
 impl DragFigures {
@@ -398,6 +408,16 @@ impl DragFigures {
     /// Pointer moves the page received a second during the drag.
     pub fn move_rate(&self) -> f64 {
         self.moves as f64 / self.secs
+    }
+
+    /// The page's frames a second while the pointer moved.
+    pub fn frame_rate(&self) -> f64 {
+        self.frames / self.secs
+    }
+
+    /// Images shown on screen (on a frame) a second while the pointer moved.
+    pub fn shown_rate(&self) -> f64 {
+        self.shown / self.secs
     }
 }
 
@@ -661,7 +681,9 @@ pub async fn measure_drag_with(
              // the drag as the page saw it: from its first pointer move to its last (or the test's own clock without moves)
              const M = st.pointerMoveTimes.filter(t => t > {t0} && t <= {t1});
              const a = M.length > 1 ? M[0] : {t0}, b = M.length > 1 ? M[M.length - 1] : {t1};
-             return {{ drawn: T.filter(t => t > a && t <= b).length, images: I.length, moves: st.pointerMoves - {m0}, movesIn: M.length, dragMs: b - a,
+             const F = (st.frameTimes || []).filter(t => t > a && t <= b).length, S = (st.shownTimes || []).filter(t => t > a && t <= b).length;
+             return {{ frames: F, shown: S, shownP50: q(col(14), 0.5), shownP90: q(col(14), 0.9), neverShown: I.filter(x => x[13] === false).length,
+               drawn: T.filter(t => t > a && t <= b).length, images: I.length, moves: st.pointerMoves - {m0}, movesIn: M.length, dragMs: b - a,
                coalesced: st.pointerMovesCoalesced - {k0}, raw: (st.pointerRawUpdates || 0) - {r0},
                p50: q(col(0), 0.5), p90: q(col(0), 0.9), p99: q(col(0), 0.99),
                render: q(col(1), 0.5), copy: q(col(2), 0.5), draw: q(col(3), 0.5), view: q(col(5), 0.5),
@@ -681,6 +703,11 @@ pub async fn measure_drag_with(
         coalesced: u(&s["coalesced"]),
         raw: u(&s["raw"]),
         sent,
+        frames: f("frames"),
+        shown: f("shown"),
+        shown_p50: f("shownP50"),
+        shown_p90: f("shownP90"),
+        never_shown: u(&s["neverShown"]),
         images: u(&s["images"]),
         p50: f("p50"),
         p90: f("p90"),
