@@ -126,10 +126,15 @@ function hitPlane(s, p, sf) {
 
 /** A light's label right of its marker, or left of it when it would run off the view. */
 function labelText(x, y, text, right) {
-  const wide = x + 12 + text.length * 7.5 > right;
+  const l = labelAt(x, y, text, right);
+  return `<text class="label" x="${l.x}" y="${l.y}"${l.end ? ' text-anchor="end"' : ""}>${esc(text)}</text>`;
+}
+
+/** Where `labelText` puts a label: { x, y, end (anchored at its end) }. */
+function labelAt(x, y, text, right) {
+  const end = x + 12 + text.length * 7.5 > right;
   // below the marker when it sits at the top of the drawing
-  const ly = y - 10 < MARGIN.top + 12 ? y + 22 : y - 10;
-  return `<text class="label" x="${wide ? x - 12 : x + 12}" y="${ly}"${wide ? ' text-anchor="end"' : ""}>${esc(text)}</text>`;
+  return { x: end ? x - 12 : x + 12, y: y - 10 < MARGIN.top + 12 ? y + 22 : y - 10, end };
 }
 
 /** Replace the content of `g` only when it changes (saves style and paint work during a drag). */
@@ -594,12 +599,32 @@ export class StageView {
       const d = s.type === "soft" && s.diameter_m ? s.diameter_m * this.cam.s : 0;
       const label = s.label || `source ${w.index + 1}`;
       g.hit = { x, y, r: 13, area: 2 };
-      setHtml(g,
-        (d > 4 ? `<circle class="size" cx="${x}" cy="${y}" r="${d / 2}"/>` : "") +
-        `<circle class="lamp" cx="${x}" cy="${y}" r="8" fill="${col}"/>` +
-        `<circle class="ring" cx="${x}" cy="${y}" r="14"/>` +
-        (this.hooks.warned?.(w.index) ? `<text class="warn-mark" x="${x - 4}" y="${y + 22}">⚠</text>` : "") +
-        labelText(x, y, `${label}${off ? " (off)" : ""}`, right));
+      const text = `${label}${off ? " (off)" : ""}`;
+      const warned = !!this.hooks.warned?.(w.index);
+      const l = labelAt(x, y, text, right);
+      // A light that only moved (a drag): its elements' coordinates are
+      // changed in place; its markup (and the label's text, shaped again
+      // when it is replaced) only when what it shows changes.
+      const shape = `${d > 4}|${warned}|${l.end}|${col}|${text}`;
+      const P = g.shape === shape ? g.parts : null;
+      if (P) {
+        if (P.size) { setAttr(P.size, "cx", x); setAttr(P.size, "cy", y); setAttr(P.size, "r", d / 2); }
+        for (const c of [P.lamp, P.ring]) { setAttr(c, "cx", x); setAttr(c, "cy", y); }
+        if (P.warn) { setAttr(P.warn, "x", x - 4); setAttr(P.warn, "y", y + 22); }
+        // separateLabels moves a label down from its place (data-y) when it would sit on another
+        setAttr(P.label, "x", l.x); setAttr(P.label, "data-y", l.y); setAttr(P.label, "y", l.y);
+        g.lastHtml = null;
+      } else {
+        setHtml(g,
+          (d > 4 ? `<circle class="size" cx="${x}" cy="${y}" r="${d / 2}"/>` : "") +
+          `<circle class="lamp" cx="${x}" cy="${y}" r="8" fill="${col}"/>` +
+          `<circle class="ring" cx="${x}" cy="${y}" r="14"/>` +
+          (warned ? `<text class="warn-mark" x="${x - 4}" y="${y + 22}">⚠</text>` : "") +
+          labelText(x, y, text, right));
+        const q = (sel) => g.querySelector(sel);
+        g.shape = shape;
+        g.parts = { size: q("circle.size"), lamp: q("circle.lamp"), ring: q("circle.ring"), warn: q("text.warn-mark"), label: q("text.label") };
+      }
       const p = s.position_m;
       setAttr(g, "aria-label", `Light ${label}${off ? ", off" : ""}: x ${p[0].toFixed(2)} m, y ${p[1].toFixed(2)} m, z ${p[2].toFixed(2)} m. Arrow keys move it in ${hn} and ${vn}.`);
     } else {
