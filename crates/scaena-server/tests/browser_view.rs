@@ -3,8 +3,10 @@
 //! headless Chromium against closed forms: on a linear ramp the line of
 //! level L is straight at the ramp's value L, on a paraboloid its ends lie
 //! on the circle of radius √L, every level of one pass equals the level
-//! alone, levels in any order give the same lines, and a cell with a NaN
-//! corner (a light that sends nothing there) gives none. Same harness as
+//! alone, levels in any order give the same lines (ascending levels take
+//! the banded pass, others look at every cell: the same segments on hard
+//! fields too), and a cell with a NaN corner (a light that sends nothing
+//! there) gives none; the false-colour palette rounds as Math.round. Same harness as
 //! `browser.rs`; runs when Chromium and ChromeDriver are installed
 //! (`SCAENA_BROWSER_TESTS=1` makes a missing browser a failure).
 #![allow(clippy::unwrap_used, clippy::expect_used)]
@@ -122,6 +124,45 @@ async fn contours(c: &Client, url: &str) -> R<()> {
         "a level without a line: {v}"
     );
     ensure!(v[3] == 1, "only the one cell without NaN has a line: {v}");
+
+    // Ascending levels take the banded pass (a cell is looked at only when
+    // its corners lie in different bands), other orders look at every
+    // cell: the same segments on hard fields — NaN, ±∞, −0 and values
+    // exactly on a level. And the false-colour palette's rounding
+    // (`roundHalfUp`) is Math.round's, just below and at every half.
+    let v = with_view(
+        c,
+        "let seed = 11; const rnd = () => ((seed = (seed * 1103515245 + 12345) >>> 0) / 2 ** 32);
+         let cases = 0, differ = 0, segs = 0;
+         for (let t = 0; t < 300; t++) {
+           const nx = 2 + Math.floor(rnd() * 30), ny = 2 + Math.floor(rnd() * 20);
+           const levels = [...new Set(Array.from({ length: 1 + Math.floor(rnd() * 6) }, () => Math.round(rnd() * 10) / 2 - 1))].sort((a, b) => a - b);
+           const f = new Float32Array(nx * ny);
+           for (let i = 0; i < f.length; i++) {
+             const u = rnd();
+             f[i] = u < 0.05 ? NaN : u < 0.08 ? Infinity : u < 0.1 ? -Infinity : u < 0.3 ? levels[Math.floor(rnd() * levels.length)] : u < 0.35 ? -0 : rnd() * 6 - 1.5;
+           }
+           const banded = m.contourSegmentsAll(f, nx, ny, levels);
+           const rev = [...levels].reverse();
+           const every = levels.length > 1 ? m.contourSegmentsAll(f, nx, ny, rev).reverse() : levels.map((L) => m.contourSegmentsAll(f, nx, ny, [L, L - 1])[0]);
+           cases++;
+           segs += banded.reduce((n, s) => n + s.length / 4, 0);
+           if (JSON.stringify(banded) !== JSON.stringify(every)) differ++;
+         }
+         const below = (x) => { const a = new Float64Array([x]); const b = new BigInt64Array(a.buffer); b[0] -= 1n; return a[0]; };
+         let rounding = 0, wrong = 0;
+         for (let k = 0; k <= 256; k++) for (const h of [k, k + 0.5]) { let y = h; for (let j = 0; j < 40 && y > 0; j++, y = below(y)) { rounding++; if (m.roundHalfUp(y) !== Math.round(y)) wrong++; } }
+         return [cases, differ, segs, rounding, wrong];",
+    )
+    .await?;
+    ensure!(
+        v[1] == 0 && v[2].as_f64().unwrap() > 1000.0,
+        "the banded pass differs from looking at every cell: {v}"
+    );
+    ensure!(
+        v[3].as_f64().unwrap() > 10_000.0 && v[4] == 0,
+        "roundHalfUp differs from Math.round: {v}"
+    );
     Ok(())
 }
 

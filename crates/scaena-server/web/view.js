@@ -84,11 +84,53 @@ export function contourSegments(f, nx, ny, L) {
  * the cells, each cell looked at only for the levels between its corners
  * (levels ascending, as the views make them; any order works, slower).
  * No allocation per cell: this runs for every image of a drag.
+ *
+ * With ascending levels, each value's band is found once per pixel (how
+ * many levels are ≤ it; NaN has a band of its own), and a cell is looked
+ * at only when its corners' bands differ: level k crosses a cell exactly
+ * when lo < L_k ≤ hi, i.e. band(lo) ≤ k < band(hi), and the band of the
+ * cell's smallest (largest) corner is the smallest (largest) of the four.
+ * The same cells, levels and segments in the same order as looking at
+ * every cell, at a fraction of the cost (most cells lie between two
+ * levels).
  */
 export function contourSegmentsAll(f, nx, ny, levels) {
   const outs = levels.map(() => []);
   const nl = levels.length;
   const sorted = levels.every((L, k) => k === 0 || L >= levels[k - 1]);
+  if (!sorted || nl > 254) return contourCells(f, nx, ny, levels, outs, sorted);
+  const NAN_BAND = 255;
+  const band = new Uint8Array(nx * ny);
+  for (let i = 0, n = nx * ny; i < n; i++) {
+    const v = f[i];
+    if (v !== v) { band[i] = NAN_BAND; continue; }
+    let k = 0;
+    while (k < nl && levels[k] <= v) k++;
+    band[i] = k;
+  }
+  for (let r = 0; r + 1 < ny; r++) {
+    const top = r * nx, bot = top + nx;
+    let qb = band[top], qe = band[bot];
+    for (let c = 0; c + 1 < nx; c++) {
+      const qa = qb, qd = qe;
+      qb = band[top + c + 1];
+      qe = band[bot + c + 1];
+      if (qa === qb && qa === qd && qa === qe) continue;
+      // NaN corners (a light that sends nothing there): no line
+      if (qa === NAN_BAND || qb === NAN_BAND || qd === NAN_BAND || qe === NAN_BAND) continue;
+      let k0 = qa < qb ? qa : qb, k1 = qa < qb ? qb : qa;
+      if (qd < k0) k0 = qd; else if (qd > k1) k1 = qd;
+      if (qe < k0) k0 = qe; else if (qe > k1) k1 = qe;
+      const a = f[top + c], b = f[top + c + 1], d = f[bot + c], e = f[bot + c + 1];
+      for (let k = k0; k < k1; k++) cell(outs[k], a, b, d, e, c + 0.5, r + 0.5, levels[k]);
+    }
+  }
+  return outs;
+}
+
+/** Every cell looked at for every level between its corners (levels in any order). */
+function contourCells(f, nx, ny, levels, outs, sorted) {
+  const nl = levels.length;
   for (let r = 0; r + 1 < ny; r++) {
     const top = r * nx, bot = top + nx;
     let b = f[top], e = f[bot];
@@ -165,6 +207,17 @@ function rgbaWords(name) {
   for (let k = 0; k < 256; k++) { b[4 * k] = lut[3 * k]; b[4 * k + 1] = lut[3 * k + 1]; b[4 * k + 2] = lut[3 * k + 2]; b[4 * k + 3] = 255; }
   return (WORDS[name] = w);
 }
+/**
+ * Math.round(y) for y ≥ 0 (and NaN for NaN), without calling it (several
+ * times slower in the false-colour loop): floor(y + 0.5), less one where
+ * the sum itself was rounded up to the next integer (y just below a half,
+ * as 0.49999999999999994). Tested against Math.round (browser_view.rs).
+ */
+export function roundHalfUp(y) {
+  const x = Math.floor(y + 0.5);
+  return y < x - 0.5 ? x - 1 : x;
+}
+
 /** The pixel of a NaN value: black, alpha 255 (the channels of an undefined palette entry are 0). */
 const NAN_PIXEL = new Uint32Array(new Uint8Array([0, 0, 0, 255]).buffer)[0];
 
@@ -233,9 +286,10 @@ export function computeView(s, o, flip = false) {
     const lut = rgbaWords("viridis");
     const px32 = new Uint32Array(px.buffer, px.byteOffset, n);
     for (let i = 0; i < n; i++) {
-      const x = Math.round((field[i] / max) * 255);
+      const y = (field[i] / max) * 255;
+      const x = roundHalfUp(y);
       // NaN (no value) stays transparent black with full alpha, as before
-      px32[i] = x >= 0 ? lut[x <= 255 ? x : 255] : x < 0 ? lut[0] : NAN_PIXEL;
+      px32[i] = y >= 0 ? lut[x <= 255 ? x : 255] : y < 0 ? lut[0] : NAN_PIXEL;
     }
     const step = niceStep(max, 6);
     for (let v = step; v < max - 1e-9 * max; v += step) levels.push(Number(v.toPrecision(6)));
