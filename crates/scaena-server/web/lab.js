@@ -6,8 +6,10 @@
 // engine (the scaena library as WebAssembly in Web Workers, engine.js; at
 // most one render a worker, so two in flight): when a worker answers, the
 // latest scene is sent next, so intermediate states during a drag are
-// skipped, never queued. Images are drawn once per animation frame (the
-// newest only: a stale state is never drawn); the analysis runs in the
+// skipped, never queued. Images are drawn on the wall as they arrive (an
+// image older than the one drawn is dropped: a stale state is never drawn),
+// and the next frame shows the newest; the page counts the images drawn and
+// the frames that showed a new one (`stats`). The analysis runs in the
 // engine once the scene settles (the drag's end), for the final state.
 
 import { StageView, moveOccluder, round, esc, mirrorSurface, seenFrom } from "./stage.js";
@@ -28,6 +30,8 @@ import { ExperimentPanel } from "./experiment.js";
 import { attachAudience, sceneChanged as audienceSceneChanged, dragEnded as audienceDragEnded } from "./audience.js";
 
 const $ = (id) => document.getElementById(id);
+/** Set an element's text only when it changes: the same text written again still has it laid out and painted again (per pointer move, per image). */
+const setText = (el, text) => { if (el.textContent !== text) el.textContent = text; };
 
 /** The page's state; tests and curious people can read it in the console. */
 const lab = {
@@ -538,7 +542,7 @@ function changed({ structure = false, refit = false, push = false } = {}) {
   if (refit) { plan.fit(lab.scene, true); side.fit(lab.scene, true); }
   scheduleFrame(structure);
   scheduleHash(push);
-  $("scene-name").textContent = lab.scene.name && !lab.presets.some((p) => p.name === lab.scene.name) ? lab.scene.name : "";
+  setText($("scene-name"), lab.scene.name && !lab.presets.some((p) => p.name === lab.scene.name) ? lab.scene.name : "");
   if (!lab.restoring) hist.touch(lab.scene);
   requestRender();
   audienceSceneChanged(); // the audience view and the time slider follow the scene (audience.js)
@@ -548,8 +552,10 @@ function changed({ structure = false, refit = false, push = false } = {}) {
 function syncEdited() {
   $("undo").disabled = !hist.canUndo() && !hist.timer;
   $("redo").disabled = !hist.canRedo();
-  $("undo").title = `Undo${hist.undoLabel() ? ` ${hist.undoLabel()}` : ""} (Ctrl+Z)`;
-  $("redo").title = `Redo${hist.redoLabel() ? ` ${hist.redoLabel()}` : ""} (Ctrl+Shift+Z or Ctrl+Y)`;
+  // (titles only when they change: this runs every frame of a drag)
+  const undo = `Undo${hist.undoLabel() ? ` ${hist.undoLabel()}` : ""} (Ctrl+Z)`, redo = `Redo${hist.redoLabel() ? ` ${hist.redoLabel()}` : ""} (Ctrl+Shift+Z or Ctrl+Y)`;
+  if ($("undo").title !== undo) $("undo").title = undo;
+  if ($("redo").title !== redo) $("redo").title = redo;
   if (lab.scene) $("edited").hidden = !hist.edited(lab.scene);
 }
 hist.onChange = () => { if (lab.scene) scheduleFrame(); };
@@ -999,7 +1005,7 @@ function drawWall(pre = null) {
   }
   pick.value = String(lab.view.surface);
   $("surface-pick").hidden = r.surfaces.length < 2;
-  $("surface-name").textContent = surf.label;
+  setText($("surface-name"), surf.label);
   const needsSource = !["colour", "illuminance"].includes(lab.view.mode);
   $("view-source-pick").hidden = !needsSource;
   // each control only where it acts
@@ -1011,7 +1017,7 @@ function drawWall(pre = null) {
   $("range-wrap").hidden = !falseColour;
   $("contours-wrap").hidden = colourView;
   const sf = (lab.scene.surface && lab.scene.surface[lab.view.surface]) || { normal: [0, 0, -1] };
-  $("wall-seen").textContent = seenFrom(sf);
+  setText($("wall-seen"), seenFrom(sf));
   wall.set(surf, wallOptions(r.exposure), pre);
 }
 
@@ -1020,7 +1026,8 @@ function updateReadout() {
   const surf = currentSurface();
   const p = lab.cursor;
   if (!surf || !p || p.row >= surf.ny || p.col >= surf.nx) {
-    el.innerHTML = '<p class="muted">Point at the image (or focus it and use the arrow keys) to read the light there.</p>';
+    // (written once: not again for every image while no pixel is pointed at)
+    if (!el.dataset.idle) { el.innerHTML = '<p class="muted">Point at the image (or focus it and use the arrow keys) to read the light there.</p>'; el.dataset.idle = "1"; }
     return;
   }
   const { row, col } = p;
@@ -1047,6 +1054,7 @@ function updateReadout() {
   const exp = lab.lastResponse.exposure;
   const saturated = [R, G, B].some((x) => x * exp > 0 && (x * exp) / (1 + x * exp) >= 0.98);
   const lumLine = sa ? ` · luminance L = ρE/π = ${fmt((sa.reflectance * E) / Math.PI)} ${sa.luminance_unit} (ρ ${fmt(sa.reflectance)})` : "";
+  delete el.dataset.idle;
   el.innerHTML = `<p><b>At x ${w[0].toFixed(2)} m, y ${w[1].toFixed(2)} m, z ${w[2].toFixed(2)} m</b> <span class="muted">(pixel row ${row}, column ${col})</span></p>
     <p>RGB irradiance: R ${fmt(R)}, G ${fmt(G)}, B ${fmt(B)} ${unit} · illuminance E ${fmt(E)} ${unit}${lumLine}</p>
     ${saturated ? '<p class="warn small">⚠ The display is saturated here (a channel ≥ 0.98 after tonemapping): lower the exposure to see differences.</p>' : ""}
