@@ -21,8 +21,8 @@
 //! `SCAENA_BROWSER_TESTS=1`):
 //! `cargo test -p scaena-server --test browser_bench -- --nocapture`
 //! (`SCAENA_BENCH_ONLY=text`: only the drags whose label contains it;
-//! `SCAENA_BENCH_AB=n`: n pairs of drags, images drawn in the next
-//! animation frame against drawn as they arrive).
+//! `SCAENA_BENCH_AB=n`: n rounds of drags with the images drawn in the
+//! next animation frame, as they arrive — the page's way — and paced).
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 #[macro_use]
@@ -121,34 +121,36 @@ async fn bench_page(c: &Client, url: &str, what: &str) -> R<Vec<String>> {
         }
         js(c, &format!("const m = document.getElementById('view-mode'); m.value = '{mode}'; m.dispatchEvent(new Event('change')); return 1")).await?;
         idle(c).await?;
-        // SCAENA_BENCH_AB=n: n pairs of drags, images drawn in the next animation frame (the earlier way) and as they arrive (the page's way)
-        let pairs: usize = std::env::var("SCAENA_BENCH_AB")
+        // SCAENA_BENCH_AB=n: n rounds of drags, images drawn in the next animation frame (the earlier way), as they
+        // arrive (the page's way), and paced (as they arrive unless one waits for the next frame)
+        let rounds: usize = std::env::var("SCAENA_BENCH_AB")
             .ok()
             .and_then(|n| n.parse().ok())
             .unwrap_or(0);
-        let runs: Vec<(bool, &str)> = if pairs == 0 {
-            vec![(true, "")]
+        let runs: Vec<(&str, &str)> = if rounds == 0 {
+            vec![("arrival", "")]
         } else {
-            (0..pairs)
+            (0..rounds)
                 .flat_map(|_| {
                     [
-                        (false, ", drawn in the next frame"),
-                        (true, ", drawn as it arrives"),
+                        ("frame", ", drawn in the next frame"),
+                        ("arrival", ", drawn as it arrives"),
+                        ("paced", ", paced"),
                     ]
                 })
                 .collect()
         };
-        for (arrival, how) in runs {
+        for (drawing, how) in runs {
             js(
                 c,
-                &format!("window.scaenaLab.drawOnArrival = {arrival}; return 1"),
+                &format!("window.scaenaLab.drawing = '{drawing}'; return 1"),
             )
             .await?;
             let line = bench_drag(c, &format!("{label}{how}")).await?;
             println!("{line}");
             out.push(line);
         }
-        js(c, "window.scaenaLab.drawOnArrival = true; return 1").await?;
+        js(c, "window.scaenaLab.drawing = 'arrival'; return 1").await?;
         shot(c, &format!("bench-{}-{mode}.png", res.replace(' ', ""))).await?;
     }
     let errors = js(c, "return window.scaenaLab.jsErrors").await?;

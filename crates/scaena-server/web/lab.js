@@ -87,7 +87,7 @@ lab.whenIdle = function whenIdle(timeoutMs = 20000) {
   const t0 = performance.now();
   return new Promise((resolve) => {
     const check = () => {
-      const done = !lab.inFlight && !analysisTimer && !analysisInFlight && !pendingImage &&
+      const done = !lab.inFlight && !analysisTimer && !analysisInFlight && !pendingImage && !held &&
         ((lab.renderedVersion === lab.version && lab.analysedVersion === lab.version) || lab.errorVersion === lab.version);
       if (done || performance.now() - t0 > timeoutMs) resolve(done);
       else setTimeout(check, 15);
@@ -280,21 +280,36 @@ function renderAgain() {
 // Images are drawn on the wall as they arrive from the engine (the newest
 // only: an image older than the one drawn is dropped, so a stale state is
 // never drawn), not held back to the next animation frame: the frame that
-// follows shows it. Two images may arrive between two frames (the two
-// workers take turns); the second is drawn over the first, which is then
-// never on screen — the page counts both ways (`stats.images`: drawn;
-// `stats.imagesShown`: on a frame, see `watchFrames`).
-// `lab.drawOnArrival = false` draws in the next animation frame instead (the
-// earlier way, kept to compare the two in the benchmark).
-lab.drawOnArrival = true;
+// follows shows the newest drawn. Two images may arrive between two frames
+// (the two workers take turns); the second is drawn over the first, which
+// is then never on screen — the page counts both ways (`stats.images`:
+// drawn on the canvas; `stats.imagesShown`: on a frame, see `watchFrames`).
+// For comparison (the benchmark, SCAENA_BENCH_AB): `lab.drawing =
+// "frame"` draws the newest in the next animation frame (the earlier way);
+// `"paced"` draws an image as it arrives unless one drawn already waits for
+// the next frame, and then just after that frame, for the one after it (no
+// image drawn over, but once two arrive in one frame the images that
+// follow keep a frame's delay: the median move → screen was 26–32 ms
+// against 17–18 ms as they arrive, docs/PERFORMANCE.md).
+lab.drawing = "arrival";
 let pendingImage = null;
+/** The image held for the frame after the next (paced). */
+let held = null;
 function queueImage(img) {
   if (img.v <= lab.renderedVersion) return;
-  if (lab.drawOnArrival) { pendingImage = null; drawImage(img, false); return; }
-  if (pendingImage && pendingImage.v > img.v) return;
-  const first = !pendingImage;
-  pendingImage = img;
-  if (first) requestAnimationFrame(drawPending);
+  if (lab.drawing === "frame") {
+    if (pendingImage && pendingImage.v > img.v) return;
+    const first = !pendingImage;
+    pendingImage = img;
+    if (first) requestAnimationFrame(drawPending);
+    return;
+  }
+  if (lab.drawing === "paced" && unshown) {
+    if (!held || held.v < img.v) held = img;
+    watchFrames();
+    return;
+  }
+  drawImage(img, false);
 }
 
 function drawPending() {
@@ -302,6 +317,14 @@ function drawPending() {
   pendingImage = null;
   if (img) drawImage(img, true);
 }
+
+// A task that runs once the current frame is rendered (posted from its animation frame callback).
+const afterFrameChannel = new MessageChannel();
+afterFrameChannel.port1.onmessage = () => {
+  const img = held;
+  held = null;
+  if (img) drawImage(img, false);
+};
 
 /** Draw an image (`inFrame`: in an animation frame, which shows it). */
 function drawImage(img, inFrame) {
@@ -320,11 +343,11 @@ function drawImage(img, inFrame) {
   //  worker, 7 round trip to the engine ms, 8 wait for the frame ms (0 when drawn as it arrives), 9 the worker (0, 1), 10 message to the worker ms, 11 message back ms,
   //  12 layers the module rendered (the others it kept from the worker's previous image), 13 shown: a frame rendered with it on the wall
   //  (false: drawn over by a newer image before any frame; null: not known yet), 14 latency from the change to the start of that frame,
-  //  15 the change's time (performance.now())]
+  //  15 the change's time (performance.now()), 16 when the image was drawn (performance.now())]
   const lc = wall.lastCompute || {};
   const T = img.times || {}, o = performance.timeOrigin;
   const row = [at == null ? NaN : now - at, img.renderMs, T.copied - T.rendered, now - t1, img.v, lc.ms ?? NaN, !!lc.inWorker, img.answeredAt - img.sentAt, t1 - img.answeredAt, img.worker,
-    T.received - o - img.sentAt, T.arrived - T.posted, img.answer.whole.header.layers_rendered ?? NaN, null, NaN, at == null ? NaN : at];
+    T.received - o - img.sentAt, T.arrived - T.posted, img.answer.whole.header.layers_rendered ?? NaN, null, NaN, at == null ? NaN : at, now];
   st.imageTimings.push(row);
   st.lastApplyMs = now - t1;
   st.timings.push([st.lastRoundTripMs, st.lastServerMs, st.lastApplyMs, 0, 0]);
@@ -359,7 +382,9 @@ function onFrame() {
   st.frameTimes.push(now);
   if (st.frameTimes.length > 2000) st.frameTimes.splice(0, 1000);
   if (unshown) shown(now);
-  if (lab.dragging || now - lastDrawnAt < 500) watchFrames();
+  // the image held while another waited for this frame: drawn once this frame is rendered, for the next
+  if (held) afterFrameChannel.port2.postMessage(0);
+  if (lab.dragging || held || now - lastDrawnAt < 500) watchFrames();
 }
 /** The image drawn last is on the frame that begins at `t`. */
 function shown(t) {

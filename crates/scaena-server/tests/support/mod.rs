@@ -674,7 +674,7 @@ pub async fn measure_drag_with(
     let s = js(
         c,
         &format!(
-            "const st = window.scaena.stats; const T = st.imageTimes, I = st.imageTimings.slice({i0});
+            "const st = window.scaena.stats; const T = st.imageTimes, I = st.imageTimings.filter((x, k) => x.length > 16 ? x[16] > {t0} : k >= {i0});
              const q = (a, p) => {{ const b = a.filter(Number.isFinite).sort((x, y) => x - y); return b.length ? b[Math.min(b.length - 1, Math.floor(b.length * p))] : null; }};
              const col = (k) => I.map(x => x[k]);
              const vs = col(4);
