@@ -274,7 +274,9 @@ export function computeView(s, o, flip = false) {
     }
   } else if (mode === "illuminance" || mode === "source-illuminance") {
     field = new Float32Array(n);
-    if (mode === "illuminance") for (let i = 0; i < n; i++) field[to(i)] = lum(s.rgb[3 * i], s.rgb[3 * i + 1], s.rgb[3 * i + 2]);
+    const rgb = s.rgb;
+    if (mode === "illuminance" && !flip) for (let i = 0; i < n; i++) field[i] = lum(rgb[3 * i], rgb[3 * i + 1], rgb[3 * i + 2]);
+    else if (mode === "illuminance") for (let i = 0; i < n; i++) field[to(i)] = lum(rgb[3 * i], rgb[3 * i + 1], rgb[3 * i + 2]);
     else {
       const y = lum(...layer.colour);
       for (let i = 0; i < n; i++) field[to(i)] = layer.unoccluded[i] * layer.visibility[i] * y;
