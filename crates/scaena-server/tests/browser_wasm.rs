@@ -280,8 +280,19 @@ async fn drag_rate(c: &Client, label: &str) -> R<String> {
             "after the drag the page does not have every layer of the final state: {whole}"
         );
         let line = format!(
-            "{label}: {rate:.1} images/s drawn during a 60 Hz drag ({} in {:.2} s, {} pointer moves received, {lite} images without layers); pointer move to image on screen: median {:.0} ms, 90 % {:.0} ms; engine render median {:.1} ms + answer copied out {:.1} ms, drawing {:.1} ms; final analysis shown {:.0} ms after the last change",
-            s.drawn, s.secs, s.moves, s.p50, s.p90, s.render, s.copy, s.draw, s.final_analysis,
+            "{label}: {rate:.1} images/s drawn during a 60 Hz drag ({} in {:.2} s, {} pointer moves received, {lite} images without layers), {:.1} a second shown on screen ({:.1} frames a second); pointer move to image drawn: median {:.0} ms, 90 % {:.0} ms; to the frame showing it: median {:.0} ms; engine render median {:.1} ms + answer copied out {:.1} ms, drawing {:.1} ms; final analysis shown {:.0} ms after the last change",
+            s.drawn,
+            s.secs,
+            s.moves,
+            s.shown_rate(),
+            s.frame_rate(),
+            s.p50,
+            s.p90,
+            s.shown_p50,
+            s.render,
+            s.copy,
+            s.draw,
+            s.final_analysis,
         );
         println!("sweep {attempt}: {line}");
         if best.as_ref().is_none_or(|(r, _)| rate > *r) {
