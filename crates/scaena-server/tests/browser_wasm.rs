@@ -279,6 +279,7 @@ async fn drag_rate(c: &Client, label: &str) -> R<String> {
                 && whole[3] == json!(true),
             "after the drag the page does not have every layer of the final state: {whole}"
         );
+
         let line = format!(
             "{label}: {rate:.1} images/s drawn during a 60 Hz drag ({} in {:.2} s, {} pointer moves received, {lite} images without layers), {:.1} a second shown on screen ({:.1} frames a second); pointer move to image drawn: median {:.0} ms, 90 % {:.0} ms; to the frame showing it: median {:.0} ms; engine render median {:.1} ms + answer copied out {:.1} ms, drawing {:.1} ms; final analysis shown {:.0} ms after the last change",
             s.drawn,
@@ -299,7 +300,45 @@ async fn drag_rate(c: &Client, label: &str) -> R<String> {
             best = Some((rate, line));
         }
     }
+    analysis_is_final(c, from, to).await?;
     Ok(best.map(|(_, l)| l).unwrap_or_default())
+}
+
+/// After a drag that ends away from where it began: the analysis on show is
+/// the final state's (rendered as a drag frame and analysed before it is
+/// rendered whole), equal to a fresh render and analysis of the scene (to
+/// 1e-9 relative: see "Same answer as the command line" in
+/// docs/PERFORMANCE.md), for the scene shown.
+async fn analysis_is_final(c: &Client, from: (f64, f64), to: (f64, f64)) -> R<()> {
+    for (a, b) in [(from, to), (to, from)] {
+        cdp_drag(c, a, b, 45, 60.0, 1).await?;
+        idle(c).await?;
+        let same = js_async(
+            c,
+            "const lab = window.scaenaLab; const fresh = await lab.engine.results(JSON.stringify(lab.scene));
+             let worst = 0, at = '';
+             const walk = (a, b, p) => {
+               if (typeof a === 'number' && typeof b === 'number') {
+                 const d = a === b ? 0 : Math.abs(a - b) / Math.max(Math.abs(a), Math.abs(b));
+                 if (!(d <= worst)) { worst = d; at = p; }
+                 return d <= 1e-9;
+               }
+               if (a && b && typeof a === 'object' && typeof b === 'object') {
+                 const ka = Object.keys(a), kb = Object.keys(b);
+                 return ka.length === kb.length && ka.map((k) => walk(a[k], b[k], p + '.' + k)).every(Boolean);
+               }
+               return a === b;
+             };
+             return [walk(lab.lastResults, fresh, ''), worst, at, lab.analysedVersion === lab.version,
+               JSON.stringify(lab.resultsScene) === JSON.stringify(lab.scene)];",
+        )
+        .await?;
+        ensure!(
+            same[0] == json!(true) && same[3] == json!(true) && same[4] == json!(true),
+            "after the drag the analysis shown is not the final state's: {same}"
+        );
+    }
+    Ok(())
 }
 
 // ------------------------------------------------------------------ scenarios

@@ -225,6 +225,8 @@ async function sendRender() {
     const view = wall.viewOptions(wallOptions(lab.scene.settings?.exposure ?? 1));
     const r = await lab.engine.render(v, body, lab.scene, view, liteFrame(view));
     lab.inFlight--;
+    // the last render in flight came back: the analysis of the final state need not wait for a retry
+    if (!lab.inFlight) requestAnalysis();
     // the other worker may be rendering a newer scene already; this one takes the newest next
     requestRender();
     if (v > lab.renderedVersion) {
@@ -252,7 +254,7 @@ async function sendRender() {
  * asks for the whole answer of the final state (`wholeAgain`).
  */
 function liteFrame(view) {
-  return lab.dragging && !lab.cursor && (view.mode === "colour" || view.mode === "illuminance");
+  return (lab.dragging || lab.dragFinishing) && !lab.cursor && (view.mode === "colour" || view.mode === "illuminance");
 }
 
 /**
@@ -263,7 +265,18 @@ function liteFrame(view) {
  */
 function wholeAgain(img) {
   if (lab.dragging || img.v !== lab.version || !img.answer.whole.header.without_layers) return;
+  // The drag's final state is rendered as a drag frame too (only its image leaves the worker) and analysed at once
+  // on the worker that keeps its layers; the same scene is rendered whole after that (the analysis stands for it).
+  if (lab.analysedVersion < img.v) { lab.wholeAfterAnalysis = img.v; requestAnalysis(); return; }
+  renderWhole();
+}
+
+/** The scene drawn last (a drag frame, analysed) once more, whole: the same scene, so its analysis is this one's. */
+function renderWhole() {
+  lab.dragFinishing = false;
+  lab.wholeAfterAnalysis = null;
   lab.version++;
+  if (lab.analysedVersion === lab.version - 1) lab.analysedVersion = lab.version;
   requestRender();
 }
 
@@ -528,6 +541,8 @@ async function runAnalysis() {
         lab.stats.finalAnalysisMs = now - lab.stats.lastChangeAt;
         // after a drag: from the pointer's release to the final state's analysis on screen
         if (lab.stats.dragEndedAt != null) { lab.stats.analysisAfterDragMs = now - lab.stats.dragEndedAt; lab.stats.dragEndedAt = null; }
+        // the drag's final state, analysed: now whole (wholeAgain)
+        if (lab.wholeAfterAnalysis === v) renderWhole();
       }
       else scheduleAnalysis();
       updateReadout();
@@ -535,6 +550,7 @@ async function runAnalysis() {
     }
   } catch (e) {
     status(`The analysis failed: ${e.message}`, "error");
+    if (lab.wholeAfterAnalysis === lab.version) renderWhole();
   } finally {
     analysisInFlight = false;
     requestAnalysis();
@@ -690,6 +706,8 @@ const stageHooks = (view) => ({
     lab.dragging = on; hist.paused = on;
     // the page's frames are counted through the whole drag (stats.frames), in either way of drawing
     if (on) watchFrames();
+    // the final state too is rendered as a drag frame, analysed, then rendered whole (wholeAgain)
+    if (!on) lab.dragFinishing = true;
     if (!on) {
       lab.stats.dragEndedAt = performance.now();
       requestAnalysis();
