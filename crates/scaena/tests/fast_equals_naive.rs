@@ -309,7 +309,7 @@ fn occluder_strategy() -> impl Strategy<Value = OccluderFile> {
 
 fn source_strategy() -> impl Strategy<Value = SourceFile> {
     (
-        0usize..6,
+        0usize..7,
         -3.0f64..3.0,
         0.1f64..4.0,
         -1.0f64..3.0,
@@ -341,6 +341,13 @@ fn source_strategy() -> impl Strategy<Value = SourceFile> {
                     // The converged disc (no sub-sources).
                     s.kind = Some("soft".into());
                     s.diameter_m = Some(d);
+                    s.sampling = Some("converged".into());
+                }
+                6 => {
+                    // The converged panel (no sub-sources).
+                    s.kind = Some("panel".into());
+                    s.panel_size_m = Some([d, d * (0.5 + aim.abs())]);
+                    s.aim_at_m = Some([aim, 1.0, 4.0]);
                     s.sampling = Some("converged".into());
                 }
                 3 => {

@@ -129,10 +129,10 @@ fn chord_table() -> &'static [f64] {
 /// One solid seen from the pixel: P(a, b) as coefficients of
 /// (1, a, b, a², ab, b²), P ≤ 0 bounding the hidden part, and whether the
 /// bound is the hidden part itself.
-struct Prep<'a> {
-    shape: &'a Shape,
-    c: [f64; 6],
-    exact: bool,
+pub(super) struct Prep<'a> {
+    pub(super) shape: &'a Shape,
+    pub(super) c: [f64; 6],
+    pub(super) exact: bool,
 }
 
 /// |d|² and d·w for d = d0 + a A + b B as coefficients, and P = L k − D².
@@ -164,17 +164,44 @@ fn flat(v: DVec3) -> DVec3 {
     DVec3::new(v.x, 0.0, v.z)
 }
 
+/// An emitter's plane seen from one receiving point p: its points are
+/// q(a, b) = s + a·ax + b·bx; every point is within `reach` of s, and its
+/// depth along s − p is within `spread` of |s − p| (0 for a disc facing
+/// p).
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Sight {
+    pub p: DVec3,
+    pub s: DVec3,
+    pub ax: DVec3,
+    pub bx: DVec3,
+    pub reach: f64,
+    pub spread: f64,
+}
+
+impl Disc {
+    fn sight(&self) -> Sight {
+        Sight {
+            p: self.p,
+            s: self.s,
+            ax: self.radius * self.e1,
+            bx: self.radius * self.e2,
+            reach: self.radius,
+            spread: 0.0,
+        }
+    }
+}
+
 impl<'a> Prep<'a> {
-    fn new(shape: &'a Shape, bound: (DVec3, f64), disc: &Disc) -> Prep<'a> {
-        let Disc {
+    pub(super) fn new(shape: &'a Shape, bound: (DVec3, f64), sight: &Sight) -> Prep<'a> {
+        let Sight {
             p,
             s,
-            radius,
-            e1,
-            e2,
-        } = *disc;
+            ax,
+            bx,
+            reach: radius,
+            spread,
+        } = *sight;
         let d0 = s - p;
-        let (ax, bx) = (radius * e1, radius * e2);
         let ds = d0.length();
         // Room for rounding in the geometric conditions.
         let room = 1.0e-9 * (1.0 + ds);
@@ -192,7 +219,7 @@ impl<'a> Prep<'a> {
                 // Depth along the line of sight to the disc's centre: every
                 // disc point is at depth ds; the sphere between 0 and ds.
                 let dc = (centre_m - p).dot(d0) / ds;
-                let exact = dc - radius_m > room && dc + radius_m < ds - room;
+                let exact = dc - radius_m > room && dc + radius_m < ds - spread - room;
                 Prep {
                     shape,
                     c: poly(d0, ax, bx, w, k),
@@ -267,7 +294,7 @@ pub(super) struct Disc {
 }
 
 /// The parts of [−h, h] where α a² + β a + γ ≤ 0 (at most two).
-fn nonpositive(alpha: f64, beta: f64, gamma: f64, h: f64, out: &mut Vec<(f64, f64)>) {
+pub(super) fn nonpositive(alpha: f64, beta: f64, gamma: f64, h: f64, out: &mut Vec<(f64, f64)>) {
     let mut push = |lo: f64, hi: f64| {
         let (lo, hi) = (lo.max(-h), hi.min(h));
         if lo <= hi {
@@ -308,19 +335,16 @@ fn nonpositive(alpha: f64, beta: f64, gamma: f64, h: f64, out: &mut Vec<(f64, f6
 
 /// The hidden part of the bound [lo, hi] of the chord at b, found with
 /// the exact test (see the module docs); appended to `out`.
-fn probe<T: Tally>(
+pub(super) fn probe<T: Tally>(
     prep: &Prep,
-    disc: &Disc,
-    b: f64,
+    (p, base, step): (DVec3, DVec3, DVec3),
     (lo, hi): (f64, f64),
     out: &mut Vec<(f64, f64)>,
     tally: &mut T,
 ) {
-    let base = disc.s + (disc.radius * b) * disc.e2;
-    let step = disc.radius * disc.e1;
     let mut hidden = |a: f64| {
         tally.segment();
-        hits(prep.shape, disc.p, base + a * step)
+        hits(prep.shape, p, base + a * step)
     };
     let nudge = 1.0e-9 * (hi - lo);
     let (a0, a1) = (lo + nudge, hi - nudge);
@@ -394,8 +418,13 @@ fn chord<T: Tally>(preps: &[Prep], disc: &Disc, k: usize, sc: &mut Buffers, tall
         if prep.exact {
             hidden.extend_from_slice(bounds);
         } else {
+            let line = (
+                disc.p,
+                disc.s + (disc.radius * b) * disc.e2,
+                disc.radius * disc.e1,
+            );
             for &iv in bounds.iter() {
-                probe(prep, disc, b, iv, hidden, tally);
+                probe(prep, line, iv, hidden, tally);
             }
         }
     }
@@ -477,7 +506,7 @@ fn chords<'s, T: Tally>(
     tally: &mut T,
 ) -> f64 {
     let preps: Vec<Prep> = shapes
-        .map(|(sh, bound)| Prep::new(sh, bound, disc))
+        .map(|(sh, bound)| Prep::new(sh, bound, &disc.sight()))
         .collect();
     if preps.is_empty() {
         return 1.0;
@@ -523,7 +552,7 @@ fn chords<'s, T: Tally>(
 pub(super) fn reference(disc: &Disc, shapes: &[(&Shape, (DVec3, f64))]) -> f64 {
     let preps: Vec<Prep> = shapes
         .iter()
-        .map(|&(sh, bound)| Prep::new(sh, bound, disc))
+        .map(|&(sh, bound)| Prep::new(sh, bound, &disc.sight()))
         .collect();
     let mut sc = (Vec::new(), Vec::new());
     let n = 1usize << MAX_LEVEL;

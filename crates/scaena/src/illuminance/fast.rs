@@ -13,7 +13,8 @@ use super::PARALLEL_PIXELS;
 use super::clearance::{Cone, pixel_cone};
 use super::discs;
 use super::exact::{self, Disc};
-use super::naive::{converged_radius, see};
+use super::naive::{Converged, converged, see};
+use super::panel;
 use super::plan::{Grid, Plan, strip_span};
 use super::rows::shade_row;
 use super::solids::Solid;
@@ -56,9 +57,9 @@ pub(super) fn walk_strip<T: Tally>(
 ) -> (Vec<(u32, f32)>, T) {
     let mut tally = T::default();
     let columns = walk_columns(grid.surface);
-    if let Some(radius) = converged_radius(plan.source) {
+    if let Some(conv) = converged(plan.source) {
         let (rows, cols) = strip_span(grid.surface, columns, (first, last));
-        let out = converged_strip(plan, grid, solids, radius, rows, cols, &mut tally);
+        let out = converged_strip(plan, grid, solids, conv, rows, cols, &mut tally);
         return (out, tally);
     }
     if plan.disc.is_some() {
@@ -70,18 +71,19 @@ pub(super) fn walk_strip<T: Tally>(
     (out, tally)
 }
 
-/// A soft disc with the converged sampling over one strip (rows
+/// A source with the converged sampling over one strip (rows
 /// `rows.0..rows.1` × columns `cols.0..cols.1`): (pixel index, visibility)
 /// where it is not 1. Per pixel, only the solids whose shadow rectangle
 /// holds it and whose cone from the pixel to the whole source is not
-/// proved clear go to [`exact::visibility`] (a solid that hides nothing of
-/// the disc changes none of its bits); a cone proved hidden whole makes
-/// the visibility 0, the value every chord gives then.
+/// proved clear go to [`exact::visibility`] or [`panel::visibility`] (a
+/// solid that hides nothing of the source changes none of their bits); a
+/// cone proved hidden whole makes the visibility 0, the value every chord
+/// gives then (a panel: where some of its light arrives).
 fn converged_strip<T: Tally>(
     plan: &Plan,
     grid: &Grid,
     solids: &[Solid],
-    radius: f64,
+    conv: Converged,
     rows: (usize, usize),
     cols: (usize, usize),
     tally: &mut T,
@@ -100,6 +102,12 @@ fn converged_strip<T: Tally>(
             let Some(seen) = see(plan.source, p, n) else {
                 continue;
             };
+            let view = conv.panel_view(plan.source, p, n);
+            if let Some(view) = &view
+                && panel::lambert(view).partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater)
+            {
+                continue;
+            }
             active.clear();
             let mut blocked = false;
             for (i, rc) in plan.rects.iter().enumerate() {
@@ -129,18 +137,24 @@ fn converged_strip<T: Tally>(
                 continue;
             } else {
                 tally.undecided();
-                let (e1, e2) = orthonormal_basis(seen.w);
-                let disc = Disc {
-                    p,
-                    s,
-                    radius,
-                    e1,
-                    e2,
-                };
                 let shapes = active
                     .iter()
                     .map(|&i| (&solids[i].shape, (solids[i].centre, solids[i].radius)));
-                exact::visibility(&disc, shapes, tally)
+                match (conv, &view) {
+                    (Converged::Disc(radius), _) => {
+                        let (e1, e2) = orthonormal_basis(seen.w);
+                        let disc = Disc {
+                            p,
+                            s,
+                            radius,
+                            e1,
+                            e2,
+                        };
+                        exact::visibility(&disc, shapes, tally)
+                    }
+                    (Converged::Panel { .. }, Some(view)) => panel::visibility(view, shapes, tally),
+                    (Converged::Panel { .. }, None) => 1.0,
+                }
             };
             let v = v as f32;
             if v.to_bits() != 1.0f32.to_bits() {

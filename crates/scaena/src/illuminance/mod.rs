@@ -74,6 +74,7 @@ mod discs;
 mod exact;
 mod fast;
 mod naive;
+mod panel;
 mod plan;
 mod point;
 mod rows;

@@ -51,6 +51,7 @@
 //! bit.
 
 use super::exact::{self, Disc};
+use super::panel::{self, PanelView};
 use super::solids::Solid;
 use super::tally::Tally;
 use crate::occluder::segment_hits_shape;
@@ -199,12 +200,45 @@ pub(super) fn shade_naive<T: Tally>(
     }
 }
 
-/// A soft disc with the converged sampling (`exact.rs`): the unoccluded
-/// light of [`shade_naive`] and the disc's visible fraction against every
-/// solid.
+/// A source with the converged sampling: a soft disc (`exact.rs`) or a
+/// rectangular panel (`panel.rs`).
+#[derive(Debug, Clone, Copy)]
+pub(super) enum Converged {
+    /// A soft disc of this radius.
+    Disc(f64),
+    /// A panel: emitting normal, up (its height's axis), width and height.
+    Panel {
+        normal: DVec3,
+        up: DVec3,
+        size: (f64, f64),
+    },
+}
+
+impl Converged {
+    /// The panel seen from p (normal n), for a panel.
+    pub(super) fn panel_view(&self, source: &Source, p: DVec3, n: DVec3) -> Option<PanelView> {
+        match *self {
+            Converged::Panel { normal, up, size } => {
+                Some(PanelView::new(p, n, source.position_m, normal, up, size))
+            }
+            Converged::Disc(_) => None,
+        }
+    }
+}
+
+/// A converged panel's unoccluded light at p: (I f / A) times its
+/// projected solid angle ([`panel::lambert`]).
+pub(super) fn panel_light(source: &Source, f: f64, view: &PanelView, size: (f64, f64)) -> f64 {
+    source.intensity * f / (size.0 * size.1) * panel::lambert(view)
+}
+
+/// A source with the converged sampling: the unoccluded light and the
+/// visibility against every solid — a soft disc's unoccluded light of
+/// [`shade_naive`] and its visible fraction, a panel's light in closed
+/// form and the weighted visible part of it.
 pub(super) fn shade_converged<T: Tally>(
     source: &Source,
-    radius_m: f64,
+    conv: Converged,
     solids: &[Solid],
     p: DVec3,
     n: DVec3,
@@ -214,28 +248,58 @@ pub(super) fn shade_converged<T: Tally>(
     let Some(seen) = see(source, p, n) else {
         return (0.0, 1.0);
     };
-    let u = source.intensity * seen.f * seen.cos_t / (seen.r2 + epsilon_m2);
-    if solids.is_empty() {
-        return (u, 1.0);
-    }
-    let (e1, e2) = orthonormal_basis(seen.w);
-    let disc = Disc {
-        p,
-        s: source.position_m,
-        radius: radius_m,
-        e1,
-        e2,
-    };
     let shapes = solids.iter().map(|so| (&so.shape, (so.centre, so.radius)));
-    (u, exact::visibility(&disc, shapes, tally))
+    match conv {
+        Converged::Disc(radius_m) => {
+            let u = source.intensity * seen.f * seen.cos_t / (seen.r2 + epsilon_m2);
+            if solids.is_empty() {
+                return (u, 1.0);
+            }
+            let (e1, e2) = orthonormal_basis(seen.w);
+            let disc = Disc {
+                p,
+                s: source.position_m,
+                radius: radius_m,
+                e1,
+                e2,
+            };
+            (u, exact::visibility(&disc, shapes, tally))
+        }
+        Converged::Panel { size, .. } => {
+            let Some(view) = conv.panel_view(source, p, n) else {
+                return (0.0, 1.0);
+            };
+            let u = panel_light(source, seen.f, &view, size);
+            if u.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
+                return (0.0, 1.0);
+            }
+            if solids.is_empty() {
+                return (u, 1.0);
+            }
+            (u, panel::visibility(&view, shapes, tally))
+        }
+    }
 }
 
-/// The radius of a soft disc that uses the converged sampling.
-pub(super) fn converged_radius(source: &Source) -> Option<f64> {
+/// How a source with the converged sampling is computed, if it has it.
+pub(super) fn converged(source: &Source) -> Option<Converged> {
+    if source.sampling != Sampling::Converged {
+        return None;
+    }
     match source.emitter {
-        Emitter::SoftDisc { diameter_m, .. } if source.sampling == Sampling::Converged => {
-            Some(diameter_m / 2.0)
-        }
+        Emitter::SoftDisc { diameter_m, .. } => Some(Converged::Disc(diameter_m / 2.0)),
+        Emitter::Panel {
+            normal,
+            up,
+            width_m,
+            height_m,
+            disc: false,
+            ..
+        } => Some(Converged::Panel {
+            normal,
+            up,
+            size: (width_m, height_m),
+        }),
         _ => None,
     }
 }
@@ -253,7 +317,7 @@ pub(super) fn layer<T: Tally>(
     let nx = surface.nx;
     let n = surface.normal;
     let pattern = Pattern::of(source);
-    let converged = converged_radius(source);
+    let conv = converged(source);
     let mut tally = T::default();
     for (r, (urow, vrow)) in unoccluded
         .chunks_mut(nx)
@@ -263,8 +327,8 @@ pub(super) fn layer<T: Tally>(
         for c in 0..nx {
             let p = surface.pixel_centre(r, c);
             tally.pixel();
-            let (u, v) = match converged {
-                Some(radius) => shade_converged(source, radius, solids, p, n, eps, &mut tally),
+            let (u, v) = match conv {
+                Some(c) => shade_converged(source, c, solids, p, n, eps, &mut tally),
                 None => shade_naive(source, &pattern, solids, p, n, eps, &mut tally),
             };
             urow[c] = u as f32;

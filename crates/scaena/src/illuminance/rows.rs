@@ -8,7 +8,7 @@
 //! **Test:** `tests/fast_equals_naive.rs` (every preset, hard cases,
 //! random scenes), which compares `unoccluded` bit for bit.
 
-use super::naive::{see, shade_panel};
+use super::naive::{Converged, converged, panel_light, see, shade_panel};
 use super::plan::{Grid, Plan};
 use crate::scene::{Distribution, Source};
 use crate::source::Pattern;
@@ -54,6 +54,18 @@ pub(super) fn shade_row(
 ) {
     let source = plan.source;
     let n = grid.surface.normal;
+    if let Some(conv @ Converged::Panel { size, .. }) = converged(source) {
+        for (c, (uo, vo)) in urow.iter_mut().zip(vrow.iter_mut()).enumerate() {
+            let p = grid.point(r, c);
+            let u = match (see(source, p, n), conv.panel_view(source, p, n)) {
+                (Some(seen), Some(view)) => panel_light(source, seen.f, &view, size),
+                _ => 0.0,
+            };
+            *uo = if u > 0.0 { u as f32 } else { 0.0 };
+            *vo = 1.0;
+        }
+        return;
+    }
     match &plan.pattern {
         Pattern::Panel { normal, points } => {
             for (c, (uo, vo)) in urow.iter_mut().zip(vrow.iter_mut()).enumerate() {

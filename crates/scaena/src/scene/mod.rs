@@ -360,8 +360,8 @@ pub struct Source {
     pub emitter: Emitter,
     pub distribution: Distribution,
     pub enabled: bool,
-    /// How a soft disc's visibility is computed (other emitters: always
-    /// [`Sampling::Note`], their sub-sources).
+    /// How a soft disc's or a rectangular panel's visibility is computed
+    /// (point sources and disc-shaped panels: always [`Sampling::Note`]).
     pub sampling: Sampling,
 }
 
@@ -373,9 +373,12 @@ pub enum Sampling {
     /// sub-sources (`sampling = "note"`, the default).
     #[default]
     Note,
-    /// The disc's visible fraction, in closed form where the solids allow
-    /// it and integrated along chords elsewhere, within 10⁻³ (see
-    /// `illuminance/exact.rs`; `sampling = "converged"`, soft discs only).
+    /// The limit of the sub-source mean (`sampling = "converged"`): a soft
+    /// disc's visible fraction, in closed form where the solids allow it
+    /// and integrated along chords elsewhere, within 10⁻³
+    /// (`illuminance/exact.rs`); a rectangular panel's light in closed form
+    /// (Lambert's polygon formula) and its visible part along chords
+    /// (`illuminance/panel.rs`).
     Converged,
 }
 

@@ -977,7 +977,7 @@ fn resolve_sampling(p: &str, s: &SourceFile, emitter: &Emitter) -> Result<Sampli
         (Some(_), Emitter::Point) => {
             only_for(p, "sampling", true, "soft sources and panels").map(|()| Sampling::Note)
         }
-        (Some("converged"), Emitter::SoftDisc { .. }) => {
+        (Some("converged"), Emitter::SoftDisc { .. } | Emitter::Panel { disc: false, .. }) => {
             if s.subsources.is_some() {
                 Err(SceneError::field(
                     format!("{p}.subsources"),
@@ -989,7 +989,7 @@ fn resolve_sampling(p: &str, s: &SourceFile, emitter: &Emitter) -> Result<Sampli
         }
         (Some("converged"), _) => Err(SceneError::field(
             field,
-            "the converged sampling is for soft discs (type = \"soft\"); a panel uses sampling = \"note\" (its sub-sources)",
+            "the converged sampling is for soft discs (type = \"soft\") and rectangular panels; a disc-shaped panel (panel_shape = \"disc\") uses sampling = \"note\" (its sub-sources)",
         )),
         (Some(other), _) => Err(SceneError::field(
             field,

@@ -1,0 +1,510 @@
+//! The converged visibility of a rectangular panel (`type = "panel"`,
+//! `sampling = "converged"`): the limit of the note's sub-source mean as
+//! their number grows, measured instead of counted.
+//!
+//! A panel is a Lambertian rectangle: each of N sub-sources sends
+//! (I/N) cos θ_emit towards p, so p receives
+//! Σ (I f/N) cos θ_emit cos θ_recv / d² over the clear ones. As N → ∞ that
+//! is (I f / A) ∫∫ K dA over the visible part of the panel, with
+//!
+//! ```text
+//! K = cos θ_emit cos θ_recv / d² = c_e (d · n) / |d|⁴     (d · n > 0)
+//! ```
+//!
+//! where d = q − p, n the receiver's normal and c_e = (p − s) · N the
+//! height of p above the panel's plane (the same for every q). The
+//! unoccluded integral ∫∫ K dA is the panel's projected solid angle seen
+//! from p, in closed form (Lambert's polygon formula, [`lambert`]): the
+//! panel clipped to the receiver's half-space, ½ Σ over its edges of the
+//! angle the edge subtends times n · (the unit normal of the edge's plane
+//! through p). So where nothing is hidden the converged panel is exact.
+//!
+//! **The visible fraction, along chords.** The panel's points are
+//! q(a, b) = s + a·ax + b·bx, a, b ∈ [−1, 1] (ax, bx half the width and
+//! height along the panel's axes). Along the chord at b, K is a rational
+//! function of a (d · n is linear in a, |d|² quadratic), so its integral
+//! over any interval is in closed form ([`chord_integral`]); the part of
+//! the chord each solid hides is an interval, found exactly as for the
+//! soft disc (`exact.rs`: the roots of a quadratic where the solid is
+//! wholly between p and the panel, else the exact segment test). Across
+//! chords, adaptive Simpson on b: the panel's height is cut at eight equal
+//! panels and at the top, middle and bottom of each hiding solid's image
+//! (its bounding conic, when the chord through its middle is hidden
+//! somewhere: so no solid that hides nothing moves a cut), and each piece
+//! is halved while its two Simpson estimates of the hidden integral differ
+//! by more than 15 · 10⁻⁵ of its width times the panel's mean chord
+//! integral, down to 2⁻¹² of the height. The visibility is
+//! Σ w V / Σ w (V + H) over the same chords (V, H the visible and hidden
+//! integrals of a chord), so exactly 1 where nothing is hidden and exactly
+//! 0 where every chord is hidden whole.
+//!
+//! The known limit: a solid whose image meets the panel only away from
+//! its own middle chord and crosses none of the first chords can be
+//! missed.
+//!
+//! **Invariant:** a pure function of (p, panel, solids); a solid that
+//! hides nothing of the panel changes no bit (it adds no hidden interval
+//! and no cut), so the fast method may leave out the solids it proves
+//! clear. **Tests:** `tests/converged_panel.rs`.
+
+// Negated comparisons are meant: they also refuse NaN.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
+use super::exact::{Prep, Sight, nonpositive, probe};
+use super::tally::Tally;
+use crate::scene::Shape;
+use glam::DVec3;
+
+/// Panels of the first pass.
+const BASE: usize = 8;
+/// The narrowest piece of b (of the height 2).
+const MIN_WIDTH: f64 = 2.0 / 4096.0;
+/// Simpson's tolerance per unit of b, of the mean chord integral.
+const TOL: f64 = 1.0e-5;
+
+/// A rectangular panel seen from one receiving point.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct PanelView {
+    /// The receiving point and its normal.
+    pub p: DVec3,
+    pub n: DVec3,
+    /// The panel's centre, emitting normal and half-axes.
+    pub s: DVec3,
+    pub normal: DVec3,
+    pub ax: DVec3,
+    pub bx: DVec3,
+}
+
+impl PanelView {
+    /// The panel of `width` × `height` at `s` facing `normal` with its
+    /// height along `up`, seen from p (normal n).
+    pub(super) fn new(
+        p: DVec3,
+        n: DVec3,
+        s: DVec3,
+        normal: DVec3,
+        up: DVec3,
+        (width, height): (f64, f64),
+    ) -> PanelView {
+        let side = normal.cross(up);
+        PanelView {
+            p,
+            n,
+            s,
+            normal,
+            ax: (0.5 * width) * side,
+            bx: (0.5 * height) * up,
+        }
+    }
+    fn corner(&self, a: f64, b: f64) -> DVec3 {
+        self.s + a * self.ax + b * self.bx
+    }
+    /// Height of p above the panel's plane, on its emitting side.
+    fn height(&self) -> f64 {
+        (self.p - self.s).dot(self.normal)
+    }
+    fn sight(&self) -> Sight {
+        let d0 = self.s - self.p;
+        let dir = d0 / d0.length();
+        Sight {
+            p: self.p,
+            s: self.s,
+            ax: self.ax,
+            bx: self.bx,
+            reach: (self.ax.length_squared() + self.bx.length_squared()).sqrt(),
+            spread: self.ax.dot(dir).abs() + self.bx.dot(dir).abs(),
+        }
+    }
+}
+
+/// ∫∫ cos θ_emit cos θ_recv / d² dA over the panel, the part in front of
+/// the receiver (its projected solid angle seen from p): Lambert's
+/// polygon formula on the rectangle clipped to the receiver's half-space.
+/// 0 when p is behind the panel or the receiver faces away.
+pub(super) fn lambert(view: &PanelView) -> f64 {
+    if !(view.height() > 0.0) {
+        return 0.0;
+    }
+    let corners = [
+        view.corner(-1.0, -1.0),
+        view.corner(1.0, -1.0),
+        view.corner(1.0, 1.0),
+        view.corner(-1.0, 1.0),
+    ];
+    // Sutherland–Hodgman against (q − p) · n ≥ 0.
+    let mut poly = [DVec3::ZERO; 8];
+    let mut m = 0;
+    let side = |q: DVec3| (q - view.p).dot(view.n);
+    for k in 0..4 {
+        let (q0, q1) = (corners[k], corners[(k + 1) % 4]);
+        let (h0, h1) = (side(q0), side(q1));
+        if h0 >= 0.0 {
+            poly[m] = q0;
+            m += 1;
+        }
+        if (h0 >= 0.0) != (h1 >= 0.0) {
+            let t = h0 / (h0 - h1);
+            poly[m] = q0 + t * (q1 - q0);
+            m += 1;
+        }
+    }
+    if m < 3 {
+        return 0.0;
+    }
+    let mut sum = 0.0;
+    for k in 0..m {
+        let r0 = poly[k] - view.p;
+        let r1 = poly[(k + 1) % m] - view.p;
+        let c = r0.cross(r1);
+        let cl = c.length();
+        if cl == 0.0 {
+            continue;
+        }
+        let angle = cl.atan2(r0.dot(r1));
+        sum += angle * c.dot(view.n) / cl;
+    }
+    (0.5 * sum).abs()
+}
+
+/// The chord at b: |d|² = A a² + B a + C, d · n = α + β a, and Δ = 4AC − B².
+struct Chord {
+    a2: f64,
+    b1: f64,
+    c0: f64,
+    alpha: f64,
+    beta: f64,
+    delta: f64,
+}
+
+impl Chord {
+    fn at(view: &PanelView, b: f64) -> Chord {
+        let db = (view.s - view.p) + b * view.bx;
+        let cr = view.ax.cross(db);
+        Chord {
+            a2: view.ax.length_squared(),
+            b1: 2.0 * db.dot(view.ax),
+            c0: db.length_squared(),
+            alpha: db.dot(view.n),
+            beta: view.ax.dot(view.n),
+            delta: 4.0 * cr.length_squared(),
+        }
+    }
+    /// An antiderivative of (α + β a) / Q(a)².
+    fn primitive(&self, a: f64) -> f64 {
+        let Chord {
+            a2,
+            b1,
+            c0,
+            alpha,
+            beta,
+            delta,
+        } = *self;
+        let q = (a2 * a + b1) * a + c0;
+        let sd = delta.sqrt();
+        let i1 = 2.0 / sd * ((2.0 * a2 * a + b1) / sd).atan();
+        (alpha * (2.0 * a2 * a + b1) - beta * (b1 * a + 2.0 * c0)) / (delta * q)
+            + (2.0 * a2 * alpha - b1 * beta) / delta * i1
+    }
+    /// The part of [lo, hi] where d · n > 0 (the receiver's front).
+    fn front(&self, lo: f64, hi: f64) -> Option<(f64, f64)> {
+        let (mut lo, mut hi) = (lo, hi);
+        if self.beta == 0.0 {
+            if !(self.alpha > 0.0) {
+                return None;
+            }
+        } else {
+            let root = -self.alpha / self.beta;
+            if self.beta > 0.0 {
+                lo = lo.max(root);
+            } else {
+                hi = hi.min(root);
+            }
+        }
+        (lo < hi).then_some((lo, hi))
+    }
+}
+
+/// ∫ (d · n) / |d|⁴ da over [lo, hi] ∩ the receiver's front, along the
+/// chord (in closed form; 0 for a chord through p).
+fn chord_integral(chord: &Chord, lo: f64, hi: f64) -> f64 {
+    if !(chord.delta > 0.0) {
+        return 0.0;
+    }
+    match chord.front(lo, hi) {
+        Some((lo, hi)) => (chord.primitive(hi) - chord.primitive(lo)).max(0.0),
+        None => 0.0,
+    }
+}
+
+/// A chord's (visible, hidden) integrals.
+type Pair = (f64, f64);
+
+/// Reused buffers: the bounds of one solid, the hidden parts of a chord.
+type Buffers = (Vec<(f64, f64)>, Vec<(f64, f64)>);
+
+/// The hidden parts of the chord at b (merged, in order).
+fn hidden_parts<T: Tally>(
+    preps: &[Prep],
+    view: &PanelView,
+    b: f64,
+    (bounds, hidden): &mut Buffers,
+    tally: &mut T,
+) {
+    hidden.clear();
+    for prep in preps {
+        solid_parts(prep, view, b, bounds, tally);
+        hidden.extend_from_slice(bounds);
+    }
+    hidden.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.total_cmp(&y.1)));
+    let mut m = 0;
+    for k in 0..hidden.len() {
+        let iv = hidden[k];
+        if m > 0 && iv.0 <= hidden[m - 1].1 {
+            hidden[m - 1].1 = hidden[m - 1].1.max(iv.1);
+        } else {
+            hidden[m] = iv;
+            m += 1;
+        }
+    }
+    hidden.truncate(m);
+}
+
+/// The part of the chord at b that one solid hides, into `out`.
+fn solid_parts<T: Tally>(
+    prep: &Prep,
+    view: &PanelView,
+    b: f64,
+    out: &mut Vec<(f64, f64)>,
+    tally: &mut T,
+) {
+    let c = &prep.c;
+    out.clear();
+    let mut bounds = Vec::new();
+    nonpositive(
+        c[3],
+        c[1] + c[4] * b,
+        c[0] + c[2] * b + c[5] * b * b,
+        1.0,
+        if prep.exact { &mut *out } else { &mut bounds },
+    );
+    if !prep.exact {
+        let line = (view.p, view.s + b * view.bx, view.ax);
+        for &iv in &bounds {
+            probe(prep, line, iv, out, tally);
+        }
+    }
+}
+
+/// (visible, hidden) integrals of the chord at b.
+fn chord_pair<T: Tally>(
+    preps: &[Prep],
+    view: &PanelView,
+    b: f64,
+    sc: &mut Buffers,
+    tally: &mut T,
+) -> (f64, f64) {
+    let chord = Chord::at(view, b);
+    let total = chord_integral(&chord, -1.0, 1.0);
+    hidden_parts(preps, view, b, sc, tally);
+    if sc.1.is_empty() {
+        return (total, 0.0);
+    }
+    if sc.1.len() == 1 && sc.1[0] == (-1.0, 1.0) {
+        return (0.0, total);
+    }
+    let hid: f64 =
+        sc.1.iter()
+            .map(|&(lo, hi)| chord_integral(&chord, lo, hi))
+            .sum();
+    let hid = hid.min(total);
+    (total - hid, hid)
+}
+
+/// The b-range of a solid's bounding conic P ≤ 0 within (−1, 1), when it
+/// is bounded: (bottom, middle, top).
+fn conic_range(c: &[f64; 6]) -> Option<(f64, f64, f64)> {
+    // Real roots in a where (c1 + c4 b)² − 4 c3 (c0 + c2 b + c5 b²) ≥ 0.
+    let (q2, q1, q0) = (
+        c[4] * c[4] - 4.0 * c[3] * c[5],
+        2.0 * c[1] * c[4] - 4.0 * c[3] * c[2],
+        c[1] * c[1] - 4.0 * c[3] * c[0],
+    );
+    if !(c[3] > 0.0 && q2 < 0.0) {
+        return None;
+    }
+    let disc = q1 * q1 - 4.0 * q2 * q0;
+    if !(disc > 0.0) {
+        return None;
+    }
+    let sd = disc.sqrt();
+    let (r1, r2) = ((-q1 + sd) / (2.0 * q2), (-q1 - sd) / (2.0 * q2));
+    let (lo, hi) = (r1.min(r2), r1.max(r2));
+    let mid = 0.5 * (lo + hi);
+    if !(hi > -1.0 && lo < 1.0 && mid.is_finite()) {
+        return None;
+    }
+    Some((lo.max(-1.0), mid.clamp(-1.0, 1.0), hi.min(1.0)))
+}
+
+/// The visible fraction of the panel's light at `view.p` against the
+/// solids `shapes` (each with its bounding sphere), weighted by
+/// cos θ_emit cos θ_recv / d² (see the module docs). Exactly 1 when none
+/// hides any of it, exactly 0 when the panel is hidden whole; 1 when no
+/// light arrives.
+pub(super) fn visibility<'s, T: Tally>(
+    view: &PanelView,
+    shapes: impl Iterator<Item = (&'s Shape, (DVec3, f64))>,
+    tally: &mut T,
+) -> f64 {
+    let total = lambert(view);
+    if !(total > 0.0) {
+        return 1.0;
+    }
+    let sight = view.sight();
+    let preps: Vec<Prep> = shapes
+        .map(|(sh, bound)| Prep::new(sh, bound, &sight))
+        .collect();
+    if preps.is_empty() {
+        return 1.0;
+    }
+    let mut sc: Buffers = (Vec::new(), Vec::new());
+    // The cuts: eight equal panels, and each hiding solid's image.
+    let mut cuts: Vec<f64> = (0..=BASE)
+        .map(|k| -1.0 + 2.0 * k as f64 / BASE as f64)
+        .collect();
+    let mut own = Vec::new();
+    for prep in &preps {
+        if let Some((lo, mid, hi)) = conic_range(&prep.c) {
+            solid_parts(prep, view, mid, &mut own, tally);
+            if !own.is_empty() {
+                cuts.extend([lo, mid, hi]);
+            }
+        }
+    }
+    cuts.sort_by(f64::total_cmp);
+    cuts.dedup();
+    // The mean chord integral over b: Π / (c_e |ax × bx|) / 2 (the chords
+    // leave out the height c_e).
+    let scale = total / (view.height() * view.ax.cross(view.bx).length() * 2.0);
+    let mut f = |b: f64, sc: &mut Buffers| chord_pair(&preps, view, b, sc, tally);
+    let (mut vis, mut tot) = (0.0f64, 0.0f64);
+    // (b₀, b₂, and the (visible, hidden) pairs at b₀, the middle, b₂)
+    let mut stack: Vec<(f64, f64, Pair, Pair, Pair)> = Vec::new();
+    let mut f_lo = f(cuts[0], &mut sc);
+    for w in cuts.windows(2) {
+        let (b0, b2) = (w[0], w[1]);
+        let f_mid = f(0.5 * (b0 + b2), &mut sc);
+        let f_hi = f(b2, &mut sc);
+        stack.push((b0, b2, f_lo, f_mid, f_hi));
+        while let Some((b0, b2, f0, f1, f2)) = stack.pop() {
+            let b1 = 0.5 * (b0 + b2);
+            let fa = f(0.5 * (b0 + b1), &mut sc);
+            let fb = f(0.5 * (b1 + b2), &mut sc);
+            let width = b2 - b0;
+            let simpson = |g: fn((f64, f64)) -> f64| {
+                let s1 = width / 6.0 * (g(f0) + 4.0 * g(f1) + g(f2));
+                let s2 = width / 12.0 * (g(f0) + 4.0 * g(fa) + 2.0 * g(f1) + 4.0 * g(fb) + g(f2));
+                (s1, s2)
+            };
+            let (h1, h2) = simpson(|x| x.1);
+            if (h2 - h1).abs() <= 15.0 * TOL * width * scale || width <= MIN_WIDTH {
+                vis += simpson(|x| x.0).1;
+                tot += simpson(|x| x.0 + x.1).1;
+            } else {
+                stack.push((b1, b2, f1, fb, f2));
+                stack.push((b0, b1, f0, fa, f1));
+            }
+        }
+        f_lo = f_hi;
+    }
+    if !(tot > 0.0) {
+        return 1.0;
+    }
+    (vis / tot).clamp(0.0, 1.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn view(p: DVec3, n: DVec3) -> PanelView {
+        PanelView::new(
+            p,
+            n,
+            DVec3::new(0.0, 3.0, 0.0),
+            DVec3::new(0.0, -1.0, 0.0),
+            DVec3::new(0.0, 0.0, 1.0),
+            (1.2, 0.8),
+        )
+    }
+
+    /// ∫∫ K dA by a fine midpoint rule.
+    fn brute(v: &PanelView) -> f64 {
+        let n = 600;
+        let mut sum = 0.0;
+        for i in 0..n {
+            for j in 0..n {
+                let a = -1.0 + (2.0 * i as f64 + 1.0) / n as f64;
+                let b = -1.0 + (2.0 * j as f64 + 1.0) / n as f64;
+                let d = v.corner(a, b) - v.p;
+                let dn = d.dot(v.n);
+                if dn > 0.0 {
+                    sum += v.height() * dn / d.length_squared().powi(2);
+                }
+            }
+        }
+        sum * (2.0 / n as f64).powi(2) * v.ax.cross(v.bx).length()
+    }
+
+    #[test]
+    fn lambert_is_the_integral_of_the_cosines_over_distance_squared() {
+        for (p, n) in [
+            (DVec3::new(0.0, 0.0, 0.0), DVec3::Y),
+            (DVec3::new(1.5, 0.0, -0.7), DVec3::Y),
+            (DVec3::new(2.0, 1.0, 0.5), DVec3::new(-1.0, 0.0, 0.0)),
+            // The receiver's plane cuts the panel: clipped.
+            (DVec3::new(0.3, 2.0, 0.1), DVec3::new(1.0, 0.0, 0.0)),
+        ] {
+            let v = view(p, n);
+            let (l, b) = (lambert(&v), brute(&v));
+            assert!((l - b).abs() < 2e-5 * b, "{p}: {l} against {b}");
+        }
+        // On the axis of a w × h rectangle at distance D:
+        // 4 [x/√(1+x²) atan(y/√(1+x²)) + y/√(1+y²) atan(x/√(1+y²))] / 2,
+        // x = w/2D, y = h/2D (the form factor times π).
+        let v = view(DVec3::ZERO, DVec3::Y);
+        let (x, y): (f64, f64) = (0.6 / 3.0, 0.4 / 3.0);
+        let want = 2.0
+            * (x / (1.0 + x * x).sqrt() * (y / (1.0 + x * x).sqrt()).atan()
+                + y / (1.0 + y * y).sqrt() * (x / (1.0 + y * y).sqrt()).atan());
+        assert!((lambert(&v) - want).abs() < 1e-14, "{} {want}", lambert(&v));
+        // Behind the panel: nothing.
+        assert_eq!(lambert(&view(DVec3::new(0.0, 4.0, 0.0), -DVec3::Y)), 0.0);
+    }
+
+    #[test]
+    fn chord_integrals_are_the_integrals_along_the_chord() {
+        let v = view(
+            DVec3::new(0.4, 0.5, -1.0),
+            DVec3::new(0.2, 1.0, 0.1).normalize(),
+        );
+        for b in [-1.0, -0.3, 0.0, 0.8] {
+            let ch = Chord::at(&v, b);
+            for (lo, hi) in [(-1.0, 1.0), (-0.2, 0.35), (0.9, 1.0)] {
+                let n = 20000;
+                let mut sum = 0.0;
+                for i in 0..n {
+                    let a = lo + (hi - lo) * (i as f64 + 0.5) / n as f64;
+                    let d = v.corner(a, b) - v.p;
+                    sum += d.dot(v.n).max(0.0) / d.length_squared().powi(2);
+                }
+                sum *= (hi - lo) / n as f64;
+                let got = chord_integral(&ch, lo, hi);
+                assert!(
+                    (got - sum).abs() < 1e-8 * sum.max(1e-3),
+                    "b {b} [{lo}, {hi}]: {got} {sum}"
+                );
+            }
+        }
+    }
+}
