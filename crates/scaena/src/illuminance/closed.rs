@@ -34,7 +34,7 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 use super::area::{Conic, Prim, UNION_PIECES, UNIT_DISC, Union, area, conic};
-use super::exact::Disc;
+use super::exact::Sight;
 use crate::scene::Shape;
 use glam::DVec3;
 
@@ -63,7 +63,7 @@ impl Piece {
         p.n = prims.len();
         p
     }
-    fn prims(&self) -> &[Prim] {
+    pub(super) fn prims(&self) -> &[Prim] {
         &self.prims[..self.n]
     }
 }
@@ -71,9 +71,9 @@ impl Piece {
 /// A half-plane {q : k₀ + k · d(q) ≥ 0} for a 3D vector k, in disc
 /// coordinates: `None` when it holds nowhere on the plane, `Some(None)`
 /// when everywhere.
-fn half(view: &Disc, k: DVec3, k0: f64) -> Option<Option<Prim>> {
+fn half(view: &Sight, k: DVec3, k0: f64) -> Option<Option<Prim>> {
     let d0 = view.s - view.p;
-    let (ra, rb) = (view.radius * view.e1, view.radius * view.e2);
+    let (ra, rb) = (view.ax, view.bx);
     let n = [-k.dot(ra), -k.dot(rb)];
     let c = k0 + k.dot(d0);
     let len = n[0].hypot(n[1]);
@@ -138,24 +138,25 @@ pub(super) enum Hidden {
 }
 
 /// The pieces a solid hides (see the module docs).
-pub(super) fn pieces(shape: &Shape, view: &Disc) -> Hidden {
-    let Disc {
+pub(super) fn pieces(shape: &Shape, view: &Sight) -> Hidden {
+    let Sight {
         p,
         s,
-        radius: big_r,
-        ..
+        ax: ra,
+        bx: rb,
+        reach: big_r,
+        spread: depth,
     } = *view;
     let d0 = s - p;
     let ds = d0.length();
     let dir = d0 / ds;
     let room = 1.0e-9 * (1.0 + ds);
-    let (ra, rb) = (big_r * view.e1, big_r * view.e2);
     match *shape {
         Shape::Sphere { centre_m, radius_m } => {
             let w = p - centre_m;
             let k = w.length_squared() - radius_m * radius_m;
             let dc = (centre_m - p).dot(dir);
-            if !(k > 0.0 && dc - radius_m > room && dc + radius_m < ds - room) {
+            if !(k > 0.0 && dc - radius_m > room && dc + radius_m < ds - depth - room) {
                 return Hidden::Unknown;
             }
             // |d|² k − (d·w)² = |√k d|² − |(d·w) ŵ|².
@@ -243,7 +244,7 @@ pub(super) fn pieces(shape: &Shape, view: &Disc) -> Hidden {
             let cc = DVec3::new(base_m.x, yc, base_m.z);
             let dc = (cc - p).dot(dir);
             let spread = r * flat(dir).length();
-            if !(dc - spread > room && dc + spread < ds - room) {
+            if !(dc - spread > room && dc + spread < ds - depth - room) {
                 return Hidden::Unknown;
             }
             // The cap's image: |w d_y + h flat(d)|² − r² d_y² ≤ 0.

@@ -179,7 +179,7 @@ pub(super) struct Sight {
 }
 
 impl Disc {
-    fn sight(&self) -> Sight {
+    pub(super) fn sight(&self) -> Sight {
         Sight {
             p: self.p,
             s: self.s,
@@ -463,10 +463,11 @@ pub(super) fn visibility<'s, T: Tally>(
     // cover nothing are dropped, and only more than MAX_PIECES that do
     // send the pixel to the chords (so that a solid hiding nothing
     // changes nothing).
+    let sight = disc.sight();
     let mut all = [closed::Piece::EMPTY; closed::MAX_PIECES + 2];
     let mut n = 0;
     for (shape, bound) in shapes.clone() {
-        match closed::pieces(shape, disc) {
+        match closed::pieces(shape, &sight) {
             closed::Hidden::Pieces(ps) => {
                 for pc in ps.items() {
                     if n == all.len() {
@@ -570,5 +571,5 @@ pub(super) fn reference(disc: &Disc, shapes: &[(&Shape, (DVec3, f64))]) -> f64 {
 pub(super) fn closed_form(disc: &Disc, shapes: &[(&Shape, (DVec3, f64))]) -> bool {
     shapes
         .iter()
-        .all(|(sh, _)| matches!(closed::pieces(sh, disc), closed::Hidden::Pieces(_)))
+        .all(|(sh, _)| matches!(closed::pieces(sh, &disc.sight()), closed::Hidden::Pieces(_)))
 }

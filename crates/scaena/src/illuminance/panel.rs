@@ -24,13 +24,17 @@
 //! height along the panel's axes). Along the chord at b, K is a rational
 //! function of a (d · n is linear in a, |d|² quadratic), so its integral
 //! over any interval is in closed form ([`chord_integral`]); the part of
-//! the chord each solid hides is an interval, found exactly as for the
-//! soft disc (`exact.rs`: the roots of a quadratic where the solid is
-//! wholly between p and the panel, else the exact segment test). Across
+//! the chord each solid hides is an interval, from the solid's convex
+//! pieces on the panel's plane where `closed.rs` has them (a sphere's
+//! ellipse; a vertical cylinder's wedge, cut by a cap's chord, and the
+//! cap's ellipse: lines and quadratics along the chord), else as the
+//! soft disc's chords find it (`exact.rs`: the roots of its bounding
+//! quadratic, and the exact segment test where the bound is not exact). Across
 //! chords, adaptive Simpson on b: the panel's height is cut at eight equal
 //! panels and at the top, middle and bottom of each hiding solid's image
-//! (its bounding conic, when the chord through its middle is hidden
-//! somewhere: so no solid that hides nothing moves a cut), and each piece
+//! (its ellipses, or its bounding conic; when the chord through the
+//! middle is hidden somewhere: so no solid that hides nothing moves a
+//! cut), and each piece
 //! is halved while its two Simpson estimates of the hidden integral differ
 //! by more than 15 · 10⁻⁵ of its width times the panel's mean chord
 //! integral, down to 2⁻¹² of the height. The visibility is
@@ -50,6 +54,8 @@
 // Negated comparisons are meant: they also refuse NaN.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
+use super::area::Prim;
+use super::closed::{self, Hidden, Piece, Pieces};
 use super::exact::{Prep, Sight, nonpositive, probe};
 use super::tally::Tally;
 use crate::scene::Shape;
@@ -242,17 +248,65 @@ type Pair = (f64, f64);
 /// Reused buffers: the bounds of one solid, the hidden parts of a chord.
 type Buffers = (Vec<(f64, f64)>, Vec<(f64, f64)>);
 
+/// One solid seen from p: its hidden part of the panel as convex pieces
+/// (`closed.rs`: each chord's interval from lines and ellipses), or, where
+/// those do not apply, its bounding quadratic and the exact test.
+#[allow(clippy::large_enum_variant)] // a few per pixel, in a Vec
+enum Blocker<'a> {
+    Pieces(Pieces),
+    Prep(Prep<'a>),
+}
+
+/// The interval of the chord at b (within [−1, 1]) inside a convex piece.
+fn piece_interval(piece: &Piece, b: f64, buf: &mut Vec<(f64, f64)>) -> Option<(f64, f64)> {
+    let (mut lo, mut hi) = (-1.0f64, 1.0f64);
+    for prim in piece.prims() {
+        match *prim {
+            Prim::Half { n, c } => {
+                // n₀ a ≤ c − n₁ b
+                let r = c - n[1] * b;
+                if n[0] > 0.0 {
+                    hi = hi.min(r / n[0]);
+                } else if n[0] < 0.0 {
+                    lo = lo.max(r / n[0]);
+                } else if !(r >= 0.0) {
+                    return None;
+                }
+            }
+            Prim::Ellipse { p, .. } => {
+                buf.clear();
+                nonpositive(
+                    p[3],
+                    p[1] + p[4] * b,
+                    p[0] + p[2] * b + p[5] * b * b,
+                    1.0,
+                    buf,
+                );
+                let &[(a0, a1)] = buf.as_slice() else {
+                    return None;
+                };
+                lo = lo.max(a0);
+                hi = hi.min(a1);
+            }
+        }
+        if !(lo < hi) {
+            return None;
+        }
+    }
+    Some((lo, hi))
+}
+
 /// The hidden parts of the chord at b (merged, in order).
 fn hidden_parts<T: Tally>(
-    preps: &[Prep],
+    blockers: &[Blocker],
     view: &PanelView,
     b: f64,
     (bounds, hidden): &mut Buffers,
     tally: &mut T,
 ) {
     hidden.clear();
-    for prep in preps {
-        solid_parts(prep, view, b, bounds, tally);
+    for bl in blockers {
+        solid_parts(bl, view, b, bounds, tally);
         hidden.extend_from_slice(bounds);
     }
     hidden.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.total_cmp(&y.1)));
@@ -271,33 +325,44 @@ fn hidden_parts<T: Tally>(
 
 /// The part of the chord at b that one solid hides, into `out`.
 fn solid_parts<T: Tally>(
-    prep: &Prep,
+    blocker: &Blocker,
     view: &PanelView,
     b: f64,
     out: &mut Vec<(f64, f64)>,
     tally: &mut T,
 ) {
-    let c = &prep.c;
     out.clear();
     let mut bounds = Vec::new();
-    nonpositive(
-        c[3],
-        c[1] + c[4] * b,
-        c[0] + c[2] * b + c[5] * b * b,
-        1.0,
-        if prep.exact { &mut *out } else { &mut bounds },
-    );
-    if !prep.exact {
-        let line = (view.p, view.s + b * view.bx, view.ax);
-        for &iv in &bounds {
-            probe(prep, line, iv, out, tally);
+    match blocker {
+        Blocker::Pieces(pieces) => {
+            for piece in pieces.items() {
+                if let Some(iv) = piece_interval(piece, b, &mut bounds) {
+                    out.push(iv);
+                }
+            }
+        }
+        Blocker::Prep(prep) => {
+            let c = &prep.c;
+            nonpositive(
+                c[3],
+                c[1] + c[4] * b,
+                c[0] + c[2] * b + c[5] * b * b,
+                1.0,
+                if prep.exact { &mut *out } else { &mut bounds },
+            );
+            if !prep.exact {
+                let line = (view.p, view.s + b * view.bx, view.ax);
+                for &iv in &bounds {
+                    probe(prep, line, iv, out, tally);
+                }
+            }
         }
     }
 }
 
 /// (visible, hidden) integrals of the chord at b.
 fn chord_pair<T: Tally>(
-    preps: &[Prep],
+    blockers: &[Blocker],
     view: &PanelView,
     b: f64,
     sc: &mut Buffers,
@@ -305,7 +370,7 @@ fn chord_pair<T: Tally>(
 ) -> (f64, f64) {
     let chord = Chord::at(view, b);
     let total = chord_integral(&chord, -1.0, 1.0);
-    hidden_parts(preps, view, b, sc, tally);
+    hidden_parts(blockers, view, b, sc, tally);
     if sc.1.is_empty() {
         return (total, 0.0);
     }
@@ -318,6 +383,28 @@ fn chord_pair<T: Tally>(
             .sum();
     let hid = hid.min(total);
     (total - hid, hid)
+}
+
+/// The b-ranges (bottom, middle, top) of a solid's image: its ellipses,
+/// or its bounding conic when it is bounded.
+fn image_ranges(blocker: &Blocker, out: &mut Vec<(f64, f64, f64)>) {
+    out.clear();
+    match blocker {
+        Blocker::Pieces(pieces) => {
+            for piece in pieces.items() {
+                for prim in piece.prims() {
+                    if let Prim::Ellipse { m, a, b, .. } = *prim {
+                        let h = a[1].hypot(b[1]);
+                        let (lo, hi) = (m[1] - h, m[1] + h);
+                        if hi > -1.0 && lo < 1.0 && m[1].is_finite() {
+                            out.push((lo.max(-1.0), m[1].clamp(-1.0, 1.0), hi.min(1.0)));
+                        }
+                    }
+                }
+            }
+        }
+        Blocker::Prep(prep) => out.extend(conic_range(&prep.c)),
+    }
 }
 
 /// The b-range of a solid's bounding conic P ≤ 0 within (−1, 1), when it
@@ -361,10 +448,13 @@ pub(super) fn visibility<'s, T: Tally>(
         return 1.0;
     }
     let sight = view.sight();
-    let preps: Vec<Prep> = shapes
-        .map(|(sh, bound)| Prep::new(sh, bound, &sight))
+    let blockers: Vec<Blocker> = shapes
+        .map(|(sh, bound)| match closed::pieces(sh, &sight) {
+            Hidden::Pieces(ps) => Blocker::Pieces(ps),
+            Hidden::Unknown => Blocker::Prep(Prep::new(sh, bound, &sight)),
+        })
         .collect();
-    if preps.is_empty() {
+    if blockers.is_empty() {
         return 1.0;
     }
     let mut sc: Buffers = (Vec::new(), Vec::new());
@@ -372,10 +462,11 @@ pub(super) fn visibility<'s, T: Tally>(
     let mut cuts: Vec<f64> = (0..=BASE)
         .map(|k| -1.0 + 2.0 * k as f64 / BASE as f64)
         .collect();
-    let mut own = Vec::new();
-    for prep in &preps {
-        if let Some((lo, mid, hi)) = conic_range(&prep.c) {
-            solid_parts(prep, view, mid, &mut own, tally);
+    let (mut own, mut ranges) = (Vec::new(), Vec::new());
+    for bl in &blockers {
+        image_ranges(bl, &mut ranges);
+        for &(lo, mid, hi) in &ranges {
+            solid_parts(bl, view, mid, &mut own, tally);
             if !own.is_empty() {
                 cuts.extend([lo, mid, hi]);
             }
@@ -386,7 +477,7 @@ pub(super) fn visibility<'s, T: Tally>(
     // The mean chord integral over b: Π / (c_e |ax × bx|) / 2 (the chords
     // leave out the height c_e).
     let scale = total / (view.height() * view.ax.cross(view.bx).length() * 2.0);
-    let mut f = |b: f64, sc: &mut Buffers| chord_pair(&preps, view, b, sc, tally);
+    let mut f = |b: f64, sc: &mut Buffers| chord_pair(&blockers, view, b, sc, tally);
     let (mut vis, mut tot) = (0.0f64, 0.0f64);
     // (b₀, b₂, and the (visible, hidden) pairs at b₀, the middle, b₂)
     let mut stack: Vec<(f64, f64, Pair, Pair, Pair)> = Vec::new();
