@@ -4,21 +4,34 @@
 //! threads. Errors are against the converged sampling, over the pixels in
 //! a penumbra (0.001 < v < 0.999 in either); times are the median of 7
 //! renders, with the ratio to 16 sub-sources measured in the same run.
+//! With `panel`, both soft lights become square panels of the same size
+//! aimed at the person (`type = "panel"`, a Lambertian rectangle) and the
+//! converged sampling is the converged panel (`illuminance/panel.rs`).
 //! The figures for docs/PERFORMANCE.md:
 //!
-//! `cargo run --release -p scaena --example soft_convergence [-- W H]`
+//! `cargo run --release -p scaena --example soft_convergence [-- W H] [panel]`
 
 use scaena::illuminance::{Method, Render, render_with};
 use scaena::scene::{NoFiles, Scene, parse_toml, resolve_scene};
 use std::time::Instant;
 
-fn scene(w: u64, h: u64, subsources: Option<u64>) -> Scene {
+fn scene(w: u64, h: u64, subsources: Option<u64>, panels: bool) -> Scene {
     let p = scaena::presets::find("note-b").expect("note-b");
     let mut f = parse_toml(p.toml).expect("note-b parses");
     f.apply_overrides(Some((w, h)), subsources);
-    if subsources.is_none() {
+    if panels {
         for s in &mut f.sources {
             if s.kind.as_deref() == Some("soft") {
+                s.kind = Some("panel".into());
+                let d = s.diameter_m.take().expect("a soft light's diameter");
+                s.panel_size_m = Some([d, d]);
+                s.aim_at_m = Some([0.0, 1.2, 2.5]);
+            }
+        }
+    }
+    if subsources.is_none() {
+        for s in &mut f.sources {
+            if matches!(s.kind.as_deref(), Some("soft" | "panel")) {
                 s.subsources = None;
                 s.sampling = Some("converged".into());
             }
@@ -41,6 +54,7 @@ fn timed(s: &Scene) -> (f64, Render) {
 }
 
 fn main() {
+    let panels = std::env::args().any(|a| a == "panel");
     let args: Vec<u64> = std::env::args()
         .skip(1)
         .filter_map(|a| a.parse().ok())
@@ -49,10 +63,11 @@ fn main() {
         args.first().copied().unwrap_or(800),
         args.get(1).copied().unwrap_or(400),
     );
-    let (t16, _) = timed(&scene(w, h, Some(16)));
-    let (t_conv, conv) = timed(&scene(w, h, None));
+    let (t16, _) = timed(&scene(w, h, Some(16), panels));
+    let (t_conv, conv) = timed(&scene(w, h, None, panels));
     println!(
-        "note-b wall {w} x {h}, key and fill; errors against the converged sampling over its penumbra"
+        "note-b wall {w} x {h}, key and fill{}; errors against the converged sampling over its penumbra",
+        if panels { " as square panels" } else { "" }
     );
     println!("| sampling | fast ms | × 16 sub-sources | max error | 99th percentile | mean |");
     println!("|---|---:|---:|---:|---:|---:|");
@@ -77,7 +92,7 @@ fn main() {
         );
     };
     for n in [16u64, 64, 256, 1024, 4096] {
-        let (t, r) = timed(&scene(w, h, Some(n)));
+        let (t, r) = timed(&scene(w, h, Some(n), panels));
         row(format!("note, {n} sub-sources"), t, &r);
     }
     row("converged".into(), t_conv, &conv);

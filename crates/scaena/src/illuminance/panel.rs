@@ -516,6 +516,7 @@ pub(super) fn visibility<'s, T: Tally>(
 
 #[cfg(test)]
 mod tests {
+    use super::super::tally::NoCount;
     use super::*;
 
     fn view(p: DVec3, n: DVec3) -> PanelView {
@@ -571,6 +572,98 @@ mod tests {
         assert!((lambert(&v) - want).abs() < 1e-14, "{} {want}", lambert(&v));
         // Behind the panel: nothing.
         assert_eq!(lambert(&view(DVec3::new(0.0, 4.0, 0.0), -DVec3::Y)), 0.0);
+    }
+
+    /// The weighted visible fraction by brute force: 1024 chords (midpoint
+    /// rule in b), each solid's hidden parts from 128 exact segment tests
+    /// along the chord and 40 bisection steps at each change.
+    fn reference(v: &PanelView, shapes: &[Shape]) -> f64 {
+        use crate::occluder::segment_hits_shape;
+        let (m, n) = (1024, 128);
+        let (mut vis, mut tot) = (0.0, 0.0);
+        for j in 0..m {
+            let b = -1.0 + (2.0 * j as f64 + 1.0) / m as f64;
+            let ch = Chord::at(v, b);
+            let hidden = |a: f64| {
+                shapes
+                    .iter()
+                    .any(|sh| segment_hits_shape(sh, v.p, v.corner(a, b)))
+            };
+            let mut ends = vec![-1.0];
+            let mut prev = hidden(-1.0);
+            let starts_hidden = prev;
+            for i in 1..=n {
+                let a = -1.0 + 2.0 * i as f64 / n as f64;
+                let h = hidden(a);
+                if h != prev {
+                    let (mut lo, mut hi) = (a - 2.0 / n as f64, a);
+                    for _ in 0..40 {
+                        let mid = 0.5 * (lo + hi);
+                        if hidden(mid) == prev {
+                            lo = mid;
+                        } else {
+                            hi = mid;
+                        }
+                    }
+                    ends.push(0.5 * (lo + hi));
+                    prev = h;
+                }
+            }
+            ends.push(1.0);
+            let mut h = starts_hidden;
+            for w in ends.windows(2) {
+                let x = chord_integral(&ch, w[0], w[1]);
+                tot += x;
+                if !h {
+                    vis += x;
+                }
+                h = !h;
+            }
+        }
+        vis / tot
+    }
+
+    #[test]
+    fn a_persons_penumbra_matches_a_brute_force_reference() {
+        // note-b's person before a 1.2 x 0.8 m panel aimed at it; wall
+        // points across the shadow's edges, shoulders and head.
+        let shapes = [
+            Shape::Cylinder {
+                base_m: DVec3::new(0.0, 0.0, 2.5),
+                radius_m: 0.25,
+                height_m: 1.8,
+            },
+            Shape::Sphere {
+                centre_m: DVec3::new(0.0, 1.7, 2.5),
+                radius_m: 0.12,
+            },
+        ];
+        let s = DVec3::new(-1.0, 2.2, 0.5);
+        let normal = (DVec3::new(0.0, 1.2, 2.5) - s).normalize();
+        let up = (DVec3::Y - normal * normal.y).normalize();
+        let n = DVec3::new(0.0, 0.0, -1.0);
+        let (mut worst, mut penumbra) = (0.0f64, 0);
+        for (x, y) in [0.4, 0.9, 1.3, 1.7, 2.2]
+            .into_iter()
+            .flat_map(|x| [0.6, 1.1, 1.4, 1.7].map(|y| (x, y)))
+        {
+            let p = DVec3::new(x, y, 5.0);
+            let v = PanelView::new(p, n, s, normal, up, (1.2, 0.8));
+            let mut tally = NoCount;
+            let got = visibility(
+                &v,
+                shapes.iter().map(|sh| (sh, (DVec3::ZERO, 10.0))),
+                &mut tally,
+            );
+            let want = reference(&v, &shapes);
+            if want > 1e-3 && want < 1.0 - 1e-3 {
+                penumbra += 1;
+            }
+            worst = worst.max((got - want).abs());
+            assert!((got - want).abs() < 2e-4, "p {p}: {got} against {want}");
+        }
+        assert!(penumbra >= 15, "{penumbra} points in the penumbra");
+        assert!(worst < 2e-4, "{worst}");
     }
 
     #[test]
