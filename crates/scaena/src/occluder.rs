@@ -235,22 +235,28 @@ pub fn surface_samples(shape: &Shape, n: usize) -> Vec<DVec3> {
     out
 }
 
+/// The note's person standing at (x, 0, z): its body and head, for tests.
+#[cfg(test)]
+pub(crate) fn note_person_at(x: f64, z: f64) -> [Shape; 2] {
+    [
+        Shape::Cylinder {
+            base_m: DVec3::new(x, 0.0, z),
+            radius_m: 0.25,
+            height_m: 1.8,
+        },
+        Shape::Sphere {
+            centre_m: DVec3::new(x, 1.7, z),
+            radius_m: 0.12,
+        },
+    ]
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
 
     fn person() -> Vec<Shape> {
-        vec![
-            Shape::Cylinder {
-                base_m: DVec3::new(0.0, 0.0, 2.5),
-                radius_m: 0.25,
-                height_m: 1.8,
-            },
-            Shape::Sphere {
-                centre_m: DVec3::new(0.0, 1.7, 2.5),
-                radius_m: 0.12,
-            },
-        ]
+        note_person_at(0.0, 2.5).to_vec()
     }
 
     #[test]

@@ -16,6 +16,15 @@ pub fn wall(z: f64, w: f64, h: f64, cy: f64, nx: usize, ny: usize) -> String {
     )
 }
 
+/// The message with which a scene that must be refused is refused.
+pub fn refusal(toml: &str) -> String {
+    let f = parse_toml(toml).unwrap_or_else(|e| panic!("parse: {e}"));
+    match resolve_scene(&f, &NoFiles) {
+        Ok(_) => panic!("accepted, but should be refused:\n{toml}"),
+        Err(e) => e.to_string(),
+    }
+}
+
 pub fn render(s: &Scene) -> scaena::illuminance::Render {
     scaena::illuminance::render(s, scaena::illuminance::Method::Fast, &|_| {})
 }

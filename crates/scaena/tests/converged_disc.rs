@@ -7,7 +7,7 @@
 
 mod common;
 
-use common::{scene, wall};
+use common::{refusal, scene, wall};
 use glam::DVec3;
 use scaena::illuminance::{Method, render_with};
 use scaena::scene::{NoFiles, Scene, parse_toml, resolve_scene};
@@ -56,14 +56,12 @@ fn converged_is_selectable_and_the_note_stays_the_default() {
         ),
         ("sampling = \"exact\"", "source[0].sampling"),
     ] {
-        let f = parse_toml(&format!(
+        let e = refusal(&format!(
             "schema = 1\n{}{}",
             wall(5.0, 2.0, 1.0, 1.0, 4, 2),
             soft(extra)
-        ))
-        .unwrap();
-        let e = resolve_scene(&f, &NoFiles).expect_err(extra);
-        assert!(e.to_string().contains(field), "{extra}: {e}");
+        ));
+        assert!(e.contains(field), "{extra}: {e}");
     }
     let f = parse_toml(&format!(
         "schema = 1\n{}[[source]]\ntype = \"point\"\nposition_m = [0.0, 2.0, 0.5]\nsampling = \"note\"\n",

@@ -9,9 +9,9 @@
 
 mod common;
 
-use common::{scene, wall};
+use common::{refusal, scene, wall};
 use scaena::illuminance::{Method, Render, render_with};
-use scaena::scene::{NoFiles, Sampling, Scene, parse_toml, resolve_scene};
+use scaena::scene::{Sampling, Scene};
 
 /// A panel of `w` × `h` at (x, y, 0.5) facing +z (towards the wall at z = 5).
 fn panel(x: f64, y: f64, (w, h): (f64, f64), extra: &str) -> String {
@@ -58,13 +58,11 @@ fn converged_panels_are_selectable_and_refused_where_they_do_not_apply() {
             "disc-shaped panel",
         ),
     ] {
-        let f = parse_toml(&format!(
+        let e = refusal(&format!(
             "schema = 1\n{}{}",
             wall(5.0, 2.0, 1.0, 2.0, 4, 2),
             panel(0.0, 2.0, (1.0, 0.6), extra)
-        ))
-        .unwrap();
-        let e = resolve_scene(&f, &NoFiles).expect_err(extra).to_string();
+        ));
         assert!(e.contains(field) && e.contains(says), "{extra}: {e}");
     }
 }

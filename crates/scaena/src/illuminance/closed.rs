@@ -363,17 +363,10 @@ mod tests {
     }
 
     fn person(x: f64, z: f64) -> Vec<Solid> {
-        vec![
-            Solid::of(&Shape::Cylinder {
-                base_m: DVec3::new(x, 0.0, z),
-                radius_m: 0.25,
-                height_m: 1.8,
-            }),
-            Solid::of(&Shape::Sphere {
-                centre_m: DVec3::new(x, 1.7, z),
-                radius_m: 0.12,
-            }),
-        ]
+        crate::occluder::note_person_at(x, z)
+            .iter()
+            .map(Solid::of)
+            .collect()
     }
 
     /// Closed form against the fine chord reference at the points `ps`:

@@ -627,17 +627,7 @@ mod tests {
     fn a_persons_penumbra_matches_a_brute_force_reference() {
         // note-b's person before a 1.2 x 0.8 m panel aimed at it; wall
         // points across the shadow's edges, shoulders and head.
-        let shapes = [
-            Shape::Cylinder {
-                base_m: DVec3::new(0.0, 0.0, 2.5),
-                radius_m: 0.25,
-                height_m: 1.8,
-            },
-            Shape::Sphere {
-                centre_m: DVec3::new(0.0, 1.7, 2.5),
-                radius_m: 0.12,
-            },
-        ];
+        let shapes = crate::occluder::note_person_at(0.0, 2.5);
         let s = DVec3::new(-1.0, 2.2, 0.5);
         let normal = (DVec3::new(0.0, 1.2, 2.5) - s).normalize();
         let up = (DVec3::Y - normal * normal.y).normalize();
