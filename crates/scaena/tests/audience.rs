@@ -67,12 +67,23 @@ fn a_camera_facing_a_lit_wall_sees_rho_e_over_pi() {
 
 /// A camera on the wall's axis whose image is exactly the wall: its
 /// pixel (r, c) looks at the centre of the wall's pixel (r, nx − 1 − c)
-/// (the audience sees stage right on its left).
+/// (the audience sees stage right on its left) — with the note's
+/// sub-sources, a converged soft disc and a converged panel.
 #[test]
 fn the_audience_view_of_a_wall_is_the_wall_render_times_rho_over_pi() {
+    for soft in [
+        "type = \"soft\"\ndiameter_m = 0.4",
+        "type = \"soft\"\ndiameter_m = 0.4\nsampling = \"converged\"",
+        "type = \"panel\"\npanel_size_m = [0.6, 0.4]\naim_at_m = [0.0, 1.0, 2.5]\nsampling = \"converged\"",
+    ] {
+        audience_sees_the_wall_render(soft);
+    }
+}
+
+fn audience_sees_the_wall_render(soft: &str) {
     let fov = 2.0 * (1.5f64 / 6.0).atan().to_degrees();
     let text = format!(
-        "schema = 1\n{}reflectance = 0.7\n[[occluder]]\nkind = \"person\"\nposition_m = [-0.6, 0.0, 2.5]\n[[source]]\nposition_m = [-2.0, 3.0, 1.0]\nintensity = 10.0\n[[source]]\ntype = \"soft\"\ndiameter_m = 0.4\nposition_m = [1.5, 2.0, 0.8]\nintensity = 3.0\ncolour = \"red\"\n{}",
+        "schema = 1\n{}reflectance = 0.7\n[[occluder]]\nkind = \"person\"\nposition_m = [-0.6, 0.0, 2.5]\n[[source]]\nposition_m = [-2.0, 3.0, 1.0]\nintensity = 10.0\n[[source]]\n{soft}\nposition_m = [1.5, 2.0, 0.8]\nintensity = 3.0\ncolour = \"red\"\n{}",
         wall(5.0, 6.0, 3.0, 1.5, 100, 50),
         camera([0.0, 1.5, -1.0], [0.0, 1.5, 5.0], fov, 100, 50)
     );
@@ -99,7 +110,7 @@ fn the_audience_view_of_a_wall_is_the_wall_render_times_rho_over_pi() {
                         let want = 0.7 / PI * f64::from(e[j + k]);
                         assert!(
                             (got[k] - want).abs() <= 1e-5 * want.max(1e-6),
-                            "pixel ({r}, {c}) channel {k}: {} vs {want}",
+                            "{soft}: pixel ({r}, {c}) channel {k}: {} vs {want}",
                             got[k]
                         );
                     }

@@ -341,9 +341,14 @@ fn render_impl<T: Tally>(
 
 /// The unoccluded illuminance of `source` at point `p` on a surface with
 /// normal `n`, without any occluder: I f cos θ / (r² + ε) (panels: the sum
-/// over their sub-sources). For tests and read-outs.
+/// over their sub-sources, or with the converged sampling its closed
+/// form). For tests and read-outs.
 #[must_use]
 pub fn point_illuminance(scene: &Scene, source: &Source, p: DVec3, n: DVec3) -> f64 {
+    if let Some(conv) = naive::converged(source) {
+        let eps = scene.settings.epsilon_m2;
+        return naive::shade_converged(source, conv, &[], p, n, eps, &mut NoCount).0;
+    }
     shade_naive(
         source,
         &Pattern::of(source),

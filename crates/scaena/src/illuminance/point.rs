@@ -4,12 +4,14 @@
 //! receiving surface's pixel grid (the audience view shades the people,
 //! the boxes and the surfaces where camera rays meet them).
 //!
-//! **Invariant:** the same function as `Method::Naive` (`shade_naive`), so
-//! a point at a surface's pixel centre gets the same bits as the surface's
+//! **Invariant:** the same function as `Method::Naive` (`shade_naive`, or
+//! `shade_converged` for a source with `sampling = "converged"`), so a
+//! point at a surface's pixel centre gets the same bits as the surface's
 //! render. **Tests:** `tests/audience.rs`
-//! (`point_shader_equals_the_wall_render_at_pixel_centres`).
+//! (`the_audience_view_of_a_wall_is_the_wall_render_times_rho_over_pi`,
+//! with the note's sub-sources, a converged disc and a converged panel).
 
-use super::naive::shade_naive;
+use super::naive::{converged, shade_converged, shade_naive};
 use super::solids::{Solid, solids_of};
 use super::tally::NoCount;
 use crate::scene::Scene;
@@ -36,9 +38,21 @@ impl PointShader {
 
     /// Unoccluded illuminance and visibility (E_unoccluded, v) of source
     /// `k` of `scene` at point `p` with unit normal `n`, testing every
-    /// sub-source against every solid exactly.
+    /// sub-source against every solid exactly (or with the converged
+    /// sampling, where the source has it).
     #[must_use]
     pub fn shade(&self, scene: &Scene, k: usize, p: DVec3, n: DVec3) -> (f64, f64) {
+        if let Some(conv) = converged(&scene.sources[k]) {
+            return shade_converged(
+                &scene.sources[k],
+                conv,
+                &self.solids,
+                p,
+                n,
+                self.epsilon_m2,
+                &mut NoCount,
+            );
+        }
         shade_naive(
             &scene.sources[k],
             &self.patterns[k],
