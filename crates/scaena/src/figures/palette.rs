@@ -122,10 +122,20 @@ pub(super) fn source_legend(scene: &Scene, src: &crate::scene::Source) -> String
         }
         (
             Emitter::Panel {
-                width_m, height_m, ..
+                width_m,
+                height_m,
+                subsources,
+                ..
             },
             _,
-        ) => format!("panel {} × {} m", fmt_num(*width_m), fmt_num(*height_m)),
+        ) => {
+            let size = format!("panel {} × {} m", fmt_num(*width_m), fmt_num(*height_m));
+            if src.sampling == crate::scene::Sampling::Converged {
+                format!("{size}, converged")
+            } else {
+                format!("{size}, N = {subsources}")
+            }
+        }
     };
     format!(
         "{} ({kind}, I = {} {})",
