@@ -559,7 +559,33 @@ async fn field_feedback(c: &Client) -> R<()> {
     );
     shot(c, "class-08-behind-wall.png").await?;
     js(c, &set("z", "0.5")).await?;
-    idle(c).await
+    idle(c).await?;
+    // the converged sampling, ticked on the key's card: the engine renders
+    // it (its results say so), the sub-sources field is off; unticked, the
+    // note's 16 again
+    let tick = |on: bool| {
+        format!(
+            "const e = document.querySelector('[data-item=\"s0\"] [data-f=\"sampling\"]'); e.checked = {on}; e.dispatchEvent(new Event('input', {{bubbles: true}})); e.dispatchEvent(new Event('change', {{bubbles: true}})); return 1"
+        )
+    };
+    let state = "const lab = window.scaenaLab, s = lab.scene.source[0], f = document.querySelector('[data-item=\"s0\"] [data-f=\"subsources\"]'); return [s.sampling ?? null, s.subsources ?? null, f.disabled, lab.lastError, lab.renderedVersion === lab.version, lab.lastResults && lab.lastResults.sources[0].sampling]";
+    js(c, &tick(true)).await?;
+    idle(c).await?;
+    let st = js(c, state).await?;
+    println!("converged ticked: {st}");
+    ensure!(
+        st == json!(["converged", null, true, null, true, "converged"]),
+        "converged ticked: {st}"
+    );
+    shot(c, "class-08b-converged.png").await?;
+    js(c, &tick(false)).await?;
+    idle(c).await?;
+    let st = js(c, state).await?;
+    ensure!(
+        st == json!([null, 16, false, null, true, "note"]),
+        "converged unticked: {st}"
+    );
+    Ok(())
 }
 
 /// 17.7: exports of what is seen: view PNG, figure SVG/PNG, report Markdown/HTML.

@@ -61,7 +61,8 @@ export function sourceCard(scene, s, i, limits) {
       ${field("Panel", id("pw"), `<span class="inline" ${SHOW("panel")}><input type="number" id="${id("pw")}" data-f="panel-w" min="0.01" max="50" step="0.05" aria-label="Panel width of ${name} (m)">×
         <input type="number" data-f="panel-h" min="0.01" max="50" step="0.05" aria-label="Panel height of ${name} (m)"><span class="unit">m</span>
         <select data-f="panel_shape" aria-label="Panel shape of ${name}"><option value="rect">rectangle</option><option value="disc">disc (⌀ = width)</option></select></span>`, SHOW("panel"))}
-      ${field("Sub-sources", id("sub"), `<span class="inline" ${SHOW("soft panel")}><input type="number" id="${id("sub")}" data-f="subsources" min="1" max="${limits?.max_subsources ?? 1024}" step="1"><span class="unit">samples</span></span>`, SHOW("soft panel"))}
+      ${field("Sub-sources", id("sub"), `<span class="inline" ${SHOW("soft panel")}><input type="number" id="${id("sub")}" data-f="subsources" min="1" max="${limits?.max_subsources ?? 1024}" step="1"><span class="unit">samples</span>
+        <label class="unit" title="The limit of many sub-sources: the exact penumbra (a soft disc or a rectangular panel); slower to render"><input type="checkbox" data-f="sampling" aria-label="Converged sampling of ${name} (the exact penumbra, slower)"> converged</label></span>`, SHOW("soft panel"))}
       ${field("Beam", id("beam"), `<span class="inline" ${SHOW("spot")}><input type="number" id="${id("beam")}" data-f="beam_angle_deg" min="0.5" max="178" step="1">
         <input type="range" data-f="beam-range" min="1" max="120" step="1" aria-label="Beam angle of ${name} (slider)"><span class="unit">° (50 %)</span></span>`, SHOW("spot"))}
       ${field("Field", id("field"), `<span class="inline" ${SHOW("spot")}><input type="number" id="${id("field")}" data-f="field_angle_deg" min="1" max="179" step="1"><span class="unit">° (10 %)</span></span>`, SHOW("spot"))}
@@ -136,7 +137,11 @@ export function syncSourceCard(card, scene, s, i, res, hexOf) {
   setIfIdle(q("type"), kind);
   ["x", "y", "z"].forEach((a, k) => setIfIdle(q(a), s.position_m[k]));
   setIfIdle(q("diameter_m"), s.diameter_m ?? "");
-  setIfIdle(q("subsources"), s.subsources ?? 16);
+  const converged = s.sampling === "converged";
+  setIfIdle(q("subsources"), converged ? "" : s.subsources ?? 16);
+  q("subsources").disabled = converged;
+  setIfIdle(q("sampling"), converged);
+  q("sampling").disabled = !converged && kind === "panel" && s.panel_shape === "disc";
   setIfIdle(q("panel-w"), s.panel_size_m?.[0] ?? "");
   setIfIdle(q("panel-h"), s.panel_size_m?.[1] ?? "");
   q("panel-h").disabled = s.panel_shape === "disc";
@@ -227,7 +232,15 @@ export function editSource(scene, i, f, input, res, limits = null) {
       s.panel_size_m = p;
       break;
     }
-    case "panel_shape": if (input.value === "rect") delete s.panel_shape; else s.panel_shape = input.value; break;
+    case "sampling":
+      // the converged sampling has no sub-sources; back to the note's 16
+      if (input.checked) { s.sampling = "converged"; delete s.subsources; } else { delete s.sampling; s.subsources = 16; }
+      break;
+    case "panel_shape":
+      if (input.value === "rect") delete s.panel_shape; else s.panel_shape = input.value;
+      // a disc-shaped panel has only sub-sources
+      if (s.panel_shape === "disc" && s.sampling === "converged") { delete s.sampling; s.subsources = 16; }
+      break;
     case "beam_angle_deg": case "beam-range": {
       const b = num(s.beam_angle_deg ?? 30);
       // keep the beam inside the field, as the library requires
@@ -289,10 +302,10 @@ function setIntensityMode(s, mode, res) {
 
 const FRAME = ["roll_deg", "c0_towards"]; // only profiles and panels have a photometric frame
 const DROP = {
-  point: ["diameter_m", "subsources", "panel_size_m", "panel_shape", "beam_angle_deg", "field_angle_deg", "flux_lm", "aim_at_m", "pan_deg", "tilt_deg", ...FRAME],
+  point: ["diameter_m", "subsources", "sampling", "panel_size_m", "panel_shape", "beam_angle_deg", "field_angle_deg", "flux_lm", "aim_at_m", "pan_deg", "tilt_deg", ...FRAME],
   soft: ["panel_size_m", "panel_shape", "beam_angle_deg", "field_angle_deg", "flux_lm", "aim_at_m", "pan_deg", "tilt_deg", ...FRAME],
   panel: ["diameter_m", "beam_angle_deg", "field_angle_deg", "flux_lm"],
-  spot: ["diameter_m", "subsources", "panel_size_m", "panel_shape", ...FRAME],
+  spot: ["diameter_m", "subsources", "sampling", "panel_size_m", "panel_shape", ...FRAME],
 };
 
 /** Change the type of a light, with the fields the new type needs. Returns whether the card must be rebuilt. */
@@ -309,8 +322,14 @@ function setKind(scene, s, kind, res) {
   }
   for (const k of DROP[kind]) delete s[k];
   if (kind === "point") delete s.type; else s.type = kind;
-  if (kind === "soft") { s.diameter_m = 0.3; s.subsources = s.subsources ?? 16; }
-  if (kind === "panel") { s.panel_size_m = [0.6, 0.6]; s.subsources = s.subsources ?? 16; }
+  const sub = s.sampling === "converged" ? undefined : s.subsources ?? 16;
+  if (kind === "soft") { s.diameter_m = 0.3; if (sub != null) s.subsources = sub; }
+  if (kind === "panel") {
+    s.panel_size_m = [0.6, 0.6];
+    if (sub != null) s.subsources = sub;
+    // (a panel takes the converged sampling only as a rectangle)
+    if (s.panel_shape === "disc" && s.sampling === "converged") { delete s.sampling; s.subsources = 16; }
+  }
   if (kind === "spot") { s.beam_angle_deg = 30; s.field_angle_deg = 45; }
   if ((kind === "spot" || kind === "panel") && !aimDirection(s)) s.aim_at_m = defaultAim(scene, s);
   if (s.intensity == null && s.flux_lm == null) s.intensity = photometric(scene) ? 1000 : 5;

@@ -97,7 +97,7 @@ export const HELP = {
   note: "note-v0.1: the note's rules as written, applied to the tonemapped image (so they depend on exposure). Some fire where physics would not: one shadow counts as “shadows ≥ 1”, and white light passes the colour rule.",
   u0: "U0 = Emin / Eavg: uniformity of the illuminance. 1 is perfectly even; a shadow makes it small.",
   epsilon: "ε in 1/(r² + ε): keeps the inverse-square law finite when a light touches the surface. 1e-4 m² changes nothing at stage distances.",
-  subsources: "Sub-sources: a soft light or panel is sampled as this many point lights (the note's method). More samples, smoother penumbra, slower render. In a scene file, sampling = \"converged\" computes a soft disc's penumbra exactly instead.",
+  subsources: "Sub-sources: a soft light or panel is sampled as this many point lights (the note's method). More samples, smoother penumbra, slower render. Tick \"converged\" (sampling = \"converged\" in a scene file) for the limit of many sub-sources: the exact penumbra of a soft disc or a rectangular panel, slower to render.",
   beam: "Beams on a wall: a spot's 50 % edge on a flat wall looks narrower than its beam angle (a 40° beam shows 36.7° on a facing wall: cos³θ falloff); measure beams on a sphere. An IES profile's C0 plane points along the fixture's up (world up across the aim), C90 is up × aim: a downlight with C0 upstage throws C90 to stage right.",
   penumbra: "Penumbra: the half-shadow where part of a soft light is hidden. A point light casts none: its shadow edge is sharp.",
   reinhard: "Reinhard tonemapping x/(1+x) per channel after exposure maps any brightness into the display's 0–1, as the PNG does. Exposure changes only the picture, not the physics.",
