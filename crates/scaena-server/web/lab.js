@@ -6,8 +6,10 @@
 // engine (the scaena library as WebAssembly in Web Workers, engine.js; at
 // most one render a worker, so two in flight): when a worker answers, the
 // latest scene is sent next, so intermediate states during a drag are
-// skipped, never queued. Images are drawn once per animation frame (the
-// newest only: a stale state is never drawn); the analysis runs in the
+// skipped, never queued. Images are drawn on the wall as they arrive (an
+// image older than the one drawn is dropped: a stale state is never drawn),
+// and the next frame shows the newest; the page counts the images drawn and
+// the frames that showed a new one (`stats`). The analysis runs in the
 // engine once the scene settles (the drag's end), for the final state.
 
 import { StageView, moveOccluder, round, esc, mirrorSurface, seenFrom } from "./stage.js";
@@ -28,6 +30,8 @@ import { ExperimentPanel } from "./experiment.js";
 import { attachAudience, sceneChanged as audienceSceneChanged, dragEnded as audienceDragEnded } from "./audience.js";
 
 const $ = (id) => document.getElementById(id);
+/** Set an element's text only when it changes: the same text written again still has it laid out and painted again (per pointer move, per image). */
+const setText = (el, text) => { if (el.textContent !== text) el.textContent = text; };
 
 /** The page's state; tests and curious people can read it in the console. */
 const lab = {
@@ -60,6 +64,8 @@ const lab = {
     pointerMoves: 0, pointerMoveTimes: [], pointerMovesCoalesced: 0, pointerRawUpdates: 0,
     // drag frames that came without their light layers (liteFrame)
     imagesWithoutLayers: 0,
+    // the page's frames while images stream, and the images they showed (an image drawn over before a frame is never shown)
+    frames: 0, frameTimes: [], imagesShown: 0, shownTimes: [], shownRate: 0, shownLatencyMs: NaN,
   },
   analysedVersion: -1,
   engine: null,
@@ -81,7 +87,7 @@ lab.whenIdle = function whenIdle(timeoutMs = 20000) {
   const t0 = performance.now();
   return new Promise((resolve) => {
     const check = () => {
-      const done = !lab.inFlight && !analysisTimer && !analysisInFlight && !pendingImage &&
+      const done = !lab.inFlight && !analysisTimer && !analysisInFlight && !pendingImage && !held &&
         ((lab.renderedVersion === lab.version && lab.analysedVersion === lab.version) || lab.errorVersion === lab.version);
       if (done || performance.now() - t0 > timeoutMs) resolve(done);
       else setTimeout(check, 15);
@@ -219,6 +225,8 @@ async function sendRender() {
     const view = wall.viewOptions(wallOptions(lab.scene.settings?.exposure ?? 1));
     const r = await lab.engine.render(v, body, lab.scene, view, liteFrame(view));
     lab.inFlight--;
+    // the last render in flight came back: the analysis of the final state need not wait for a retry
+    if (!lab.inFlight) requestAnalysis();
     // the other worker may be rendering a newer scene already; this one takes the newest next
     requestRender();
     if (v > lab.renderedVersion) {
@@ -246,7 +254,7 @@ async function sendRender() {
  * asks for the whole answer of the final state (`wholeAgain`).
  */
 function liteFrame(view) {
-  return lab.dragging && !lab.cursor && (view.mode === "colour" || view.mode === "illuminance");
+  return (lab.dragging || lab.dragFinishing) && !lab.cursor && (view.mode === "colour" || view.mode === "illuminance");
 }
 
 /**
@@ -257,7 +265,18 @@ function liteFrame(view) {
  */
 function wholeAgain(img) {
   if (lab.dragging || img.v !== lab.version || !img.answer.whole.header.without_layers) return;
+  // The drag's final state is rendered as a drag frame too (only its image leaves the worker) and analysed at once
+  // on the worker that keeps its layers; the same scene is rendered whole after that (the analysis stands for it).
+  if (lab.analysedVersion < img.v) { lab.wholeAfterAnalysis = img.v; requestAnalysis(); return; }
+  renderWhole();
+}
+
+/** The scene drawn last (a drag frame, analysed) once more, whole: the same scene, so its analysis is this one's. */
+function renderWhole() {
+  lab.dragFinishing = false;
+  lab.wholeAfterAnalysis = null;
   lab.version++;
+  if (lab.analysedVersion === lab.version - 1) lab.analysedVersion = lab.version;
   requestRender();
 }
 
@@ -271,18 +290,57 @@ function renderAgain() {
   requestRender();
 }
 
-// Images wait for the next animation frame; only the newest is drawn.
+// Images are drawn on the wall as they arrive from the engine (the newest
+// only: an image older than the one drawn is dropped, so a stale state is
+// never drawn), not held back to the next animation frame: the frame that
+// follows shows the newest drawn. Two images may arrive between two frames
+// (the two workers take turns); the second is drawn over the first, which
+// is then never on screen — the page counts both ways (`stats.images`:
+// drawn on the canvas; `stats.imagesShown`: on a frame, see `watchFrames`).
+// For comparison (the benchmark, SCAENA_BENCH_AB): `lab.drawing =
+// "frame"` draws the newest in the next animation frame (the earlier way);
+// `"paced"` draws an image as it arrives unless one drawn already waits for
+// the next frame, and then just after that frame, for the one after it (no
+// image drawn over, but once two arrive in one frame the images that
+// follow keep a frame's delay: the median move → screen was 26–32 ms
+// against 17–18 ms as they arrive, docs/PERFORMANCE.md).
+lab.drawing = "arrival";
 let pendingImage = null;
+/** The image held for the frame after the next (paced). */
+let held = null;
 function queueImage(img) {
-  if (pendingImage && pendingImage.v > img.v) return;
-  const first = !pendingImage;
-  pendingImage = img;
-  if (first) requestAnimationFrame(drawPending);
+  if (img.v <= lab.renderedVersion) return;
+  if (lab.drawing === "frame") {
+    if (pendingImage && pendingImage.v > img.v) return;
+    const first = !pendingImage;
+    pendingImage = img;
+    if (first) requestAnimationFrame(drawPending);
+    return;
+  }
+  if (lab.drawing === "paced" && unshown) {
+    if (!held || held.v < img.v) held = img;
+    watchFrames();
+    return;
+  }
+  drawImage(img, false);
 }
 
 function drawPending() {
   const img = pendingImage;
   pendingImage = null;
+  if (img) drawImage(img, true);
+}
+
+// A task that runs once the current frame is rendered (posted from its animation frame callback).
+const afterFrameChannel = new MessageChannel();
+afterFrameChannel.port1.onmessage = () => {
+  const img = held;
+  held = null;
+  if (img) drawImage(img, false);
+};
+
+/** Draw an image (`inFrame`: in an animation frame, which shows it). */
+function drawImage(img, inFrame) {
   if (!img || img.v <= lab.renderedVersion) return;
   const t1 = performance.now();
   applyRender(img);
@@ -295,19 +353,64 @@ function drawPending() {
   st.imageTimes.push(now);
   // Per image: [0 latency from the change (pointer move) to the image drawn, 1 render ms in the module (the layers that changed, composite,
   //  tonemap), 2 copying the answer out of the module, 3 drawing ms, 4 version, 5 view ms (in the worker or here), 6 view computed in the
-  //  worker, 7 round trip to the engine ms, 8 wait for the frame ms, 9 the worker (0, 1), 10 message to the worker ms, 11 message back ms,
-  //  12 layers the module rendered (the others it kept from the worker's previous image)]
+  //  worker, 7 round trip to the engine ms, 8 wait for the frame ms (0 when drawn as it arrives), 9 the worker (0, 1), 10 message to the worker ms, 11 message back ms,
+  //  12 layers the module rendered (the others it kept from the worker's previous image), 13 shown: a frame rendered with it on the wall
+  //  (false: drawn over by a newer image before any frame; null: not known yet), 14 latency from the change to the start of that frame,
+  //  15 the change's time (performance.now()), 16 when the image was drawn (performance.now())]
   const lc = wall.lastCompute || {};
   const T = img.times || {}, o = performance.timeOrigin;
-  st.imageTimings.push([at == null ? NaN : now - at, img.renderMs, T.copied - T.rendered, now - t1, img.v, lc.ms ?? NaN, !!lc.inWorker, img.answeredAt - img.sentAt, t1 - img.answeredAt, img.worker,
-    T.received - o - img.sentAt, T.arrived - T.posted, img.answer.whole.header.layers_rendered ?? NaN]);
+  const row = [at == null ? NaN : now - at, img.renderMs, T.copied - T.rendered, now - t1, img.v, lc.ms ?? NaN, !!lc.inWorker, img.answeredAt - img.sentAt, t1 - img.answeredAt, img.worker,
+    T.received - o - img.sentAt, T.arrived - T.posted, img.answer.whole.header.layers_rendered ?? NaN, null, NaN, at == null ? NaN : at, now];
+  st.imageTimings.push(row);
   st.lastApplyMs = now - t1;
   st.timings.push([st.lastRoundTripMs, st.lastServerMs, st.lastApplyMs, 0, 0]);
   for (const a of [st.imageTimes, st.imageTimings, st.timings]) if (a.length > 2000) a.splice(0, 1000);
   st.renderMs = img.renderMs;
   st.latencyMs = at == null ? st.latencyMs : now - at;
+  // the image not shown yet is drawn over: it never reached the screen
+  if (unshown && unshown !== row) unshown[13] = false;
+  unshown = row;
+  lastDrawnAt = now;
+  if (inFrame) shown(now);
+  else watchFrames();
   showRate();
   wholeAgain(img);
+}
+
+// Which images reached the screen. While images stream (and for half a
+// second after the last), an animation-frame loop counts the page's frames
+// (`stats.frames`, `frameTimes`) and marks the image on the wall when a
+// frame begins as shown by that frame (`stats.imagesShown`, `shownTimes`,
+// and per image its latency to that frame): the frame's rendering
+// (paint, commit) puts what the canvas holds on screen.
+let unshown = null;
+let lastDrawnAt = -Infinity;
+let frameLoop = 0;
+function watchFrames() { if (!frameLoop) frameLoop = requestAnimationFrame(onFrame); }
+function onFrame() {
+  frameLoop = 0;
+  const now = performance.now();
+  const st = lab.stats;
+  st.frames++;
+  st.frameTimes.push(now);
+  if (st.frameTimes.length > 2000) st.frameTimes.splice(0, 1000);
+  if (unshown) shown(now);
+  // the image held while another waited for this frame: drawn once this frame is rendered, for the next
+  if (held) afterFrameChannel.port2.postMessage(0);
+  if (lab.dragging || held || now - lastDrawnAt < 500) watchFrames();
+}
+/** The image drawn last is on the frame that begins at `t`. */
+function shown(t) {
+  const row = unshown;
+  if (!row) return;
+  unshown = null;
+  const st = lab.stats;
+  row[13] = true;
+  row[14] = t - row[15];
+  if (Number.isFinite(row[14])) st.shownLatencyMs = row[14];
+  st.imagesShown++;
+  st.shownTimes.push(t);
+  if (st.shownTimes.length > 2000) st.shownTimes.splice(0, 1000);
 }
 
 /** The live rate in a corner: images per second over the last second, render ms. */
@@ -319,6 +422,9 @@ function showRate() {
   let n = 0;
   for (let k = st.imageTimes.length - 1; k >= 0 && st.imageTimes[k] > now - 1000; k--) n++;
   st.rate = n;
+  let m = 0;
+  for (let k = st.shownTimes.length - 1; k >= 0 && st.shownTimes[k] > now - 1000; k--) m++;
+  st.shownRate = m;
   if (now - rateShownAt < 250) return;
   rateShownAt = now;
   if (!rateBox) {
@@ -328,7 +434,8 @@ function showRate() {
     Object.assign(rateBox.style, { position: "fixed", right: "6px", bottom: "6px", zIndex: "50", padding: "2px 6px", font: "11px ui-monospace, monospace", background: "rgba(0,0,0,0.7)", color: "#cfe", borderRadius: "4px", pointerEvents: "none" });
     document.body.appendChild(rateBox);
   }
-  rateBox.textContent = `${n} images/s · render ${st.renderMs.toFixed(1)} ms · ${Number.isFinite(st.latencyMs) ? st.latencyMs.toFixed(0) : "–"} ms to screen`;
+  const ms = (x) => (Number.isFinite(x) ? x.toFixed(0) : "–");
+  rateBox.textContent = `${n} images/s drawn, ${m} shown · render ${st.renderMs.toFixed(1)} ms · ${ms(st.shownLatencyMs)} ms to screen`;
 }
 
 function showSceneError(j, code) {
@@ -434,6 +541,8 @@ async function runAnalysis() {
         lab.stats.finalAnalysisMs = now - lab.stats.lastChangeAt;
         // after a drag: from the pointer's release to the final state's analysis on screen
         if (lab.stats.dragEndedAt != null) { lab.stats.analysisAfterDragMs = now - lab.stats.dragEndedAt; lab.stats.dragEndedAt = null; }
+        // the drag's final state, analysed: now whole (wholeAgain)
+        if (lab.wholeAfterAnalysis === v) renderWhole();
       }
       else scheduleAnalysis();
       updateReadout();
@@ -441,6 +550,7 @@ async function runAnalysis() {
     }
   } catch (e) {
     status(`The analysis failed: ${e.message}`, "error");
+    if (lab.wholeAfterAnalysis === lab.version) renderWhole();
   } finally {
     analysisInFlight = false;
     requestAnalysis();
@@ -473,7 +583,7 @@ function changed({ structure = false, refit = false, push = false } = {}) {
   if (refit) { plan.fit(lab.scene, true); side.fit(lab.scene, true); }
   scheduleFrame(structure);
   scheduleHash(push);
-  $("scene-name").textContent = lab.scene.name && !lab.presets.some((p) => p.name === lab.scene.name) ? lab.scene.name : "";
+  setText($("scene-name"), lab.scene.name && !lab.presets.some((p) => p.name === lab.scene.name) ? lab.scene.name : "");
   if (!lab.restoring) hist.touch(lab.scene);
   requestRender();
   audienceSceneChanged(); // the audience view and the time slider follow the scene (audience.js)
@@ -483,8 +593,10 @@ function changed({ structure = false, refit = false, push = false } = {}) {
 function syncEdited() {
   $("undo").disabled = !hist.canUndo() && !hist.timer;
   $("redo").disabled = !hist.canRedo();
-  $("undo").title = `Undo${hist.undoLabel() ? ` ${hist.undoLabel()}` : ""} (Ctrl+Z)`;
-  $("redo").title = `Redo${hist.redoLabel() ? ` ${hist.redoLabel()}` : ""} (Ctrl+Shift+Z or Ctrl+Y)`;
+  // (titles only when they change: this runs every frame of a drag)
+  const undo = `Undo${hist.undoLabel() ? ` ${hist.undoLabel()}` : ""} (Ctrl+Z)`, redo = `Redo${hist.redoLabel() ? ` ${hist.redoLabel()}` : ""} (Ctrl+Shift+Z or Ctrl+Y)`;
+  if ($("undo").title !== undo) $("undo").title = undo;
+  if ($("redo").title !== redo) $("redo").title = redo;
   if (lab.scene) $("edited").hidden = !hist.edited(lab.scene);
 }
 hist.onChange = () => { if (lab.scene) scheduleFrame(); };
@@ -592,6 +704,10 @@ const stageHooks = (view) => ({
   warned: (i) => (lab.warnings || []).some((w) => w.path.startsWith(`source[${i}]`)),
   dragging: (on) => {
     lab.dragging = on; hist.paused = on;
+    // the page's frames are counted through the whole drag (stats.frames), in either way of drawing
+    if (on) watchFrames();
+    // the final state too is rendered as a drag frame, analysed, then rendered whole (wholeAgain)
+    if (!on) lab.dragFinishing = true;
     if (!on) {
       lab.stats.dragEndedAt = performance.now();
       requestAnalysis();
@@ -696,8 +812,16 @@ function buildCards() {
 }
 
 function syncCards() {
-  // during a drag only the dragged item changes: only its card is synced each frame (all of them when it ends)
+  // during a drag only the dragged item changes: only its card is synced, at most 4 times a second (its numbers are read,
+  // not watched: the stage views follow the pointer), and all of them when it ends; a card's fields rewritten every frame
+  // cost the page style, layout and paint, and widen the part of the window composited again for each frame
   const only = lab.dragging ? lab.dragItem : null;
+  if (only) {
+    const now = performance.now();
+    if (lab.cardsSyncedFor === only && now - lab.cardsSyncedAt < 250) return;
+    lab.cardsSyncedFor = only;
+    lab.cardsSyncedAt = now;
+  }
   lab.scene.source.forEach((s, i) => {
     if (only && !((only.type === "source" || only.type === "aim") && only.index === i)) return;
     const card = document.querySelector(`[data-item="s${i}"]`);
@@ -924,7 +1048,7 @@ function drawWall(pre = null) {
   }
   pick.value = String(lab.view.surface);
   $("surface-pick").hidden = r.surfaces.length < 2;
-  $("surface-name").textContent = surf.label;
+  setText($("surface-name"), surf.label);
   const needsSource = !["colour", "illuminance"].includes(lab.view.mode);
   $("view-source-pick").hidden = !needsSource;
   // each control only where it acts
@@ -936,7 +1060,7 @@ function drawWall(pre = null) {
   $("range-wrap").hidden = !falseColour;
   $("contours-wrap").hidden = colourView;
   const sf = (lab.scene.surface && lab.scene.surface[lab.view.surface]) || { normal: [0, 0, -1] };
-  $("wall-seen").textContent = seenFrom(sf);
+  setText($("wall-seen"), seenFrom(sf));
   wall.set(surf, wallOptions(r.exposure), pre);
 }
 
@@ -945,7 +1069,8 @@ function updateReadout() {
   const surf = currentSurface();
   const p = lab.cursor;
   if (!surf || !p || p.row >= surf.ny || p.col >= surf.nx) {
-    el.innerHTML = '<p class="muted">Point at the image (or focus it and use the arrow keys) to read the light there.</p>';
+    // (written once: not again for every image while no pixel is pointed at)
+    if (!el.dataset.idle) { el.innerHTML = '<p class="muted">Point at the image (or focus it and use the arrow keys) to read the light there.</p>'; el.dataset.idle = "1"; }
     return;
   }
   const { row, col } = p;
@@ -972,6 +1097,7 @@ function updateReadout() {
   const exp = lab.lastResponse.exposure;
   const saturated = [R, G, B].some((x) => x * exp > 0 && (x * exp) / (1 + x * exp) >= 0.98);
   const lumLine = sa ? ` · luminance L = ρE/π = ${fmt((sa.reflectance * E) / Math.PI)} ${sa.luminance_unit} (ρ ${fmt(sa.reflectance)})` : "";
+  delete el.dataset.idle;
   el.innerHTML = `<p><b>At x ${w[0].toFixed(2)} m, y ${w[1].toFixed(2)} m, z ${w[2].toFixed(2)} m</b> <span class="muted">(pixel row ${row}, column ${col})</span></p>
     <p>RGB irradiance: R ${fmt(R)}, G ${fmt(G)}, B ${fmt(B)} ${unit} · illuminance E ${fmt(E)} ${unit}${lumLine}</p>
     ${saturated ? '<p class="warn small">⚠ The display is saturated here (a channel ≥ 0.98 after tonemapping): lower the exposure to see differences.</p>' : ""}
