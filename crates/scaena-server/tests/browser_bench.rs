@@ -14,7 +14,9 @@
 //! round trip to the engine, the wait for the frame, the drawing on the
 //! main thread), and how long after the pointer's release the final
 //! state's analysis is shown — in the colour view and in the false-colour
-//! view. Also written to `target/lab-screenshots/lab-bench.txt` with the
+//! view; and at 400 × 200 in colour the same drag at 120 moves a second,
+//! for the page's headroom above what a 60 Hz drag can show. Also written
+//! to `target/lab-screenshots/lab-bench.txt` with the
 //! machine's load, for docs/PERFORMANCE.md.
 //!
 //! Runs like the other browser tests (skipped without Chromium unless
@@ -99,6 +101,34 @@ async fn bench_drag(c: &Client, label: &str) -> R<String> {
     ))
 }
 
+/// The page's headroom: the same drag with the mouse moving at 120 Hz
+/// (4 sweeps of 90 moves, after 2 to warm up). A 60 Hz drag can show at
+/// most one image a move, so its count is bounded by the input; this one
+/// says how many images a second the page draws when the input asks for
+/// more than 60 (the screen still shows at most one a frame).
+async fn bench_headroom(c: &Client, label: &str) -> R<String> {
+    let from = view_point(c, "plan", -1.5, 0.5).await?;
+    let to = view_point(c, "plan", 1.5, 0.5).await?;
+    let input = Input::Cdp { hz: 120.0 };
+    measure_drag_with(c, from, to, 90, 2, input).await?;
+    idle(c).await?;
+    let s = measure_drag_with(c, from, to, 90, 4, input).await?;
+    ensure!(
+        s.ordered,
+        "{label}, 120 Hz: a stale state was drawn after a newer one"
+    );
+    Ok(format!(
+        "{label}, 120 Hz drag (headroom): {:.1} images/s drawn ({} in {:.2} s; {:.0} moves a second reached the page as they arrived), {:.1} a second shown on screen ({:.1} frames a second); pointer move → image drawn: median {:.0} ms",
+        s.rate(),
+        s.drawn,
+        s.secs,
+        s.raw as f64 / s.secs,
+        s.shown_rate(),
+        s.frame_rate(),
+        s.p50,
+    ))
+}
+
 /// The drags of one page: colour view, then false colour, at the page's resolution.
 async fn bench_page(c: &Client, url: &str, what: &str) -> R<Vec<String>> {
     c.goto(url).await.map_err(|e| e.to_string())?;
@@ -151,6 +181,11 @@ async fn bench_page(c: &Client, url: &str, what: &str) -> R<Vec<String>> {
             out.push(line);
         }
         js(c, "window.scaenaLab.drawing = 'arrival'; return 1").await?;
+        if mode == "colour" && res.starts_with("400 x 200") {
+            let line = bench_headroom(c, &label).await?;
+            println!("{line}");
+            out.push(line);
+        }
         shot(c, &format!("bench-{}-{mode}.png", res.replace(' ', ""))).await?;
     }
     let errors = js(c, "return window.scaenaLab.jsErrors").await?;
