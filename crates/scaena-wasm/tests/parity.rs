@@ -160,13 +160,27 @@ const STAGES: Stages = Stages {
 
 #[test]
 fn random_scenes_split_between_two_workers_equal_one_render() {
+    let (mut converged_discs, mut converged_panels) = (0, 0);
     for seed in 1..=24 {
         let f = random_scene(seed, STAGES);
-        if resolve_scene(&f, &NoFiles).is_err() {
+        let Ok(scene) = resolve_scene(&f, &NoFiles) else {
             continue; // a light inside a person: refused alike everywhere
+        };
+        for s in &scene.sources {
+            if s.sampling == scaena::scene::Sampling::Converged {
+                match s.emitter {
+                    scaena::scene::Emitter::Panel { .. } => converged_panels += 1,
+                    _ => converged_discs += 1,
+                }
+            }
         }
         check(&f, &format!("random scene {seed}"));
     }
+    // the converged samplings are among them
+    assert!(
+        converged_discs > 0 && converged_panels > 0,
+        "{converged_discs} converged discs, {converged_panels} converged panels"
+    );
 }
 
 #[test]

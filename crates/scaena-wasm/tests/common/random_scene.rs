@@ -62,10 +62,17 @@ pub fn random_scene(seed: u64, o: Stages) -> SceneFile {
     }
     let colours = ["warm-white", "red", "green", "blue", "white"];
     for k in 0..(1 + (r.next() * 4.0) as usize) {
-        let soft = r.next() < 0.6;
+        let kind = r.next();
+        let (soft, panel) = (kind < 0.5, (0.5..0.65).contains(&kind));
         t += &format!(
             "[[source]]\nlabel = \"s{k}\"\ntype = \"{}\"\nposition_m = [{:.3}, {:.3}, {:.3}]\nintensity = {:.3}\ncolour = \"{}\"\n",
-            if soft { "soft" } else { "point" },
+            if soft {
+                "soft"
+            } else if panel {
+                "panel"
+            } else {
+                "point"
+            },
             r.range(-3.0, 3.0),
             r.range(1.0, 4.0),
             r.range(-1.0, 1.0),
@@ -73,10 +80,23 @@ pub fn random_scene(seed: u64, o: Stages) -> SceneFile {
             colours[(r.next() * colours.len() as f64) as usize % colours.len()]
         );
         if soft {
+            t += &format!("diameter_m = {:.3}\n", r.range(0.1, 0.8));
+            // a quarter with the converged sampling
+            if r.next() < 0.25 {
+                t += "sampling = \"converged\"\n";
+            } else {
+                t += &format!(
+                    "subsources = {}\n",
+                    [4, 8, 16, 32][(r.next() * 4.0) as usize % 4]
+                );
+            }
+        }
+        if panel {
+            // a converged rectangular panel aimed at the stage
             t += &format!(
-                "diameter_m = {:.3}\nsubsources = {}\n",
-                r.range(0.1, 0.8),
-                [4, 8, 16, 32][(r.next() * 4.0) as usize % 4]
+                "panel_size_m = [{:.3}, {:.3}]\naim_at_m = [0.0, 1.0, 3.5]\nsampling = \"converged\"\n",
+                r.range(0.2, 1.0),
+                r.range(0.2, 0.8)
             );
         }
         if o.lights_off && r.next() < 0.15 {
