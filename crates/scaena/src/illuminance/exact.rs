@@ -283,6 +283,56 @@ impl<'a> Prep<'a> {
     }
 }
 
+impl Prep<'_> {
+    /// Appends to `out` the part of the chord at b (a ∈ [−h, h]) that the
+    /// solid hides: the roots of its quadratic where they are exact, else
+    /// the exact test inside them along `line()` = (p, the chord's point
+    /// at a = 0, its step per unit of a). `bounds` is scratch.
+    pub(super) fn chord_parts<T: Tally>(
+        &self,
+        b: f64,
+        h: f64,
+        line: impl FnOnce() -> (DVec3, DVec3, DVec3),
+        bounds: &mut Vec<(f64, f64)>,
+        out: &mut Vec<(f64, f64)>,
+        tally: &mut T,
+    ) {
+        let c = &self.c;
+        bounds.clear();
+        nonpositive(
+            c[3],
+            c[1] + c[4] * b,
+            c[0] + c[2] * b + c[5] * b * b,
+            h,
+            bounds,
+        );
+        if self.exact {
+            out.extend_from_slice(bounds);
+        } else {
+            let line = line();
+            for &iv in bounds.iter() {
+                probe(self, line, iv, out, tally);
+            }
+        }
+    }
+}
+
+/// Sorts intervals and merges those that overlap or touch, in place.
+pub(super) fn merge(v: &mut Vec<(f64, f64)>) {
+    v.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.total_cmp(&y.1)));
+    let mut m = 0;
+    for k in 0..v.len() {
+        let iv = v[k];
+        if m > 0 && iv.0 <= v[m - 1].1 {
+            v[m - 1].1 = v[m - 1].1.max(iv.1);
+        } else {
+            v[m] = iv;
+            m += 1;
+        }
+    }
+    v.truncate(m);
+}
+
 /// The disc seen from one receiving point.
 #[derive(Debug, Clone, Copy)]
 pub(super) struct Disc {
@@ -335,7 +385,7 @@ pub(super) fn nonpositive(alpha: f64, beta: f64, gamma: f64, h: f64, out: &mut V
 
 /// The hidden part of the bound [lo, hi] of the chord at b, found with
 /// the exact test (see the module docs); appended to `out`.
-pub(super) fn probe<T: Tally>(
+fn probe<T: Tally>(
     prep: &Prep,
     (p, base, step): (DVec3, DVec3, DVec3),
     (lo, hi): (f64, f64),
@@ -406,27 +456,14 @@ fn chord<T: Tally>(preps: &[Prep], disc: &Disc, k: usize, sc: &mut Buffers, tall
     let (bounds, hidden) = sc;
     hidden.clear();
     for prep in preps {
-        let c = &prep.c;
-        bounds.clear();
-        nonpositive(
-            c[3],
-            c[1] + c[4] * b,
-            c[0] + c[2] * b + c[5] * b * b,
-            h,
-            bounds,
-        );
-        if prep.exact {
-            hidden.extend_from_slice(bounds);
-        } else {
-            let line = (
+        let line = || {
+            (
                 disc.p,
                 disc.s + (disc.radius * b) * disc.e2,
                 disc.radius * disc.e1,
-            );
-            for &iv in bounds.iter() {
-                probe(prep, line, iv, hidden, tally);
-            }
-        }
+            )
+        };
+        prep.chord_parts(b, h, line, bounds, hidden, tally);
     }
     if hidden.is_empty() {
         return 1.0;
@@ -434,18 +471,8 @@ fn chord<T: Tally>(preps: &[Prep], disc: &Disc, k: usize, sc: &mut Buffers, tall
     if h == 0.0 {
         return 0.0;
     }
-    hidden.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.total_cmp(&y.1)));
-    let mut covered = 0.0;
-    let (mut lo, mut hi) = hidden[0];
-    for &(a, b) in &hidden[1..] {
-        if a > hi {
-            covered += hi - lo;
-            (lo, hi) = (a, b);
-        } else {
-            hi = hi.max(b);
-        }
-    }
-    covered += hi - lo;
+    merge(hidden);
+    let covered: f64 = hidden.iter().map(|&(lo, hi)| hi - lo).sum();
     ((2.0 * h - covered) / (2.0 * h)).clamp(0.0, 1.0)
 }
 

@@ -265,10 +265,8 @@ pub(super) fn shade_converged<T: Tally>(
             };
             (u, exact::visibility(&disc, shapes, tally))
         }
-        Converged::Panel { size, .. } => {
-            let Some(view) = conv.panel_view(source, p, n) else {
-                return (0.0, 1.0);
-            };
+        Converged::Panel { normal, up, size } => {
+            let view = PanelView::new(p, n, source.position_m, normal, up, size);
             let u = panel_light(source, seen.f, &view, size);
             if u.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
                 return (0.0, 1.0);

@@ -56,7 +56,7 @@
 
 use super::area::Prim;
 use super::closed::{self, Hidden, Piece, Pieces};
-use super::exact::{Prep, Sight, nonpositive, probe};
+use super::exact::{Prep, Sight, merge, nonpositive};
 use super::tally::Tally;
 use crate::scene::Shape;
 use glam::DVec3;
@@ -245,7 +245,7 @@ fn chord_integral(chord: &Chord, lo: f64, hi: f64) -> f64 {
 /// A chord's (visible, hidden) integrals.
 type Pair = (f64, f64);
 
-/// Reused buffers: the bounds of one solid, the hidden parts of a chord.
+/// Reused buffers: scratch for one solid, the hidden parts of a chord.
 type Buffers = (Vec<(f64, f64)>, Vec<(f64, f64)>);
 
 /// One solid seen from p: its hidden part of the panel as convex pieces
@@ -296,66 +296,42 @@ fn piece_interval(piece: &Piece, b: f64, buf: &mut Vec<(f64, f64)>) -> Option<(f
     Some((lo, hi))
 }
 
-/// The hidden parts of the chord at b (merged, in order).
+/// The hidden parts of the chord at b (merged, in order), into `sc.1`.
 fn hidden_parts<T: Tally>(
     blockers: &[Blocker],
     view: &PanelView,
     b: f64,
-    (bounds, hidden): &mut Buffers,
+    (scratch, hidden): &mut Buffers,
     tally: &mut T,
 ) {
     hidden.clear();
     for bl in blockers {
-        solid_parts(bl, view, b, bounds, tally);
-        hidden.extend_from_slice(bounds);
+        solid_parts(bl, view, b, scratch, hidden, tally);
     }
-    hidden.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.total_cmp(&y.1)));
-    let mut m = 0;
-    for k in 0..hidden.len() {
-        let iv = hidden[k];
-        if m > 0 && iv.0 <= hidden[m - 1].1 {
-            hidden[m - 1].1 = hidden[m - 1].1.max(iv.1);
-        } else {
-            hidden[m] = iv;
-            m += 1;
-        }
-    }
-    hidden.truncate(m);
+    merge(hidden);
 }
 
-/// The part of the chord at b that one solid hides, into `out`.
+/// Appends to `out` the part of the chord at b that one solid hides
+/// (`scratch`: reused).
 fn solid_parts<T: Tally>(
     blocker: &Blocker,
     view: &PanelView,
     b: f64,
+    scratch: &mut Vec<(f64, f64)>,
     out: &mut Vec<(f64, f64)>,
     tally: &mut T,
 ) {
-    out.clear();
-    let mut bounds = Vec::new();
     match blocker {
         Blocker::Pieces(pieces) => {
             for piece in pieces.items() {
-                if let Some(iv) = piece_interval(piece, b, &mut bounds) {
+                if let Some(iv) = piece_interval(piece, b, scratch) {
                     out.push(iv);
                 }
             }
         }
         Blocker::Prep(prep) => {
-            let c = &prep.c;
-            nonpositive(
-                c[3],
-                c[1] + c[4] * b,
-                c[0] + c[2] * b + c[5] * b * b,
-                1.0,
-                if prep.exact { &mut *out } else { &mut bounds },
-            );
-            if !prep.exact {
-                let line = (view.p, view.s + b * view.bx, view.ax);
-                for &iv in &bounds {
-                    probe(prep, line, iv, out, tally);
-                }
-            }
+            let line = || (view.p, view.s + b * view.bx, view.ax);
+            prep.chord_parts(b, 1.0, line, scratch, out, tally);
         }
     }
 }
@@ -466,7 +442,8 @@ pub(super) fn visibility<'s, T: Tally>(
     for bl in &blockers {
         image_ranges(bl, &mut ranges);
         for &(lo, mid, hi) in &ranges {
-            solid_parts(bl, view, mid, &mut own, tally);
+            own.clear();
+            solid_parts(bl, view, mid, &mut sc.0, &mut own, tally);
             if !own.is_empty() {
                 cuts.extend([lo, mid, hi]);
             }
