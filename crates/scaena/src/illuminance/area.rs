@@ -234,7 +234,7 @@ fn ellipse_in_half(m: [f64; 2], a: [f64; 2], b: [f64; 2], n: [f64; 2], c: f64) -
 
 /// The coefficients of P(m + A cos φ + B sin φ) as k₀ + k₁ cos φ + k₂ sin φ
 /// + k₃ cos 2φ + k₄ sin 2φ.
-fn trig(p: &[f64; 6], m: [f64; 2], a: [f64; 2], b: [f64; 2]) -> [f64; 5] {
+pub(super) fn trig(p: &[f64; 6], m: [f64; 2], a: [f64; 2], b: [f64; 2]) -> [f64; 5] {
     let [c0, c1, c2, c3, c4, c5] = *p;
     // Bilinear form of the quadratic part.
     let q = |u: [f64; 2], v: [f64; 2]| {

@@ -29,6 +29,10 @@
 //! Anything else (boxes, both caps within reach, a solid not wholly
 //! between p and the disc, p inside a solid) has no closed form here:
 //! [`pieces`] says so and the caller integrates along chords.
+//!
+//! [`behind`] proves a sphere hidden behind a cylinder from p (a head in
+//! a body's top, seen from below the top): its pieces would lie inside
+//! the cylinder's, so the caller leaves it out.
 
 // Negated comparisons are meant: they also refuse NaN.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
@@ -54,7 +58,8 @@ impl Piece {
         prims: [UNIT_DISC; PIECE],
         n: 0,
     };
-    fn new(prims: &[Prim]) -> Piece {
+    #[inline]
+    pub(super) fn new(prims: &[Prim]) -> Piece {
         let mut p = Piece {
             prims: [UNIT_DISC; PIECE],
             n: 0,
@@ -76,7 +81,7 @@ fn half(view: &Sight, k: DVec3, k0: f64) -> Option<Option<Prim>> {
     let (ra, rb) = (view.ax, view.bx);
     let n = [-k.dot(ra), -k.dot(rb)];
     let c = k0 + k.dot(d0);
-    let len = n[0].hypot(n[1]);
+    let len = (n[0] * n[0] + n[1] * n[1]).sqrt();
     if !(len.is_finite() && c.is_finite()) {
         return None;
     }
@@ -115,6 +120,7 @@ pub(super) struct Pieces {
 }
 
 impl Pieces {
+    #[inline]
     fn of(list: &[Piece]) -> Pieces {
         let mut p = Pieces {
             v: [Piece::EMPTY; 2],
@@ -138,6 +144,7 @@ pub(super) enum Hidden {
 }
 
 /// The pieces a solid hides (see the module docs).
+#[inline]
 pub(super) fn pieces(shape: &Shape, view: &Sight) -> Hidden {
     let Sight {
         p,
@@ -284,6 +291,55 @@ pub(super) fn pieces(shape: &Shape, view: &Sight) -> Hidden {
     }
 }
 
+/// Whether every line from p through the sphere `head` meets the vertical
+/// cylinder `body` first (a head resting in a body's top, seen from below
+/// its top): then the sphere hides nothing the cylinder does not, and is
+/// left out (its pieces would lie inside the cylinder's, which changes
+/// no bit of the union: `arrange.rs`).
+///
+/// With e the sphere's horizontal offset from the axis and a the
+/// horizontal radius of its part above the top y₁ (δ above it), e + a < r:
+/// a line from p (below y₁, outside the cylinder) to a point X of that
+/// part rises, and enters the side at a point Y at least r − e − a before
+/// X horizontally, so at least slope · (r − e − a) below X; the slope is
+/// at least (y₁ − p_y) over the horizontal reach of X. Y below y₁ (and
+/// above p_y ≥ y₀) is inside the side. A sphere wholly inside the
+/// cylinder is behind it from everywhere outside.
+pub(super) fn behind(head: &Shape, body: &Shape, p: DVec3) -> bool {
+    let (
+        Shape::Sphere {
+            centre_m: c,
+            radius_m: rho,
+        },
+        Shape::Cylinder {
+            base_m,
+            radius_m: r,
+            height_m,
+        },
+    ) = (*head, *body)
+    else {
+        return false;
+    };
+    let (y0, y1) = (base_m.y, base_m.y + height_m);
+    let e = flat(c - base_m).length();
+    let ph = flat(p - base_m).length();
+    if !(e + rho < r && c.y - rho > y0 && ph > r) {
+        return false;
+    }
+    let delta = c.y + rho - y1;
+    if delta < 0.0 {
+        return true;
+    }
+    let a = if y1 >= c.y {
+        (rho * rho - (y1 - c.y) * (y1 - c.y)).max(0.0).sqrt()
+    } else {
+        rho
+    };
+    let gap = r - e - a;
+    let rise = y1 - p.y;
+    gap > 0.0 && p.y >= y0 && rise > 0.0 && rise * gap > (1.0 + 1.0e-9) * delta * (ph + e + a)
+}
+
 /// Pieces of area at most this (of the unit disc's π) count as none, so
 /// a solid that hides nothing changes nothing.
 const NONE: f64 = 1.0e-12;
@@ -423,6 +479,45 @@ mod tests {
             assert!(closed > ps.len() * 9 / 10, "{closed} of {}", ps.len());
             assert!(worst < 5.0e-4, "worst {worst}");
         }
+    }
+
+    #[test]
+    fn a_head_behind_its_body_is_behind_it() {
+        // Wherever `behind` says so, every segment from p to a point of
+        // the head (its surface, the part above the body's top included)
+        // meets the body; it says so on note-b's wall below about 1.5 m.
+        use crate::occluder::segment_hits_shape;
+        let [body, head] = crate::occluder::note_person_at(0.0, 2.5);
+        let Shape::Sphere { centre_m, radius_m } = head else {
+            unreachable!()
+        };
+        let (mut yes, mut no) = (0, 0);
+        for i in 0..30 {
+            for j in 0..30 {
+                let p = DVec3::new(-2.0 + 4.0 * i as f64 / 29.0, 3.0 * j as f64 / 29.0, 5.0);
+                if !super::behind(&head, &body, p) {
+                    no += 1;
+                    continue;
+                }
+                yes += 1;
+                for k in 0..200 {
+                    // Points of the sphere, denser near its top.
+                    let z = 1.0 - 2.0 * ((k as f64 + 0.5) / 200.0).powi(3);
+                    let phi = 2.399_963 * k as f64;
+                    let rr = (1.0 - z * z).sqrt();
+                    let x = centre_m + radius_m * DVec3::new(rr * phi.cos(), z, rr * phi.sin());
+                    assert!(segment_hits_shape(&body, p, x), "p {p}, head point {x}");
+                }
+            }
+        }
+        assert!(yes > 400 && no > 100, "{yes} behind, {no} not");
+        // Never for a sphere beside the body, or a point above its top.
+        let beside = Shape::Sphere {
+            centre_m: DVec3::new(0.3, 1.7, 2.5),
+            radius_m: 0.12,
+        };
+        assert!(!super::behind(&beside, &body, DVec3::new(0.0, 0.5, 5.0)));
+        assert!(!super::behind(&head, &body, DVec3::new(0.0, 2.5, 5.0)));
     }
 
     #[test]

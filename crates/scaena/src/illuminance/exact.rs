@@ -9,11 +9,14 @@
 //! the lines of sight), each solid's image on the disc's plane is a union
 //! of convex pieces bounded by lines and ellipses (a sphere: an ellipse; a
 //! cylinder: the wedge of its tangent planes, and with a cap within reach
-//! the wedge cut by the cap's chord, and the cap's ellipse). The hidden
-//! area is the union of all pieces by inclusion and exclusion, each
-//! intersection's area by Green's theorem along its boundary (exact but
-//! for rounding and the roots of ellipse against ellipse, refined to
-//! 10⁻¹³). That covers note-b's person (body, shoulders, head) from every
+//! the wedge cut by the cap's chord, and the cap's ellipse). A sphere that
+//! [`closed::behind`] proves hidden behind a cylinder from p (a head in a
+//! body's top) adds nothing and is left out. The hidden area is the union
+//! of all pieces by one walk along their boundaries (`arrange.rs`: Green's
+//! theorem over the arcs on the union's boundary, exact but for rounding
+//! and the roots of ellipse against ellipse, found by Ferrari and polished
+//! by Newton); when that walk's checks fail, by inclusion and exclusion
+//! (`area.rs`, the roots refined to 10⁻¹³). That covers note-b's person (body, shoulders, head) from every
 //! wall and floor point outside it. A solid without a closed form (a box,
 //! a cylinder with both caps in reach, a solid around the point or beyond
 //! the disc) that hides something sends the pixel to the chords below.
@@ -81,6 +84,7 @@ use super::closed;
 use super::tally::Tally;
 use crate::occluder::hits;
 use crate::scene::Shape;
+use arrayvec::ArrayVec;
 use glam::DVec3;
 use std::sync::OnceLock;
 
@@ -491,20 +495,26 @@ pub(super) fn visibility<'s, T: Tally>(
     // send the pixel to the chords (so that a solid hiding nothing
     // changes nothing).
     let sight = disc.sight();
-    let mut all = [closed::Piece::EMPTY; closed::MAX_PIECES + 2];
-    let mut n = 0;
+    let mut all: ArrayVec<closed::Piece, { closed::MAX_PIECES + 2 }> = ArrayVec::new();
     for (shape, bound) in shapes.clone() {
+        if matches!(shape, Shape::Sphere { .. })
+            && shapes
+                .clone()
+                .any(|(body, _)| closed::behind(shape, body, disc.p))
+        {
+            continue;
+        }
         match closed::pieces(shape, &sight) {
             closed::Hidden::Pieces(ps) => {
                 for pc in ps.items() {
-                    if n == all.len() {
-                        n = closed::keep_covering(&mut all[..n]);
-                        if n > closed::MAX_PIECES {
+                    if all.is_full() {
+                        let kept = closed::keep_covering(&mut all);
+                        all.truncate(kept);
+                        if kept > closed::MAX_PIECES {
                             return chords(disc, shapes, tally);
                         }
                     }
-                    all[n] = *pc;
-                    n += 1;
+                    all.push(*pc);
                 }
             }
             closed::Hidden::Unknown => {
@@ -517,10 +527,11 @@ pub(super) fn visibility<'s, T: Tally>(
             }
         }
     }
-    if n == 0 {
+    if all.is_empty() {
         return 1.0;
     }
-    let Some(hidden) = closed::hidden_area(&all[..n]) else {
+    let Some(hidden) = super::arrange::union_area(&all).or_else(|| closed::hidden_area(&all))
+    else {
         return chords(disc, shapes, tally);
     };
     let v = 1.0 - hidden / std::f64::consts::PI;

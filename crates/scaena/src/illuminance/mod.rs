@@ -67,6 +67,7 @@ use solids::{Solid, solids_of};
 use tally::{Count, NoCount, Tally};
 
 mod area;
+mod arrange;
 mod clearance;
 mod closed;
 mod composite;
