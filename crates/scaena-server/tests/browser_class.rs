@@ -585,6 +585,16 @@ async fn field_feedback(c: &Client) -> R<()> {
         st == json!([null, 16, false, null, true, "note"]),
         "converged unticked: {st}"
     );
+    // a scene from a file (here a link) whose key gives no sub-sources:
+    // the engine's default, converged, and the card shows it ticked
+    js(c, "const s = structuredClone(window.scaenaLab.scene); delete s.source[0].subsources; delete s.source[0].sampling; let b = ''; for (const x of new TextEncoder().encode(JSON.stringify(s))) b += String.fromCharCode(x); location.hash = '#scene=' + btoa(b).replace(/[+]/g, '-').replace(/[/]/g, '_').replace(/=+$/, ''); return 1").await?;
+    idle(c).await?;
+    let st = js(c, "const lab = window.scaenaLab, s = lab.scene.source[0], card = document.querySelector('[data-item=\"s0\"]'); return [s.sampling ?? null, s.subsources ?? null, card.querySelector('[data-f=\"subsources\"]').disabled, card.querySelector('[data-f=\"sampling\"]').checked, lab.renderedVersion === lab.version, lab.lastResults && lab.lastResults.sources[0].sampling]").await?;
+    println!("no sub-sources given: {st}");
+    ensure!(
+        st == json!([null, null, true, true, true, "converged"]),
+        "a soft light without sub-sources: {st}"
+    );
     Ok(())
 }
 

@@ -97,6 +97,17 @@ export function sourceCard(scene, s, i, limits) {
 }
 
 /** The colour-select value of a source: "custom", a name, or "cct". */
+/**
+ * Whether light `s` renders with the converged sampling, as the engine
+ * resolves it: asked for, or the default of a soft disc or a rectangular
+ * panel that gives no sub-sources.
+ */
+function convergedOf(s) {
+  if (s.sampling != null) return s.sampling === "converged";
+  const rect = s.type === "panel" && s.panel_shape !== "disc";
+  return (s.type === "soft" || rect) && s.subsources == null;
+}
+
 function colourMode(s) {
   if (s.colour == null) return "white";
   if (typeof s.colour === "string") return s.colour.startsWith("#") ? "custom" : (namedColour(s.colour)?.name ?? "custom");
@@ -137,7 +148,7 @@ export function syncSourceCard(card, scene, s, i, res, hexOf) {
   setIfIdle(q("type"), kind);
   ["x", "y", "z"].forEach((a, k) => setIfIdle(q(a), s.position_m[k]));
   setIfIdle(q("diameter_m"), s.diameter_m ?? "");
-  const converged = s.sampling === "converged";
+  const converged = convergedOf(s);
   setIfIdle(q("subsources"), converged ? "" : s.subsources ?? 16);
   q("subsources").disabled = converged;
   setIfIdle(q("sampling"), converged);
@@ -310,6 +321,7 @@ const DROP = {
 
 /** Change the type of a light, with the fields the new type needs. Returns whether the card must be rebuilt. */
 function setKind(scene, s, kind, res) {
+  const wasConverged = convergedOf(s);
   const was = kindOf(s);
   if (kind === was || !DROP[kind]) return false;
   const peak = res ? res.intensity : null;
@@ -322,7 +334,7 @@ function setKind(scene, s, kind, res) {
   }
   for (const k of DROP[kind]) delete s[k];
   if (kind === "point") delete s.type; else s.type = kind;
-  const sub = s.sampling === "converged" ? undefined : s.subsources ?? 16;
+  const sub = wasConverged ? undefined : s.subsources ?? 16;
   if (kind === "soft") { s.diameter_m = 0.3; if (sub != null) s.subsources = sub; }
   if (kind === "panel") {
     s.panel_size_m = [0.6, 0.6];

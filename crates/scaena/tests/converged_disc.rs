@@ -25,15 +25,36 @@ fn soft(sampling: &str) -> String {
 }
 
 #[test]
-fn converged_is_selectable_and_the_note_stays_the_default() {
-    let s = scene(&format!(
-        "schema = 1\n{}{}",
-        wall(5.0, 2.0, 1.0, 1.0, 4, 2),
-        soft("sampling = \"converged\"")
-    ));
-    assert_eq!(s.sources[0].sampling, scaena::scene::Sampling::Converged);
+fn converged_is_the_default_and_the_note_stays_selectable() {
+    // Converged when asked, and when neither `sampling` nor `subsources`
+    // is given (a soft disc, a rectangular panel); the note's sub-sources
+    // when either says so, and for a disc-shaped panel.
+    for extra in ["sampling = \"converged\"", ""] {
+        let s = scene(&format!(
+            "schema = 1\n{}{}",
+            wall(5.0, 2.0, 1.0, 1.0, 4, 2),
+            soft(extra)
+        ));
+        assert_eq!(
+            s.sources[0].sampling,
+            scaena::scene::Sampling::Converged,
+            "{extra}"
+        );
+    }
+    let panel = |shape: &str| {
+        scene(&format!(
+            "schema = 1\n{}[[source]]\ntype = \"panel\"\nposition_m = [0.3, 2.0, 0.5]\nintensity = 4.0\npanel_size_m = [0.4, 0.3]\naim_at_m = [0.0, 1.0, 5.0]\n{shape}\n",
+            wall(5.0, 2.0, 1.0, 1.0, 4, 2)
+        ))
+        .sources[0]
+            .sampling
+    };
+    assert_eq!(panel(""), scaena::scene::Sampling::Converged);
+    assert_eq!(
+        panel("panel_shape = \"disc\""),
+        scaena::scene::Sampling::Note
+    );
     for extra in [
-        "",
         "sampling = \"note\"",
         "subsources = 16",
         "sampling = \"note\"\nsubsources = 64",

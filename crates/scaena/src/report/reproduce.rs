@@ -534,7 +534,7 @@ fn decisions() -> Vec<String> {
         "Person: closed cylinder r = 0.25 m from the floor to 1.80 m, plus a head sphere r = 0.12 m centred at y = 1.70 m, at (0, 0, 2.5); the occluder is their union; segment tests are exact.".into(),
         "\"Soft 0.3 m\" is the soft box's **diameter** (`diameter_m`).".into(),
         "The soft box is a disc perpendicular to the line from its centre to each receiving point (it looks like a uniformly bright sphere); shading uses the centre, visibility the mean over sub-sources (note M2). A fixed-orientation panel is a separate source type.".into(),
-        "Sub-sources: a sunflower (Fibonacci) pattern of N points, N = 16 as in the note (the note's scenes give `subsources = 16`), configurable; convergence is tested. `sampling = \"converged\"` selects SCAENA's converged disc instead (the visible fraction of the disc, within 0.1 %).".into(),
+        "Sub-sources: a sunflower (Fibonacci) pattern of N points, N = 16 as in the note (the note's scenes give `subsources = 16`), configurable; convergence is tested. A soft source that gives no `subsources` (or `sampling = \"converged\"`) gets SCAENA's converged disc instead: the visible fraction of the disc, within 0.1 %.".into(),
         "M4 is implemented with Lambert's cos θ in the numerator: E = v I cos θ / (r² + ε) per channel. The printed division by cos θ is a typo.".into(),
         "ε = 1e-4 m² (1 cm²) in r² + ε, a scene setting (`settings.epsilon_m2`).".into(),
         "Warm white = a black body at 3200 K (tungsten), Planck's law × the CIE 1931 observer → linear sRGB, luminance 1. Scenario B's lamps are warm white too (the note gives no colours and predicts no mixing); C uses the linear-sRGB primaries.".into(),

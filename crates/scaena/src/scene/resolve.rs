@@ -965,13 +965,19 @@ fn frame_c0(p: &str, s: &SourceFile, aim: DVec3) -> Result<DVec3, SceneError> {
     }
 }
 
-/// A source's `sampling`: "note" (the default: its sub-sources; panels and
-/// points always) or "converged" (soft discs). Converged is not yet the
-/// default: on note-b's wall it still takes far longer than 16
-/// sub-sources (docs/PERFORMANCE.md).
+/// A source's `sampling`: "converged" (the default of a soft disc or a
+/// rectangular panel that gives no `subsources`: the limit of many
+/// sub-sources) or "note" (its sub-sources, 16 unless `subsources` says;
+/// the note's own scenes give `subsources = 16`; disc-shaped panels and
+/// points always).
 fn resolve_sampling(p: &str, s: &SourceFile, emitter: &Emitter) -> Result<Sampling, SceneError> {
     let field = format!("{p}.sampling");
     match (s.sampling.as_deref(), emitter) {
+        (None, Emitter::SoftDisc { .. } | Emitter::Panel { disc: false, .. })
+            if s.subsources.is_none() =>
+        {
+            Ok(Sampling::Converged)
+        }
         (None | Some("note"), _) if !matches!(emitter, Emitter::Point) => Ok(Sampling::Note),
         (None, _) => Ok(Sampling::Note),
         (Some(_), Emitter::Point) => {
