@@ -45,6 +45,13 @@ use glam::DVec3;
 /// Most primitives in one piece.
 const PIECE: usize = 3;
 
+/// What fills a piece's unused places (never read: cheap to write, unlike
+/// an ellipse).
+const UNUSED: Prim = Prim::Half {
+    n: [0.0, 0.0],
+    c: 0.0,
+};
+
 /// A convex piece: the intersection of up to [`PIECE`] primitives.
 #[derive(Debug, Clone, Copy)]
 pub(super) struct Piece {
@@ -55,13 +62,13 @@ pub(super) struct Piece {
 impl Piece {
     /// No primitive (a placeholder).
     pub(super) const EMPTY: Piece = Piece {
-        prims: [UNIT_DISC; PIECE],
+        prims: [UNUSED; PIECE],
         n: 0,
     };
     #[inline]
     pub(super) fn new(prims: &[Prim]) -> Piece {
         let mut p = Piece {
-            prims: [UNIT_DISC; PIECE],
+            prims: [UNUSED; PIECE],
             n: 0,
         };
         p.prims[..prims.len()].copy_from_slice(prims);
@@ -221,7 +228,7 @@ pub(super) fn pieces(shape: &Shape, view: &Sight) -> Hidden {
             let sin_a = r / lh;
             let cos_a = (1.0 - sin_a * sin_a).max(0.0).sqrt();
             let tangents = [cos_a * u + sin_a * perp, cos_a * u - sin_a * perp];
-            let mut wedge = [UNIT_DISC; 2];
+            let mut wedge = [UNUSED; 2];
             let mut nw = 0;
             for t in tangents {
                 let nu = u - cos_a * t;
@@ -269,7 +276,7 @@ pub(super) fn pieces(shape: &Shape, view: &Sight) -> Hidden {
             let nh = g[0].cross(g[1]);
             let nh = nh / nh.length();
             let sigma = if top { -nh.y.signum() } else { nh.y.signum() };
-            let mut first = [UNIT_DISC; 3];
+            let mut first = [UNUSED; 3];
             first[..nw].copy_from_slice(wedge);
             let mut n1 = nw;
             match half(view, sigma * nh, 0.0) {

@@ -23,7 +23,9 @@
 //! q(a, b) = s + a·ax + b·bx, a, b ∈ [−1, 1] (ax, bx half the width and
 //! height along the panel's axes). Along the chord at b, K is a rational
 //! function of a (d · n is linear in a, |d|² quadratic), so its integral
-//! over any interval is in closed form ([`chord_integral`]); the part of
+//! over any interval is in closed form (`Chord::primitive`, its arc
+//! tangent's factor and √Δ once per chord, the primitive at the chord's
+//! ends once for its whole and its hidden parts); the part of
 //! the chord each solid hides is an interval, from the solid's convex
 //! pieces on the panel's plane where `closed.rs` has them (a sphere's
 //! ellipse; a vertical cylinder's wedge, cut by a cap's chord, and the
@@ -172,7 +174,8 @@ pub(super) fn lambert(view: &PanelView) -> f64 {
     (0.5 * sum).abs()
 }
 
-/// The chord at b: |d|² = A a² + B a + C, d · n = α + β a, and Δ = 4AC − B².
+/// The chord at b: |d|² = A a² + B a + C, d · n = α + β a, and Δ = 4AC − B²
+/// (with √Δ and the arc tangent's factor, once per chord).
 struct Chord {
     a2: f64,
     b1: f64,
@@ -180,19 +183,31 @@ struct Chord {
     alpha: f64,
     beta: f64,
     delta: f64,
+    sd: f64,
+    k: f64,
 }
 
 impl Chord {
     fn at(view: &PanelView, b: f64) -> Chord {
         let db = (view.s - view.p) + b * view.bx;
         let cr = view.ax.cross(db);
+        let (a2, b1, alpha, beta) = (
+            view.ax.length_squared(),
+            2.0 * db.dot(view.ax),
+            db.dot(view.n),
+            view.ax.dot(view.n),
+        );
+        let delta = 4.0 * cr.length_squared();
+        let sd = delta.sqrt();
         Chord {
-            a2: view.ax.length_squared(),
-            b1: 2.0 * db.dot(view.ax),
+            a2,
+            b1,
             c0: db.length_squared(),
-            alpha: db.dot(view.n),
-            beta: view.ax.dot(view.n),
-            delta: 4.0 * cr.length_squared(),
+            alpha,
+            beta,
+            delta,
+            sd,
+            k: (2.0 * a2 * alpha - b1 * beta) / delta * (2.0 / sd),
         }
     }
     /// An antiderivative of (α + β a) / Q(a)².
@@ -204,12 +219,12 @@ impl Chord {
             alpha,
             beta,
             delta,
+            sd,
+            k,
         } = *self;
         let q = (a2 * a + b1) * a + c0;
-        let sd = delta.sqrt();
-        let i1 = 2.0 / sd * ((2.0 * a2 * a + b1) / sd).atan();
-        (alpha * (2.0 * a2 * a + b1) - beta * (b1 * a + 2.0 * c0)) / (delta * q)
-            + (2.0 * a2 * alpha - b1 * beta) / delta * i1
+        let g = 2.0 * a2 * a + b1;
+        (alpha * g - beta * (b1 * a + 2.0 * c0)) / (delta * q) + k * (g / sd).atan()
     }
     /// The part of [lo, hi] where d · n > 0 (the receiver's front).
     fn front(&self, lo: f64, hi: f64) -> Option<(f64, f64)> {
@@ -231,7 +246,9 @@ impl Chord {
 }
 
 /// ∫ (d · n) / |d|⁴ da over [lo, hi] ∩ the receiver's front, along the
-/// chord (in closed form; 0 for a chord through p).
+/// chord (in closed form; 0 for a chord through p): what `chord_pair`
+/// computes with its ends shared, for the tests.
+#[cfg(test)]
 fn chord_integral(chord: &Chord, lo: f64, hi: f64) -> f64 {
     if !(chord.delta > 0.0) {
         return 0.0;
@@ -345,7 +362,16 @@ fn chord_pair<T: Tally>(
     tally: &mut T,
 ) -> (f64, f64) {
     let chord = Chord::at(view, b);
-    let total = chord_integral(&chord, -1.0, 1.0);
+    // The primitive at the front's ends, once: a hidden interval that ends
+    // there reuses it (the same values, so the same sums).
+    let ends = if chord.delta > 0.0 {
+        chord
+            .front(-1.0, 1.0)
+            .map(|(lo, hi)| (lo, chord.primitive(lo), hi, chord.primitive(hi)))
+    } else {
+        None
+    };
+    let total = ends.map_or(0.0, |(_, plo, _, phi)| (phi - plo).max(0.0));
     hidden_parts(blockers, view, b, sc, tally);
     if sc.1.is_empty() {
         return (total, 0.0);
@@ -353,9 +379,24 @@ fn chord_pair<T: Tally>(
     if sc.1.len() == 1 && sc.1[0] == (-1.0, 1.0) {
         return (0.0, total);
     }
+    let Some((flo, plo, fhi, phi)) = ends else {
+        return (0.0, 0.0);
+    };
+    let at = |a: f64| {
+        if a == flo {
+            plo
+        } else if a == fhi {
+            phi
+        } else {
+            chord.primitive(a)
+        }
+    };
     let hid: f64 =
         sc.1.iter()
-            .map(|&(lo, hi)| chord_integral(&chord, lo, hi))
+            .map(|&(lo, hi)| match chord.front(lo, hi) {
+                Some((lo, hi)) => (at(hi) - at(lo)).max(0.0),
+                None => 0.0,
+            })
             .sum();
     let hid = hid.min(total);
     (total - hid, hid)
