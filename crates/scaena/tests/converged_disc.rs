@@ -29,17 +29,20 @@ fn converged_is_the_default_and_the_note_stays_selectable() {
     // Converged when asked, and when neither `sampling` nor `subsources`
     // is given (a soft disc, a rectangular panel); the note's sub-sources
     // when either says so, and for a disc-shaped panel.
-    for extra in ["sampling = \"converged\"", ""] {
+    use scaena::scene::Sampling::{Converged, Note};
+    for (extra, want) in [
+        ("sampling = \"converged\"", Converged),
+        ("", Converged),
+        ("sampling = \"note\"", Note),
+        ("subsources = 16", Note),
+        ("sampling = \"note\"\nsubsources = 64", Note),
+    ] {
         let s = scene(&format!(
             "schema = 1\n{}{}",
             wall(5.0, 2.0, 1.0, 1.0, 4, 2),
             soft(extra)
         ));
-        assert_eq!(
-            s.sources[0].sampling,
-            scaena::scene::Sampling::Converged,
-            "{extra}"
-        );
+        assert_eq!(s.sources[0].sampling, want, "{extra}");
     }
     let panel = |shape: &str| {
         scene(&format!(
@@ -49,27 +52,8 @@ fn converged_is_the_default_and_the_note_stays_selectable() {
         .sources[0]
             .sampling
     };
-    assert_eq!(panel(""), scaena::scene::Sampling::Converged);
-    assert_eq!(
-        panel("panel_shape = \"disc\""),
-        scaena::scene::Sampling::Note
-    );
-    for extra in [
-        "sampling = \"note\"",
-        "subsources = 16",
-        "sampling = \"note\"\nsubsources = 64",
-    ] {
-        let s = scene(&format!(
-            "schema = 1\n{}{}",
-            wall(5.0, 2.0, 1.0, 1.0, 4, 2),
-            soft(extra)
-        ));
-        assert_eq!(
-            s.sources[0].sampling,
-            scaena::scene::Sampling::Note,
-            "{extra}"
-        );
-    }
+    assert_eq!(panel(""), Converged);
+    assert_eq!(panel("panel_shape = \"disc\""), Note);
     for (extra, field) in [
         (
             "sampling = \"converged\"\nsubsources = 16",

@@ -67,12 +67,12 @@ pub(super) enum Prim {
 }
 
 #[inline]
-fn cross(u: [f64; 2], v: [f64; 2]) -> f64 {
+pub(super) fn cross(u: [f64; 2], v: [f64; 2]) -> f64 {
     u[0] * v[1] - u[1] * v[0]
 }
 
 #[inline]
-fn dot(u: [f64; 2], v: [f64; 2]) -> f64 {
+pub(super) fn dot(u: [f64; 2], v: [f64; 2]) -> f64 {
     u[0] * v[0] + u[1] * v[1]
 }
 

@@ -45,7 +45,7 @@
 // Negated comparisons are meant: they also refuse NaN.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
-use super::area::{Prim, trig};
+use super::area::{Prim, cross, dot, trig};
 use super::closed::Piece;
 use std::cell::RefCell;
 use std::f64::consts::{PI, TAU};
@@ -56,16 +56,6 @@ pub(super) const MAX_PRIMS: usize = 30;
 pub(super) const MAX_PIECES: usize = 8;
 /// Evaluation points closer than this to a curve are refused.
 const AMBIGUOUS: f64 = 1.0e-10;
-
-#[inline]
-fn cross(u: [f64; 2], v: [f64; 2]) -> f64 {
-    u[0] * v[1] - u[1] * v[0]
-}
-
-#[inline]
-fn dot(u: [f64; 2], v: [f64; 2]) -> f64 {
-    u[0] * v[0] + u[1] * v[1]
-}
 
 /// A boundary curve.
 #[derive(Debug, Clone, Copy)]
@@ -496,6 +486,20 @@ fn crossings(curves: &[Curve], i: usize, j: usize, ev: &mut [Vec<Event>]) -> Opt
     Some(())
 }
 
+/// g(φ) = k₀ + k₁ cos φ + k₂ sin φ + k₃ cos 2φ + k₄ sin 2φ times (1 + t²)²,
+/// t = tan(φ/2): the coefficients of 1, t, …, t⁴.
+#[inline]
+fn in_tan_half(k: [f64; 5]) -> [f64; 5] {
+    let [k0, k1, k2, k3, k4] = k;
+    [
+        k0 + k1 + k3,
+        2.0 * k2 + 4.0 * k4,
+        2.0 * k0 - 6.0 * k3,
+        2.0 * k2 - 4.0 * k4,
+        k0 - k1 + k3,
+    ]
+}
+
 /// The roots φ of g(φ) = k₀ + k₁ cos φ + k₂ sin φ + k₃ cos 2φ + k₄ sin 2φ
 /// as (cos φ, sin φ), in `out`; how many. t = tan(φ′/2) with φ = φ′ + r π/2,
 /// r chosen so that g is largest where t is infinite.
@@ -509,19 +513,12 @@ fn quartic_roots(k: [f64; 5], out: &mut [[f64; 2]; 4]) -> Option<usize> {
             r = q;
         }
     }
-    let [_, r1, r2, r3, r4] = match r {
+    let c = in_tan_half(match r {
         0 => k,
         1 => [k0, k2, -k1, -k3, -k4],
         2 => [k0, -k1, -k2, k3, k4],
         _ => [k0, -k2, k1, -k3, -k4],
-    };
-    let c = [
-        k0 + r1 + r3,
-        2.0 * r2 + 4.0 * r4,
-        2.0 * k0 - 6.0 * r3,
-        2.0 * r2 - 4.0 * r4,
-        k0 - r1 + r3,
-    ];
+    });
     if !c.iter().all(|x| x.is_finite()) {
         return None;
     }
@@ -953,18 +950,23 @@ mod tests {
         }
     }
 
+    /// A random ellipse: centre within ±reach, semi-axes in `axes`.
+    fn random_ellipse(r: &mut Rng, reach: f64, axes: (f64, f64)) -> Prim {
+        ellipse(
+            r.range(-reach, reach),
+            r.range(-reach, reach),
+            r.range(axes.0, axes.1),
+            r.range(axes.0, axes.1),
+            r.range(0.0, PI),
+        )
+    }
+
     fn random_prim(r: &mut Rng) -> Prim {
         if r.next() < 0.5 {
             let a = r.range(0.0, TAU);
             half(a.cos(), a.sin(), r.range(-1.2, 1.2))
         } else {
-            ellipse(
-                r.range(-1.3, 1.3),
-                r.range(-1.3, 1.3),
-                r.range(0.05, 1.2),
-                r.range(0.05, 1.2),
-                r.range(0.0, PI),
-            )
+            random_ellipse(r, 1.3, (0.05, 1.2))
         }
     }
 
@@ -1028,31 +1030,12 @@ mod tests {
         let (mut compared, mut declined) = (0, 0);
         for _ in 0..5000 {
             let (Prim::Ellipse { m, a, b, .. }, Prim::Ellipse { p, .. }) = (
-                ellipse(
-                    r.range(-1.0, 1.0),
-                    r.range(-1.0, 1.0),
-                    r.range(0.1, 1.0),
-                    r.range(0.1, 1.0),
-                    r.range(0.0, PI),
-                ),
-                ellipse(
-                    r.range(-1.0, 1.0),
-                    r.range(-1.0, 1.0),
-                    r.range(0.1, 1.0),
-                    r.range(0.1, 1.0),
-                    r.range(0.0, PI),
-                ),
+                random_ellipse(&mut r, 1.0, (0.1, 1.0)),
+                random_ellipse(&mut r, 1.0, (0.1, 1.0)),
             ) else {
                 unreachable!()
             };
-            let [k0, k1, k2, k3, k4] = trig(&p, m, a, b);
-            let c = [
-                k0 + k1 + k3,
-                2.0 * k2 + 4.0 * k4,
-                2.0 * k0 - 6.0 * k3,
-                2.0 * k2 - 4.0 * k4,
-                k0 - k1 + k3,
-            ];
+            let c = in_tan_half(trig(&p, m, a, b));
             let mut ts = [0.0; 4];
             let Some(n) = ferrari(c, &mut ts) else {
                 declined += 1;
