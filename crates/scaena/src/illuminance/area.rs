@@ -52,7 +52,7 @@
 use std::f64::consts::TAU;
 
 /// A primitive region of the plane.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub(super) enum Prim {
     /// n·x ≤ c (n ≠ 0).
     Half { n: [f64; 2], c: f64 },

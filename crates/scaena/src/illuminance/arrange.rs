@@ -189,7 +189,8 @@ fn union_in(
     let mut masks = [0u32; MAX_PIECES];
     let mut np = 0;
     for (k, piece) in pieces.iter().enumerate() {
-        if pieces[..k].iter().any(|q| same(q, piece)) {
+        // Two solids in one place: their pieces count once.
+        if pieces[..k].iter().any(|q| q.prims() == piece.prims()) {
             continue;
         }
         let start = curves.len();
@@ -220,16 +221,21 @@ fn union_in(
                     }
                 }
                 Prim::Ellipse { p, m, a, b } => {
-                    // Beyond the tangent perpendicular to the centre's direction.
+                    // Beyond the tangent perpendicular to the centre's
+                    // direction (an ellipse centred on the disc meets it).
                     let far = dot(m, m).sqrt();
-                    let u = [m[0] / far, m[1] / far];
-                    let reach = support(a, b, u);
-                    if !(far.is_finite() && reach.is_finite()) {
+                    if !far.is_finite() {
                         return None;
                     }
-                    if far > 0.0 && far - reach >= 1.0 {
-                        misses = true;
-                        break;
+                    if far > 0.0 {
+                        let reach = support(a, b, [m[0] / far, m[1] / far]);
+                        if !reach.is_finite() {
+                            return None;
+                        }
+                        if far - reach >= 1.0 {
+                            misses = true;
+                            break;
+                        }
                     }
                     Curve::Ellipse { p, m, a, b }
                 }
@@ -283,31 +289,13 @@ fn union_in(
     (total > -1.0e-9 && total < PI + 1.0e-9).then_some(total.clamp(0.0, PI))
 }
 
-/// Whether two pieces are the same primitives, bit for bit (two solids
-/// in one place).
-fn same(x: &Piece, y: &Piece) -> bool {
-    let bits = |p: &Prim| -> [u64; 12] {
-        let mut v = [0u64; 12];
-        match *p {
-            Prim::Half { n, c } => {
-                v[0] = n[0].to_bits();
-                v[1] = n[1].to_bits();
-                v[2] = c.to_bits();
-                v[11] = 1;
-            }
-            Prim::Ellipse { p, m, a, b } => {
-                for (o, x) in v.iter_mut().zip(p.iter().chain(&m).chain(&a).chain(&b)) {
-                    *o = x.to_bits();
-                }
-            }
-        }
-        v
-    };
-    x.prims().len() == y.prims().len()
-        && x.prims()
-            .iter()
-            .zip(y.prims())
-            .all(|(a, b)| bits(a) == bits(b))
+/// The point m + A cos φ + B sin φ of an ellipse, from (cos φ, sin φ).
+#[inline]
+fn on_ellipse(m: [f64; 2], a: [f64; 2], b: [f64; 2], cs: [f64; 2]) -> [f64; 2] {
+    [
+        m[0] + a[0] * cs[0] + b[0] * cs[1],
+        m[1] + a[1] * cs[0] + b[1] * cs[1],
+    ]
 }
 
 /// The half-width of the ellipse m + A cos φ + B sin φ along the unit u.
@@ -443,11 +431,7 @@ fn crossings(curves: &[Curve], i: usize, j: usize, ev: &mut [Vec<Event>]) -> Opt
                 let cs = unit([c0 * g - sign * s0 * sg, s0 * g + sign * c0 * sg]);
                 ev[ei].push(Event::on_closed(cs, lbit));
                 if ei != 0 {
-                    let x = [
-                        m[0] + a[0] * cs[0] + b[0] * cs[1],
-                        m[1] + a[1] * cs[0] + b[1] * cs[1],
-                    ];
-                    let s = dot(x, t);
+                    let s = dot(on_ellipse(m, a, b, cs), t);
                     if s.abs() < h {
                         ev[li].push(Event::on_line(s, ebit));
                     }
@@ -471,10 +455,8 @@ fn crossings(curves: &[Curve], i: usize, j: usize, ev: &mut [Vec<Event>]) -> Opt
             let nf = quartic_roots(k, &mut found)?;
             for &cs in &found[..nf] {
                 ev[i].push(Event::on_closed(cs, bj));
-                let x = [
-                    m[0] + a[0] * cs[0] + b[0] * cs[1] - mj[0],
-                    m[1] + a[1] * cs[0] + b[1] * cs[1] - mj[1],
-                ];
+                let q = on_ellipse(m, a, b, cs);
+                let x = [q[0] - mj[0], q[1] - mj[1]];
                 let csj = unit([cross(x, bj_) / det, cross(aj, x) / det]);
                 if !(csj[0].is_finite() && csj[1].is_finite()) {
                     return None;
@@ -519,11 +501,8 @@ fn quartic_roots(k: [f64; 5], out: &mut [[f64; 2]; 4]) -> Option<usize> {
         2 => [k0, -k1, -k2, k3, k4],
         _ => [k0, -k2, k1, -k3, -k4],
     });
-    if !c.iter().all(|x| x.is_finite()) {
-        return None;
-    }
-    let scale = c.iter().fold(0.0f64, |s, x| s.max(x.abs()));
-    if !(scale > 0.0) {
+    // (All zero: the two curves are one.)
+    if !c.iter().all(|x| x.is_finite()) || c.iter().all(|&x| x == 0.0) {
         return None;
     }
     let mut ts = [0.0f64; 4];
@@ -538,25 +517,20 @@ fn quartic_roots(k: [f64; 5], out: &mut [[f64; 2]; 4]) -> Option<usize> {
             roots.len()
         }
     };
-    let mut nf = 0;
-    for &t in &ts[..nt] {
+    for (o, &t) in out.iter_mut().zip(&ts[..nt]) {
         if !t.is_finite() {
             return None;
         }
         let w = 1.0 + t * t;
         let (c1, s1) = ((1.0 - t * t) / w, 2.0 * t / w);
-        if nf == 4 {
-            return None;
-        }
-        out[nf] = match r {
+        *o = match r {
             0 => [c1, s1],
             1 => [-s1, c1],
             2 => [-c1, -s1],
             _ => [s1, -c1],
         };
-        nf += 1;
     }
-    Some(nf)
+    Some(nt)
 }
 
 /// Two Newton steps on the quartic c from t (a step is taken only when
@@ -793,16 +767,10 @@ fn walk(curves: &[Curve], owner: &[usize], masks: &[u32], i: usize, ev: &[Event]
             Some(sum)
         }
         Curve::Ellipse { m, a, b, .. } => {
-            let point = |cs: [f64; 2]| {
-                [
-                    m[0] + a[0] * cs[0] + b[0] * cs[1],
-                    m[1] + a[1] * cs[0] + b[1] * cs[1],
-                ]
-            };
             let whole = if i == 0 { PI } else { PI * cross(a, b) };
             let ne = ev.len();
             if ne == 0 {
-                let s = bits(curves, i, point([1.0, 0.0]))?;
+                let s = bits(curves, i, on_ellipse(m, a, b, [1.0, 0.0]))?;
                 return Some(if counted(i, s, owner, masks, false) {
                     whole
                 } else {
@@ -837,7 +805,7 @@ fn walk(curves: &[Curve], owner: &[usize], masks: &[u32], i: usize, ev: &[Event]
             } else {
                 [-sum[0] / len, -sum[1] / len]
             };
-            let s0 = bits(curves, i, point(mid))?;
+            let s0 = bits(curves, i, on_ellipse(m, a, b, mid))?;
             // Arc e runs from event e to event e + 1.
             if ne > 128 {
                 return None;

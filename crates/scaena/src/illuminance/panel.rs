@@ -245,18 +245,56 @@ impl Chord {
     }
 }
 
+/// A chord's front (where d · n > 0 within [−1, 1]) with the primitive
+/// at its two ends, computed once per chord: `None` for a chord through p
+/// or wholly behind the receiver.
+struct Front<'c> {
+    chord: &'c Chord,
+    lo: f64,
+    at_lo: f64,
+    hi: f64,
+    at_hi: f64,
+}
+
+impl<'c> Front<'c> {
+    fn of(chord: &'c Chord) -> Option<Front<'c>> {
+        if !(chord.delta > 0.0) {
+            return None;
+        }
+        let (lo, hi) = chord.front(-1.0, 1.0)?;
+        Some(Front {
+            chord,
+            lo,
+            at_lo: chord.primitive(lo),
+            hi,
+            at_hi: chord.primitive(hi),
+        })
+    }
+    /// ∫ (d · n) / |d|⁴ da over [lo, hi] ∩ the receiver's front, in closed
+    /// form; an interval ending at the front's ends reuses their
+    /// primitive (the same values, so the same sums).
+    fn integral(&self, lo: f64, hi: f64) -> f64 {
+        let at = |a: f64| {
+            if a == self.lo {
+                self.at_lo
+            } else if a == self.hi {
+                self.at_hi
+            } else {
+                self.chord.primitive(a)
+            }
+        };
+        match self.chord.front(lo, hi) {
+            Some((lo, hi)) => (at(hi) - at(lo)).max(0.0),
+            None => 0.0,
+        }
+    }
+}
+
 /// ∫ (d · n) / |d|⁴ da over [lo, hi] ∩ the receiver's front, along the
-/// chord (in closed form; 0 for a chord through p): what `chord_pair`
-/// computes with its ends shared, for the tests.
+/// chord (0 for a chord through p).
 #[cfg(test)]
 fn chord_integral(chord: &Chord, lo: f64, hi: f64) -> f64 {
-    if !(chord.delta > 0.0) {
-        return 0.0;
-    }
-    match chord.front(lo, hi) {
-        Some((lo, hi)) => (chord.primitive(hi) - chord.primitive(lo)).max(0.0),
-        None => 0.0,
-    }
+    Front::of(chord).map_or(0.0, |f| f.integral(lo, hi))
 }
 
 /// A chord's (visible, hidden) integrals.
@@ -362,16 +400,8 @@ fn chord_pair<T: Tally>(
     tally: &mut T,
 ) -> (f64, f64) {
     let chord = Chord::at(view, b);
-    // The primitive at the front's ends, once: a hidden interval that ends
-    // there reuses it (the same values, so the same sums).
-    let ends = if chord.delta > 0.0 {
-        chord
-            .front(-1.0, 1.0)
-            .map(|(lo, hi)| (lo, chord.primitive(lo), hi, chord.primitive(hi)))
-    } else {
-        None
-    };
-    let total = ends.map_or(0.0, |(_, plo, _, phi)| (phi - plo).max(0.0));
+    let front = Front::of(&chord);
+    let total = front.as_ref().map_or(0.0, |f| f.integral(-1.0, 1.0));
     hidden_parts(blockers, view, b, sc, tally);
     if sc.1.is_empty() {
         return (total, 0.0);
@@ -379,25 +409,10 @@ fn chord_pair<T: Tally>(
     if sc.1.len() == 1 && sc.1[0] == (-1.0, 1.0) {
         return (0.0, total);
     }
-    let Some((flo, plo, fhi, phi)) = ends else {
+    let Some(front) = front else {
         return (0.0, 0.0);
     };
-    let at = |a: f64| {
-        if a == flo {
-            plo
-        } else if a == fhi {
-            phi
-        } else {
-            chord.primitive(a)
-        }
-    };
-    let hid: f64 =
-        sc.1.iter()
-            .map(|&(lo, hi)| match chord.front(lo, hi) {
-                Some((lo, hi)) => (at(hi) - at(lo)).max(0.0),
-                None => 0.0,
-            })
-            .sum();
+    let hid: f64 = sc.1.iter().map(|&(lo, hi)| front.integral(lo, hi)).sum();
     let hid = hid.min(total);
     (total - hid, hid)
 }
