@@ -38,22 +38,30 @@ use support::*;
 
 const DEADLINE: Duration = Duration::from_secs(600);
 
+/// The key dragged across the plan (x −1.5 → 1.5 m) by real mouse input
+/// at `hz`, `moves` a sweep: 2 sweeps first, so that the engine (V8
+/// optimises the module as it runs) and the page warm up, then 4
+/// measured; refused if a stale state was drawn after a newer one.
+async fn warm_then_measure(c: &Client, hz: f64, moves: usize, label: &str) -> R<DragFigures> {
+    let from = view_point(c, "plan", -1.5, 0.5).await?;
+    let to = view_point(c, "plan", 1.5, 0.5).await?;
+    let input = Input::Cdp { hz };
+    measure_drag_with(c, from, to, moves, 2, input).await?;
+    idle(c).await?;
+    let s = measure_drag_with(c, from, to, moves, 4, input).await?;
+    ensure!(
+        s.ordered,
+        "{label}: a stale state was drawn after a newer one"
+    );
+    Ok(s)
+}
+
 /// One measured drag: 4 sweeps of 45 moves across the plan at 60 moves a
 /// second, sent as real mouse input through the DevTools protocol
 /// ([`cdp_drag`]: chromedriver's WebDriver actions deliver only about 32
 /// moves a second here, which bounded the earlier figures).
 async fn bench_drag(c: &Client, label: &str) -> R<String> {
-    let from = view_point(c, "plan", -1.5, 0.5).await?;
-    let to = view_point(c, "plan", 1.5, 0.5).await?;
-    let input = Input::Cdp { hz: 60.0 };
-    // a drag there and back first: the engine (V8 optimises the module as it runs) and the page warm up
-    measure_drag_with(c, from, to, 45, 2, input).await?;
-    idle(c).await?;
-    let s = measure_drag_with(c, from, to, 45, 4, input).await?;
-    ensure!(
-        s.ordered,
-        "{label}: a stale state was drawn after a newer one"
-    );
+    let s = warm_then_measure(c, 60.0, 45, label).await?;
     let sent = s.sent.clone().unwrap_or_default();
     Ok(format!(
         "{label}: {:.1} images/s drawn ({} in {:.2} s of 60 Hz drag), {:.1} a second shown on screen ({} frames of the page showed a new image, of {:.0} frames, {:.1} frames a second; {} images drawn over before a frame); \
@@ -107,16 +115,7 @@ async fn bench_drag(c: &Client, label: &str) -> R<String> {
 /// says how many images a second the page draws when the input asks for
 /// more than 60 (the screen still shows at most one a frame).
 async fn bench_headroom(c: &Client, label: &str) -> R<String> {
-    let from = view_point(c, "plan", -1.5, 0.5).await?;
-    let to = view_point(c, "plan", 1.5, 0.5).await?;
-    let input = Input::Cdp { hz: 120.0 };
-    measure_drag_with(c, from, to, 90, 2, input).await?;
-    idle(c).await?;
-    let s = measure_drag_with(c, from, to, 90, 4, input).await?;
-    ensure!(
-        s.ordered,
-        "{label}, 120 Hz: a stale state was drawn after a newer one"
-    );
+    let s = warm_then_measure(c, 120.0, 90, &format!("{label}, 120 Hz")).await?;
     Ok(format!(
         "{label}, 120 Hz drag (headroom): {:.1} images/s drawn ({} in {:.2} s; {:.0} moves a second reached the page as they arrived), {:.1} a second shown on screen ({:.1} frames a second); pointer move → image drawn: median {:.0} ms",
         s.rate(),
