@@ -411,18 +411,10 @@ mod tests {
     use super::super::solids::Solid;
     use super::super::tally::NoCount;
     use crate::scene::Shape;
-    use crate::source::orthonormal_basis;
     use glam::DVec3;
 
     fn disc(p: DVec3, s: DVec3, radius: f64) -> Disc {
-        let (e1, e2) = orthonormal_basis((p - s).normalize());
-        Disc {
-            p,
-            s,
-            radius,
-            e1,
-            e2,
-        }
+        Disc::facing(p, s, radius, (p - s).normalize())
     }
 
     fn person(x: f64, z: f64) -> Vec<Solid> {

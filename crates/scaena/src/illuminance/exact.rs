@@ -84,6 +84,7 @@ use super::closed;
 use super::tally::Tally;
 use crate::occluder::hits;
 use crate::scene::Shape;
+use crate::source::orthonormal_basis;
 use arrayvec::ArrayVec;
 use glam::DVec3;
 use std::sync::OnceLock;
@@ -183,6 +184,18 @@ pub(super) struct Sight {
 }
 
 impl Disc {
+    /// The disc of centre s and this radius facing p, w the unit direction
+    /// from s towards p (its basis from [`orthonormal_basis`]).
+    pub(super) fn facing(p: DVec3, s: DVec3, radius: f64, w: DVec3) -> Disc {
+        let (e1, e2) = orthonormal_basis(w);
+        Disc {
+            p,
+            s,
+            radius,
+            e1,
+            e2,
+        }
+    }
     pub(super) fn sight(&self) -> Sight {
         Sight {
             p: self.p,

@@ -22,7 +22,6 @@ use super::tally::Tally;
 use super::tiles::TILE_C;
 use super::walk;
 use crate::scene::{Source, Surface};
-use crate::source::orthonormal_basis;
 use rayon::prelude::*;
 
 /// Columns (or rows) per strip of the visibility pass when the strips run
@@ -142,15 +141,7 @@ fn converged_strip<T: Tally>(
                     .map(|&i| (&solids[i].shape, (solids[i].centre, solids[i].radius)));
                 match (conv, &view) {
                     (Converged::Disc(radius), _) => {
-                        let (e1, e2) = orthonormal_basis(seen.w);
-                        let disc = Disc {
-                            p,
-                            s,
-                            radius,
-                            e1,
-                            e2,
-                        };
-                        exact::visibility(&disc, shapes, tally)
+                        exact::visibility(&Disc::facing(p, s, radius, seen.w), shapes, tally)
                     }
                     (Converged::Panel { .. }, Some(view)) => panel::visibility(view, shapes, tally),
                     (Converged::Panel { .. }, None) => 1.0,

@@ -255,14 +255,7 @@ pub(super) fn shade_converged<T: Tally>(
             if solids.is_empty() {
                 return (u, 1.0);
             }
-            let (e1, e2) = orthonormal_basis(seen.w);
-            let disc = Disc {
-                p,
-                s: source.position_m,
-                radius: radius_m,
-                e1,
-                e2,
-            };
+            let disc = Disc::facing(p, source.position_m, radius_m, seen.w);
             (u, exact::visibility(&disc, shapes, tally))
         }
         Converged::Panel { normal, up, size } => {
