@@ -30,6 +30,10 @@ import { ExperimentPanel } from "./experiment.js";
 import { attachAudience, sceneChanged as audienceSceneChanged, dragEnded as audienceDragEnded } from "./audience.js";
 
 const $ = (id) => document.getElementById(id);
+/** Keep the statistics' lists bounded: past 2000 entries, the oldest 1000 go. */
+const trim = (a) => { if (a.length > 2000) a.splice(0, 1000); };
+/** Append `x` to a statistics list, bounded (`trim`). */
+const record = (a, x) => { a.push(x); trim(a); };
 /** Set an element's text only when it changes: the same text written again still has it laid out and painted again (per pointer move, per image). */
 const setText = (el, text) => { if (el.textContent !== text) el.textContent = text; };
 
@@ -206,8 +210,7 @@ window.addEventListener("pointermove", (e) => {
   lastPointerAt = Math.max(lastPointerAt, e.timeStamp);
   const st = lab.stats;
   st.pointerMoves++;
-  st.pointerMoveTimes.push(e.timeStamp);
-  if (st.pointerMoveTimes.length > 2000) st.pointerMoveTimes.splice(0, 1000);
+  record(st.pointerMoveTimes, e.timeStamp);
   st.pointerMovesCoalesced += e.getCoalescedEvents ? Math.max(1, e.getCoalescedEvents().length) : 1;
 }, { capture: true, passive: true });
 /** When each version's change was made (for the latency), by version. */
@@ -364,7 +367,7 @@ function drawImage(img, inFrame) {
   st.imageTimings.push(row);
   st.lastApplyMs = now - t1;
   st.timings.push([st.lastRoundTripMs, st.lastServerMs, st.lastApplyMs, 0, 0]);
-  for (const a of [st.imageTimes, st.imageTimings, st.timings]) if (a.length > 2000) a.splice(0, 1000);
+  for (const a of [st.imageTimes, st.imageTimings, st.timings]) trim(a);
   st.renderMs = img.renderMs;
   st.latencyMs = at == null ? st.latencyMs : now - at;
   // the image not shown yet is drawn over: it never reached the screen
@@ -392,8 +395,7 @@ function onFrame() {
   const now = performance.now();
   const st = lab.stats;
   st.frames++;
-  st.frameTimes.push(now);
-  if (st.frameTimes.length > 2000) st.frameTimes.splice(0, 1000);
+  record(st.frameTimes, now);
   if (unshown) shown(now);
   // the image held while another waited for this frame: drawn once this frame is rendered, for the next
   if (held) afterFrameChannel.port2.postMessage(0);
@@ -409,8 +411,7 @@ function shown(t) {
   row[14] = t - row[15];
   if (Number.isFinite(row[14])) st.shownLatencyMs = row[14];
   st.imagesShown++;
-  st.shownTimes.push(t);
-  if (st.shownTimes.length > 2000) st.shownTimes.splice(0, 1000);
+  record(st.shownTimes, t);
 }
 
 /** The live rate in a corner: images per second over the last second, render ms. */
@@ -478,8 +479,7 @@ function applyRender({ v, body, answer, view, mirrored }) {
   lab.renderedVersion = v;
   lab.lastError = null;
   lab.stats.updates++;
-  lab.stats.updateTimes.push(performance.now());
-  if (lab.stats.updateTimes.length > 2000) lab.stats.updateTimes.splice(0, 1000);
+  record(lab.stats.updateTimes, performance.now());
   // an image older than a refused scene keeps the refusal on show (and dimmed)
   if (v > lab.errorVersion) {
     if ($("status").classList.contains("error")) status("");
@@ -531,8 +531,7 @@ async function runAnalysis() {
       lab.lastResults = results;
       lab.resultsScene = scenes.get(v) || lab.renderedScene;
       lab.stats.analyses++;
-      lab.stats.analysisTimes.push(performance.now());
-      if (lab.stats.analysisTimes.length > 2000) lab.stats.analysisTimes.splice(0, 1000);
+      record(lab.stats.analysisTimes, performance.now());
       if (!lab.analysisShownOnWall) { lab.analysisShownOnWall = true; drawWall(); }
       // the final state's analysis is shown at once; during a drag at most every 150 ms
       if (v === lab.version) {
