@@ -3,7 +3,9 @@
 //! scenario B's wall at 800 × 400 (both soft lights), fast method, all
 //! threads. Errors are against the converged sampling, over the pixels in
 //! a penumbra (0.001 < v < 0.999 in either); times are the median of 7
-//! renders, with the ratio to 16 sub-sources measured in the same run.
+//! renders. The ratio to 16 sub-sources is the ratio of two medians over
+//! five rounds that take 16 sub-sources and the converged sampling in
+//! turns, after a warm-up of each.
 //! With `panel`, both soft lights become square panels of the same size
 //! aimed at the person (`type = "panel"`, a Lambertian rectangle) and the
 //! converged sampling is the converged panel (`illuminance/panel.rs`).
@@ -63,8 +65,25 @@ fn main() {
         args.first().copied().unwrap_or(800),
         args.get(1).copied().unwrap_or(400),
     );
-    let (t16, _) = timed(&scene(w, h, Some(16), panels));
-    let (t_conv, conv) = timed(&scene(w, h, None, panels));
+    // The ratio that matters, 16 sub-sources against converged, from
+    // renders taken in turns after a warm-up of each (so that neither
+    // pays for the threads' start or a quieter moment of the machine).
+    let (s16, s_conv) = (scene(w, h, Some(16), panels), scene(w, h, None, panels));
+    let _ = (timed(&s16), timed(&s_conv));
+    let (mut t16s, mut convs) = (Vec::new(), Vec::new());
+    let mut conv = None;
+    for _ in 0..5 {
+        t16s.push(timed(&s16).0);
+        let (t, r) = timed(&s_conv);
+        convs.push(t);
+        conv = Some(r);
+    }
+    let median = |v: &mut Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    let (t16, t_conv) = (median(&mut t16s), median(&mut convs));
+    let conv = conv.expect("rendered");
     println!(
         "note-b wall {w} x {h}, key and fill{}; errors against the converged sampling over its penumbra",
         if panels { " as square panels" } else { "" }

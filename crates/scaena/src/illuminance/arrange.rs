@@ -55,7 +55,7 @@ pub(super) const MAX_PRIMS: usize = 30;
 /// Most pieces.
 pub(super) const MAX_PIECES: usize = 8;
 /// Evaluation points closer than this to a curve are refused.
-const AMBIGUOUS: f64 = 1.0e-10;
+pub(super) const AMBIGUOUS: f64 = 1.0e-10;
 
 /// A boundary curve.
 #[derive(Debug, Clone, Copy)]
@@ -118,7 +118,7 @@ struct Event {
 
 /// A pseudo-angle in [0, 4), increasing with φ ∈ [0, 2π).
 #[inline]
-fn key(cs: [f64; 2]) -> f64 {
+pub(super) fn key(cs: [f64; 2]) -> f64 {
     if cs[1] >= 0.0 {
         1.0 - cs[0]
     } else {
@@ -127,7 +127,7 @@ fn key(cs: [f64; 2]) -> f64 {
 }
 
 #[inline]
-fn unit(v: [f64; 2]) -> [f64; 2] {
+pub(super) fn unit(v: [f64; 2]) -> [f64; 2] {
     let k = 1.0 / (v[0] * v[0] + v[1] * v[1]).sqrt();
     [v[0] * k, v[1] * k]
 }
@@ -291,7 +291,7 @@ fn union_in(
 
 /// The point m + A cos φ + B sin φ of an ellipse, from (cos φ, sin φ).
 #[inline]
-fn on_ellipse(m: [f64; 2], a: [f64; 2], b: [f64; 2], cs: [f64; 2]) -> [f64; 2] {
+pub(super) fn on_ellipse(m: [f64; 2], a: [f64; 2], b: [f64; 2], cs: [f64; 2]) -> [f64; 2] {
     [
         m[0] + a[0] * cs[0] + b[0] * cs[1],
         m[1] + a[1] * cs[0] + b[1] * cs[1],
@@ -485,7 +485,7 @@ fn in_tan_half(k: [f64; 5]) -> [f64; 5] {
 /// The roots φ of g(φ) = k₀ + k₁ cos φ + k₂ sin φ + k₃ cos 2φ + k₄ sin 2φ
 /// as (cos φ, sin φ), in `out`; how many. t = tan(φ′/2) with φ = φ′ + r π/2,
 /// r chosen so that g is largest where t is infinite.
-fn quartic_roots(k: [f64; 5], out: &mut [[f64; 2]; 4]) -> Option<usize> {
+pub(super) fn quartic_roots(k: [f64; 5], out: &mut [[f64; 2]; 4]) -> Option<usize> {
     let [k0, k1, k2, k3, k4] = k;
     // g at φ = π, 3π/2, 0, π/2: where t is infinite for r = 0, 1, 2, 3.
     let far = [k0 - k1 + k3, k0 - k2 - k3, k0 + k1 + k3, k0 + k2 - k3];

@@ -124,6 +124,10 @@ fn flat(v: DVec3) -> DVec3 {
 pub(super) struct Pieces {
     v: [Piece; 2],
     n: usize,
+    /// A cylinder with a cap within reach: the pieces are W ∩ H (the
+    /// chord's half-plane H its last primitive) and the cap's ellipse E,
+    /// and the solid's hidden region is the convex W ∩ (H ∪ E).
+    pub(super) capped: bool,
 }
 
 impl Pieces {
@@ -132,6 +136,7 @@ impl Pieces {
         let mut p = Pieces {
             v: [Piece::EMPTY; 2],
             n: list.len(),
+            capped: false,
         };
         p.v[..list.len()].copy_from_slice(list);
         p
@@ -289,7 +294,9 @@ pub(super) fn pieces(shape: &Shape, view: &Sight) -> Hidden {
             }
             let cap = Piece::new(&[e]);
             Hidden::Pieces(if n1 != usize::MAX {
-                Pieces::of(&[Piece::new(&first[..n1]), cap])
+                let mut ps = Pieces::of(&[Piece::new(&first[..n1]), cap]);
+                ps.capped = n1 > nw;
+                ps
             } else {
                 Pieces::of(&[cap])
             })

@@ -11,13 +11,18 @@
 //! cylinder: the wedge of its tangent planes, and with a cap within reach
 //! the wedge cut by the cap's chord, and the cap's ellipse). A sphere that
 //! [`closed::behind`] proves hidden behind a cylinder from p (a head in a
-//! body's top) adds nothing and is left out. The hidden area is the union
-//! of all pieces by one walk along their boundaries (`arrange.rs`: Green's
-//! theorem over the arcs on the union's boundary, exact but for rounding
-//! and the roots of ellipse against ellipse, found by Ferrari and polished
-//! by Newton); when that walk's checks fail, by inclusion and exclusion
-//! (`area.rs`, the roots refined to 10⁻¹³). That covers note-b's person (body, shoulders, head) from every
-//! wall and floor point outside it. A solid without a closed form (a box,
+//! body's top) adds nothing and is left out. Each solid's pieces make one
+//! convex region (the lines of sight through a convex solid form a convex
+//! cone), and the hidden area is the union of the solids' regions by
+//! Green's theorem over their boundary segments (`regions.rs`: only
+//! crossings between different solids' boundaries and the circle, exact
+//! but for rounding and the roots of ellipse against ellipse, found by
+//! Ferrari and polished by Newton). When one of its checks fails, the
+//! union of all pieces by one walk along the boundaries of their
+//! primitives (`arrange.rs`), and when that walk's checks fail, by
+//! inclusion and exclusion (`area.rs`, the roots refined to 10⁻¹³). That
+//! covers note-b's person (body, shoulders, head) from every wall and
+//! floor point outside it. A solid without a closed form (a box,
 //! a cylinder with both caps in reach, a solid around the point or beyond
 //! the disc) that hides something sends the pixel to the chords below.
 //!
@@ -81,6 +86,7 @@
 //! naive), and `tests/fast_equals_naive.rs`.
 
 use super::closed;
+use super::regions::{self, Built, Region};
 use super::tally::Tally;
 use crate::occluder::hits;
 use crate::scene::Shape;
@@ -503,18 +509,51 @@ pub(super) fn visibility<'s, T: Tally>(
     shapes: impl Iterator<Item = (&'s Shape, (DVec3, f64))> + Clone,
     tally: &mut T,
 ) -> f64 {
-    // Room for more pieces than count; when it is full, the pieces that
-    // cover nothing are dropped, and only more than MAX_PIECES that do
-    // send the pixel to the chords (so that a solid hiding nothing
-    // changes nothing).
     let sight = disc.sight();
-    let mut all: ArrayVec<closed::Piece, { closed::MAX_PIECES + 2 }> = ArrayVec::new();
-    for (shape, bound) in shapes.clone() {
-        if matches!(shape, Shape::Sphere { .. })
+    let hidden_behind = |shape: &Shape| {
+        matches!(shape, Shape::Sphere { .. })
             && shapes
                 .clone()
                 .any(|(body, _)| closed::behind(shape, body, disc.p))
-        {
+    };
+    // First the union of the solids' convex regions (`regions.rs`).
+    let mut regions: ArrayVec<Region, { regions::MAX_REGIONS }> = ArrayVec::new();
+    let mut as_regions = true;
+    for (shape, bound) in shapes.clone() {
+        if hidden_behind(shape) {
+            continue;
+        }
+        match closed::pieces(shape, &sight) {
+            closed::Hidden::Pieces(ps) => match Region::of(&ps) {
+                Built::Nothing => {}
+                Built::One(r) => {
+                    if regions.try_push(r).is_err() {
+                        as_regions = false;
+                    }
+                }
+                Built::Unsupported => as_regions = false,
+            },
+            closed::Hidden::Unknown => {
+                // A solid without a closed form that hides nothing leaves
+                // every chord whole; one that hides something sends the
+                // whole disc along chords.
+                if chords(disc, std::iter::once((shape, bound)), tally) < 1.0 {
+                    return chords(disc, shapes, tally);
+                }
+            }
+        }
+    }
+    if as_regions && let Some(hidden) = regions::union_area(&regions) {
+        let v = 1.0 - hidden / std::f64::consts::PI;
+        return if v < 1.0e-9 { 0.0 } else { v.min(1.0) };
+    }
+    // Else the pieces' primitives. Room for more pieces than count; when
+    // it is full, the pieces that cover nothing are dropped, and only more
+    // than MAX_PIECES that do send the pixel to the chords (so that a
+    // solid hiding nothing changes nothing).
+    let mut all: ArrayVec<closed::Piece, { closed::MAX_PIECES + 2 }> = ArrayVec::new();
+    for (shape, bound) in shapes.clone() {
+        if hidden_behind(shape) {
             continue;
         }
         match closed::pieces(shape, &sight) {

@@ -78,6 +78,7 @@ mod naive;
 mod panel;
 mod plan;
 mod point;
+mod regions;
 mod rows;
 mod shadow_rect;
 mod silhouette;
