@@ -156,7 +156,7 @@ pub(super) enum Hidden {
 }
 
 /// The pieces a solid hides (see the module docs).
-#[inline]
+#[inline(always)]
 pub(super) fn pieces(shape: &Shape, view: &Sight) -> Hidden {
     let Sight {
         p,

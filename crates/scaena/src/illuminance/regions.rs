@@ -170,6 +170,7 @@ const NO_LINE: Line = Line {
 impl Region {
     /// The region of one solid's pieces ([`super::closed::pieces`]): one
     /// ellipse, one piece of lines, or (capped) W ∩ H and E.
+    #[inline(always)]
     pub(super) fn of(ps: &Pieces) -> Built {
         let items = ps.items();
         let lines_of = |prims: &[Prim]| -> Option<([Line; 2], usize)> {
