@@ -27,10 +27,11 @@
 //! **One test per gap.** The crossings cut each segment into gaps; each gap
 //! is tested once, at its middle: against the circle first (a gap outside
 //! D counts nothing and is tested no further), then against the other
-//! regions. A gap shorter than 10⁻¹² of its parameter counts nothing (its
-//! part of the area is below 10⁻¹²). A test within 10⁻¹⁰ of a boundary
-//! fails, and so do a root that cannot be found and a sum outside [0, π]:
-//! the caller then takes the walk of `arrange.rs`.
+//! regions. A gap shorter than 10⁻¹² (of s on a line, of the angle on an
+//! arc) counts nothing (its part of the area is of that order). A test
+//! within 10⁻¹⁰ of a boundary fails, and so do a root that cannot be found
+//! and a sum outside [0, π]: the caller then takes the walk of
+//! `arrange.rs`.
 //!
 //! **Invariant:** a region apart from D (by more than rounding: what the
 //! fast method's cones prove) changes no bit. Its crossings lie outside
@@ -52,7 +53,8 @@ use std::f64::consts::{PI, TAU};
 /// Most regions (bits 1..=MAX_REGIONS; bit 0 is the circle).
 pub(super) const MAX_REGIONS: usize = 24;
 
-/// Gaps shorter than this (of their parameter) count nothing.
+/// Gaps shorter than this (of s on a line, of the angle on an arc) count
+/// nothing.
 const TINY: f64 = 1.0e-12;
 
 /// The half-plane ν·x ≤ d, |ν| = 1.
@@ -704,6 +706,16 @@ fn middle(u0: [f64; 2], u1: [f64; 2], len: f64) -> [f64; 2] {
     }
 }
 
+/// Whether the arc from u0 counter-clockwise to u1 (over `len` of the
+/// pseudo-angle) turns by less than [`TINY`] (its chord is as long as the
+/// angle then; the pseudo-angle alone is not a measure: it grows as φ²
+/// near 0 and π).
+#[inline]
+fn short(u0: [f64; 2], u1: [f64; 2], len: f64) -> bool {
+    let d = [u1[0] - u0[0], u1[1] - u0[1]];
+    len < 2.0 && dot(d, d) < TINY * TINY
+}
+
 /// The angle from u0 counter-clockwise to u1, over `len` of the
 /// pseudo-angle.
 #[inline]
@@ -774,7 +786,7 @@ fn walk(regions: &[Region], live: u32, segs: &[(Seg, u32)], i: usize, ev: &[Ev])
                     if g + 1 == ne {
                         len += 4.0;
                     }
-                    on[g] = len > TINY
+                    on[g] = !short(a.cs, b.cs, len)
                         && counts(regions, live, own, e.at(middle(a.cs, b.cs, len)), in_disc)?;
                 }
                 let Some(off) = (0..ne).find(|&g| !on[g]) else {
@@ -814,7 +826,7 @@ fn walk(regions: &[Region], live: u32, segs: &[(Seg, u32)], i: usize, ev: &[Ev])
                 for k in 0..=ev.len() {
                     let (u1, p1) = to_cs(k);
                     let len = p1 - p0;
-                    let on = len > TINY
+                    let on = !short(u0, u1, len)
                         && counts(regions, live, own, e.at(middle(u0, u1, len)), in_disc)?;
                     if on {
                         if run.is_none() {
