@@ -938,6 +938,17 @@ mod tests {
         let strip = union_area(&[lines_region(&[line(0.0, 0.5), line(PI, 0.5)])]);
         let seg = 0.5f64.acos() - 0.5 * 0.75f64.sqrt();
         assert!((strip.expect("measured") - (PI - 2.0 * seg)).abs() < 1e-14);
+        // A gap is short by its angle, not its pseudo-angle (which is δ²
+        // for the arc from −δ to δ across φ = 0).
+        let cs = |phi: f64| [phi.cos(), phi.sin()];
+        let (a, b) = (cs(-1.0e-7), cs(1.0e-7));
+        let mut len = key(b) - key(a);
+        if len < 0.0 {
+            len += 4.0;
+        }
+        assert!(len < TINY, "{len}");
+        assert!(!short(a, b, len));
+        assert!(short(cs(-1.0e-13), cs(1.0e-13), 0.0));
         // Two overlapping discs of radius 1/2 at ±0.25: twice the disc less the lens.
         let (r, c) = (0.5f64, 0.25f64);
         let lens = 2.0 * r * r * (c / r).acos() - 2.0 * c * (r * r - c * c).sqrt();
