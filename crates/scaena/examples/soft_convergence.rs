@@ -42,6 +42,11 @@ fn scene(w: u64, h: u64, subsources: Option<u64>, panels: bool) -> Scene {
     resolve_scene(&f, &NoFiles).expect("note-b resolves")
 }
 
+/// One render, untimed: the threads started and the memory touched.
+fn warm(s: &Scene) -> Render {
+    render_with(s, Method::Fast, true, &|_| {})
+}
+
 fn timed(s: &Scene) -> (f64, Render) {
     let mut times = Vec::new();
     let mut last = None;
@@ -69,7 +74,7 @@ fn main() {
     // renders taken in turns after a warm-up of each (so that neither
     // pays for the threads' start or a quieter moment of the machine).
     let (s16, s_conv) = (scene(w, h, Some(16), panels), scene(w, h, None, panels));
-    let _ = (timed(&s16), timed(&s_conv));
+    let _ = (warm(&s16), warm(&s_conv));
     let (mut t16s, mut convs) = (Vec::new(), Vec::new());
     let mut conv = None;
     for _ in 0..5 {

@@ -91,18 +91,113 @@ impl Curve {
     #[inline]
     fn inside(&self, x: [f64; 2]) -> Option<bool> {
         match *self {
-            Curve::Line { nu, d, .. } => {
-                let f = dot(nu, x) - d;
-                (f.abs() > AMBIGUOUS).then_some(f < 0.0)
-            }
-            Curve::Ellipse { p, .. } => {
-                let [c0, c1, c2, c3, c4, c5] = p;
-                let [a, b] = x;
-                let f = c0 + c1 * a + c2 * b + c3 * a * a + c4 * a * b + c5 * b * b;
-                let ga = c1 + 2.0 * c3 * a + c4 * b;
-                let gb = c2 + c4 * a + 2.0 * c5 * b;
-                (f * f > AMBIGUOUS * AMBIGUOUS * (ga * ga + gb * gb)).then_some(f < 0.0)
-            }
+            Curve::Line { nu, d, .. } => line_side(nu, d, x),
+            Curve::Ellipse { p, .. } => quadratic_side(&p, x),
+        }
+    }
+}
+
+/// Whether x is inside the half-plane ν·x ≤ d (|ν| = 1), or `None` when
+/// it is within [`AMBIGUOUS`] of its line.
+#[inline]
+pub(super) fn line_side(nu: [f64; 2], d: f64, x: [f64; 2]) -> Option<bool> {
+    let f = dot(nu, x) - d;
+    (f.abs() > AMBIGUOUS).then_some(f < 0.0)
+}
+
+/// Whether x is inside P ≤ 0 (coefficients of 1, a, b, a², ab, b²), or
+/// `None` when it is within [`AMBIGUOUS`] of the curve (to first order).
+#[inline]
+pub(super) fn quadratic_side(p: &[f64; 6], x: [f64; 2]) -> Option<bool> {
+    let [c0, c1, c2, c3, c4, c5] = *p;
+    let [a, b] = x;
+    let f = c0 + c1 * a + c2 * b + c3 * a * a + c4 * a * b + c5 * b * b;
+    let ga = c1 + 2.0 * c3 * a + c4 * b;
+    let gb = c2 + c4 * a + 2.0 * c5 * b;
+    (f * f > AMBIGUOUS * AMBIGUOUS * (ga * ga + gb * gb)).then_some(f < 0.0)
+}
+
+/// The line ν·x = d against the ellipse m + A cos φ + B sin φ: with φ₀
+/// the direction of (ν·A, ν·B), ν·x ≤ d on the ellipse where
+/// cos(φ − φ₀) ≤ g. `None` when ν·A = ν·B = 0 (or not finite); `crosses`
+/// when the line meets the ellipse twice, at `at` = (cos φ, sin φ) for
+/// φ₀ − δ and φ₀ + δ, cos δ = g.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct LineCut {
+    pub(super) g: f64,
+    pub(super) crosses: bool,
+    pub(super) at: [[f64; 2]; 2],
+}
+
+#[inline]
+pub(super) fn line_cut(
+    nu: [f64; 2],
+    d: f64,
+    m: [f64; 2],
+    a: [f64; 2],
+    b: [f64; 2],
+) -> Option<LineCut> {
+    let (al, be) = (dot(nu, a), dot(nu, b));
+    let rho = (al * al + be * be).sqrt();
+    let cc = d - dot(nu, m);
+    if !(rho > 0.0 && cc.is_finite()) {
+        return None;
+    }
+    let g = cc / rho;
+    let crosses = cc.abs() < rho;
+    let sg = (1.0 - g * g).max(0.0).sqrt();
+    let (c0, s0) = (al / rho, be / rho);
+    let at = [-1.0, 1.0].map(|sign: f64| unit([c0 * g - sign * s0 * sg, s0 * g + sign * c0 * sg]));
+    Some(LineCut { g, crosses, at })
+}
+
+/// The parameter (cos φ, sin φ) of the point q on the ellipse
+/// m + A cos φ + B sin φ (not finite when A × B = 0).
+#[inline]
+pub(super) fn parameter_of(m: [f64; 2], a: [f64; 2], b: [f64; 2], q: [f64; 2]) -> [f64; 2] {
+    let det = cross(a, b);
+    let x = [q[0] - m[0], q[1] - m[1]];
+    unit([cross(x, b) / det, cross(a, x) / det])
+}
+
+/// A point in the middle of the arc from u0 counter-clockwise to u1 over
+/// `len` of the pseudo-angle ([`key`]; 2 is half a turn).
+#[inline]
+pub(super) fn middle(u0: [f64; 2], u1: [f64; 2], len: f64) -> [f64; 2] {
+    let sum = [u0[0] + u1[0], u0[1] + u1[1]];
+    let l = dot(sum, sum).sqrt();
+    if l < 1.0e-3 {
+        [-u0[1], u0[0]]
+    } else if len < 2.0 {
+        [sum[0] / l, sum[1] / l]
+    } else {
+        [-sum[0] / l, -sum[1] / l]
+    }
+}
+
+/// The angle from u0 counter-clockwise to u1, over `len` of the
+/// pseudo-angle (which settles 0 against 2π where rounding cannot).
+#[inline]
+pub(super) fn turn(u0: [f64; 2], u1: [f64; 2], len: f64) -> f64 {
+    let mut dphi = cross(u0, u1).atan2(dot(u0, u1));
+    if dphi < 0.0 {
+        dphi += TAU;
+    }
+    if len < 1.0 && dphi > 1.5 * PI {
+        dphi = 0.0;
+    } else if len > 3.0 && dphi < 0.5 * PI {
+        dphi += TAU;
+    }
+    dphi
+}
+
+/// Sorts by `place`, in place (the lists are short: insertion).
+pub(super) fn sort_by_place<T: Copy>(v: &mut [T], place: impl Fn(&T) -> f64) {
+    for i in 1..v.len() {
+        let mut j = i;
+        while j > 0 && place(&v[j - 1]) > place(&v[j]) {
+            v.swap(j - 1, j);
+            j -= 1;
         }
     }
 }
@@ -283,7 +378,7 @@ fn union_in(
     }
     let mut total = 0.0;
     for (i, list) in events.iter_mut().enumerate().take(n) {
-        insertion_sort(list);
+        sort_by_place(list, |e| e.key);
         total += walk(curves, owner, masks, i, list)?;
     }
     (total > -1.0e-9 && total < PI + 1.0e-9).then_some(total.clamp(0.0, PI))
@@ -372,16 +467,6 @@ fn drop_contained(
     left
 }
 
-fn insertion_sort(v: &mut [Event]) {
-    for i in 1..v.len() {
-        let mut j = i;
-        while j > 0 && v[j - 1].key > v[j].key {
-            v.swap(j - 1, j);
-            j -= 1;
-        }
-    }
-}
-
 /// The crossings of curves i < j, pushed onto both curves' events.
 fn crossings(curves: &[Curve], i: usize, j: usize, ev: &mut [Vec<Event>]) -> Option<()> {
     let (bi, bj) = (1u32 << i, 1u32 << j);
@@ -418,17 +503,10 @@ fn crossings(curves: &[Curve], i: usize, j: usize, ev: &mut [Vec<Event>]) -> Opt
             } else {
                 (j, i, bj, bi)
             };
-            let (al, be) = (dot(nu, a), dot(nu, b));
-            let rho = (al * al + be * be).sqrt();
-            let cc = d - dot(nu, m);
-            if !(rho > 0.0) || !(cc.abs() < rho) {
+            let Some(cut) = line_cut(nu, d, m, a, b).filter(|c| c.crosses) else {
                 return Some(());
-            }
-            let g = cc / rho;
-            let sg = (1.0 - g * g).sqrt();
-            let (c0, s0) = (al / rho, be / rho);
-            for sign in [-1.0, 1.0] {
-                let cs = unit([c0 * g - sign * s0 * sg, s0 * g + sign * c0 * sg]);
+            };
+            for cs in cut.at {
                 ev[ei].push(Event::on_closed(cs, lbit));
                 if ei != 0 {
                     let s = dot(on_ellipse(m, a, b, cs), t);
@@ -450,14 +528,11 @@ fn crossings(curves: &[Curve], i: usize, j: usize, ev: &mut [Vec<Event>]) -> Opt
             else {
                 unreachable!()
             };
-            let det = cross(aj, bj_);
             let mut found = [[0.0; 2]; 4];
             let nf = quartic_roots(k, &mut found)?;
             for &cs in &found[..nf] {
                 ev[i].push(Event::on_closed(cs, bj));
-                let q = on_ellipse(m, a, b, cs);
-                let x = [q[0] - mj[0], q[1] - mj[1]];
-                let csj = unit([cross(x, bj_) / det, cross(aj, x) / det]);
+                let csj = parameter_of(mj, aj, bj_, on_ellipse(m, a, b, cs));
                 if !(csj[0].is_finite() && csj[1].is_finite()) {
                     return None;
                 }
@@ -795,16 +870,7 @@ fn walk(curves: &[Curve], owner: &[usize], masks: &[u32], i: usize, ev: &[Event]
                     g = e;
                 }
             }
-            let (u0, u1) = (ev[g].cs, ev[(g + 1) % ne].cs);
-            let sum = [u0[0] + u1[0], u0[1] + u1[1]];
-            let len = dot(sum, sum).sqrt();
-            let mid = if len < 1.0e-3 {
-                [-u0[1], u0[0]]
-            } else if best < 2.0 {
-                [sum[0] / len, sum[1] / len]
-            } else {
-                [-sum[0] / len, -sum[1] / len]
-            };
+            let mid = middle(ev[g].cs, ev[(g + 1) % ne].cs, best);
             let s0 = bits(curves, i, on_ellipse(m, a, b, mid))?;
             // Arc e runs from event e to event e + 1.
             if ne > 128 {
@@ -840,15 +906,7 @@ fn walk(curves: &[Curve], owner: &[usize], masks: &[u32], i: usize, ev: &[Event]
                 if keys <= 0.0 {
                     keys += 4.0;
                 }
-                let mut dphi = cross(ua, ub).atan2(dot(ua, ub));
-                if dphi < 0.0 {
-                    dphi += TAU;
-                }
-                if keys < 1.0 && dphi > 1.5 * PI {
-                    dphi = 0.0;
-                } else if keys > 3.0 && dphi < 0.5 * PI {
-                    dphi += TAU;
-                }
+                let dphi = turn(ua, ub, keys);
                 total += 0.5 * (mb * (ub[1] - ua[1]) + ma * (ub[0] - ua[0]) + ab * dphi);
             }
             Some(total)
@@ -857,7 +915,7 @@ fn walk(curves: &[Curve], owner: &[usize], masks: &[u32], i: usize, ev: &[Event]
 }
 
 #[cfg(test)]
-mod tests {
+pub(super) mod tests {
     use super::super::area::{Conic, UNIT_DISC, area, conic};
     use super::*;
 
@@ -865,7 +923,8 @@ mod tests {
         Prim::Half { n: [nx, ny], c }
     }
 
-    fn ellipse(cx: f64, cy: f64, rx: f64, ry: f64, tilt: f64) -> Prim {
+    /// The ellipse of centre (cx, cy), semi-axes rx and ry turned by `tilt`.
+    pub(in crate::illuminance) fn ellipse(cx: f64, cy: f64, rx: f64, ry: f64, tilt: f64) -> Prim {
         // (R⁻¹(x − c))² / r² ≤ 1 as a quadratic.
         let (s, c) = tilt.sin_cos();
         let (ia, ib) = (1.0 / (rx * rx), 1.0 / (ry * ry));
@@ -905,15 +964,15 @@ mod tests {
     }
 
     /// A tiny deterministic generator (xorshift).
-    struct Rng(u64);
+    pub(in crate::illuminance) struct Rng(pub(in crate::illuminance) u64);
     impl Rng {
-        fn next(&mut self) -> f64 {
+        pub(in crate::illuminance) fn next(&mut self) -> f64 {
             self.0 ^= self.0 << 13;
             self.0 ^= self.0 >> 7;
             self.0 ^= self.0 << 17;
             (self.0 >> 11) as f64 / (1u64 << 53) as f64
         }
-        fn range(&mut self, lo: f64, hi: f64) -> f64 {
+        pub(in crate::illuminance) fn range(&mut self, lo: f64, hi: f64) -> f64 {
             lo + (hi - lo) * self.next()
         }
     }

@@ -45,10 +45,13 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 use super::area::{Prim, cross, dot, trig};
-use super::arrange::{AMBIGUOUS, key, on_ellipse, quartic_roots, unit};
+use super::arrange::{
+    key, line_cut, line_side, middle, on_ellipse, parameter_of, quadratic_side, quartic_roots,
+    sort_by_place, turn, unit,
+};
 use super::closed::Pieces;
 use std::cell::RefCell;
-use std::f64::consts::{PI, TAU};
+use std::f64::consts::PI;
 
 /// Most regions (bits 1..=MAX_REGIONS; bit 0 is the circle).
 pub(super) const MAX_REGIONS: usize = 24;
@@ -78,8 +81,7 @@ impl Line {
     }
     #[inline]
     fn test(&self, x: [f64; 2]) -> Option<bool> {
-        let f = dot(self.nu, x) - self.d;
-        (f.abs() > AMBIGUOUS).then_some(f < 0.0)
+        line_side(self.nu, self.d, x)
     }
 }
 
@@ -109,12 +111,7 @@ impl Ellipse {
     }
     #[inline]
     fn test(&self, x: [f64; 2]) -> Option<bool> {
-        let [c0, c1, c2, c3, c4, c5] = self.p;
-        let [a, b] = x;
-        let f = c0 + c1 * a + c2 * b + c3 * a * a + c4 * a * b + c5 * b * b;
-        let ga = c1 + 2.0 * c3 * a + c4 * b;
-        let gb = c2 + c4 * a + 2.0 * c5 * b;
-        (f * f > AMBIGUOUS * AMBIGUOUS * (ga * ga + gb * gb)).then_some(f < 0.0)
+        quadratic_side(&self.p, x)
     }
     #[inline]
     fn at(&self, cs: [f64; 2]) -> [f64; 2] {
@@ -267,15 +264,14 @@ impl Region {
 #[derive(Debug, Clone, Copy)]
 enum Seg {
     /// The points d ν + s t (t the direction with the inside on its left),
-    /// s ∈ [lo, hi] ⊂ [−h, h] (its chord of D); `reach`: whether it ends
-    /// on the circle at −h and at h.
+    /// s ∈ [lo, hi] ⊂ [−h, h] (its chord of D: an end at ±h is on the
+    /// circle).
     Line {
         l: Line,
         t: [f64; 2],
         h: f64,
         lo: f64,
         hi: f64,
-        reach: [bool; 2],
     },
     /// The ellipse's arc counter-clockwise from `from` over `span` of the
     /// pseudo-angle ([`key`]); `full`: the whole ellipse.
@@ -347,37 +343,21 @@ fn line_seg(l: Line, restrict: &[Line]) -> Option<Seg> {
             return None;
         }
     }
-    (lo < hi).then_some(Seg::Line {
-        l,
-        t,
-        h,
-        lo,
-        hi,
-        reach: [lo == -h, hi == h],
-    })
+    (lo < hi).then_some(Seg::Line { l, t, h, lo, hi })
 }
 
 /// The arc of an ellipse outside the half-plane h (where ν·x ≥ d), if it
 /// is a proper arc: `Err(())` when the whole ellipse is outside.
 fn arc_outside(e: Ellipse, h: Line) -> Result<Option<Seg>, ()> {
-    let (al, be) = (dot(h.nu, e.a), dot(h.nu, e.b));
-    let rho = (al * al + be * be).sqrt();
-    let cc = h.d - dot(h.nu, e.m);
-    if !(rho > 0.0 && cc.is_finite()) {
-        return Err(());
-    }
-    let g = cc / rho;
-    if g >= 1.0 {
+    let cut = line_cut(h.nu, h.d, e.m, e.a, e.b).ok_or(())?;
+    if cut.g >= 1.0 {
         return Ok(None);
     }
-    if g <= -1.0 {
+    if cut.g <= -1.0 {
         return Err(());
     }
-    // cos(φ − φ₀) ≥ g, φ₀ the direction (al, be): from φ₀ − δ to φ₀ + δ.
-    let sg = (1.0 - g * g).sqrt();
-    let (c0, s0) = (al / rho, be / rho);
-    let from = unit([c0 * g + s0 * sg, s0 * g - c0 * sg]);
-    let to = unit([c0 * g - s0 * sg, s0 * g + c0 * sg]);
+    // Outside H: cos(φ − φ₀) ≥ g, from φ₀ − δ to φ₀ + δ.
+    let [from, to] = cut.at;
     let k0 = key(from);
     let mut span = key(to) - k0;
     if span < 0.0 {
@@ -504,28 +484,18 @@ fn union_in(
     }
     let mut total = 0.0;
     for (i, list) in events.iter_mut().enumerate().take(n) {
-        insertion_sort(list);
+        sort_by_place(list, |e| e.key);
         total += walk(regions, live, segs, i, list)?;
     }
     (total > -1.0e-9 && total < PI + 1.0e-9).then_some(total.clamp(0.0, PI))
 }
 
-fn insertion_sort(v: &mut [Ev]) {
-    for i in 1..v.len() {
-        let mut j = i;
-        while j > 0 && v[j - 1].key > v[j].key {
-            v.swap(j - 1, j);
-            j -= 1;
-        }
-    }
-}
-
 /// The crossings of segment i with the circle, on both.
 fn circle_crossings(segs: &[(Seg, u32)], i: usize, ev: &mut [Vec<Ev>]) -> Option<()> {
     match segs[i].0 {
-        Seg::Line { l, t, h, reach, .. } => {
-            for (k, s) in [-h, h].into_iter().enumerate() {
-                if reach[k] {
+        Seg::Line { l, t, h, lo, hi } => {
+            for (end, s) in [(lo, -h), (hi, h)] {
+                if end == s {
                     let cs = unit([l.d * l.nu[0] + s * t[0], l.d * l.nu[1] + s * t[1]]);
                     ev[0].push(Ev { key: key(cs), cs });
                 }
@@ -607,14 +577,11 @@ fn crossings(segs: &[(Seg, u32)], i: usize, j: usize, ev: &mut [Vec<Ev>]) -> Opt
         ) => {
             let mut found = [[0.0; 2]; 4];
             let nf = quartic_roots(trig(&ej.p, ei.m, ei.a, ei.b), &mut found)?;
-            let det = cross(ej.a, ej.b);
             for &cs in &found[..nf] {
                 let Some(pi) = Seg::arc_place(k0i, spi, fi, cs) else {
                     continue;
                 };
-                let q = ei.at(cs);
-                let x = [q[0] - ej.m[0], q[1] - ej.m[1]];
-                let csj = unit([cross(x, ej.b) / det, cross(ej.a, x) / det]);
+                let csj = parameter_of(ej.m, ej.a, ej.b, ei.at(cs));
                 if !(csj[0].is_finite() && csj[1].is_finite()) {
                     return None;
                 }
@@ -640,17 +607,10 @@ fn line_arc(segs: &[(Seg, u32)], li: usize, ei: usize, ev: &mut [Vec<Ev>]) {
     else {
         return;
     };
-    let (al, be) = (dot(l.nu, e.a), dot(l.nu, e.b));
-    let rho = (al * al + be * be).sqrt();
-    let cc = l.d - dot(l.nu, e.m);
-    if !(rho > 0.0) || !(cc.abs() < rho) {
+    let Some(cut) = line_cut(l.nu, l.d, e.m, e.a, e.b).filter(|c| c.crosses) else {
         return;
-    }
-    let g = cc / rho;
-    let sg = (1.0 - g * g).sqrt();
-    let (c0, s0) = (al / rho, be / rho);
-    for sign in [-1.0, 1.0] {
-        let cs = unit([c0 * g - sign * s0 * sg, s0 * g + sign * c0 * sg]);
+    };
+    for cs in cut.at {
         let Some(place) = Seg::arc_place(k0, span, full, cs) else {
             continue;
         };
@@ -691,21 +651,6 @@ fn counts(regions: &[Region], live: u32, own: u32, x: [f64; 2], in_disc: bool) -
     Some(true)
 }
 
-/// The middle of the arc from u0 counter-clockwise to u1 over `len` of
-/// the pseudo-angle.
-#[inline]
-fn middle(u0: [f64; 2], u1: [f64; 2], len: f64) -> [f64; 2] {
-    let sum = [u0[0] + u1[0], u0[1] + u1[1]];
-    let l = dot(sum, sum).sqrt();
-    if l < 1.0e-3 {
-        [-u0[1], u0[0]]
-    } else if len < 2.0 {
-        [sum[0] / l, sum[1] / l]
-    } else {
-        [-sum[0] / l, -sum[1] / l]
-    }
-}
-
 /// Whether the arc from u0 counter-clockwise to u1 (over `len` of the
 /// pseudo-angle) turns by less than [`TINY`] (its chord is as long as the
 /// angle then; the pseudo-angle alone is not a measure: it grows as φ²
@@ -714,22 +659,6 @@ fn middle(u0: [f64; 2], u1: [f64; 2], len: f64) -> [f64; 2] {
 fn short(u0: [f64; 2], u1: [f64; 2], len: f64) -> bool {
     let d = [u1[0] - u0[0], u1[1] - u0[1]];
     len < 2.0 && dot(d, d) < TINY * TINY
-}
-
-/// The angle from u0 counter-clockwise to u1, over `len` of the
-/// pseudo-angle.
-#[inline]
-fn turn(u0: [f64; 2], u1: [f64; 2], len: f64) -> f64 {
-    let mut dphi = cross(u0, u1).atan2(dot(u0, u1));
-    if dphi < 0.0 {
-        dphi += TAU;
-    }
-    if len < 1.0 && dphi > 1.5 * PI {
-        dphi = 0.0;
-    } else if len > 3.0 && dphi < 0.5 * PI {
-        dphi += TAU;
-    }
-    dphi
 }
 
 /// Green's sum over the counted gaps of segment i (events sorted).
@@ -848,11 +777,12 @@ fn walk(regions: &[Region], live: u32, segs: &[(Seg, u32)], i: usize, ev: &[Ev])
 
 #[cfg(test)]
 mod tests {
-    use super::super::arrange;
+    use super::super::arrange::{self, tests::Rng};
     use super::super::closed::{self, Hidden, Piece};
     use super::super::exact::Disc;
     use super::*;
     use glam::DVec3;
+    use std::f64::consts::TAU;
 
     fn line(a: f64, d: f64) -> Line {
         Line {
@@ -866,18 +796,7 @@ mod tests {
     }
 
     fn ellipse(cx: f64, cy: f64, rx: f64, ry: f64, tilt: f64) -> Ellipse {
-        let (s, c) = tilt.sin_cos();
-        let (ia, ib) = (1.0 / (rx * rx), 1.0 / (ry * ry));
-        let q3 = c * c * ia + s * s * ib;
-        let q5 = s * s * ia + c * c * ib;
-        let q4 = 2.0 * c * s * (ia - ib);
-        let q1 = -2.0 * q3 * cx - q4 * cy;
-        let q2 = -2.0 * q5 * cy - q4 * cx;
-        let q0 = q3 * cx * cx + q4 * cx * cy + q5 * cy * cy - 1.0;
-        match super::super::area::conic([q0, q1, q2, q3, q4, q5]) {
-            super::super::area::Conic::Ellipse(e) => Ellipse::of(&e).expect("an ellipse"),
-            _ => panic!("not an ellipse"),
-        }
+        Ellipse::of(&arrange::tests::ellipse(cx, cy, rx, ry, tilt)).expect("an ellipse")
     }
 
     fn ell_prim(e: Ellipse) -> Prim {
@@ -958,19 +877,6 @@ mod tests {
         ];
         let got = union_area(&two).expect("measured");
         assert!((got - (2.0 * PI * r * r - lens)).abs() < 1e-13, "{got}");
-    }
-
-    struct Rng(u64);
-    impl Rng {
-        fn next(&mut self) -> f64 {
-            self.0 ^= self.0 << 13;
-            self.0 ^= self.0 >> 7;
-            self.0 ^= self.0 << 17;
-            (self.0 >> 11) as f64 / (1u64 << 53) as f64
-        }
-        fn range(&mut self, lo: f64, hi: f64) -> f64 {
-            lo + (hi - lo) * self.next()
-        }
     }
 
     fn random_region(r: &mut Rng) -> Region {
