@@ -1,7 +1,9 @@
 //! The fast method's layer: the row pass (`rows.rs`), then the visibility
 //! pass over strips of the surface — the walk (`walk.rs`) for point
-//! sources and panels, the tile pass (`discs.rs`) for soft discs — both in
-//! parallel, the strips' changes written into the layer at the end.
+//! sources and panels, the tile pass (`discs.rs`) for soft discs, and for
+//! the converged sampling tiles of pixels (`tiles.rs`'s verdicts) whose
+//! undecided pixels go to `exact.rs` or `panel.rs` — both in parallel, the
+//! strips' changes written into the layer at the end.
 //!
 //! **Invariant:** every pixel's value depends only on the pixel, so the
 //! layer does not depend on the strips' widths or the number of threads.
@@ -17,9 +19,10 @@ use super::naive::{Converged, converged, see};
 use super::panel;
 use super::plan::{Grid, Plan, strip_span};
 use super::rows::shade_row;
+use super::shadow_rect::Rect;
 use super::solids::Solid;
 use super::tally::Tally;
-use super::tiles::TILE_C;
+use super::tiles::{TILE_C, TILE_R, TileSpan, whole_tile_cone};
 use super::walk;
 use crate::scene::{Source, Surface};
 use rayon::prelude::*;
@@ -72,7 +75,12 @@ pub(super) fn walk_strip<T: Tally>(
 
 /// A source with the converged sampling over one strip (rows
 /// `rows.0..rows.1` × columns `cols.0..cols.1`): (pixel index, visibility)
-/// where it is not 1. Per pixel, only the solids whose shadow rectangle
+/// where it is not 1, tile by tile ([`TILE_R`] × [`TILE_C`] pixels).
+///
+/// A solid whose cones from every pixel of the tile to the whole source
+/// one verdict proves clear ([`whole_tile_cone`]) is left out for the
+/// whole tile; a tile one solid hides wholly (every pixel lit) has
+/// visibility 0. Per pixel, only the other solids whose shadow rectangle
 /// holds it and whose cone from the pixel to the whole source is not
 /// proved clear go to [`exact::visibility`] or [`panel::visibility`] (a
 /// solid that hides nothing of the source changes none of their bits); a
@@ -88,72 +96,137 @@ fn converged_strip<T: Tally>(
     tally: &mut T,
 ) -> Vec<(u32, f32)> {
     let mut out = Vec::new();
+    if rows.0 >= rows.1 || cols.0 >= cols.1 {
+        return out;
+    }
     let nx = grid.surface.nx;
-    let n = grid.surface.normal;
-    let s = plan.source.position_m;
     let mut active: Vec<usize> = Vec::with_capacity(solids.len());
-    for r in rows.0..rows.1 {
-        for c in cols.0..cols.1 {
-            if !plan.rects.iter().flatten().any(|rc| rc.holds(r, c)) {
-                continue;
-            }
-            let p = grid.point(r, c);
-            let Some(seen) = see(plan.source, p, n) else {
-                continue;
-            };
-            let view = conv.panel_view(plan.source, p, n);
-            if let Some(view) = &view
-                && panel::lambert(view).partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater)
+    let mut clear = vec![false; solids.len()];
+    let may_block = plan.all_lit && matches!(conv, Converged::Disc(_));
+    for tr in rows.0 / TILE_R..=(rows.1 - 1) / TILE_R {
+        let r0 = (tr * TILE_R).max(rows.0);
+        let r1 = (tr * TILE_R + TILE_R).min(rows.1) - 1;
+        for tc in cols.0 / TILE_C..=(cols.1 - 1) / TILE_C {
+            let c0 = (tc * TILE_C).max(cols.0);
+            let c1 = (tc * TILE_C + TILE_C).min(cols.1) - 1;
+            let (tile_rows, tile_cols) = ((r0, r1), (c0, c1));
+            if !plan
+                .rects
+                .iter()
+                .flatten()
+                .any(|rc| rc.meets(tile_rows, tile_cols))
             {
                 continue;
             }
-            active.clear();
-            let mut blocked = false;
+            // The tile's cones, solid by solid.
+            let span = TileSpan::new(grid, tile_rows, tile_cols);
+            let mut blocked_tile = false;
             for (i, rc) in plan.rects.iter().enumerate() {
-                if !rc.as_ref().is_some_and(|rc| rc.holds(r, c)) {
+                clear[i] = false;
+                let Some(rc) = rc else {
+                    continue;
+                };
+                if !rc.meets(tile_rows, tile_cols) {
                     continue;
                 }
                 tally.cone();
-                match pixel_cone(
-                    &solids[i],
-                    plan.t_range[i][1],
-                    p,
-                    s,
-                    plan.reach_m,
-                    plan.margin_m,
-                ) {
-                    Cone::Clear => {}
-                    Cone::Blocked => {
-                        blocked = true;
-                        break;
-                    }
-                    Cone::Undecided => active.push(i),
+                match whole_tile_cone(plan, &solids[i].shape, i, span.centre, span.reach) {
+                    Some(false) => clear[i] = true,
+                    Some(true) if may_block => blocked_tile = true,
+                    _ => {}
                 }
             }
-            let v = if blocked {
-                0.0
-            } else if active.is_empty() {
-                continue;
-            } else {
-                tally.undecided();
-                let shapes = active
-                    .iter()
-                    .map(|&i| (&solids[i].shape, (solids[i].centre, solids[i].radius)));
-                match (conv, &view) {
-                    (Converged::Disc(radius), _) => {
-                        exact::visibility(&Disc::facing(p, s, radius, seen.w), shapes, tally)
+            for r in r0..=r1 {
+                for c in c0..=c1 {
+                    if let Some(v) = converged_pixel(
+                        plan,
+                        grid,
+                        solids,
+                        conv,
+                        (r, c),
+                        &clear,
+                        blocked_tile,
+                        &mut active,
+                        tally,
+                    ) {
+                        out.push(((r * nx + c) as u32, v));
                     }
-                    (Converged::Panel { .. }, Some(view)) => panel::visibility(view, shapes, tally),
-                    (Converged::Panel { .. }, None) => 1.0,
                 }
-            };
-            let v = v as f32;
-            if v.to_bits() != 1.0f32.to_bits() {
-                out.push(((r * nx + c) as u32, v));
             }
         }
     }
     out
+}
+
+/// One pixel of [`converged_strip`]: its visibility where it is not 1.
+/// `clear[i]`: solid i is proved clear for the pixel's whole tile;
+/// `blocked`: one solid hides the source wholly from every pixel of it.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+fn converged_pixel<T: Tally>(
+    plan: &Plan,
+    grid: &Grid,
+    solids: &[Solid],
+    conv: Converged,
+    (r, c): (usize, usize),
+    clear: &[bool],
+    blocked: bool,
+    active: &mut Vec<usize>,
+    tally: &mut T,
+) -> Option<f32> {
+    let open =
+        |(i, rc): (usize, &Option<Rect>)| !clear[i] && rc.as_ref().is_some_and(|rc| rc.holds(r, c));
+    if !blocked && !plan.rects.iter().enumerate().any(open) {
+        return None;
+    }
+    let n = grid.surface.normal;
+    let s = plan.source.position_m;
+    let p = grid.point(r, c);
+    let seen = see(plan.source, p, n)?;
+    if blocked {
+        return Some(0.0);
+    }
+    let view = conv.panel_view(plan.source, p, n);
+    if let Some(view) = &view
+        && panel::lambert(view).partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater)
+    {
+        return None;
+    }
+    active.clear();
+    for (i, rc) in plan.rects.iter().enumerate() {
+        if !open((i, rc)) {
+            continue;
+        }
+        tally.cone();
+        match pixel_cone(
+            &solids[i],
+            plan.t_range[i][1],
+            p,
+            s,
+            plan.reach_m,
+            plan.margin_m,
+        ) {
+            Cone::Clear => {}
+            Cone::Blocked => return Some(0.0),
+            Cone::Undecided => active.push(i),
+        }
+    }
+    if active.is_empty() {
+        return None;
+    }
+    tally.undecided();
+    let shapes = active
+        .iter()
+        .map(|&i| (&solids[i].shape, (solids[i].centre, solids[i].radius)));
+    let v = match (conv, &view) {
+        (Converged::Disc(radius), _) => {
+            exact::visibility(&Disc::facing(p, s, radius, seen.w), shapes, tally)
+        }
+        (Converged::Panel { .. }, Some(view)) => panel::visibility(view, shapes, tally),
+        (Converged::Panel { .. }, None) => 1.0,
+    };
+    let v = v as f32;
+    (v.to_bits() != 1.0f32.to_bits()).then_some(v)
 }
 
 /// The fast layer: the row pass over every row, then the visibility pass

@@ -411,21 +411,19 @@ fn union_in(
         if reg.lines().iter().any(|l| !(l.d > -1.0)) {
             continue;
         }
-        let mut reg = *reg;
-        if let Some((h, e)) = reg.cap {
+        // What the region is on D (read in place: a region is large).
+        let (mut ls, mut ell, mut cap) = (reg.lines(), reg.ell.as_ref(), reg.cap.as_ref());
+        if let Some((h, e)) = cap {
             if !(h.d > -1.0) {
                 // H misses D: on D the region is E (which lies in W).
-                reg.cap = None;
-                reg.nl = 0;
-                reg.ell = Some(e);
+                (ls, ell, cap) = (&[], Some(e), None);
             } else if !(h.d < 1.0) {
                 // H holds on D: the region is W there.
-                reg.cap = None;
+                cap = None;
             }
         }
-        match reg.cap {
-            Some((h, e)) => {
-                let ls = reg.lines();
+        match cap {
+            Some(&(h, ref e)) => {
                 for (i, &l) in ls.iter().enumerate() {
                     let mut restrict = [h; 2];
                     let mut n = 1;
@@ -439,14 +437,13 @@ fn union_in(
                         segs.push((s, bit));
                     }
                 }
-                match arc_outside(e, h) {
+                match arc_outside(*e, h) {
                     Ok(Some(s)) => segs.push((s, bit)),
                     Ok(None) => {}
                     Err(()) => return None,
                 }
             }
             None => {
-                let ls = reg.lines();
                 for (i, &l) in ls.iter().enumerate() {
                     let other = if ls.len() == 2 {
                         &ls[1 - i..2 - i]
@@ -457,8 +454,8 @@ fn union_in(
                         segs.push((s, bit));
                     }
                 }
-                if let Some(e) = reg.ell {
-                    segs.push((full_arc(e), bit));
+                if let Some(e) = ell {
+                    segs.push((full_arc(*e), bit));
                 }
             }
         }
