@@ -703,7 +703,7 @@ fn the_readme_lists_every_command_and_the_default_folder_is_ignored() {
         );
     }
     assert!(readme.starts_with(
-        "# SCAENA\n\n```sh\ncargo run --release -- reproduce\ncargo test --workspace\n```\n"
+        "# SCAENA\n\n```sh\ncargo run --release -- reproduce\ncargo test --workspace --release\n```\n"
     ));
     let ignored = std::fs::read_to_string(root.join(".gitignore")).unwrap();
     assert!(ignored.lines().any(|l| l.trim_matches('/') == "scaena-out"));
