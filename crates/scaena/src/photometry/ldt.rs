@@ -56,6 +56,7 @@
 
 use super::angles::{self, AngleRange};
 use super::ies::{IesHeader, IesProfile, MAX_CANDELA};
+use super::tokens::{self, Tokens, shown};
 
 /// Largest accepted `Mc` or `Ng` (the format allows 721 and 361).
 pub const MAX_LDT_ANGLES: usize = 10_000;
@@ -76,17 +77,6 @@ impl LdtError {
             line,
             message: message.into(),
         }
-    }
-}
-
-/// Shortens a value for an error message.
-fn shown(token: &str) -> String {
-    const LIMIT: usize = 24;
-    if token.chars().count() > LIMIT {
-        let head: String = token.chars().take(LIMIT).collect();
-        format!("\"{head}…\"")
-    } else {
-        format!("\"{token}\"")
     }
 }
 
@@ -152,39 +142,21 @@ impl<'a> Lines<'a> {
     }
 }
 
-/// The numeric tail: tokens with their line numbers.
-struct Tail<'a> {
-    tokens: Vec<(usize, &'a str)>,
-    pos: usize,
-    end_line: usize,
-}
-
-impl Tail<'_> {
-    fn line(&self) -> usize {
-        self.tokens.get(self.pos).map_or(self.end_line, |t| t.0)
-    }
-
-    fn list(&mut self, n: usize, what: &str) -> Result<Vec<(usize, f64)>, LdtError> {
-        let start = self.line();
-        let mut out = Vec::with_capacity(n.min(self.tokens.len().saturating_sub(self.pos)));
-        for found in 0..n {
-            let Some(&(line, t)) = self.tokens.get(self.pos) else {
-                return Err(LdtError::new(
-                    start,
-                    format!("expected {n} {what}, found {found} numbers before end of file"),
-                ));
-            };
-            self.pos += 1;
-            let v = number(t).ok_or_else(|| {
+/// `n` numbers of the numeric tail (decimal point or comma, finite).
+fn tail_list(tail: &mut Tokens<'_>, n: usize, what: &str) -> Result<Vec<(usize, f64)>, LdtError> {
+    tail.list(
+        n,
+        what,
+        |line, t| {
+            number(t).ok_or_else(|| {
                 LdtError::new(
                     line,
                     format!("expected {what} (finite numbers), found {}", shown(t)),
                 )
-            })?;
-            out.push((line, v));
-        }
-        Ok(out)
-    }
+            })
+        },
+        LdtError::new,
+    )
 }
 
 /// Checks angles: within `0..=max` (below `max` if `max_open`), strictly
@@ -215,11 +187,7 @@ fn check_angles(
 /// [`LdtError`] with the 1-based line and what was expected, for anything
 /// malformed or out of range. Never panics.
 pub fn parse_ldt(text: &str) -> Result<IesProfile, LdtError> {
-    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
-    let all: Vec<&str> = text
-        .split('\n')
-        .map(|l| l.strip_suffix('\r').unwrap_or(l))
-        .collect();
+    let all: Vec<&str> = tokens::lines(tokens::without_bom(text)).collect();
     let mut h = Lines { lines: all, pos: 0 };
     let max_angles = MAX_LDT_ANGLES as i64;
 
@@ -303,29 +271,15 @@ pub fn parse_ldt(text: &str) -> Result<IesProfile, LdtError> {
 
     let start = h.pos;
     let end_line = h.lines.len().max(1);
-    let tokens = h
-        .lines
-        .iter()
-        .enumerate()
-        .skip(start)
-        .flat_map(|(i, l)| {
-            l.split(|c: char| c.is_whitespace() || c == ';')
-                .filter(|t| !t.is_empty())
-                .map(move |t| (i + 1, t))
-        })
-        .collect();
-    let mut tail = Tail {
-        tokens,
-        pos: 0,
-        end_line,
-    };
-    let _ratios = tail.list(10, "direct ratios")?;
+    let lines = h.lines.iter().enumerate().skip(start);
+    let mut tail = Tokens::new(lines.map(|(i, l)| (i + 1, *l)), ';', end_line);
+    let _ratios = tail_list(&mut tail, 10, "direct ratios")?;
     // Both at most MAX_LDT_ANGLES.
     let mc = usize::try_from(mc).unwrap_or(MAX_LDT_ANGLES);
     let ng = usize::try_from(ng).unwrap_or(MAX_LDT_ANGLES);
-    let c_angles = tail.list(mc, "C angles")?;
+    let c_angles = tail_list(&mut tail, mc, "C angles")?;
     check_angles(&c_angles, "C angles", 360.0, true)?;
-    let g_angles = tail.list(ng, "gamma angles")?;
+    let g_angles = tail_list(&mut tail, ng, "gamma angles")?;
     check_angles(&g_angles, "gamma angles", 180.0, false)?;
     let c_at = |i: usize| c_angles.get(i).map_or(f64::NAN, |&(_, c)| c);
     let c_first_line = c_angles.first().map_or(end_line, |&(l, _)| l);
@@ -394,29 +348,21 @@ pub fn parse_ldt(text: &str) -> Result<IesProfile, LdtError> {
     let mut rows: Vec<Vec<f64>> = Vec::with_capacity(stored.len());
     for &i in &stored {
         let c = c_at(i);
-        let values = tail.list(ng, &format!("intensities for C{c}"))?;
-        let mut row = Vec::with_capacity(ng);
-        for (line, v) in values {
-            if v < 0.0 {
-                return Err(LdtError::new(
-                    line,
-                    format!("intensities must be >= 0 cd/klm, found {v}"),
-                ));
-            }
-            let cd = v * scale;
-            if !cd.is_finite() || cd > MAX_CANDELA {
-                return Err(LdtError::new(
-                    line,
-                    format!(
-                        "intensity {v} cd/klm times {flux} lm is {cd:e} cd, above the limit of {MAX_CANDELA:e} cd"
-                    ),
-                ));
-            }
-            row.push(cd);
-        }
+        let values = tail_list(&mut tail, ng, &format!("intensities for C{c}"))?;
+        let row = tokens::scaled_row(
+            values,
+            scale,
+            |v| format!("intensities must be >= 0 cd/klm, found {v}"),
+            |v, cd| {
+                format!(
+                    "intensity {v} cd/klm times {flux} lm is {cd:e} cd, above the limit of {MAX_CANDELA:e} cd"
+                )
+            },
+            LdtError::new,
+        )?;
         rows.push(row);
     }
-    if let Some(&(line, extra)) = tail.tokens.get(tail.pos) {
+    if let Some((line, extra)) = tail.peek() {
         return Err(LdtError::new(
             line,
             format!(

@@ -22,6 +22,7 @@ mod angles;
 pub mod beam;
 pub mod ies;
 pub mod ldt;
+mod tokens;
 
 pub use beam::{BeamError, BeamProfile};
 pub use ies::{HorizontalSymmetry, IesError, IesHeader, IesProfile, parse_ies};

@@ -34,6 +34,7 @@
 
 use super::{IesHeader, IesProfile, classify};
 use crate::photometry::angles::{self, AngleRange};
+use crate::photometry::tokens::{self, Tokens, shown};
 
 /// Largest accepted number of vertical or horizontal angles.
 pub const MAX_ANGLES: usize = 10_000;
@@ -62,61 +63,43 @@ impl IesError {
     }
 }
 
-/// A token of the numeric block with its line number.
+/// The numeric block: tokens split at whitespace and commas, each with its
+/// line number.
 struct Numbers<'a> {
-    tokens: Vec<(usize, &'a str)>,
-    pos: usize,
+    tokens: Tokens<'a>,
     end_line: usize,
 }
 
-/// Shortens a token for an error message.
-fn shown(token: &str) -> String {
-    const LIMIT: usize = 24;
-    if token.chars().count() > LIMIT {
-        let head: String = token.chars().take(LIMIT).collect();
-        format!("\"{head}…\"")
-    } else {
-        format!("\"{token}\"")
-    }
+/// A token as a number (possibly non-finite), or the error naming `what`.
+fn read_number(line: usize, text: &str, what: &str) -> Result<f64, IesError> {
+    text.parse::<f64>().map_err(|_| {
+        IesError::new(
+            line,
+            format!("expected {what} (a number), found {}", shown(text)),
+        )
+    })
 }
 
 impl<'a> Numbers<'a> {
     fn new(lines: impl Iterator<Item = (usize, &'a str)>, end_line: usize) -> Self {
-        let tokens = lines
-            .flat_map(|(line, text)| {
-                text.split(|c: char| c.is_whitespace() || c == ',')
-                    .filter(|t| !t.is_empty())
-                    .map(move |t| (line, t))
-            })
-            .collect();
         Self {
-            tokens,
-            pos: 0,
+            tokens: Tokens::new(lines, ',', end_line),
             end_line,
         }
     }
 
     /// Line of the next token, or the last line if none is left.
     fn line(&self) -> usize {
-        self.tokens
-            .get(self.pos)
-            .map_or(self.end_line, |&(line, _)| line)
+        self.tokens.line()
     }
 
     /// Next number (possibly non-finite) and its line, or `None` at end of
     /// input. Errors if the token is not a number.
     fn next_raw(&mut self, what: &str) -> Result<Option<(usize, f64)>, IesError> {
-        let Some(&(line, text)) = self.tokens.get(self.pos) else {
+        let Some((line, text)) = self.tokens.next_token() else {
             return Ok(None);
         };
-        self.pos += 1;
-        match text.parse::<f64>() {
-            Ok(v) => Ok(Some((line, v))),
-            Err(_) => Err(IesError::new(
-                line,
-                format!("expected {what} (a number), found {}", shown(text)),
-            )),
-        }
+        read_number(line, text, what).map(|v| Some((line, v)))
     }
 
     /// Next finite number of the header.
@@ -152,20 +135,12 @@ impl<'a> Numbers<'a> {
     /// the line of the offending token, or of the start of the list if the
     /// file ends early.
     fn list(&mut self, n: usize, what: &str) -> Result<Vec<(usize, f64)>, IesError> {
-        let start_line = self.line();
-        let mut out = Vec::with_capacity(n.min(self.tokens.len().saturating_sub(self.pos)));
-        for found in 0..n {
-            match self.next_raw(what)? {
-                Some(v) => out.push(v),
-                None => {
-                    return Err(IesError::new(
-                        start_line,
-                        format!("expected {n} {what}, found {found} numbers before end of file"),
-                    ));
-                }
-            }
-        }
-        Ok(out)
+        self.tokens.list(
+            n,
+            what,
+            |line, text| read_number(line, text, what),
+            IesError::new,
+        )
     }
 }
 
@@ -207,12 +182,8 @@ fn check_angles(values: &[(usize, f64)], what: &str, max: f64) -> Result<(), Ies
 /// [`IesError`] with the 1-based line number and a description of what was
 /// expected, for anything malformed or unsupported. Never panics.
 pub fn parse_ies(text: &str) -> Result<IesProfile, IesError> {
-    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
-    let mut lines = text
-        .split('\n')
-        .map(|l| l.strip_suffix('\r').unwrap_or(l))
-        .enumerate()
-        .map(|(i, l)| (i + 1, l));
+    let text = tokens::without_bom(text);
+    let mut lines = tokens::lines(text).enumerate().map(|(i, l)| (i + 1, l));
     let end_line = text.lines().count().max(1);
 
     let mut standard = None;
@@ -345,29 +316,21 @@ pub fn parse_ies(text: &str) -> Result<IesProfile, IesError> {
     let mut candela = Vec::with_capacity(n_h);
     for h in &horizontal_deg {
         let row = numbers.list(n_v, &format!("candela values for horizontal angle {h}"))?;
-        let mut scaled = Vec::with_capacity(n_v);
-        for (line, v) in row {
-            if !v.is_finite() || v < 0.0 {
-                return Err(IesError::new(
-                    line,
-                    format!("candela values must be finite and >= 0, found {v}"),
-                ));
-            }
-            let value = v * scale;
-            if !value.is_finite() || value > MAX_CANDELA {
-                return Err(IesError::new(
-                    line,
-                    format!(
-                        "candela value {v} times multiplier and ballast factor is {value} cd, \
-                         above the limit of {MAX_CANDELA:e} cd"
-                    ),
-                ));
-            }
-            scaled.push(value);
-        }
+        let scaled = tokens::scaled_row(
+            row,
+            scale,
+            |v| format!("candela values must be finite and >= 0, found {v}"),
+            |v, value| {
+                format!(
+                    "candela value {v} times multiplier and ballast factor is {value} cd, \
+                     above the limit of {MAX_CANDELA:e} cd"
+                )
+            },
+            IesError::new,
+        )?;
         candela.push(scaled);
     }
-    if let Some(&(line, extra)) = numbers.tokens.get(numbers.pos) {
+    if let Some((line, extra)) = numbers.tokens.peek() {
         return Err(IesError::new(
             line,
             format!(
