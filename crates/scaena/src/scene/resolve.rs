@@ -238,6 +238,29 @@ pub(crate) fn direction(path: &str, d: [f64; 3]) -> Result<DVec3, SceneError> {
         .ok_or_else(|| SceneError::field(path, "must be a non-zero direction"))
 }
 
+/// A `resolution = [columns, rows]` field (`path`, e.g.
+/// `surface[0].resolution`): each count from 1 to 4096 pixels, and at most
+/// [`MAX_PIXELS_PER_SURFACE`] pixels in all.
+pub(crate) fn resolution(path: &str, r: [u64; 2]) -> Result<(usize, usize), SceneError> {
+    let [nx, ny] = r;
+    for (k, n) in [nx, ny].iter().enumerate() {
+        if *n == 0 || *n > 4096 {
+            return Err(SceneError::field(
+                format!("{path}[{k}]"),
+                format!("must be between 1 and 4096 pixels, got {n}"),
+            ));
+        }
+    }
+    let (nx, ny) = (nx as usize, ny as usize);
+    if nx * ny > MAX_PIXELS_PER_SURFACE {
+        return Err(SceneError::field(
+            path,
+            format!("{nx} × {ny} pixels is more than the limit of {MAX_PIXELS_PER_SURFACE}"),
+        ));
+    }
+    Ok((nx, ny))
+}
+
 /// Whether the `ies` path names a EULUMDAT file (`.ldt`, any case): the
 /// same field reads both formats, chosen by the file's extension.
 fn is_ldt_path(path: &str) -> bool {
@@ -358,22 +381,7 @@ fn resolve_surface(i: usize, s: &SurfaceFile) -> Result<Surface, SceneError> {
     let v = u.cross(normal);
     let width_m = positive(&format!("{p}.size_m[0]"), s.size_m[0], 1.0e3)?;
     let height_m = positive(&format!("{p}.size_m[1]"), s.size_m[1], 1.0e3)?;
-    let [nx, ny] = s.resolution;
-    for (k, n) in [nx, ny].iter().enumerate() {
-        if *n == 0 || *n > 4096 {
-            return Err(SceneError::field(
-                format!("{p}.resolution[{k}]"),
-                format!("must be between 1 and 4096 pixels, got {n}"),
-            ));
-        }
-    }
-    let (nx, ny) = (nx as usize, ny as usize);
-    if nx * ny > MAX_PIXELS_PER_SURFACE {
-        return Err(SceneError::field(
-            format!("{p}.resolution"),
-            format!("{nx} × {ny} pixels is more than the limit of {MAX_PIXELS_PER_SURFACE}"),
-        ));
-    }
+    let (nx, ny) = resolution(&format!("{p}.resolution"), s.resolution)?;
     let reflectance = in_range(
         &format!("{p}.reflectance"),
         s.reflectance.unwrap_or(1.0),

@@ -4,10 +4,8 @@
 use super::{Camera, MAX_CAMERAS, MAX_MEDIUM_SAMPLES, Medium};
 use crate::error::SceneError;
 use crate::scene::file::{CameraFile, MediumFile, OccluderFile, SurfaceFile};
-use crate::scene::resolve::{finite, in_range, label_of, point};
-use crate::scene::{
-    MAX_PIXELS_PER_SURFACE, MAX_WORK, Occluder, Source, Surface, file_stem, quoted,
-};
+use crate::scene::resolve::{finite, in_range, label_of, point, resolution};
+use crate::scene::{MAX_WORK, Occluder, Source, Surface, file_stem, quoted};
 use glam::DVec3;
 
 /// Default reflectance of a person or a box in the audience view.
@@ -131,22 +129,7 @@ fn resolve_camera(i: usize, c: &CameraFile, occluders: &[Occluder]) -> Result<Ca
             ),
         ));
     }
-    let [nx, ny] = c.resolution;
-    for (k, n) in [nx, ny].iter().enumerate() {
-        if *n == 0 || *n > 4096 {
-            return Err(SceneError::field(
-                format!("{p}.resolution[{k}]"),
-                format!("must be between 1 and 4096 pixels, got {n}"),
-            ));
-        }
-    }
-    let (nx, ny) = (nx as usize, ny as usize);
-    if nx * ny > MAX_PIXELS_PER_SURFACE {
-        return Err(SceneError::field(
-            f("resolution"),
-            format!("{nx} × {ny} pixels is more than the limit of {MAX_PIXELS_PER_SURFACE}"),
-        ));
-    }
+    let (nx, ny) = resolution(&f("resolution"), c.resolution)?;
     for o in occluders {
         for sh in &o.shapes {
             if crate::occluder::distance_to_shape(sh, position_m) == 0.0 {
