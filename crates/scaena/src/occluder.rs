@@ -98,14 +98,12 @@ pub fn segment_hits_shape(shape: &Shape, p: DVec3, q: DVec3) -> bool {
     hits(shape, p, q)
 }
 
-/// [`segment_hits_shape`] written into its caller: the same code, so the
-/// same verdict, without a call (for the fast method's innermost loop; the
-/// naive method keeps calling the function).
+/// The parameter interval of the line `p + t d` inside the solid, if it
+/// enters it (what [`hits`] and [`chord`] both start from; written into its
+/// callers so the fast method's innermost loop pays no call).
 #[inline(always)]
-#[must_use]
-pub(crate) fn hits(shape: &Shape, p: DVec3, q: DVec3) -> bool {
-    let d = q - p;
-    let iv = match *shape {
+fn line_interval(shape: &Shape, p: DVec3, d: DVec3) -> Option<Interval> {
+    match *shape {
         Shape::Sphere { centre_m, radius_m } => sphere_interval(p, d, centre_m, radius_m),
         Shape::Cylinder {
             base_m,
@@ -113,8 +111,16 @@ pub(crate) fn hits(shape: &Shape, p: DVec3, q: DVec3) -> bool {
             height_m,
         } => cylinder_interval(p, d, base_m, radius_m, height_m),
         Shape::Box { min_m, max_m } => box_interval(p, d, min_m, max_m),
-    };
-    match iv {
+    }
+}
+
+/// [`segment_hits_shape`] written into its caller: the same code, so the
+/// same verdict, without a call (for the fast method's innermost loop; the
+/// naive method keeps calling the function).
+#[inline(always)]
+#[must_use]
+pub(crate) fn hits(shape: &Shape, p: DVec3, q: DVec3) -> bool {
+    match line_interval(shape, p, q - p) {
         Some(iv) => {
             let (a, b) = intersect(iv, (0.0, 1.0));
             b - a > MIN_OVERLAP
@@ -127,16 +133,7 @@ pub(crate) fn hits(shape: &Shape, p: DVec3, q: DVec3) -> bool {
 /// solid, if it enters it at all (t may lie outside 0..1).
 #[must_use]
 pub fn chord(shape: &Shape, p: DVec3, q: DVec3) -> Option<(f64, f64)> {
-    let d = q - p;
-    let iv = match *shape {
-        Shape::Sphere { centre_m, radius_m } => sphere_interval(p, d, centre_m, radius_m),
-        Shape::Cylinder {
-            base_m,
-            radius_m,
-            height_m,
-        } => cylinder_interval(p, d, base_m, radius_m, height_m),
-        Shape::Box { min_m, max_m } => box_interval(p, d, min_m, max_m),
-    }?;
+    let iv = line_interval(shape, p, q - p)?;
     (iv.1 > iv.0 && iv.0.is_finite() && iv.1.is_finite()).then_some(iv)
 }
 
