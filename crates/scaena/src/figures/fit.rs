@@ -4,7 +4,7 @@
 //! surface's lit side like every figure, with the fitted source's foot
 //! marked, a colour scale and the fit's statistics in words.
 
-use super::surface::{Facing, page_sides, seen_from};
+use super::surface::{Facing, page_sides, pixel_image, seen_from};
 use super::text::esc;
 use crate::experiment::PointFit;
 use crate::experiment::fit::{MISS_RELATIVE, residual_rgb8_scaled};
@@ -64,18 +64,7 @@ pub fn point_fit_figure(scene: &Scene, si: usize, fit: &PointFit, title: &str) -
     };
     let m = largest.max((MISS_RELATIVE * mean) as f32);
     let png = crate::encode::png_rgb8(&residual_rgb8_scaled(fit, m), nx, ny).unwrap_or_default();
-    let flip = if facing.mirrored {
-        format!(r#" transform="matrix(-1 0 0 1 {:.1} 0)""#, 2.0 * x0 + iw)
-    } else {
-        String::new()
-    };
-    let _ = write!(
-        svg,
-        r#"<image class="residual-image" data-mirrored="{}" x="{x0:.1}" y="{y0:.1}" width="{iw:.1}" height="{ih:.1}" preserveAspectRatio="none" image-rendering="optimizeSpeed" style="image-rendering:pixelated"{flip} href="data:image/png;base64,"#,
-        facing.mirrored
-    );
-    crate::encode::base64_into(&png, &mut svg);
-    svg.push_str(r#""/>"#);
+    pixel_image(&mut svg, "residual-image", facing, [x0, y0, iw, ih], &png);
     let _ = write!(
         svg,
         r##"<rect x="{x0:.1}" y="{y0:.1}" width="{iw:.1}" height="{ih:.1}" fill="none" stroke="#333"/>"##

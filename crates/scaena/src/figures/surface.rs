@@ -71,6 +71,26 @@ pub(super) fn page_sides(surface: &Surface) -> (&'static str, &'static str) {
     }
 }
 
+/// The surface's pixels as an embedded PNG in the box `[x, y, w, h]`,
+/// unsmoothed, mirrored about the box's middle when the surface's u axis
+/// points to the page's left; `class` names the image for the page and
+/// the tests.
+pub(super) fn pixel_image(svg: &mut String, class: &str, facing: Facing, at: [f64; 4], png: &[u8]) {
+    let [x0, y0, iw, ih] = at;
+    let flip = if facing.mirrored {
+        format!(r#" transform="matrix(-1 0 0 1 {:.1} 0)""#, 2.0 * x0 + iw)
+    } else {
+        String::new()
+    };
+    let _ = write!(
+        svg,
+        r#"<image class="{class}" data-mirrored="{}" x="{x0:.1}" y="{y0:.1}" width="{iw:.1}" height="{ih:.1}" preserveAspectRatio="none" image-rendering="optimizeSpeed" style="image-rendering:pixelated"{flip} href="data:image/png;base64,"#,
+        facing.mirrored
+    );
+    crate::encode::base64_into(png, svg);
+    svg.push_str(r#""/>"#);
+}
+
 /// SVG path data of contour segments given in pixel coordinates, for an
 /// image drawn at (x0, y0), `iw` wide, with `px` × `py` SVG pixels per
 /// image pixel; mirrored left to right when `mirrored`.
@@ -197,18 +217,7 @@ pub(super) fn surface_panel(
         }
         _ => png,
     };
-    let flip = if facing.mirrored {
-        format!(r#" transform="matrix(-1 0 0 1 {:.1} 0)""#, 2.0 * x0 + iw)
-    } else {
-        String::new()
-    };
-    let _ = write!(
-        svg,
-        r#"<image class="surface-image" data-mirrored="{}" x="{x0:.1}" y="{y0:.1}" width="{iw:.1}" height="{ih:.1}" preserveAspectRatio="none" image-rendering="optimizeSpeed" style="image-rendering:pixelated"{flip} href="data:image/png;base64,"#,
-        facing.mirrored
-    );
-    crate::encode::base64_into(png, svg);
-    svg.push_str(r#""/>"#);
+    pixel_image(svg, "surface-image", facing, [x0, y0, iw, ih], png);
     let _ = write!(
         svg,
         r##"<rect x="{x0:.1}" y="{y0:.1}" width="{iw:.1}" height="{ih:.1}" fill="none" stroke="#333"/>"##
