@@ -8,6 +8,7 @@
 
 use super::measure::Kind;
 use super::sweep::{SweepResult, fmt_sig};
+use crate::figures::esc;
 
 /// One point of a series: (x, measured, predicted).
 type Point = (f64, Option<f64>, Option<f64>);
@@ -24,11 +25,13 @@ const LINES: &[&str] = &[
     "#0072B2", "#D55E00", "#009E73", "#CC79A7", "#E69F00", "#56B4E9", "#000000",
 ];
 
-fn esc(s: &str) -> String {
-    s.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
-        .replace('"', "&quot;")
+/// ` [unit]` of measure `i` for an axis title, or nothing if it has none.
+fn unit_suffix(r: &SweepResult, i: usize) -> String {
+    r.units
+        .get(i)
+        .filter(|u| !u.is_empty())
+        .map(|u| format!(" [{u}]"))
+        .unwrap_or_default()
 }
 
 /// A tick's label with as many decimals as its step needs.
@@ -144,12 +147,7 @@ fn loglog_panel(s: &mut String, r: &SweepResult, i: usize, y0: f64) {
         (px0 + px1) / 2.0,
         py1 + 34.0
     ));
-    let unit = r
-        .units
-        .get(i)
-        .filter(|u| !u.is_empty())
-        .map(|u| format!(" [{u}]"))
-        .unwrap_or_default();
+    let unit = unit_suffix(r, i);
     s.push_str(&format!(
         "<text transform=\"translate(16 {:.1}) rotate(-90)\" text-anchor=\"middle\">{}{} (log)</text>\n",
         (py0 + py1) / 2.0,
@@ -300,12 +298,7 @@ pub fn svg(r: &SweepResult) -> String {
         let series = r.series(i);
         let xr = range(series.iter().map(|p| p.0));
         let yr = range(series.iter().flat_map(|p| [p.1, p.2]).flatten());
-        let unit = r
-            .units
-            .get(i)
-            .filter(|u| !u.is_empty())
-            .map(|u| format!(" [{u}]"))
-            .unwrap_or_default();
+        let unit = unit_suffix(r, i);
         let verdict = matches!(m.kind, Kind::Verdict | Kind::NoteVerdict);
         s.push_str(&format!(
             "<g class=\"panel\" data-measure=\"{}\">\n<rect x=\"{px0}\" y=\"{py0}\" width=\"{:.1}\" height=\"{:.1}\" fill=\"none\" stroke=\"#888\"/>\n",
