@@ -170,44 +170,31 @@ fn same(a: &Render, b: &Render) -> bool {
 }
 
 struct Case {
-    label: &'static str,
+    label: String,
     scene: Scene,
     naive: bool,
 }
 
 fn cases(b: &Budget) -> Result<Vec<Case>> {
-    Ok(vec![
-        Case {
-            label: "note-a 100x50x16",
-            scene: scene("note-a", 100, 50, 16)?,
-            naive: true,
-        },
-        Case {
-            label: "note-b 100x50x16",
-            scene: scene("note-b", 100, 50, 16)?,
-            naive: true,
-        },
-        Case {
-            label: "note-c 100x50x16",
-            scene: scene("note-c", 100, 50, 16)?,
-            naive: true,
-        },
-        Case {
-            label: "note-b 800x400x64",
-            scene: scene("note-b", 800, 400, 64)?,
-            naive: true,
-        },
-        Case {
-            label: "note-b 1600x800x256",
-            scene: scene("note-b", 1600, 800, 256)?,
-            naive: !b.quick,
-        },
-        Case {
-            label: "stage12 800x400x64",
-            scene: scene("stage12", 800, 400, 64)?,
-            naive: true,
-        },
-    ])
+    // (preset, columns, rows, sub-sources, whether the naive method runs too)
+    let table: [(&str, u64, u64, u64, bool); 6] = [
+        ("note-a", 100, 50, 16, true),
+        ("note-b", 100, 50, 16, true),
+        ("note-c", 100, 50, 16, true),
+        ("note-b", 800, 400, 64, true),
+        ("note-b", 1600, 800, 256, !b.quick),
+        ("stage12", 800, 400, 64, true),
+    ];
+    table
+        .into_iter()
+        .map(|(name, w, h, n, naive)| {
+            Ok(Case {
+                label: format!("{name} {w}x{h}x{n}"),
+                scene: scene(name, w, h, n)?,
+                naive,
+            })
+        })
+        .collect()
 }
 
 fn comparison(out: &mut String, b: &Budget) -> Result<()> {
@@ -229,7 +216,7 @@ fn comparison(out: &mut String, b: &Budget) -> Result<()> {
     for c in &cases {
         let px = pixels(&c.scene) as f64;
         let (fast_r, fs): (Render, RenderStats) = render_counted(&c.scene, Method::Fast, true);
-        work.push((c.label, fs));
+        work.push((c.label.as_str(), fs));
         let (tn, tf, tf1) = interleaved(b, &c.scene, c.naive);
         let fast_tests =
             (fs.segment_tests + fs.cone_tests + fs.clearance_tests + fs.disc_verdicts) as f64;
