@@ -113,9 +113,7 @@ fn csv_field(s: &str) -> String {
 
 /// `scaena animate`.
 pub fn run(a: Args) -> Result<()> {
-    let mut loaded = io::load_scene_file(&a.scene)?;
-    loaded.file.apply_overrides(a.size, None);
-    let scene = io::resolve(&loaded)?;
+    let (loaded, scene) = io::load_resolved(&a.scene, a.size, None)?;
     let sources: Vec<&str> = scene.sources.iter().map(|s| s.label.as_str()).collect();
     let occluders: Vec<&str> = scene.occluders.iter().map(|o| o.label.as_str()).collect();
     let tl = Timeline::of(&loaded.file, &sources, &occluders)
@@ -177,19 +175,14 @@ pub fn run(a: Args) -> Result<()> {
                 Some(oi) => scaena::experiment::num(performer_illuminance(s, file, oi)),
                 None => String::new(),
             });
-            for (_, m) in &shadow_measures {
+            // Each source's shadow area, then the verdict.
+            for m in shadow_measures.iter().map(|(_, m)| m).chain([&verdict]) {
                 row.push(
                     m.read(s, &r, &analysis)
                         .map(|x| x.value.to_string())
                         .unwrap_or_default(),
                 );
             }
-            row.push(
-                verdict
-                    .read(s, &r, &analysis)
-                    .map(|x| x.value.to_string())
-                    .unwrap_or_default(),
-            );
             pb.inc(1);
             Ok((pngs, row))
         })

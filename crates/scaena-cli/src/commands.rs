@@ -147,9 +147,7 @@ pub fn render_cmd(
     }
     figure_args.parsed()?;
     let wants = |f: Format| formats.contains(&f);
-    let mut loaded = io::load_scene_file(scene_arg)?;
-    loaded.file.apply_overrides(size, subsources);
-    let scene = io::resolve(&loaded)?;
+    let (loaded, scene) = io::load_resolved(scene_arg, size, subsources)?;
     let view = figure_args.view(&scene)?;
     print_warnings(&loaded, &scene, deny_warnings)?;
     // The output folder is looked at (and a file in its place refused)
@@ -425,8 +423,7 @@ fn print_warnings(loaded: &io::Loaded, scene: &scaena::scene::Scene, deny: bool)
 
 /// `scaena check`.
 pub fn check(scene_arg: &str, deny_warnings: bool) -> Result<()> {
-    let loaded = io::load_scene_file(scene_arg)?;
-    let scene = io::resolve(&loaded)?;
+    let (loaded, scene) = io::load_resolved(scene_arg, None, None)?;
     print_warnings(&loaded, &scene, deny_warnings)?;
     let px: usize = scene.surfaces.iter().map(|s| s.pixel_count()).sum();
     println!(

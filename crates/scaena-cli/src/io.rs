@@ -209,3 +209,17 @@ pub fn resolve(l: &Loaded) -> Result<Scene> {
     resolve_scene(&l.file, &DirLoader(l.base.clone()))
         .map_err(|e| anyhow!(l.spans.locate(e).in_file(&l.origin)))
 }
+
+/// Read a scene file or preset, apply `--size` / `--subsources`, and
+/// validate it into a scene (what `render`, `animate` and `check` start
+/// with).
+pub fn load_resolved(
+    arg: &str,
+    size: Option<(u64, u64)>,
+    subsources: Option<u64>,
+) -> Result<(Loaded, Scene)> {
+    let mut loaded = load_scene_file(arg)?;
+    loaded.file.apply_overrides(size, subsources);
+    let scene = resolve(&loaded)?;
+    Ok((loaded, scene))
+}
