@@ -1,4 +1,4 @@
-//! What the scene targets share.
+//! What the fuzz targets share.
 #![allow(dead_code)]
 
 use scaena::scene::{FileLoader, NoFiles, SceneFile, resolve_scene};
@@ -24,5 +24,20 @@ pub fn check_scene_file(file: &SceneFile, files: &dyn FileLoader) {
     {
         let back = scaena::scene::parse_toml(&text);
         assert!(back.is_ok(), "exported TOML does not parse: {back:?}\n{text}");
+    }
+}
+
+/// A parsed profile (IES LM-63 or EULUMDAT) answers every direction with a
+/// finite, non-negative intensity, and its peak is finite and non-negative.
+pub fn check_profile(p: &scaena::photometry::IesProfile) {
+    let peak = p.peak_cd();
+    assert!(peak.is_finite() && peak >= 0.0, "peak {peak}");
+    for g in 0..=12 {
+        for c in 0..=8 {
+            let gamma = f64::from(g) * std::f64::consts::PI / 12.0;
+            let cc = f64::from(c) * std::f64::consts::PI / 4.0;
+            let i = p.intensity_cd(gamma, cc);
+            assert!(i.is_finite() && i >= 0.0, "I({gamma}, {cc}) = {i}");
+        }
     }
 }
