@@ -188,13 +188,21 @@ fn scene_file_json(text: &str) -> Result<SceneFile, Failure> {
     parse_json(text).map_err(|e| Failure::scene(&e))
 }
 
-/// Parse, validate and limit-check a scene given as a JSON value.
-pub(crate) fn checked_scene(value: serde_json::Value) -> Result<Scene, Failure> {
-    let text = value.to_string();
-    let file = scene_file_json(&text)?;
-    let scene = resolve_scene(&file, &NoFiles).map_err(|e| Failure::scene(&e))?;
+/// Parse a scene file given as a JSON value (syntax and types only).
+pub(crate) fn file_of(value: &serde_json::Value) -> Result<SceneFile, Failure> {
+    scene_file_json(&value.to_string())
+}
+
+/// Validate and limit-check a scene file.
+pub(crate) fn checked_file(file: &SceneFile) -> Result<Scene, Failure> {
+    let scene = resolve_scene(file, &NoFiles).map_err(|e| Failure::scene(&e))?;
     check_limits(&scene)?;
     Ok(scene)
+}
+
+/// Parse, validate and limit-check a scene given as a JSON value.
+pub(crate) fn checked_scene(value: serde_json::Value) -> Result<Scene, Failure> {
+    checked_file(&file_of(&value)?)
 }
 
 fn json<T: Serialize>(v: &T) -> Result<Vec<u8>, Failure> {
@@ -570,7 +578,18 @@ pub extern "C" fn scaena_input(len: usize) -> *mut u8 {
 #[allow(unsafe_code)]
 #[unsafe(no_mangle)]
 pub extern "C" fn scaena_call(op: u32) -> u32 {
-    let Some(op) = Op::from_u32(op) else {
+    call(Op::from_u32(op), handle)
+}
+
+/// What every export does with an operation: `None` (no such operation)
+/// → 2; else the request is taken from the input buffer, the answer of
+/// `handle` put in the output buffer, and 0 returned (1 with an error
+/// answer, JSON).
+pub(crate) fn call<O>(
+    op: Option<O>,
+    handle: impl FnOnce(O, &[u8]) -> Result<Vec<u8>, Failure>,
+) -> u32 {
+    let Some(op) = op else {
         return 2;
     };
     let input = INPUT.with(|b| std::mem::take(&mut *b.borrow_mut()));

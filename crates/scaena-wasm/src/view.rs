@@ -27,7 +27,7 @@
 //!   at every time).
 
 use crate::wire::Binary;
-use crate::{Failure, INPUT, LIMITS, OUTPUT, check_limits, request, scene_file_json};
+use crate::{Failure, LIMITS, checked_file, file_of, request};
 use scaena::scene::file::CameraFile;
 use scaena::scene::{NoFiles, Scene, SceneFile, resolve_scene};
 use scaena::view::keyframe::{Field, Timeline, carry_edits};
@@ -108,16 +108,10 @@ struct CameraOut {
     ny: usize,
 }
 
-fn file_of(value: &serde_json::Value) -> Result<SceneFile, Failure> {
-    scene_file_json(&value.to_string())
-}
-
 /// The scene resolved with camera `cam` as its only camera.
 fn with_camera(mut file: SceneFile, cam: CameraFile) -> Result<Scene, Failure> {
     file.cameras = vec![cam];
-    let scene = resolve_scene(&file, &NoFiles).map_err(|e| Failure::scene(&e))?;
-    check_limits(&scene)?;
-    Ok(scene)
+    checked_file(&file)
 }
 
 /// The display pixels of a view, RGBA: the arithmetic of
@@ -224,6 +218,11 @@ struct TimeReq {
     time_s: f64,
 }
 
+/// The labels as the timeline takes them.
+fn strs(labels: &[String]) -> Vec<&str> {
+    labels.iter().map(String::as_str).collect()
+}
+
 /// The file, its resolved labels and its timeline.
 fn timeline(
     value: &serde_json::Value,
@@ -232,11 +231,7 @@ fn timeline(
     let scene = resolve_scene(&file, &NoFiles).map_err(|e| Failure::scene(&e))?;
     let s: Vec<String> = scene.sources.iter().map(|s| s.label.clone()).collect();
     let o: Vec<String> = scene.occluders.iter().map(|o| o.label.clone()).collect();
-    let tl = {
-        let sr: Vec<&str> = s.iter().map(String::as_str).collect();
-        let or: Vec<&str> = o.iter().map(String::as_str).collect();
-        Timeline::of(&file, &sr, &or).map_err(|e| Failure::scene(&e))?
-    };
+    let tl = Timeline::of(&file, &strs(&s), &strs(&o)).map_err(|e| Failure::scene(&e))?;
     Ok((file, s, o, tl))
 }
 
@@ -298,9 +293,8 @@ fn at(r: &TimeReq) -> Result<serde_json::Value, Failure> {
 fn carry(r: &TimeReq) -> Result<serde_json::Value, Failure> {
     let t = time_of(r.time_s)?;
     let (file, s, o, _) = timeline(&r.scene)?;
-    let sr: Vec<&str> = s.iter().map(String::as_str).collect();
-    let or: Vec<&str> = o.iter().map(String::as_str).collect();
-    let (out, moved) = carry_edits(&file, t, &sr, &or).map_err(|e| Failure::scene(&e))?;
+    let (out, moved) =
+        carry_edits(&file, t, &strs(&s), &strs(&o)).map_err(|e| Failure::scene(&e))?;
     Ok(serde_json::json!({ "moved": moved, "keyframe": out.keyframes }))
 }
 
@@ -326,14 +320,5 @@ pub fn handle(op: ViewOp, input: &[u8]) -> Result<Vec<u8>, Failure> {
 #[allow(unsafe_code)]
 #[unsafe(no_mangle)]
 pub extern "C" fn scaena_view_call(op: u32) -> u32 {
-    let Some(op) = ViewOp::from_u32(op) else {
-        return 2;
-    };
-    let input = INPUT.with(|b| std::mem::take(&mut *b.borrow_mut()));
-    let (code, bytes) = match handle(op, &input) {
-        Ok(b) => (0, b),
-        Err(f) => (1, serde_json::to_vec(&f).unwrap_or_default()),
-    };
-    OUTPUT.with(|o| *o.borrow_mut() = bytes);
-    code
+    crate::call(ViewOp::from_u32(op), handle)
 }
