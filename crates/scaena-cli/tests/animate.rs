@@ -3,16 +3,10 @@
 //! writes nothing.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use std::path::Path;
-use std::process::{Command, Output};
+#[path = "support/run.rs"]
+mod run;
 
-fn scaena(dir: &Path, args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_scaena"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .expect("run scaena")
-}
+use run::scaena;
 
 const WALK: &str = include_str!("../../../scenes/followspot_walk.toml");
 

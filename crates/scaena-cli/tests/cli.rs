@@ -1,19 +1,14 @@
 //! The real binary, run in a temporary directory.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
+#[path = "support/run.rs"]
+mod run;
 mod support;
 
+use run::scaena;
 use std::path::Path;
 use std::process::{Command, Output};
 use support::files;
-
-fn scaena(dir: &Path, args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_scaena"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .expect("run scaena")
-}
 
 fn text(b: &[u8]) -> String {
     String::from_utf8_lossy(b).into_owned()
@@ -878,25 +873,19 @@ fn warnings_are_printed_and_deny_warnings_makes_them_errors() {
 #[test]
 fn render_draws_the_figure_in_the_view_asked_for_and_refuses_a_bad_one() {
     let t = tempfile::tempdir().unwrap();
-    let o = scaena(
-        t.path(),
-        &[
-            "render",
-            "note-b",
-            "--size",
-            "60x30",
-            "--formats",
-            "svg",
-            "--figure-view",
-            "false-colour",
-            "--figure-range",
-            "p99",
-            "--out",
-            "fc",
-        ],
+    // note-b's figure at 60 × 30 with the figure options `view`, into `out`.
+    let figure = |out: &str, view: &[&str]| {
+        let mut args = vec!["render", "note-b", "--size", "60x30", "--formats", "svg"];
+        args.extend_from_slice(view);
+        args.extend_from_slice(&["--out", out]);
+        let o = scaena(t.path(), &args);
+        assert!(o.status.success(), "{}", text(&o.stderr));
+        std::fs::read_to_string(t.path().join(out).join("note-b.svg")).unwrap()
+    };
+    let svg = figure(
+        "fc",
+        &["--figure-view", "false-colour", "--figure-range", "p99"],
     );
-    assert!(o.status.success(), "{}", text(&o.stderr));
-    let svg = std::fs::read_to_string(t.path().join("fc/note-b.svg")).unwrap();
     assert!(svg.contains(r#"class="colour-bar""#) && svg.contains(r#"class="isolux""#));
     // The caption may wrap: its words, without the markup between them.
     let words = |svg: &str| {
@@ -920,27 +909,17 @@ fn render_draws_the_figure_in_the_view_asked_for_and_refuses_a_bad_one() {
     // The slide is written as PNG only; its SVG is not kept.
     assert!(slide.is_err() || slide.unwrap().contains("colour-bar"));
     assert!(t.path().join("fc/note-b_wall_slide.png").exists());
-    let o = scaena(
-        t.path(),
+    let svg = figure(
+        "vis",
         &[
-            "render",
-            "note-b",
-            "--size",
-            "60x30",
-            "--formats",
-            "svg",
             "--figure-view",
             "visibility",
             "--figure-source",
             "key",
             "--isolux",
             "0.1,0.9",
-            "--out",
-            "vis",
         ],
     );
-    assert!(o.status.success(), "{}", text(&o.stderr));
-    let svg = std::fs::read_to_string(t.path().join("vis/note-b.svg")).unwrap();
     assert!(
         svg.contains(r#"data-map="cividis""#) && words(&svg).contains("Lines at v = 0.1, 0.9.")
     );

@@ -18,6 +18,27 @@ fn write_set(dir: &Path, tag: &str) -> Result<()> {
     Ok(())
 }
 
+/// Set "old" written into the existing folder `dir` file by file, as a
+/// user's own files would be.
+fn old_files_by_hand(dir: &Path) -> Result<()> {
+    for n in NAMES {
+        fs::write(dir.join(n), format!("{n} of set old\n"))?;
+    }
+    Ok(())
+}
+
+/// `dir` anew, holding set "old": in a folder SCAENA made (`made`) or in
+/// one of the user's.
+fn old_set_in(dir: &Path, made: bool) -> Result<()> {
+    let _ = fs::remove_dir_all(dir);
+    if made {
+        write_set(dir, "old")
+    } else {
+        fs::create_dir(dir)?;
+        old_files_by_hand(dir)
+    }
+}
+
 /// Which complete set the folder holds ("" for none at all); panics on a
 /// mixed or partial one.
 fn set_in(dir: &Path) -> String {
@@ -82,15 +103,7 @@ fn a_commit_replaces_older_files_and_keeps_the_others() -> Result<()> {
     // A folder SCAENA made (swapped whole), and one of the user's (in place).
     for made in [true, false] {
         let dir = root.path().join("out");
-        let _ = fs::remove_dir_all(&dir);
-        if made {
-            write_set(&dir, "old")?;
-        } else {
-            fs::create_dir(&dir)?;
-            for n in NAMES {
-                fs::write(dir.join(n), format!("{n} of set old\n"))?;
-            }
-        }
+        old_set_in(&dir, made)?;
         fs::write(dir.join("keep.txt"), "mine")?;
         assert_eq!(set_in(&dir), "old");
         write_set(&dir, "new")?;
@@ -201,15 +214,7 @@ fn a_folder_where_an_output_goes_fails_and_keeps_the_old_set() -> Result<()> {
     let root = tempfile::tempdir()?;
     for made in [true, false] {
         let dir = root.path().join("out");
-        let _ = fs::remove_dir_all(&dir);
-        if made {
-            write_set(&dir, "old")?;
-        } else {
-            fs::create_dir(&dir)?;
-            for n in NAMES {
-                fs::write(dir.join(n), format!("{n} of set old\n"))?;
-            }
-        }
+        old_set_in(&dir, made)?;
         fs::remove_file(dir.join("b.csv"))?;
         fs::create_dir(dir.join("b.csv"))?;
         let e = write_set(&dir, "new").expect_err("a folder is in the way");
@@ -243,10 +248,7 @@ fn a_failure_or_kill_at_any_step_leaves_a_whole_set() -> Result<()> {
         ("the user's folder", |d| {
             fs::create_dir(d)?;
             fs::write(d.join("keep.txt"), "mine")?;
-            for n in NAMES {
-                fs::write(d.join(n), format!("{n} of set old\n"))?;
-            }
-            Ok(())
+            old_files_by_hand(d)
         }),
     ];
     for (kind, prepare) in kinds {
