@@ -10,6 +10,11 @@ use std::path::Path;
 use std::process::{Command, Output};
 use support::files;
 
+/// The JSON file at `path`, parsed.
+fn json_file(path: &Path) -> serde_json::Value {
+    serde_json::from_slice(&std::fs::read(path).unwrap()).unwrap()
+}
+
 fn text(b: &[u8]) -> String {
     String::from_utf8_lossy(b).into_owned()
 }
@@ -40,9 +45,7 @@ fn reproduce_writes_the_notes_files_and_a_report() {
             "report.md"
         ]
     );
-    let json: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(out.join("buehnenlicht_results.json")).unwrap())
-            .unwrap();
+    let json = json_file(&out.join("buehnenlicht_results.json"));
     assert_eq!(json["scenarios"].as_array().map(Vec::len), Some(3));
     assert_eq!(json["scenarios"][0]["physical"]["m1"], "supported");
     // The best single point source is evidence in the physical verdict:
@@ -626,9 +629,7 @@ fn a_render_killed_at_any_moment_leaves_a_whole_set() {
                 "note-b_wall_slide.png"
             ]
         );
-        let json: serde_json::Value =
-            serde_json::from_slice(&std::fs::read(out.join("note-b_results.json")).unwrap())
-                .unwrap();
+        let json = json_file(&out.join("note-b_results.json"));
         let res = &json["surfaces"][0]["resolution"];
         let (w, h) = (res[0].as_u64().unwrap(), res[1].as_u64().unwrap());
         let npy = std::fs::read(out.join("note-b_wall.npy")).unwrap();
