@@ -1,18 +1,18 @@
 //! The real binary, run in a temporary directory.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
+#[path = "support/run.rs"]
+mod run;
 mod support;
 
+use run::scaena;
 use std::path::Path;
 use std::process::{Command, Output};
 use support::files;
 
-fn scaena(dir: &Path, args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_scaena"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .expect("run scaena")
+/// The JSON file at `path`, parsed.
+fn json_file(path: &Path) -> serde_json::Value {
+    serde_json::from_slice(&std::fs::read(path).unwrap()).unwrap()
 }
 
 fn text(b: &[u8]) -> String {
@@ -45,9 +45,7 @@ fn reproduce_writes_the_notes_files_and_a_report() {
             "report.md"
         ]
     );
-    let json: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(out.join("buehnenlicht_results.json")).unwrap())
-            .unwrap();
+    let json = json_file(&out.join("buehnenlicht_results.json"));
     assert_eq!(json["scenarios"].as_array().map(Vec::len), Some(3));
     assert_eq!(json["scenarios"][0]["physical"]["m1"], "supported");
     // The best single point source is evidence in the physical verdict:
@@ -631,9 +629,7 @@ fn a_render_killed_at_any_moment_leaves_a_whole_set() {
                 "note-b_wall_slide.png"
             ]
         );
-        let json: serde_json::Value =
-            serde_json::from_slice(&std::fs::read(out.join("note-b_results.json")).unwrap())
-                .unwrap();
+        let json = json_file(&out.join("note-b_results.json"));
         let res = &json["surfaces"][0]["resolution"];
         let (w, h) = (res[0].as_u64().unwrap(), res[1].as_u64().unwrap());
         let npy = std::fs::read(out.join("note-b_wall.npy")).unwrap();
@@ -878,25 +874,19 @@ fn warnings_are_printed_and_deny_warnings_makes_them_errors() {
 #[test]
 fn render_draws_the_figure_in_the_view_asked_for_and_refuses_a_bad_one() {
     let t = tempfile::tempdir().unwrap();
-    let o = scaena(
-        t.path(),
-        &[
-            "render",
-            "note-b",
-            "--size",
-            "60x30",
-            "--formats",
-            "svg",
-            "--figure-view",
-            "false-colour",
-            "--figure-range",
-            "p99",
-            "--out",
-            "fc",
-        ],
+    // note-b's figure at 60 × 30 with the figure options `view`, into `out`.
+    let figure = |out: &str, view: &[&str]| {
+        let mut args = vec!["render", "note-b", "--size", "60x30", "--formats", "svg"];
+        args.extend_from_slice(view);
+        args.extend_from_slice(&["--out", out]);
+        let o = scaena(t.path(), &args);
+        assert!(o.status.success(), "{}", text(&o.stderr));
+        std::fs::read_to_string(t.path().join(out).join("note-b.svg")).unwrap()
+    };
+    let svg = figure(
+        "fc",
+        &["--figure-view", "false-colour", "--figure-range", "p99"],
     );
-    assert!(o.status.success(), "{}", text(&o.stderr));
-    let svg = std::fs::read_to_string(t.path().join("fc/note-b.svg")).unwrap();
     assert!(svg.contains(r#"class="colour-bar""#) && svg.contains(r#"class="isolux""#));
     // The caption may wrap: its words, without the markup between them.
     let words = |svg: &str| {
@@ -920,27 +910,17 @@ fn render_draws_the_figure_in_the_view_asked_for_and_refuses_a_bad_one() {
     // The slide is written as PNG only; its SVG is not kept.
     assert!(slide.is_err() || slide.unwrap().contains("colour-bar"));
     assert!(t.path().join("fc/note-b_wall_slide.png").exists());
-    let o = scaena(
-        t.path(),
+    let svg = figure(
+        "vis",
         &[
-            "render",
-            "note-b",
-            "--size",
-            "60x30",
-            "--formats",
-            "svg",
             "--figure-view",
             "visibility",
             "--figure-source",
             "key",
             "--isolux",
             "0.1,0.9",
-            "--out",
-            "vis",
         ],
     );
-    assert!(o.status.success(), "{}", text(&o.stderr));
-    let svg = std::fs::read_to_string(t.path().join("vis/note-b.svg")).unwrap();
     assert!(
         svg.contains(r#"data-map="cividis""#) && words(&svg).contains("Lines at v = 0.1, 0.9.")
     );
