@@ -215,6 +215,15 @@ impl Disc {
 }
 
 impl<'a> Prep<'a> {
+    /// p inside the solid's bound: the bound holds every line of sight
+    /// ([`EVERYTHING`]), and the exact segment test decides.
+    fn everything(shape: &'a Shape) -> Prep<'a> {
+        Prep {
+            shape,
+            c: EVERYTHING,
+            exact: false,
+        }
+    }
     pub(super) fn new(shape: &'a Shape, bound: (DVec3, f64), sight: &Sight) -> Prep<'a> {
         let Sight {
             p,
@@ -233,11 +242,7 @@ impl<'a> Prep<'a> {
                 let w = p - centre_m;
                 let k = w.length_squared() - radius_m * radius_m;
                 if k.is_nan() || k <= 0.0 {
-                    return Prep {
-                        shape,
-                        c: EVERYTHING,
-                        exact: false,
-                    };
+                    return Prep::everything(shape);
                 }
                 // Depth along the line of sight to the disc's centre: every
                 // disc point is at depth ds; the sphere between 0 and ds.
@@ -257,11 +262,7 @@ impl<'a> Prep<'a> {
                 let w = flat(p - base_m);
                 let k = w.length_squared() - radius_m * radius_m;
                 if k.is_nan() || k <= 0.0 {
-                    return Prep {
-                        shape,
-                        c: EVERYTHING,
-                        exact: false,
-                    };
+                    return Prep::everything(shape);
                 }
                 let c = poly(flat(d0), flat(ax), flat(bx), w, k);
                 // Parameters of the points within r of the axis on any line
@@ -290,11 +291,7 @@ impl<'a> Prep<'a> {
                 let w = p - centre;
                 let k = w.length_squared() - r * r;
                 if k.is_nan() || k <= 0.0 {
-                    return Prep {
-                        shape,
-                        c: EVERYTHING,
-                        exact: false,
-                    };
+                    return Prep::everything(shape);
                 }
                 Prep {
                     shape,
