@@ -40,7 +40,7 @@ use super::shadow_rect::Rect;
 use super::silhouette::{self, DiscPattern, Frame};
 use super::solids::Solid;
 use super::tally::Tally;
-use super::tiles::{TILE_C, TILE_R, TileSpan, whole_tile_cone};
+use super::tiles::{TILE_C, TILE_R, TileSpan, strip_tiles, whole_tile_cone};
 use crate::occluder::hits;
 use crate::source::{Pattern, orthonormal_basis};
 use glam::DVec3;
@@ -177,24 +177,18 @@ pub(super) fn disc_strip<T: Tally>(
         own_hidden: vec![0; w],
         own_unsure: vec![0; w],
     };
-    for tr in rows.0 / TILE_R..=(rows.1 - 1) / TILE_R {
-        let r0 = (tr * TILE_R).max(rows.0);
-        let r1 = (tr * TILE_R + TILE_R).min(rows.1) - 1;
-        for tc in cols.0 / TILE_C..=(cols.1 - 1) / TILE_C {
-            let c0 = (tc * TILE_C).max(cols.0);
-            let c1 = (tc * TILE_C + TILE_C).min(cols.1) - 1;
-            tile(
-                plan,
-                grid,
-                solids,
-                pat,
-                (r0, r1),
-                (c0, c1),
-                &mut scratch,
-                &mut out,
-                tally,
-            );
-        }
+    for (tile_rows, tile_cols) in strip_tiles(rows, cols) {
+        tile(
+            plan,
+            grid,
+            solids,
+            pat,
+            tile_rows,
+            tile_cols,
+            &mut scratch,
+            &mut out,
+            tally,
+        );
     }
     out
 }

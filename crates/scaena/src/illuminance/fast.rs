@@ -19,10 +19,9 @@ use super::naive::{Converged, converged, see};
 use super::panel;
 use super::plan::{Grid, Plan, strip_span};
 use super::rows::shade_row;
-use super::shadow_rect::Rect;
 use super::solids::Solid;
 use super::tally::Tally;
-use super::tiles::{TILE_C, TILE_R, TileSpan, whole_tile_cone};
+use super::tiles::{TILE_C, TileSpan, strip_tiles, whole_tile_cone};
 use super::walk;
 use crate::scene::{Source, Surface};
 use rayon::prelude::*;
@@ -103,54 +102,47 @@ fn converged_strip<T: Tally>(
     let mut active: Vec<usize> = Vec::with_capacity(solids.len());
     let mut clear = vec![false; solids.len()];
     let may_block = plan.all_lit && matches!(conv, Converged::Disc(_));
-    for tr in rows.0 / TILE_R..=(rows.1 - 1) / TILE_R {
-        let r0 = (tr * TILE_R).max(rows.0);
-        let r1 = (tr * TILE_R + TILE_R).min(rows.1) - 1;
-        for tc in cols.0 / TILE_C..=(cols.1 - 1) / TILE_C {
-            let c0 = (tc * TILE_C).max(cols.0);
-            let c1 = (tc * TILE_C + TILE_C).min(cols.1) - 1;
-            let (tile_rows, tile_cols) = ((r0, r1), (c0, c1));
-            if !plan
-                .rects
-                .iter()
-                .flatten()
-                .any(|rc| rc.meets(tile_rows, tile_cols))
-            {
+    for (tile_rows, tile_cols) in strip_tiles(rows, cols) {
+        if !plan
+            .rects
+            .iter()
+            .flatten()
+            .any(|rc| rc.meets(tile_rows, tile_cols))
+        {
+            continue;
+        }
+        // The tile's cones, solid by solid.
+        let span = TileSpan::new(grid, tile_rows, tile_cols);
+        let mut blocked_tile = false;
+        for (i, rc) in plan.rects.iter().enumerate() {
+            clear[i] = false;
+            let Some(rc) = rc else {
+                continue;
+            };
+            if !rc.meets(tile_rows, tile_cols) {
                 continue;
             }
-            // The tile's cones, solid by solid.
-            let span = TileSpan::new(grid, tile_rows, tile_cols);
-            let mut blocked_tile = false;
-            for (i, rc) in plan.rects.iter().enumerate() {
-                clear[i] = false;
-                let Some(rc) = rc else {
-                    continue;
-                };
-                if !rc.meets(tile_rows, tile_cols) {
-                    continue;
-                }
-                tally.cone();
-                match whole_tile_cone(plan, &solids[i].shape, i, span.centre, span.reach) {
-                    Some(false) => clear[i] = true,
-                    Some(true) if may_block => blocked_tile = true,
-                    _ => {}
-                }
+            tally.cone();
+            match whole_tile_cone(plan, &solids[i].shape, i, span.centre, span.reach) {
+                Some(false) => clear[i] = true,
+                Some(true) if may_block => blocked_tile = true,
+                _ => {}
             }
-            for r in r0..=r1 {
-                for c in c0..=c1 {
-                    if let Some(v) = converged_pixel(
-                        plan,
-                        grid,
-                        solids,
-                        conv,
-                        (r, c),
-                        &clear,
-                        blocked_tile,
-                        &mut active,
-                        tally,
-                    ) {
-                        out.push(((r * nx + c) as u32, v));
-                    }
+        }
+        for r in tile_rows.0..=tile_rows.1 {
+            for c in tile_cols.0..=tile_cols.1 {
+                if let Some(v) = converged_pixel(
+                    plan,
+                    grid,
+                    solids,
+                    conv,
+                    (r, c),
+                    &clear,
+                    blocked_tile,
+                    &mut active,
+                    tally,
+                ) {
+                    out.push(((r * nx + c) as u32, v));
                 }
             }
         }
@@ -174,9 +166,14 @@ fn converged_pixel<T: Tally>(
     active: &mut Vec<usize>,
     tally: &mut T,
 ) -> Option<f32> {
-    let open =
-        |(i, rc): (usize, &Option<Rect>)| !clear[i] && rc.as_ref().is_some_and(|rc| rc.holds(r, c));
-    if !blocked && !plan.rects.iter().enumerate().any(open) {
+    // The solids still open here: not cleared for the tile, and with a
+    // shadow rectangle that holds the pixel.
+    active.clear();
+    active.extend(
+        (0..plan.rects.len())
+            .filter(|&i| !clear[i] && plan.rects[i].as_ref().is_some_and(|rc| rc.holds(r, c))),
+    );
+    if !blocked && active.is_empty() {
         return None;
     }
     let n = grid.surface.normal;
@@ -192,11 +189,10 @@ fn converged_pixel<T: Tally>(
     {
         return None;
     }
-    active.clear();
-    for (i, rc) in plan.rects.iter().enumerate() {
-        if !open((i, rc)) {
-            continue;
-        }
+    // Each open solid's cone from the pixel; the undecided ones are kept.
+    let mut kept = 0;
+    for k in 0..active.len() {
+        let i = active[k];
         tally.cone();
         match pixel_cone(
             &solids[i],
@@ -208,9 +204,13 @@ fn converged_pixel<T: Tally>(
         ) {
             Cone::Clear => {}
             Cone::Blocked => return Some(0.0),
-            Cone::Undecided => active.push(i),
+            Cone::Undecided => {
+                active[kept] = i;
+                kept += 1;
+            }
         }
     }
+    active.truncate(kept);
     if active.is_empty() {
         return None;
     }

@@ -52,6 +52,29 @@ impl TileGrid {
     }
 }
 
+/// The tiles of `TILE_R` × `TILE_C` pixels that cover a strip's rows
+/// `rows.0..rows.1` and columns `cols.0..cols.1`, row by row, each as its
+/// pixels' rows and columns (inclusive, clipped to the strip). The strip
+/// must not be empty.
+pub(super) fn strip_tiles(
+    rows: (usize, usize),
+    cols: (usize, usize),
+) -> impl Iterator<Item = ((usize, usize), (usize, usize))> {
+    (rows.0 / TILE_R..=(rows.1 - 1) / TILE_R).flat_map(move |tr| {
+        let r = (
+            (tr * TILE_R).max(rows.0),
+            (tr * TILE_R + TILE_R).min(rows.1) - 1,
+        );
+        (cols.0 / TILE_C..=(cols.1 - 1) / TILE_C).map(move |tc| {
+            let c = (
+                (tc * TILE_C).max(cols.0),
+                (tc * TILE_C + TILE_C).min(cols.1) - 1,
+            );
+            (r, c)
+        })
+    })
+}
+
 /// What a whole tile's cones do (see [`tile_cone`]): not worked out yet,
 /// every line of sight clear, every one hidden, or to be walked pixel by
 /// pixel.
