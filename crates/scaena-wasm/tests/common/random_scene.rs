@@ -1,6 +1,6 @@
 //! Random stages for the tests that compare the Lab's engine with the
 //! library: `tests/parity.rs` here (the engine's functions, natively) and
-//! `crates/scaena-server/tests/browser_wasm.rs` (the built module in the
+//! `crates/scaena-server/tests/browser/browser_wasm.rs` (the built module in the
 //! page), which includes this file with `#[path]`. One generator, so both
 //! draw their stages the same way; each says what it wants with
 //! [`Stages`] (the same seed and options give the same scene).

@@ -28,7 +28,8 @@ impl Args {
     }
 
     /// The scene of arguments 0–3: preset (note-b), width (800), height
-    /// (400), sub-sources (64). None, with a message, if it cannot be had.
+    /// (400), sub-sources (64, or `converged` for the converged sampling).
+    /// None, with a message, if it cannot be had.
     pub fn scene(&self) -> Option<scaena::scene::Scene> {
         let Some(p) = scaena::presets::find(&self.text(0, "note-b")) else {
             eprintln!("unknown preset; try {}", scaena::presets::names());
@@ -36,7 +37,17 @@ impl Args {
         };
         let mut file = scaena::scene::parse_toml(p.toml).ok()?;
         let size = (self.num(1, 800), self.num(2, 400));
-        file.apply_overrides(Some(size), Some(self.num(3, 64)));
+        if self.text(3, "64") == "converged" {
+            file.apply_overrides(Some(size), None);
+            for s in &mut file.sources {
+                if matches!(s.kind.as_deref(), Some("soft" | "panel")) {
+                    s.subsources = None;
+                    s.sampling = Some("converged".into());
+                }
+            }
+        } else {
+            file.apply_overrides(Some(size), Some(self.num(3, 64)));
+        }
         scaena::scene::resolve_scene(&file, &scaena::scene::NoFiles)
             .map_err(|e| eprintln!("{e}"))
             .ok()

@@ -17,7 +17,7 @@
 //! the part of the picture no single ideal point source explains.
 //!
 //! The invariant: where M1 holds exactly (one point source) the fit finds
-//! it again (to 1e-6, `tests/experiments.rs`: `fit_recovers_a_point_source`);
+//! it again (to 1e-6, `tests/suite/experiments.rs`: `fit_recovers_a_point_source`);
 //! where it cannot (note-b, note-c) the residual says by how much.
 
 use crate::illuminance::{Method, Render, luma, render};

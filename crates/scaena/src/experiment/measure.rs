@@ -24,7 +24,7 @@
 //! The invariant: a measure is read from the same render and analysis the
 //! command line writes; a point's illuminance is the renderer's own value
 //! at that point (a one-pixel surface centred on it), not an interpolation.
-//! Tested against closed forms in `tests/experiments.rs`.
+//! Tested against closed forms in `tests/suite/experiments.rs`.
 
 use super::num;
 use crate::analysis::{Analysis, SurfaceAnalysis};

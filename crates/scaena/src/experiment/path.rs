@@ -11,7 +11,7 @@
 //! and the resolver checks the value as it checks a hand-written one. The
 //! invariant: applying a path never produces a scene that skipped
 //! validation — the result goes back through [`crate::scene::resolve_scene`].
-//! Tested in `tests/experiments.rs` (`bad_paths_are_refused`).
+//! Tested in `tests/suite/experiments.rs` (`bad_paths_are_refused`).
 
 use crate::scene::SceneFile;
 use serde_json::Value;

@@ -4,7 +4,7 @@
 //!
 //! Plain SVG with no fonts of its own beyond a generic family, so it
 //! renders the same everywhere; axes in the measures' units, ticks at
-//! round numbers. Checked by `tests/experiments.rs` (`plot_has_a_panel_per_measure`).
+//! round numbers. Checked by `tests/suite/experiments.rs` (`plot_has_a_panel_per_measure`).
 
 use super::measure::Kind;
 use super::sweep::{SweepResult, fmt_sig};

@@ -9,7 +9,7 @@
 //! written as CSV ([`SweepResult::csv`]), Markdown with fits
 //! ([`SweepResult::markdown`]) and a plot ([`super::plot::svg`]).
 //!
-//! Tests: `tests/experiments.rs` (the inverse-square exponent is −2 within
+//! Tests: `tests/suite/experiments.rs` (the inverse-square exponent is −2 within
 //! 1e-3; penumbra widths against similar triangles; CSV columns; bad
 //! paths and ranges refused).
 

@@ -62,7 +62,7 @@ pub use text::{esc, fmt_num};
 /// so linear in the pixels (the picture itself) and otherwise in the
 /// numbers of items, whatever the [`FigureView`] (the same bound holds for
 /// [`scene_figure_in_view`]); checked on a hostile scene in
-/// `tests/output_bounds.rs`.
+/// `tests/suite/output_bounds.rs`.
 #[must_use]
 pub fn svg_size_bound(scene: &crate::scene::Scene) -> usize {
     let s = scene.sources.len();

@@ -44,7 +44,7 @@
 //! beyond rounding. **Tests:** the unit tests below (the disc, a
 //! half-plane → the circular segment, a strip, a lens of two discs, an
 //! ellipse inside and around the disc, a square clipped) and
-//! `tests/converged_disc.rs`.
+//! `tests/suite/converged_disc.rs`.
 
 // Negated comparisons are meant: they also refuse NaN.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]

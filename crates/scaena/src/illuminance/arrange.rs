@@ -40,7 +40,7 @@
 //! or outside them. A piece outside the disc's bounding test, or a
 //! half-plane that holds on the whole disc, is dropped before anything.
 //! Nothing covered gives exactly 0. **Tests:** below (against `area.rs`
-//! on random unions, closed forms) and `tests/converged_disc.rs`.
+//! on random unions, closed forms) and `tests/suite/converged_disc.rs`.
 
 // Negated comparisons are meant: they also refuse NaN.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]

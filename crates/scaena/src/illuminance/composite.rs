@@ -3,7 +3,7 @@
 //!
 //! **Invariant:** each pixel sums in layer (scene) order whatever the
 //! blocks and threads, so the result does not depend on the thread count.
-//! **Tests:** `tests/physics.rs` —
+//! **Tests:** `tests/suite/physics.rs` —
 //! `superposition_the_scene_equals_the_sum_of_its_single_source_scenes`,
 //! `output_does_not_depend_on_the_thread_count`.
 

@@ -28,7 +28,7 @@
 //!
 //! **Invariant:** a pixel takes a tile's verdict only while its own move
 //! (and the disc's turn) stays within the tile's widening. **Tests:**
-//! `tests/fast_equals_naive.rs` (`penumbra_heavy_scenes`,
+//! `tests/suite/fast_equals_naive.rs` (`penumbra_heavy_scenes`,
 //! `every_preset_with_many_subsources`, `random_scenes`), bit for bit
 //! against the naive method; the widening itself by
 //! `silhouette::tests::widened_verdicts_hold_for_moved_lines_of_sight`.

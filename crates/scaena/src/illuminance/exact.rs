@@ -80,10 +80,10 @@
 //! certificates prove clear, and write 0 where a certificate proves the
 //! disc hidden whole. **Tests:** `closed.rs`'s unit tests (against a fine chord reference
 //! on note-b's penumbrae, caps seen from above and below, overlaps),
-//! `area.rs`'s (closed forms), `tests/converged_disc.rs` (closed forms:
+//! `area.rs`'s (closed forms), `tests/suite/converged_disc.rs` (closed forms:
 //! the unoccluded disc, a half-plane edge → the circular segment, a sphere
 //! between → the lens of two discs, sub-sources → ∞ towards it; fast ==
-//! naive), and `tests/fast_equals_naive.rs`.
+//! naive), and `tests/suite/fast_equals_naive.rs`.
 
 use super::closed;
 use super::regions::{self, Built, Region};

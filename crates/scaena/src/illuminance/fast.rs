@@ -7,7 +7,7 @@
 //!
 //! **Invariant:** every pixel's value depends only on the pixel, so the
 //! layer does not depend on the strips' widths or the number of threads.
-//! **Tests:** `tests/fast_equals_naive.rs` —
+//! **Tests:** `tests/suite/fast_equals_naive.rs` —
 //! `result_does_not_depend_on_thread_count`,
 //! `parallel_render_of_a_larger_wall`, and the bit-for-bit comparisons.
 

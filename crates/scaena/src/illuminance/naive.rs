@@ -44,10 +44,10 @@
 //! **Invariant:** this file is the definition of the answer. The fast method
 //! calls [`facing`], [`see`] and [`shade_panel`] for its own arithmetic and
 //! the same exact test for what it cannot prove, so it gives the same bits.
-//! **Tests:** `tests/physics.rs` checks this method against closed forms
+//! **Tests:** `tests/suite/physics.rs` checks this method against closed forms
 //! (inverse square, cosine law, ε, superposition, umbra and penumbra by
 //! similar triangles, convergence to the exact disc);
-//! `tests/fast_equals_naive.rs` checks the fast method against it bit for
+//! `tests/suite/fast_equals_naive.rs` checks the fast method against it bit for
 //! bit.
 
 use super::exact::{self, Disc};

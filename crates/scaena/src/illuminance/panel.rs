@@ -51,7 +51,7 @@
 //! **Invariant:** a pure function of (p, panel, solids); a solid that
 //! hides nothing of the panel changes no bit (it adds no hidden interval
 //! and no cut), so the fast method may leave out the solids it proves
-//! clear. **Tests:** `tests/converged_panel.rs`.
+//! clear. **Tests:** `tests/suite/converged_panel.rs`.
 
 // Negated comparisons are meant: they also refuse NaN.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]

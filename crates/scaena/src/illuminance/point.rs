@@ -7,7 +7,7 @@
 //! **Invariant:** the same function as `Method::Naive` (`shade_naive`, or
 //! `shade_converged` for a source with `sampling = "converged"`), so a
 //! point at a surface's pixel centre gets the same bits as the surface's
-//! render. **Tests:** `tests/audience.rs`
+//! render. **Tests:** `tests/suite/audience.rs`
 //! (`the_audience_view_of_a_wall_is_the_wall_render_times_rho_over_pi`,
 //! with the note's sub-sources, a converged disc and a converged panel).
 

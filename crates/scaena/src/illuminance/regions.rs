@@ -39,7 +39,7 @@
 //! segments count nothing (a sum of +0). So the fast method may leave out
 //! the solids that its cones prove clear. **Tests:** below (closed forms,
 //! random unions against `arrange.rs`, note-b's wall against the walk over
-//! the pieces) and `tests/fast_equals_naive.rs`.
+//! the pieces) and `tests/suite/fast_equals_naive.rs`.
 
 // Negated comparisons are meant: they also refuse NaN.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]

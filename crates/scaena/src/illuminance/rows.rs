@@ -5,7 +5,7 @@
 //!
 //! **Invariant:** the same operations as [`super::naive::see`] and
 //! [`super::naive::shade_panel`] in the same order: the same bits.
-//! **Test:** `tests/fast_equals_naive.rs` (every preset, hard cases,
+//! **Test:** `tests/suite/fast_equals_naive.rs` (every preset, hard cases,
 //! random scenes), which compares `unoccluded` bit for bit.
 
 use super::naive::{Converged, converged, panel_light, see, shade_panel};

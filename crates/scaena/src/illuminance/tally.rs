@@ -3,7 +3,7 @@
 //! [`NoCount`] does nothing.
 //!
 //! **Invariant:** counting never changes a value. **Test:**
-//! `tests/fast_equals_naive.rs` (`counting_does_not_change_the_result`).
+//! `tests/suite/fast_equals_naive.rs` (`counting_does_not_change_the_result`).
 
 use super::RenderStats;
 

@@ -7,7 +7,7 @@
 //!
 //! **Invariant:** a kept verdict is used only while the lines of sight near
 //! the solid have moved less than its certificate's room, so every verdict
-//! is the exact test's. **Tests:** `tests/fast_equals_naive.rs`
+//! is the exact test's. **Tests:** `tests/suite/fast_equals_naive.rs`
 //! (`every_preset_at_its_own_size`, `hard_cases`, `random_scenes`,
 //! `penumbra_heavy_scenes`), bit for bit against the naive method.
 

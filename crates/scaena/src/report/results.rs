@@ -1,7 +1,7 @@
 //! The results JSON of one scene: the wire types, in one place.
 //!
 //! Described field by field in `docs/results.schema.json` (JSON Schema,
-//! draft 2020-12); `tests/results_schema.rs` validates every shipped
+//! draft 2020-12); `tests/suite/results_schema.rs` validates every shipped
 //! scene's results against it.
 //!
 //! Frames: a field ending in `_xyz_m` (or `_xyz`) is in the scene's frame;
@@ -16,7 +16,7 @@
 //! that grow with the pixels (shadow regions, mixing zones, the note's
 //! region sizes) are cut at [`MAX_LISTED`] items with their full count
 //! beside them. The document's length is then at most [`size_bound`] of
-//! the scene (tested on a hostile scene in `tests/output_bounds.rs`).
+//! the scene (tested on a hostile scene in `tests/suite/output_bounds.rs`).
 
 use crate::analysis::{Analysis, Criteria};
 use crate::experiment::PointFit;

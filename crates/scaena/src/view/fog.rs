@@ -25,7 +25,7 @@
 //! non-absorbing, isotropically scattering medium with negligible
 //! extinction and a ray running far past it on both sides, the sum is
 //! σ_s I / (4π) · π / D = σ_s I / (4 D) for any N (the closed form of
-//! `tests/audience.rs`).
+//! `tests/suite/audience.rs`).
 
 use super::Medium;
 use crate::occluder::segment_hits_shape;

@@ -44,7 +44,7 @@
 //! audience view as in its own image.
 //!
 //! **Invariant:** each pixel is a function of the scene alone, so the image
-//! does not depend on the thread count. **Tests:** `tests/audience.rs`
+//! does not depend on the thread count. **Tests:** `tests/suite/audience.rs`
 //! (ρE/π on a wall against inverse square and cosine law and against the
 //! wall render, pixel ↔ ray geometry, self-shadowing against the exact
 //! segment test, the fog's closed form σ_s I / (4 d), thread counts, bad

@@ -60,7 +60,7 @@
 //! error. The heights
 //! are checked with the same kind of room. A test checks the verdicts
 //! against the exact test on thousands of random penumbrae on walls and
-//! floors, and `tests/fast_equals_naive.rs` checks whole renders bit for
+//! floors, and `tests/suite/fast_equals_naive.rs` checks whole renders bit for
 //! bit.
 
 use crate::scene::Shape;

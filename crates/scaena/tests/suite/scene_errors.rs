@@ -5,7 +5,7 @@ use proptest::prelude::*;
 use scaena::scene::{Format, NoFiles, Spans, decode_text, parse_json, parse_toml, resolve_scene};
 use scaena::{Location, SceneError};
 
-const GOOD: &str = include_str!("../../../scenes/note_b.toml");
+const GOOD: &str = include_str!("../../../../scenes/note_b.toml");
 
 fn resolve(text: &str) -> Result<scaena::scene::Scene, SceneError> {
     resolve_scene(&parse_toml(text)?, &NoFiles)

@@ -7,7 +7,7 @@ use scaena::scene::file::OccluderFile;
 use scaena::scene::{NoFiles, SceneFile, parse_toml, resolve_scene};
 use scaena::view::keyframe::{Timeline, interpolate};
 
-const WALK: &str = include_str!("../../../scenes/followspot_walk.toml");
+const WALK: &str = include_str!("../../../../scenes/followspot_walk.toml");
 
 fn timeline(file: &SceneFile) -> Timeline {
     let scene = resolve_scene(file, &NoFiles).expect("scene resolves");

@@ -3,26 +3,23 @@
 //! a drag of a light changes it, and on `scenes/followspot_walk.toml` the
 //! time slider moves the singer where the library's timeline puts her (and
 //! her shadow on the wall with her), Play runs to the end, and a drag while
-//! paused moves her at every time. Same harness as `browser.rs`; runs when
+//! paused moves her at every time. Same harness as `lab_page.rs`; runs when
 //! Chromium and ChromeDriver are installed (`SCAENA_BROWSER_TESTS=1` makes
 //! a missing browser a failure). Screenshots:
 //! `target/lab-screenshots/audience-*.png`.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-#[macro_use]
-mod support;
-
+use crate::support::*;
 use fantoccini::{Client, Locator};
 use scaena::scene::file::OccluderFile;
 use scaena::scene::{NoFiles, parse_toml, resolve_scene};
 use scaena::view::keyframe::Timeline;
 use serde_json::{Value, json};
 use std::time::{Duration, Instant};
-use support::*;
 
 const DEADLINE: Duration = Duration::from_secs(300);
-const AUDIENCE: &str = include_str!("../../../scenes/audience_view.toml");
-const WALK: &str = include_str!("../../../scenes/followspot_walk.toml");
+const AUDIENCE: &str = include_str!("../../../../scenes/audience_view.toml");
+const WALK: &str = include_str!("../../../../scenes/followspot_walk.toml");
 
 async fn drawn(c: &Client) -> R<()> {
     let v = c

@@ -11,7 +11,7 @@ use scaena::view::keyframe::{
     Interpolation, Timeline, carry_edits, interpolate, interpolate_smooth,
 };
 
-const WALK: &str = include_str!("../../../scenes/followspot_walk.toml");
+const WALK: &str = include_str!("../../../../scenes/followspot_walk.toml");
 
 /// Uneven times, a turn in x, a pause in y, a line in z.
 const KEYS: [(f64, [f64; 3]); 5] = [

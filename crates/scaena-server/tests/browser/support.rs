@@ -2,8 +2,8 @@
 //! Chromium started and stopped, a session (served or offline), scripts in
 //! the page, waiting for it, screenshots, pointer drags, links.
 //!
-//! Each test file includes it with `mod support;` (not every file uses
-//! every item).
+//! `main.rs` declares it first, so that its `ensure!` reaches every
+//! module (not every module uses every item).
 #![allow(dead_code, clippy::unwrap_used, clippy::expect_used)]
 
 use base64::Engine as _;
@@ -13,6 +13,7 @@ use scaena::scene::SceneFile;
 use serde_json::{Value, json};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
+use std::sync::{Mutex, MutexGuard};
 use std::time::{Duration, Instant};
 
 pub const CHROMIUM: &str = "/usr/bin/chromium";
@@ -53,15 +54,25 @@ pub fn screenshot_dir() -> PathBuf {
     d
 }
 
-/// chromedriver in a process group of its own; dropping it ends the group.
+/// Held by the running [`Driver`]: one browser at a time in this binary.
+static ONE_BROWSER: Mutex<()> = Mutex::new(());
+
+/// chromedriver in a process group of its own; dropping it ends the group
+/// and lets the next browser test start.
 pub struct Driver {
     child: Child,
     pub port: u16,
+    _turn: MutexGuard<'static, ()>,
 }
 
 impl Driver {
     pub fn start() -> Driver {
         use std::os::unix::process::CommandExt;
+        // A test that failed with the lock held poisoned it; the next may
+        // still run (its own browser is a new one).
+        let turn = ONE_BROWSER
+            .lock()
+            .unwrap_or_else(|poisoned| poisoned.into_inner());
         let port = free_port();
         let child = Command::new(CHROMEDRIVER)
             .arg(format!("--port={port}"))
@@ -70,7 +81,11 @@ impl Driver {
             .process_group(0)
             .spawn()
             .unwrap_or_else(|e| panic!("cannot start {CHROMEDRIVER}: {e}"));
-        let d = Driver { child, port };
+        let d = Driver {
+            child,
+            port,
+            _turn: turn,
+        };
         let t0 = Instant::now();
         let http = reqwest::blocking::Client::builder()
             .timeout(Duration::from_secs(2))

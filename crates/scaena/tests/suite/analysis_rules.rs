@@ -1,7 +1,7 @@
 //! Each analysis rule on small synthetic images.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-mod common;
+use crate::common;
 use common::{scene, wall};
 use scaena::analysis::analyse_surface;
 use scaena::illuminance::{SourceLayer, SurfaceRender, composite};

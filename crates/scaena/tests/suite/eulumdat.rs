@@ -4,7 +4,7 @@
 //! an LDT file gives the same light as the equivalent IES file.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-mod common;
+use crate::common;
 use common::{downlight, downlight_e, interp};
 use glam::DVec3;
 use scaena::photometry::{HorizontalSymmetry, parse_ies, parse_ldt};
@@ -323,7 +323,7 @@ fn an_ldt_file_lights_the_stage_as_the_equivalent_ies_file() {
 
 #[test]
 fn the_shipped_ldt_example_parses_and_has_light() {
-    let text = include_str!("../../../scenes/ies/cyc_flood.ldt");
+    let text = include_str!("../../../../scenes/ies/cyc_flood.ldt");
     let p = parsed(text);
     assert!(p.peak_cd() > 0.0);
     assert_eq!(p.symmetry(), Some(HorizontalSymmetry::Bilateral90To270));
@@ -341,7 +341,7 @@ fn the_shipped_ldt_scene_throws_its_c90_lobe_towards_stage_right() {
             .map_err(|e| e.to_string())
         }
     }
-    let text = include_str!("../../../scenes/ldt_cyc.toml");
+    let text = include_str!("../../../../scenes/ldt_cyc.toml");
     let s = resolve_scene(&parse_toml(text).unwrap(), &Dir).unwrap_or_else(|e| panic!("{e}"));
     let src = &s.sources[0];
     let floor =

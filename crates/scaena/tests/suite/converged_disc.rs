@@ -5,7 +5,7 @@
 //! grows; and the fast method's equality with the naive one.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-mod common;
+use crate::common;
 
 use common::{refusal, scene, wall};
 use glam::DVec3;
@@ -230,7 +230,7 @@ fn fast_equals_naive_for_the_converged_disc() {
     same("person", &person("sampling = \"converged\""));
     same("person, note", &person("sampling = \"note\""));
     // Scenario B converged, with the person moved about, and on the floor.
-    let floor = include_str!("../../../scenes/note_b_floor.toml");
+    let floor = include_str!("../../../../scenes/note_b_floor.toml");
     for (name, text) in [
         ("note-b", scaena::presets::find("note-b").unwrap().toml),
         ("note-b floor", floor),

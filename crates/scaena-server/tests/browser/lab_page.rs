@@ -8,14 +8,11 @@
 //! drag-rate measurement does not compete with a second browser for the CPU.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-#[macro_use]
-mod support;
-
+use crate::support::*;
 use fantoccini::actions::{InputSource, MouseActions, PointerAction};
 use fantoccini::{Client, Locator};
 use serde_json::json;
 use std::time::{Duration, Instant};
-use support::*;
 
 const DEADLINE: Duration = Duration::from_secs(300);
 
@@ -268,7 +265,7 @@ async fn spots_gels_surfaces_units(c: &Client) -> R<()> {
     ensure!(bx == json!([1.5, false]), "box height edit: {bx}");
 
     // An IES profile loaded into the warm light from a file.
-    let ies = include_str!("../../../scenes/ies/narrow_spot.ies");
+    let ies = include_str!("../../../../scenes/ies/narrow_spot.ies");
     js(
         c,
         &format!(

@@ -5,7 +5,7 @@
 //! σ_s I / (4 d), the thread count, and bad cameras and media refused.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-mod common;
+use crate::common;
 
 use common::{scene, wall};
 use glam::DVec3;
@@ -512,12 +512,15 @@ fn the_shipped_audience_scenes_resolve_and_their_cameras_see_light() {
     for (name, text) in [
         (
             "audience_view",
-            include_str!("../../../scenes/audience_view.toml"),
+            include_str!("../../../../scenes/audience_view.toml"),
         ),
-        ("fog_beams", include_str!("../../../scenes/fog_beams.toml")),
+        (
+            "fog_beams",
+            include_str!("../../../../scenes/fog_beams.toml"),
+        ),
         (
             "rear_screen",
-            include_str!("../../../scenes/rear_screen.toml"),
+            include_str!("../../../../scenes/rear_screen.toml"),
         ),
     ] {
         let mut f = parse_toml(text).unwrap_or_else(|e| panic!("{name}: {e}"));

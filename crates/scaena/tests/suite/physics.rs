@@ -2,7 +2,7 @@
 //! triangles, superposition, convergence.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-mod common;
+use crate::common;
 use common::{render, scene, wall};
 use glam::DVec3;
 

@@ -2,7 +2,7 @@
 //! floor shadows by similar triangles, superposition across surfaces.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-mod common;
+use crate::common;
 use common::{render, scene};
 use glam::DVec3;
 
@@ -57,7 +57,7 @@ fn the_beam_falls_to_half_and_a_tenth_at_the_gdtf_angles() {
 
 #[test]
 fn an_ies_source_gives_its_candela_at_nadir() {
-    let ies = include_str!("../../../scenes/ies/narrow_spot.ies");
+    let ies = include_str!("../../../../scenes/ies/narrow_spot.ies");
     let profile = scaena::photometry::ies::parse_ies(ies).unwrap();
     let peak = profile.peak_cd();
     let text = format!(

@@ -2,7 +2,7 @@
 //! a spot's beam angle shows on a flat surface.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-mod common;
+use crate::common;
 use common::{downlight, downlight_e, ies_profile, interp, scene};
 use glam::DVec3;
 
@@ -138,7 +138,7 @@ fn a_spot_on_a_facing_wall_shows_its_half_edge_inside_the_beam_angle() {
 fn the_shipped_asymmetric_flood_throws_towards_c90_at_plus_x() {
     // scenes/ies/asymmetric_flood_360.ies: a full 0–360 file, brightest in
     // its C90 plane. As a downlight (C0 towards +z) C90 lies at +x.
-    let text = include_str!("../../../scenes/ies/asymmetric_flood_360.ies");
+    let text = include_str!("../../../../scenes/ies/asymmetric_flood_360.ies");
     let profile = scaena::photometry::ies::parse_ies(text).unwrap();
     assert_eq!(
         profile.symmetry(),
@@ -268,7 +268,7 @@ fn assert_close_images(what: &str, profile: &str, a: (DVec3, f64), b: (DVec3, f6
 
 #[test]
 fn aims_across_straight_down_and_the_old_8_degree_switch_change_the_image_a_little() {
-    let wash = include_str!("../../../scenes/ies/asymmetric_wash.ies");
+    let wash = include_str!("../../../../scenes/ies/asymmetric_wash.ies");
     let smooth = smooth_asymmetric();
     for (name, profile) in [("asymmetric_wash.ies", wash), ("0–360", smooth.as_str())] {
         for azimuth in [0.0, 37.0, 90.0, 180.0, 250.0] {
@@ -302,7 +302,7 @@ fn the_wash_floor_peak_does_not_jump_near_vertical() {
     // The case: before the continuous frame, a 0.2° change of aim
     // near vertical turned asymmetric_wash.ies by 180° and its floor peak
     // jumped 1.45 m.
-    let wash = include_str!("../../../scenes/ies/asymmetric_wash.ies");
+    let wash = include_str!("../../../../scenes/ies/asymmetric_wash.ies");
     let peak = |aim: DVec3| {
         let s = aimed(wash, aim, "");
         let src = &s.sources[0];
@@ -348,7 +348,7 @@ proptest::proptest! {
         let aim = from_down(tilt, azimuth);
         proptest::prop_assume!(aim.angle_between(DVec3::NEG_Z) > 45f64.to_radians());
         let moved = from_down(tilt + d_tilt, azimuth + d_azimuth);
-        let wash = include_str!("../../../scenes/ies/asymmetric_wash.ies");
+        let wash = include_str!("../../../../scenes/ies/asymmetric_wash.ies");
         let smooth = smooth_asymmetric();
         let profile = if which == 0 { wash } else { smooth.as_str() };
         assert_close_images("random", profile, (aim, roll), (moved, (roll + d_roll).clamp(-360.0, 360.0)));

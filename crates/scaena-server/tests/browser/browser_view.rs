@@ -7,20 +7,17 @@
 //! the banded pass, others look at every cell: the same segments on hard
 //! fields too), and a cell with a NaN corner (a light that sends nothing
 //! there) gives none; the false-colour palette rounds as Math.round. Same harness as
-//! `browser.rs`; runs when Chromium and ChromeDriver are installed
+//! `lab_page.rs`; runs when Chromium and ChromeDriver are installed
 //! (`SCAENA_BROWSER_TESTS=1` makes a missing browser a failure).
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-#[macro_use]
-mod support;
-
+use crate::support::*;
 use fantoccini::Client;
 use scaena::scene::parse_toml;
 use serde_json::Value;
 use std::time::Duration;
-use support::*;
 
-const NOTE_B: &str = include_str!("../../../scenes/note_b.toml");
+const NOTE_B: &str = include_str!("../../../../scenes/note_b.toml");
 
 /// Runs `body` (JavaScript with `m`, the page's view module) in the page.
 async fn with_view(c: &Client, body: &str) -> R<Value> {

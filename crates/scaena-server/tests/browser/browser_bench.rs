@@ -27,14 +27,11 @@
 //! next animation frame, as they arrive — the page's way — and paced).
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-#[macro_use]
-mod support;
-
+use crate::support::*;
 use fantoccini::Client;
 use scaena::scene::parse_toml;
 use serde_json::json;
 use std::time::{Duration, Instant};
-use support::*;
 
 const DEADLINE: Duration = Duration::from_secs(600);
 

@@ -14,16 +14,15 @@
 //!   request sent to a dead proxy: it renders, a drag moves the shadow as
 //!   physics says, export/import and the URL state work.
 //!
-//! Runs like `browser.rs` (skipped without Chromium unless
+//! Runs like `lab_page.rs` (skipped without Chromium unless
 //! `SCAENA_BROWSER_TESTS=1`). Screenshots: `target/lab-screenshots/wasm-*.png`.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-#[macro_use]
-mod support;
 // the random stages of the engine's own parity tests (one generator for both)
-#[path = "../../scaena-wasm/tests/common/random_scene.rs"]
+#[path = "../../../scaena-wasm/tests/common/random_scene.rs"]
 mod random_scene;
 
+use crate::support::*;
 use base64::Engine as _;
 use fantoccini::Client;
 use random_scene::{Stages, random_scene};
@@ -31,7 +30,6 @@ use scaena::scene::{NoFiles, SceneFile, parse_toml, resolve_scene};
 use serde_json::{Value, json};
 use std::path::Path;
 use std::time::{Duration, Instant};
-use support::*;
 
 const DEADLINE: Duration = Duration::from_secs(420);
 

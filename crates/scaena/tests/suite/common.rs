@@ -30,8 +30,8 @@ pub fn render(s: &Scene) -> scaena::illuminance::Render {
 }
 
 // ---------------------------------------------------------------- profiles
-// Builders shared by the photometric tests (tests/photometric_frame.rs,
-// tests/eulumdat.rs): a downlight over a floor, and the (C, γ) convention
+// Builders shared by the photometric tests (tests/suite/photometric_frame.rs,
+// tests/suite/eulumdat.rs): a downlight over a floor, and the (C, γ) convention
 // written without the library.
 
 /// An LM-63 file with γ = 0, 45, 90° and one candela value per C plane

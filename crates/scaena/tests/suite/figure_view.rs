@@ -10,7 +10,7 @@
 //! audience: +x to the left).
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-mod common;
+use crate::common;
 
 use scaena::figures::{
     ColourMap, FigureMode, FigureView, Isolux, ScaleRange, scene_figure, scene_figure_in_view,
@@ -276,7 +276,7 @@ fn a_percentile_or_a_manual_top_leaves_a_hot_spot_out_and_says_so() {
 
 #[test]
 fn one_light_alone_and_its_visibility_map() {
-    let scene = common::scene(include_str!("../../../scenes/note_b.toml"));
+    let scene = common::scene(include_str!("../../../../scenes/note_b.toml"));
     let key = FigureView::source_named(&scene, "key").unwrap();
     let alone = figure(
         &scene,
@@ -360,7 +360,7 @@ fn views_that_do_not_fit_the_scene_are_refused_with_what_is_wrong() {
 /// (`web/palettes.js`), which must be the same samples.
 #[test]
 fn the_labs_palettes_are_the_librarys() {
-    let js = include_str!("../../scaena-server/web/palettes.js");
+    let js = include_str!("../../../scaena-server/web/palettes.js");
     for (name, map) in [
         ("VIRIDIS", ColourMap::Viridis),
         ("CIVIDIS", ColourMap::Cividis),

@@ -7,7 +7,7 @@
 //! equality with the naive one.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-mod common;
+use crate::common;
 
 use common::{refusal, scene, wall};
 use scaena::illuminance::{Method, Render, render_with};

@@ -1,20 +1,17 @@
 //! The Lab as a tool for a class, in real headless Chromium (issue 17):
 //! one screen for cause and effect, drags that stay put, undo, picking
 //! stacked items, reasons, messages at the fields, exports, and the
-//! viewpoint convention. Same harness as `browser.rs` (chromedriver on a
+//! viewpoint convention. Same harness as `lab_page.rs` (chromedriver on a
 //! free port; runs when Chromium and ChromeDriver are installed, or
 //! `SCAENA_BROWSER_TESTS=1` makes a missing browser a failure).
 //! Screenshots go to `target/lab-screenshots/class-*.png`.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-#[macro_use]
-mod support;
-
+use crate::support::*;
 use fantoccini::actions::{InputSource, PointerAction};
 use fantoccini::{Client, Locator};
 use serde_json::{Value, json};
 use std::time::{Duration, Instant};
-use support::*;
 
 const DEADLINE: Duration = Duration::from_secs(420);
 
