@@ -3,10 +3,11 @@
 //!
 //! `cargo run --release -p scaena --example render_once -- note-b 800 400 64 fast 1`
 //!
-//! Arguments: preset, width, height, sub-sources, `fast` or `naive`, and
-//! `1` to run on one thread (any other value: all threads), and how many
-//! times to render (the median time is printed). With `SCAENA_COUNT` set,
-//! prints the work counted in a second, counting pass.
+//! Arguments: preset, width, height, sub-sources (or `converged`), `fast`
+//! or `naive`, and `1` to run on one thread (any other value: all
+//! threads), and how many times to render (the median time is printed).
+//! With `SCAENA_COUNT` set, prints the work counted in a second, counting
+//! pass.
 mod common;
 
 use scaena::illuminance::{Method, render_counted, render_with};

@@ -13,6 +13,9 @@
 //!
 //! `cargo run --release -p scaena --example soft_convergence [-- W H] [panel]`
 
+#[allow(dead_code)] // common::converged only: this example builds its own scene
+mod common;
+
 use scaena::illuminance::{Method, Render, render_with};
 use scaena::scene::{NoFiles, Scene, parse_toml, resolve_scene};
 use std::time::Instant;
@@ -32,12 +35,7 @@ fn scene(w: u64, h: u64, subsources: Option<u64>, panels: bool) -> Scene {
         }
     }
     if subsources.is_none() {
-        for s in &mut f.sources {
-            if matches!(s.kind.as_deref(), Some("soft" | "panel")) {
-                s.subsources = None;
-                s.sampling = Some("converged".into());
-            }
-        }
+        common::converged(&mut f);
     }
     resolve_scene(&f, &NoFiles).expect("note-b resolves")
 }

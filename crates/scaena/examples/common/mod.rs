@@ -39,18 +39,24 @@ impl Args {
         let size = (self.num(1, 800), self.num(2, 400));
         if self.text(3, "64") == "converged" {
             file.apply_overrides(Some(size), None);
-            for s in &mut file.sources {
-                if matches!(s.kind.as_deref(), Some("soft" | "panel")) {
-                    s.subsources = None;
-                    s.sampling = Some("converged".into());
-                }
-            }
+            converged(&mut file);
         } else {
             file.apply_overrides(Some(size), Some(self.num(3, 64)));
         }
         scaena::scene::resolve_scene(&file, &scaena::scene::NoFiles)
             .map_err(|e| eprintln!("{e}"))
             .ok()
+    }
+}
+
+/// Every soft disc and panel of `file` takes the converged sampling (and
+/// no sub-source count).
+pub fn converged(file: &mut scaena::scene::SceneFile) {
+    for s in &mut file.sources {
+        if matches!(s.kind.as_deref(), Some("soft" | "panel")) {
+            s.subsources = None;
+            s.sampling = Some("converged".into());
+        }
     }
 }
 
