@@ -2,9 +2,10 @@
 //! thread; per pixel, per sub-source, per solid) against the fast method,
 //! on the note's scenarios and on a busier stage, in the same run.
 //!
-//! `cargo bench -p scaena` (all of it takes a few minutes: the naive loop at
-//! 1600 x 800 x 256 alone needs about ten seconds per run). For a quick table
-//! with ratios, work counts and the time split, see `scaena bench`.
+//! `cargo bench -p scaena --features bench` (all of it takes a few
+//! minutes: the naive loop at 1600 x 800 x 256 alone needs about ten
+//! seconds per run). For a quick table with ratios, work counts and the
+//! time split, see `scaena bench`.
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use scaena::illuminance::{Method, render_with};
