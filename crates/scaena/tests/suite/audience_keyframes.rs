@@ -3,25 +3,11 @@
 //! keyframes refused with the field named.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-use scaena::scene::file::OccluderFile;
-use scaena::scene::{NoFiles, SceneFile, parse_toml, resolve_scene};
-use scaena::view::keyframe::{Timeline, interpolate};
+use crate::common::{singer, timeline};
+use scaena::scene::{NoFiles, parse_toml, resolve_scene};
+use scaena::view::keyframe::interpolate;
 
 const WALK: &str = include_str!("../../../../scenes/followspot_walk.toml");
-
-fn timeline(file: &SceneFile) -> Timeline {
-    let scene = resolve_scene(file, &NoFiles).expect("scene resolves");
-    let s: Vec<&str> = scene.sources.iter().map(|s| s.label.as_str()).collect();
-    let o: Vec<&str> = scene.occluders.iter().map(|o| o.label.as_str()).collect();
-    Timeline::of(file, &s, &o).expect("keyframes valid")
-}
-
-fn singer(file: &SceneFile) -> [f64; 3] {
-    match &file.occluders[0] {
-        OccluderFile::Person { position_m, .. } => *position_m,
-        _ => panic!("the singer is a person"),
-    }
-}
 
 #[test]
 fn interpolation_is_exact_at_keyframes_and_linear_between() {

@@ -5,11 +5,10 @@
 //! at time t carries to every time (`carry_edits`).
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
+use crate::common::{labels, singer, timeline};
 use scaena::scene::file::OccluderFile;
 use scaena::scene::{NoFiles, SceneFile, parse_toml, resolve_scene};
-use scaena::view::keyframe::{
-    Interpolation, Timeline, carry_edits, interpolate, interpolate_smooth,
-};
+use scaena::view::keyframe::{Interpolation, carry_edits, interpolate, interpolate_smooth};
 
 const WALK: &str = include_str!("../../../../scenes/followspot_walk.toml");
 
@@ -21,28 +20,6 @@ const KEYS: [(f64, [f64; 3]); 5] = [
     (2.5, [-1.0, 1.0, 3.5]),
     (4.0, [3.0, 2.0, 5.0]),
 ];
-
-fn labels(file: &SceneFile) -> (Vec<String>, Vec<String>) {
-    let scene = resolve_scene(file, &NoFiles).expect("scene resolves");
-    (
-        scene.sources.iter().map(|s| s.label.clone()).collect(),
-        scene.occluders.iter().map(|o| o.label.clone()).collect(),
-    )
-}
-
-fn timeline(file: &SceneFile) -> Timeline {
-    let (s, o) = labels(file);
-    let s: Vec<&str> = s.iter().map(String::as_str).collect();
-    let o: Vec<&str> = o.iter().map(String::as_str).collect();
-    Timeline::of(file, &s, &o).expect("keyframes valid")
-}
-
-fn singer(file: &SceneFile) -> [f64; 3] {
-    match &file.occluders[0] {
-        OccluderFile::Person { position_m, .. } => *position_m,
-        _ => panic!("the singer is a person"),
-    }
-}
 
 #[test]
 fn smooth_passes_through_every_key_and_holds_outside() {

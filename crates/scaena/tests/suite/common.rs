@@ -1,7 +1,9 @@
 //! Helpers shared by the integration tests.
 #![allow(dead_code, clippy::unwrap_used, clippy::expect_used)]
 
-use scaena::scene::{NoFiles, Scene, parse_toml, resolve_scene};
+use scaena::scene::file::OccluderFile;
+use scaena::scene::{NoFiles, Scene, SceneFile, parse_toml, resolve_scene};
+use scaena::view::keyframe::Timeline;
 
 /// Resolve a TOML scene or panic with the error.
 pub fn scene(toml: &str) -> Scene {
@@ -95,5 +97,30 @@ pub fn interp(table: &[(f64, f64)]) -> impl Fn(f64) -> f64 + '_ {
             }
         }
         table[0].1
+    }
+}
+
+/// The labels of a scene file's sources and occluders, as resolved.
+pub fn labels(file: &SceneFile) -> (Vec<String>, Vec<String>) {
+    let scene = resolve_scene(file, &NoFiles).expect("scene resolves");
+    (
+        scene.sources.iter().map(|s| s.label.clone()).collect(),
+        scene.occluders.iter().map(|o| o.label.clone()).collect(),
+    )
+}
+
+/// A scene file's keyframes, read against its labels.
+pub fn timeline(file: &SceneFile) -> Timeline {
+    let (s, o) = labels(file);
+    let s: Vec<&str> = s.iter().map(String::as_str).collect();
+    let o: Vec<&str> = o.iter().map(String::as_str).collect();
+    Timeline::of(file, &s, &o).expect("keyframes valid")
+}
+
+/// Where the first occluder, a person (the walking singer), stands.
+pub fn singer(file: &SceneFile) -> [f64; 3] {
+    match &file.occluders[0] {
+        OccluderFile::Person { position_m, .. } => *position_m,
+        _ => panic!("the singer is a person"),
     }
 }
