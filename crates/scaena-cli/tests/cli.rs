@@ -705,6 +705,46 @@ fn the_readme_lists_every_command_and_the_default_folder_is_ignored() {
     assert!(ignored.lines().any(|l| l.trim_matches('/') == "scaena-out"));
 }
 
+/// The crates the workspace's manifest compiles unoptimised (only the tests
+/// use them) are none of them a dependency of what SCAENA ships, so no
+/// command, server or Lab engine runs unoptimised code.
+#[test]
+fn the_unoptimised_crates_are_the_tests_own() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let manifest = std::fs::read_to_string(root.join("Cargo.toml")).unwrap();
+    let unoptimised: Vec<&str> = manifest
+        .lines()
+        .filter_map(|l| {
+            l.strip_prefix("[profile.release.package.")?
+                .strip_suffix(']')
+        })
+        .collect();
+    assert!(unoptimised.contains(&"jsonschema"), "{unoptimised:?}");
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let out = Command::new(cargo)
+        .args(["tree", "--workspace", "--locked", "--edges", "normal,build"])
+        .args(["--prefix", "none"])
+        .current_dir(&root)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let tree = text(&out.stdout);
+    let shipped: std::collections::BTreeSet<&str> = tree
+        .lines()
+        .filter_map(|l| l.split_whitespace().next())
+        .collect();
+    assert!(
+        shipped.contains("scaena") && shipped.contains("glam"),
+        "{tree}"
+    );
+    for name in unoptimised {
+        assert!(
+            !shipped.contains(name),
+            "{name} is compiled unoptimised but SCAENA ships it"
+        );
+    }
+}
+
 #[test]
 fn export_lab_writes_one_offline_file_and_nothing_for_a_bad_scene() {
     let t = tempfile::tempdir().unwrap();
