@@ -706,19 +706,27 @@ fn the_readme_lists_every_command_and_the_default_folder_is_ignored() {
 }
 
 /// The crates the workspace's manifest compiles unoptimised (only the tests
-/// use them) are none of them a dependency of what SCAENA ships, so no
-/// command, server or Lab engine runs unoptimised code.
+/// use them) are none of them a dependency of what SCAENA ships (on this
+/// host; the Lab's wasm engine is compared byte for byte by `build.sh
+/// --check`), so no command, server or Lab engine runs unoptimised code.
 #[test]
 fn the_unoptimised_crates_are_the_tests_own() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
     let manifest = std::fs::read_to_string(root.join("Cargo.toml")).unwrap();
-    let unoptimised: Vec<&str> = manifest
-        .lines()
-        .filter_map(|l| {
-            l.strip_prefix("[profile.release.package.")?
-                .strip_suffix(']')
-        })
-        .collect();
+    // The release profile's package tables that set opt-level 0.
+    let mut unoptimised: Vec<&str> = Vec::new();
+    let mut table = None;
+    for l in manifest.lines().map(str::trim) {
+        if l.starts_with('[') {
+            table = l
+                .strip_prefix("[profile.release.package.")
+                .and_then(|n| n.strip_suffix(']'));
+        } else if let Some(name) = table
+            && l.replace(' ', "") == "opt-level=0"
+        {
+            unoptimised.push(name);
+        }
+    }
     assert!(unoptimised.contains(&"jsonschema"), "{unoptimised:?}");
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
     let out = Command::new(cargo)
