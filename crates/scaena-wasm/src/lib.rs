@@ -443,6 +443,7 @@ fn layer_key(s: &Source) -> Source {
     let mut s = s.clone();
     s.label.clear();
     s.colour_description.clear();
+    s.colour_temperature_k = None;
     s.colour = Default::default();
     s.enabled = true;
     s

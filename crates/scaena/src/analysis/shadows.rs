@@ -14,7 +14,7 @@
 
 use super::labels::{Region, label_bits, region_sizes_bits};
 use crate::illuminance::{SourceLayer, SurfaceRender};
-use crate::scene::{Emitter, Scene, Surface};
+use crate::scene::{Emitter, Scene, Shape, Surface};
 use serde::Serialize;
 
 /// One shadow region on a surface.
@@ -96,13 +96,27 @@ pub struct EdgePenumbra {
     pub occluder: String,
     /// Index in the scene's occluders of the one the ray grazes.
     pub occluder_index: usize,
-    /// Similar triangles along this ray: the rays from the two ends of the
-    /// source's diameter (in the plane of the ray and u) through the grazing
-    /// point land this far apart along u on the surface, m. The full
-    /// penumbra across this edge, from v = 0 to v = 1.
+    /// The source's extent across the plane that holds this ray and grazes
+    /// the occluder (its normal: the solid's outward normal where the ray
+    /// passes it, square to the ray), m: a soft disc's diameter; a panel's
+    /// width and height as seen along that normal.
+    pub source_extent_m: f64,
+    /// Similar triangles across the ray: source_extent × (d_surface −
+    /// d_occluder) / d_occluder, m, square to the ray.
+    pub predicted_across_m: f64,
+    /// The same triangles on the surface: the rays from the two ends of
+    /// that extent through the grazing point land this far apart along u,
+    /// m (the oblique surface stretches the width across the ray). The
+    /// full penumbra across this edge, from v = 0 to v = 1.
     pub predicted_on_surface_m: f64,
     /// band_fraction × the above: the prediction for the measured band, m.
     pub predicted_band_m: f64,
+    /// Where the lines of sight from the edge to the source reach past an
+    /// end of the solid the ray grazes (a cylinder's cap: some of them pass
+    /// over or under it), how far the grazing point is from that end, m.
+    /// Similar triangles for a long edge then overstate the band.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub near_end_m: Option<f64>,
     /// The band umbra_visibility < v < penumbra_visibility measured along
     /// the row (crossings interpolated between pixel centres), m; `None`
     /// where the band runs off the window or into another shadow.
@@ -558,16 +572,16 @@ fn predicted_width(
 /// enters, or, if it enters none, to the point where it comes nearest to
 /// a solid (each solid is convex, so its distance along the line is convex
 /// and a golden-section search finds the minimum). With the label.
-fn grazing_distance(scene: &Scene, s: glam::DVec3, p: glam::DVec3) -> Option<(f64, String, usize)> {
+fn grazing_distance(scene: &Scene, s: glam::DVec3, p: glam::DVec3) -> Option<Grazing<'_>> {
     let len = (p - s).length();
-    let mut entered: Option<(f64, f64, usize)> = None;
-    let mut nearest: Option<(f64, f64, usize)> = None;
+    let mut entered: Option<(f64, f64, usize, &Shape)> = None;
+    let mut nearest: Option<(f64, f64, usize, &Shape)> = None;
     for (oi, o) in scene.occluders.iter().enumerate() {
         for sh in &o.shapes {
             if let Some((t0, t1)) = crate::occluder::chord(sh, s, p) {
                 let (a, b) = (t0.max(0.0), t1.min(1.0));
                 if b > a && entered.is_none_or(|x| a < x.0) {
-                    entered = Some((a, 0.5 * (a + b), oi));
+                    entered = Some((a, 0.5 * (a + b), oi, sh));
                     continue;
                 }
             }
@@ -585,16 +599,157 @@ fn grazing_distance(scene: &Scene, s: glam::DVec3, p: glam::DVec3) -> Option<(f6
             let t = 0.5 * (lo + hi);
             let d = dist(t);
             if nearest.is_none_or(|x| d < x.0) {
-                nearest = Some((d, t, oi));
+                nearest = Some((d, t, oi, sh));
             }
         }
     }
-    let (t, label) = match (entered, nearest) {
-        (Some((_, t, l)), _) => (t, l),
-        (None, Some((_, t, l))) => (t, l),
+    let (t, index, shape) = match (entered, nearest) {
+        (Some((_, t, l, sh)), _) | (None, Some((_, t, l, sh))) => (t, l, sh),
         (None, None) => return None,
     };
-    (t > 0.0 && t < 1.0).then(|| (t * len, scene.occluders[label].label.clone(), label))
+    (t > 0.0 && t < 1.0).then(|| Grazing {
+        d_occluder_m: t * len,
+        label: scene.occluders[index].label.clone(),
+        index,
+        shape,
+    })
+}
+
+/// Where a ray passes an occluder closest ([`grazing_distance`]).
+struct Grazing<'a> {
+    /// Distance along the ray from the source, m.
+    d_occluder_m: f64,
+    label: String,
+    /// The occluder's index in the scene.
+    index: usize,
+    /// The solid of that occluder the ray grazes.
+    shape: &'a Shape,
+}
+
+/// The solid's outward normal at (or nearest to) x: the direction in which
+/// its distance grows fastest outside it, and towards the nearest face
+/// inside it. `None` at its centre or axis, where no direction is nearest.
+fn outward_normal(shape: &Shape, x: glam::DVec3) -> Option<glam::DVec3> {
+    use glam::DVec3;
+    let n = match *shape {
+        Shape::Sphere { centre_m, .. } => x - centre_m,
+        Shape::Cylinder {
+            base_m,
+            radius_m,
+            height_m,
+        } => {
+            let radial = DVec3::new(x.x - base_m.x, 0.0, x.z - base_m.z);
+            let r = radial.length();
+            let top = base_m.y + height_m;
+            let axial = if x.y > top {
+                x.y - top
+            } else if x.y < base_m.y {
+                x.y - base_m.y
+            } else {
+                0.0
+            };
+            if axial == 0.0 {
+                // Beside the side (or inside): the side's normal.
+                radial
+            } else if r <= radius_m {
+                DVec3::new(0.0, axial, 0.0)
+            } else {
+                // Beyond the rim: from the rim's nearest point.
+                radial * ((r - radius_m) / r) + DVec3::new(0.0, axial, 0.0)
+            }
+        }
+        Shape::Box { min_m, max_m } => {
+            let below = min_m - x;
+            let above = x - max_m;
+            let out = below.max(above);
+            if out.max_element() > 0.0 {
+                // Outside: from the nearest point of the box.
+                DVec3::new(
+                    if above.x > 0.0 {
+                        above.x
+                    } else {
+                        -below.x.max(0.0)
+                    },
+                    if above.y > 0.0 {
+                        above.y
+                    } else {
+                        -below.y.max(0.0)
+                    },
+                    if above.z > 0.0 {
+                        above.z
+                    } else {
+                        -below.z.max(0.0)
+                    },
+                )
+            } else {
+                // Inside: the nearest face's normal.
+                let k = if out.x >= out.y && out.x >= out.z {
+                    0
+                } else if out.y >= out.z {
+                    1
+                } else {
+                    2
+                };
+                let mut v = DVec3::ZERO;
+                v[k] = if above[k] >= below[k] { 1.0 } else { -1.0 };
+                v
+            }
+        }
+    };
+    n.try_normalize()
+}
+
+/// How far x lies from the nearest end of a solid that has ends along its
+/// side (a cylinder's caps), measured along its axis; `None` for solids
+/// without.
+fn end_gap(shape: &Shape, x: glam::DVec3) -> Option<f64> {
+    match *shape {
+        Shape::Cylinder {
+            base_m, height_m, ..
+        } => Some(
+            (x.y - base_m.y)
+                .abs()
+                .min((base_m.y + height_m - x.y).abs()),
+        ),
+        Shape::Sphere { .. } | Shape::Box { .. } => None,
+    }
+}
+
+/// The point of the source farthest along `dir` (a unit vector square to
+/// the ray `ray` from the source's centre `s`): where its extent across a
+/// plane of that normal ends. A soft disc faces the point it lights (it is
+/// square to the ray); a panel keeps its own axes.
+fn extreme_point(
+    e: &Emitter,
+    s: glam::DVec3,
+    dir: glam::DVec3,
+    ray: glam::DVec3,
+) -> Option<glam::DVec3> {
+    match e {
+        Emitter::Point => None,
+        Emitter::SoftDisc { diameter_m, .. } => {
+            let across = (dir - dir.dot(ray) * ray).try_normalize()?;
+            Some(s + across * (diameter_m / 2.0))
+        }
+        Emitter::Panel {
+            normal,
+            up,
+            width_m,
+            height_m,
+            disc,
+            ..
+        } => {
+            if *disc {
+                let along = (dir - dir.dot(*normal) * *normal).try_normalize()?;
+                Some(s + along * (width_m / 2.0))
+            } else {
+                let width_axis = normal.cross(*up).try_normalize()?;
+                let half =
+                    |axis: glam::DVec3, size: f64| axis * (0.5 * size * dir.dot(axis).signum());
+                Some(s + half(width_axis, *width_m) + half(*up, *height_m))
+            }
+        }
+    }
 }
 
 /// The penumbra across the two side edges of `region`, on the row through
@@ -608,9 +763,9 @@ fn edge_penumbrae(
 ) -> Vec<EdgePenumbra> {
     let c = &scene.criteria;
     let src = &scene.sources[l.source];
-    let Some(size) = source_size_m(&src.emitter) else {
+    if source_size_m(&src.emitter).is_none() {
         return Vec::new();
-    };
+    }
     let (nx, ny) = (surface.nx, surface.ny);
     let (pu, pv) = surface.pitch_m();
     let centroid = glam::DVec3::from_array(region.centroid_m);
@@ -673,22 +828,32 @@ fn edge_penumbrae(
         };
         let b = surface.height_m / 2.0 - (row as f64 + 0.5) * pv;
         let p = surface.centre_m + u_of(edge) * surface.u + b * surface.v;
-        let Some((d_occ, occluder, occluder_index)) = grazing_distance(scene, s, p) else {
+        let Some(graze) = grazing_distance(scene, s, p) else {
             continue;
         };
+        let d_occ = graze.d_occluder_m;
         let ray = p - s;
         let d_surface = ray.length();
         let dir = ray / d_surface;
         let grazing = s + dir * d_occ;
-        // The ends of the source's diameter across this edge: a soft disc
-        // faces the point; a panel keeps its own width axis.
-        let across = match &src.emitter {
-            Emitter::Panel { normal, up, .. } => normal.cross(*up),
-            _ => surface.u - surface.u.dot(dir) * dir,
-        };
-        let Some(across) = across.try_normalize() else {
+        // The penumbra's two sides are the planes through the occluder's
+        // edge that touch the source on either side: the ends of the
+        // source's extent across the plane that holds the ray and grazes
+        // the solid (its normal: the solid's outward normal there, square
+        // to the ray). For a pole's side that is horizontal, whatever the
+        // ray's slope.
+        let Some(normal) = outward_normal(graze.shape, grazing)
+            .and_then(|n| (n - n.dot(dir) * dir).try_normalize())
+        else {
             continue;
         };
+        let (Some(end_a), Some(end_b)) = (
+            extreme_point(&src.emitter, s, normal, dir),
+            extreme_point(&src.emitter, s, -normal, dir),
+        ) else {
+            continue;
+        };
+        let extent = (end_a - end_b).dot(normal).abs();
         let land = |r: glam::DVec3| {
             let den = (grazing - r).dot(surface.normal);
             (den.abs() > 1e-12).then(|| {
@@ -696,10 +861,7 @@ fn edge_penumbrae(
                 r + (grazing - r) * lambda
             })
         };
-        let (Some(a), Some(bb)) = (
-            land(s + across * (size / 2.0)),
-            land(s - across * (size / 2.0)),
-        ) else {
+        let (Some(a), Some(bb)) = (land(end_a), land(end_b)) else {
             continue;
         };
         let predicted = (a - bb).dot(surface.u).abs();
@@ -717,8 +879,12 @@ fn edge_penumbrae(
             at_m: p.to_array(),
             d_occluder_m: d_occ,
             d_surface_m: d_surface,
-            occluder,
-            occluder_index,
+            occluder: graze.label,
+            occluder_index: graze.index,
+            source_extent_m: extent,
+            near_end_m: end_gap(graze.shape, grazing)
+                .filter(|&gap| gap < 0.5 * extent * (d_surface - d_occ) / d_surface),
+            predicted_across_m: extent * (d_surface - d_occ) / d_occ,
             predicted_on_surface_m: predicted,
             predicted_band_m: band * predicted,
             measured_band_m: measured,

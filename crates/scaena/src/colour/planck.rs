@@ -239,6 +239,46 @@ pub fn linear_srgb_to_xyz(rgb: Rgb) -> [f64; 3] {
     ]
 }
 
+/// A black body whose colour lies outside the sRGB gamut (below about
+/// 1910 K the Planckian locus leaves the sRGB triangle: blue would be
+/// negative): its own chromaticity and that of the colour
+/// [`cct_to_linear_srgb`] renders instead (the channel clipped to 0).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GamutClip {
+    /// The black body's chromaticity (CIE 1931 2°).
+    pub black_body_xy: [f64; 2],
+    /// The chromaticity of the linear sRGB colour rendered for it.
+    pub rendered_xy: [f64; 2],
+}
+
+impl GamutClip {
+    /// The distance between the two chromaticities in the xy plane.
+    #[must_use]
+    pub fn delta_xy(&self) -> f64 {
+        (self.black_body_xy[0] - self.rendered_xy[0])
+            .hypot(self.black_body_xy[1] - self.rendered_xy[1])
+    }
+}
+
+/// Whether a black body at `temperature_k` is rendered off its own
+/// chromaticity because it lies outside the sRGB gamut; `None` where it
+/// lies inside (from about 1910 K up) or the temperature is out of range.
+#[must_use]
+pub fn srgb_gamut_clip(temperature_k: f64) -> Option<GamutClip> {
+    if !(MIN_CCT_K..=MAX_CCT_K).contains(&temperature_k) {
+        return None;
+    }
+    let xyz = cct_to_xyz(temperature_k);
+    if xyz_to_linear_srgb(xyz).iter().all(|&c| c >= 0.0) {
+        return None;
+    }
+    let rendered = cct_to_linear_srgb(temperature_k).ok()?;
+    Some(GamutClip {
+        black_body_xy: xyz_to_xy(xyz),
+        rendered_xy: xyz_to_xy(linear_srgb_to_xyz(rendered)),
+    })
+}
+
 /// Colour of a black body at `temperature_k` as linear sRGB, normalised to
 /// [`luminance`](super::luminance) 1.
 ///

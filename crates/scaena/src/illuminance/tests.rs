@@ -198,6 +198,7 @@ fn check_tile_cones(
         intensity: 1.0,
         colour: [1.0; 3],
         colour_description: String::new(),
+        colour_temperature_k: None,
         emitter,
         distribution: Distribution::Isotropic,
         enabled: true,

@@ -205,6 +205,29 @@ fn shadow_reasons(scene: &Scene, sa: &SurfaceAnalysis) -> Vec<String> {
     out
 }
 
+/// Where a shadow's side edge lies, in words: towards the world axis
+/// nearest −u (`low`) or +u, and on which side of the figures, which show
+/// a surface from its lit side (right = v × normal).
+fn edge_place(surface: &crate::scene::Surface, low: bool) -> String {
+    let toward = if low { -surface.u } else { surface.u };
+    let axes = [("x", toward.x), ("y", toward.y), ("z", toward.z)];
+    let (name, c) = axes
+        .iter()
+        .copied()
+        .max_by(|a, b| a.1.abs().total_cmp(&b.1.abs()))
+        .unwrap_or(("x", 1.0));
+    let sign = if c < 0.0 { "−" } else { "+" };
+    let right = surface.v.cross(surface.normal);
+    let hand = if toward.dot(right) > 0.0 {
+        "right"
+    } else {
+        "left"
+    };
+    format!(
+        "towards {sign}{name}: the {hand}-hand edge in the figures, which show the surface from its lit side"
+    )
+}
+
 fn penumbra_reason(sa: &SurfaceAnalysis, scene: &Scene) -> String {
     let mut parts = Vec::new();
     for s in &sa.sources {
@@ -214,15 +237,35 @@ fn penumbra_reason(sa: &SurfaceAnalysis, scene: &Scene) -> String {
                     "{}: soft source s = {:.2} m, d_occluder = {:.2} m, d_wall = {:.2} m; similar triangles w = s (d_wall − d_occluder)/d_occluder = {:.2} m across the ray, up to {:.2} m on the oblique wall; the part with {} < v < {} is {:.0} % of that for a disc, {:.2}–{:.2} m; measured mean width of that band {:.2} m ({:.2} m² of penumbra).",
                     s.label, p.source_size_m, p.d_occluder_m, p.d_surface_m, p.predicted_perpendicular_m, p.predicted_on_surface_max_m, scene.criteria.umbra_visibility, scene.criteria.penumbra_visibility, p.band_fraction * 100.0, p.predicted_band_m[0], p.predicted_band_m[1], p.measured_mean_m, s.penumbra_area_m2
                 ));
+                let surface = scene.surfaces.iter().find(|x| x.label == sa.surface);
+                let pitch = sa.pixel_pitch_m[0];
+                let source = &scene.sources[s.source_index];
+                let steps = if source.sampling == crate::scene::Sampling::Note {
+                    format!(
+                        "; with {} sub-sources v rises in steps, so the band's ends fall between them",
+                        source.emitter.subsources()
+                    )
+                } else {
+                    String::new()
+                };
                 for e in &p.edges {
-                    let measured = e
-                        .measured_band_m
-                        .map_or("not measurable on the window".to_string(), |m| {
-                            format!("measured {m:.2} m")
-                        });
+                    let measured = e.measured_band_m.map_or(
+                        "it runs off the window or into another shadow, so it is not measured"
+                            .to_string(),
+                        |m| format!("measured {m:.2} m (the pixels are {pitch:.3} m apart{steps})"),
+                    );
+                    let place = surface.map_or(String::new(), |sf| {
+                        format!(" ({})", edge_place(sf, e.side == "u_min"))
+                    });
+                    let end = e.near_end_m.map_or(String::new(), |gap| {
+                        format!(
+                            " The ray passes the {} only {gap:.3} m from an end (a cylinder's cap), closer than its lines of sight to the source spread there, so part of the source is seen past that end and the band comes out narrower than similar triangles for a long edge say.",
+                            e.occluder
+                        )
+                    });
                     parts.push(format!(
-                        "{} edge at x = {:.2} m, y = {:.2} m (the {} side): along its own ray d_occluder = {:.2} m, d_wall = {:.2} m, the full penumbra is {:.2} m along the wall and the band {:.2} m; {measured}.",
-                        s.label, e.at_m[0], e.at_m[1], if e.side == "u_min" { "smaller-u" } else { "larger-u" }, e.d_occluder_m, e.d_surface_m, e.predicted_on_surface_m, e.predicted_band_m
+                        "{} edge at x = {:.2} m, y = {:.2} m{place}: along its own ray d_occluder = {:.2} m, d_wall = {:.2} m, so w = s (d_wall − d_occluder)/d_occluder = {:.2} m across the ray, with s = {:.2} m the source's width square to the plane that grazes the {}; the oblique wall stretches that to {:.2} m along the row, and the band {} < v < {} is {:.2} m of it; {measured}.{end}",
+                        s.label, e.at_m[0], e.at_m[1], e.d_occluder_m, e.d_surface_m, e.predicted_across_m, e.source_extent_m, e.occluder, e.predicted_on_surface_m, scene.criteria.umbra_visibility, scene.criteria.penumbra_visibility, e.predicted_band_m
                     ));
                 }
             }

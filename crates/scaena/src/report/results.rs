@@ -91,6 +91,18 @@ pub struct SourceInfo {
     pub intensity: f64,
     pub intensity_unit: String,
     pub colour_linear_rgb: [f64; 3],
+    /// CIE 1931 chromaticity of `colour_linear_rgb` (the colour rendered,
+    /// gel included).
+    pub chromaticity_xy: [f64; 2],
+    /// The colour temperature, K, when the colour is given as one.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub colour_temperature_k: Option<f64>,
+    /// The black body's own chromaticity, when the colour is a colour
+    /// temperature (before any gel). It differs from `chromaticity_xy`
+    /// below about 1910 K, where the black body lies outside the sRGB
+    /// gamut and its blue is clipped (a warning says so).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub black_body_xy: Option<[f64; 2]>,
     pub colour: String,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub diameter_m: Option<f64>,
@@ -255,6 +267,11 @@ fn source_info(scene: &Scene, s: &crate::scene::Source) -> SourceInfo {
         intensity: s.intensity,
         intensity_unit: scene.settings.units.intensity_label().to_string(),
         colour_linear_rgb: s.colour,
+        chromaticity_xy: crate::colour::planck::xyz_to_xy(
+            crate::colour::planck::linear_srgb_to_xyz(s.colour),
+        ),
+        colour_temperature_k: s.colour_temperature_k,
+        black_body_xy: s.colour_temperature_k.map(crate::colour::planck::cct_to_xy),
         colour: s.colour_description.clone(),
         diameter_m,
         subsources,

@@ -357,6 +357,9 @@ pub struct Source {
     pub colour: Rgb,
     /// How the colour was specified (for reports).
     pub colour_description: String,
+    /// The colour temperature, K, when the colour is given as one
+    /// (`colour = { cct_k = … }`).
+    pub colour_temperature_k: Option<f64>,
     pub emitter: Emitter,
     pub distribution: Distribution,
     pub enabled: bool,

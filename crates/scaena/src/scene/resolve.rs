@@ -832,9 +832,15 @@ fn resolve_source(i: usize, s: &SourceFile, units: Units, ctx: &Ctx) -> Result<S
                 ));
             }
         };
+        // Errors name the field that holds the profile and, for a file,
+        // the file as the scene names it.
+        let (field, file) = match &s.ies {
+            Some(path) => (f("ies"), format!(" {}", quoted(path))),
+            None => (f("ies_data"), String::new()),
+        };
         if text.len() > MAX_IES_BYTES {
             return Err(SceneError::field(
-                f("ies"),
+                field,
                 "an IES profile may be at most 4 MiB",
             ));
         }
@@ -844,15 +850,15 @@ fn resolve_source(i: usize, s: &SourceFile, units: Units, ctx: &Ctx) -> Result<S
         };
         let profile = if ldt_format {
             let what = if s.ies.is_some() {
-                "EULUMDAT profile"
+                format!("EULUMDAT profile{file}")
             } else {
-                "EULUMDAT profile (ies_data has no TILT= line, so it is not IES)"
+                "EULUMDAT profile (ies_data has no TILT= line, so it is not IES)".to_string()
             };
             ldt::parse_ldt(&text)
-                .map_err(|e| SceneError::field(f("ies"), format!("{what}: {e}")))?
+                .map_err(|e| SceneError::field(field.clone(), format!("{what}: {e}")))?
         } else {
             ies::parse_ies(&text)
-                .map_err(|e| SceneError::field(f("ies"), format!("IES profile: {e}")))?
+                .map_err(|e| SceneError::field(field.clone(), format!("IES profile{file}: {e}")))?
         };
         let aim = aim.unwrap_or(DVec3::NEG_Y);
         let up = frame_c0(&p, s, aim)?;
@@ -924,12 +930,17 @@ fn resolve_source(i: usize, s: &SourceFile, units: Units, ctx: &Ctx) -> Result<S
         colour = [colour[0] * t[0], colour[1] * t[1], colour[2] * t[2]];
         colour_description = format!("{colour_description} through {name}");
     }
+    let colour_temperature_k = match s.colour {
+        Some(ColourSpec::Temperature(k)) => Some(k),
+        _ => None,
+    };
     Ok(Source {
         label,
         position_m,
         intensity,
         colour,
         colour_description,
+        colour_temperature_k,
         emitter,
         distribution,
         enabled: s.enabled.unwrap_or(true),

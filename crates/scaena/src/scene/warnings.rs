@@ -24,6 +24,10 @@ pub enum WarningKind {
     /// An occluder whose shadow, from every enabled source, falls outside
     /// every surface.
     ShadowOffSurfaces,
+    /// A colour temperature whose black body lies outside the sRGB gamut
+    /// SCAENA renders in (below about 1910 K): its colour is rendered
+    /// slightly off.
+    ColourOutsideGamut,
 }
 
 /// A scene that is valid but probably wrong.
@@ -72,6 +76,26 @@ pub const MAX_SHADOW_CHECKS: usize = 1 << 20;
 pub fn warnings(scene: &Scene) -> Vec<SceneWarning> {
     let mut out = Vec::new();
     for (i, s) in scene.enabled_sources() {
+        // (Within 1e-4 of the locus, as SCAENA holds it everywhere, no
+        // warning: from about 1900 K up.)
+        if let Some(clip) = s
+            .colour_temperature_k
+            .and_then(crate::colour::planck::srgb_gamut_clip)
+            .filter(|c| c.delta_xy() > 1.0e-4)
+        {
+            let [bx, by] = clip.black_body_xy;
+            let [rx, ry] = clip.rendered_xy;
+            out.push(SceneWarning {
+                kind: WarningKind::ColourOutsideGamut,
+                field: format!("source[{i}].colour.cct_k"),
+                label: s.label.clone(),
+                message: format!(
+                    "a black body at {} K lies outside the sRGB primaries SCAENA renders in (below about 1910 K its blue is negative): blue is clipped to 0, so the light is rendered at x {rx:.4}, y {ry:.4} instead of the black body's x {bx:.4}, y {by:.4} (Δxy {:.4}); its luminance is kept",
+                    super::num(s.colour_temperature_k.unwrap_or_default()),
+                    clip.delta_xy()
+                ),
+            });
+        }
         let warn = |kind, message| SceneWarning {
             kind,
             field: format!("source[{i}].position_m"),

@@ -300,7 +300,7 @@ fn an_ldt_file_lights_the_stage_as_the_equivalent_ies_file() {
     let b = common::render(&scene_with("flood.ies"));
     assert_eq!(a.surfaces[0].rgb, b.surfaces[0].rgb);
 
-    // A broken .ldt names the format, the field and the line.
+    // A broken .ldt names the field, the format, the file and the line.
     struct Broken;
     impl FileLoader for Broken {
         fn load(&self, _: &str) -> Result<String, String> {
@@ -316,7 +316,28 @@ fn an_ldt_file_lights_the_stage_as_the_equivalent_ies_file() {
         .unwrap_err()
         .to_string();
     assert!(
-        err.contains("source[0].ies") && err.contains("EULUMDAT profile: line 3"),
+        err.contains("source[0].ies: EULUMDAT profile \"bad.ldt\": line 3"),
+        "{err}"
+    );
+    // Inline, the field is ies_data (IES, and EULUMDAT without a TILT= line).
+    let broken = Broken.load("").unwrap();
+    let inline = format!(
+        "schema = 1\n[[source]]\nposition_m = [0.0, 3.0, 0.0]\nies_data = {}\n",
+        scaena::scene::quoted(&broken)
+    );
+    let err = resolve_scene(&parse_toml(&inline).unwrap(), &scaena::scene::NoFiles)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("source[0].ies_data: EULUMDAT profile (ies_data has no TILT= line"),
+        "{err}"
+    );
+    let inline = "schema = 1\n[[source]]\nposition_m = [0.0, 3.0, 0.0]\nies_data = \"IESNA:LM-63-2002\\nTILT=NONE\\n1 1000 1 2 1 1 2 0 0 0\\n\"\n";
+    let err = resolve_scene(&parse_toml(inline).unwrap(), &scaena::scene::NoFiles)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("source[0].ies_data: IES profile: line"),
         "{err}"
     );
 }

@@ -312,6 +312,65 @@ fn a_point_source_casts_a_hard_shadow_a_soft_source_a_penumbra() {
 }
 
 #[test]
+fn an_edge_s_similar_triangles_take_the_source_across_the_grazing_plane() {
+    // A soft disc high above the row where the edges are measured: the
+    // rays to them fall steeply, but the planes that bound a pole's
+    // penumbra are vertical (they hold the pole's side), so what counts is
+    // the disc's horizontal extent square to the ray: its whole diameter.
+    // In plan, with a the distance from the source to the tangent point
+    // on the pole's circle and b to the edge on the wall, the band across
+    // the ray is D (b − a)/a, and along the wall (z = 5) it is that over
+    // |dz| of the ray's unit plan direction (to first order: SCAENA lands
+    // the rays from the disc's two ends on the wall exactly, 0.3 % more
+    // here). Converged, at 5 mm pixels, the band measured between v = 0.1
+    // and 0.9 agrees with that prediction to 1 % (0.3 % here). Taking the
+    // disc's diameter in the plane of the ray and the wall's u instead
+    // (as before) made them too narrow by the cosine of the ray's slope
+    // there (3 % on note-b's key, about 6 % here).
+    let (d, r) = (0.4, 0.25);
+    let (sx, sy, sz) = (-2.0, 3.5, 0.5);
+    let (cx, cz) = (-1.0, 2.5);
+    let s = scene(&format!(
+        "schema = 1\n[settings]\nepsilon_m2 = 0.0\n{}\n[[occluder]]\nkind = \"cylinder\"\nbase_m = [{cx}, 0.0, {cz}]\nradius_m = {r}\nheight_m = 4.0\n[[source]]\nlabel = \"key\"\ntype = \"soft\"\ndiameter_m = {d}\nposition_m = [{sx}, {sy}, {sz}]\nintensity = 10.0\n",
+        wall(5.0, 6.0, 1.0, 0.5, 1200, 20)
+    ));
+    let rendered = render(&s);
+    let a = scaena::analysis::analyse(&s, &rendered);
+    let w = a.surfaces[0].sources[0]
+        .penumbra_width
+        .as_ref()
+        .expect("a penumbra");
+    assert_eq!(w.edges.len(), 2, "{w:?}");
+    for e in &w.edges {
+        let [px, py, pz] = e.at_m;
+        // The ray to the edge falls by more than 30° here.
+        let run = ((px - sx).powi(2) + (pz - sz).powi(2)).sqrt();
+        assert!((sy - py) / run > 0.55, "{e:?}");
+        let sc2 = (cx - sx).powi(2) + (cz - sz).powi(2);
+        let tangent = (sc2 - r * r).sqrt();
+        let across = d * (run - tangent) / tangent;
+        let along_wall = across / ((pz - sz) / run).abs();
+        assert!((e.source_extent_m - d).abs() < 1e-9, "{e:?}");
+        assert!(
+            (e.predicted_on_surface_m - along_wall).abs() < 0.005 * along_wall,
+            "{} edge: predicted {} m, similar triangles in plan {along_wall} m",
+            e.side,
+            e.predicted_on_surface_m
+        );
+        let measured = e.measured_band_m.expect("measured on the window");
+        // The grazing point is the tangent point.
+        let tangent_3d = tangent * e.d_surface_m / run;
+        assert!((e.d_occluder_m - tangent_3d).abs() < 1e-6, "{e:?}");
+        assert!(
+            (measured - e.predicted_band_m).abs() < 0.01 * e.predicted_band_m,
+            "{} edge: measured {measured} m, predicted {} m",
+            e.side,
+            e.predicted_band_m
+        );
+    }
+}
+
+#[test]
 fn each_side_edge_of_a_shadow_gets_its_own_similar_triangles() {
     // A soft disc to the side of a tall pole in front of the wall: the
     // edge near the source and the far edge lie on rays of different

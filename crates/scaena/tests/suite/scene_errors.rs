@@ -625,6 +625,68 @@ fn shipped_scenes_have_no_warnings() {
 }
 
 #[test]
+fn a_colour_temperature_outside_the_srgb_gamut_is_warned_of_and_reported() {
+    use scaena::scene::WarningKind;
+    // Below about 1900 K the black body's blue is negative in sRGB: it is
+    // clipped, and the rendered colour moves off the locus.
+    let at = |k: f64| {
+        replaced(
+            "colour = \"warm-white\"",
+            &format!("colour = {{ cct_k = {k} }}"),
+        )
+    };
+    for (k, warned) in [
+        (1000.0, true),
+        (1500.0, true),
+        (1895.0, true),
+        (1905.0, false),
+        (3200.0, false),
+    ] {
+        let w = warnings_of(&at(k));
+        let kinds: Vec<_> = w.iter().map(|w| (w.kind, w.field.as_str())).collect();
+        let expected: &[_] = if warned {
+            &[(WarningKind::ColourOutsideGamut, "source[0].colour.cct_k")]
+        } else {
+            &[]
+        };
+        assert_eq!(kinds, expected, "{k} K: {w:?}");
+    }
+    let w = warnings_of(&at(1000.0));
+    assert!(
+        w[0].message.contains("x 0.6528, y 0.3445") && w[0].message.contains("blue is clipped"),
+        "{}",
+        w[0].message
+    );
+    // The results give the black body's own chromaticity (the reference:
+    // colour-science, 1000 K: 0.652750698, 0.344461655) and the rendered one.
+    let scene = resolve(&at(1000.0)).unwrap();
+    let r = crate::common::render(&scene);
+    let a = scaena::analysis::analyse(&scene, &r);
+    let results = scaena::report::results::results(&scene, a);
+    let key = &results.sources[0];
+    assert_eq!(key.colour_temperature_k, Some(1000.0));
+    let bb = key.black_body_xy.expect("a colour temperature");
+    assert!(
+        (bb[0] - 0.652_750_698).abs() < 1e-6 && (bb[1] - 0.344_461_655).abs() < 1e-6,
+        "{bb:?}"
+    );
+    let xy = key.chromaticity_xy;
+    let d = (xy[0] - bb[0]).hypot(xy[1] - bb[1]);
+    assert!(d > 0.02 && d < 0.022, "{xy:?} against {bb:?}");
+    // Inside the gamut the two agree to well within 1e-4.
+    let scene = resolve(&at(3200.0)).unwrap();
+    let r = crate::common::render(&scene);
+    let a = scaena::analysis::analyse(&scene, &r);
+    let results = scaena::report::results::results(&scene, a);
+    let key = &results.sources[0];
+    let (xy, bb) = (key.chromaticity_xy, key.black_body_xy.unwrap());
+    assert!(
+        (xy[0] - bb[0]).abs() < 1e-6 && (xy[1] - bb[1]).abs() < 1e-6,
+        "{xy:?} against {bb:?}"
+    );
+}
+
+#[test]
 fn valid_but_probably_wrong_scenes_get_warnings() {
     use scaena::scene::WarningKind;
     assert!(warnings_of(GOOD).is_empty());
