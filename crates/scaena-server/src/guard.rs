@@ -77,7 +77,9 @@ fn header_str<'a>(h: &'a HeaderMap, name: &header::HeaderName) -> Option<&'a str
 /// is not an endpoint taking a body (the router answers it).
 fn accepted_types(path: &str) -> Option<&'static [&'static str]> {
     match path {
-        "/api/render" | "/api/png" | "/api/export/toml" => Some(&["application/json"]),
+        "/api/render" | "/api/png" | "/api/figure" | "/api/export/toml" => {
+            Some(&["application/json"])
+        }
         "/api/import" => Some(&["application/json", "application/toml"]),
         _ => None,
     }

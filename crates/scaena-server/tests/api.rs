@@ -880,7 +880,13 @@ fn other_sites_pages_and_forms_cannot_make_the_lab_work() {
         Some("application/x-www-form-urlencoded"),
         Some("multipart/form-data; boundary=x"),
     ] {
-        for path in ["api/render", "api/png", "api/export/toml", "api/import"] {
+        for path in [
+            "api/render",
+            "api/png",
+            "api/figure",
+            "api/export/toml",
+            "api/import",
+        ] {
             let (st, v) = send(None, ct, &format!("{}{path}", s.url()), body.clone());
             assert_eq!(st, 415, "{path} {ct:?}: {v}");
             assert!(v["error"].as_str().unwrap().contains("Content-Type"), "{v}");

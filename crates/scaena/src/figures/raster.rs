@@ -66,9 +66,19 @@ pub fn svg_to_png(svg: &str, scale: f32) -> Result<Vec<u8>, String> {
     let tree = usvg::Tree::from_str(svg, &opt, &resolvers).map_err(|e| format!("SVG: {e}"))?;
     let size = tree.size();
     let longest = size.width().max(size.height()).max(1.0);
-    let scale = scale.min(MAX_SIDE_PX as f32 / longest).max(0.01);
-    let w = ((size.width() * scale).ceil() as u32).max(1);
-    let h = ((size.height() * scale).ceil() as u32).max(1);
+    // At most MAX_SIDE_PX a side, however long the figure (no floor on the
+    // scale: a floor let a figure thousands of times taller than wide ask
+    // for a pixmap of many gigabytes).
+    let scale = scale.min(MAX_SIDE_PX as f32 / longest);
+    if !(scale.is_finite() && scale > 0.0) {
+        return Err(format!(
+            "SVG: a figure of {} × {} cannot be rasterised",
+            size.width(),
+            size.height()
+        ));
+    }
+    let w = ((size.width() * scale).ceil() as u32).clamp(1, MAX_SIDE_PX);
+    let h = ((size.height() * scale).ceil() as u32).clamp(1, MAX_SIDE_PX);
     let mut pixmap =
         tiny_skia::Pixmap::new(w, h).ok_or_else(|| format!("no {w} × {h} pixel image"))?;
     pixmap.fill(tiny_skia::Color::WHITE);
@@ -84,6 +94,20 @@ pub fn svg_to_png(svg: &str, scale: f32) -> Result<Vec<u8>, String> {
 mod tests {
     #![allow(clippy::unwrap_used)]
     use super::*;
+
+    #[test]
+    fn a_figure_far_taller_than_wide_is_rasterised_within_the_side_limit() {
+        // (A scale floor once made this ask for a pixmap of gigabytes.)
+        let svg = r##"<svg xmlns="http://www.w3.org/2000/svg" width="10" height="10000000"><rect width="100%" height="100%" fill="#000"/></svg>"##;
+        let png = svg_to_png(svg, 2.0).unwrap();
+        let img = tiny_skia::Pixmap::decode_png(&png).unwrap();
+        assert!(
+            img.height() <= MAX_SIDE_PX && img.width() >= 1,
+            "{} × {}",
+            img.width(),
+            img.height()
+        );
+    }
 
     #[test]
     fn png_has_text_and_the_figure_size() {

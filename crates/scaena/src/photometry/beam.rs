@@ -43,7 +43,9 @@ use std::f64::consts::{LN_2, LN_10, PI};
 pub enum BeamError {
     /// An angle was NaN or infinite.
     #[error(
-        "beam and field angles must be finite numbers of degrees, got beam {beam_deg}°, field {field_deg}°"
+        "beam and field angles must be finite numbers of degrees, got beam {}°, field {}°",
+        crate::scene::num(*.beam_deg),
+        crate::scene::num(*.field_deg)
     )]
     NotFinite {
         /// Beam angle as given, degrees.
@@ -52,14 +54,16 @@ pub enum BeamError {
         field_deg: f64,
     },
     /// The beam angle was zero or negative.
-    #[error("beam angle must be greater than 0°, got {beam_deg}°")]
+    #[error("beam angle must be greater than 0°, got {}°", crate::scene::num(*.beam_deg))]
     BeamNotPositive {
         /// Beam angle as given, degrees.
         beam_deg: f64,
     },
     /// The field angle was not strictly wider than the beam angle.
     #[error(
-        "field angle (10 % of peak) must be greater than the beam angle (50 % of peak), got beam {beam_deg}°, field {field_deg}°"
+        "field angle (10 % of peak) must be greater than the beam angle (50 % of peak), got beam {}°, field {}°",
+        crate::scene::num(*.beam_deg),
+        crate::scene::num(*.field_deg)
     )]
     FieldNotWiderThanBeam {
         /// Beam angle as given, degrees.
@@ -68,14 +72,18 @@ pub enum BeamError {
         field_deg: f64,
     },
     /// The field angle was 180° or more.
-    #[error("field angle must be less than 180°, got {field_deg}°")]
+    #[error("field angle must be less than 180°, got {}°", crate::scene::num(*.field_deg))]
     FieldTooWide {
         /// Field angle as given, degrees.
         field_deg: f64,
     },
     /// The angles are so small that the beam's solid angle underflows
     /// floating point (below roughly 1e-150°).
-    #[error("beam is too narrow to represent: beam {beam_deg}°, field {field_deg}°")]
+    #[error(
+        "beam is too narrow to represent: beam {}°, field {}°",
+        crate::scene::num(*.beam_deg),
+        crate::scene::num(*.field_deg)
+    )]
     TooNarrow {
         /// Beam angle as given, degrees.
         beam_deg: f64,

@@ -287,6 +287,34 @@ impl Emitter {
             }
         }
     }
+    /// How far the emitter reaches from its centre along the unit
+    /// direction `dir`, metres: a panel by its fixed axes (0 along its own
+    /// normal), a soft disc by its radius (it turns to face each receiving
+    /// point, so it may reach that far along any direction).
+    #[must_use]
+    pub fn reach_along_m(&self, dir: DVec3) -> f64 {
+        match self {
+            Emitter::Point => 0.0,
+            Emitter::SoftDisc { diameter_m, .. } => diameter_m / 2.0,
+            Emitter::Panel {
+                normal,
+                up,
+                width_m,
+                height_m,
+                disc,
+                ..
+            } => {
+                let across = dir.dot(*normal);
+                if *disc {
+                    0.5 * width_m * (1.0 - across * across).max(0.0).sqrt()
+                } else {
+                    let width_axis = normal.cross(*up);
+                    0.5 * (width_m * dir.dot(width_axis).abs() + height_m * dir.dot(*up).abs())
+                }
+            }
+        }
+        .min(self.bounding_radius_m())
+    }
     /// Short name of the type, as in scene files.
     #[must_use]
     pub fn type_name(&self) -> &'static str {

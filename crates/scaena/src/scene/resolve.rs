@@ -280,6 +280,9 @@ fn has_tilt_line(text: &str) -> bool {
     })
 }
 
+/// Shortest side of a receiving surface, metres.
+pub const MIN_SURFACE_SIDE_M: f64 = 1.0e-3;
+
 /// Largest IES profile, bytes (a file or `ies_data`).
 pub const MAX_IES_BYTES: usize = 4 << 20;
 
@@ -379,8 +382,22 @@ fn resolve_surface(i: usize, s: &SurfaceFile) -> Result<Surface, SceneError> {
             SceneError::field(format!("{p}.u_axis"), "must not be parallel to the normal")
         })?;
     let v = u.cross(normal);
-    let width_m = positive(&format!("{p}.size_m[0]"), s.size_m[0], 1.0e3)?;
-    let height_m = positive(&format!("{p}.size_m[1]"), s.size_m[1], 1.0e3)?;
+    // (At least a millimetre a side: narrower, a figure of the surface would
+    // be millions of times taller than wide.)
+    let width_m = in_range(
+        &format!("{p}.size_m[0]"),
+        s.size_m[0],
+        MIN_SURFACE_SIDE_M,
+        1.0e3,
+        " m",
+    )?;
+    let height_m = in_range(
+        &format!("{p}.size_m[1]"),
+        s.size_m[1],
+        MIN_SURFACE_SIDE_M,
+        1.0e3,
+        " m",
+    )?;
     let (nx, ny) = resolution(&format!("{p}.resolution"), s.resolution)?;
     let reflectance = in_range(
         &format!("{p}.reflectance"),
@@ -806,8 +823,9 @@ fn resolve_source(i: usize, s: &SourceFile, units: Units, ctx: &Ctx) -> Result<S
                     return Err(SceneError::field(
                         f("flux_lm"),
                         format!(
-                            "{} lm in a {b}° beam is a peak intensity of {}, more than the limit of {}; use a wider beam or less flux",
+                            "{} lm in a {}° beam is a peak intensity of {}, more than the limit of {}; use a wider beam or less flux",
                             num(phi),
+                            num(b),
                             num(peak),
                             num(MAX_INTENSITY)
                         ),
@@ -1222,17 +1240,20 @@ fn resolve_unlabelled(file: &SceneFile, loader: &dyn FileLoader) -> Result<Scene
                     ),
                 ));
             }
-            if d <= reach {
+            // (A panel facing the plane reaches across it by less than its
+            // size: only its reach along the plane's normal counts.)
+            let across = s.emitter.reach_along_m(surf.normal);
+            if d <= across {
                 return Err(SceneError::field(
                     format!("source[{i}].position_m"),
                     format!(
-                        "the {} source {} reaches {} m from its centre and crosses the plane of surface {}, {} m away; move it at least {} m from the plane or make it smaller",
+                        "the {} source {} reaches {} m from its centre towards surface {} and crosses its plane, {} m away; move it at least {} m from the plane or make it smaller",
                         s.type_name(),
                         quoted(&s.label),
-                        num(reach),
+                        num(across),
                         quoted(&surf.label),
-                        num(d),
-                        num(reach)
+                        num((d * 1.0e6).round() / 1.0e6),
+                        num(across)
                     ),
                 ));
             }

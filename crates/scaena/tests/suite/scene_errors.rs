@@ -178,7 +178,13 @@ fn impossible_values_name_the_field_and_what_is_allowed() {
             "size_m = [6.0, 3.0]",
             "size_m = [6.0, 0.0]",
             "surface[0].size_m[1]",
-            "more than 0 and at most 1000 m",
+            "must be between 0.001 and 1000 m, got 0",
+        ),
+        (
+            "size_m = [6.0, 3.0]",
+            "size_m = [1e-30, 3.0]",
+            "surface[0].size_m[0]",
+            "must be between 0.001 and 1000 m, got 1e-30",
         ),
         ("schema = 1", "schema = 7", "schema", "schema 1"),
         (
@@ -445,7 +451,7 @@ fn a_disc_that_crosses_a_plane_is_not_on_it() {
     assert_eq!(f, "source[0].position_m");
     assert!(!m.contains("lies on the plane"), "{m}");
     assert!(
-        m.contains("crosses the plane") && m.contains("0.15 m"),
+        m.contains("crosses its plane, 0.1 m away") && m.contains("0.15 m"),
         "{m}"
     );
     let (_, m) = field_err(&replaced(
@@ -453,6 +459,28 @@ fn a_disc_that_crosses_a_plane_is_not_on_it() {
         "position_m = [-1.5, 2.8, 5.0]",
     ));
     assert!(m.contains("lies on the plane"), "{m}");
+}
+
+#[test]
+fn a_panel_facing_a_wall_may_stand_closer_than_its_size() {
+    // A 0.8 × 0.5 m panel 0.2 m in front of the wall, facing it: no part of
+    // it reaches the wall's plane. Turned edge-on it would, by half its
+    // width, and is refused.
+    let panel = |aim: &str| {
+        replaced(
+            "type = \"soft\"                 # the note's disc, turned to face each wall point\nposition_m = [-1.5, 2.8, 0.5]\nintensity = 8.0\ndiameter_m = 0.3\nsubsources = 16",
+            &format!(
+                "type = \"panel\"\nposition_m = [-1.5, 1.5, 4.8]\nintensity = 8.0\npanel_size_m = [0.8, 0.5]\naim_at_m = {aim}"
+            ),
+        )
+    };
+    resolve(&panel("[-1.5, 1.5, 5.0]")).unwrap_or_else(|e| panic!("{e}"));
+    let (f, m) = field_err(&panel("[0.0, 1.5, 4.8]"));
+    assert_eq!(f, "source[0].position_m");
+    assert!(
+        m.contains("reaches 0.4 m") && m.contains("crosses its plane, 0.2 m away"),
+        "{m}"
+    );
 }
 
 /// The 1-based column of `what` on line `line` of `text`, in characters.
