@@ -70,7 +70,8 @@ export function measuresOf(scene, point = null) {
 function rangeOf(f) {
   const v = Number(f.value) || 0;
   if (f.kind === "intensity") return [v / 4 || 0.25, 2 * v || 2];
-  if (f.kind === "size") return [0, Math.max(0.6, 2 * v)];
+  // (a size must be more than 0: a soft light's diameter, a panel's side)
+  if (f.kind === "size") return [Number((Math.max(0.6, 2 * v) / 12).toFixed(3)), Math.max(0.6, 2 * v)];
   return [Number((v - 1).toFixed(3)), Number((v + 1).toFixed(3))];
 }
 

@@ -487,8 +487,15 @@ function applyRender({ v, body, answer, view, mirrored }) {
     clearFieldMessages("error");
     $("wall-canvas").style.opacity = "1";
   }
-  const warnings = resp.warnings || [];
-  if (warnings.length) status(`Probably not what you meant: ${warnings.map((w) => `${w.label}: ${w.message}`).join("; ")}.`, "info warning");
+  // The engine's warnings (what `scaena check` says), at their fields and in
+  // the status line; the page shows a light behind a surface or under the
+  // floor itself (syncWarnings), before any render.
+  document.querySelectorAll(".field-msg.engine").forEach((e) => e.remove());
+  const pageKinds = new Set(["source_behind_surface", "source_below_floor"]);
+  const warnings = (h.warnings || []).filter((w) => !pageKinds.has(w.kind));
+  resp.warnings = warnings;
+  for (const w of warnings) showFieldMessage(w.field, `⚠ ${w.message}`, "warning engine");
+  if (warnings.length && !(v < lab.errorVersion)) status(`Probably not what you meant: ${warnings.map((w) => `${w.label}: ${w.message}`).join("; ")}.`, "info warning");
   if (lab.view.surface >= resp.surfaces.length) lab.view.surface = 0;
   drawWall(view);
   updateReadout();
@@ -578,7 +585,7 @@ function changed({ structure = false, refit = false, push = false } = {}) {
   const now = performance.now();
   changedAt.set(lab.version, now - lastPointerAt < 100 ? lastPointerAt : now);
   lab.stats.lastChangeAt = now;
-  if (structure) buildCards();
+  if (structure) buildCards(); else buildItemList();
   if (refit) { plan.fit(lab.scene, true); side.fit(lab.scene, true); }
   scheduleFrame(structure);
   scheduleHash(push);
@@ -780,7 +787,11 @@ lab.select = select;
 /** The inspector's list of items (a click selects; the stage views show the selection). */
 function buildItemList() {
   const el = $("item-list");
-  el.innerHTML = itemListHtml(lab.scene, lab.selected, (i) => hexOf(colourOf(i)));
+  const html = itemListHtml(lab.scene, lab.selected, (i) => hexOf(colourOf(i)));
+  // (every change calls this: a light turned into a spot or renamed shows at once; unchanged, nothing is touched)
+  if (html === lab.itemListShown && el.firstChild) return;
+  lab.itemListShown = html;
+  el.innerHTML = html;
   el.querySelectorAll("[data-bg]").forEach((e) => { e.style.background = e.dataset.bg; });
 }
 
@@ -1190,7 +1201,7 @@ function drawAnalysis() {
     const pw = x.penumbra_width;
     return `<tr><td>${esc(srcLabel(r, x.source_index))}</td><td>${esc(typeOf(x))}</td><td>${(x.share_of_light * 100).toFixed(1)} %</td>
       <td>${x.shadow_region_count}</td><td>${m2(x.shadow_area_m2)}</td><td>${m2(x.umbra_area_m2)}</td><td>${m2(x.penumbra_area_m2)}</td>
-      <td>${pw ? `${m(pw.measured_mean_m)} <span class="muted">(pred. ${fmt(pw.predicted_perpendicular_m, 2)}–${fmt(pw.predicted_on_surface_max_m, 2)})</span>` : x.type === "point" ? "none" : "–"}</td>
+      <td>${pw ? `${m(pw.measured_mean_m)} <span class="muted">(similar triangles ${fmt(pw.predicted_band_m[0], 2)}–${fmt(pw.predicted_band_m[1], 2)})</span>` : x.type === "point" ? "none" : "–"}</td>
       <td>${x.shadow_regions.map((g) => `x ${fmt(g.centroid_xyz_m[0], 2)}, y ${fmt(g.centroid_xyz_m[1], 2)}`).join("; ") || "–"}</td></tr>`;
   });
   const mix = s.colour_mixing;
@@ -1218,7 +1229,7 @@ function drawAnalysis() {
     <dl><dt>E min / avg / max</dt><dd>${fmt(st.min)} / ${fmt(st.avg)} / ${fmt(st.max)} ${unit}</dd>
       <dt>Uniformity U0 = Emin/Eavg</dt><dd>${ratio(st.uniformity_u0)}</dd>
       <dt>Luminance L min / avg / max</dt><dd>${fmt(s.luminance.min)} / ${fmt(s.luminance.avg)} / ${fmt(s.luminance.max)} ${esc(lu)} (ρ = ${fmt(s.reflectance)})</dd></dl>
-    ${(s.task_areas || []).length ? `<h4>Task areas</h4><ul class="small" id="task-areas">${s.task_areas.map((t) => `<li>${esc(t.label)} (${fmt(t.size_m[0], 2)} × ${fmt(t.size_m[1], 2)} m): E min / avg / max ${fmt(t.illuminance.min)} / ${fmt(t.illuminance.avg)} / ${fmt(t.illuminance.max)} ${unit}, U0 ${ratio(t.illuminance.uniformity_u0)}${t.surrounding ? `; surrounding ${fmt(t.surrounding.width_m, 2)} m: E avg ${fmt(t.surrounding.illuminance.avg)}, U0 ${ratio(t.surrounding.illuminance.uniformity_u0)}` : ""}</li>`).join("")}</ul>` : ""}
+    ${(s.task_areas || []).length ? `<h4>Task areas</h4><ul class="small" id="task-areas">${s.task_areas.map((t) => `<li>${esc(t.label)} (${fmt(t.size_m[0], 2)} × ${fmt(t.size_m[1], 2)} m): E min / avg / max ${fmt(t.illuminance.min)} / ${fmt(t.illuminance.avg)} / ${fmt(t.illuminance.max)} ${unit}, U0 ${ratio(t.illuminance.uniformity_u0)}${t.surrounding ? `; surrounding ${fmt(t.surrounding.width_m, 2)} m: E avg ${fmt(t.surrounding.illuminance.avg)} ${unit}, U0 ${ratio(t.surrounding.illuminance.uniformity_u0)}` : ""}</li>`).join("")}</ul>` : ""}
     <h3>Shadows and penumbra (physical)</h3>
     <p class="small">${s.shadows.shadow_count} shadow region(s), cast by ${srcLabels(r, s.shadows.source_indices_casting_shadows).map(esc).join(", ") || "no light"}; union ${m2(s.shadows.union_area_m2)}, unlit ${m2(s.shadows.unlit_area_m2)}.</p>
     <div class="table-wrap"><table id="shadow-table"><thead><tr><th>Light</th><th>Type</th><th>Share</th><th>Regions</th><th>Shadow</th><th>Umbra</th><th>Penumbra</th><th>Penumbra width ${helpMark(HELP.penumbra)}</th><th>Shadow centre (m)</th></tr></thead>
@@ -1307,7 +1318,9 @@ function wireImportExport() {
   });
   $("copy-link").addEventListener("click", async () => {
     history.replaceState(null, "", "#scene=" + toBase64Url(JSON.stringify(lab.scene)));
-    try { await navigator.clipboard.writeText(location.href); status("Link copied: it reproduces this scene.", "info"); }
+    // the scene is in the link itself; the page it opens is this one, so the link works where this file or server is reachable
+    const where = location.protocol === "file:" ? " wherever this file is at the same path (share the file with it)" : location.hostname === "127.0.0.1" || location.hostname === "localhost" ? " on this computer (its server is local)" : "";
+    try { await navigator.clipboard.writeText(location.href); status(`Link copied: it reproduces this scene${where}.`, "info"); }
     catch { status(`Copy this link: ${location.href}`, "info"); }
   });
 }

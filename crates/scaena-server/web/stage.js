@@ -493,6 +493,7 @@ export class StageView {
         if (seen >= 1 / 6) {
           const [ux, uy] = [(cx - x0) / len, (cy - y0) / len], [a, b] = [10, 10 + 16 * seen];
           out.push(svgTag("line", { x1: x0 + ux * a, y1: y0 + uy * a, x2: x0 + ux * b, y2: y0 + uy * b, class: "c0-tick" + off, stroke: col, "stroke-width": 3, "stroke-linecap": "round", "data-source": i }));
+          out.push(svgTag("text", { x: x0 + ux * (b + 9), y: y0 + uy * (b + 9) + 4, "text-anchor": "middle", class: "c0-label" + off, "data-source": i }, "C0"));
         }
       }
     });

@@ -215,7 +215,7 @@ fn answer(scene: &Scene, render: &Render, layers: bool, whole: bool, mirror: boo
             }
         })
         .collect();
-    let header = serde_json::json!({
+    let mut header = serde_json::json!({
         "scene": scene.name,
         "units": scene.settings.units.illuminance_label(),
         "intensity_unit": scene.settings.units.intensity_label(),
@@ -224,6 +224,11 @@ fn answer(scene: &Scene, render: &Render, layers: bool, whole: bool, mirror: boo
         "surfaces": surfaces,
         "mirrored": mirror,
     });
+    if whole {
+        // What is valid but probably wrong, as `scaena check` says it (the
+        // page shows these beside its own, which it sees before a render).
+        header["warnings"] = serde_json::json!(scaena::scene::warnings(scene));
+    }
     Binary { header, block }
 }
 
