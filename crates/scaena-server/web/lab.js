@@ -437,6 +437,10 @@ function showRate() {
   }
   const ms = (x) => (Number.isFinite(x) ? x.toFixed(0) : "–");
   rateBox.textContent = `${n} images/s drawn, ${m} shown · render ${st.renderMs.toFixed(1)} ms · ${ms(st.shownLatencyMs)} ms to screen`;
+  // shown while images come, gone two seconds after the last (at rest it would cover the verdicts)
+  rateBox.style.opacity = "1";
+  clearTimeout(rateBox.fade);
+  rateBox.fade = setTimeout(() => { rateBox.style.opacity = "0"; }, 2000);
 }
 
 function showSceneError(j, code) {

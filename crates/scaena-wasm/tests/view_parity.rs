@@ -194,7 +194,7 @@ fn bad_requests_are_refused_with_a_message() {
         (
             ViewOp::Image,
             json!({ "scene": "nonsense" }),
-            "must be struct SceneFile",
+            "must be a scene: a table of fields",
         ),
         (
             ViewOp::At,

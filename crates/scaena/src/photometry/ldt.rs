@@ -57,6 +57,7 @@
 use super::angles::{self, AngleRange};
 use super::ies::{IesHeader, IesProfile, MAX_CANDELA};
 use super::tokens::{self, Tokens, shown};
+use crate::scene::num;
 
 /// Largest accepted `Mc` or `Ng` (the format allows 721 and 361).
 pub const MAX_LDT_ANGLES: usize = 10_000;
@@ -199,7 +200,7 @@ pub fn parse_ldt(text: &str) -> Result<IesProfile, LdtError> {
     if !(0.0..=360.0).contains(&dc) {
         return Err(LdtError::new(
             dc_line,
-            format!("Dc must be from 0 to 360 degrees, found {dc}"),
+            format!("Dc must be from 0 to 360 degrees, found {}", num(dc)),
         ));
     }
     let (_, ng) = h.int("Ng, the number of gamma angles", 2, max_angles)?;
@@ -207,7 +208,7 @@ pub fn parse_ldt(text: &str) -> Result<IesProfile, LdtError> {
     if !(0.0..=180.0).contains(&dg) {
         return Err(LdtError::new(
             dg_line,
-            format!("Dg must be from 0 to 180 degrees, found {dg}"),
+            format!("Dg must be from 0 to 180 degrees, found {}", num(dg)),
         ));
     }
     let (_, report) = h.text("the measurement report number")?;
@@ -235,7 +236,10 @@ pub fn parse_ldt(text: &str) -> Result<IesProfile, LdtError> {
     if conversion < 0.0 {
         return Err(LdtError::new(
             cf_line,
-            format!("the conversion factor must be >= 0, found {conversion}"),
+            format!(
+                "the conversion factor must be >= 0, found {}",
+                num(conversion)
+            ),
         ));
     }
     let _tilt = h.value("the tilt during measurement")?;
@@ -352,10 +356,12 @@ pub fn parse_ldt(text: &str) -> Result<IesProfile, LdtError> {
         let row = tokens::scaled_row(
             values,
             scale,
-            |v| format!("intensities must be >= 0 cd/klm, found {v}"),
+            |v| format!("intensities must be >= 0 cd/klm, found {}", num(v)),
             |v, cd| {
                 format!(
-                    "intensity {v} cd/klm times {flux} lm is {cd:e} cd, above the limit of {MAX_CANDELA:e} cd"
+                    "intensity {} cd/klm times {} lm is {cd:e} cd, above the limit of {MAX_CANDELA:e} cd",
+                    num(v),
+                    num(flux)
                 )
             },
             LdtError::new,

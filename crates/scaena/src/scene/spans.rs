@@ -410,7 +410,17 @@ pub fn plain(msg: &str) -> String {
         .strip_prefix("invalid length ")
         .and_then(|rest| rest.split_once(", expected "))
     {
-        return format!("must be {}, got {n} values", expected_words(expected));
+        // (serde reads a list where a table was wanted as a table's fields in order)
+        let what = if expected.starts_with("struct ") {
+            "a list of"
+        } else {
+            ""
+        };
+        return format!(
+            "must be {}, got {what} {n} values",
+            expected_words(expected)
+        )
+        .replace("got  ", "got ");
     }
     msg
 }
@@ -423,6 +433,12 @@ fn expected_words(e: &str) -> String {
         "a boolean" | "bool" => "true or false".into(),
         "a string" | "string" => "text in quotes".into(),
         "a sequence" | "an array" => "a list [ ... ]".into(),
+        _ if e.starts_with("struct SceneFile") => {
+            "a scene: a table of fields (in JSON an object { ... })".into()
+        }
+        // serde's names for the file's other tables ("struct SourceFile
+        // with 40 elements") are Rust's, not the user's.
+        _ if e.starts_with("struct ") => "a table of fields".into(),
         _ => match e.strip_prefix("an array of length ") {
             Some(n) => format!("a list of {n} values"),
             None => e.to_string(),

@@ -35,6 +35,7 @@
 use super::{IesHeader, IesProfile, classify};
 use crate::photometry::angles::{self, AngleRange};
 use crate::photometry::tokens::{self, Tokens, shown};
+use crate::scene::num;
 
 /// Largest accepted number of vertical or horizontal angles.
 pub const MAX_ANGLES: usize = 10_000;
@@ -242,7 +243,10 @@ pub fn parse_ies(text: &str) -> Result<IesProfile, IesError> {
     if candela_multiplier < 0.0 {
         return Err(IesError::new(
             line,
-            format!("candela multiplier must be >= 0, found {candela_multiplier}"),
+            format!(
+                "candela multiplier must be >= 0, found {}",
+                num(candela_multiplier)
+            ),
         ));
     }
     let (_, n_vertical) = numbers.header_int("number of vertical angles", 2, max_angles)?;
@@ -284,7 +288,7 @@ pub fn parse_ies(text: &str) -> Result<IesProfile, IesError> {
     if ballast_factor < 0.0 {
         return Err(IesError::new(
             line,
-            format!("ballast factor must be >= 0, found {ballast_factor}"),
+            format!("ballast factor must be >= 0, found {}", num(ballast_factor)),
         ));
     }
     let (_, future_use) = numbers.header_value("ballast-lamp factor (future use)")?;
@@ -319,7 +323,7 @@ pub fn parse_ies(text: &str) -> Result<IesProfile, IesError> {
         let scaled = tokens::scaled_row(
             row,
             scale,
-            |v| format!("candela values must be finite and >= 0, found {v}"),
+            |v| format!("candela values must be finite and >= 0, found {}", num(v)),
             |v, value| {
                 format!(
                     "candela value {v} times multiplier and ballast factor is {value} cd, \

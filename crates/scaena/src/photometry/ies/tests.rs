@@ -574,3 +574,16 @@ proptest! {
         prop_assert!(v.is_finite() && v >= 0.0);
     }
 }
+
+#[test]
+fn huge_and_tiny_values_are_printed_short_in_errors() {
+    // (Rust prints 1e300 as 301 digits; the messages use scene::num.)
+    let text = ies(
+        "1 -1 -1e300 2 1 1 2 0 0 0\n1 1 10",
+        &[0.0, 10.0],
+        &[0.0],
+        &[vec![1.0, 1.0]],
+    );
+    let e = parse_err(&text).to_string();
+    assert!(e.contains("found -1e300") && e.len() < 200, "{e}");
+}
