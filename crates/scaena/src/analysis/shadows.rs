@@ -664,23 +664,7 @@ fn outward_normal(shape: &Shape, x: glam::DVec3) -> Option<glam::DVec3> {
             let out = below.max(above);
             if out.max_element() > 0.0 {
                 // Outside: from the nearest point of the box.
-                DVec3::new(
-                    if above.x > 0.0 {
-                        above.x
-                    } else {
-                        -below.x.max(0.0)
-                    },
-                    if above.y > 0.0 {
-                        above.y
-                    } else {
-                        -below.y.max(0.0)
-                    },
-                    if above.z > 0.0 {
-                        above.z
-                    } else {
-                        -below.z.max(0.0)
-                    },
-                )
+                x - x.clamp(min_m, max_m)
             } else {
                 // Inside: the nearest face's normal.
                 let k = if out.x >= out.y && out.x >= out.z {
@@ -712,43 +696,6 @@ fn end_gap(shape: &Shape, x: glam::DVec3) -> Option<f64> {
                 .min((base_m.y + height_m - x.y).abs()),
         ),
         Shape::Sphere { .. } | Shape::Box { .. } => None,
-    }
-}
-
-/// The point of the source farthest along `dir` (a unit vector square to
-/// the ray `ray` from the source's centre `s`): where its extent across a
-/// plane of that normal ends. A soft disc faces the point it lights (it is
-/// square to the ray); a panel keeps its own axes.
-fn extreme_point(
-    e: &Emitter,
-    s: glam::DVec3,
-    dir: glam::DVec3,
-    ray: glam::DVec3,
-) -> Option<glam::DVec3> {
-    match e {
-        Emitter::Point => None,
-        Emitter::SoftDisc { diameter_m, .. } => {
-            let across = (dir - dir.dot(ray) * ray).try_normalize()?;
-            Some(s + across * (diameter_m / 2.0))
-        }
-        Emitter::Panel {
-            normal,
-            up,
-            width_m,
-            height_m,
-            disc,
-            ..
-        } => {
-            if *disc {
-                let along = (dir - dir.dot(*normal) * *normal).try_normalize()?;
-                Some(s + along * (width_m / 2.0))
-            } else {
-                let width_axis = normal.cross(*up).try_normalize()?;
-                let half =
-                    |axis: glam::DVec3, size: f64| axis * (0.5 * size * dir.dot(axis).signum());
-                Some(s + half(width_axis, *width_m) + half(*up, *height_m))
-            }
-        }
     }
 }
 
@@ -847,9 +794,10 @@ fn edge_penumbrae(
         else {
             continue;
         };
+        // (A soft disc faces the point it lights: it is square to the ray.)
         let (Some(end_a), Some(end_b)) = (
-            extreme_point(&src.emitter, s, normal, dir),
-            extreme_point(&src.emitter, s, -normal, dir),
+            src.emitter.farthest_along(normal, dir).map(|o| s + o),
+            src.emitter.farthest_along(-normal, dir).map(|o| s + o),
         ) else {
             continue;
         };

@@ -287,15 +287,22 @@ impl Emitter {
             }
         }
     }
-    /// How far the emitter reaches from its centre along the unit
-    /// direction `dir`, metres: a panel by its fixed axes (0 along its own
-    /// normal), a soft disc by its radius (it turns to face each receiving
-    /// point, so it may reach that far along any direction).
+    /// The emitter's point farthest along the unit direction `dir`, as an
+    /// offset from its centre: a panel by its fixed axes (a rectangle's
+    /// corner, a disc's rim), a soft disc turned to face along the unit
+    /// `facing` (it turns to face each receiving point). `None` for a point
+    /// source, and where `dir` lies along a disc's normal (no rim point is
+    /// farther than another).
     #[must_use]
-    pub fn reach_along_m(&self, dir: DVec3) -> f64 {
+    pub fn farthest_along(&self, dir: DVec3, facing: DVec3) -> Option<DVec3> {
+        let rim = |normal: DVec3, radius: f64| {
+            (dir - dir.dot(normal) * normal)
+                .try_normalize()
+                .map(|along| along * radius)
+        };
         match self {
-            Emitter::Point => 0.0,
-            Emitter::SoftDisc { diameter_m, .. } => diameter_m / 2.0,
+            Emitter::Point => None,
+            Emitter::SoftDisc { diameter_m, .. } => rim(facing, diameter_m / 2.0),
             Emitter::Panel {
                 normal,
                 up,
@@ -304,14 +311,28 @@ impl Emitter {
                 disc,
                 ..
             } => {
-                let across = dir.dot(*normal);
                 if *disc {
-                    0.5 * width_m * (1.0 - across * across).max(0.0).sqrt()
+                    rim(*normal, width_m / 2.0)
                 } else {
-                    let width_axis = normal.cross(*up);
-                    0.5 * (width_m * dir.dot(width_axis).abs() + height_m * dir.dot(*up).abs())
+                    let width_axis = normal.cross(*up).try_normalize()?;
+                    let half =
+                        |axis: DVec3, size: f64| axis * (0.5 * size * dir.dot(axis).signum());
+                    Some(half(width_axis, *width_m) + half(*up, *height_m))
                 }
             }
+        }
+    }
+    /// How far the emitter reaches from its centre along the unit
+    /// direction `dir`, metres: a panel by its fixed axes (0 along its own
+    /// normal), a soft disc by its radius (it turns to face each receiving
+    /// point, so it may reach that far along any direction).
+    #[must_use]
+    pub fn reach_along_m(&self, dir: DVec3) -> f64 {
+        match self {
+            Emitter::SoftDisc { diameter_m, .. } => diameter_m / 2.0,
+            _ => self
+                .farthest_along(dir, DVec3::ZERO)
+                .map_or(0.0, |offset| offset.dot(dir)),
         }
         .min(self.bounding_radius_m())
     }
